@@ -1,0 +1,29 @@
+"""Shared fixtures: the MultibodyPlant built from the committed URDF, random configurations."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.multibody.plant import MultibodyPlant
+
+from irb_drake.robot import IRB2000
+from irb_drake.urdf import URDF_PATH, add_irb2000
+
+
+@pytest.fixture(scope="session")
+def plant_and_context():
+    """MultibodyPlant parsed from models/irb2000.urdf (the committed file), and a context."""
+    plant = MultibodyPlant(0.0)
+    add_irb2000(plant, urdf=URDF_PATH.read_text())
+    plant.Finalize()
+    return plant, plant.CreateDefaultContext()
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20261212)
+
+
+def random_configurations(rng: np.random.Generator, n: int) -> np.ndarray:
+    """``n`` joint vectors drawn uniformly inside the joint ranges [rad]."""
+    return rng.uniform(IRB2000.lower_limits, IRB2000.upper_limits, size=(n, 6))
