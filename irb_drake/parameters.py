@@ -1,0 +1,74 @@
+"""Parameters of the DLS inverse-kinematics controller, validated once."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from .robot import CONTROL_PERIOD_S
+from .validation import check_choice, check_number
+
+SCHEMES = ("dls", "wdls")
+ESTIMATORS = ("one", "two")
+
+#: Largest feedback gain [1/s]: K T <= 1 keeps the discrete correction from overshooting.
+MAX_FEEDBACK_GAIN = 1.0 / CONTROL_PERIOD_S
+
+
+class CycleSettings(NamedTuple):
+    """The numbers one control cycle needs; fields broadcast for batches of runs."""
+
+    epsilon: np.ndarray  # size of the singular region (in singular-value units)
+    lambda_max: np.ndarray  # largest damping factor
+    w_min: np.ndarray  # smallest wrist weight (1 = unweighted DLS)
+    feedback_gain: np.ndarray  # K = feedback_gain * I [1/s]
+    track_sigma5: np.ndarray  # bool: estimate sigma5 too and swap on crossings
+
+
+@dataclass(frozen=True)
+class IKParameters:
+    """Damped least-squares controller parameters (``shared/paper-notes.md`` 3-6).
+
+    The defaults are the paper's Trajectory 1 values with the plain DLS scheme.
+    """
+
+    scheme: str = "dls"
+    """``"dls"`` (eq. 4) or ``"wdls"`` (weighted, eqs. 20-24)."""
+    epsilon: float = 0.04
+    """Size of the singular region, sigma6_hat < epsilon (eq. 10); > 0."""
+    lambda_max: float = 0.04
+    """Largest damping factor (eq. 10); >= 0 (0 gives the plain inverse)."""
+    w_min: float = 0.1
+    """Smallest wrist weight (eq. 24), in [0, 1]; used by ``"wdls"`` only."""
+    feedback_gain: float = 0.0
+    """Feedback correction gain K = feedback_gain * I [1/s] (eq. 25); 0 switches it off."""
+    estimator: str = "two"
+    """``"two"``: estimate sigma5 and sigma6 and swap on crossings (eqs. 11-17);
+    ``"one"``: sigma6 only (eqs. 11-13)."""
+
+    def __post_init__(self):
+        check_choice("ik.scheme", self.scheme, SCHEMES)
+        check_number("ik.epsilon", self.epsilon, minimum=0.0, exclusive_minimum=True, maximum=10.0)
+        check_number("ik.lambda_max", self.lambda_max, minimum=0.0, maximum=10.0)
+        check_number("ik.w_min", self.w_min, minimum=0.0, maximum=1.0)
+        check_number("ik.feedback_gain", self.feedback_gain, minimum=0.0, maximum=MAX_FEEDBACK_GAIN, unit="1/s")
+        check_choice("ik.estimator", self.estimator, ESTIMATORS)
+        for name in ("epsilon", "lambda_max", "w_min", "feedback_gain"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+
+    def cycle_settings(self) -> CycleSettings:
+        """The numeric form used by :func:`irb_drake.ik_cycle.ik_cycle`."""
+        return CycleSettings(
+            epsilon=np.asarray(self.epsilon),
+            lambda_max=np.asarray(self.lambda_max),
+            w_min=np.asarray(self.w_min if self.scheme == "wdls" else 1.0),
+            feedback_gain=np.asarray(self.feedback_gain),
+            track_sigma5=np.asarray(self.estimator == "two"),
+        )
+
+
+def stack_settings(settings: list[CycleSettings]) -> CycleSettings:
+    """Stack per-run settings into one batch, shape (N,) per field."""
+    return CycleSettings(*(np.stack(field) for field in zip(*settings, strict=True)))

@@ -1,0 +1,82 @@
+"""DLS solution against the SVD formula (eq. 8), the damping law (eq. 10), the Cholesky path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from irb_drake.dls import damped_normal_matrix, damping_squared, dls_solve
+from irb_drake.kinematics import jacobian
+from irb_drake.linalg import cholesky_solve, cholesky_upper
+
+from .conftest import random_configurations
+
+
+def dls_by_svd(J, v, lambda2):
+    """Paper eq. 8: qdot = sum sigma_i / (sigma_i^2 + lambda^2) v_i u_i^T v."""
+    U, s, Vt = np.linalg.svd(J)
+    return Vt.T @ ((s / (s**2 + lambda2)) * (U.T @ v))
+
+
+@pytest.mark.parametrize("lam", [0.0, 0.01, 0.04, 0.5])
+def test_dls_solution_equals_svd_formula(rng, lam):
+    for q in random_configurations(rng, 50):
+        J = jacobian(q)
+        v = rng.normal(size=6)
+        qdot, G, ok = dls_solve(J, v, lam**2)
+        assert ok
+        np.testing.assert_allclose(qdot, dls_by_svd(J, v, lam**2), rtol=1e-8, atol=1e-9)
+        np.testing.assert_allclose(G.T @ G, J.T @ J + lam**2 * np.eye(6), atol=1e-12)
+        assert np.allclose(G, np.triu(G))
+
+
+def test_batched_solve_equals_single_solves(rng):
+    qs = random_configurations(rng, 40)
+    J = jacobian(qs)
+    v = rng.normal(size=(40, 6))
+    lambda2 = rng.uniform(0, 0.01, size=40)
+    qdot, G, ok = dls_solve(J, v, lambda2)
+    assert ok.all()
+    for i in range(40):
+        qi, Gi, _ = dls_solve(J[i], v[i], lambda2[i])
+        np.testing.assert_allclose(qdot[i], qi, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(G[i], Gi, rtol=1e-12, atol=1e-14)
+
+
+def test_cholesky_reports_indefinite_matrices_without_raising(rng):
+    M = damped_normal_matrix(jacobian(random_configurations(rng, 3)), 0.0)
+    M[1] = -M[1]
+    _, ok = cholesky_upper(M)
+    assert ok.tolist() == [True, False, True]
+    _, ok_single = cholesky_upper(M[1])
+    assert not ok_single
+
+
+def test_cholesky_solve_with_several_right_hand_sides(rng):
+    M = damped_normal_matrix(jacobian(random_configurations(rng, 1)[0]), 0.01)
+    G, _ = cholesky_upper(M)
+    B = rng.normal(size=(6, 3))
+    np.testing.assert_allclose(M @ cholesky_solve(G, B), B, atol=1e-9)
+
+
+def test_damping_law_break_points():
+    eps, lam_max = 0.04, 0.05
+    assert damping_squared(0.04, eps, lam_max) == 0.0  # border: no damping
+    assert damping_squared(1.0, eps, lam_max) == 0.0
+    assert damping_squared(0.0, eps, lam_max) == pytest.approx(lam_max**2)  # at the singularity
+    assert damping_squared(0.02, eps, lam_max) == pytest.approx(0.75 * lam_max**2)
+    # continuous at the border of the singular region
+    assert damping_squared(eps * (1 - 1e-9), eps, lam_max) < 3e-9 * lam_max**2
+    sigma = np.linspace(0, 0.1, 101)
+    lam2 = damping_squared(sigma, eps, lam_max)
+    assert np.all(np.diff(lam2) <= 0)  # never increases as sigma grows
+
+
+def test_dls_bound_of_the_damped_solution(rng):
+    """||qdot|| <= ||v|| / (2 lambda): the feasibility the damping buys."""
+    for q in random_configurations(rng, 50):
+        J = jacobian(q)
+        v = rng.normal(size=6)
+        lam = 0.04
+        qdot, _, _ = dls_solve(J, v, lam**2)
+        assert np.linalg.norm(qdot) <= np.linalg.norm(v) / (2 * lam) * (1 + 1e-12)

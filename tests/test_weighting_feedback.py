@@ -1,0 +1,81 @@
+"""Wrist weighting (eqs. 23-24), feedback shaping (eq. 27) and the orientation error (eq. 26)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from irb_drake.feedback import feedback_shaping, orientation_error, pose_error
+from irb_drake.kinematics import kinematics
+from irb_drake.weighting import weighting_matrix, wrist_normal, wrist_weight
+
+from .conftest import random_configurations
+
+
+def test_weight_law_break_points():
+    eps, w_min = 0.04, 0.1
+    assert wrist_weight(0.04, eps, w_min) == 1.0
+    assert wrist_weight(0.5, eps, w_min) == 1.0
+    assert wrist_weight(0.0, eps, w_min) == pytest.approx(w_min)
+    assert wrist_weight(0.02, eps, w_min) == pytest.approx(0.1 + 0.9 * 0.25)
+    assert wrist_weight(eps * (1 - 1e-9), eps, w_min) == pytest.approx(1.0)  # continuous
+    assert wrist_weight(0.0, eps, 1.0) == 1.0  # w_min = 1: unweighted everywhere
+
+
+def test_rho_law_break_points():
+    eps = 0.04
+    assert feedback_shaping(0.0, eps) == 0.0
+    assert feedback_shaping(eps, eps) == 0.0  # inside (boundary included): off
+    assert feedback_shaping(2.5 * eps, eps) == pytest.approx(0.25)
+    assert feedback_shaping(4 * eps, eps) == 1.0
+    assert feedback_shaping(4 * eps * (1 - 1e-9), eps) == pytest.approx(1.0)  # continuous at 4 eps
+    assert feedback_shaping(1.0, eps) == 1.0
+    s = np.linspace(0, 0.3, 301)
+    assert np.all(np.diff(feedback_shaping(s, eps)) >= 0)
+
+
+def test_weighting_scales_only_the_infeasible_angular_component(rng):
+    k = kinematics(random_configurations(rng, 1)[0])
+    n = wrist_normal(k.z4, k.z5)
+    np.testing.assert_allclose(n @ k.z4, 0, atol=1e-12)
+    np.testing.assert_allclose(n @ k.z5, 0, atol=1e-12)
+    W = weighting_matrix(n, 0.3)
+    v = rng.normal(size=6)
+    Wv = W @ v
+    np.testing.assert_allclose(Wv[:3], v[:3])
+    np.testing.assert_allclose(n @ Wv[3:], 0.3 * (n @ v[3:]))
+    perpendicular = v[3:] - (n @ v[3:]) * n
+    np.testing.assert_allclose(Wv[3:] - (n @ Wv[3:]) * n, perpendicular)
+    np.testing.assert_allclose(weighting_matrix(n, 1.0), np.eye(6))
+
+
+def test_infeasible_direction_at_the_wrist_singularity(rng):
+    """At q5 = 0 no joint velocity produces angular velocity along n with zero linear velocity."""
+    q = random_configurations(rng, 1)[0]
+    q[4] = 0.0
+    k = kinematics(q)
+    n = wrist_normal(k.z4, k.z5)
+    U = np.linalg.svd(k.J)[0]
+    # the lost task direction u6 has a component along [0; n]
+    assert abs(U[3:, 5] @ n) > 0.1
+
+
+def rotation(axis, angle):
+    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+@pytest.mark.parametrize("angle", [1e-3, 0.1, 1.0, 2.5])
+def test_orientation_error_is_sin_theta_about_the_error_axis(rng, angle):
+    R = rotation(rng.normal(size=3), rng.uniform(0, 3))
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    R_d = rotation(axis, angle) @ R  # desired = actual turned by angle about axis (base frame)
+    np.testing.assert_allclose(orientation_error(R, R_d), np.sin(angle) * axis, atol=1e-12)
+
+
+def test_pose_error_stacks_translation_over_orientation(rng):
+    R = rotation([1, 2, 3], 0.4)
+    e = pose_error([1.0, 2.0, 3.0], R, [1.5, 2.0, 2.0], R)
+    np.testing.assert_allclose(e, [0.5, 0.0, -1.0, 0, 0, 0], atol=1e-15)
