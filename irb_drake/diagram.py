@@ -1,0 +1,135 @@
+"""Wire the case-study Diagram: trajectory source, DLS controller, servo, monitor, loggers.
+
+.. code-block:: text
+
+    cartesian_trajectory ──desired_position/orientation/velocity──> dls_ik ──joint_increments──> joint_servo
+                                                    ^                  │                              │
+                                                    └──────────── joint_positions ────────────────────┘
+    dls_ik.wrist_weight, joint_servo.joint_positions ──> singular_value_monitor
+    every signal of interest ──> VectorLogSink (one per signal, named log_<signal>)
+
+Timing, with T the control period and ``t_k = k T``:
+
+* the servo's state is ``q[k]`` on ``[t_k, t_{k+1})``;
+* at ``t_k`` the controller reads ``q[k]``, ``p_d(t_k)``, ``v_d(t_k)`` and its
+  estimate ``est[k]`` and outputs ``dq[k]`` (direct feedthrough);
+* the periodic updates at ``t_k`` are simultaneous: the servo applies
+  ``q[k+1] = q[k] + sat(dq[k])`` and the controller stores ``est[k+1]``;
+* loggers publish at ``t_k`` before those updates, so sample k of every log is
+  ``(q[k], dq[k], ...)``, the values the cycle at ``t_k`` saw and computed.
+
+A run of ``n`` periods therefore has ``n + 1`` samples, ``t_0 = 0`` to
+``t_n = n T``; the last sample's command is computed but acts after the run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+
+from .cases import Case
+from .kinematics import kinematics
+from .parameters import IKParameters
+from .robot import CONTROL_PERIOD_S, IRB2000, RobotTable
+from .systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo, SingularValueMonitor
+
+DESIRED_MOTION_PORTS = ("desired_position", "desired_orientation", "desired_velocity")
+
+#: Logged signals: log name -> (system attribute, output port name).
+LOGGED_SIGNALS: dict[str, tuple[str, str]] = {
+    "q": ("servo", "joint_positions"),
+    "qdot": ("servo", "joint_velocities"),
+    "speed_saturated": ("servo", "speed_saturated"),
+    "range_clamped": ("servo", "range_clamped"),
+    "qdot_command": ("controller", "joint_velocity_command"),
+    "damping": ("controller", "damping"),
+    "wrist_weight": ("controller", "wrist_weight"),
+    "feedback_shaping": ("controller", "feedback_shaping"),
+    "sigma_estimates": ("controller", "singular_value_estimates"),
+    "translation_error": ("controller", "translation_error"),
+    "orientation_error": ("controller", "orientation_error"),
+    "estimate_crossing": ("controller", "estimate_crossing"),
+    "damping_fallback": ("controller", "damping_fallback"),
+    "p_desired": ("source", "desired_position"),
+    "singular_values": ("monitor", "singular_values"),
+    "jacobian_singular_values": ("monitor", "jacobian_singular_values"),
+}
+
+
+@dataclass
+class IKLoop:
+    """The controller and servo of one closed loop, wired to each other."""
+
+    controller: DampedLeastSquaresIK
+    servo: JointIncrementServo
+
+
+def add_dls_ik_loop(
+    builder: DiagramBuilder,
+    params: IKParameters,
+    q0_rad: np.ndarray,
+    *,
+    period_s: float = CONTROL_PERIOD_S,
+    robot: RobotTable = IRB2000,
+) -> IKLoop:
+    """Add a :class:`DampedLeastSquaresIK` and a :class:`JointIncrementServo` in closed loop.
+
+    The controller's desired-motion inputs are left for the caller to connect
+    (see :func:`connect_desired_motion`).
+    """
+    controller = builder.AddSystem(DampedLeastSquaresIK(params, period_s=period_s, robot=robot))
+    servo = builder.AddSystem(JointIncrementServo(q0_rad, period_s=period_s, robot=robot))
+    builder.Connect(controller.GetOutputPort("joint_increments"), servo.GetInputPort("joint_increments"))
+    builder.Connect(servo.GetOutputPort("joint_positions"), controller.GetInputPort("joint_positions"))
+    return IKLoop(controller, servo)
+
+
+def connect_desired_motion(builder: DiagramBuilder, source: LeafSystem, controller: LeafSystem) -> None:
+    """Connect a source's desired position, orientation and velocity to a controller."""
+    for name in DESIRED_MOTION_PORTS:
+        builder.Connect(source.GetOutputPort(name), controller.GetInputPort(name))
+
+
+def add_singular_value_monitor(builder: DiagramBuilder, loop: IKLoop) -> SingularValueMonitor:
+    """Add a :class:`SingularValueMonitor` watching the loop's joints and weight."""
+    monitor = builder.AddSystem(SingularValueMonitor())
+    builder.Connect(loop.servo.GetOutputPort("joint_positions"), monitor.GetInputPort("joint_positions"))
+    builder.Connect(loop.controller.GetOutputPort("wrist_weight"), monitor.GetInputPort("wrist_weight"))
+    return monitor
+
+
+@dataclass
+class CaseDiagram:
+    """The built Diagram and handles to its systems and loggers."""
+
+    case: Case
+    diagram: Diagram
+    source: CartesianTrajectorySource
+    controller: DampedLeastSquaresIK
+    servo: JointIncrementServo
+    monitor: SingularValueMonitor
+    loggers: dict[str, VectorLogSink]
+    period_s: float
+
+
+def build_case_diagram(case: Case, *, period_s: float = CONTROL_PERIOD_S) -> CaseDiagram:
+    """Build the named Diagram that simulates ``case`` at the control period."""
+    builder = DiagramBuilder()
+    q0 = np.array(case.q0)
+    start = kinematics(q0)
+    source = builder.AddSystem(CartesianTrajectorySource(start.p_m, start.R, case.dp, case.duration, case.blend))
+    loop = add_dls_ik_loop(builder, case.ik, q0, period_s=period_s)
+    connect_desired_motion(builder, source, loop.controller)
+    monitor = add_singular_value_monitor(builder, loop)
+    systems = {"source": source, "controller": loop.controller, "servo": loop.servo, "monitor": monitor}
+    loggers = {}
+    for log_name, (system_key, port_name) in LOGGED_SIGNALS.items():
+        logger = LogVectorOutput(systems[system_key].GetOutputPort(port_name), builder, period_s)
+        logger.set_name(f"log_{log_name}")
+        loggers[log_name] = logger
+    diagram = builder.Build()
+    diagram.set_name(f"irb2000_{case.ik.scheme}_ik")
+    return CaseDiagram(case, diagram, source, loop.controller, loop.servo, monitor, loggers, period_s)

@@ -1,0 +1,131 @@
+"""DampedLeastSquaresIK: the paper's inverse-kinematics controller as a LeafSystem."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem, ValueProducer
+
+from ..estimator import ESTIMATE_SIZE, SingularValueEstimate
+from ..ik_cycle import IKCycle, ik_cycle, initial_estimate
+from ..parameters import IKParameters
+from ..robot import CONTROL_PERIOD_S, IRB2000, RobotTable
+from ..weighting import wrist_weight
+
+
+class DampedLeastSquaresIK(LeafSystem):
+    """Damped least-squares inverse kinematics with on-line singular-value estimates.
+
+    .. code-block:: text
+
+        joint_positions     (6) [rad] ─────>┌──────────┐──> joint_increments         (6) [rad]
+        desired_position    (3) [m] ───────>│          │──> joint_velocity_command   (6) [rad/s]
+        desired_orientation (9) row-major ─>│  dls_ik  │──> damping                  (1) lambda
+        desired_velocity    (6) [m/s;rad/s]>└──────────┘──> wrist_weight             (1) w
+                                                         ──> feedback_shaping         (1) rho
+                                                         ──> singular_value_estimates (2) sigma5, sigma6
+                                                         ──> translation_error        (3) e_t [m]
+                                                         ──> orientation_error        (3) e_o [rad]
+                                                         ──> estimate_crossing        (1) 1 on a swap
+                                                         ──> damping_fallback         (1) 1 if used
+
+    State (discrete, 14): the estimate ``[sigma5_hat, sigma6_hat, v5_hat, v6_hat]``
+    of the two smallest singular values of the weighted Jacobian ``W J`` and
+    their input singular vectors.  An initialization event sets it from a full
+    SVD at the measured ``q(0)``; afterwards it changes only by the one
+    inverse-iteration step per period of :func:`irb_drake.ik_cycle.ik_cycle`.
+
+    Difference equations, at ``t_k = k T``: the outputs are
+    ``ik_cycle(q[k], p_d(t_k), R_d, v_d(t_k), est[k])`` (direct feedthrough of
+    the measured joint positions, so the increment computed from ``q[k]`` is
+    applied by the servo's update at the same sample), and ``est[k+1]`` is the
+    cycle's updated estimate.  ``singular_value_estimates`` reports that
+    updated estimate, which belongs to ``W J(q[k])``; the weight ``w`` is a
+    function of the state (eq. 24) and does not depend on the inputs.
+    """
+
+    def __init__(
+        self,
+        params: IKParameters,
+        *,
+        period_s: float = CONTROL_PERIOD_S,
+        robot: RobotTable = IRB2000,
+    ):
+        super().__init__()
+        self.set_name("dls_ik")
+        self.params = params
+        self._settings = params.cycle_settings()
+        self._period_s = float(period_s)
+        self._robot = robot
+
+        self._q = self.DeclareVectorInputPort("joint_positions", 6)
+        self._p_d = self.DeclareVectorInputPort("desired_position", 3)
+        self._R_d = self.DeclareVectorInputPort("desired_orientation", 9)
+        self._v_d = self.DeclareVectorInputPort("desired_velocity", 6)
+        self._state = self.DeclareDiscreteState(ESTIMATE_SIZE)
+
+        self._cycle = self.DeclareCacheEntry(
+            "ik_cycle",
+            ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_cycle),
+            prerequisites_of_calc={
+                self.xd_ticket(),
+                self._q.ticket(),
+                self._p_d.ticket(),
+                self._R_d.ticket(),
+                self._v_d.ticket(),
+            },
+        )
+        cycle_dep = {self._cycle.ticket()}
+
+        def output(name: str, size: int, extract, deps=cycle_dep):
+            def calc(context: Context, out: BasicVector):
+                out.SetFromVector(np.atleast_1d(extract(self._cycle.Eval(context))).astype(float))
+
+            return self.DeclareVectorOutputPort(name, size, calc, prerequisites_of_calc=deps)
+
+        output("joint_increments", 6, lambda c: c.joint_increments_rad)
+        output("joint_velocity_command", 6, lambda c: c.joint_velocity_rad_s)
+        output("damping", 1, lambda c: c.damping)
+        self.DeclareVectorOutputPort("wrist_weight", 1, self._calc_weight, prerequisites_of_calc={self.xd_ticket()})
+        output("feedback_shaping", 1, lambda c: c.feedback_shaping)
+        output("singular_value_estimates", 2, lambda c: [c.estimate.sigma5, c.estimate.sigma6])
+        output("translation_error", 3, lambda c: c.pose_error[:3])
+        output("orientation_error", 3, lambda c: c.pose_error[3:])
+        output("estimate_crossing", 1, lambda c: c.crossed)
+        output("damping_fallback", 1, lambda c: c.damping_fallback)
+
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)
+
+    def estimate(self, context: Context) -> SingularValueEstimate:
+        """The singular-value estimate held in this system's state."""
+        return SingularValueEstimate.from_vector(context.get_discrete_state(self._state).get_value())
+
+    def _calc_cycle(self, context: Context, value: AbstractValue):
+        value.set_value(
+            ik_cycle(
+                self._q.Eval(context),
+                self._p_d.Eval(context),
+                self._R_d.Eval(context).reshape(3, 3),
+                self._v_d.Eval(context),
+                self.estimate(context),
+                self._settings,
+                period_s=self._period_s,
+                robot=self._robot,
+            )
+        )
+
+    def cycle(self, context: Context) -> IKCycle:
+        """Everything the current cycle computed (cached)."""
+        return self._cycle.Eval(context)
+
+    def _calc_weight(self, context: Context, out: BasicVector):
+        s = self._settings
+        out.SetFromVector([float(wrist_weight(self.estimate(context).sigma6, s.epsilon, s.w_min))])
+
+    def _initialize(self, context: Context, discrete_state: DiscreteValues):
+        estimate = initial_estimate(self._q.Eval(context), self._settings, self._robot)
+        discrete_state.set_value(self._state, estimate.as_vector())
+
+    def _update(self, context: Context, discrete_state: DiscreteValues):
+        discrete_state.set_value(self._state, self.cycle(context).estimate.as_vector())

@@ -1,0 +1,58 @@
+"""JointIncrementServo: the plant, joint servos driven by joint increments."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+
+from ..robot import CONTROL_PERIOD_S, IRB2000, RobotTable
+from ..saturation import saturate_increments
+
+
+class JointIncrementServo(LeafSystem):
+    """Ideal joint servos at the increment interface (paper Section V-A).
+
+    .. code-block:: text
+
+                                      ┌──> joint_positions   (6) q[k] [rad]
+        joint_increments ──> servo ───┼──> joint_velocities  (6) applied dq[k]/T [rad/s]
+        (6) [rad]                     ├──> speed_saturated   (6) 1 where at the speed limit
+                                      └──> range_clamped     (6) 1 where stopped by the range
+
+    Difference equation, every period T from t = 0:
+    ``q[k+1] = clamp(q[k] + clip(dq[k], -qdot_max T, qdot_max T), q_min, q_max)``
+    (:func:`irb_drake.saturation.saturate_increments`).  ``joint_positions`` is
+    the state; the other outputs depend on the commanded increment and show
+    what the update at the current sample applies.
+    """
+
+    def __init__(self, q0_rad: np.ndarray, *, period_s: float = CONTROL_PERIOD_S, robot: RobotTable = IRB2000):
+        super().__init__()
+        self.set_name("joint_servo")
+        self._period_s = float(period_s)
+        self._robot = robot
+        self._increments = self.DeclareVectorInputPort("joint_increments", 6)
+        self._state = self.DeclareDiscreteState(np.array(q0_rad, dtype=float))
+        self.DeclareStateOutputPort("joint_positions", self._state)
+        deps = {self.xd_ticket(), self._increments.ticket()}
+        self.DeclareVectorOutputPort("joint_velocities", 6, self._calc_velocities, prerequisites_of_calc=deps)
+        self.DeclareVectorOutputPort("speed_saturated", 6, self._calc_speed_sat, prerequisites_of_calc=deps)
+        self.DeclareVectorOutputPort("range_clamped", 6, self._calc_range, prerequisites_of_calc=deps)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)
+
+    def _saturated(self, context: Context):
+        q = context.get_discrete_state(self._state).get_value()
+        return q, saturate_increments(q, self._increments.Eval(context), self._period_s, self._robot)
+
+    def _update(self, context: Context, discrete_state: DiscreteValues):
+        q, applied = self._saturated(context)
+        discrete_state.set_value(self._state, q + applied.dq_rad)
+
+    def _calc_velocities(self, context: Context, output: BasicVector):
+        output.SetFromVector(self._saturated(context)[1].dq_rad / self._period_s)
+
+    def _calc_speed_sat(self, context: Context, output: BasicVector):
+        output.SetFromVector(self._saturated(context)[1].speed_saturated.astype(float))
+
+    def _calc_range(self, context: Context, output: BasicVector):
+        output.SetFromVector(self._saturated(context)[1].range_clamped.astype(float))

@@ -1,0 +1,150 @@
+"""The LeafSystems and the Diagram: ports, timing, and agreement with the pure functions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from irb_drake.cases import BUILTIN_CASES
+from irb_drake.diagram import LOGGED_SIGNALS, build_case_diagram
+from irb_drake.estimator import estimate_from_svd
+from irb_drake.ik_cycle import ik_cycle, initial_estimate, weighted_jacobian
+from irb_drake.kinematics import kinematics
+from irb_drake.parameters import IKParameters
+from irb_drake.robot import CONTROL_PERIOD_S as T
+from irb_drake.robot import IRB2000
+from irb_drake.saturation import saturate_increments
+from irb_drake.simulation import run_case, simulate, step_count
+from irb_drake.systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo
+from irb_drake.trajectory import desired_motion
+
+
+def test_servo_applies_saturated_increments_each_period():
+    q0 = np.array([0.0, 0.2, -1.5, 0.0, 0.3, 0.0])
+    servo = JointIncrementServo(q0)
+    context = servo.CreateDefaultContext()
+    dq = np.array([0.001, 0.5, -0.002, 0.0, 0.0, -0.5])
+    servo.GetInputPort("joint_increments").FixValue(context, dq)
+    expected = saturate_increments(q0, dq, T, IRB2000)
+    np.testing.assert_allclose(servo.GetOutputPort("joint_velocities").Eval(context), expected.dq_rad / T)
+    np.testing.assert_array_equal(servo.GetOutputPort("speed_saturated").Eval(context), [0, 1, 0, 0, 0, 1])
+    simulator = Simulator(servo, context)
+    simulator.AdvanceTo(2.5 * T)  # updates at t = 0, T, 2T
+    q = servo.GetOutputPort("joint_positions").Eval(simulator.get_context())
+    q_expected = q0
+    for _ in range(3):
+        q_expected = q_expected + saturate_increments(q_expected, dq, T, IRB2000).dq_rad
+    np.testing.assert_allclose(q, q_expected, atol=1e-15)
+
+
+def test_trajectory_source_outputs_follow_time():
+    p0, R0 = np.array([0.0, 0.9, 0.8]), np.eye(3)
+    dp = np.array([0.1, 0.2, 0.3])
+    source = CartesianTrajectorySource(p0, R0, dp, 1.0, 0.15)
+    context = source.CreateDefaultContext()
+    context.SetTime(0.4)
+    p, v = desired_motion(0.4, p0, dp, 1.0, 0.15)
+    np.testing.assert_allclose(source.GetOutputPort("desired_position").Eval(context), p)
+    np.testing.assert_allclose(source.GetOutputPort("desired_velocity").Eval(context), v)
+    np.testing.assert_allclose(source.GetOutputPort("desired_orientation").Eval(context), R0.reshape(9))
+
+
+def test_controller_outputs_equal_one_ik_cycle():
+    params = IKParameters(scheme="wdls", feedback_gain=12.0)
+    controller = DampedLeastSquaresIK(params)
+    context = controller.CreateDefaultContext()
+    q = np.array([0.1, 0.3, -1.4, 0.5, 0.02, -0.3])
+    k = kinematics(q)
+    p_d = k.p_m + np.array([0.01, -0.02, 0.005])
+    v_d = np.array([0.1, 0.2, -0.3, 0.0, 0.0, 0.0])
+    est = estimate_from_svd(weighted_jacobian(q + 0.01, 1.0))
+    context.SetDiscreteState(est.as_vector())
+    controller.GetInputPort("joint_positions").FixValue(context, q)
+    controller.GetInputPort("desired_position").FixValue(context, p_d)
+    controller.GetInputPort("desired_orientation").FixValue(context, k.R.reshape(9))
+    controller.GetInputPort("desired_velocity").FixValue(context, v_d)
+    expected = ik_cycle(q, p_d, k.R, v_d, est, params.cycle_settings())
+
+    def out(name):
+        return controller.GetOutputPort(name).Eval(context)
+
+    np.testing.assert_allclose(out("joint_increments"), expected.joint_increments_rad, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(out("damping"), [expected.damping])
+    np.testing.assert_allclose(out("wrist_weight"), [expected.wrist_weight])
+    np.testing.assert_allclose(out("translation_error"), expected.pose_error[:3])
+    np.testing.assert_allclose(
+        out("singular_value_estimates"), [expected.estimate.sigma5, expected.estimate.sigma6], rtol=1e-12
+    )
+    assert controller.HasDirectFeedthrough(
+        controller.GetInputPort("joint_positions").get_index(),
+        controller.GetOutputPort("joint_increments").get_index(),
+    )
+    assert not controller.HasDirectFeedthrough(
+        controller.GetInputPort("joint_positions").get_index(),
+        controller.GetOutputPort("wrist_weight").get_index(),
+    )
+
+
+def reference_loop(case, steps):
+    """The case simulated with the pure functions alone, independently of Drake's scheduling."""
+    settings = case.ik.cycle_settings()
+    q = np.array(case.q0)
+    start = kinematics(q)
+    est = initial_estimate(q, settings)
+    qs, dqs = [], []
+    for k in range(steps + 1):
+        p_d, v_d = desired_motion(k * T, start.p_m, case.dp, case.duration, case.blend)
+        cycle = ik_cycle(q, p_d, start.R, v_d, est, settings)
+        qs.append(q)
+        dqs.append(cycle.joint_increments_rad)
+        q = q + saturate_increments(q, cycle.joint_increments_rad, T, IRB2000).dq_rad
+        est = cycle.estimate
+    return np.array(qs), np.array(dqs)
+
+
+@pytest.mark.parametrize("name", ["traj1-wdls-fb", "traj2-a"])
+def test_diagram_timing_servo_at_step_k_applies_command_from_q_k(name):
+    case = BUILTIN_CASES[name]
+    steps = 40
+    logs = simulate(build_case_diagram(case), steps)
+    assert len(logs["t"]) == steps + 1
+    np.testing.assert_allclose(logs["t"], np.arange(steps + 1) * T, atol=1e-12)
+    q_ref, dq_ref = reference_loop(case, steps)
+    np.testing.assert_allclose(logs["q"], q_ref, atol=1e-12)
+    np.testing.assert_allclose(logs["qdot_command"] * T, dq_ref, atol=1e-12)
+    # sample k+1 of the servo is sample k plus the command logged at sample k
+    np.testing.assert_allclose(logs["q"][1:], logs["q"][:-1] + logs["qdot"][:-1] * T, atol=1e-14)
+
+
+def test_initial_estimate_comes_from_a_full_svd_at_q0():
+    case = BUILTIN_CASES["traj2-a"]
+    built = build_case_diagram(case)
+    simulator = Simulator(built.diagram)
+    simulator.Initialize()
+    context = built.controller.GetMyContextFromRoot(simulator.get_context())
+    est = built.controller.estimate(context)
+    sigma = np.linalg.svd(weighted_jacobian(np.array(case.q0), 1.0), compute_uv=False)
+    np.testing.assert_allclose([est.sigma5, est.sigma6], sigma[4:], rtol=1e-12)
+
+
+def test_every_logged_signal_is_named_and_logged():
+    built = build_case_diagram(BUILTIN_CASES["traj1-dls"])
+    assert set(built.loggers) == set(LOGGED_SIGNALS)
+    names = {s.get_name() for s in built.diagram.GetSystems()}
+    assert {"cartesian_trajectory", "dls_ik", "joint_servo", "singular_value_monitor"} <= names
+    assert {f"log_{n}" for n in LOGGED_SIGNALS} <= names
+
+
+def test_step_count_covers_the_duration():
+    assert step_count(1.5) == 125
+    assert step_count(1.0) == 84  # 84 * 12 ms = 1.008 s, the first sample at or after 1 s
+    assert step_count(0.012) == 1
+
+
+def test_run_never_commands_non_finite_or_over_limit_increments():
+    for case in BUILTIN_CASES.values():
+        logs = run_case(case).logs
+        assert np.isfinite(logs["qdot_command"]).all()
+        assert (np.abs(logs["qdot_command"]) <= IRB2000.speed_limits * (1 + 1e-12)).all()
+        assert (logs["q"] >= IRB2000.lower_limits).all() and (logs["q"] <= IRB2000.upper_limits).all()
