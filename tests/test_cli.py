@@ -1,0 +1,79 @@
+"""The irb-drake command line: runs, output files, exit codes and error lines."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from irb_drake.cli import main
+from irb_drake.diagram import LOGGED_SIGNALS
+
+from .test_cases import TOML
+
+SUMMARY_FIELDS = {
+    "case",
+    "steps",
+    "final_translation_error_m",
+    "final_orientation_error_rad",
+    "peak_joint_speed_rad_s",
+    "saturation_intervals_s",
+    "min_sigma6",
+    "time_of_min_sigma6_s",
+    "sigma_crossings_s",
+    "max_sigma6_estimate_error",
+    "joint_displacement_rad",
+}
+
+
+def test_run_builtin_writes_summary_and_log(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", "traj2-a", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert SUMMARY_FIELDS <= set(summary)
+    assert summary["case"] == "traj2-a" and summary["steps"] == 84
+    assert len(summary["peak_joint_speed_rad_s"]) == 6 and len(summary["joint_displacement_rad"]) == 6
+    with np.load(out / "log.npz") as log:
+        assert set(log.files) == {"t", *LOGGED_SIGNALS}
+        assert log["q"].shape == (85, 6)
+        np.testing.assert_allclose(log["q"][-1] - log["q"][0], summary["joint_displacement_rad"])
+    printed = capsys.readouterr().out
+    assert "traj2-a: 84 steps" in printed and "summary.json" in printed
+    assert sorted(p.name for p in out.iterdir()) == ["log.npz", "summary.json"]
+
+
+def test_run_toml_case(tmp_path):
+    path = tmp_path / "case.toml"
+    path.write_text(TOML.replace("duration = 1.5", "duration = 0.5"))
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 0
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["case"] == "my-case"
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["run", "nope", "--out", "never"], "error: case: unknown case 'nope'"),
+        (["run"], "error: arguments: "),
+        (["fly"], "error: arguments: "),
+        ([], "error: arguments: "),
+    ],
+)
+def test_bad_arguments_exit_2_with_one_error_line(tmp_path, args, message):
+    proc = subprocess.run([sys.executable, "-m", "irb_drake.cli", *args], capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(message), proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+def test_invalid_toml_exits_2_and_writes_nothing(tmp_path, capsys):
+    path = tmp_path / "case.toml"
+    path.write_text(TOML.replace("w_min = 0.1", "w_min = 3.0"))
+    out = tmp_path / "o"
+    assert main(["run", str(path), "--out", str(out)]) == 2
+    assert capsys.readouterr().err.strip() == "error: ik.w_min: must be <= 1, got 3"
+    assert not out.exists()
