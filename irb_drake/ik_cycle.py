@@ -108,7 +108,7 @@ def ik_cycle(
     W = weighting_matrix(wrist_normal(kin.z4, kin.z5), w)
     Jt = W @ kin.J
     lambda2 = damping_squared(sigma_hat, eps, settings.lambda_max)
-    rho = feedback_shaping(sigma_hat, eps)
+    rho = np.where(settings.gain_shaping, feedback_shaping(sigma_hat, eps), 1.0)
     e = pose_error(kin.p_m, kin.R, p_d_m, R_d)
     v = np.asarray(v_d, dtype=float) + (rho * settings.feedback_gain)[..., None] * e
     vt = np.einsum("...ij,...j->...i", W, v)

@@ -8,7 +8,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .robot import CONTROL_PERIOD_S
-from .validation import check_choice, check_number
+from .validation import check_bool, check_choice, check_number
 
 SCHEMES = ("dls", "wdls")
 ESTIMATORS = ("one", "two")
@@ -25,6 +25,7 @@ class CycleSettings(NamedTuple):
     w_min: np.ndarray  # smallest wrist weight (1 = unweighted DLS)
     feedback_gain: np.ndarray  # K = feedback_gain * I [1/s]
     track_sigma5: np.ndarray  # bool: estimate sigma5 too and swap on crossings
+    gain_shaping: np.ndarray  # bool: rho of eq. 27 (False: rho = 1 everywhere)
 
 
 @dataclass(frozen=True)
@@ -47,6 +48,9 @@ class IKParameters:
     estimator: str = "two"
     """``"two"``: estimate sigma5 and sigma6 and swap on crossings (eqs. 11-17);
     ``"one"``: sigma6 only (eqs. 11-13)."""
+    gain_shaping: bool = True
+    """Shape the feedback gain with rho (eq. 27), switching it off inside the
+    singular region; False keeps rho = 1 everywhere (an ablation of the paper's choice)."""
 
     def __post_init__(self):
         check_choice("ik.scheme", self.scheme, SCHEMES)
@@ -55,6 +59,7 @@ class IKParameters:
         check_number("ik.w_min", self.w_min, minimum=0.0, maximum=1.0)
         check_number("ik.feedback_gain", self.feedback_gain, minimum=0.0, maximum=MAX_FEEDBACK_GAIN, unit="1/s")
         check_choice("ik.estimator", self.estimator, ESTIMATORS)
+        check_bool("ik.gain_shaping", self.gain_shaping)
         for name in ("epsilon", "lambda_max", "w_min", "feedback_gain"):
             object.__setattr__(self, name, float(getattr(self, name)))
 
@@ -66,6 +71,7 @@ class IKParameters:
             w_min=np.asarray(self.w_min if self.scheme == "wdls" else 1.0),
             feedback_gain=np.asarray(self.feedback_gain),
             track_sigma5=np.asarray(self.estimator == "two"),
+            gain_shaping=np.asarray(self.gain_shaping),
         )
 
 

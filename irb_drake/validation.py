@@ -72,3 +72,10 @@ def check_choice(field: str, value, choices: Sequence[str]) -> str:
         allowed = " | ".join(f'"{c}"' for c in choices)
         raise InputError(field, f"must be one of {allowed}, got {value!r}")
     return value
+
+
+def check_bool(field: str, value) -> bool:
+    """A boolean (TOML ``true`` / ``false``)."""
+    if not isinstance(value, bool | np.bool_):
+        raise InputError(field, f"must be true or false, got {value!r}")
+    return bool(value)

@@ -122,6 +122,7 @@ def test_missing_ik_fields_take_the_documented_defaults():
         ("ik.feedback_gain", 1000.0, "ik.feedback_gain"),
         ("ik.estimator", "three", "ik.estimator"),
         ("ik", "dls", "ik"),
+        ("ik.gain_shaping", 1, "ik.gain_shaping"),
     ],
 )
 def test_invalid_fields_are_rejected_with_their_name(change, value, field):
