@@ -8,21 +8,29 @@ from .cases import Case
 from .robot import CONTROL_PERIOD_S, IRB2000
 
 
-def flag_intervals(flags: np.ndarray, t_s: np.ndarray, period_s: float) -> list[list]:
-    """Intervals where per-joint flags are set: ``[[joint 1..6, t_start, t_end], ...]``.
+def boolean_intervals(t_s: np.ndarray, flags: np.ndarray, period_s: float) -> list[tuple[float, float]]:
+    """``[(t_start, t_end), ...]`` of the runs of True in ``flags``.
 
-    ``flags`` has shape (samples, joints); sample k stands for ``[t_k, t_k + T)``,
-    so an interval ends one period after its last flagged sample.  Sorted by
-    start time, then joint.
+    Sample k stands for ``[t_k, t_k + T)``, so an interval ends one period
+    after its last flagged sample.
+    """
+    edges = np.diff(np.concatenate([[0], np.asarray(flags, dtype=int), [0]]))
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1)
+    return [(float(t_s[a]), float(t_s[b - 1]) + period_s) for a, b in zip(starts, ends, strict=True)]
+
+
+def flag_intervals(flags: np.ndarray, t_s: np.ndarray, period_s: float) -> list[list]:
+    """Intervals where per-joint flags (samples, joints) are set: ``[[joint 1..6, t_start, t_end], ...]``.
+
+    Sorted by start time, then joint; times rounded to the microsecond.
     """
     flags = np.asarray(flags, dtype=bool)
-    intervals = []
-    for j in range(flags.shape[1]):
-        edges = np.diff(np.concatenate([[0], flags[:, j].astype(int), [0]]))
-        starts = np.flatnonzero(edges == 1)
-        ends = np.flatnonzero(edges == -1)
-        for a, b in zip(starts, ends, strict=True):
-            intervals.append([j + 1, round(float(t_s[a]), 6), round(float(t_s[b - 1]) + period_s, 6)])
+    intervals = [
+        [j + 1, round(a, 6), round(b, 6)]
+        for j in range(flags.shape[1])
+        for a, b in boolean_intervals(t_s, flags[:, j], period_s)
+    ]
     return sorted(intervals, key=lambda x: (x[1], x[0]))
 
 

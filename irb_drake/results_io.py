@@ -51,11 +51,53 @@ def _write_npz(logs: dict[str, np.ndarray]) -> Callable[[Path], None]:
     return write
 
 
-def run_writers(result: CaseResult) -> dict[str, Callable[[Path], None]]:
-    """The files of one run: ``summary.json`` and ``log.npz``."""
-    return {"summary.json": _write_json(result.summary), "log.npz": _write_npz(result.logs)}
+def csv_columns(logs: dict[str, np.ndarray]) -> tuple[list[str], np.ndarray]:
+    """Column names and the (samples, columns) table of the logs.
+
+    A signal of one component keeps its name; a signal of n components becomes
+    ``name_1`` .. ``name_n`` (joints and components numbered from 1).
+    """
+    names, columns = [], []
+    for name, data in logs.items():
+        data = np.asarray(data, dtype=float).reshape(len(data), -1)
+        if data.shape[1] == 1:
+            names.append(name)
+        else:
+            names += [f"{name}_{i + 1}" for i in range(data.shape[1])]
+        columns.append(data)
+    return names, np.hstack(columns)
 
 
-def write_run(result: CaseResult, out_dir: Path) -> list[Path]:
-    """Write ``summary.json`` and ``log.npz`` of a run into ``out_dir``."""
-    return write_files_atomically(out_dir, run_writers(result))
+def _write_csv(logs: dict[str, np.ndarray]) -> Callable[[Path], None]:
+    def write(path: Path) -> None:
+        names, table = csv_columns(logs)
+        np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+
+    return write
+
+
+def _write_mat(logs: dict[str, np.ndarray], case_name: str) -> Callable[[Path], None]:
+    def write(path: Path) -> None:
+        from scipy.io import savemat
+
+        savemat(path, {**logs, "case_name": case_name}, do_compression=True, oned_as="column")
+
+    return write
+
+
+def run_writers(result: CaseResult, formats: tuple[str, ...] = ("npz",)) -> dict[str, Callable[[Path], None]]:
+    """The files of one run: ``summary.json`` and the logs in ``formats`` (npz, csv, mat)."""
+    writers = {"summary.json": _write_json(result.summary)}
+    makers = {
+        "npz": lambda: _write_npz(result.logs),
+        "csv": lambda: _write_csv(result.logs),
+        "mat": lambda: _write_mat(result.logs, result.case.name),
+    }
+    for fmt in formats:
+        writers[f"log.{fmt}"] = makers[fmt]()
+    return writers
+
+
+def write_run(result: CaseResult, out_dir: Path, formats: tuple[str, ...] = ("npz",)) -> list[Path]:
+    """Write ``summary.json`` and the logs (``log.npz`` by default) of a run into ``out_dir``."""
+    return write_files_atomically(out_dir, run_writers(result, formats))
