@@ -66,6 +66,13 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _cmd_reproduce(args) -> int:
+    from .reproduce import reproduce
+
+    reproduce(Path(args.out), Path(args.docs) if args.docs else None)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="irb-drake",
@@ -76,6 +83,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("case", metavar="CASE", help="built-in case name (traj1-dls, ..., traj2-b) or a TOML case file")
     run.add_argument("--out", metavar="DIR", help="output directory (default: runs/<case name>)")
     run.set_defaults(func=_cmd_run)
+    rep = sub.add_parser("reproduce", help="run the paper's case studies; write figures, logs and report.md")
+    rep.add_argument("--out", metavar="DIR", default="runs/reproduce", help="output directory (default: %(default)s)")
+    rep.add_argument("--docs", metavar="DOCS", help="also write DOCS/results.md and DOCS/figures (e.g. docs)")
+    rep.set_defaults(func=_cmd_reproduce)
     return parser
 
 
