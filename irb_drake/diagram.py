@@ -24,10 +24,11 @@ A run of ``n`` periods therefore has ``n + 1`` samples, ``t_0 = 0`` to
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, OutputPort
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from .cases import Case
@@ -113,10 +114,22 @@ class CaseDiagram:
     monitor: SingularValueMonitor
     loggers: dict[str, VectorLogSink]
     period_s: float
+    visualizer: object | None = None
 
 
-def build_case_diagram(case: Case, *, period_s: float = CONTROL_PERIOD_S) -> CaseDiagram:
-    """Build the named Diagram that simulates ``case`` at the control period."""
+def build_case_diagram(
+    case: Case,
+    *,
+    period_s: float = CONTROL_PERIOD_S,
+    log: bool = True,
+    visualize: Callable[[DiagramBuilder, OutputPort], object] | None = None,
+) -> CaseDiagram:
+    """Build the named Diagram that simulates ``case`` at the control period.
+
+    ``log=False`` leaves out the loggers (for drawing the control loop alone);
+    ``visualize(builder, joint_positions_port)`` may add a visualizer, which is
+    returned as ``CaseDiagram.visualizer``.
+    """
     builder = DiagramBuilder()
     q0 = np.array(case.q0)
     start = kinematics(q0)
@@ -126,10 +139,11 @@ def build_case_diagram(case: Case, *, period_s: float = CONTROL_PERIOD_S) -> Cas
     monitor = add_singular_value_monitor(builder, loop)
     systems = {"source": source, "controller": loop.controller, "servo": loop.servo, "monitor": monitor}
     loggers = {}
-    for log_name, (system_key, port_name) in LOGGED_SIGNALS.items():
+    for log_name, (system_key, port_name) in LOGGED_SIGNALS.items() if log else ():
         logger = LogVectorOutput(systems[system_key].GetOutputPort(port_name), builder, period_s)
         logger.set_name(f"log_{log_name}")
         loggers[log_name] = logger
+    visualizer = visualize(builder, loop.servo.GetOutputPort("joint_positions")) if visualize else None
     diagram = builder.Build()
     diagram.set_name(f"irb2000_{case.ik.scheme}_ik")
-    return CaseDiagram(case, diagram, source, loop.controller, loop.servo, monitor, loggers, period_s)
+    return CaseDiagram(case, diagram, source, loop.controller, loop.servo, monitor, loggers, period_s, visualizer)

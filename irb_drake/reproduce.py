@@ -12,7 +12,7 @@ from .analysis import desired_path_sigma6
 from .cases import BUILTIN_CASES, Case
 from .figures import Curve, plot_errors_and_singular_values, plot_joint_angles, plot_joint_velocities
 from .report import ABLATION, FIGURES, ablation_case, build_report, render_markdown
-from .results_io import run_writers, write_files_atomically
+from .results_io import run_writers, text_writer, write_files_atomically
 from .simulation import CaseResult, run_case
 
 LOG_FORMATS = ("npz", "csv", "mat")
@@ -147,7 +147,7 @@ def reproduce(
         if target is None:
             continue
         write_files_atomically(target / "figures", figures)
-        write_files_atomically(target, {report_name: lambda p: p.write_text(markdown)})
+        write_files_atomically(target, {report_name: text_writer(markdown)})
         progress(f"wrote {target / report_name} and {len(figures)} figures in {target / 'figures'}")
     if out_dir is not None:
         for name, result in results.items():

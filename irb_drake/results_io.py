@@ -36,11 +36,17 @@ def write_files_atomically(out_dir: Path, writers: dict[str, Callable[[Path], No
         shutil.rmtree(staging, ignore_errors=True)
 
 
-def _write_json(data: dict) -> Callable[[Path], None]:
+def text_writer(text: str) -> Callable[[Path], None]:
+    """A writer (for :func:`write_files_atomically`) of the given text."""
+
     def write(path: Path) -> None:
-        path.write_text(json.dumps(data, indent=2) + "\n")
+        path.write_text(text)
 
     return write
+
+
+def _write_json(data: dict) -> Callable[[Path], None]:
+    return text_writer(json.dumps(data, indent=2) + "\n")
 
 
 def _write_npz(logs: dict[str, np.ndarray]) -> Callable[[Path], None]:

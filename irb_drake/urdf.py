@@ -45,7 +45,9 @@ _ALONG_Y = (np.pi / 2, 0.0, 0.0)  # turns a cylinder's z axis onto y
 
 def _visuals(robot: RobotTable) -> dict[str, tuple[Shape, ...]]:
     a2, a3, d4, d6 = robot.a2_m, robot.a3_m, robot.d4_m, robot.d6_m
-    forearm_tube = d4 - 0.22  # the rolling part (link_4) covers the last 0.22 m
+    # The forearm tube runs along -y3 (= z4) from 0.06 m behind the elbow axis to where the
+    # rolling part (link_4, the last 0.22 m before the wrist centre) begins, overlapping it by 2 cm.
+    tube_back, tube_front = 0.06, d4 - 0.20
     return {
         # Base frame at the shoulder: pedestal and foot plate below it.
         "base_link": (
@@ -67,7 +69,7 @@ def _visuals(robot: RobotTable) -> dict[str, tuple[Shape, ...]]:
         "link_3": (
             Shape("cylinder", (0.1, 0.2), (0.0, 0.0, 0.0)),
             Shape("box", (a3 + 0.12, 0.2, 0.16), (a3 / 2, 0.0, 0.0)),
-            Shape("cylinder", (0.08, forearm_tube), (a3, -forearm_tube / 2 + 0.06, 0.0), _ALONG_Y),
+            Shape("cylinder", (0.08, tube_back + tube_front), (a3, (tube_back - tube_front) / 2, 0.0), _ALONG_Y),
             Shape("box", (0.16, 0.18, 0.2), (a3 - 0.02, 0.14, 0.0), material="grey"),
         ),
         # Forearm end rolling about z4, carrying the wrist fork (joint 5 is along y4).

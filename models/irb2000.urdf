@@ -71,8 +71,8 @@
       <material name="orange"/>
     </visual>
     <visual>
-      <origin xyz="0.125 -0.255 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><cylinder radius="0.08" length="0.63"/></geometry>
+      <origin xyz="0.125 -0.29499999999999993 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.08" length="0.71"/></geometry>
       <material name="orange"/>
     </visual>
     <visual>
