@@ -31,8 +31,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .parameters import IKParameters
-from .robot import CONTROL_PERIOD_S, IRB2000
-from .validation import InputError, check_number, check_vector
+from .robot import CONTROL_PERIOD_S
+from .validation import InputError, check_joint_positions, check_number, check_vector
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -65,11 +65,7 @@ class Case:
     def __post_init__(self):
         if not isinstance(self.name, str) or not _NAME.match(self.name):
             raise InputError("name", f"must be 1-64 letters, digits, '.', '_' or '-', got {self.name!r}")
-        q0 = check_vector("q0", self.q0, 6, unit="rad")
-        for i in range(6):
-            lo, hi = IRB2000.q_min_rad[i], IRB2000.q_max_rad[i]
-            if not lo <= q0[i] <= hi:
-                raise InputError("q0", f"joint {i + 1} is {q0[i]:g} rad, outside its range [{lo:g}, {hi:g}] rad")
+        q0 = check_joint_positions("q0", self.q0)
         dp = check_vector("dp", self.dp, 3, bound=MAX_INCREMENT_M, unit="m")
         duration = check_number(
             "duration", self.duration, minimum=0.0, exclusive_minimum=True, maximum=MAX_DURATION_S, unit="s"

@@ -73,6 +73,79 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
+def _cmd_diagram(args) -> int:
+    from .drawing import write_diagrams
+
+    files, hint = write_diagrams(Path(args.out))
+    print("wrote " + ", ".join(str(f) for f in files))
+    if hint:
+        print(hint)
+    return 0
+
+
+def _cmd_animate(args) -> int:
+    from .animation import animate_case, write_animation
+    from .cases import load_case
+
+    case = load_case(args.case)
+    out = Path(args.out)
+    if out.suffix.lower() not in (".html", ".htm"):
+        raise InputError("--out", f"must be an .html file, got {args.out!r}")
+    animation = animate_case(case)
+    write_animation(animation, out)
+    print(
+        f"wrote {out}: {case.name} replayed in Meshcat ({animation.result.summary['steps']} steps); "
+        f"open it in a browser (add #t=0.5 to the address to pause at 0.5 s)"
+    )
+    return 0
+
+
+def _ik_parameters(args):
+    """IKParameters from the command-line options; errors name the option (``--w-min``)."""
+    from .parameters import IKParameters
+
+    try:
+        return IKParameters(
+            scheme=args.scheme,
+            epsilon=args.epsilon,
+            lambda_max=args.lambda_max,
+            w_min=args.w_min,
+            feedback_gain=args.feedback_gain,
+            estimator=args.estimator,
+            gain_shaping=not args.no_gain_shaping,
+        )
+    except InputError as err:
+        raise InputError("--" + err.field.removeprefix("ik.").replace("_", "-"), err.message) from None
+
+
+def _cmd_teleop(args) -> int:
+    from .teleop import DEFAULT_Q0, run_teleop
+    from .validation import check_joint_positions, check_number
+
+    params = _ik_parameters(args)
+    q0 = check_joint_positions("--q0", args.q0) if args.q0 is not None else DEFAULT_Q0
+    duration = None
+    if args.duration is not None:
+        duration = check_number("--duration", args.duration, minimum=0.0, exclusive_minimum=True, unit="s")
+    run_teleop(params, q0, duration_s=duration)
+    return 0
+
+
+def _add_ik_options(parser) -> None:
+    from .parameters import IKParameters
+
+    d = IKParameters()
+    parser.add_argument("--scheme", default="wdls", help='"dls" or "wdls" (default: %(default)s)')
+    parser.add_argument("--epsilon", type=float, default=d.epsilon, help="singular region size (default: %(default)s)")
+    parser.add_argument("--lambda-max", type=float, default=d.lambda_max, help="largest damping (default: %(default)s)")
+    parser.add_argument("--w-min", type=float, default=d.w_min, help="smallest wrist weight (default: %(default)s)")
+    parser.add_argument(
+        "--feedback-gain", type=float, default=12.0, help="feedback gain K [1/s] (default: %(default)s)"
+    )
+    parser.add_argument("--estimator", default=d.estimator, help='"one" or "two" (default: %(default)s)')
+    parser.add_argument("--no-gain-shaping", action="store_true", help="keep the feedback on in the singular region")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="irb-drake",
@@ -87,6 +160,18 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", metavar="DIR", default="runs/reproduce", help="output directory (default: %(default)s)")
     rep.add_argument("--docs", metavar="DOCS", help="also write DOCS/results.md and DOCS/figures (e.g. docs)")
     rep.set_defaults(func=_cmd_reproduce)
+    dia = sub.add_parser("diagram", help="draw the case-study Diagram (Graphviz .dot and .svg)")
+    dia.add_argument("--out", metavar="DIR", default="diagrams", help="output directory (default: %(default)s)")
+    dia.set_defaults(func=_cmd_diagram)
+    ani = sub.add_parser("animate", help="replay a case in Meshcat and save a self-contained HTML page")
+    ani.add_argument("case", metavar="CASE", help="built-in case name or a TOML case file")
+    ani.add_argument("--out", metavar="FILE.html", required=True, help="the HTML file to write")
+    ani.set_defaults(func=_cmd_animate)
+    tel = sub.add_parser("teleop", help="drive the arm live in Meshcat with end-effector velocity sliders")
+    _add_ik_options(tel)
+    tel.add_argument("--q0", type=float, nargs=6, metavar="Q", help="start joint angles [rad], joints 1..6")
+    tel.add_argument("--duration", type=float, help="stop after this many simulated seconds (default: run until Quit)")
+    tel.set_defaults(func=_cmd_teleop)
     return parser
 
 

@@ -79,3 +79,15 @@ def check_bool(field: str, value) -> bool:
     if not isinstance(value, bool | np.bool_):
         raise InputError(field, f"must be true or false, got {value!r}")
     return bool(value)
+
+
+def check_joint_positions(field: str, value) -> np.ndarray:
+    """Six joint angles [rad], each inside its IRb 2000 range."""
+    from .robot import IRB2000
+
+    q = check_vector(field, value, 6, unit="rad")
+    for i in range(6):
+        lo, hi = IRB2000.q_min_rad[i], IRB2000.q_max_rad[i]
+        if not lo <= q[i] <= hi:
+            raise InputError(field, f"joint {i + 1} is {q[i]:g} rad, outside its range [{lo:g}, {hi:g}] rad")
+    return q

@@ -1,0 +1,142 @@
+"""``irb-drake teleop``: drive the arm with end-effector velocity commands, live in Meshcat.
+
+The paper's motivating use (Section I): an operator leads the arm through a
+singularity with joystick-style commands and no warning.  The Diagram is the
+case study's controller and servo, with the trajectory source replaced by a
+:class:`~irb_drake.systems.velocity_source.CartesianVelocitySource`:
+
+.. code-block:: text
+
+    velocity command ──> velocity_command_source ──desired motion──> dls_ik ──> joint_servo ─┐
+    (sliders or any        ^                                          ^                      │
+     6-vector source)      └──────────────── joint_positions ─────────┴──────────────────────┘
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+
+from .diagram import IKLoop, add_dls_ik_loop, add_singular_value_monitor, connect_desired_motion
+from .parameters import IKParameters
+from .robot import CONTROL_PERIOD_S
+from .systems.meshcat_teleop import QUIT_BUTTON, MeshcatStatusDisplay, MeshcatTwistSliders
+from .systems.velocity_source import CartesianVelocitySource
+from .visualization import add_robot_visualizer
+
+#: Trajectory 1's start: 0.15 rad from the wrist singularity, the shoulder far away.
+DEFAULT_Q0 = np.array([0.0, np.pi / 12, -np.pi / 2, 0.0, 0.15, 0.0])
+
+#: Logged signals of a teleop run: log name -> (system key, output port).
+TELEOP_LOGS = {
+    "q": ("servo", "joint_positions"),
+    "qdot": ("servo", "joint_velocities"),
+    "qdot_command": ("controller", "joint_velocity_command"),
+    "velocity_command": ("source", "desired_velocity"),
+    "p_desired": ("source", "desired_position"),
+    "sigma_estimates": ("controller", "singular_value_estimates"),
+    "singular_values": ("monitor", "singular_values"),
+    "damping": ("controller", "damping"),
+    "translation_error": ("controller", "translation_error"),
+    "leash_active": ("source", "leash_active"),
+}
+
+
+@dataclass
+class TeleopDiagram:
+    diagram: Diagram
+    source: CartesianVelocitySource
+    loop: IKLoop
+    loggers: dict[str, VectorLogSink]
+    status: MeshcatStatusDisplay | None
+
+
+def build_teleop_diagram(
+    params: IKParameters,
+    q0_rad: np.ndarray = DEFAULT_Q0,
+    *,
+    meshcat: Meshcat | None = None,
+    command: LeafSystem | None = None,
+    log: bool = False,
+    period_s: float = CONTROL_PERIOD_S,
+) -> TeleopDiagram:
+    """Teleoperation Diagram: velocity commands from ``command`` (default: Meshcat sliders).
+
+    ``command`` is any system whose first output is the 6-vector twist
+    [m/s; rad/s].  With ``meshcat`` the robot and the controller's status are
+    drawn; with ``log`` the signals of :data:`TELEOP_LOGS` are logged.
+    """
+    if command is None and meshcat is None:
+        raise ValueError("teleop needs a command source or a Meshcat for its sliders")
+    builder = DiagramBuilder()
+    command = builder.AddSystem(command if command is not None else MeshcatTwistSliders(meshcat))
+    source = builder.AddSystem(CartesianVelocitySource(period_s=period_s))
+    loop = add_dls_ik_loop(builder, params, q0_rad, period_s=period_s)
+    builder.Connect(command.get_output_port(0), source.GetInputPort("velocity_command"))
+    builder.Connect(loop.servo.GetOutputPort("joint_positions"), source.GetInputPort("joint_positions"))
+    connect_desired_motion(builder, source, loop.controller)
+    status = None
+    if meshcat is not None:
+        add_robot_visualizer(builder, loop.servo.GetOutputPort("joint_positions"), meshcat, publish_period_s=0.04)
+        status = builder.AddSystem(MeshcatStatusDisplay(meshcat, params.epsilon))
+        for name in ("singular_value_estimates", "damping", "wrist_weight"):
+            builder.Connect(loop.controller.GetOutputPort(name), status.GetInputPort(name))
+        builder.Connect(loop.servo.GetOutputPort("joint_positions"), status.GetInputPort("joint_positions"))
+    loggers = {}
+    if log:
+        systems = {"source": source, "controller": loop.controller, "servo": loop.servo}
+        systems["monitor"] = add_singular_value_monitor(builder, loop)
+        for name, (key, port) in TELEOP_LOGS.items():
+            loggers[name] = LogVectorOutput(systems[key].GetOutputPort(port), builder, period_s)
+            loggers[name].set_name(f"log_{name}")
+    diagram = builder.Build()
+    diagram.set_name("irb2000_teleop")
+    return TeleopDiagram(diagram, source, loop, loggers, status)
+
+
+def teleop_logs(built: TeleopDiagram, simulator: Simulator) -> dict[str, np.ndarray]:
+    """The logged signals, first axis the sample."""
+    context = simulator.get_context()
+    logs = {"t": next(iter(built.loggers.values())).FindLog(context).sample_times().copy()}
+    for name, logger in built.loggers.items():
+        logs[name] = logger.FindLog(context).data().T.copy()
+    return logs
+
+
+def run_teleop(params: IKParameters, q0_rad: np.ndarray, *, duration_s: float | None, print_fn=print) -> None:
+    """Serve the live session until Quit is pressed, Ctrl-C, or ``duration_s`` of simulated time."""
+    meshcat = Meshcat()
+    meshcat.AddButton(QUIT_BUTTON)
+    built = build_teleop_diagram(params, q0_rad, meshcat=meshcat)
+    simulator = Simulator(built.diagram)
+    simulator.set_target_realtime_rate(1.0)
+    simulator.Initialize()
+    print_fn(f"teleop: open {meshcat.web_url()} and use the sliders in the Controls panel (Quit or Ctrl-C to end)")
+    context = simulator.get_context()
+    last_print = time.monotonic()
+    try:
+        while duration_s is None or context.get_time() < duration_s:
+            if meshcat.GetButtonClicks(QUIT_BUTTON) > 0:
+                break
+            simulator.AdvanceTo(context.get_time() + 0.1)
+            if time.monotonic() - last_print > 1.0 and built.status is not None:
+                last_print = time.monotonic()
+                values = built.status.values(built.status.GetMyContextFromRoot(context))
+                q = built.loop.servo.GetOutputPort("joint_positions").Eval(
+                    built.loop.servo.GetMyContextFromRoot(context)
+                )
+                print_fn(
+                    f"t = {context.get_time():6.1f} s  "
+                    + "  ".join(f"{k} {v:.4f}" for k, v in values.items())
+                    + "  q [rad] = "
+                    + " ".join(f"{x:+.2f}" for x in q)
+                )
+    except KeyboardInterrupt:
+        pass
+    print_fn(f"teleop: stopped at t = {context.get_time():.1f} s")
