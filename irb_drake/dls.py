@@ -49,6 +49,8 @@ def dls_solve(J: np.ndarray, v: np.ndarray, lambda2: np.ndarray) -> tuple[np.nda
     """
     M = damped_normal_matrix(J, lambda2)
     G, ok = cholesky_upper(M)
-    y = np.einsum("...ji,...j->...i", J, v)  # y = J^T v, eq. 28
-    qdot = np.where(ok[..., None], cholesky_solve(G, y), 0.0)
+    y = (np.swapaxes(J, -1, -2) @ np.asarray(v, dtype=float)[..., None])[..., 0]  # y = J^T v, eq. 28
+    qdot = cholesky_solve(G, y)
+    if not ok.all():
+        qdot = np.where(ok[..., None], qdot, 0.0)
     return qdot, G, ok

@@ -57,7 +57,7 @@ def estimate_from_svd(J: np.ndarray) -> SingularValueEstimate:
 
 
 def _rayleigh_step(x: np.ndarray, lambda2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    norm = np.linalg.norm(x, axis=-1)
+    norm = np.sqrt(np.einsum("...i,...i->...", x, x))
     sigma = np.sqrt(np.maximum(1.0 / norm - lambda2, 0.0))
     return sigma, x / norm[..., None]
 
@@ -87,17 +87,23 @@ def update_estimate(
     x = cholesky_solve(G, rhs)
     sigma6, v6 = _rayleigh_step(x[..., 0], lambda2)
     z = x[..., 1]
-    x5 = z - np.sum(v6 * z, axis=-1)[..., None] * v6
+    x5 = z - np.einsum("...i,...i->...", v6, z)[..., None] * v6
     sigma5, v5 = _rayleigh_step(x5, lambda2)
 
     track_sigma5 = np.asarray(track_sigma5, dtype=bool)
-    sigma5 = np.where(track_sigma5, sigma5, estimate.sigma5)
-    v5 = np.where(track_sigma5[..., None], v5, estimate.v5)
+    if not track_sigma5.any():  # sigma6 only: sigma5 and v5 stay as they were, no crossing
+        return SingularValueEstimate(estimate.sigma5, sigma6, estimate.v5, v6), np.zeros(np.shape(sigma6), bool)
+    if not track_sigma5.all():
+        sigma5 = np.where(track_sigma5, sigma5, estimate.sigma5)
+        v5 = np.where(track_sigma5[..., None], v5, estimate.v5)
     crossed = track_sigma5 & (sigma5 < sigma6)
+    if not crossed.any():
+        return SingularValueEstimate(sigma5, sigma6, v5, v6), crossed
+    swap = crossed[..., None]
     new = SingularValueEstimate(
         sigma5=np.where(crossed, sigma6, sigma5),
         sigma6=np.where(crossed, sigma5, sigma6),
-        v5=np.where(crossed[..., None], v6, v5),
-        v6=np.where(crossed[..., None], v5, v6),
+        v5=np.where(swap, v6, v5),
+        v6=np.where(swap, v5, v6),
     )
     return new, crossed

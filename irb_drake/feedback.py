@@ -16,10 +16,15 @@ def orientation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
     ``R = [n s a]`` is the actual and ``R_d`` the desired orientation, shape
     (..., 3, 3); the result (..., 3) is in the base frame and equals
     ``sin(theta) k`` for an error rotation of angle theta about unit axis k.
+
+    Computed from the identity ``sum_i r_i x d_i = vee(R_d R^T - R R_d^T)``
+    (``a x b = vee(b a^T - a b^T)``): with ``E = R_d R^T``,
+    ``e_o = 1/2 (E_21 - E_12, E_02 - E_20, E_10 - E_01)``.
     """
-    R = np.asarray(R, dtype=float)
-    R_d = np.asarray(R_d, dtype=float)
-    return 0.5 * np.cross(R, R_d, axisa=-2, axisb=-2).sum(axis=-2)
+    E = np.asarray(R_d, dtype=float) @ np.swapaxes(np.asarray(R, dtype=float), -1, -2)
+    return 0.5 * np.stack(
+        [E[..., 2, 1] - E[..., 1, 2], E[..., 0, 2] - E[..., 2, 0], E[..., 1, 0] - E[..., 0, 1]], axis=-1
+    )
 
 
 def pose_error(p_m: np.ndarray, R: np.ndarray, p_d_m: np.ndarray, R_d: np.ndarray) -> np.ndarray:

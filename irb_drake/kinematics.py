@@ -44,14 +44,21 @@ class Kinematics(NamedTuple):
     p_wc_m: np.ndarray  # (..., 3) wrist centre [m]
 
 
-def _vec(x, y, z) -> np.ndarray:
-    return np.stack(np.broadcast_arrays(x, y, z), axis=-1)
+def _assemble(entries, list_ndim: int) -> np.ndarray:
+    """Nested lists of equally shaped entries -> array with the list axes last."""
+    a = np.array(entries, dtype=float)
+    if a.ndim == list_ndim:
+        return a
+    return np.moveaxis(a, tuple(range(list_ndim)), tuple(range(-list_ndim, 0)))
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
-    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
-    return _vec(ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx)
+def _components(x: np.ndarray):
+    """Iterate over the last axis: scalars for one vector, arrays for a batch."""
+    return x.T if x.ndim <= 2 else np.moveaxis(x, -1, 0)
+
+
+def _cross(ax, ay, az, bx, by, bz) -> tuple:
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
 def kinematics(q: np.ndarray, robot: RobotTable = IRB2000) -> Kinematics:
@@ -64,58 +71,66 @@ def kinematics(q: np.ndarray, robot: RobotTable = IRB2000) -> Kinematics:
     robot : RobotTable
         Link lengths a2, a3, d4, d6 are read from it; the joint axes' layout
         (alpha and theta offsets) is the IRb 2000's and is built into the formulas.
+
+    The products are written out component by component (one control cycle
+    is a few hundred scalar operations), and the same lines evaluate a whole
+    batch when ``q`` has leading dimensions.
     """
     q = np.asarray(q, dtype=float)
-    s = np.sin(q)
-    c = np.cos(q)
-    s1, s2, s4, s5, s6 = s[..., 0], s[..., 1], s[..., 3], s[..., 4], s[..., 5]
-    c1, c2, c4, c5, c6 = c[..., 0], c[..., 1], c[..., 3], c[..., 4], c[..., 5]
-    q23 = q[..., 1] + q[..., 2]
-    s23 = np.sin(q23)
-    c23 = np.cos(q23)
-    zero = np.zeros_like(s1)
+    _, q2, q3, _, _, _ = _components(q)
+    s1, s2, _, s4, s5, s6 = _components(np.sin(q))
+    c1, c2, _, c4, c5, c6 = _components(np.cos(q))
+    s23, c23 = np.sin(q2 + q3), np.cos(q2 + q3)
+    zero = 0.0 * s1
+    one = zero + 1.0
     a2, a3, d4, d6 = robot.a2_m, robot.a3_m, robot.d4_m, robot.d6_m
 
-    m = _vec(c1, s1, zero)  # axis of joints 2 and 3
-    x3 = _vec(c23 * s1, -c23 * c1, -s23)
-    z4 = _vec(s23 * s1, -s23 * c1, c23)
-    z5 = s4[..., None] * x3 - c4[..., None] * m
+    mx, my, mz = c1, s1, zero  # axis of joints 2 and 3
+    x3x, x3y, x3z = c23 * s1, -c23 * c1, -s23
+    z4x, z4y, z4z = s23 * s1, -s23 * c1, c23  # axis of joint 4 (the forearm)
+    z5x, z5y, z5z = s4 * x3x - c4 * mx, s4 * x3y - c4 * my, s4 * x3z  # axis of joint 5
 
     r = a2 * s2 + a3 * c23 + d4 * s23  # signed reach of the wrist centre
     h = a2 * c2 - a3 * s23 + d4 * c23  # height of the wrist centre
-    p_wc = _vec(r * s1, -r * c1, h)
-    p_elbow = a2 * _vec(s2 * s1, -s2 * c1, c2)
+    wx, wy, wz = r * s1, -r * c1, h
+    ex, ey, ez = a2 * s2 * s1, -a2 * s2 * c1, a2 * c2  # elbow
 
-    # R_W = RotZ(q4) RotY(-q5) RotZ(q6), written out column by column.
-    R_W = np.stack(
-        [
-            _vec(c4 * c5 * c6 - s4 * s6, s4 * c5 * c6 + c4 * s6, s5 * c6),
-            _vec(-c4 * c5 * s6 - s4 * c6, -s4 * c5 * s6 + c4 * c6, -s5 * s6),
-            _vec(-c4 * s5, -s4 * s5, c5),
-        ],
-        axis=-1,
+    # R_W = RotZ(q4) RotY(-q5) RotZ(q6), entry (i, j) as w[i][j].
+    w = (
+        (c4 * c5 * c6 - s4 * s6, -c4 * c5 * s6 - s4 * c6, -c4 * s5),
+        (s4 * c5 * c6 + c4 * s6, -s4 * c5 * s6 + c4 * c6, -s4 * s5),
+        (s5 * c6, -s5 * s6, c5),
     )
-    R_A = np.stack([x3, m, z4], axis=-1)
-    R = R_A @ R_W
-    approach = R[..., :, 2]
-    p = p_wc + d6 * approach
+    # R = R_A R_W with R_A = [x3, m, z4].
+    arm = ((x3x, mx, z4x), (x3y, my, z4y), (x3z, mz, z4z))
+    R = [[arm[i][0] * w[0][j] + arm[i][1] * w[1][j] + arm[i][2] * w[2][j] for j in range(3)] for i in range(3)]
+    ax, ay, az = R[0][2], R[1][2], R[2][2]  # approach
+    dx, dy, dz = d6 * ax, d6 * ay, d6 * az  # wrist centre to flange
+    px, py, pz = wx + dx, wy + dy, wz + dz
 
-    e_z = np.broadcast_to(np.array([0.0, 0.0, 1.0]), m.shape)
-    wrist_arm = p - p_wc  # = d6 * approach
-    linear = np.stack(
-        [
-            _cross(e_z, p),
-            _cross(m, p),
-            _cross(m, p - p_elbow),
-            _cross(z4, wrist_arm),
-            _cross(z5, wrist_arm),
-            np.zeros_like(p),
-        ],
-        axis=-1,
+    # Linear rows: z_i x (p - o_i), with o_1 = o_2 = 0, o_3 the elbow, o_4 = o_5 = p_wc.
+    col1 = (-py, px, zero)
+    col2 = _cross(mx, my, mz, px, py, pz)
+    col3 = _cross(mx, my, mz, px - ex, py - ey, pz - ez)
+    col4 = _cross(z4x, z4y, z4z, dx, dy, dz)
+    col5 = _cross(z5x, z5y, z5z, dx, dy, dz)
+    J = [
+        [col1[0], col2[0], col3[0], col4[0], col5[0], zero],
+        [col1[1], col2[1], col3[1], col4[1], col5[1], zero],
+        [col1[2], col2[2], col3[2], col4[2], col5[2], zero],
+        [zero, mx, mx, z4x, z5x, ax],
+        [zero, my, my, z4y, z5y, ay],
+        [one, mz, mz, z4z, z5z, az],
+    ]
+    J = _assemble(J, 2)
+    return Kinematics(
+        p_m=_assemble([px, py, pz], 1),
+        R=_assemble(R, 2),
+        J=J,
+        z4=J[..., 3:, 3],
+        z5=J[..., 3:, 4],
+        p_wc_m=_assemble([wx, wy, wz], 1),
     )
-    angular = np.stack([e_z, m, m, z4, z5, approach], axis=-1)
-    J = np.concatenate([linear, angular], axis=-2)
-    return Kinematics(p_m=p, R=R, J=J, z4=z4, z5=z5, p_wc_m=p_wc)
 
 
 def forward_kinematics(q: np.ndarray, robot: RobotTable = IRB2000) -> tuple[np.ndarray, np.ndarray]:

@@ -28,7 +28,15 @@ def wrist_weight(sigma_hat: np.ndarray, epsilon: np.ndarray, w_min: np.ndarray) 
 
 def wrist_normal(z4: np.ndarray, z5: np.ndarray) -> np.ndarray:
     """Unit normal ``n = z4 x z5`` to the axes of joints 4 and 5 (they are orthogonal)."""
-    return np.cross(z4, z5)
+    a, b = np.asarray(z4, dtype=float), np.asarray(z5, dtype=float)
+    return np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        axis=-1,
+    )
 
 
 def weighting_matrix(n: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -43,3 +51,19 @@ def weighting_matrix(n: np.ndarray, w: np.ndarray) -> np.ndarray:
     W = np.broadcast_to(np.eye(6), (*shape, 6, 6)).copy()
     W[..., 3:, 3:] -= (1.0 - w)[..., None, None] * n[..., :, None] * n[..., None, :]
     return W
+
+
+def apply_weighting(n: np.ndarray, w: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """``W X`` for the W of eq. 23 without forming W: X (..., 6) or (..., 6, k).
+
+    Only the angular rows change: ``X[3:] - (1 - w) n (n^T X[3:])``.
+    """
+    X = np.asarray(X, dtype=float)
+    n = np.asarray(n, dtype=float)
+    scale = 1.0 - np.asarray(w, dtype=float)
+    out = X.copy()
+    if X.ndim == n.ndim:  # a task vector per run
+        out[..., 3:] -= (scale * np.sum(n * X[..., 3:], axis=-1))[..., None] * n
+    else:  # a matrix per run
+        out[..., 3:, :] -= scale[..., None, None] * n[..., :, None] * (n[..., None, :] @ X[..., 3:, :])
+    return out

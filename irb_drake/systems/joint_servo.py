@@ -7,6 +7,7 @@ from pydrake.systems.framework import BasicVector, Context, DiscreteValues, Leaf
 
 from ..robot import CONTROL_PERIOD_S, IRB2000, RobotTable
 from ..saturation import saturate_increments
+from ._cache import declare_cached
 
 
 class JointIncrementServo(LeafSystem):
@@ -34,25 +35,31 @@ class JointIncrementServo(LeafSystem):
         self._increments = self.DeclareVectorInputPort("joint_increments", 6)
         self._state = self.DeclareDiscreteState(np.array(q0_rad, dtype=float))
         self.DeclareStateOutputPort("joint_positions", self._state)
-        deps = {self.xd_ticket(), self._increments.ticket()}
+        self._applied = declare_cached(
+            self, "saturated increments", self._saturate, {self.xd_ticket(), self._increments.ticket()}
+        )
+        deps = {self._applied.ticket()}
         self.DeclareVectorOutputPort("joint_velocities", 6, self._calc_velocities, prerequisites_of_calc=deps)
         self.DeclareVectorOutputPort("speed_saturated", 6, self._calc_speed_sat, prerequisites_of_calc=deps)
         self.DeclareVectorOutputPort("range_clamped", 6, self._calc_range, prerequisites_of_calc=deps)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)
 
-    def _saturated(self, context: Context):
-        q = context.get_discrete_state(self._state).get_value()
-        return q, saturate_increments(q, self._increments.Eval(context), self._period_s, self._robot)
+    def _positions(self, context: Context) -> np.ndarray:
+        return context.get_discrete_state(self._state).get_value()
+
+    def _saturate(self, context: Context):
+        return saturate_increments(
+            self._positions(context), self._increments.Eval(context), self._period_s, self._robot
+        )
 
     def _update(self, context: Context, discrete_state: DiscreteValues):
-        q, applied = self._saturated(context)
-        discrete_state.set_value(self._state, q + applied.dq_rad)
+        discrete_state.set_value(self._state, self._positions(context) + self._applied.Eval(context).dq_rad)
 
     def _calc_velocities(self, context: Context, output: BasicVector):
-        output.SetFromVector(self._saturated(context)[1].dq_rad / self._period_s)
+        output.SetFromVector(self._applied.Eval(context).dq_rad / self._period_s)
 
     def _calc_speed_sat(self, context: Context, output: BasicVector):
-        output.SetFromVector(self._saturated(context)[1].speed_saturated.astype(float))
+        output.SetFromVector(self._applied.Eval(context).speed_saturated.astype(float))
 
     def _calc_range(self, context: Context, output: BasicVector):
-        output.SetFromVector(self._saturated(context)[1].range_clamped.astype(float))
+        output.SetFromVector(self._applied.Eval(context).range_clamped.astype(float))

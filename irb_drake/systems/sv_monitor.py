@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from ..ik_cycle import weighted_jacobian
+from ..kinematics import kinematics
 from ..robot import IRB2000, RobotTable
+from ..weighting import apply_weighting, wrist_normal
+from ._cache import declare_cached
 
 
 class SingularValueMonitor(LeafSystem):
@@ -28,20 +30,23 @@ class SingularValueMonitor(LeafSystem):
         self._robot = robot
         self._q = self.DeclareVectorInputPort("joint_positions", 6)
         self._w = self.DeclareVectorInputPort("wrist_weight", 1)
+        self._kinematics = declare_cached(
+            self, "kinematics", lambda c: kinematics(self._q.Eval(c), self._robot), {self._q.ticket()}
+        )
         self.DeclareVectorOutputPort(
             "singular_values",
             6,
             self._calc_weighted,
-            prerequisites_of_calc={self._q.ticket(), self._w.ticket()},
+            prerequisites_of_calc={self._kinematics.ticket(), self._w.ticket()},
         )
         self.DeclareVectorOutputPort(
-            "jacobian_singular_values", 6, self._calc_plain, prerequisites_of_calc={self._q.ticket()}
+            "jacobian_singular_values", 6, self._calc_plain, prerequisites_of_calc={self._kinematics.ticket()}
         )
 
     def _calc_weighted(self, context: Context, output: BasicVector):
-        J = weighted_jacobian(self._q.Eval(context), self._w.Eval(context)[0], self._robot)
+        k = self._kinematics.Eval(context)
+        J = apply_weighting(wrist_normal(k.z4, k.z5), self._w.Eval(context)[0], k.J)
         output.SetFromVector(np.linalg.svd(J, compute_uv=False))
 
     def _calc_plain(self, context: Context, output: BasicVector):
-        J = weighted_jacobian(self._q.Eval(context), 1.0, self._robot)
-        output.SetFromVector(np.linalg.svd(J, compute_uv=False))
+        output.SetFromVector(np.linalg.svd(self._kinematics.Eval(context).J, compute_uv=False))

@@ -6,6 +6,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from ..trajectory import desired_motion
+from ._cache import declare_cached
 
 
 class CartesianTrajectorySource(LeafSystem):
@@ -30,7 +31,8 @@ class CartesianTrajectorySource(LeafSystem):
         self._dp = np.array(dp_m, dtype=float)
         self._duration_s = float(duration_s)
         self._blend_s = float(blend_s)
-        time_only = {self.time_ticket()}
+        self._motion = declare_cached(self, "desired motion", self._compute_motion, {self.time_ticket()})
+        time_only = {self._motion.ticket()}
         self._position = self.DeclareVectorOutputPort(
             "desired_position", 3, self._calc_position, prerequisites_of_calc=time_only
         )
@@ -41,14 +43,14 @@ class CartesianTrajectorySource(LeafSystem):
             "desired_velocity", 6, self._calc_velocity, prerequisites_of_calc=time_only
         )
 
-    def _motion(self, context: Context):
+    def _compute_motion(self, context: Context):
         return desired_motion(context.get_time(), self._p0, self._dp, self._duration_s, self._blend_s)
 
     def _calc_position(self, context: Context, output: BasicVector):
-        output.SetFromVector(self._motion(context)[0])
+        output.SetFromVector(self._motion.Eval(context)[0])
 
     def _calc_orientation(self, context: Context, output: BasicVector):
         output.SetFromVector(self._R0)
 
     def _calc_velocity(self, context: Context, output: BasicVector):
-        output.SetFromVector(self._motion(context)[1])
+        output.SetFromVector(self._motion.Eval(context)[1])
