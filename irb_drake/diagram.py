@@ -64,8 +64,29 @@ LOGGED_SIGNALS: dict[str, tuple[str, str]] = {
 class IKLoop:
     """The controller and servo of one closed loop, wired to each other."""
 
-    controller: DampedLeastSquaresIK
+    controller: LeafSystem
     servo: JointIncrementServo
+
+
+def add_ik_loop(
+    builder: DiagramBuilder,
+    controller: LeafSystem,
+    q0_rad: np.ndarray,
+    *,
+    period_s: float = CONTROL_PERIOD_S,
+    robot: RobotTable = IRB2000,
+) -> IKLoop:
+    """Close the loop of any IK controller with a :class:`JointIncrementServo`.
+
+    The controller takes ``joint_positions`` and the desired motion and gives
+    ``joint_increments`` (the ports of :class:`DampedLeastSquaresIK`); its
+    desired-motion inputs are left for the caller (see :func:`connect_desired_motion`).
+    """
+    controller = builder.AddSystem(controller)
+    servo = builder.AddSystem(JointIncrementServo(q0_rad, period_s=period_s, robot=robot))
+    builder.Connect(controller.GetOutputPort("joint_increments"), servo.GetInputPort("joint_increments"))
+    builder.Connect(servo.GetOutputPort("joint_positions"), controller.GetInputPort("joint_positions"))
+    return IKLoop(controller, servo)
 
 
 def add_dls_ik_loop(
@@ -76,16 +97,9 @@ def add_dls_ik_loop(
     period_s: float = CONTROL_PERIOD_S,
     robot: RobotTable = IRB2000,
 ) -> IKLoop:
-    """Add a :class:`DampedLeastSquaresIK` and a :class:`JointIncrementServo` in closed loop.
-
-    The controller's desired-motion inputs are left for the caller to connect
-    (see :func:`connect_desired_motion`).
-    """
-    controller = builder.AddSystem(DampedLeastSquaresIK(params, period_s=period_s, robot=robot))
-    servo = builder.AddSystem(JointIncrementServo(q0_rad, period_s=period_s, robot=robot))
-    builder.Connect(controller.GetOutputPort("joint_increments"), servo.GetInputPort("joint_increments"))
-    builder.Connect(servo.GetOutputPort("joint_positions"), controller.GetInputPort("joint_positions"))
-    return IKLoop(controller, servo)
+    """Add a :class:`DampedLeastSquaresIK` and a :class:`JointIncrementServo` in closed loop."""
+    controller = DampedLeastSquaresIK(params, period_s=period_s, robot=robot)
+    return add_ik_loop(builder, controller, q0_rad, period_s=period_s, robot=robot)
 
 
 def connect_desired_motion(builder: DiagramBuilder, source: LeafSystem, controller: LeafSystem) -> None:
@@ -117,25 +131,41 @@ class CaseDiagram:
     visualizer: object | None = None
 
 
+def add_case_trajectory_and_loop(
+    builder: DiagramBuilder,
+    case: Case,
+    controller: LeafSystem,
+    *,
+    period_s: float = CONTROL_PERIOD_S,
+) -> tuple[CartesianTrajectorySource, IKLoop]:
+    """The case's trajectory source driving ``controller`` in closed loop with the servo."""
+    q0 = np.array(case.q0)
+    start = kinematics(q0)
+    source = builder.AddSystem(CartesianTrajectorySource(start.p_m, start.R, case.dp, case.duration, case.blend))
+    loop = add_ik_loop(builder, controller, q0, period_s=period_s)
+    connect_desired_motion(builder, source, loop.controller)
+    return source, loop
+
+
 def build_case_diagram(
     case: Case,
     *,
     period_s: float = CONTROL_PERIOD_S,
     log: bool = True,
     visualize: Callable[[DiagramBuilder, OutputPort], object] | None = None,
+    cycle_function: Callable | None = None,
 ) -> CaseDiagram:
     """Build the named Diagram that simulates ``case`` at the control period.
 
     ``log=False`` leaves out the loggers (for drawing the control loop alone);
     ``visualize(builder, joint_positions_port)`` may add a visualizer, which is
-    returned as ``CaseDiagram.visualizer``.
+    returned as ``CaseDiagram.visualizer``; ``cycle_function`` replaces the
+    controller's :func:`~irb_drake.ik_cycle.ik_cycle` (e.g. by the compiled one).
     """
     builder = DiagramBuilder()
-    q0 = np.array(case.q0)
-    start = kinematics(q0)
-    source = builder.AddSystem(CartesianTrajectorySource(start.p_m, start.R, case.dp, case.duration, case.blend))
-    loop = add_dls_ik_loop(builder, case.ik, q0, period_s=period_s)
-    connect_desired_motion(builder, source, loop.controller)
+    extra = {"cycle_function": cycle_function} if cycle_function is not None else {}
+    controller = DampedLeastSquaresIK(case.ik, period_s=period_s, **extra)
+    source, loop = add_case_trajectory_and_loop(builder, case, controller, period_s=period_s)
     monitor = add_singular_value_monitor(builder, loop)
     systems = {"source": source, "controller": loop.controller, "servo": loop.servo, "monitor": monitor}
     loggers = {}

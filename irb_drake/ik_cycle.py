@@ -9,6 +9,8 @@ measured configuration ``q`` with desired pose ``(p_d, R_d)``, desired velocity
 2. from ``sigma6_hat``: weight ``w`` (eq. 24), damping ``lambda^2`` (eq. 10),
    feedback shaping ``rho`` (eq. 27);
 3. weighted task ``Jt = W J``, ``vt = W (v_d + rho K e)`` (eqs. 19, 23, 25, 26);
+   (baselines: ``damping = "constant"`` uses lambda_max throughout, and
+   ``estimator = "svd"`` takes sigma6 and the next estimate from a full SVD of ``Jt``);
 4. ``(Jt^T Jt + lambda^2 I) qdot = Jt^T vt`` by Cholesky (eqs. 4, 20, 28-30);
 5. one inverse-iteration step of the sigma6 (and sigma5) estimates reusing the
    Cholesky factor, with the swap on a crossing (eqs. 11-17, 31-33);
@@ -35,7 +37,7 @@ from .kinematics import kinematics
 from .parameters import CycleSettings
 from .robot import CONTROL_PERIOD_S, IRB2000, RobotTable
 from .saturation import saturate_increments
-from .weighting import weighting_matrix, wrist_normal, wrist_weight
+from .weighting import apply_weighting, wrist_normal, wrist_weight
 
 #: Damping [Jacobian units] used when the damped normal matrix cannot be factored.
 FALLBACK_DAMPING = 1e-3
@@ -60,7 +62,7 @@ class IKCycle(NamedTuple):
 def weighted_jacobian(q: np.ndarray, w: np.ndarray, robot: RobotTable = IRB2000) -> np.ndarray:
     """``W(q, w) J(q)``, the matrix the controller inverts (eqs. 19, 23)."""
     kin = kinematics(q, robot)
-    return weighting_matrix(wrist_normal(kin.z4, kin.z5), w) @ kin.J
+    return apply_weighting(wrist_normal(kin.z4, kin.z5), w, kin.J)
 
 
 def initial_estimate(q: np.ndarray, settings: CycleSettings, robot: RobotTable = IRB2000) -> SingularValueEstimate:
@@ -105,13 +107,18 @@ def ik_cycle(
     sigma_hat = estimate.sigma6
 
     w = wrist_weight(sigma_hat, eps, settings.w_min)
-    W = weighting_matrix(wrist_normal(kin.z4, kin.z5), w)
-    Jt = W @ kin.J
-    lambda2 = damping_squared(sigma_hat, eps, settings.lambda_max)
+    n = wrist_normal(kin.z4, kin.z5)
+    Jt = apply_weighting(n, w, kin.J)
+    exact = np.asarray(settings.exact_svd, dtype=bool)
+    if exact.any():  # baseline: the laws use the exact sigma6 of this cycle's W J
+        sigma_hat = np.where(exact, np.linalg.svd(Jt, compute_uv=False)[..., -1], sigma_hat)
+    lambda2 = np.where(
+        settings.constant_damping, np.square(settings.lambda_max), damping_squared(sigma_hat, eps, settings.lambda_max)
+    )
     rho = np.where(settings.gain_shaping, feedback_shaping(sigma_hat, eps), 1.0)
     e = pose_error(kin.p_m, kin.R, p_d_m, R_d)
     v = np.asarray(v_d, dtype=float) + (rho * settings.feedback_gain)[..., None] * e
-    vt = np.einsum("...ij,...j->...i", W, v)
+    vt = apply_weighting(n, w, v)
 
     qdot, G, ok = dls_solve(Jt, vt, lambda2)
     fallback = ~ok
@@ -120,6 +127,14 @@ def ik_cycle(
         qdot, G, _ = dls_solve(Jt, vt, lambda2)
 
     new_estimate, crossed = update_estimate(G, estimate, lambda2, settings.track_sigma5)
+    if exact.any():
+        svd = estimate_from_svd(Jt)
+        new_estimate = SingularValueEstimate(
+            sigma5=np.where(exact, svd.sigma5, new_estimate.sigma5),
+            sigma6=np.where(exact, svd.sigma6, new_estimate.sigma6),
+            v5=np.where(exact[..., None], svd.v5, new_estimate.v5),
+            v6=np.where(exact[..., None], svd.v6, new_estimate.v6),
+        )
     limited = saturate_increments(q, qdot * period_s, period_s, robot)
     return IKCycle(
         joint_increments_rad=limited.dq_rad,

@@ -11,7 +11,8 @@ from .robot import CONTROL_PERIOD_S
 from .validation import check_bool, check_choice, check_number
 
 SCHEMES = ("dls", "wdls")
-ESTIMATORS = ("one", "two")
+ESTIMATORS = ("one", "two", "svd")
+DAMPING_LAWS = ("variable", "constant")
 
 #: Largest feedback gain [1/s]: K T <= 1 keeps the discrete correction from overshooting.
 MAX_FEEDBACK_GAIN = 1.0 / CONTROL_PERIOD_S
@@ -25,6 +26,8 @@ class CycleSettings(NamedTuple):
     w_min: np.ndarray  # smallest wrist weight (1 = unweighted DLS)
     feedback_gain: np.ndarray  # K = feedback_gain * I [1/s]
     track_sigma5: np.ndarray  # bool: estimate sigma5 too and swap on crossings
+    exact_svd: np.ndarray  # bool: replace the estimates by a full SVD every cycle (a baseline)
+    constant_damping: np.ndarray  # bool: lambda = lambda_max everywhere (a baseline)
     gain_shaping: np.ndarray  # bool: rho of eq. 27 (False: rho = 1 everywhere)
 
 
@@ -47,7 +50,10 @@ class IKParameters:
     """Feedback correction gain K = feedback_gain * I [1/s] (eq. 25); 0 switches it off."""
     estimator: str = "two"
     """``"two"``: estimate sigma5 and sigma6 and swap on crossings (eqs. 11-17);
-    ``"one"``: sigma6 only (eqs. 11-13)."""
+    ``"one"``: sigma6 only (eqs. 11-13); ``"svd"``: the exact values from a full
+    SVD every cycle (a baseline that isolates the estimator's effect)."""
+    damping: str = "variable"
+    """``"variable"``: eq. 10; ``"constant"``: lambda = lambda_max everywhere (a baseline)."""
     gain_shaping: bool = True
     """Shape the feedback gain with rho (eq. 27), switching it off inside the
     singular region; False keeps rho = 1 everywhere (an ablation of the paper's choice)."""
@@ -60,6 +66,7 @@ class IKParameters:
         check_number("ik.feedback_gain", self.feedback_gain, minimum=0.0, maximum=MAX_FEEDBACK_GAIN, unit="1/s")
         check_choice("ik.estimator", self.estimator, ESTIMATORS)
         check_bool("ik.gain_shaping", self.gain_shaping)
+        check_choice("ik.damping", self.damping, DAMPING_LAWS)
         for name in ("epsilon", "lambda_max", "w_min", "feedback_gain"):
             object.__setattr__(self, name, float(getattr(self, name)))
 
@@ -71,6 +78,8 @@ class IKParameters:
             w_min=np.asarray(self.w_min if self.scheme == "wdls" else 1.0),
             feedback_gain=np.asarray(self.feedback_gain),
             track_sigma5=np.asarray(self.estimator == "two"),
+            exact_svd=np.asarray(self.estimator == "svd"),
+            constant_damping=np.asarray(self.damping == "constant"),
             gain_shaping=np.asarray(self.gain_shaping),
         )
 

@@ -25,10 +25,11 @@ def blend_profile(t_s: np.ndarray, duration_s: float, blend_s: float) -> PathSam
     """Linear segment with parabolic blends, normalised to a unit move.
 
     Requires ``0 < blend_s <= duration_s / 2``; before 0 the path is at its
-    start and after ``duration_s`` at its end, at rest.
+    start and after ``duration_s`` at its end, at rest.  ``t_s``, ``duration_s``
+    and ``blend_s`` broadcast (a batch of paths at one time, or one path at many).
     """
     t = np.asarray(t_s, dtype=float)
-    T, tb = float(duration_s), float(blend_s)
+    T, tb = np.asarray(duration_s, dtype=float), np.asarray(blend_s, dtype=float)
     cruise = 1.0 / (T - tb)
     accel = cruise / tb
     t_c = np.clip(t, 0.0, T)

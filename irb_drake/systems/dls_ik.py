@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import time
+from collections import deque
+from collections.abc import Callable
+
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem, ValueProducer
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
 from ..estimator import ESTIMATE_SIZE, SingularValueEstimate
 from ..ik_cycle import IKCycle, ik_cycle, initial_estimate
 from ..parameters import IKParameters
 from ..robot import CONTROL_PERIOD_S, IRB2000, RobotTable
 from ..weighting import wrist_weight
+from ._cache import declare_cached
 
 
 class DampedLeastSquaresIK(LeafSystem):
@@ -50,10 +54,16 @@ class DampedLeastSquaresIK(LeafSystem):
         *,
         period_s: float = CONTROL_PERIOD_S,
         robot: RobotTable = IRB2000,
+        cycle_function: Callable[..., IKCycle] = ik_cycle,
     ):
+        """``cycle_function`` is :func:`~irb_drake.ik_cycle.ik_cycle` or a drop-in
+        replacement such as :func:`~irb_drake.compiled_cycle.compiled_ik_cycle`.
+        The wall time of each call is kept in ``compute_times_s`` (last 100,000)."""
         super().__init__()
         self.set_name("dls_ik")
         self.params = params
+        self._cycle_function = cycle_function
+        self.compute_times_s: deque[float] = deque(maxlen=100_000)
         self._settings = params.cycle_settings()
         self._period_s = float(period_s)
         self._robot = robot
@@ -64,16 +74,11 @@ class DampedLeastSquaresIK(LeafSystem):
         self._v_d = self.DeclareVectorInputPort("desired_velocity", 6)
         self._state = self.DeclareDiscreteState(ESTIMATE_SIZE)
 
-        self._cycle = self.DeclareCacheEntry(
+        self._cycle = declare_cached(
+            self,
             "ik_cycle",
-            ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_cycle),
-            prerequisites_of_calc={
-                self.xd_ticket(),
-                self._q.ticket(),
-                self._p_d.ticket(),
-                self._R_d.ticket(),
-                self._v_d.ticket(),
-            },
+            self._compute_cycle,
+            {self.xd_ticket(), self._q.ticket(), self._p_d.ticket(), self._R_d.ticket(), self._v_d.ticket()},
         )
         cycle_dep = {self._cycle.ticket()}
 
@@ -101,19 +106,19 @@ class DampedLeastSquaresIK(LeafSystem):
         """The singular-value estimate held in this system's state."""
         return SingularValueEstimate.from_vector(context.get_discrete_state(self._state).get_value())
 
-    def _calc_cycle(self, context: Context, value: AbstractValue):
-        value.set_value(
-            ik_cycle(
-                self._q.Eval(context),
-                self._p_d.Eval(context),
-                self._R_d.Eval(context).reshape(3, 3),
-                self._v_d.Eval(context),
-                self.estimate(context),
-                self._settings,
-                period_s=self._period_s,
-                robot=self._robot,
-            )
+    def _compute_cycle(self, context: Context) -> IKCycle:
+        args = (
+            self._q.Eval(context),
+            self._p_d.Eval(context),
+            self._R_d.Eval(context).reshape(3, 3),
+            self._v_d.Eval(context),
+            self.estimate(context),
+            self._settings,
         )
+        start = time.perf_counter()
+        cycle = self._cycle_function(*args, period_s=self._period_s, robot=self._robot)
+        self.compute_times_s.append(time.perf_counter() - start)
+        return cycle
 
     def cycle(self, context: Context) -> IKCycle:
         """Everything the current cycle computed (cached)."""
