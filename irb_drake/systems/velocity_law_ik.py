@@ -1,0 +1,78 @@
+"""VelocityLawIK: any resolved-rate law ``qdot = law(q, v)`` as a drop-in IK controller."""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Callable
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+from ..feedback import pose_error
+from ..kinematics import kinematics
+from ..robot import CONTROL_PERIOD_S, IRB2000, RobotTable
+from ..saturation import saturate_increments
+
+VelocityLaw = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+class VelocityLawIK(LeafSystem):
+    """A swappable inverse-kinematics controller with the ports of ``DampedLeastSquaresIK``.
+
+    .. code-block:: text
+
+        joint_positions     (6) ──>┌──────────────┐──> joint_increments       (6) [rad]
+        desired_position    (3) ──>│ <name>       │──> joint_velocity_command (6) [rad/s]
+        desired_orientation (9) ──>│ qdot =       │
+        desired_velocity    (6) ──>│  law(q, v)   │
+                                   └──────────────┘
+
+    Each period: ``v = v_d + K e`` (``K = feedback_gain * I``, e of paper eq. 26),
+    ``qdot = law(q, v)``, then the increment ``T qdot`` limited to the joint speed
+    limits and range (non-finite commands become zero).  The law's wall time
+    per call is kept in ``compute_times_s``.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        law: VelocityLaw,
+        *,
+        feedback_gain: float = 0.0,
+        period_s: float = CONTROL_PERIOD_S,
+        robot: RobotTable = IRB2000,
+    ):
+        super().__init__()
+        self.set_name(name)
+        self._law = law
+        self._gain = float(feedback_gain)
+        self._period_s = float(period_s)
+        self._robot = robot
+        self.compute_times_s: deque[float] = deque(maxlen=100_000)
+        self._q = self.DeclareVectorInputPort("joint_positions", 6)
+        self._p_d = self.DeclareVectorInputPort("desired_position", 3)
+        self._R_d = self.DeclareVectorInputPort("desired_orientation", 9)
+        self._v_d = self.DeclareVectorInputPort("desired_velocity", 6)
+        deps = {self._q.ticket(), self._p_d.ticket(), self._R_d.ticket(), self._v_d.ticket()}
+        self.DeclareVectorOutputPort("joint_increments", 6, self._calc_increments, prerequisites_of_calc=deps)
+        self.DeclareVectorOutputPort("joint_velocity_command", 6, self._calc_velocity, prerequisites_of_calc=deps)
+
+    def _increments(self, context: Context) -> np.ndarray:
+        q = self._q.Eval(context)
+        v = np.array(self._v_d.Eval(context))
+        if self._gain:
+            k = kinematics(q, self._robot)
+            v += self._gain * pose_error(k.p_m, k.R, self._p_d.Eval(context), self._R_d.Eval(context).reshape(3, 3))
+        start = time.perf_counter()
+        qdot = np.asarray(self._law(q, v), dtype=float)
+        self.compute_times_s.append(time.perf_counter() - start)
+        if not np.all(np.isfinite(qdot)):
+            qdot = np.zeros(6)
+        return saturate_increments(q, qdot * self._period_s, self._period_s, self._robot).dq_rad
+
+    def _calc_increments(self, context: Context, output: BasicVector):
+        output.SetFromVector(self._increments(context))
+
+    def _calc_velocity(self, context: Context, output: BasicVector):
+        output.SetFromVector(self._increments(context) / self._period_s)
