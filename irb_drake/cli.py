@@ -100,6 +100,64 @@ def _cmd_animate(args) -> int:
     return 0
 
 
+def _cmd_compare(args) -> int:
+    from .bench import machine_description
+    from .compare import comparison_markdown, plot_comparison, run_comparison
+    from .results_io import text_writer, write_files_atomically
+
+    results = run_comparison()
+    m = machine_description()
+    out = Path(args.out)
+    figures = {
+        f"comparison_{title.lower().replace(' ', '')}.png": (lambda t, r: lambda p: plot_comparison(t, r, p))(
+            title, runs
+        )
+        for title, runs in results.items()
+    }
+    files = write_files_atomically(out / "figures", figures)
+    markdown = comparison_markdown(results, f"{m['cpu']} ({m['cores']} cores)")
+    files += write_files_atomically(out, {"comparison.md": text_writer(markdown)})
+    print("wrote " + ", ".join(str(f) for f in files))
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from .bench import run_benchmarks, write_benchmarks
+
+    results = run_benchmarks()
+    files = write_benchmarks(
+        results, Path(args.markdown) if args.markdown else None, Path(args.json) if args.json else None
+    )
+    c = results["cycle"]
+    print(
+        "per cycle (median): "
+        + ", ".join(f"{name} {s['median_us']:.1f} us" for name, s in c.items())
+        + f"; batch {results['batch']['runs']} runs in {results['batch']['wall_s']:.2f} s"
+    )
+    for name, s in results["realtime"].items():
+        print(f"  {name}: {s['realtime_factor']:.0f}x real time")
+    if files:
+        print("wrote " + ", ".join(str(f) for f in files))
+    return 0
+
+
+def _cmd_sweep(args) -> int:
+    from .sweep import DEFAULT_GRID, parse_grid, run_sweep, write_sweep
+
+    grid = {name: parse_grid(getattr(args, name), name) for name in DEFAULT_GRID}
+    grid = {name: DEFAULT_GRID[name] if values is None else values for name, values in grid.items()}
+    points, wall = run_sweep(grid=grid)
+    title = f"Trajectory 1, weighted DLS: {len(points)} runs of the batch engine in {wall:.1f} s"
+    files = write_sweep(points, Path(args.out), title.split(":")[0] + f" ({len(points)} parameter sets)")
+    best = min(points, key=lambda p: p.final_translation_error_m if p.peak_speed_fraction_of_limit < 0.999 else 1e9)
+    print(
+        f"{title}; most accurate without saturation: epsilon {best.epsilon:g}, lambda_max {best.lambda_max:g}, "
+        f"w_min {best.w_min:g}: {best.final_translation_error_m:.4f} m at {best.peak_joint_speed_rad_s:.2f} rad/s"
+    )
+    print("wrote " + ", ".join(str(f) for f in files))
+    return 0
+
+
 def _ik_parameters(args):
     """IKParameters from the command-line options; errors name the option (``--w-min``)."""
     from .parameters import IKParameters
@@ -172,6 +230,20 @@ def build_parser() -> argparse.ArgumentParser:
     tel.add_argument("--q0", type=float, nargs=6, metavar="Q", help="start joint angles [rad], joints 1..6")
     tel.add_argument("--duration", type=float, help="stop after this many simulated seconds (default: run until Quit)")
     tel.set_defaults(func=_cmd_teleop)
+    com = sub.add_parser("compare", help="every singularity-handling scheme on Trajectories 1 and 2")
+    com.add_argument(
+        "--out", metavar="DIR", default="docs", help="writes DIR/comparison.md and DIR/figures (default: %(default)s)"
+    )
+    com.set_defaults(func=_cmd_compare)
+    ben = sub.add_parser("bench", help="per-cycle cost vs Drake's differential IK, real-time factor, batch engine")
+    ben.add_argument("--json", metavar="FILE", help="also write the measurements as JSON")
+    ben.add_argument("--markdown", metavar="FILE", help="write the report, e.g. docs/benchmarks.md")
+    ben.set_defaults(func=_cmd_bench)
+    swp = sub.add_parser("sweep", help="scan epsilon, lambda_max, w_min on Trajectory 1 with the batch engine")
+    swp.add_argument("--out", metavar="DIR", default="docs/figures", help="output directory (default: %(default)s)")
+    for name in ("epsilon", "lambda_max", "w_min"):
+        swp.add_argument(f"--{name.replace('_', '-')}", dest=name, metavar="START:STOP:COUNT", help=f"grid of {name}")
+    swp.set_defaults(func=_cmd_sweep)
     return parser
 
 

@@ -1,0 +1,54 @@
+"""The parameter sweep and the benchmark harness (their numbers, not their speed)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from irb_drake.bench import bench_batch, bench_cycle, benchmarks_markdown, machine_description
+from irb_drake.cases import BUILTIN_CASES
+from irb_drake.cli import main
+from irb_drake.simulation import run_case
+from irb_drake.sweep import parse_grid, run_sweep, write_sweep
+from irb_drake.validation import InputError
+
+
+def test_sweep_points_match_single_runs(tmp_path):
+    grid = {"epsilon": np.array([0.04]), "lambda_max": np.array([0.0, 0.04]), "w_min": np.array([0.1, 1.0])}
+    points, wall = run_sweep(grid=grid)
+    assert len(points) == 4 and wall > 0
+    paper = next(p for p in points if p.lambda_max == 0.04 and p.w_min == 0.1)
+    reference = run_case(BUILTIN_CASES["traj1-wdls"]).summary
+    assert paper.final_translation_error_m == pytest.approx(reference["final_translation_error_m"], abs=1e-9)
+    assert paper.peak_joint_speed_rad_s == pytest.approx(max(reference["peak_joint_speed_rad_s"]), abs=1e-9)
+    undamped = next(p for p in points if p.lambda_max == 0.0 and p.w_min == 1.0)
+    assert undamped.peak_speed_fraction_of_limit == pytest.approx(1.0)  # the plain inverse saturates
+    files = write_sweep(points, tmp_path, "test")
+    assert [f.name for f in files] == ["sweep_traj1.csv", "sweep_traj1.png"]
+    assert len((tmp_path / "sweep_traj1.csv").read_text().splitlines()) == 5
+
+
+def test_sweep_grid_option_errors():
+    np.testing.assert_allclose(parse_grid("0.01:0.05:5", "epsilon"), [0.01, 0.02, 0.03, 0.04, 0.05])
+    with pytest.raises(InputError, match="--lambda-max: must be start:stop:count"):
+        parse_grid("0.1:0.2", "lambda_max")
+    with pytest.raises(InputError, match="count must be in"):
+        parse_grid("0:1:0", "w_min")
+    assert main(["sweep", "--epsilon", "a:b:c"]) == 2
+
+
+def test_bench_measures_every_implementation_and_renders_the_report():
+    cycle = bench_cycle(repeats=1)
+    assert set(cycle) == {"numpy_cycle", "compiled_cycle", "compiled_kernel_only", "drake_differential_ik"}
+    for stats in cycle.values():
+        assert stats["calls"] == 126 and 0 < stats["median_us"] <= stats["p99_us"]
+    batch = bench_batch(runs=20)
+    assert batch["runs"] == 20 and batch["all_finite"]
+    fake_rt = {
+        f"{c}_cycle_{w}_loggers": {"wall_s": 0.01, "realtime_factor": 150.0, "per_step_us": 80.0}
+        for c in ("numpy", "compiled")
+        for w in ("with", "without")
+    }
+    text = benchmarks_markdown({"machine": machine_description(), "cycle": cycle, "realtime": fake_rt, "batch": batch})
+    assert "| Trajectory 1 Diagram with logging >= 100x real time | best 150x" in text
+    assert text.count("| numpy |") == 2 and text.count("| compiled |") == 2
