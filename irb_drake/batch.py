@@ -111,6 +111,7 @@ def _signals(record, q, p_d, cycle, applied, period_s, robot) -> dict[str, np.nd
         "orientation_error": lambda: cycle.pose_error[:, 3:],
         "estimate_crossing": lambda: cycle.crossed[:, None],
         "damping_fallback": lambda: cycle.damping_fallback[:, None],
+        "fault": lambda: cycle.fault[:, None],
         "p_desired": lambda: p_d,
         "singular_values": lambda: np.linalg.svd(weighted_jacobian(q, cycle.wrist_weight, robot), compute_uv=False),
         "jacobian_singular_values": lambda: np.linalg.svd(kinematics(q, robot).J, compute_uv=False),

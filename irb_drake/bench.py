@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .cases import BUILTIN_CASES
+from .diagram import LOGGED_SIGNALS
 from .robot import CONTROL_PERIOD_S
 
 PAPER_BUDGET_S = CONTROL_PERIOD_S
@@ -242,8 +243,8 @@ def benchmarks_markdown(r: dict) -> str:
         "",
         "## The Trajectory 1 Diagram",
         "",
-        "1.5 s of simulated time (125 periods), median of 5 runs after one warm-up; with loggers means the 16 "
-        "`VectorLogSink`s of `build_case_diagram`.",
+        "1.5 s of simulated time (125 periods), median of 5 runs after one warm-up; with loggers means the "
+        f"{len(LOGGED_SIGNALS)} `VectorLogSink`s of `build_case_diagram`.",
         "",
         "| cycle | loggers | wall time [ms] | per step [us] | real-time factor |",
         "|---|---|---|---|---|",
@@ -283,8 +284,8 @@ def benchmarks_markdown(r: dict) -> str:
         "Where the time goes: the numpy cycle is a few hundred operations on 6-vectors, each paying numpy's "
         "per-call overhead of about a microsecond; the compiled kernel does the same arithmetic in a couple of "
         "microseconds, as the paper's C code did. In the Diagram each Python output port and update costs "
-        "Drake a call into Python of several microseconds, and the loggers evaluate 16 of them per step, so "
-        "logging, not the controller, bounds the real-time factor.",
+        f"Drake a call into Python of several microseconds, and the loggers evaluate {len(LOGGED_SIGNALS)} of them "
+        "per step, so logging, not the controller, bounds the real-time factor.",
         "",
         "Timings on this shared two-core virtual machine vary between runs (Drake's QP has measured from 45 to "
         "120 us per call on different runs); the ratios between implementations measured in one run are the "

@@ -21,16 +21,33 @@ import numpy as np
 from numba import njit
 
 from .estimator import SingularValueEstimate
-from .ik_cycle import FALLBACK_DAMPING, IKCycle
+from .faults import (
+    FAULT_NAMES,
+    MAX_ANGULAR_SPEED_RAD_S,
+    MAX_LINEAR_SPEED_M_S,
+    MAX_POSITION_M,
+    RANGE_MARGIN_RAD,
+    ROTATION_TOLERANCE,
+)
+from .ik_cycle import FALLBACK_DAMPING, RETRY_SPEED_RATIO, IKCycle
 from .parameters import CycleSettings
 from .robot import CONTROL_PERIOD_S, IRB2000, RobotTable
 from .saturation import SATURATION_TOLERANCE
+
+# The fault bits as module constants (the kernel reads globals as compile-time constants).
+_Q_NOT_FINITE = FAULT_NAMES["joint_positions_not_finite"]
+_Q_OUT_OF_RANGE = FAULT_NAMES["joint_positions_out_of_range"]
+_P_INVALID = FAULT_NAMES["desired_position_invalid"]
+_R_INVALID = FAULT_NAMES["desired_orientation_invalid"]
+_V_NOT_FINITE = FAULT_NAMES["desired_velocity_not_finite"]
+_V_ABSURD = FAULT_NAMES["desired_velocity_absurd"]
 
 # Layout of the kernel's outputs.
 _DQ, _QDOT, _E = slice(0, 6), slice(6, 12), slice(12, 18)
 _LAMBDA, _W, _RHO, _CROSSED, _FALLBACK = 18, 19, 20, 21, 22
 _LIMITED = slice(23, 29)
-OUTPUT_SIZE = 29
+_FAULT = 29
+OUTPUT_SIZE = 30
 
 
 @njit(cache=True)
@@ -124,6 +141,112 @@ def _rayleigh(x, lambda2, v_out):
 
 
 @njit(cache=True)
+def _normal_matrix(J, v, lambda2, M, y):
+    """M = J^T J + lambda^2 I (upper half mirrored) and y = J^T v."""
+    for i in range(6):
+        y[i] = 0.0
+        for k in range(6):
+            y[i] += J[k, i] * v[k]
+        for j in range(i, 6):
+            s = 0.0
+            for k in range(6):
+                s += J[k, i] * J[k, j]
+            M[i, j] = s
+            M[j, i] = s
+        M[i, i] += lambda2
+
+
+@njit(cache=True)
+def _estimate_step(G, est, lambda2, track5, est_out):
+    """One inverse-iteration step of both estimates from ``est`` into ``est_out``; True on a crossing."""
+    x = np.empty(6)
+    z = np.empty(6)
+    _cholesky_solve(G, est[8:14], x)
+    _cholesky_solve(G, est[2:8], z)
+    v6 = np.empty(6)
+    sigma6 = _rayleigh(x, lambda2, v6)
+    v5 = est[2:8].copy()
+    sigma5 = est[0]
+    crossed = False
+    if track5:
+        dot = 0.0
+        for i in range(6):
+            dot += v6[i] * z[i]
+        for i in range(6):
+            z[i] -= dot * v6[i]
+        sigma5 = _rayleigh(z, lambda2, v5)
+        crossed = sigma5 < sigma6
+    if crossed:
+        est_out[0], est_out[1] = sigma6, sigma5
+        est_out[2:8], est_out[8:14] = v6, v5
+    else:
+        est_out[0], est_out[1] = sigma5, sigma6
+        est_out[2:8], est_out[8:14] = v5, v6
+    return crossed
+
+
+@njit(cache=True)
+def _damping_law(sigma, eps, lam_max, constant):
+    if constant:
+        return lam_max * lam_max
+    if sigma >= eps:
+        return 0.0
+    return (1.0 - (sigma / eps) ** 2) * lam_max * lam_max
+
+
+@njit(cache=True)
+def _input_fault(q, p_d, R_d, v_d, limits):
+    """The bit mask of irb_drake.faults for one set of inputs."""
+    code = 0
+    finite = True
+    outside = False
+    for i in range(6):
+        if not math.isfinite(q[i]):
+            finite = False
+        elif q[i] < limits[0, i] - RANGE_MARGIN_RAD or q[i] > limits[1, i] + RANGE_MARGIN_RAD:
+            outside = True
+    if not finite:
+        code |= _Q_NOT_FINITE
+    elif outside:
+        code |= _Q_OUT_OF_RANGE
+    for i in range(3):
+        if not (math.isfinite(p_d[i]) and abs(p_d[i]) <= MAX_POSITION_M):
+            code |= _P_INVALID
+    r_ok = True
+    for i in range(3):
+        for j in range(3):
+            if not math.isfinite(R_d[i, j]):
+                r_ok = False
+    if r_ok:
+        for i in range(3):
+            for j in range(3):
+                t = R_d[0, i] * R_d[0, j] + R_d[1, i] * R_d[1, j] + R_d[2, i] * R_d[2, j]
+                if abs(t - (1.0 if i == j else 0.0)) > ROTATION_TOLERANCE:
+                    r_ok = False
+        det = (
+            R_d[0, 0] * (R_d[1, 1] * R_d[2, 2] - R_d[1, 2] * R_d[2, 1])
+            - R_d[0, 1] * (R_d[1, 0] * R_d[2, 2] - R_d[1, 2] * R_d[2, 0])
+            + R_d[0, 2] * (R_d[1, 0] * R_d[2, 1] - R_d[1, 1] * R_d[2, 0])
+        )
+        if not det > 0.0:
+            r_ok = False
+    if not r_ok:
+        code |= _R_INVALID
+    v_finite = True
+    for i in range(6):
+        if not math.isfinite(v_d[i]):
+            v_finite = False
+    if not v_finite:
+        code |= _V_NOT_FINITE
+    else:
+        lin = math.sqrt(v_d[0] ** 2 + v_d[1] ** 2 + v_d[2] ** 2)
+        ang = math.sqrt(v_d[3] ** 2 + v_d[4] ** 2 + v_d[5] ** 2)
+        if lin > MAX_LINEAR_SPEED_M_S or ang > MAX_ANGULAR_SPEED_RAD_S:
+            code |= _V_ABSURD
+    return code
+
+
+@njit(cache=True)
 def cycle_kernel(q, p_d, R_d, v_d, est, settings, geometry, limits, period_s, est_out, out):
     """One control cycle.
 
@@ -134,6 +257,30 @@ def cycle_kernel(q, p_d, R_d, v_d, est, settings, geometry, limits, period_s, es
     """
     eps, lam_max, w_min, gain = settings[0], settings[1], settings[2], settings[3]
     track5, shaping, constant = settings[4] > 0.5, settings[5] > 0.5, settings[6] > 0.5
+    fault = _input_fault(q, p_d, R_d, v_d, limits)
+    out[_FAULT] = fault
+    if fault != 0:  # hold still, hold the estimate, zero errors
+        sigma_hat = est[1]
+        inside = sigma_hat < eps
+        ratio2 = (sigma_hat / eps) ** 2
+        out[_DQ] = 0.0
+        out[_QDOT] = 0.0
+        out[_E] = 0.0
+        out[_LIMITED] = 0.0
+        out[_LAMBDA] = math.sqrt(_damping_law(sigma_hat, eps, lam_max, constant))
+        out[_W] = w_min + (1.0 - w_min) * ratio2 if inside else 1.0
+        if not shaping:
+            out[_RHO] = 1.0
+        elif sigma_hat <= eps:
+            out[_RHO] = 0.0
+        elif sigma_hat >= 4.0 * eps:
+            out[_RHO] = 1.0
+        else:
+            out[_RHO] = ((sigma_hat - eps) / (3.0 * eps)) ** 2
+        out[_CROSSED] = 0.0
+        out[_FALLBACK] = 0.0
+        est_out[:] = est
+        return
     p = np.empty(3)
     R = np.empty((3, 3))
     J = np.empty((6, 6))
@@ -143,9 +290,7 @@ def cycle_kernel(q, p_d, R_d, v_d, est, settings, geometry, limits, period_s, es
     ratio2 = (sigma_hat / eps) ** 2
     inside = sigma_hat < eps
     w = w_min + (1.0 - w_min) * ratio2 if inside else 1.0
-    lambda2 = (1.0 - ratio2) * lam_max * lam_max if inside else 0.0
-    if constant:
-        lambda2 = lam_max * lam_max
+    lambda2 = _damping_law(sigma_hat, eps, lam_max, constant)
     if not shaping:
         rho = 1.0
     elif sigma_hat <= eps:
@@ -185,58 +330,43 @@ def cycle_kernel(q, p_d, R_d, v_d, est, settings, geometry, limits, period_s, es
     v[4] -= t * n1
     v[5] -= t * n2
 
-    # (Jt^T Jt + lambda^2 I) qdot = Jt^T vt by Cholesky
+    # (Jt^T Jt + lambda^2 I) qdot = Jt^T vt by Cholesky, and one inverse-iteration step sharing G
     M = np.empty((6, 6))
     y = np.empty(6)
     G = np.empty((6, 6))
-    fallback = False
-    for _attempt in range(2):
-        for i in range(6):
-            y[i] = 0.0
-            for k in range(6):
-                y[i] += J[k, i] * v[k]
-            for j in range(i, 6):
-                s = 0.0
-                for k in range(6):
-                    s += J[k, i] * J[k, j]
-                M[i, j] = s
-                M[j, i] = s
-            M[i, i] += lambda2
-        if _cholesky_upper(M, G):
-            break
-        fallback = True
-        lambda2 = max(lam_max, FALLBACK_DAMPING) ** 2
     qdot = out[_QDOT]
-    _cholesky_solve(G, y, qdot)
-
-    # one inverse-iteration step of both estimates, sharing G
-    x = np.empty(6)
-    z = np.empty(6)
-    v5_old = est[2:8]
-    v6_old = est[8:14]
-    _cholesky_solve(G, v6_old, x)
-    _cholesky_solve(G, v5_old, z)
-    v6 = np.empty(6)
-    sigma6 = _rayleigh(x, lambda2, v6)
+    _normal_matrix(J, v, lambda2, M, y)
+    ok = _cholesky_upper(M, G)
+    fresh = np.empty(14)
     crossed = False
-    if track5:
-        dot = 0.0
+    too_fast = True
+    if ok:
+        _cholesky_solve(G, y, qdot)
+        crossed = _estimate_step(G, est, lambda2, track5, fresh)
+        too_fast = False
         for i in range(6):
-            dot += v6[i] * z[i]
-        for i in range(6):
-            z[i] -= dot * v6[i]
-        v5 = np.empty(6)
-        sigma5 = _rayleigh(z, lambda2, v5)
-        crossed = sigma5 < sigma6
+            if not abs(qdot[i]) / limits[2, i] <= RETRY_SPEED_RATIO:
+                too_fast = True
+    # the fallback of irb_drake.ik_cycle: repeat with more damping
+    fallback = (not ok) or (too_fast and _damping_law(fresh[1], eps, lam_max, constant) > lambda2)
+    if fallback:
+        floor = FALLBACK_DAMPING * FALLBACK_DAMPING
+        if ok:
+            lambda2 = max(_damping_law(fresh[1], eps, lam_max, constant), floor)
+        else:
+            lambda2 = max(lam_max * lam_max, floor)
+        _normal_matrix(J, v, lambda2, M, y)
+        if _cholesky_upper(M, G):
+            _cholesky_solve(G, y, qdot)
+        else:  # as numpy's solve: no solution, identity factor
+            qdot[:] = 0.0
+            G[:, :] = 0.0
+            for i in range(6):
+                G[i, i] = 1.0
+        crossed_again = _estimate_step(G, fresh if ok else est, lambda2, track5, est_out)
+        crossed = (crossed != crossed_again) if ok else crossed_again
     else:
-        v5 = v5_old.copy()
-        sigma5 = est[0]
-    if crossed:
-        est_out[0], est_out[1] = sigma6, sigma5
-        est_out[2:8], est_out[8:14] = v6, v5
-    else:
-        est_out[0], est_out[1] = sigma5, sigma6
-        est_out[2:8], est_out[8:14] = v5, v6
+        est_out[:] = fresh
 
     # the increment, within the speed limits and the joint range
     dq = out[_DQ]
@@ -248,9 +378,9 @@ def cycle_kernel(q, p_d, R_d, v_d, est, settings, geometry, limits, period_s, es
         lower = min(limits[0, i], q[i])
         upper = max(limits[1, i], q[i])
         target = q[i] + step
-        clamped = target < lower or target > upper
-        if clamped:
+        if target < lower or target > upper:
             step = min(max(target, lower), upper) - q[i]
+        clamped = target <= lower or target >= upper
         dq[i] = step
         out[_LIMITED.start + i] = 1.0 if (speed_sat or clamped) else 0.0
     out[_LAMBDA] = math.sqrt(lambda2)
@@ -335,4 +465,5 @@ def compiled_ik_cycle(
         estimate=SingularValueEstimate(est_out[0], est_out[1], est_out[2:8], est_out[8:14]),
         crossed=out[_CROSSED] > 0.5,
         damping_fallback=out[_FALLBACK] > 0.5,
+        fault=np.int64(out[_FAULT]),
     )

@@ -54,6 +54,7 @@ LOGGED_SIGNALS: dict[str, tuple[str, str]] = {
     "orientation_error": ("controller", "orientation_error"),
     "estimate_crossing": ("controller", "estimate_crossing"),
     "damping_fallback": ("controller", "damping_fallback"),
+    "fault": ("controller", "fault"),
     "p_desired": ("source", "desired_position"),
     "singular_values": ("monitor", "singular_values"),
     "jacobian_singular_values": ("monitor", "jacobian_singular_values"),

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .analytic_ik import inverse_kinematics
 from .cases import Case
+from .faults import fault_names
+from .kinematics import kinematics
 from .robot import CONTROL_PERIOD_S, IRB2000
 
 
@@ -34,6 +37,30 @@ def flag_intervals(flags: np.ndarray, t_s: np.ndarray, period_s: float) -> list[
     return sorted(intervals, key=lambda x: (x[1], x[0]))
 
 
+#: The final pose counts as reached within these errors [m], [rad].
+REACHED_TOLERANCE_M = 0.005
+REACHED_TOLERANCE_RAD = 0.01
+
+
+def fault_intervals(t_s: np.ndarray, fault: np.ndarray, period_s: float) -> list[list]:
+    """``[[t_start, t_end, [fault names]], ...]`` of the samples with a nonzero fault mask."""
+    codes = np.asarray(fault, dtype=np.int64).reshape(-1)
+    out = []
+    for a, b in boolean_intervals(t_s, codes != 0, period_s):
+        inside = codes[(t_s >= a - 1e-12) & (t_s < b - 1e-12)]
+        names = sorted({name for code in np.unique(inside) for name in fault_names(int(code))})
+        out.append([round(a, 6), round(b, 6), names])
+    return out
+
+
+def target_reachability(case: Case) -> tuple[bool, str]:
+    """Whether the final desired pose can be reached within the joint ranges, and if not why."""
+    q0 = np.array(case.q0)
+    start = kinematics(q0)
+    solution = inverse_kinematics(start.p_m + np.array(case.dp), start.R, q0)
+    return solution.reachable, solution.reason
+
+
 def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONTROL_PERIOD_S) -> dict:
     """The run's summary (the fields of ``summary.json``).
 
@@ -42,7 +69,10 @@ def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONT
     displacement are at the last sample, ``t_f = n T``.  The true singular
     values are those of the matrix the controller inverts (``W J``) from the
     monitor's full SVD; the estimate error compares the controller's updated
-    sigma6 estimate with it at every sample.
+    sigma6 estimate with it at every sample.  ``target_reachable`` asks the
+    closed-form inverse kinematics whether the final desired pose lies in the
+    workspace within the joint ranges; ``target_reached`` whether the final
+    errors are within 5 mm and 0.01 rad.
     """
     t = logs["t"]
     moving = slice(0, len(t) - 1)
@@ -55,6 +85,7 @@ def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONT
     e_t = logs["translation_error"][-1]
     e_o = logs["orientation_error"][-1]
     crossings = t[logs["estimate_crossing"][:, 0] > 0.5]
+    reachable, reason = target_reachability(case)
     return {
         "case": case.name,
         "scheme": case.ik.scheme,
@@ -79,5 +110,12 @@ def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONT
         "max_damping": float(logs["damping"].max()),
         "min_wrist_weight": float(logs["wrist_weight"].min()),
         "damping_fallback_count": int((logs["damping_fallback"][:, 0] > 0.5).sum()),
+        "fault_count": int((logs["fault"][:, 0] != 0).sum()),
+        "fault_intervals_s": fault_intervals(t, logs["fault"][:, 0], period_s),
+        "target_reachable": reachable,
+        "target_unreachable_reason": reason,
+        "target_reached": bool(
+            np.linalg.norm(e_t) <= REACHED_TOLERANCE_M and np.linalg.norm(e_o) <= REACHED_TOLERANCE_RAD
+        ),
         "joint_displacement_rad": [float(x) for x in logs["q"][-1] - logs["q"][0]],
     }

@@ -20,7 +20,7 @@ SATURATION_TOLERANCE = 1e-9
 class SaturatedIncrements(NamedTuple):
     dq_rad: np.ndarray  # (..., 6) increments that respect both limits [rad]
     speed_saturated: np.ndarray  # (..., 6) bool: at or beyond the speed limit
-    range_clamped: np.ndarray  # (..., 6) bool: stopped by the joint range
+    range_clamped: np.ndarray  # (..., 6) bool: the increment ends at (or was cut back to) a range limit
 
 
 def saturate_increments(
@@ -39,6 +39,8 @@ def saturate_increments(
     lower = np.minimum(robot.lower_limits, q)
     upper = np.maximum(robot.upper_limits, q)
     target = q + dq_speed
-    range_clamped = (target < lower) | (target > upper)
-    dq_applied = np.where(range_clamped, np.clip(target, lower, upper) - q, dq_speed)
+    beyond = (target < lower) | (target > upper)
+    dq_applied = np.where(beyond, np.clip(target, lower, upper) - q, dq_speed)
+    # "at or beyond", so that an increment the controller already cut back to the limit still shows
+    range_clamped = (target <= lower) | (target >= upper)
     return SaturatedIncrements(dq_applied, speed_saturated, range_clamped)

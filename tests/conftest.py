@@ -10,7 +10,6 @@ from pydrake.multibody.plant import MultibodyPlant
 from irb_drake.robot import IRB2000
 from irb_drake.urdf import URDF_PATH, add_irb2000
 
-
 # Property tests draw the same examples on every run: tests stay deterministic.
 settings.register_profile("deterministic", derandomize=True, deadline=None, print_blob=True)
 settings.load_profile("deterministic")

@@ -14,6 +14,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from irb_drake.animation import DESIRED, MARKER, animate_case, write_animation
 from irb_drake.cases import BUILTIN_CASES
+from irb_drake.diagram import LOGGED_SIGNALS
 from irb_drake.drawing import DIAGRAMS, DIAGRAMS_DIR, graphviz_dot, write_diagrams
 from irb_drake.kinematics import jacobian, kinematics, shoulder_singularity_function
 from irb_drake.parameters import IKParameters
@@ -41,7 +42,7 @@ def test_drawing_names_systems_ports_and_the_feedback_loop():
         assert f">{port}</TD>" in dot
     # the servo's joint_positions (s3:y0) feeds back to the controller's first input (s2:u0)
     assert "s3:y0:e -> s2:u0:w" in dot and "s2:y0:e -> s3:u0:w" in dot
-    assert graphviz_dot(with_loggers=True).count("VectorLogSink") == 16
+    assert graphviz_dot(with_loggers=True).count("VectorLogSink") == len(LOGGED_SIGNALS)
 
 
 def test_write_diagrams_with_and_without_graphviz(tmp_path, monkeypatch):

@@ -32,6 +32,7 @@ class DampedLeastSquaresIK(LeafSystem):
                                                          ──> orientation_error        (3) e_o [rad]
                                                          ──> estimate_crossing        (1) 1 on a swap
                                                          ──> damping_fallback         (1) 1 if used
+                                                         ──> fault                    (1) input fault mask
 
     State (discrete, 14): the estimate ``[sigma5_hat, sigma6_hat, v5_hat, v6_hat]``
     of the two smallest singular values of the weighted Jacobian ``W J`` and
@@ -98,6 +99,7 @@ class DampedLeastSquaresIK(LeafSystem):
         output("orientation_error", 3, lambda c: c.pose_error[3:])
         output("estimate_crossing", 1, lambda c: c.crossed)
         output("damping_fallback", 1, lambda c: c.damping_fallback)
+        output("fault", 1, lambda c: c.fault)
 
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)
