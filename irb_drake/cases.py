@@ -41,6 +41,8 @@ else:  # pragma: no cover
 
 #: Longest case a file may ask for [s] (50,000 control periods).
 MAX_DURATION_S = 600.0
+#: Shortest blend [s]: below it the blend's acceleration 1/(tb (T - tb)) loses meaning (and overflows).
+MIN_BLEND_S = 1e-3
 #: Largest Cartesian increment per axis [m]; the arm reaches about 1.7 m.
 MAX_INCREMENT_M = 10.0
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
@@ -59,7 +61,7 @@ class Case:
     duration: float
     """Total time T of the move [s]; the run lasts as long."""
     blend: float
-    """Blend time tb of the parabolic segments [s], 0 < tb < T/2."""
+    """Blend time tb of the parabolic segments [s], 0.001 s <= tb < T/2."""
     ik: IKParameters = field(default_factory=IKParameters)
 
     def __post_init__(self):
@@ -70,7 +72,7 @@ class Case:
         duration = check_number(
             "duration", self.duration, minimum=0.0, exclusive_minimum=True, maximum=MAX_DURATION_S, unit="s"
         )
-        blend = check_number("blend", self.blend, minimum=0.0, exclusive_minimum=True, unit="s")
+        blend = check_number("blend", self.blend, minimum=MIN_BLEND_S, unit="s")
         if duration <= 2.0 * blend:
             raise InputError("duration", f"must be > 2 * blend = {2 * blend:g} s, got {duration:g}")
         if duration < CONTROL_PERIOD_S:
