@@ -158,6 +158,24 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
+def _cmd_soak(args) -> int:
+    from .results_io import text_writer, write_files_atomically
+    from .soak import run_soak, soak_markdown, soak_passed
+    from .validation import check_number
+
+    cycles = int(check_number("--cycles", args.cycles, minimum=1, maximum=10_000_000))
+    report = run_soak(cycles, seed=args.seed)
+    failed = soak_passed(report.figures)
+    for name, value in report.figures.items():
+        print(f"  {name}: {value}")
+    if args.markdown:
+        path = Path(args.markdown)
+        write_files_atomically(path.parent, {path.name: text_writer(soak_markdown(report, args.seed))})
+        print(f"wrote {path}")
+    print("soak passed" if not failed else "soak FAILED: " + "; ".join(failed))
+    return 0 if not failed else 1
+
+
 def _ik_parameters(args):
     """IKParameters from the command-line options; errors name the option (``--w-min``)."""
     from .parameters import IKParameters
@@ -244,6 +262,11 @@ def build_parser() -> argparse.ArgumentParser:
     for name in ("epsilon", "lambda_max", "w_min"):
         swp.add_argument(f"--{name.replace('_', '-')}", dest=name, metavar="START:STOP:COUNT", help=f"grid of {name}")
     swp.set_defaults(func=_cmd_sweep)
+    sok = sub.add_parser("soak", help="long teleoperation run through the singularities, with checks")
+    sok.add_argument("--cycles", type=int, default=100_000, help="control periods to run (default: %(default)s)")
+    sok.add_argument("--seed", type=int, default=0, help="seed of the simulated operator (default: %(default)s)")
+    sok.add_argument("--markdown", metavar="FILE", help="write the report, e.g. docs/robustness.md")
+    sok.set_defaults(func=_cmd_soak)
     return parser
 
 

@@ -44,6 +44,10 @@ TELEOP_LOGS = {
     "singular_values": ("monitor", "singular_values"),
     "damping": ("controller", "damping"),
     "translation_error": ("controller", "translation_error"),
+    "orientation_error": ("controller", "orientation_error"),
+    "estimate_crossing": ("controller", "estimate_crossing"),
+    "damping_fallback": ("controller", "damping_fallback"),
+    "fault": ("controller", "fault"),
     "leash_active": ("source", "leash_active"),
 }
 
@@ -69,7 +73,8 @@ def build_teleop_diagram(
     """Teleoperation Diagram: velocity commands from ``command`` (default: Meshcat sliders).
 
     ``command`` is any system whose first output is the 6-vector twist
-    [m/s; rad/s].  With ``meshcat`` the robot and the controller's status are
+    [m/s; rad/s]; if it has a ``joint_positions`` input, the measured joint
+    angles are connected to it.  With ``meshcat`` the robot and the controller's status are
     drawn; with ``log`` the signals of :data:`TELEOP_LOGS` are logged.
     """
     if command is None and meshcat is None:
@@ -79,6 +84,8 @@ def build_teleop_diagram(
     source = builder.AddSystem(CartesianVelocitySource(period_s=period_s))
     loop = add_dls_ik_loop(builder, params, q0_rad, period_s=period_s)
     builder.Connect(command.get_output_port(0), source.GetInputPort("velocity_command"))
+    if command.HasInputPort("joint_positions"):  # a command that looks at the arm (e.g. the soak's)
+        builder.Connect(loop.servo.GetOutputPort("joint_positions"), command.GetInputPort("joint_positions"))
     builder.Connect(loop.servo.GetOutputPort("joint_positions"), source.GetInputPort("joint_positions"))
     connect_desired_motion(builder, source, loop.controller)
     status = None

@@ -1,0 +1,37 @@
+"""The soak, shortened: a few thousand cycles of singularity-seeking teleoperation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from irb_drake.kinematics import jacobian, shoulder_singularity_function
+from irb_drake.robot import IRB2000
+from irb_drake.soak import TARGET_KINDS, run_soak, singular_target, soak_markdown, soak_passed
+
+
+@pytest.mark.parametrize("kind", TARGET_KINDS)
+def test_seeking_targets_are_singular_and_in_range(kind):
+    for i in range(10):
+        q = singular_target(np.random.default_rng([7, i]), kind)
+        assert (q >= IRB2000.lower_limits).all() and (q <= IRB2000.upper_limits).all()
+        sigma = np.linalg.svd(jacobian(q), compute_uv=False)
+        if kind in ("wrist", "both"):
+            assert q[4] == 0.0
+        if kind in ("shoulder", "both"):
+            assert abs(shoulder_singularity_function(q)) < 1e-12
+        if kind != "random":
+            assert sigma[-1] < 1e-9
+        if kind == "both":
+            assert sigma[-2] < 1e-9
+
+
+def test_short_soak_crosses_singularities_and_passes_its_checks():
+    report = run_soak(3000, seed=0, progress=lambda line: None)
+    f = report.figures
+    assert soak_passed(f) == [], f
+    assert f["wrist_singularity_visits"] >= 2 and f["shoulder_singularity_visits"] >= 1
+    assert f["cycles_with_sigma6_below_0.005"] > 50
+    assert f["faults"] == 0
+    text = soak_markdown(report, 0)
+    assert "**passed**" in text and "| cycles (simulated time) | 3,000" in text
