@@ -116,5 +116,8 @@ def inverse_kinematics(
                 best = (cost, q, outside)
     _, q, outside = best
     if outside:
-        reasons.append("joint " + ", ".join(map(str, outside)) + " outside its range")
+        if len(outside) == 1:
+            reasons.append(f"joint {outside[0]} outside its range")
+        else:
+            reasons.append("joints " + ", ".join(map(str, outside)) + " outside their ranges")
     return IKSolution(q, not reasons, "; ".join(reasons))

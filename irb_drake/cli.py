@@ -45,6 +45,16 @@ def print_summary(summary: dict, wall_time_s: float) -> None:
     print(f"  speed saturation: {_format_intervals(s['saturation_intervals_s'])}")
     if s["range_limit_intervals_s"]:
         print(f"  joint range limits: {_format_intervals(s['range_limit_intervals_s'])}")
+    if s["target_reached"]:
+        print("  target: reached")
+    else:
+        why = "" if s["target_reachable"] else f" (out of reach: {s['target_unreachable_reason']})"
+        print(
+            f"  target not reached: {s['final_translation_error_m']:.4f} m and "
+            f"{s['final_orientation_error_rad']:.4f} rad from the final pose{why}"
+        )
+    for a, b, names in s["fault_intervals_s"]:
+        print(f"  FAULT {a:.3f}-{b:.3f} s: {', '.join(names)} (zero increments commanded)")
     crossings = ", ".join(f"{t:.3f} s" for t in s["sigma_crossings_s"]) or "none"
     print(
         f"  smallest sigma6 {s['min_sigma6']:.4f} at {s['time_of_min_sigma6_s']:.3f} s; "

@@ -42,6 +42,7 @@ def test_run_builtin_writes_summary_and_log(tmp_path, capsys):
         np.testing.assert_allclose(log["q"][-1] - log["q"][0], summary["joint_displacement_rad"])
     printed = capsys.readouterr().out
     assert "traj2-a: 84 steps" in printed and "summary.json" in printed
+    assert "target not reached: 0.0347 m" in printed  # no feedback: the drift stays
     assert sorted(p.name for p in out.iterdir()) == ["log.npz", "summary.json"]
 
 
