@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 
@@ -26,20 +27,7 @@ GOOD = {
     },
 }
 
-TOML = """\
-name = "my-case"
-q0 = [0.0, 0.2618, -1.5708, 0.0, 0.15, 0.0]   # rad
-dp = [0.18, 0.45, -0.45]                     # m, base frame
-duration = 1.5                               # s
-blend = 0.2                                  # s
-[ik]
-scheme = "wdls"          # "dls" | "wdls"
-epsilon = 0.04
-lambda_max = 0.04
-w_min = 0.1
-feedback_gain = 0.0      # 1/s
-estimator = "two"        # "one" | "two"
-"""
+TOML = (Path(__file__).parent / "fixtures" / "my_case.toml").read_text()  # the example of the README
 
 
 def with_change(path: str, value):
