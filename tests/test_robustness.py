@@ -208,3 +208,35 @@ def test_target_past_a_joint_limit_is_reported():
     case = BUILTIN_CASES["traj1-dls-fb"].replace(name="behind", dp=(0.0, -1.8, 0.0), duration=2.0)
     s = run_case(case).summary
     assert s["target_reachable"] is False and s["target_reached"] is False
+
+
+def test_estimator_health_through_crossings():
+    """Along Trajectory 2 (two crossings): unit, orthogonal vectors, non-negative estimates, recovery."""
+    from irb_drake.ik_cycle import initial_estimate, weighted_jacobian
+    from irb_drake.saturation import saturate_increments
+    from irb_drake.trajectory import desired_motion
+
+    case = BUILTIN_CASES["traj2-a"]
+    settings = case.ik.cycle_settings()
+    q = np.array(case.q0)
+    start = kinematics(q)
+    est = initial_estimate(q, settings)
+    crossings, errors = [], []
+    for k in range(84):
+        p_d, v_d = desired_motion(k * 0.012, start.p_m, case.dp, case.duration, case.blend)
+        c = ik_cycle(q, p_d, start.R, v_d, est, settings)
+        e = c.estimate
+        assert abs(np.linalg.norm(e.v5) - 1) < 1e-9 and abs(np.linalg.norm(e.v6) - 1) < 1e-9
+        assert abs(e.v5 @ e.v6) < 1e-9
+        assert e.sigma6 >= 0 and e.sigma5 >= e.sigma6 and np.isfinite([e.sigma5, e.sigma6]).all()
+        if c.crossed:
+            crossings.append(k)
+        sigma = np.linalg.svd(weighted_jacobian(q, c.wrist_weight), compute_uv=False)
+        errors.append(abs(e.sigma6 - sigma[5]))
+        q = q + saturate_increments(q, c.joint_increments_rad, 0.012, IRB2000).dq_rad
+        est = e
+    assert len(crossings) == 2
+    errors = np.array(errors)
+    for k in crossings:  # ten cycles after a crossing the estimate is back on the true sigma6
+        assert errors[k + 10 : k + 13].max() < 1e-3
+    assert errors.max() < 5e-3
