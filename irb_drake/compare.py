@@ -16,11 +16,10 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
 
 from .baselines.schemes import SCHEMES, Scheme
 from .cases import BUILTIN_CASES, Case
-from .diagram import add_case_trajectory_and_loop
+from .diagram import add_case_trajectory_and_loop, add_loggers, collect_logs
 from .feedback import orientation_error
 from .kinematics import kinematics
 from .robot import CONTROL_PERIOD_S, IRB2000
@@ -90,15 +89,13 @@ def run_scheme(case: Case, scheme: Scheme, *, period_s: float = CONTROL_PERIOD_S
     builder = DiagramBuilder()
     source, loop = add_case_trajectory_and_loop(builder, case, controller, period_s=period_s)
     systems = {"source": source, "servo": loop.servo}
-    loggers = {n: LogVectorOutput(systems[s].GetOutputPort(p), builder, period_s) for n, (s, p) in _LOGS.items()}
+    loggers = add_loggers(builder, systems, _LOGS, period_s)
     diagram = builder.Build()
     simulator = Simulator(diagram)
     simulator.Initialize()
     steps = step_count(case.duration, period_s)
     simulator.AdvanceTo((steps + 0.5) * period_s)
-    context = simulator.get_context()
-    logs = {"t": loggers["q"].FindLog(context).sample_times().copy()}
-    logs.update({n: logger.FindLog(context).data().T.copy() for n, logger in loggers.items()})
+    logs = collect_logs(loggers, simulator.get_context())
     metrics = scheme_metrics(case, logs, controller.compute_times_s, period_s)
     return SchemeRun(scheme, case, logs, metrics)
 

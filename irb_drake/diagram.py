@@ -109,6 +109,31 @@ def connect_desired_motion(builder: DiagramBuilder, source: LeafSystem, controll
         builder.Connect(source.GetOutputPort(name), controller.GetInputPort(name))
 
 
+def add_loggers(
+    builder: DiagramBuilder,
+    systems: dict[str, LeafSystem],
+    signals: dict[str, tuple[str, str]],
+    period_s: float = CONTROL_PERIOD_S,
+) -> dict[str, VectorLogSink]:
+    """One ``VectorLogSink`` per signal (name -> (system key, output port)), named ``log_<name>``."""
+    loggers = {}
+    for name, (system_key, port_name) in signals.items():
+        logger = LogVectorOutput(systems[system_key].GetOutputPort(port_name), builder, period_s)
+        logger.set_name(f"log_{name}")
+        loggers[name] = logger
+    return loggers
+
+
+def collect_logs(loggers: dict[str, VectorLogSink], root_context) -> dict[str, np.ndarray]:
+    """``{"t": sample times, name: (samples, size) data, ...}`` of the loggers in a simulated diagram."""
+    logs: dict[str, np.ndarray] = {}
+    for name, logger in loggers.items():
+        log = logger.FindLog(root_context)
+        logs.setdefault("t", log.sample_times().copy())
+        logs[name] = log.data().T.copy()
+    return logs
+
+
 def add_singular_value_monitor(builder: DiagramBuilder, loop: IKLoop) -> SingularValueMonitor:
     """Add a :class:`SingularValueMonitor` watching the loop's joints and weight."""
     monitor = builder.AddSystem(SingularValueMonitor())
@@ -169,11 +194,7 @@ def build_case_diagram(
     source, loop = add_case_trajectory_and_loop(builder, case, controller, period_s=period_s)
     monitor = add_singular_value_monitor(builder, loop)
     systems = {"source": source, "controller": loop.controller, "servo": loop.servo, "monitor": monitor}
-    loggers = {}
-    for log_name, (system_key, port_name) in LOGGED_SIGNALS.items() if log else ():
-        logger = LogVectorOutput(systems[system_key].GetOutputPort(port_name), builder, period_s)
-        logger.set_name(f"log_{log_name}")
-        loggers[log_name] = logger
+    loggers = add_loggers(builder, systems, LOGGED_SIGNALS, period_s) if log else {}
     visualizer = visualize(builder, loop.servo.GetOutputPort("joint_positions")) if visualize else None
     diagram = builder.Build()
     diagram.set_name(f"irb2000_{case.ik.scheme}_ik")

@@ -10,7 +10,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from .cases import Case
-from .diagram import CaseDiagram, build_case_diagram
+from .diagram import CaseDiagram, build_case_diagram, collect_logs
 from .metrics import summarize
 from .robot import CONTROL_PERIOD_S
 
@@ -40,13 +40,7 @@ def simulate(built: CaseDiagram, steps: int) -> dict[str, np.ndarray]:
     simulator = Simulator(built.diagram)
     simulator.Initialize()
     simulator.AdvanceTo((steps + 0.5) * built.period_s)
-    context = simulator.get_context()
-    logs: dict[str, np.ndarray] = {}
-    for name, logger in built.loggers.items():
-        log = logger.FindLog(context)
-        if "t" not in logs:
-            logs["t"] = log.sample_times().copy()
-        logs[name] = log.data().T.copy()
+    logs = collect_logs(built.loggers, simulator.get_context())
     count = {len(v) for v in logs.values()}
     if count != {steps + 1}:
         raise RuntimeError(f"expected {steps + 1} samples per log, got {sorted(count)}")

@@ -21,9 +21,16 @@ import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import VectorLogSink
 
-from .diagram import IKLoop, add_dls_ik_loop, add_singular_value_monitor, connect_desired_motion
+from .diagram import (
+    IKLoop,
+    add_dls_ik_loop,
+    add_loggers,
+    add_singular_value_monitor,
+    collect_logs,
+    connect_desired_motion,
+)
 from .parameters import IKParameters
 from .robot import CONTROL_PERIOD_S
 from .systems.meshcat_teleop import QUIT_BUTTON, MeshcatStatusDisplay, MeshcatTwistSliders
@@ -99,9 +106,7 @@ def build_teleop_diagram(
     if log:
         systems = {"source": source, "controller": loop.controller, "servo": loop.servo}
         systems["monitor"] = add_singular_value_monitor(builder, loop)
-        for name, (key, port) in TELEOP_LOGS.items():
-            loggers[name] = LogVectorOutput(systems[key].GetOutputPort(port), builder, period_s)
-            loggers[name].set_name(f"log_{name}")
+        loggers = add_loggers(builder, systems, TELEOP_LOGS, period_s)
     diagram = builder.Build()
     diagram.set_name("irb2000_teleop")
     return TeleopDiagram(diagram, source, loop, loggers, status)
@@ -109,11 +114,7 @@ def build_teleop_diagram(
 
 def teleop_logs(built: TeleopDiagram, simulator: Simulator) -> dict[str, np.ndarray]:
     """The logged signals, first axis the sample."""
-    context = simulator.get_context()
-    logs = {"t": next(iter(built.loggers.values())).FindLog(context).sample_times().copy()}
-    for name, logger in built.loggers.items():
-        logs[name] = logger.FindLog(context).data().T.copy()
-    return logs
+    return collect_logs(built.loggers, simulator.get_context())
 
 
 def run_teleop(params: IKParameters, q0_rad: np.ndarray, *, duration_s: float | None, print_fn=print) -> None:
