@@ -37,11 +37,33 @@ def fault_names(code: int) -> list[str]:
     return [name for name, bit in FAULT_NAMES.items() if int(code) & bit]
 
 
+def _plausible(q, p_d, R_d, v_d, robot) -> bool:
+    """A quick test that every run's inputs are fine (the common case); False sends to the detailed check."""
+    total = q.sum() + p_d.sum() + R_d.sum() + v_d.sum()  # NaN and inf propagate into the sum
+    if not np.isfinite(total):
+        return False
+    if (q < robot.lower_limits - RANGE_MARGIN_RAD).any() or (q > robot.upper_limits + RANGE_MARGIN_RAD).any():
+        return False
+    if np.abs(p_d).max() > MAX_POSITION_M:
+        return False
+    if np.abs(np.swapaxes(R_d, -1, -2) @ R_d - np.eye(3)).max() > ROTATION_TOLERANCE:
+        return False
+    if not (np.linalg.det(R_d) > 0).all():
+        return False
+    speed2 = np.square(v_d)
+    return bool(
+        (speed2[..., :3].sum(axis=-1) <= MAX_LINEAR_SPEED_M_S**2).all()
+        and (speed2[..., 3:].sum(axis=-1) <= MAX_ANGULAR_SPEED_RAD_S**2).all()
+    )
+
+
 def input_fault_code(
     q_rad: np.ndarray, p_d_m: np.ndarray, R_d: np.ndarray, v_d: np.ndarray, robot: RobotTable = IRB2000
 ) -> np.ndarray:
     """Bit mask of :data:`FAULT_NAMES` for the controller's inputs, shape of the leading (run) dims."""
     q, p_d, R_d, v_d = (np.asarray(x, dtype=float) for x in (q_rad, p_d_m, R_d, v_d))
+    if _plausible(q, p_d, R_d, v_d, robot):
+        return np.zeros(q.shape[:-1], dtype=np.int64)
     with np.errstate(invalid="ignore"):
         q_bad = ~np.isfinite(q).all(axis=-1)
         outside = ((q < robot.lower_limits - RANGE_MARGIN_RAD) | (q > robot.upper_limits + RANGE_MARGIN_RAD)).any(
