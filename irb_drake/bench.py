@@ -288,7 +288,7 @@ def benchmarks_markdown(r: dict) -> str:
         "per step, so logging, not the controller, bounds the real-time factor.",
         "",
         "Timings on this shared two-core virtual machine vary between runs (Drake's QP has measured from 45 to "
-        "120 us per call on different runs); the ratios between implementations measured in one run are the "
+        "170 us per call on different runs); the ratios between implementations measured in one run are the "
         "more stable figures.",
         "",
         "Reproduce: `irb-drake bench --markdown docs/benchmarks.md --json runs/bench.json` (a few seconds).",
