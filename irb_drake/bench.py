@@ -77,38 +77,34 @@ def bench_cycle(repeats: int = 20) -> dict:
     """Per-cycle cost of each implementation on the configurations of a Trajectory 1 (WDLS) run."""
     from .baselines.drake_diffik import DrakeDifferentialIK
     from .compiled_cycle import OUTPUT_SIZE, compiled_ik_cycle, cycle_kernel, kernel_arguments
-    from .ik_cycle import ik_cycle
+    from .ik_cycle import ik_cycle, initial_estimate
+    from .kinematics import kinematics
     from .simulation import run_case
+    from .trajectory import desired_motion
 
     case = BUILTIN_CASES["traj1-wdls"]
     logs = run_case(case).logs
     settings = case.ik.cycle_settings()
-    from .ik_cycle import initial_estimate
-    from .kinematics import kinematics
-
-    R_d = kinematics(np.array(case.q0)).R
-    est0 = initial_estimate(np.array(case.q0), settings)
+    q0 = np.array(case.q0)
+    pose0 = kinematics(q0)
+    R_d = pose0.R
+    p_d, v_d = desired_motion(logs["t"], pose0.p_m, case.dp, case.duration, case.blend)  # the run's inputs
     # the estimate state of every sample: replay the run's cycles
-    estimates, est = [], est0
-    v_d = [
-        np.concatenate([np.gradient(logs["p_desired"], CONTROL_PERIOD_S, axis=0)[k], np.zeros(3)])
-        for k in range(len(logs["t"]))
-    ]
+    estimates, est = [], initial_estimate(q0, settings)
     for k in range(len(logs["t"])):
         estimates.append(est)
-        est = ik_cycle(logs["q"][k], logs["p_desired"][k], R_d, v_d[k], est, settings).estimate
+        est = ik_cycle(logs["q"][k], p_d[k], R_d, v_d[k], est, settings).estimate
+    est_vectors = [e.as_vector() for e in estimates]
     drake = DrakeDifferentialIK()
     packed, geometry, limits = kernel_arguments(settings)
     est_out, out = np.empty(14), np.empty(OUTPUT_SIZE)
-    compiled_ik_cycle(logs["q"][0], logs["p_desired"][0], R_d, v_d[0], est0, settings)  # compile before timing
+    compiled_ik_cycle(logs["q"][0], p_d[0], R_d, v_d[0], estimates[0], settings)  # compile before timing
     methods = {
-        "numpy_cycle": lambda k: ik_cycle(logs["q"][k], logs["p_desired"][k], R_d, v_d[k], estimates[k], settings),
-        "compiled_cycle": lambda k: compiled_ik_cycle(
-            logs["q"][k], logs["p_desired"][k], R_d, v_d[k], estimates[k], settings
-        ),
+        "numpy_cycle": lambda k: ik_cycle(logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings),
+        "compiled_cycle": lambda k: compiled_ik_cycle(logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings),
         "compiled_kernel_only": lambda k: cycle_kernel(
             logs["q"][k],
-            logs["p_desired"][k],
+            p_d[k],
             R_d,
             v_d[k],
             est_vectors[k],
@@ -121,7 +117,6 @@ def bench_cycle(repeats: int = 20) -> dict:
         ),
         "drake_differential_ik": lambda k: drake(logs["q"][k], v_d[k]),
     }
-    est_vectors = [e.as_vector() for e in estimates]
     times = {name: [] for name in methods}
     for _ in range(repeats):
         for k in range(len(logs["t"])):

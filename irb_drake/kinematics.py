@@ -160,6 +160,24 @@ def shoulder_singularity_function(q: np.ndarray, robot: RobotTable = IRB2000) ->
     return robot.a2_m * np.sin(q[..., 1]) + robot.a3_m * np.cos(q23) + robot.d4_m * np.sin(q23)
 
 
+def shoulder_singular_q2(q3_rad: float, robot: RobotTable = IRB2000) -> float | None:
+    """q2 within its range that puts the wrist centre on the joint 1 axis for this q3 [rad], or None.
+
+    The root of :func:`shoulder_singularity_function` in q2, by bisection to machine precision.
+    """
+    lo, hi = robot.q_min_rad[1], robot.q_max_rad[1]
+
+    def f(q2: float) -> float:
+        return float(shoulder_singularity_function(np.array([0.0, q2, q3_rad, 0.0, 0.0, 0.0]), robot))
+
+    if f(lo) * f(hi) > 0:
+        return None
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if f(lo) * f(mid) > 0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
 def elbow_singularity_function(q3_rad: np.ndarray, robot: RobotTable = IRB2000) -> np.ndarray:
     """``a3 c3 + d4 s3`` [m]; zero when the elbow is stretched out (paper, section II)."""
     q3_rad = np.asarray(q3_rad, dtype=float)

@@ -20,7 +20,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
 from .feedback import orientation_error
-from .kinematics import kinematics, shoulder_singularity_function
+from .kinematics import kinematics, shoulder_singular_q2, shoulder_singularity_function
 from .parameters import IKParameters
 from .robot import CONTROL_PERIOD_S, IRB2000
 from .teleop import DEFAULT_Q0, build_teleop_diagram, teleop_logs
@@ -29,21 +29,6 @@ from .velocity_command import clamp_twist
 TARGET_KINDS = ("wrist", "shoulder", "both", "random")
 #: Standard deviation of the command's wobble, redrawn every 25 cycles [m/s; rad/s].
 _WOBBLE = np.array([0.05, 0.05, 0.05, 0.1, 0.1, 0.1])
-
-
-def shoulder_singular_q2(q3: float) -> float | None:
-    """q2 in range with the wrist centre on the joint 1 axis for this q3 (bisection), or None."""
-    lo, hi = IRB2000.q_min_rad[1], IRB2000.q_max_rad[1]
-
-    def f(q2):
-        return float(shoulder_singularity_function(np.array([0.0, q2, q3, 0.0, 0.0, 0.0])))
-
-    if f(lo) * f(hi) > 0:
-        return None
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if f(lo) * f(mid) > 0 else (lo, mid)
-    return 0.5 * (lo + hi)
 
 
 def singular_target(rng: np.random.Generator, kind: str) -> np.ndarray:

@@ -12,6 +12,7 @@ from irb_drake.kinematics import (
     forward_kinematics,
     jacobian,
     kinematics,
+    shoulder_singular_q2,
     shoulder_singularity_function,
     wrist_centre,
 )
@@ -109,20 +110,11 @@ def test_wrist_singularity_q5_zero_gives_zero_singular_value(rng):
     assert sigma[:, -2].min() > 1e-3  # only one direction is lost
 
 
-def _shoulder_singular_q2(q3: float) -> float:
-    """Root of a2 s2 + a3 c23 + d4 s23 = 0 in q2, found by bisection within q2's range."""
-    lo, hi = IRB2000.q_min_rad[1], IRB2000.q_max_rad[1]
-    f = lambda q2: float(shoulder_singularity_function(np.array([0, q2, q3, 0, 0, 0])))  # noqa: E731
-    assert f(lo) * f(hi) < 0
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if f(lo) * f(mid) > 0 else (lo, mid)
-    return 0.5 * (lo + hi)
-
-
 @pytest.mark.parametrize("q3", [-1.5708, -1.2, -0.6])
 def test_shoulder_singularity_formula_gives_zero_singular_value(q3):
-    q = np.array([0.3, _shoulder_singular_q2(q3), q3, 0.7, 0.9, -0.4])
+    q2 = shoulder_singular_q2(q3)
+    assert q2 is not None
+    q = np.array([0.3, q2, q3, 0.7, 0.9, -0.4])
     assert abs(shoulder_singularity_function(q)) < 1e-12
     np.testing.assert_allclose(wrist_centre(q)[:2], 0.0, atol=1e-12)  # wrist centre on the joint 1 axis
     sigma = np.linalg.svd(jacobian(q), compute_uv=False)

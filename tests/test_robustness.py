@@ -12,7 +12,7 @@ from irb_drake.compiled_cycle import compiled_ik_cycle
 from irb_drake.estimator import estimate_from_svd
 from irb_drake.faults import FAULT_NAMES, input_fault_code
 from irb_drake.ik_cycle import ik_cycle
-from irb_drake.kinematics import jacobian, kinematics, shoulder_singularity_function
+from irb_drake.kinematics import jacobian, kinematics, shoulder_singular_q2
 from irb_drake.parameters import IKParameters
 from irb_drake.robot import IRB2000
 from irb_drake.simulation import run_case
@@ -24,14 +24,9 @@ CYCLES = [ik_cycle, compiled_ik_cycle]
 
 
 def shoulder_singular(q: np.ndarray) -> np.ndarray:
-    """q with q2 moved (bisection to machine precision) so that the wrist centre is on the joint 1 axis."""
-    lo, hi = IRB2000.q_min_rad[1], IRB2000.q_max_rad[1]
-    f = lambda q2: shoulder_singularity_function(np.array([0, q2, q[2], 0, 0, 0])).item()  # noqa: E731
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if f(lo) * f(mid) > 0 else (lo, mid)
+    """q with q2 moved so that the wrist centre is on the joint 1 axis."""
     out = q.copy()
-    out[1] = 0.5 * (lo + hi)
+    out[1] = shoulder_singular_q2(q[2])
     return out
 
 
