@@ -109,3 +109,28 @@ def test_comparison_runs_every_scheme_and_writes_its_report(tmp_path):
     markdown = comparison_markdown(results, "test machine")
     assert markdown.count("\n| ") >= len(SCHEMES) * 2
     assert plot_comparison("Trajectory 1", runs, tmp_path / "c.png").stat().st_size > 10_000
+
+
+def test_velocity_law_controller_calls_its_law_once_per_cycle():
+    from irb_drake.systems.velocity_law_ik import VelocityLawIK
+
+    calls = []
+
+    def law(q, v):
+        calls.append(q.copy())
+        return np.linalg.solve(jacobian(q), v)
+
+    controller = VelocityLawIK("test_law", law)
+    context = controller.CreateDefaultContext()
+    k = kinematics(WELL_CONDITIONED)
+    for name, value in (
+        ("joint_positions", WELL_CONDITIONED),
+        ("desired_position", k.p_m),
+        ("desired_orientation", k.R.reshape(9)),
+        ("desired_velocity", [0.01, 0, 0, 0, 0, 0]),
+    ):
+        controller.GetInputPort(name).FixValue(context, value)
+    dq = controller.GetOutputPort("joint_increments").Eval(context)
+    qdot = controller.GetOutputPort("joint_velocity_command").Eval(context)
+    assert len(calls) == 1 and len(controller.compute_times_s) == 1
+    np.testing.assert_allclose(qdot * 0.012, dq)

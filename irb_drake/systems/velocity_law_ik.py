@@ -13,6 +13,7 @@ from ..feedback import pose_error
 from ..kinematics import kinematics
 from ..robot import CONTROL_PERIOD_S, IRB2000, RobotTable
 from ..saturation import saturate_increments
+from ._cache import declare_cached
 
 VelocityLaw = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
@@ -54,7 +55,9 @@ class VelocityLawIK(LeafSystem):
         self._p_d = self.DeclareVectorInputPort("desired_position", 3)
         self._R_d = self.DeclareVectorInputPort("desired_orientation", 9)
         self._v_d = self.DeclareVectorInputPort("desired_velocity", 6)
-        deps = {self._q.ticket(), self._p_d.ticket(), self._R_d.ticket(), self._v_d.ticket()}
+        inputs = {self._q.ticket(), self._p_d.ticket(), self._R_d.ticket(), self._v_d.ticket()}
+        self._dq = declare_cached(self, "joint increments", self._increments, inputs)  # one law call per cycle
+        deps = {self._dq.ticket()}
         self.DeclareVectorOutputPort("joint_increments", 6, self._calc_increments, prerequisites_of_calc=deps)
         self.DeclareVectorOutputPort("joint_velocity_command", 6, self._calc_velocity, prerequisites_of_calc=deps)
 
@@ -72,7 +75,7 @@ class VelocityLawIK(LeafSystem):
         return saturate_increments(q, qdot * self._period_s, self._period_s, self._robot).dq_rad
 
     def _calc_increments(self, context: Context, output: BasicVector):
-        output.SetFromVector(self._increments(context))
+        output.SetFromVector(self._dq.Eval(context))
 
     def _calc_velocity(self, context: Context, output: BasicVector):
-        output.SetFromVector(self._increments(context) / self._period_s)
+        output.SetFromVector(self._dq.Eval(context) / self._period_s)
