@@ -18,6 +18,7 @@ from pydrake.geometry import Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform
 
 from .cases import Case
+from .diagram import build_case_diagram
 from .kinematics import kinematics
 from .results_io import text_writer, write_files_atomically
 from .simulation import CaseResult, simulate, step_count, summarize
@@ -73,8 +74,6 @@ def _legend(case: Case, result: CaseResult) -> str:
 
 def animate_case(case: Case, meshcat: Meshcat | None = None) -> Animation:
     """Simulate ``case`` with the robot drawn in Meshcat; return the logs and the static HTML."""
-    from .diagram import build_case_diagram
-
     meshcat = meshcat or Meshcat()
     built = build_case_diagram(case, visualize=lambda builder, q: add_robot_visualizer(builder, q, meshcat))
     visualizer = built.visualizer

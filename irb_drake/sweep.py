@@ -17,6 +17,7 @@ import numpy as np
 
 from .batch import simulate_batch
 from .cases import BUILTIN_CASES, Case
+from .results_io import text_writer, write_files_atomically
 from .robot import IRB2000
 from .validation import InputError
 
@@ -95,8 +96,6 @@ def plot_sweep(points: list[SweepPoint], path: Path, title: str) -> Path:
 
 def write_sweep(points: list[SweepPoint], out_dir: Path, title: str) -> list[Path]:
     """``sweep_traj1.csv`` and ``sweep_traj1.png`` in ``out_dir``, together or not at all."""
-    from .results_io import text_writer, write_files_atomically
-
     fields = [f.name for f in dataclasses.fields(SweepPoint)]
     rows = [",".join(fields)] + [",".join(f"{getattr(p, f):.9g}" for f in fields) for p in points]
     return write_files_atomically(

@@ -12,6 +12,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .robot import IRB2000
+
 
 class InputError(ValueError):
     """Invalid user input, naming the field and the allowed range."""
@@ -83,8 +85,6 @@ def check_bool(field: str, value) -> bool:
 
 def check_joint_positions(field: str, value) -> np.ndarray:
     """Six joint angles [rad], each inside its IRb 2000 range."""
-    from .robot import IRB2000
-
     q = check_vector(field, value, 6, unit="rad")
     for i in range(6):
         lo, hi = IRB2000.q_min_rad[i], IRB2000.q_max_rad[i]
