@@ -8,9 +8,6 @@ from .analytic_ik import inverse_kinematics
 from .cases import Case
 from .ik_cycle import weighted_jacobian
 from .kinematics import kinematics
-from .metrics import boolean_intervals
-
-__all__ = ["boolean_intervals", "desired_path_configurations", "desired_path_sigma6", "singular_region"]
 
 
 def desired_path_configurations(case: Case, p_desired_m: np.ndarray) -> np.ndarray:

@@ -16,7 +16,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .analysis import boolean_intervals, singular_region
+from .analysis import singular_region
+from .metrics import boolean_intervals
 from .robot import IRB2000
 
 COLOURS = ("tab:blue", "tab:orange", "tab:green")

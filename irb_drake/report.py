@@ -11,8 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .analysis import boolean_intervals, desired_path_configurations, singular_region
+from .analysis import desired_path_configurations, singular_region
 from .cases import Case
+from .metrics import boolean_intervals
 from .robot import IRB2000
 from .simulation import CaseResult
 
