@@ -257,39 +257,10 @@ def cycle_kernel(q, p_d, R_d, v_d, est, settings, geometry, limits, period_s, es
     """
     eps, lam_max, w_min, gain = settings[0], settings[1], settings[2], settings[3]
     track5, shaping, constant = settings[4] > 0.5, settings[5] > 0.5, settings[6] > 0.5
-    fault = _input_fault(q, p_d, R_d, v_d, limits)
-    out[_FAULT] = fault
-    if fault != 0:  # hold still, hold the estimate, zero errors
-        sigma_hat = est[1]
-        inside = sigma_hat < eps
-        ratio2 = (sigma_hat / eps) ** 2
-        out[_DQ] = 0.0
-        out[_QDOT] = 0.0
-        out[_E] = 0.0
-        out[_LIMITED] = 0.0
-        out[_LAMBDA] = math.sqrt(_damping_law(sigma_hat, eps, lam_max, constant))
-        out[_W] = w_min + (1.0 - w_min) * ratio2 if inside else 1.0
-        if not shaping:
-            out[_RHO] = 1.0
-        elif sigma_hat <= eps:
-            out[_RHO] = 0.0
-        elif sigma_hat >= 4.0 * eps:
-            out[_RHO] = 1.0
-        else:
-            out[_RHO] = ((sigma_hat - eps) / (3.0 * eps)) ** 2
-        out[_CROSSED] = 0.0
-        out[_FALLBACK] = 0.0
-        est_out[:] = est
-        return
-    p = np.empty(3)
-    R = np.empty((3, 3))
-    J = np.empty((6, 6))
-    _kinematics(q, geometry[0], geometry[1], geometry[2], geometry[3], p, R, J)
-
+    # the laws of eqs. 24, 10 and 27 at the estimate held in the state
     sigma_hat = est[1]
     ratio2 = (sigma_hat / eps) ** 2
-    inside = sigma_hat < eps
-    w = w_min + (1.0 - w_min) * ratio2 if inside else 1.0
+    w = w_min + (1.0 - w_min) * ratio2 if sigma_hat < eps else 1.0
     lambda2 = _damping_law(sigma_hat, eps, lam_max, constant)
     if not shaping:
         rho = 1.0
@@ -299,6 +270,25 @@ def cycle_kernel(q, p_d, R_d, v_d, est, settings, geometry, limits, period_s, es
         rho = 1.0
     else:
         rho = ((sigma_hat - eps) / (3.0 * eps)) ** 2
+    out[_W] = w
+    out[_RHO] = rho
+
+    fault = _input_fault(q, p_d, R_d, v_d, limits)
+    out[_FAULT] = fault
+    if fault != 0:  # hold still, hold the estimate, zero errors
+        out[_DQ] = 0.0
+        out[_QDOT] = 0.0
+        out[_E] = 0.0
+        out[_LIMITED] = 0.0
+        out[_LAMBDA] = math.sqrt(lambda2)
+        out[_CROSSED] = 0.0
+        out[_FALLBACK] = 0.0
+        est_out[:] = est
+        return
+    p = np.empty(3)
+    R = np.empty((3, 3))
+    J = np.empty((6, 6))
+    _kinematics(q, geometry[0], geometry[1], geometry[2], geometry[3], p, R, J)
 
     # n = z4 x z5 (columns 3 and 4 of the angular rows)
     n0 = J[4, 3] * J[5, 4] - J[5, 3] * J[4, 4]
@@ -384,8 +374,6 @@ def cycle_kernel(q, p_d, R_d, v_d, est, settings, geometry, limits, period_s, es
         dq[i] = step
         out[_LIMITED.start + i] = 1.0 if (speed_sat or clamped) else 0.0
     out[_LAMBDA] = math.sqrt(lambda2)
-    out[_W] = w
-    out[_RHO] = rho
     out[_CROSSED] = 1.0 if crossed else 0.0
     out[_FALLBACK] = 1.0 if fallback else 0.0
 
