@@ -1,7 +1,7 @@
 """Case studies: a start configuration, a Cartesian move and the IK parameters.
 
 The six built-in cases are the paper's Section V experiments
-(``shared/paper-notes.md`` section 7).  Users write their own as TOML::
+(``docs/method.md``, section 7).  Users write their own as TOML::
 
     name = "my-case"
     q0 = [0.0, 0.2618, -1.5708, 0.0, 0.15, 0.0]   # rad
@@ -14,7 +14,9 @@ The six built-in cases are the paper's Section V experiments
     lambda_max = 0.04
     w_min = 0.1
     feedback_gain = 0.0      # 1/s
-    estimator = "two"        # "one" | "two"
+    estimator = "two"        # "one" | "two" | "svd"
+    damping = "variable"     # "variable" | "constant"
+    gain_shaping = true
 
 Every top-level field and ``ik.scheme`` are required; the other ``[ik]``
 fields default to the values of :class:`~irb_drake.parameters.IKParameters`.
@@ -30,9 +32,11 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .faults import MAX_LINEAR_SPEED_M_S
 from .parameters import IKParameters
 from .robot import CONTROL_PERIOD_S
-from .validation import InputError, check_joint_positions, check_number, check_vector
+from .trajectory import cruise_speed_m_s
+from .validation import InputError, check_joint_positions, check_number, check_vector, field_name, quote
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -45,6 +49,8 @@ MAX_DURATION_S = 600.0
 MIN_BLEND_S = 1e-3
 #: Largest Cartesian increment per axis [m]; the arm reaches about 1.7 m.
 MAX_INCREMENT_M = 10.0
+#: Largest case file read [bytes]; a larger one is refused before it is parsed.
+MAX_CASE_FILE_BYTES = 1 << 20
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
 
@@ -66,7 +72,7 @@ class Case:
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not _NAME.match(self.name):
-            raise InputError("name", f"must be 1-64 letters, digits, '.', '_' or '-', got {self.name!r}")
+            raise InputError("name", f"must be 1-64 letters, digits, '.', '_' or '-', got {quote(self.name)}")
         q0 = check_joint_positions("q0", self.q0)
         dp = check_vector("dp", self.dp, 3, bound=MAX_INCREMENT_M, unit="m")
         duration = check_number(
@@ -79,6 +85,13 @@ class Case:
             raise InputError("duration", f"must be at least one control period ({CONTROL_PERIOD_S} s)")
         if not isinstance(self.ik, IKParameters):
             raise InputError("ik", f"must be IKParameters, got {type(self.ik).__name__}")
+        speed = cruise_speed_m_s(dp, duration, blend)
+        if speed > MAX_LINEAR_SPEED_M_S:
+            raise InputError(
+                "dp",
+                f"asks for a cruise speed of {speed:.3g} m/s (|dp| / (duration - blend)); the controller treats "
+                f"desired speeds above {MAX_LINEAR_SPEED_M_S:g} m/s as a fault",
+            )
         object.__setattr__(self, "q0", tuple(float(x) for x in q0))
         object.__setattr__(self, "dp", tuple(float(x) for x in dp))
         object.__setattr__(self, "duration", duration)
@@ -133,18 +146,18 @@ def case_from_dict(data: dict) -> Case:
     """Build a case from the fields of a TOML case file (see the module docstring)."""
     if not isinstance(data, dict):
         raise InputError("case", f"must be a table of fields, got {type(data).__name__}")
-    extra = sorted(set(data) - set(_TOP_FIELDS))
+    extra = sorted(set(data) - set(_TOP_FIELDS), key=str)
     if extra:
-        raise InputError(extra[0], f"unknown field; allowed: {', '.join(_TOP_FIELDS)}")
+        raise InputError(field_name(extra[0]), f"unknown field; allowed: {', '.join(_TOP_FIELDS)}")
     for name in _TOP_FIELDS:
         if name not in data:
             raise InputError(name, "missing required field")
     ik = data["ik"]
     if not isinstance(ik, dict):
         raise InputError("ik", f"must be a table ([ik]), got {type(ik).__name__}")
-    extra = sorted(set(ik) - set(_IK_FIELDS))
+    extra = sorted(set(ik) - set(_IK_FIELDS), key=str)
     if extra:
-        raise InputError(f"ik.{extra[0]}", f"unknown field; allowed: {', '.join(_IK_FIELDS)}")
+        raise InputError(f"ik.{field_name(extra[0])}", f"unknown field; allowed: {', '.join(_IK_FIELDS)}")
     if "scheme" not in ik:
         raise InputError("ik.scheme", "missing required field")
     return Case(
@@ -158,17 +171,25 @@ def case_from_dict(data: dict) -> Case:
 
 
 def load_case_file(path: Path) -> Case:
-    """Read and validate a TOML case file."""
+    """Read and validate a TOML case file (UTF-8, a byte-order mark allowed, at most 1 MiB)."""
+    shown = quote(str(path))
     try:
-        text = Path(path).read_bytes().decode("utf-8")
+        with Path(path).open("rb") as f:
+            raw = f.read(MAX_CASE_FILE_BYTES + 1)
     except OSError as err:
-        raise InputError("case", f"cannot read {path}: {err.strerror or err}") from None
+        raise InputError("case", f"cannot read {shown}: {err.strerror or err}") from None
+    if len(raw) > MAX_CASE_FILE_BYTES:
+        raise InputError("case", f"{shown} is larger than the limit of {MAX_CASE_FILE_BYTES} bytes")
+    try:
+        text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:
-        raise InputError("case", f"{path} is not UTF-8 text") from None
+        raise InputError("case", f"{shown} is not UTF-8 text") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise InputError("case", f"{path} is not valid TOML: {str(err).splitlines()[0]}") from None
+        raise InputError("case", f"{shown} is not valid TOML: {str(err).splitlines()[0]}") from None
+    except RecursionError:
+        raise InputError("case", f"{shown} is not valid TOML: nested too deeply") from None
     return case_from_dict(data)
 
 
@@ -179,7 +200,7 @@ def load_case(spec: str) -> Case:
     path = Path(spec)
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
-            raise InputError("case", f"no such case file: {spec}")
+            raise InputError("case", f"no such case file: {quote(spec)}")
         return load_case_file(path)
     names = ", ".join(BUILTIN_CASES)
-    raise InputError("case", f"unknown case {spec!r}; built-in cases are {names}, or give a .toml file")
+    raise InputError("case", f"unknown case {quote(spec)}; built-in cases are {names}, or give a .toml file")

@@ -62,21 +62,27 @@ def input_fault_code(
 ) -> np.ndarray:
     """Bit mask of :data:`FAULT_NAMES` for the controller's inputs, shape of the leading (run) dims."""
     q, p_d, R_d, v_d = (np.asarray(x, dtype=float) for x in (q_rad, p_d_m, R_d, v_d))
-    if _plausible(q, p_d, R_d, v_d, robot):
-        return np.zeros(q.shape[:-1], dtype=np.int64)
-    with np.errstate(invalid="ignore"):
-        q_bad = ~np.isfinite(q).all(axis=-1)
-        outside = ((q < robot.lower_limits - RANGE_MARGIN_RAD) | (q > robot.upper_limits + RANGE_MARGIN_RAD)).any(
-            axis=-1
-        )
-        p_bad = ~np.isfinite(p_d).all(axis=-1) | (np.abs(p_d) > MAX_POSITION_M).any(axis=-1)
-        RtR = np.swapaxes(R_d, -1, -2) @ R_d
-        R_bad = ~np.isfinite(R_d).all(axis=(-2, -1)) | (np.abs(RtR - np.eye(3)).max(axis=(-2, -1)) > ROTATION_TOLERANCE)
-        R_bad |= ~(np.linalg.det(np.where(np.isfinite(R_d), R_d, 0.0)) > 0)
-        v_nonfinite = ~np.isfinite(v_d).all(axis=-1)
-        v_absurd = (np.linalg.norm(v_d[..., :3], axis=-1) > MAX_LINEAR_SPEED_M_S) | (
-            np.linalg.norm(v_d[..., 3:], axis=-1) > MAX_ANGULAR_SPEED_RAD_S
-        )
+    # Absurd inputs (1e308) overflow to inf in these checks, which is what flags them: no warning.
+    with np.errstate(invalid="ignore", over="ignore"):
+        if _plausible(q, p_d, R_d, v_d, robot):
+            return np.zeros(q.shape[:-1], dtype=np.int64)
+        return _fault_bits(q, p_d, R_d, v_d, robot)
+
+
+def _fault_bits(q, p_d, R_d, v_d, robot) -> np.ndarray:
+    """The detailed check: one bit per kind of fault."""
+    q_bad = ~np.isfinite(q).all(axis=-1)
+    outside = ((q < robot.lower_limits - RANGE_MARGIN_RAD) | (q > robot.upper_limits + RANGE_MARGIN_RAD)).any(
+        axis=-1
+    )
+    p_bad = ~np.isfinite(p_d).all(axis=-1) | (np.abs(p_d) > MAX_POSITION_M).any(axis=-1)
+    RtR = np.swapaxes(R_d, -1, -2) @ R_d
+    R_bad = ~np.isfinite(R_d).all(axis=(-2, -1)) | (np.abs(RtR - np.eye(3)).max(axis=(-2, -1)) > ROTATION_TOLERANCE)
+    R_bad |= ~(np.linalg.det(np.where(np.isfinite(R_d), R_d, 0.0)) > 0)
+    v_nonfinite = ~np.isfinite(v_d).all(axis=-1)
+    v_absurd = (np.linalg.norm(v_d[..., :3], axis=-1) > MAX_LINEAR_SPEED_M_S) | (
+        np.linalg.norm(v_d[..., 3:], axis=-1) > MAX_ANGULAR_SPEED_RAD_S
+    )
     bits = FAULT_NAMES
     code = (
         q_bad * bits["joint_positions_not_finite"]

@@ -88,6 +88,11 @@ def initial_estimate(q: np.ndarray, settings: CycleSettings, robot: RobotTable =
     from the unweighted sigma6 (exact for the DLS scheme, and for WDLS whenever
     the start lies outside the singular region).
     """
+    # Joint angles that the fault gate refuses (non-finite, or out of range): start from the gate's stand-in.
+    # The first cycle then reports the fault, commands zero increments and holds this estimate while it lasts.
+    q = np.asarray(q, dtype=float)
+    faulted = input_fault_code(q, np.zeros(3), np.eye(3), np.zeros(6), robot) != 0
+    q = _safe_inputs(q, np.zeros(3), np.eye(3), np.zeros(6), faulted, robot)[0]
     J = weighted_jacobian(q, np.ones(np.shape(q)[:-1]), robot)
     sigma6 = np.linalg.svd(J, compute_uv=False)[..., -1]
     w = wrist_weight(sigma6, settings.epsilon, settings.w_min)

@@ -14,6 +14,10 @@ SCHEMES = ("dls", "wdls")
 ESTIMATORS = ("one", "two", "svd")
 DAMPING_LAWS = ("variable", "constant")
 
+#: Smallest size of the singular region: below it ``(sigma6_hat / epsilon)^2`` of eqs. 10 and 24 can overflow.
+MIN_EPSILON = 1e-6
+#: Largest epsilon and lambda_max accepted (the IRb 2000's largest singular value is about 2).
+MAX_SINGULAR_VALUE_PARAMETER = 10.0
 #: Largest feedback gain [1/s]: K T <= 1 keeps the discrete correction from overshooting.
 MAX_FEEDBACK_GAIN = 1.0 / CONTROL_PERIOD_S
 
@@ -33,7 +37,7 @@ class CycleSettings(NamedTuple):
 
 @dataclass(frozen=True)
 class IKParameters:
-    """Damped least-squares controller parameters (``shared/paper-notes.md`` 3-6).
+    """Damped least-squares controller parameters (``docs/method.md``, sections 3-6).
 
     The defaults are the paper's Trajectory 1 values with the plain DLS scheme.
     """
@@ -41,9 +45,9 @@ class IKParameters:
     scheme: str = "dls"
     """``"dls"`` (eq. 4) or ``"wdls"`` (weighted, eqs. 20-24)."""
     epsilon: float = 0.04
-    """Size of the singular region, sigma6_hat < epsilon (eq. 10); > 0."""
+    """Size of the singular region, sigma6_hat < epsilon (eq. 10); in [1e-6, 10]."""
     lambda_max: float = 0.04
-    """Largest damping factor (eq. 10); >= 0 (0 gives the plain inverse)."""
+    """Largest damping factor (eq. 10); in [0, 10] (0 gives the plain inverse)."""
     w_min: float = 0.1
     """Smallest wrist weight (eq. 24), in [0, 1]; used by ``"wdls"`` only."""
     feedback_gain: float = 0.0
@@ -60,8 +64,8 @@ class IKParameters:
 
     def __post_init__(self):
         check_choice("ik.scheme", self.scheme, SCHEMES)
-        check_number("ik.epsilon", self.epsilon, minimum=0.0, exclusive_minimum=True, maximum=10.0)
-        check_number("ik.lambda_max", self.lambda_max, minimum=0.0, maximum=10.0)
+        check_number("ik.epsilon", self.epsilon, minimum=MIN_EPSILON, maximum=MAX_SINGULAR_VALUE_PARAMETER)
+        check_number("ik.lambda_max", self.lambda_max, minimum=0.0, maximum=MAX_SINGULAR_VALUE_PARAMETER)
         check_number("ik.w_min", self.w_min, minimum=0.0, maximum=1.0)
         check_number("ik.feedback_gain", self.feedback_gain, minimum=0.0, maximum=MAX_FEEDBACK_GAIN, unit="1/s")
         check_choice("ik.estimator", self.estimator, ESTIMATORS)

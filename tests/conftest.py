@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 from hypothesis import settings
@@ -10,9 +12,12 @@ from pydrake.multibody.plant import MultibodyPlant
 from irb_drake.robot import IRB2000
 from irb_drake.urdf import URDF_PATH, add_irb2000
 
-# Property tests draw the same examples on every run: tests stay deterministic.
+# Property tests draw the same examples on every run: tests stay deterministic (with the Hypothesis
+# version pinned in pyproject.toml). IRB_DRAKE_HYPOTHESIS_PROFILE=fuzz draws fresh random examples
+# on each run instead, to hunt for new bugs (see the README, "Development").
 settings.register_profile("deterministic", derandomize=True, deadline=None, print_blob=True)
-settings.load_profile("deterministic")
+settings.register_profile("fuzz", derandomize=False, deadline=None, print_blob=True, database=None)
+settings.load_profile(os.environ.get("IRB_DRAKE_HYPOTHESIS_PROFILE", "deterministic"))
 
 
 @pytest.fixture(scope="session")

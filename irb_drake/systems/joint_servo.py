@@ -7,6 +7,7 @@ from pydrake.systems.framework import BasicVector, Context, DiscreteValues, Leaf
 
 from ..robot import CONTROL_PERIOD_S, IRB2000, RobotTable
 from ..saturation import saturate_increments
+from ..validation import check_joint_positions
 from ._cache import declare_cached
 
 
@@ -25,6 +26,9 @@ class JointIncrementServo(LeafSystem):
     (:func:`irb_drake.saturation.saturate_increments`).  ``joint_positions`` is
     the state; the other outputs depend on the commanded increment and show
     what the update at the current sample applies.
+
+    ``q0_rad`` must hold one finite angle per joint, inside the joint ranges
+    (:class:`~irb_drake.validation.InputError`, a ``ValueError``, otherwise).
     """
 
     def __init__(self, q0_rad: np.ndarray, *, period_s: float = CONTROL_PERIOD_S, robot: RobotTable = IRB2000):
@@ -33,7 +37,8 @@ class JointIncrementServo(LeafSystem):
         self._period_s = float(period_s)
         self._robot = robot
         self._increments = self.DeclareVectorInputPort("joint_increments", 6)
-        self._state = self.DeclareDiscreteState(np.array(q0_rad, dtype=float))
+        q0 = check_joint_positions("q0", np.asarray(q0_rad, dtype=float).tolist(), robot)
+        self._state = self.DeclareDiscreteState(q0)
         self.DeclareStateOutputPort("joint_positions", self._state)
         self._applied = declare_cached(
             self, "saturated increments", self._saturate, {self.xd_ticket(), self._increments.ticket()}
