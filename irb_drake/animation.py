@@ -20,9 +20,9 @@ from pydrake.math import RigidTransform
 from .cases import Case
 from .diagram import build_case_diagram
 from .kinematics import kinematics
-from .results_io import text_writer, write_files_atomically
+from .outputs import text_writer, write_file
 from .simulation import CaseResult, simulate, step_count, summarize
-from .visualization import MARKER_RADIUS_M, add_robot_visualizer, singularity_colour
+from .visualization import MARKER_RADIUS_M, add_robot_visualizer, singularity_colour, start_meshcat
 
 MARKER = "/case/singularity_marker"
 TRACE = "/case/end_effector_trace"
@@ -73,8 +73,12 @@ def _legend(case: Case, result: CaseResult) -> str:
 
 
 def animate_case(case: Case, meshcat: Meshcat | None = None) -> Animation:
-    """Simulate ``case`` with the robot drawn in Meshcat; return the logs and the static HTML."""
-    meshcat = meshcat or Meshcat()
+    """Simulate ``case`` with the robot drawn in Meshcat; return the logs and the static HTML.
+
+    Without ``meshcat`` a server on the loopback address is started for the recording and
+    stopped when this returns (the page is self-contained).
+    """
+    meshcat = meshcat or start_meshcat()
     built = build_case_diagram(case, visualize=lambda builder, q: add_robot_visualizer(builder, q, meshcat))
     visualizer = built.visualizer
     visualizer.StartRecording(set_transforms_while_recording=True)
@@ -109,6 +113,4 @@ def animate_case(case: Case, meshcat: Meshcat | None = None) -> Animation:
 
 def write_animation(animation: Animation, out_file: Path) -> Path:
     """Write the HTML page, whole or not at all."""
-    out_file = Path(out_file)
-    write_files_atomically(out_file.parent, {out_file.name: text_writer(animation.html)})
-    return out_file
+    return write_file(out_file, text_writer(animation.html))

@@ -19,7 +19,6 @@ flops on a 25 MHz Motorola 68040 (127 kinematics and Jacobian, 466 DLS solve,
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import platform
 import time
@@ -290,18 +289,3 @@ def benchmarks_markdown(r: dict) -> str:
         "",
     ]
     return "\n".join(lines)
-
-
-def write_benchmarks(results: dict, markdown_path: Path | None, json_path: Path | None) -> list[Path]:
-    from .results_io import text_writer, write_files_atomically
-
-    written = []
-    if json_path is not None:
-        written += write_files_atomically(
-            json_path.parent, {json_path.name: text_writer(json.dumps(results, indent=2))}
-        )
-    if markdown_path is not None:
-        written += write_files_atomically(
-            markdown_path.parent, {markdown_path.name: text_writer(benchmarks_markdown(results))}
-        )
-    return written

@@ -1,16 +1,41 @@
 """The ``irb-drake`` command line.
 
 Bad input exits with code 2 and one line ``error: <field>: <what is wrong>``
-on standard error, before any file is written.
+on standard error, before any file is written: every output place is checked
+before anything is simulated (:mod:`irb_drake.outputs`).  A run that faulted
+exits with code 1; an I/O failure while writing (a full disk) gives one line
+and code 1; Ctrl-C gives one line and code 130, SIGTERM code 143, and neither
+leaves partial output behind.  Output piped into a program that stops reading
+(``| head``) ends quietly.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
+import threading
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from .validation import InputError
+from .outputs import (
+    check_docs_dir,
+    check_output_dir,
+    check_output_file,
+    text_writer,
+    write_file,
+    write_into,
+    write_tree,
+)
+from .validation import InputError, check_integer, quote
+
+#: Exit codes.
+EXIT_FAILED = 1
+EXIT_INPUT_ERROR = 2
+EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
+EXIT_BROKEN_PIPE = 141
 
 
 class _Parser(argparse.ArgumentParser):
@@ -18,6 +43,14 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):
         raise InputError("arguments", message)
+
+
+class _Terminated(BaseException):
+    """SIGTERM, raised as an exception so that partial outputs are cleaned up on the way out."""
+
+
+def _raise_terminated(signum, frame):
+    raise _Terminated
 
 
 def _format_joint_values(values, fmt: str = "{:.2f}") -> str:
@@ -62,32 +95,56 @@ def print_summary(summary: dict, wall_time_s: float) -> None:
     )
 
 
+def _out_dir(args, default: Path) -> Path:
+    """The command's ``--out`` directory, checked; the default place under ``runs/`` is replaced whole."""
+    if args.out is None:
+        return check_output_dir("--out", default, owned=True)
+    return check_output_dir("--out", args.out, force=args.force)
+
+
+def _docs_dir(args) -> Path | None:
+    return check_docs_dir("--docs", args.docs) if args.docs else None
+
+
+def _written(files) -> str:
+    return "wrote " + ", ".join(str(f) for f in files)
+
+
 def _cmd_run(args) -> int:
     from .cases import load_case
     from .results_io import write_run
     from .simulation import run_case
 
     case = load_case(args.case)
-    out_dir = Path(args.out) if args.out else Path("runs") / case.name
+    out_dir = _out_dir(args, Path("runs") / case.name)
     result = run_case(case)
     files = write_run(result, out_dir)
     print_summary(result.summary, result.wall_time_s)
-    print("  wrote " + ", ".join(str(f) for f in files))
+    print("  " + _written(files))
+    if result.summary["fault_count"]:
+        print(f"error: run: {result.summary['fault_count']} samples faulted (see above)", file=sys.stderr)
+        return EXIT_FAILED
     return 0
 
 
 def _cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
-    reproduce(Path(args.out), Path(args.docs) if args.docs else None)
+    out_dir = _out_dir(args, Path("runs") / "reproduce")
+    reproduce(out_dir, _docs_dir(args))
     return 0
 
 
 def _cmd_diagram(args) -> int:
-    from .drawing import write_diagrams
+    from .drawing import diagram_writers
 
-    files, hint = write_diagrams(Path(args.out))
-    print("wrote " + ", ".join(str(f) for f in files))
+    out_dir = _out_dir(args, Path("runs") / "diagram")
+    docs = _docs_dir(args)
+    writers, hint = diagram_writers()
+    files = write_tree(out_dir, writers)
+    if docs is not None:
+        files += write_into(docs, writers)
+    print(_written(files))
     if hint:
         print(hint)
     return 0
@@ -96,12 +153,13 @@ def _cmd_diagram(args) -> int:
 def _cmd_animate(args) -> int:
     from .animation import animate_case, write_animation
     from .cases import load_case
+    from .visualization import start_meshcat
 
     case = load_case(args.case)
-    out = Path(args.out)
-    if out.suffix.lower() not in (".html", ".htm"):
-        raise InputError("--out", f"must be an .html file, got {args.out!r}")
-    animation = animate_case(case)
+    out = check_output_file("--out", args.out, suffixes=(".html", ".htm"))
+    meshcat = start_meshcat(args.host, None)
+    animation = animate_case(case, meshcat)
+    del meshcat  # the page is static: stop the server before writing it
     write_animation(animation, out)
     print(
         f"wrote {out}: {case.name} replayed in Meshcat ({animation.result.summary['steps']} steps); "
@@ -113,31 +171,45 @@ def _cmd_animate(args) -> int:
 def _cmd_compare(args) -> int:
     from .bench import machine_description
     from .compare import comparison_markdown, plot_comparison, run_comparison
-    from .results_io import text_writer, write_files_atomically
 
+    out_dir = _out_dir(args, Path("runs") / "compare")
+    docs = _docs_dir(args)
+    if docs is not None:
+        from .baselines.kdl_wdls import import_pykdl
+
+        try:
+            import_pykdl()
+        except ImportError as err:
+            raise InputError("--docs", f"the KDL rows would become 'skipped': {err}") from None
     results = run_comparison()
     m = machine_description()
-    out = Path(args.out)
-    figures = {
-        f"comparison_{title.lower().replace(' ', '')}.png": (lambda t, r: lambda p: plot_comparison(t, r, p))(
+    writers = {
+        f"figures/comparison_{title.lower().replace(' ', '')}.png": (lambda t, r: lambda p: plot_comparison(t, r, p))(
             title, runs
         )
         for title, runs in results.items()
     }
-    files = write_files_atomically(out / "figures", figures)
-    markdown = comparison_markdown(results, f"{m['cpu']} ({m['cores']} cores)")
-    files += write_files_atomically(out, {"comparison.md": text_writer(markdown)})
-    print("wrote " + ", ".join(str(f) for f in files))
+    writers["comparison.md"] = text_writer(comparison_markdown(results, f"{m['cpu']} ({m['cores']} cores)"))
+    files = write_tree(out_dir, writers)
+    if docs is not None:
+        files += write_into(docs, writers)
+    print(_written(files))
     return 0
 
 
 def _cmd_bench(args) -> int:
-    from .bench import run_benchmarks, write_benchmarks
+    import json
 
+    from .bench import benchmarks_markdown, run_benchmarks
+
+    json_path = check_output_file("--json", args.json, suffixes=(".json",)) if args.json else None
+    markdown_path = check_output_file("--markdown", args.markdown, suffixes=(".md",)) if args.markdown else None
     results = run_benchmarks()
-    files = write_benchmarks(
-        results, Path(args.markdown) if args.markdown else None, Path(args.json) if args.json else None
-    )
+    files = []
+    if json_path is not None:
+        files.append(write_file(json_path, text_writer(json.dumps(results, indent=2) + "\n")))
+    if markdown_path is not None:
+        files.append(write_file(markdown_path, text_writer(benchmarks_markdown(results))))
     c = results["cycle"]
     print(
         "per cycle (median): "
@@ -147,43 +219,47 @@ def _cmd_bench(args) -> int:
     for name, s in results["realtime"].items():
         print(f"  {name}: {s['realtime_factor']:.0f}x real time")
     if files:
-        print("wrote " + ", ".join(str(f) for f in files))
+        print(_written(files))
     return 0
 
 
 def _cmd_sweep(args) -> int:
-    from .sweep import DEFAULT_GRID, parse_grid, run_sweep, write_sweep
+    from .sweep import DEFAULT_GRID, parse_grid, run_sweep, sweep_writers
 
     grid = {name: parse_grid(getattr(args, name), name) for name in DEFAULT_GRID}
     grid = {name: DEFAULT_GRID[name] if values is None else values for name, values in grid.items()}
+    out_dir = _out_dir(args, Path("runs") / "sweep")
+    docs = _docs_dir(args)
     points, wall = run_sweep(grid=grid)
     title = f"Trajectory 1, weighted DLS: {len(points)} runs of the batch engine in {wall:.1f} s"
-    files = write_sweep(points, Path(args.out), title.split(":")[0] + f" ({len(points)} parameter sets)")
+    writers = sweep_writers(points, title.split(":")[0] + f" ({len(points)} parameter sets)")
+    files = write_tree(out_dir, writers)
+    if docs is not None:
+        files += write_into(docs, {f"figures/{name}": write for name, write in writers.items()})
     best = min(points, key=lambda p: p.final_translation_error_m if p.peak_speed_fraction_of_limit < 0.999 else 1e9)
     print(
         f"{title}; most accurate without saturation: epsilon {best.epsilon:g}, lambda_max {best.lambda_max:g}, "
         f"w_min {best.w_min:g}: {best.final_translation_error_m:.4f} m at {best.peak_joint_speed_rad_s:.2f} rad/s"
     )
-    print("wrote " + ", ".join(str(f) for f in files))
+    print(_written(files))
     return 0
 
 
 def _cmd_soak(args) -> int:
-    from .results_io import text_writer, write_files_atomically
     from .soak import run_soak, soak_markdown, soak_passed
-    from .validation import check_number
 
-    cycles = int(check_number("--cycles", args.cycles, minimum=1, maximum=10_000_000))
-    report = run_soak(cycles, seed=args.seed)
+    cycles = check_integer("--cycles", args.cycles, minimum=1, maximum=10_000_000)
+    seed = check_integer("--seed", args.seed, minimum=0, maximum=2**63 - 1)
+    markdown = check_output_file("--markdown", args.markdown, suffixes=(".md",)) if args.markdown else None
+    report = run_soak(cycles, seed=seed)
     failed = soak_passed(report.figures)
     for name, value in report.figures.items():
         print(f"  {name}: {value}")
-    if args.markdown:
-        path = Path(args.markdown)
-        write_files_atomically(path.parent, {path.name: text_writer(soak_markdown(report, args.seed))})
-        print(f"wrote {path}")
+    if markdown is not None:
+        write_file(markdown, text_writer(soak_markdown(report, seed)))
+        print(f"wrote {markdown}")
     print("soak passed" if not failed else "soak FAILED: " + "; ".join(failed))
-    return 0 if not failed else 1
+    return 0 if not failed else EXIT_FAILED
 
 
 def _ik_parameters(args):
@@ -213,7 +289,8 @@ def _cmd_teleop(args) -> int:
     duration = None
     if args.duration is not None:
         duration = check_number("--duration", args.duration, minimum=0.0, exclusive_minimum=True, unit="s")
-    run_teleop(params, q0, duration_s=duration)
+    port = check_integer("--port", args.port, minimum=1, maximum=65535)
+    run_teleop(params, q0, duration_s=duration, host=args.host, port=port)
     return 0
 
 
@@ -232,61 +309,123 @@ def _add_ik_options(parser) -> None:
     parser.add_argument("--no-gain-shaping", action="store_true", help="keep the feedback on in the singular region")
 
 
+def _add_out_options(parser, default: str, docs_help: str | None = None) -> None:
+    parser.add_argument(
+        "--out", metavar="DIR", help=f"output directory, written whole (default: {default}, replaced on each run)"
+    )
+    parser.add_argument("--force", action="store_true", help="replace an existing non-empty --out directory whole")
+    if docs_help:
+        parser.add_argument("--docs", metavar="DIR", help=docs_help)
+
+
+def _add_meshcat_options(parser, port: bool) -> None:
+    from .visualization import DEFAULT_MESHCAT_HOST, DEFAULT_MESHCAT_PORT
+
+    parser.add_argument(
+        "--host",
+        default=DEFAULT_MESHCAT_HOST,
+        help="address the Meshcat server listens on (default: %(default)s, this machine only; '*' is every interface)",
+    )
+    if port:
+        parser.add_argument(
+            "--port",
+            type=int,
+            default=DEFAULT_MESHCAT_PORT,
+            help="Meshcat's port; one that is taken is an error (default: %(default)s)",
+        )
+
+
+def package_version() -> str:
+    try:
+        return version("irb-drake")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree that is not installed
+        return "unknown"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="irb-drake",
         description="Damped least-squares inverse kinematics of the ABB IRb 2000 (Chiaverini et al. 1994) in Drake.",
     )
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser.add_argument("--version", action="version", version=f"irb-drake {package_version()}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     run = sub.add_parser("run", help="simulate one case study and write summary.json and log.npz")
     run.add_argument("case", metavar="CASE", help="built-in case name (traj1-dls, ..., traj2-b) or a TOML case file")
-    run.add_argument("--out", metavar="DIR", help="output directory (default: runs/<case name>)")
+    _add_out_options(run, "runs/<case name>")
     run.set_defaults(func=_cmd_run)
     rep = sub.add_parser("reproduce", help="run the paper's case studies; write figures, logs and report.md")
-    rep.add_argument("--out", metavar="DIR", default="runs/reproduce", help="output directory (default: %(default)s)")
-    rep.add_argument("--docs", metavar="DOCS", help="also write DOCS/results.md and DOCS/figures (e.g. docs)")
+    _add_out_options(rep, "runs/reproduce", "also refresh DIR/results.md and DIR/figures (e.g. docs)")
     rep.set_defaults(func=_cmd_reproduce)
     dia = sub.add_parser("diagram", help="draw the case-study Diagram (Graphviz .dot and .svg)")
-    dia.add_argument("--out", metavar="DIR", default="diagrams", help="output directory (default: %(default)s)")
+    _add_out_options(dia, "runs/diagram", "also refresh the drawings in DIR (e.g. diagrams)")
     dia.set_defaults(func=_cmd_diagram)
     ani = sub.add_parser("animate", help="replay a case in Meshcat and save a self-contained HTML page")
     ani.add_argument("case", metavar="CASE", help="built-in case name or a TOML case file")
-    ani.add_argument("--out", metavar="FILE.html", required=True, help="the HTML file to write")
+    ani.add_argument("--out", metavar="FILE.html", required=True, help="the HTML file to write (replaced if it exists)")
+    _add_meshcat_options(ani, port=False)
     ani.set_defaults(func=_cmd_animate)
     tel = sub.add_parser("teleop", help="drive the arm live in Meshcat with end-effector velocity sliders")
     _add_ik_options(tel)
     tel.add_argument("--q0", type=float, nargs=6, metavar="Q", help="start joint angles [rad], joints 1..6")
     tel.add_argument("--duration", type=float, help="stop after this many simulated seconds (default: run until Quit)")
+    _add_meshcat_options(tel, port=True)
     tel.set_defaults(func=_cmd_teleop)
     com = sub.add_parser("compare", help="every singularity-handling scheme on Trajectories 1 and 2")
-    com.add_argument(
-        "--out", metavar="DIR", default="docs", help="writes DIR/comparison.md and DIR/figures (default: %(default)s)"
-    )
+    _add_out_options(com, "runs/compare", "also refresh DIR/comparison.md and DIR/figures (e.g. docs)")
     com.set_defaults(func=_cmd_compare)
     ben = sub.add_parser("bench", help="per-cycle cost vs Drake's differential IK, real-time factor, batch engine")
     ben.add_argument("--json", metavar="FILE", help="also write the measurements as JSON")
     ben.add_argument("--markdown", metavar="FILE", help="write the report, e.g. docs/benchmarks.md")
     ben.set_defaults(func=_cmd_bench)
     swp = sub.add_parser("sweep", help="scan epsilon, lambda_max, w_min on Trajectory 1 with the batch engine")
-    swp.add_argument("--out", metavar="DIR", default="docs/figures", help="output directory (default: %(default)s)")
+    _add_out_options(swp, "runs/sweep", "also refresh DIR/figures/sweep_traj1.{csv,png} (e.g. docs)")
     for name in ("epsilon", "lambda_max", "w_min"):
         swp.add_argument(f"--{name.replace('_', '-')}", dest=name, metavar="START:STOP:COUNT", help=f"grid of {name}")
     swp.set_defaults(func=_cmd_sweep)
     sok = sub.add_parser("soak", help="long teleoperation run through the singularities, with checks")
     sok.add_argument("--cycles", type=int, default=100_000, help="control periods to run (default: %(default)s)")
-    sok.add_argument("--seed", type=int, default=0, help="seed of the simulated operator (default: %(default)s)")
+    sok.add_argument("--seed", type=int, default=0, help="seed of the simulated operator, >= 0 (default: %(default)s)")
     sok.add_argument("--markdown", metavar="FILE", help="write the report, e.g. docs/robustness.md")
     sok.set_defaults(func=_cmd_soak)
     return parser
 
 
+def _quiet_broken_pipe() -> int:
+    """The reader of standard output went away (``| head``): end without a traceback."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    return EXIT_BROKEN_PIPE
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
     try:
-        args = build_parser().parse_args(argv)
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help(sys.stderr)
+            return EXIT_INPUT_ERROR
         return args.func(args)
     except InputError as err:
         print(f"error: {err}", file=sys.stderr)
-        return 2
+        return EXIT_INPUT_ERROR
+    except KeyboardInterrupt:
+        print("error: interrupted: stopped by Ctrl-C", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except _Terminated:
+        print("error: terminated: stopped by SIGTERM", file=sys.stderr)
+        return EXIT_TERMINATED
+    except BrokenPipeError:
+        return _quiet_broken_pipe()
+    except OSError as err:
+        where = quote(err.filename) if err.filename else "output"
+        print(f"error: {where}: {err.strerror or err}", file=sys.stderr)
+        return EXIT_FAILED
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@ References
 S. Chiaverini, B. Siciliano, O. Egeland, "Review of the damped least-squares
 inverse kinematics with experiments on an industrial robot manipulator",
 IEEE Trans. Control Systems Technology 2(2), 1994; restated in
-``shared/paper-notes.md`` sections 3 and 4.
+``docs/method.md`` sections 3 and 4.
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .cases import BUILTIN_CASES
 from .diagram import build_case_diagram
-from .results_io import text_writer, write_files_atomically
+from .outputs import Writer, text_writer
 
 #: The case drawn (every case has the same structure; this one uses every feature).
 DRAWN_CASE = "traj1-wdls-fb"
@@ -43,24 +43,21 @@ def graphviz_dot(with_loggers: bool) -> str:
     return "\n".join(rest[:first] + edges + rest[first:])
 
 
-def write_diagrams(out_dir: Path) -> tuple[list[Path], str | None]:
-    """Write ``.dot`` files (and ``.svg`` when Graphviz's ``dot`` is installed).
+def diagram_writers() -> tuple[dict[str, Writer], str | None]:
+    """The ``.dot`` files (and ``.svg`` files when Graphviz's ``dot`` is installed) of :data:`DIAGRAMS`.
 
-    Returns the files written and, when ``dot`` is missing, a message saying how to get the SVGs.
+    Returns the writers and, when ``dot`` is missing, a message saying how to get the SVGs.
     """
-    out_dir = Path(out_dir)
     texts = {f"{stem}.dot": graphviz_dot(loggers) for stem, loggers in DIAGRAMS.items()}
     dot_exe = shutil.which("dot")
     writers = {name: text_writer(text) for name, text in texts.items()}
-    if dot_exe:
-        for name, text in texts.items():
-            svg = subprocess.run([dot_exe, "-Tsvg"], input=text, capture_output=True, text=True, check=True).stdout
-            writers[name.replace(".dot", ".svg")] = text_writer(svg)
-    files = write_files_atomically(out_dir, writers)
-    hint = None
     if not dot_exe:
-        hint = (
+        stem = next(iter(DIAGRAMS))
+        return writers, (
             "Graphviz 'dot' not found: wrote .dot files only. Install it (Debian/Ubuntu: apt-get install graphviz) "
-            f"and run: dot -Tsvg {out_dir}/irb2000_case_study.dot -o {out_dir}/irb2000_case_study.svg"
+            f"and run, for each file: dot -Tsvg {stem}.dot -o {stem}.svg"
         )
-    return files, hint
+    for name, text in texts.items():
+        svg = subprocess.run([dot_exe, "-Tsvg"], input=text, capture_output=True, text=True, check=True).stdout
+        writers[name.replace(".dot", ".svg")] = text_writer(svg)
+    return writers, None

@@ -3,7 +3,7 @@
 One step of inverse iteration per control cycle on the damped normal matrix
 ``M = Jt^T Jt + lambda^2 I``, reusing its Cholesky factor ``G`` from the DLS
 solve, so the controller never needs a full SVD after t = 0
-(``shared/paper-notes.md`` section 4):
+(``docs/method.md`` section 4):
 
 * sigma6: solve ``M x = v6_hat``; ``sigma6_hat^2 = 1/||x|| - lambda^2``;
   ``v6_hat <- x / ||x||`` (eqs. 11-13).

@@ -2,7 +2,7 @@
 
 The task velocity ``v_d`` is replaced by ``v_d + rho K e`` where ``e`` stacks
 the translation and orientation errors and ``rho`` switches the correction
-off inside the singular region (``shared/paper-notes.md`` section 6).
+off inside the singular region (``docs/method.md`` section 6).
 """
 
 from __future__ import annotations

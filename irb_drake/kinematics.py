@@ -1,7 +1,7 @@
 """Closed-form forward kinematics and geometric Jacobian of the IRb 2000.
 
 Hand-derived from the modified-DH table in :mod:`irb_drake.robot`
-(``shared/paper-notes.md`` section 1).  With ``s23 = sin(q2 + q3)`` etc.:
+(``docs/method.md`` section 1).  With ``s23 = sin(q2 + q3)`` etc.:
 
 * ``m = (c1, s1, 0)`` is the common axis of joints 2 and 3, and
   ``u = (s1, -c1, 0)`` the horizontal direction in which the arm reaches;

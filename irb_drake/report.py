@@ -1,6 +1,6 @@
 """The side-by-side report of the paper's Section V and our simulation.
 
-:data:`PAPER` holds the paper's reported numbers (``shared/paper-notes.md``,
+:data:`PAPER` holds the paper's reported numbers (``docs/method.md``,
 table "Reported results"); everything in the "simulation" column is measured
 from the runs passed in, and each row's sentence is chosen by comparing the two.
 """
@@ -433,7 +433,7 @@ def render_markdown(report: Report, results: dict[str, CaseResult], figure_dir: 
         "Paper: Chiaverini, Siciliano, Egeland, *Review of the damped least-squares inverse kinematics with "
         "experiments on an industrial robot manipulator*, IEEE TCST 2(2), 1994. The paper's numbers come from "
         "the real IRb 2000; ours from the Drake diagram with ideal joint-increment servos (speed and range "
-        "saturation, no dynamics) at T = 12 ms and the reconstructed kinematic table of `shared/paper-notes.md`.",
+        "saturation, no dynamics) at T = 12 ms and the reconstructed kinematic table of `docs/method.md`.",
         "",
         "## Reported quantities",
         "",

@@ -11,8 +11,9 @@ import numpy as np
 from .analysis import desired_path_sigma6
 from .cases import BUILTIN_CASES, Case
 from .figures import Curve, plot_errors_and_singular_values, plot_joint_angles, plot_joint_velocities
+from .outputs import Writer, text_writer, write_into, write_tree
 from .report import ABLATION, FIGURES, ablation_case, build_report, render_markdown
-from .results_io import run_writers, text_writer, write_files_atomically
+from .results_io import run_writers
 from .simulation import CaseResult, run_case
 
 LOG_FORMATS = ("npz", "csv", "mat")
@@ -133,25 +134,30 @@ def reproduce(
     cases: Iterable[Case] | None = None,
     progress: Callable[[str], None] = print,
 ) -> dict[str, CaseResult]:
-    """Run the cases and write, under ``out_dir``, ``report.md``, ``figures/`` and one folder per case.
+    """Run the cases and write ``out_dir``: ``report.md``, ``figures/`` and one folder per case.
 
-    With ``docs_dir`` also write ``docs_dir/results.md`` (the same report) and
-    ``docs_dir/figures/``.  Each folder is written all at once or not at all.
+    ``out_dir`` is written as a whole, replacing an old one (see
+    :func:`irb_drake.outputs.write_tree`).  With ``docs_dir`` the files
+    ``docs_dir/results.md`` (the same report) and ``docs_dir/figures/*.png``
+    are refreshed too.  Check the places first with
+    :func:`irb_drake.outputs.check_output_dir` and ``check_docs_dir``.
     """
     start = time.perf_counter()
     results = run_all(cases if cases is not None else reproduction_cases(), progress)
     desired = desired_path_sigma6_of(results)
     markdown = render_markdown(build_report(results, desired), results)
-    figures = figure_writers(results, desired)
-    for target, report_name in ((out_dir, "report.md"), (docs_dir, "results.md")):
-        if target is None:
-            continue
-        write_files_atomically(target / "figures", figures)
-        write_files_atomically(target, {report_name: text_writer(markdown)})
-        progress(f"wrote {target / report_name} and {len(figures)} figures in {target / 'figures'}")
+    figures = {f"figures/{name}": write for name, write in figure_writers(results, desired).items()}
     if out_dir is not None:
+        tree: dict[str, Writer] = {"report.md": text_writer(markdown), **figures}
         for name, result in results.items():
-            write_files_atomically(out_dir / name, run_writers(result, LOG_FORMATS))
-        progress(f"wrote summary.json and log.npz/.csv/.mat of {len(results)} cases under {out_dir}")
+            tree.update({f"{name}/{file}": write for file, write in run_writers(result, LOG_FORMATS).items()})
+        write_tree(out_dir, tree)
+        progress(
+            f"wrote {out_dir / 'report.md'}, {len(figures)} figures and summary.json, log.npz/.csv/.mat "
+            f"of {len(results)} cases under {out_dir}"
+        )
+    if docs_dir is not None:
+        write_into(docs_dir, {"results.md": text_writer(markdown), **figures})
+        progress(f"wrote {docs_dir / 'results.md'} and {len(figures)} figures in {docs_dir / 'figures'}")
     progress(f"reproduce finished in {time.perf_counter() - start:.1f} s")
     return results

@@ -1,48 +1,15 @@
-"""Write a run's results to a directory, all files or none."""
+"""The files of a run: ``summary.json`` and the logs as ``log.npz``, ``log.csv``, ``log.mat``."""
 
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
+from .outputs import text_writer, write_tree
 from .simulation import CaseResult
-
-
-def write_files_atomically(out_dir: Path, writers: dict[str, Callable[[Path], None]]) -> list[Path]:
-    """Create every file in a staging directory, then move them all into ``out_dir``.
-
-    ``writers`` maps file names to functions that write the file at the given
-    path. If any writer fails, nothing is moved and the staging directory is
-    removed, so ``out_dir`` never holds a partial set from this call.
-    """
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out_dir))
-    try:
-        for name, write in writers.items():
-            write(staging / name)
-        final = []
-        for name in writers:
-            os.replace(staging / name, out_dir / name)
-            final.append(out_dir / name)
-        return final
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
-
-
-def text_writer(text: str) -> Callable[[Path], None]:
-    """A writer (for :func:`write_files_atomically`) of the given text."""
-
-    def write(path: Path) -> None:
-        path.write_text(text)
-
-    return write
 
 
 def _write_json(data: dict) -> Callable[[Path], None]:
@@ -105,5 +72,5 @@ def run_writers(result: CaseResult, formats: tuple[str, ...] = ("npz",)) -> dict
 
 
 def write_run(result: CaseResult, out_dir: Path, formats: tuple[str, ...] = ("npz",)) -> list[Path]:
-    """Write ``summary.json`` and the logs (``log.npz`` by default) of a run into ``out_dir``."""
-    return write_files_atomically(out_dir, run_writers(result, formats))
+    """Write ``summary.json`` and the logs (``log.npz`` by default) of a run as ``out_dir``, replacing it whole."""
+    return write_tree(out_dir, run_writers(result, formats))

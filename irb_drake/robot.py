@@ -3,7 +3,7 @@
 Everything else (closed-form kinematics, the URDF in ``models/``, joint
 limits used by the servo and the controller) is derived from :data:`IRB2000`.
 
-Source: ``shared/paper-notes.md`` section 1, Craig's modified Denavit-Hartenberg
+Source: ``docs/method.md`` section 1, Craig's modified Denavit-Hartenberg
 convention, ``T_{i-1,i} = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i) TransZ(d_i)``
 with ``theta_i = q_i + theta_offset_i``.  The base frame sits at the shoulder
 (intersection of the joint 1 and joint 2 axes), z up; the end-effector frame is
@@ -83,7 +83,7 @@ class RobotTable:
 
 _HALF_PI = np.pi / 2
 
-#: The reconstructed table of ``shared/paper-notes.md`` (section 1).
+#: The reconstructed table of ``docs/method.md`` (section 1).
 IRB2000 = RobotTable(
     name="irb2000",
     dh=(

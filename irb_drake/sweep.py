@@ -17,7 +17,7 @@ import numpy as np
 
 from .batch import simulate_batch
 from .cases import BUILTIN_CASES, Case
-from .results_io import text_writer, write_files_atomically
+from .outputs import Writer, text_writer
 from .robot import IRB2000
 from .validation import InputError
 
@@ -94,17 +94,14 @@ def plot_sweep(points: list[SweepPoint], path: Path, title: str) -> Path:
     return path
 
 
-def write_sweep(points: list[SweepPoint], out_dir: Path, title: str) -> list[Path]:
-    """``sweep_traj1.csv`` and ``sweep_traj1.png`` in ``out_dir``, together or not at all."""
+def sweep_writers(points: list[SweepPoint], title: str) -> dict[str, Writer]:
+    """``sweep_traj1.csv`` (the points, 9 digits) and ``sweep_traj1.png`` (the figure)."""
     fields = [f.name for f in dataclasses.fields(SweepPoint)]
     rows = [",".join(fields)] + [",".join(f"{getattr(p, f):.9g}" for f in fields) for p in points]
-    return write_files_atomically(
-        out_dir,
-        {
-            "sweep_traj1.csv": text_writer("\n".join(rows) + "\n"),
-            "sweep_traj1.png": lambda path: plot_sweep(points, path, title),
-        },
-    )
+    return {
+        "sweep_traj1.csv": text_writer("\n".join(rows) + "\n"),
+        "sweep_traj1.png": lambda path: plot_sweep(points, path, title),
+    }
 
 
 def parse_grid(text: str | None, name: str) -> np.ndarray | None:

@@ -35,7 +35,7 @@ from .parameters import IKParameters
 from .robot import CONTROL_PERIOD_S
 from .systems.meshcat_teleop import QUIT_BUTTON, MeshcatStatusDisplay, MeshcatTwistSliders
 from .systems.velocity_source import CartesianVelocitySource
-from .visualization import add_robot_visualizer
+from .visualization import DEFAULT_MESHCAT_HOST, DEFAULT_MESHCAT_PORT, add_robot_visualizer, start_meshcat
 
 #: Trajectory 1's start: 0.15 rad from the wrist singularity, the shoulder far away.
 DEFAULT_Q0 = np.array([0.0, np.pi / 12, -np.pi / 2, 0.0, 0.15, 0.0])
@@ -117,9 +117,17 @@ def teleop_logs(built: TeleopDiagram, simulator: Simulator) -> dict[str, np.ndar
     return collect_logs(built.loggers, simulator.get_context())
 
 
-def run_teleop(params: IKParameters, q0_rad: np.ndarray, *, duration_s: float | None, print_fn=print) -> None:
-    """Serve the live session until Quit is pressed, Ctrl-C, or ``duration_s`` of simulated time."""
-    meshcat = Meshcat()
+def run_teleop(
+    params: IKParameters,
+    q0_rad: np.ndarray,
+    *,
+    duration_s: float | None,
+    host: str = DEFAULT_MESHCAT_HOST,
+    port: int | None = DEFAULT_MESHCAT_PORT,
+    print_fn=print,
+) -> None:
+    """Serve the live session on ``host:port`` until Quit is pressed, Ctrl-C, or ``duration_s`` of simulated time."""
+    meshcat = start_meshcat(host, port)
     meshcat.AddButton(QUIT_BUTTON)
     built = build_teleop_diagram(params, q0_rad, meshcat=meshcat)
     simulator = Simulator(built.diagram)
@@ -128,23 +136,20 @@ def run_teleop(params: IKParameters, q0_rad: np.ndarray, *, duration_s: float | 
     print_fn(f"teleop: open {meshcat.web_url()} and use the sliders in the Controls panel (Quit or Ctrl-C to end)")
     context = simulator.get_context()
     last_print = time.monotonic()
-    try:
-        while duration_s is None or context.get_time() < duration_s:
-            if meshcat.GetButtonClicks(QUIT_BUTTON) > 0:
-                break
-            simulator.AdvanceTo(context.get_time() + 0.1)
-            if time.monotonic() - last_print > 1.0 and built.status is not None:
-                last_print = time.monotonic()
-                values = built.status.values(built.status.GetMyContextFromRoot(context))
-                q = built.loop.servo.GetOutputPort("joint_positions").Eval(
-                    built.loop.servo.GetMyContextFromRoot(context)
-                )
-                print_fn(
-                    f"t = {context.get_time():6.1f} s  "
-                    + "  ".join(f"{k} {v:.4f}" for k, v in values.items())
-                    + "  q [rad] = "
-                    + " ".join(f"{x:+.2f}" for x in q)
-                )
-    except KeyboardInterrupt:
-        pass
+    while duration_s is None or context.get_time() < duration_s:
+        if meshcat.GetButtonClicks(QUIT_BUTTON) > 0:
+            break
+        simulator.AdvanceTo(context.get_time() + 0.1)
+        if time.monotonic() - last_print > 1.0 and built.status is not None:
+            last_print = time.monotonic()
+            values = built.status.values(built.status.GetMyContextFromRoot(context))
+            q = built.loop.servo.GetOutputPort("joint_positions").Eval(
+                built.loop.servo.GetMyContextFromRoot(context)
+            )
+            print_fn(
+                f"t = {context.get_time():6.1f} s  "
+                + "  ".join(f"{k} {v:.4f}" for k, v in values.items())
+                + "  q [rad] = "
+                + " ".join(f"{x:+.2f}" for x in q)
+            )
     print_fn(f"teleop: stopped at t = {context.get_time():.1f} s")

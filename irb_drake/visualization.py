@@ -8,7 +8,7 @@ SceneGraph poses, and a ``MeshcatVisualizer`` draws them.
 from __future__ import annotations
 
 import numpy as np
-from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role, SceneGraph
+from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role, SceneGraph
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder, OutputPort
@@ -16,11 +16,35 @@ from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
 from .robot import CONTROL_PERIOD_S
 from .urdf import add_irb2000
+from .validation import InputError, quote
+
+#: Meshcat listens on this machine only unless told otherwise (Drake's own default, "*", is every interface).
+DEFAULT_MESHCAT_HOST = "127.0.0.1"
+#: The port of ``irb-drake teleop``; a taken port is an error, not a silent move to the next one.
+DEFAULT_MESHCAT_PORT = 7000
 
 #: Height of the floor below the shoulder (the base frame) [m].
 FLOOR_Z_M = -0.76
 #: Radius of the distance-to-singularity marker on the tool [m] (the flange is 0.05 m).
 MARKER_RADIUS_M = 0.045
+
+
+def start_meshcat(host: str = DEFAULT_MESHCAT_HOST, port: int | None = None) -> Meshcat:
+    """A Meshcat server on ``host`` (default: loopback only) and ``port`` (None: the first free of 7000-7099).
+
+    The page's address is printed with the same host.  A given ``port`` that
+    is taken raises :class:`~irb_drake.validation.InputError` (``--port``).
+    """
+    params = MeshcatParams()
+    params.host = host
+    params.port = port
+    params.web_url_pattern = "http://{host}:{port}" if host not in ("*", "") else "http://localhost:{port}"
+    try:
+        return Meshcat(params)
+    except RuntimeError as err:
+        if port is not None:
+            raise InputError("--port", f"cannot listen on {quote(host)} port {port}: it is taken ({err})") from None
+        raise InputError("--host", f"cannot start Meshcat on {quote(host)}: {err}") from None
 
 
 def add_robot_visualizer(

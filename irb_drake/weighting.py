@@ -3,7 +3,7 @@
 At the wrist singularity of a spherical wrist the one angular-velocity
 component the wrist cannot produce is along ``n = z4 x z5``, normal to the axes
 of joints 4 and 5.  Down-weighting it trades orientation accuracy about ``n``
-for translation accuracy (``shared/paper-notes.md`` section 5).
+for translation accuracy (``docs/method.md`` section 5).
 """
 
 from __future__ import annotations

@@ -59,7 +59,6 @@ def test_run_toml_case(tmp_path):
         (["run", "nope", "--out", "never"], "error: case: unknown case 'nope'"),
         (["run"], "error: arguments: "),
         (["fly"], "error: arguments: "),
-        ([], "error: arguments: "),
     ],
 )
 def test_bad_arguments_exit_2_with_one_error_line(tmp_path, args, message):

@@ -9,7 +9,8 @@ from irb_drake.bench import bench_batch, bench_cycle, benchmarks_markdown, machi
 from irb_drake.cases import BUILTIN_CASES
 from irb_drake.cli import main
 from irb_drake.simulation import run_case
-from irb_drake.sweep import parse_grid, run_sweep, write_sweep
+from irb_drake.outputs import write_tree
+from irb_drake.sweep import parse_grid, run_sweep, sweep_writers
 from irb_drake.validation import InputError
 
 
@@ -23,9 +24,9 @@ def test_sweep_points_match_single_runs(tmp_path):
     assert paper.peak_joint_speed_rad_s == pytest.approx(max(reference["peak_joint_speed_rad_s"]), abs=1e-9)
     undamped = next(p for p in points if p.lambda_max == 0.0 and p.w_min == 1.0)
     assert undamped.peak_speed_fraction_of_limit == pytest.approx(1.0)  # the plain inverse saturates
-    files = write_sweep(points, tmp_path, "test")
+    files = write_tree(tmp_path / "sweep", sweep_writers(points, "test"))
     assert [f.name for f in files] == ["sweep_traj1.csv", "sweep_traj1.png"]
-    assert len((tmp_path / "sweep_traj1.csv").read_text().splitlines()) == 5
+    assert len((tmp_path / "sweep" / "sweep_traj1.csv").read_text().splitlines()) == 5
 
 
 def test_sweep_grid_option_errors():

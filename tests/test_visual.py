@@ -3,30 +3,32 @@
 from __future__ import annotations
 
 import re
+import socket
 import subprocess
 import sys
 
 import numpy as np
 import pytest
-from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.primitives import ConstantVectorSource
 
 from irb_drake.animation import DESIRED, MARKER, animate_case, write_animation
 from irb_drake.cases import BUILTIN_CASES
 from irb_drake.diagram import LOGGED_SIGNALS
-from irb_drake.drawing import DIAGRAMS, DIAGRAMS_DIR, graphviz_dot, write_diagrams
+from irb_drake.drawing import DIAGRAMS, DIAGRAMS_DIR, diagram_writers, graphviz_dot
+from irb_drake.outputs import write_tree
 from irb_drake.kinematics import jacobian, kinematics, shoulder_singularity_function
 from irb_drake.parameters import IKParameters
 from irb_drake.robot import IRB2000
 from irb_drake.systems.meshcat_teleop import TWIST_SLIDERS
 from irb_drake.teleop import DEFAULT_Q0, build_teleop_diagram, teleop_logs
 from irb_drake.velocity_command import limit_lead, rotation_from_vector, rotation_to_vector
+from irb_drake.visualization import start_meshcat
 
 
 @pytest.fixture(scope="module")
 def meshcat():
-    return Meshcat()
+    return start_meshcat()  # loopback only
 
 
 @pytest.mark.parametrize(("stem", "with_loggers"), list(DIAGRAMS.items()))
@@ -46,11 +48,13 @@ def test_drawing_names_systems_ports_and_the_feedback_loop():
 
 
 def test_write_diagrams_with_and_without_graphviz(tmp_path, monkeypatch):
-    files, hint = write_diagrams(tmp_path / "with")
+    writers, hint = diagram_writers()
+    write_tree(tmp_path / "with", writers)
     if hint is None:
         assert (tmp_path / "with" / "irb2000_case_study.svg").read_text().lstrip().startswith("<?xml")
     monkeypatch.setenv("PATH", "")
-    files, hint = write_diagrams(tmp_path / "without")
+    writers, hint = diagram_writers()
+    files = write_tree(tmp_path / "without", writers)
     assert sorted(f.name for f in files) == ["irb2000_case_study.dot", "irb2000_control_loop.dot"]
     assert "apt-get install graphviz" in hint
 
@@ -141,12 +145,21 @@ def test_sliders_drive_the_arm(meshcat):
     meshcat.SetSliderValue(TWIST_SLIDERS[2][0], 0.0)
 
 
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
 def test_teleop_command_line_runs_and_rejects_bad_options():
+    port = free_port()
     ok = subprocess.run(
-        [sys.executable, "-m", "irb_drake.cli", "teleop", "--duration", "0.2"], capture_output=True, text=True
+        [sys.executable, "-m", "irb_drake.cli", "teleop", "--duration", "0.2", "--port", str(port)],
+        capture_output=True,
+        text=True,
     )
     assert ok.returncode == 0, ok.stderr
-    assert "http://localhost:" in ok.stdout and "stopped at t = 0.2 s" in ok.stdout
+    assert f"http://127.0.0.1:{port}" in ok.stdout and "stopped at t = 0.2 s" in ok.stdout
     bad = subprocess.run(
         [sys.executable, "-m", "irb_drake.cli", "teleop", "--w-min", "3"], capture_output=True, text=True
     )
