@@ -1,8 +1,9 @@
 """``irb-drake animate``: replay a case in Meshcat and save it as a self-contained HTML page.
 
-The case's Diagram runs with a MeshcatVisualizer attached and recording.  To
-the recording are added, from the logs: the end-effector trace (dots that
-appear as the tool passes) and a marker on the tool whose colour follows the
+The case runs as usual (:func:`irb_drake.simulation.run_case`); then its logged
+joint positions are replayed into a recording MeshcatVisualizer.  To the
+recording are added, from the logs: the end-effector trace (dots that appear
+as the tool passes) and a marker on the tool whose colour follows the
 true sigma6 / epsilon (see :func:`irb_drake.visualization.singularity_colour`);
 the desired path is drawn as a line.  ``Meshcat.StaticHtml()`` then gives one
 HTML file that plays the animation offline.
@@ -14,14 +15,19 @@ import html
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from pydrake.geometry import Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
 from .cases import Case
-from .diagram import build_case_diagram
 from .kinematics import kinematics
 from .outputs import text_writer, write_file
-from .simulation import CaseResult, simulate, step_count, summarize
+from .robot import CONTROL_PERIOD_S
+from .simulation import CaseResult, run_case
 from .visualization import MARKER_RADIUS_M, add_robot_visualizer, singularity_colour, start_meshcat
 
 MARKER = "/case/singularity_marker"
@@ -72,19 +78,34 @@ def _legend(case: Case, result: CaseResult) -> str:
     )
 
 
-def animate_case(case: Case, meshcat: Meshcat | None = None) -> Animation:
-    """Simulate ``case`` with the robot drawn in Meshcat; return the logs and the static HTML.
+def _replay(logs: dict[str, np.ndarray], period_s: float, meshcat: Meshcat):
+    """Record the logged joint positions in ``meshcat``; return the visualizer, whose recording holds them.
 
-    Without ``meshcat`` a server on the loopback address is started for the recording and
-    stopped when this returns (the page is self-contained).
+    The replay Diagram holds Drake's C++ systems only (a zero-order hold of the logged ``q``,
+    the plant's geometry and the visualizer), so it and its server go away with the last reference.
     """
-    meshcat = meshcat or start_meshcat()
-    built = build_case_diagram(case, visualize=lambda builder, q: add_robot_visualizer(builder, q, meshcat))
-    visualizer = built.visualizer
+    builder = DiagramBuilder()
+    q = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(logs["t"], logs["q"].T)))
+    q.set_name("logged_joint_positions")
+    visualizer = add_robot_visualizer(builder, q.get_output_port(), meshcat, publish_period_s=period_s)
+    simulator = Simulator(builder.Build())
     visualizer.StartRecording(set_transforms_while_recording=True)
-    logs = simulate(built, step_count(case.duration, built.period_s))
+    simulator.Initialize()
+    simulator.AdvanceTo(float(logs["t"][-1]) + 0.5 * period_s)
     visualizer.StopRecording()
-    result = CaseResult(case, logs, summarize(case, logs, period_s=built.period_s), 0.0)
+    return visualizer
+
+
+def animate_case(case: Case, meshcat: Meshcat | None = None) -> Animation:
+    """Simulate ``case``, replay its joint positions in Meshcat; return the run and the static HTML.
+
+    Without ``meshcat`` a server on the loopback address is started for the replay; it stops
+    when the returned page is all that is left of it.
+    """
+    result = run_case(case)
+    logs = result.logs
+    meshcat = meshcat or start_meshcat()
+    visualizer = _replay(logs, CONTROL_PERIOD_S, meshcat)
 
     animation = visualizer.get_mutable_recording()
     animation.set_loop_mode(animation.LoopMode.kLoopOnce)

@@ -12,6 +12,7 @@ leaves partial output behind.  Output piped into a program that stops reading
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import signal
 import sys
@@ -159,7 +160,8 @@ def _cmd_animate(args) -> int:
     out = check_output_file("--out", args.out, suffixes=(".html", ".htm"))
     meshcat = start_meshcat(args.host, None)
     animation = animate_case(case, meshcat)
-    del meshcat  # the page is static: stop the server before writing it
+    del meshcat  # the page is static: the server stops with its last reference (and a cycle in the replay)
+    gc.collect()
     write_animation(animation, out)
     print(
         f"wrote {out}: {case.name} replayed in Meshcat ({animation.result.summary['steps']} steps); "

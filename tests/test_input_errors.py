@@ -112,7 +112,7 @@ def test_huge_integers_are_input_errors(change, field):
 
 
 def test_huge_integers_in_parameters_and_options(capsys):
-    with pytest.raises(InputError, match="ik.w_min: must be a finite number, got an integer of 401 digits"):
+    with pytest.raises(InputError, match=r"ik\.w_min: must be a finite number, got an integer of 401 digits"):
         IKParameters(w_min=HUGE)
     code, _, err = run_cli(["soak", "--cycles", str(HUGE)], capsys)
     assert code == 2
@@ -148,7 +148,7 @@ def test_an_absurd_desired_motion_is_refused_at_load_with_its_speed_and_the_limi
 
 
 def test_the_smallest_epsilon_runs_without_numpy_warnings():
-    with pytest.raises(InputError, match="ik.epsilon: must be >= 1e-06"):
+    with pytest.raises(InputError, match=r"ik\.epsilon: must be >= 1e-06"):
         IKParameters(epsilon=5e-324)
     case = case_from_dict(with_change("ik.epsilon", 1e-6)).replace(duration=0.5, blend=0.1)
     with warnings.catch_warnings():

@@ -8,8 +8,8 @@ import pytest
 from irb_drake.bench import bench_batch, bench_cycle, benchmarks_markdown, machine_description
 from irb_drake.cases import BUILTIN_CASES
 from irb_drake.cli import main
-from irb_drake.simulation import run_case
 from irb_drake.outputs import write_tree
+from irb_drake.simulation import run_case
 from irb_drake.sweep import parse_grid, run_sweep, sweep_writers
 from irb_drake.validation import InputError
 

@@ -16,8 +16,8 @@ from irb_drake.animation import DESIRED, MARKER, animate_case, write_animation
 from irb_drake.cases import BUILTIN_CASES
 from irb_drake.diagram import LOGGED_SIGNALS
 from irb_drake.drawing import DIAGRAMS, DIAGRAMS_DIR, diagram_writers, graphviz_dot
-from irb_drake.outputs import write_tree
 from irb_drake.kinematics import jacobian, kinematics, shoulder_singularity_function
+from irb_drake.outputs import write_tree
 from irb_drake.parameters import IKParameters
 from irb_drake.robot import IRB2000
 from irb_drake.systems.meshcat_teleop import TWIST_SLIDERS
