@@ -8,14 +8,21 @@ This module is that program, written with scalar loops and compiled by Numba,
 so that its cost per cycle can be measured; the numpy functions of the package
 remain the reference, and tests hold this kernel equal to them to 1e-12.
 
-Import it only where speed matters: the first call compiles the kernel (a few
-seconds, then cached on disk).  :func:`compiled_ik_cycle` is a drop-in
+Import it only where speed matters: the first call compiles the kernel (about
+10 s on a small machine; then cached on disk, ``NUMBA_CACHE_DIR`` or beside this
+file), and says so on standard error while it does (:func:`compile_notice`).  :func:`compiled_ik_cycle` is a drop-in
 replacement of ``ik_cycle`` for one run (not a batch).
 """
 
 from __future__ import annotations
 
 import math
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import TextIO
 
 import numpy as np
 from numba import njit
@@ -412,6 +419,39 @@ def kernel_arguments(settings: CycleSettings, robot: RobotTable = IRB2000) -> tu
     return packed, geometry, limits
 
 
+#: A first call that takes longer than this [s] is compiling: it is announced.
+COMPILE_NOTICE_AFTER_S = 0.5
+_kernel_ready = False
+
+
+@contextmanager
+def compile_notice(what: str, stream: TextIO | None = None, after_s: float = COMPILE_NOTICE_AFTER_S) -> Iterator[None]:
+    """Say on one line of ``stream`` (standard error) that ``what`` is compiling, and how long it took.
+
+    Nothing is printed when the block ends within ``after_s`` (the compiled code came from the disk cache).
+    """
+    stream = stream or sys.stderr
+    start = time.perf_counter()
+    printed = threading.Event()
+
+    def announce() -> None:
+        stream.write(f"numba: compiling {what} (once; cached on disk for later runs) ...")
+        stream.flush()
+        printed.set()
+
+    timer = threading.Timer(after_s, announce)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
+        timer.join()
+        if printed.is_set():
+            stream.write(f" done in {time.perf_counter() - start:.1f} s\n")
+            stream.flush()
+
+
 def compiled_ik_cycle(
     q_rad: np.ndarray,
     p_d_m: np.ndarray,
@@ -425,9 +465,10 @@ def compiled_ik_cycle(
 ) -> IKCycle:
     """:func:`irb_drake.ik_cycle.ik_cycle` for one run, through the compiled kernel."""
     packed, geometry, limits = _cached_arguments(settings, robot)
+    global _kernel_ready
     est_out = np.empty(14)
     out = np.empty(OUTPUT_SIZE)
-    cycle_kernel(
+    args = (
         np.ascontiguousarray(q_rad, dtype=float),
         np.ascontiguousarray(p_d_m, dtype=float),
         np.ascontiguousarray(R_d, dtype=float),
@@ -440,6 +481,12 @@ def compiled_ik_cycle(
         est_out,
         out,
     )
+    if _kernel_ready:
+        cycle_kernel(*args)
+    else:
+        with compile_notice("the control cycle"):
+            cycle_kernel(*args)
+        _kernel_ready = True
     dq = out[_DQ]
     return IKCycle(
         joint_increments_rad=dq,

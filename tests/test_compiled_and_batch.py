@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+import os
+import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -125,3 +129,29 @@ def test_batch_of_parameter_variants_runs_each_with_its_own_settings():
     dls = run_case(BUILTIN_CASES["traj1-dls"]).summary["final_translation_error_m"]
     assert e_t[1] == pytest.approx(dls, abs=1e-9)  # w_min = 1 is the plain DLS
     assert e_t[0] == pytest.approx(run_case(base).summary["final_translation_error_m"], abs=1e-9)
+
+
+FIRST_CALL = """
+import numpy as np
+from irb_drake.compiled_cycle import compiled_ik_cycle
+from irb_drake.ik_cycle import initial_estimate
+from irb_drake.parameters import IKParameters
+s = IKParameters().cycle_settings()
+q = np.array([0.0, 0.2, -1.5, 0.0, 0.1, 0.0])
+compiled_ik_cycle(q, np.zeros(3), np.eye(3), np.zeros(6), initial_estimate(q, s), s)
+compiled_ik_cycle(q, np.zeros(3), np.eye(3), np.zeros(6), initial_estimate(q, s), s)
+"""
+
+
+def test_the_first_compilation_is_announced_on_one_line_and_later_processes_use_the_cache(tmp_path):
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba-cache")}
+    first = subprocess.run([sys.executable, "-c", FIRST_CALL], capture_output=True, text=True, env=env, check=True)
+    lines = first.stderr.splitlines()
+    assert len(lines) == 1, first.stderr
+    assert re.fullmatch(
+        r"numba: compiling the control cycle \(once; cached on disk for later runs\) \.\.\. done in "
+        r"\d+\.\d s",
+        lines[0],
+    )
+    again = subprocess.run([sys.executable, "-c", FIRST_CALL], capture_output=True, text=True, env=env, check=True)
+    assert again.stderr == ""
