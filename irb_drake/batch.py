@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .cases import Case
-from .diagram import LOGGED_SIGNALS
+from .diagram import LOGGED_SIGNALS, log_array
 from .estimator import SingularValueEstimate
 from .ik_cycle import ik_cycle, initial_estimate, weighted_jacobian
 from .kinematics import kinematics
@@ -91,7 +91,7 @@ def simulate_batch(
         estimate = cycle.estimate
 
     out = {"t": np.arange(steps + 1) * period_s}
-    out.update({name: np.stack(values, axis=1) for name, values in logs.items()})
+    out.update({name: log_array(name, np.stack(values, axis=1)) for name, values in logs.items()})
     return BatchResult(cases, out)
 
 

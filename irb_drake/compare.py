@@ -62,7 +62,7 @@ def scheme_metrics(case: Case, logs: dict[str, np.ndarray], compute_times_s, per
     peaks = np.abs(qdot).max(axis=0)
     joint = int(np.argmax(peaks / IRB2000.speed_limits))
     accel = np.abs(np.diff(np.vstack([np.zeros(6), qdot]), axis=0)).max() / period_s
-    saturated = logs["speed_saturated"][:-1] > 0.5
+    saturated = logs["speed_saturated"][:-1]
     times = np.asarray(compute_times_s, dtype=float) * 1e6
     return {
         "final_translation_error_m": float(e_t[-1]),
@@ -73,7 +73,7 @@ def scheme_metrics(case: Case, logs: dict[str, np.ndarray], compute_times_s, per
         "peak_speed_fraction_of_limit": float(peaks[joint] / IRB2000.speed_limits[joint]),
         "time_saturated_s": float(saturated.any(axis=1).sum() * period_s),
         "joint_seconds_saturated": float(saturated.sum() * period_s),
-        "time_at_range_limit_s": float((logs["range_clamped"][:-1] > 0.5).any(axis=1).sum() * period_s),
+        "time_at_range_limit_s": float(logs["range_clamped"][:-1].any(axis=1).sum() * period_s),
         "max_joint_acceleration_rad_s2": float(accel),
         "compute_time_median_us": float(np.median(times)),
         "compute_time_p99_us": float(np.percentile(times, 99)),

@@ -124,13 +124,35 @@ def add_loggers(
     return loggers
 
 
+#: Logged 0/1 signals, stored as booleans.
+FLAG_SIGNALS = frozenset({"speed_saturated", "range_clamped", "estimate_crossing", "damping_fallback", "leash_active"})
+#: Logged integer signals (the fault bit mask of :mod:`irb_drake.faults`).
+INTEGER_SIGNALS = frozenset({"fault"})
+
+
+def log_array(name: str, data: np.ndarray) -> np.ndarray:
+    """A logged signal in its stored form: components on the last axis, dropped for one-component signals;
+    flags as booleans, the fault mask as integers, everything else as float64."""
+    data = np.asarray(data)
+    if data.shape[-1] == 1:
+        data = data[..., 0]
+    if name in FLAG_SIGNALS:
+        return data > 0.5
+    if name in INTEGER_SIGNALS:
+        return np.rint(data).astype(np.int64)
+    return data.astype(float)
+
+
 def collect_logs(loggers: dict[str, VectorLogSink], root_context) -> dict[str, np.ndarray]:
-    """``{"t": sample times, name: (samples, size) data, ...}`` of the loggers in a simulated diagram."""
+    """``{"t": sample times, name: data, ...}`` of the loggers in a simulated diagram.
+
+    Each signal's first axis is the sample; see :func:`log_array` for its shape and type.
+    """
     logs: dict[str, np.ndarray] = {}
     for name, logger in loggers.items():
         log = logger.FindLog(root_context)
         logs.setdefault("t", log.sample_times().copy())
-        logs[name] = log.data().T.copy()
+        logs[name] = log_array(name, log.data().T)
     return logs
 
 

@@ -84,7 +84,7 @@ def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONT
     i_min = int(np.argmin(sigma6_true))
     e_t = logs["translation_error"][-1]
     e_o = logs["orientation_error"][-1]
-    crossings = t[logs["estimate_crossing"][:, 0] > 0.5]
+    crossings = t[logs["estimate_crossing"]]
     reachable, reason = target_reachability(case)
     return {
         "case": case.name,
@@ -100,8 +100,8 @@ def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONT
         "max_orientation_error_rad": float(np.linalg.norm(logs["orientation_error"], axis=1).max()),
         "peak_joint_speed_rad_s": [float(x) for x in peak],
         "peak_speed_fraction_of_limit": [float(x) for x in peak / IRB2000.speed_limits],
-        "saturation_intervals_s": flag_intervals(logs["speed_saturated"][moving] > 0.5, t, period_s),
-        "range_limit_intervals_s": flag_intervals(logs["range_clamped"][moving] > 0.5, t, period_s),
+        "saturation_intervals_s": flag_intervals(logs["speed_saturated"][moving], t, period_s),
+        "range_limit_intervals_s": flag_intervals(logs["range_clamped"][moving], t, period_s),
         "min_sigma6": float(sigma6_true[i_min]),
         "time_of_min_sigma6_s": round(float(t[i_min]), 9),
         "min_sigma6_unweighted": float(sigma6_plain.min()),
@@ -109,9 +109,9 @@ def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONT
         "max_sigma6_estimate_error": float(np.abs(sigma6_hat - sigma6_true).max()),
         "max_damping": float(logs["damping"].max()),
         "min_wrist_weight": float(logs["wrist_weight"].min()),
-        "damping_fallback_count": int((logs["damping_fallback"][:, 0] > 0.5).sum()),
-        "fault_count": int((logs["fault"][:, 0] != 0).sum()),
-        "fault_intervals_s": fault_intervals(t, logs["fault"][:, 0], period_s),
+        "damping_fallback_count": int(logs["damping_fallback"].sum()),
+        "fault_count": int((logs["fault"] != 0).sum()),
+        "fault_intervals_s": fault_intervals(t, logs["fault"], period_s),
         "target_reachable": reachable,
         "target_unreachable_reason": reason,
         "target_reached": bool(

@@ -315,8 +315,8 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "missed: the estimate follows sigma5 after the crossing",
             f"at {t_w:.3f} s sigma6_hat = {est_b:.4f} while sigma6 = {true_b:.4f}; no crossing detected",
             "agrees" if est_b > 2 * true_b and not b["sigma_crossings_s"] else "differs",
-            f"Damping there is {float(L['traj2-b']['damping'][k, 0]):.4f} against "
-            f"{float(L['traj2-a']['damping'][k, 0]):.4f} with two estimates.",
+            f"Damping there is {float(L['traj2-b']['damping'][k]):.4f} against "
+            f"{float(L['traj2-a']['damping'][k]):.4f} with two estimates.",
         )
     )
     q1_min = float(L["traj2-b"]["qdot"][:-1, 0].min())

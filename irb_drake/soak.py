@@ -112,7 +112,7 @@ def soak_figures(logs: dict[str, np.ndarray]) -> dict:
     speed_violations = int((np.abs(qdot) > IRB2000.speed_limits * (1 + 1e-12)).sum())
     range_violations = int(((q < IRB2000.lower_limits - 1e-12) | (q > IRB2000.upper_limits + 1e-12)).sum())
     ratio = sigma[:, 5] / sigma[:, 4]
-    crossing = np.flatnonzero(logs["estimate_crossing"][:, 0] > 0.5)
+    crossing = np.flatnonzero(logs["estimate_crossing"])
     near_crossing = np.zeros(len(est), dtype=bool)
     for k in crossing:
         near_crossing[max(0, k - 25) : k + 25] = True
@@ -144,9 +144,9 @@ def soak_figures(logs: dict[str, np.ndarray]) -> dict:
         "estimates_non_negative": bool((logs["sigma_estimates"] >= 0).all()),
         "max_translation_error_m": float(np.linalg.norm(logs["translation_error"], axis=1).max()),
         "max_orientation_error_rad": float(np.linalg.norm(logs["orientation_error"], axis=1).max()),
-        "leash_active_fraction": float((logs["leash_active"][:, 0] > 0.5).mean()),
-        "damping_fallbacks": int((logs["damping_fallback"][:, 0] > 0.5).sum()),
-        "faults": int((logs["fault"][:, 0] != 0).sum()),
+        "leash_active_fraction": float(logs["leash_active"].mean()),
+        "damping_fallbacks": int(logs["damping_fallback"].sum()),
+        "faults": int((logs["fault"] != 0).sum()),
     }
 
 

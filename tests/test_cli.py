@@ -39,6 +39,14 @@ def test_run_builtin_writes_summary_and_log(tmp_path, capsys):
     with np.load(out / "log.npz") as log:
         assert set(log.files) == {"t", *LOGGED_SIGNALS}
         assert log["q"].shape == (85, 6)
+        for flag in ("speed_saturated", "range_clamped"):
+            assert log[flag].dtype == bool and log[flag].shape == (85, 6)
+        for flag in ("estimate_crossing", "damping_fallback"):
+            assert log[flag].dtype == bool and log[flag].shape == (85,)
+        assert log["fault"].dtype == np.int64 and log["fault"].shape == (85,)
+        for scalar in ("damping", "wrist_weight", "feedback_shaping"):
+            assert log[scalar].dtype == np.float64 and log[scalar].shape == (85,)
+        assert log["estimate_crossing"].sum() == 2  # traj2-a's two crossings
         np.testing.assert_allclose(log["q"][-1] - log["q"][0], summary["joint_displacement_rad"])
     printed = capsys.readouterr().out
     assert "traj2-a: 84 steps" in printed and "summary.json" in printed

@@ -38,8 +38,8 @@ def test_trajectory1_passes_close_to_the_wrist_singularity(results):
     assert q5.max() > 0 > q5.min()  # q5 passes through zero
     # the estimate updated at sample k sets the damping of sample k + 1 (eq. 10)
     inside = s.logs["sigma_estimates"][:-1, 1] < 0.04
-    assert inside.any() and (s.logs["damping"][1:][inside, 0] > 0).all()
-    assert (s.logs["damping"][1:][~inside, 0] == 0).all()
+    assert inside.any() and (s.logs["damping"][1:][inside] > 0).all()
+    assert (s.logs["damping"][1:][~inside] == 0).all()
 
 
 def test_trajectory1_joint_speeds_stay_feasible_without_feedback(results):
@@ -79,7 +79,7 @@ def test_trajectory2_sigma6_only_underdamps_the_wrist_singularity(results):
     b = results["traj2-b"]
     # case b's estimate follows sigma5 and misses the wrist singularity: less damping there ...
     near = np.abs(a.logs["t"] - a.summary["time_of_min_sigma6_s"]) < 0.03
-    assert b.logs["damping"][near, 0].mean() < a.logs["damping"][near, 0].mean()
+    assert b.logs["damping"][near].mean() < a.logs["damping"][near].mean()
     # ... so joint 1 runs faster (paper: saturates at -2 rad/s) and the final errors are slightly smaller
     assert b.summary["peak_joint_speed_rad_s"][0] > 1.2 * a.summary["peak_joint_speed_rad_s"][0]
     assert b.logs["qdot"][:, 0].min() < 0

@@ -110,10 +110,10 @@ def test_headless_joystick_through_the_wrist_singularity(scheme):
     logs = drive(IKParameters(scheme=scheme), DEFAULT_Q0, twist, 2.0)
     assert_safe(logs)
     assert logs["singular_values"][:, 5].min() < 0.005  # it really went through the singularity
-    assert (logs["damping"][:, 0] > 0.03).any()  # ... and was damped there
+    assert (logs["damping"] > 0.03).any()  # ... and was damped there
     # outside the singular region (no damping, no limiting) the arm moves exactly as commanded
     q, qdot = logs["q"][:-1], logs["qdot"][:-1]
-    free = (logs["damping"][:-1, 0] == 0) & (np.abs(qdot) < 0.999 * IRB2000.speed_limits).all(axis=1)
+    free = (logs["damping"][:-1] == 0) & (np.abs(qdot) < 0.999 * IRB2000.speed_limits).all(axis=1)
     assert free.sum() > 50
     v = np.einsum("nij,nj->ni", jacobian(q[free]), qdot[free])
     np.testing.assert_allclose(v, np.broadcast_to(twist, v.shape), atol=1e-9)
