@@ -1,0 +1,100 @@
+"""The repository as a user meets it: the README's code runs, CI runs the README's command, nothing points outside."""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from irb_drake.cases import case_from_dict, load_case_file
+
+from .test_cases import GOOD
+
+REPO = Path(__file__).resolve().parent.parent
+README = (REPO / "README.md").read_text()
+
+
+def fenced_blocks(text: str, language: str) -> list[str]:
+    return re.findall(rf"^```{language}\n(.*?)^```", text, flags=re.S | re.M)
+
+
+def tracked_text_files() -> list[Path]:
+    listed = subprocess.run(["git", "ls-files", "-z"], cwd=REPO, capture_output=True, check=True).stdout
+    files = []
+    for name in listed.decode().split("\0"):
+        path = REPO / name
+        if name and path.is_file():
+            data = path.read_bytes()
+            if b"\0" not in data[:8192]:
+                files.append(path)
+    return files
+
+
+@pytest.mark.parametrize("index", range(len(fenced_blocks(README, "python"))))
+def test_every_python_block_of_the_readme_runs_as_written(tmp_path, index):
+    code = fenced_blocks(README, "python")[index]
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_the_readme_has_python_blocks_to_run():
+    assert len(fenced_blocks(README, "python")) >= 1
+
+
+def test_the_readme_case_file_is_valid_and_is_the_documented_example(tmp_path):
+    (block,) = fenced_blocks(README, "toml")
+    path = tmp_path / "readme.toml"
+    path.write_text(block)
+    assert load_case_file(path) == case_from_dict(GOOD)
+
+
+def test_the_readme_leads_with_the_two_commands_and_ci_runs_the_test_command():
+    first = fenced_blocks(README, "bash")[0].strip().splitlines()
+    assert len(first) == 2
+    main_job, tests = (line.split("  #")[0].strip() for line in first)
+    assert main_job.startswith("pip install -e . && irb-drake run ")
+    ci = (REPO / ".ci" / "run").read_text().strip().splitlines()
+    assert ci[-1].strip() == tests
+    assert shlex.split(tests)[-1] == "pytest"
+
+
+#: How a tracked file could name a place outside the repository.
+_OUTSIDE = [
+    re.compile(r"\bshared/"),  # the project's notes beside the repository
+    re.compile(r"paper-notes"),
+    re.compile(r"\.library\b"),
+    re.compile(r"(?<![\w.])/(?:work|root|home)/"),  # absolute paths of a machine
+]
+_RELATIVE = re.compile(r"(?<![\w/.])((?:\.\./)+[\w.\-/]*)")
+
+
+def test_no_tracked_file_refers_to_a_path_outside_the_repository():
+    offenders = []
+    for path in tracked_text_files():
+        if path == Path(__file__):  # the patterns themselves
+            continue
+        text = path.read_text(errors="replace")
+        for pattern in _OUTSIDE:
+            for match in pattern.finditer(text):
+                offenders.append(f"{path.relative_to(REPO)}: {match.group(0)!r}")
+        for match in _RELATIVE.finditer(text):
+            target = os.path.normpath(path.parent / match.group(1))
+            if not target.startswith(str(REPO) + os.sep):
+                offenders.append(f"{path.relative_to(REPO)}: {match.group(1)!r}")
+    assert offenders == []
+
+
+def test_the_path_check_catches_what_it_looks_for(tmp_path):
+    caught = [
+        bool(p.search(text))
+        for p, text in zip(
+            _OUTSIDE, ["see shared/x.md", "paper-notes.md", "../.library/x", "at /work/main/x"], strict=True
+        )
+    ]
+    assert all(caught)
+    assert _RELATIVE.search("open ../../outside.md").group(1) == "../../outside.md"
