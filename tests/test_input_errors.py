@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 
@@ -45,7 +46,6 @@ def assert_one_error_line(lines, prefix="error: "):
         'name = "x"\n"\\u202eright-to-left" = 1\n',  # a bidi override
         'name = "bad\\nname"\nq0 = [0, 0.2, -1.5, 0, 0.1, 0]\ndp = [0, 0, 0]\nduration = 1.0\nblend = 0.1\n'
         '[ik]\nscheme = "dls"\n',
-        'name = "x"\n[ik]\n"\\n" = 1\n',
     ],
 )
 def test_user_text_in_errors_is_escaped_onto_one_line(tmp_path, capsys, text):
@@ -56,6 +56,17 @@ def test_user_text_in_errors_is_escaped_onto_one_line(tmp_path, capsys, text):
     assert_one_error_line(err)
     assert "\x1b" not in err[0] and "\u202e" not in err[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_an_unknown_ik_key_is_escaped_onto_one_line(tmp_path, capsys):
+    path = tmp_path / "case.toml"
+    path.write_text(TOML + '"\\nerror: injected" = 1\n')  # a key of the [ik] table
+    code, _, err = run_cli(["run", str(path)], capsys)
+    assert code == 2
+    assert err == [
+        "error: ik.'\\nerror: injected': unknown field; allowed: "
+        + ", ".join(f.name for f in dataclasses.fields(IKParameters))
+    ]
 
 
 def test_long_user_text_is_cut(tmp_path, capsys):
