@@ -7,6 +7,9 @@ SceneGraph poses, and a ``MeshcatVisualizer`` draws them.
 
 from __future__ import annotations
 
+import errno
+import socket
+
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role, SceneGraph
 from pydrake.math import RigidTransform
@@ -35,16 +38,32 @@ def start_meshcat(host: str = DEFAULT_MESHCAT_HOST, port: int | None = None) -> 
     The page's address is printed with the same host.  A given ``port`` that
     is taken raises :class:`~irb_drake.validation.InputError` (``--port``).
     """
+    _check_can_listen(host, port)
     params = MeshcatParams()
     params.host = host
     params.port = port
     params.web_url_pattern = "http://{host}:{port}" if host not in ("*", "") else "http://localhost:{port}"
     try:
         return Meshcat(params)
-    except RuntimeError as err:
-        if port is not None:
-            raise InputError("--port", f"cannot listen on {quote(host)} port {port}: it is taken ({err})") from None
-        raise InputError("--host", f"cannot start Meshcat on {quote(host)}: {err}") from None
+    except RuntimeError as err:  # a race with another server, or no free port in 7000-7099
+        field = "--port" if port is not None else "--host"
+        raise InputError(field, f"cannot start Meshcat on {quote(host)}: {err}") from None
+
+
+def _check_can_listen(host: str, port: int | None) -> None:
+    """Bind a socket as the server will, to report an unknown address or a taken port in words."""
+    address = "0.0.0.0" if host in ("*", "") else host
+    try:
+        family = socket.getaddrinfo(address, None, type=socket.SOCK_STREAM)[0][0]
+    except (socket.gaierror, UnicodeError):
+        raise InputError("--host", f"{quote(host)} is not an address of this machine") from None
+    with socket.socket(family, socket.SOCK_STREAM) as probe:
+        try:
+            probe.bind((address, port or 0))
+        except OSError as err:
+            if err.errno == errno.EADDRINUSE:
+                raise InputError("--port", f"port {port} on {quote(host)} is taken by another program") from None
+            raise InputError("--host", f"cannot listen on {quote(host)}: {err.strerror or err}") from None
 
 
 def add_robot_visualizer(

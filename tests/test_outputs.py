@@ -274,7 +274,7 @@ def test_teleop_listens_on_loopback_only_and_a_taken_port_is_an_error():
         _, err = second.communicate(timeout=60)
         assert second.returncode == 2
         assert err.splitlines() == [err.strip()] and err.startswith(
-            f"error: --port: cannot listen on '127.0.0.1' port {port}"
+            f"error: --port: port {port} on '127.0.0.1' is taken by another program"
         )
     finally:
         proc.send_signal(signal.SIGINT)
@@ -287,3 +287,11 @@ def test_animate_leaves_no_server_listening(tmp_path, capsys):
     assert main(["animate", "traj2-a", "--out", str(tmp_path / "a.html")]) == 0
     assert listening_addresses(os.getpid()) == before
     assert (tmp_path / "a.html").read_text().lstrip().lower().startswith(("<!doctype html", "<html"))
+
+
+def test_a_host_that_is_not_this_machines_is_one_line(capsys):
+    # 192.0.2.1 is a documentation address (RFC 5737): binding to it fails here and sends nothing.
+    assert main(["teleop", "--host", "192.0.2.1", "--duration", "0.1"]) == 2
+    assert capsys.readouterr().err.splitlines() == [
+        "error: --host: cannot listen on '192.0.2.1': Cannot assign requested address"
+    ]
