@@ -6,7 +6,7 @@ import numpy as np
 
 from .analytic_ik import inverse_kinematics
 from .cases import Case
-from .ik_cycle import weighted_jacobian
+from .control.weighting import weighted_jacobians
 from .kinematics import kinematics
 
 
@@ -29,7 +29,7 @@ def desired_path_configurations(case: Case, p_desired_m: np.ndarray) -> np.ndarr
 def desired_path_sigma6(case: Case, logs: dict[str, np.ndarray]) -> np.ndarray:
     """Smallest singular value of ``W J`` on the desired path, with the run's weight, shape (N,)."""
     q_path = desired_path_configurations(case, logs["p_desired"])
-    J = weighted_jacobian(q_path, logs["wrist_weight"])
+    J = weighted_jacobians(kinematics(q_path).J, logs["wrist_weight"])
     return np.linalg.svd(J, compute_uv=False)[:, -1]
 
 

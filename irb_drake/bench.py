@@ -3,12 +3,13 @@
 Measured in one process, on the configurations of a Trajectory 1 run:
 
 * per control cycle (kinematics + Jacobian + weighting + DLS solve + both
-  estimates + limiting): the numpy reference :func:`~irb_drake.ik_cycle.ik_cycle`,
-  the compiled kernel (:mod:`irb_drake.compiled_cycle`) through its Python
-  wrapper and alone, and Drake's ``DoDifferentialInverseKinematics`` (a QP);
-  calls interleaved, each timed on its own, median and 99th percentile;
+  estimates + limiting): the compiled cycle as the LeafSystem calls it
+  (:func:`irb_drake.control.cycle.ik_cycle`, through its Python wrapper), the
+  compiled closed-loop step alone (:func:`irb_drake.batch.closed_loop_step`),
+  and Drake's ``DoDifferentialInverseKinematics`` (a QP); calls interleaved,
+  each timed on its own, median and 99th percentile;
 * the Trajectory 1 Diagram's real-time factor (simulated / wall time), with and
-  without its 16 loggers, for both cycle implementations;
+  without its loggers;
 * the batch engine: 10,000 Trajectory-1 runs at once.
 
 The paper's budget is the reference: one 12 ms period per cycle, about 800
@@ -73,10 +74,12 @@ def _stats(times_s) -> dict:
 
 
 def bench_cycle(repeats: int = 20) -> dict:
-    """Per-cycle cost of each implementation on the configurations of a Trajectory 1 (WDLS) run."""
+    """Per-cycle cost of the cycle and of Drake's QP on the configurations of a Trajectory 1 (WDLS) run."""
     from .baselines.drake_diffik import DrakeDifferentialIK
-    from .compiled_cycle import OUTPUT_SIZE, compiled_ik_cycle, cycle_kernel, kernel_arguments
-    from .ik_cycle import ik_cycle, initial_estimate
+    from .batch import closed_loop_step
+    from .control import layout
+    from .control.cycle import ik_cycle, start_estimate
+    from .kinematics import IRB2000_KINEMATICS as model
     from .kinematics import kinematics
     from .simulation import run_case
     from .trajectory import desired_motion
@@ -88,32 +91,25 @@ def bench_cycle(repeats: int = 20) -> dict:
     pose0 = kinematics(q0)
     R_d = pose0.R
     p_d, v_d = desired_motion(logs["t"], pose0.p_m, case.dp, case.duration, case.blend)  # the run's inputs
-    # the estimate state of every sample: replay the run's cycles
-    estimates, est = [], initial_estimate(q0, settings)
+    estimates, est = [], start_estimate(q0, settings, model)  # the estimate of every sample: replay the run
     for k in range(len(logs["t"])):
         estimates.append(est)
-        est = ik_cycle(logs["q"][k], p_d[k], R_d, v_d[k], est, settings).estimate
-    est_vectors = [e.as_vector() for e in estimates]
+        est = ik_cycle(logs["q"][k], p_d[k], R_d, v_d[k], est, settings, model, CONTROL_PERIOD_S).estimate
     drake = DrakeDifferentialIK()
-    packed, geometry, limits = kernel_arguments(settings)
-    est_out, out = np.empty(14), np.empty(OUTPUT_SIZE)
-    compiled_ik_cycle(logs["q"][0], p_d[0], R_d, v_d[0], estimates[0], settings)  # compile before timing
+    n = model.num_joints
+    est_out, out = np.empty(layout.estimate_size(n)), np.empty(layout.output_size(n))
+    applied, saturated, clamped = np.empty(n), np.empty(n, bool), np.empty(n, bool)
+    limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
+
+    def step(k):
+        closed_loop_step(
+            logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings, model.geometry, *limits, CONTROL_PERIOD_S,
+            est_out, out, applied, saturated, clamped,
+        )  # fmt: skip
+
     methods = {
-        "numpy_cycle": lambda k: ik_cycle(logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings),
-        "compiled_cycle": lambda k: compiled_ik_cycle(logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings),
-        "compiled_kernel_only": lambda k: cycle_kernel(
-            logs["q"][k],
-            p_d[k],
-            R_d,
-            v_d[k],
-            est_vectors[k],
-            packed,
-            geometry,
-            limits,
-            CONTROL_PERIOD_S,
-            est_out,
-            out,
-        ),
+        "cycle": lambda k: ik_cycle(logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings, model, CONTROL_PERIOD_S),
+        "closed_loop_step": step,
         "drake_differential_ik": lambda k: drake(logs["q"][k], v_d[k]),
     }
     times = {name: [] for name in methods}
@@ -123,39 +119,39 @@ def bench_cycle(repeats: int = 20) -> dict:
                 start = time.perf_counter()
                 call(k)
                 times[name].append(time.perf_counter() - start)
-    return {name: _stats(t) for name, t in times.items()}
+    return {name: {**_stats(t), "configurations": len(logs["t"])} for name, t in times.items()}
 
 
 def bench_realtime(repeats: int = 5) -> dict:
     """Real-time factor of the Trajectory 1 Diagram (1.5 s simulated), median of ``repeats`` runs."""
     from pydrake.systems.analysis import Simulator
 
-    from .compiled_cycle import compiled_ik_cycle
     from .diagram import build_case_diagram
     from .simulation import simulate, step_count
 
     case = BUILTIN_CASES["traj1-wdls"]
     steps = step_count(case.duration)
     out = {}
-    for cycle_name, cycle in (("numpy", None), ("compiled", compiled_ik_cycle)):
-        for log in (True, False):
-            walls = []
-            for _ in range(repeats + 1):  # the first run warms caches up and is not counted
-                built = build_case_diagram(case, log=log, cycle_function=cycle)
-                start = time.perf_counter()
-                if log:
-                    simulate(built, steps)
-                else:
-                    simulator = Simulator(built.diagram)
-                    simulator.Initialize()
-                    simulator.AdvanceTo((steps + 0.5) * CONTROL_PERIOD_S)
-                walls.append(time.perf_counter() - start)
-            wall = float(np.median(walls[1:]))
-            out[f"{cycle_name}_cycle_{'with' if log else 'without'}_loggers"] = {
-                "wall_s": wall,
-                "realtime_factor": steps * CONTROL_PERIOD_S / wall,
-                "per_step_us": wall / steps * 1e6,
-            }
+    for log in (True, False):
+        walls = []
+        for _ in range(repeats + 1):  # the first run warms caches up and is not counted
+            built = build_case_diagram(case, log=log)
+            start = time.perf_counter()
+            if log:
+                simulate(built, steps)
+            else:
+                simulator = Simulator(built.diagram)
+                simulator.Initialize()
+                simulator.AdvanceTo((steps + 0.5) * CONTROL_PERIOD_S)
+            walls.append(time.perf_counter() - start)
+        wall = float(np.median(walls[1:]))
+        out[f"{'with' if log else 'without'}_loggers"] = {
+            "wall_s": wall,
+            "realtime_factor": steps * CONTROL_PERIOD_S / wall,
+            "per_step_us": wall / steps * 1e6,
+            "steps": steps,
+            "repeats": repeats,
+        }
     return out
 
 
@@ -201,6 +197,8 @@ def _verdict(ok: bool) -> str:
 def benchmarks_markdown(r: dict) -> str:
     m, c, rt, b = r["machine"], r["cycle"], r["realtime"], r["batch"]
     drake = c["drake_differential_ik"]["median_us"]
+    ours = c["cycle"]["median_us"]
+    logged = rt["with_loggers"]
     lines = [
         "# Benchmarks",
         "",
@@ -212,18 +210,17 @@ def benchmarks_markdown(r: dict) -> str:
         "## One control cycle",
         "",
         "Kinematics, Jacobian, wrist weighting, feedback term, DLS solve by Cholesky, both singular-value "
-        "estimates and the command limits (weighted DLS, two estimates), on the 126 configurations of a "
-        "Trajectory 1 run, each call timed on its own, implementations interleaved. The paper's budget was "
-        f"one period, {PAPER_BUDGET_S * 1e3:g} ms, for about {sum(PAPER_FLOPS.values())} flops "
-        f"({', '.join(f'{k} {v}' for k, v in PAPER_FLOPS.items())}).",
+        f"estimates and the command limits (weighted DLS, two estimates), on the {c['cycle']['configurations']} "
+        "configurations of a Trajectory 1 run, each call timed on its own, implementations interleaved. The "
+        f"paper's budget was one period, {PAPER_BUDGET_S * 1e3:g} ms, for about {sum(PAPER_FLOPS.values())} "
+        f"flops ({', '.join(f'{k} {v}' for k, v in PAPER_FLOPS.items())}).",
         "",
         "| implementation | median [us] | 99th percentile [us] | share of the 12 ms period | vs Drake's QP |",
         "|---|---|---|---|---|",
     ]
     labels = {
-        "numpy_cycle": "numpy reference (`ik_cycle`)",
-        "compiled_cycle": "compiled (`compiled_ik_cycle`, with its Python wrapper)",
-        "compiled_kernel_only": "compiled kernel alone (`cycle_kernel`)",
+        "cycle": "the cycle as the LeafSystem calls it (`ik_cycle`, compiled, with its Python wrapper)",
+        "closed_loop_step": "the compiled closed-loop step alone (`closed_loop_step`: kinematics, cycle, servo)",
         "drake_differential_ik": "Drake `DoDifferentialInverseKinematics` (C++ QP, from Python)",
     }
     for name, label in labels.items():
@@ -232,60 +229,42 @@ def benchmarks_markdown(r: dict) -> str:
             f"| {label} | {s['median_us']:.1f} | {s['p99_us']:.1f} | {s['median_us'] * 1e-6 / PAPER_BUDGET_S:.2%} "
             f"| {s['median_us'] / drake:.2f}x |"
         )
-    ours = c["compiled_cycle"]["median_us"]
     lines += [
         "",
         "## The Trajectory 1 Diagram",
         "",
-        "1.5 s of simulated time (125 periods), median of 5 runs after one warm-up; with loggers means the "
-        f"{len(LOGGED_SIGNALS)} `VectorLogSink`s of `build_case_diagram`.",
+        f"{logged['steps'] * CONTROL_PERIOD_S:g} s of simulated time ({logged['steps']} periods), median of "
+        f"{logged['repeats']} runs after one warm-up; with loggers means the {len(LOGGED_SIGNALS)} "
+        "`VectorLogSink`s of `build_case_diagram`.",
         "",
-        "| cycle | loggers | wall time [ms] | per step [us] | real-time factor |",
-        "|---|---|---|---|---|",
+        "| loggers | wall time [ms] | per step [us] | real-time factor |",
+        "|---|---|---|---|",
     ]
     for key, s in rt.items():
-        cycle_name, _, rest = key.partition("_cycle_")
         lines.append(
-            f"| {cycle_name} | {rest.split('_')[0]} | {s['wall_s'] * 1e3:.1f} | {s['per_step_us']:.0f} "
-            f"| {s['realtime_factor']:.0f}x |"
+            f"| {key.split('_')[0]} | {s['wall_s'] * 1e3:.1f} | {s['per_step_us']:.0f} | {s['realtime_factor']:.0f}x |"
         )
-    rt_logged = max(
-        rt["numpy_cycle_with_loggers"]["realtime_factor"], rt["compiled_cycle_with_loggers"]["realtime_factor"]
-    )
     lines += [
         "",
         "## Batch engine",
         "",
-        f"{b['runs']:,} Trajectory-1 runs (weighted DLS, random epsilon, lambda_max, w_min) vectorised in numpy: "
-        f"{b['wall_s']:.2f} s, {b['runs_per_s']:,.0f} runs/s; all commands finite: {b['all_finite']}.",
+        f"{b['runs']:,} Trajectory-1 runs (weighted DLS, random epsilon, lambda_max, w_min), compiled, in parallel "
+        f"over runs: {b['wall_s']:.2f} s, {b['runs_per_s']:,.0f} runs/s; all commands finite: {b['all_finite']}.",
         "",
         "## Against the targets",
         "",
         "| target | measured | |",
         "|---|---|---|",
-        f"| cycle median <= {TARGETS['cycle_median_us']:g} us | compiled {ours:.1f} us, numpy "
-        f"{c['numpy_cycle']['median_us']:.1f} us | {_verdict(ours <= TARGETS['cycle_median_us'])} (compiled), "
-        f"{_verdict(c['numpy_cycle']['median_us'] <= TARGETS['cycle_median_us'])} (numpy) |",
-        f"| at most half of Drake's QP ({drake:.1f} us) | compiled {ours / drake:.2f}x, numpy "
-        f"{c['numpy_cycle']['median_us'] / drake:.2f}x | {_verdict(ours <= 0.5 * drake)} (compiled), "
-        f"{_verdict(c['numpy_cycle']['median_us'] <= 0.5 * drake)} (numpy) |",
-        f"| Trajectory 1 Diagram with logging >= {TARGETS['realtime_factor']:g}x real time | best {rt_logged:.0f}x "
-        f"(without loggers {rt['compiled_cycle_without_loggers']['realtime_factor']:.0f}x) "
-        f"| {_verdict(rt_logged >= TARGETS['realtime_factor'])} |",
-        f"| 10,000 runs in the batch engine <= {TARGETS['batch_10k_s']:g} s | {b['wall_s']:.2f} s "
+        f"| cycle median <= {TARGETS['cycle_median_us']:g} us | {ours:.1f} us "
+        f"| {_verdict(ours <= TARGETS['cycle_median_us'])} |",
+        f"| at most {TARGETS['fraction_of_drake']:g} of Drake's QP ({drake:.1f} us) | {ours / drake:.2f}x "
+        f"| {_verdict(ours <= TARGETS['fraction_of_drake'] * drake)} |",
+        f"| Trajectory 1 Diagram with logging >= {TARGETS['realtime_factor']:g}x real time "
+        f"| {logged['realtime_factor']:.0f}x | {_verdict(logged['realtime_factor'] >= TARGETS['realtime_factor'])} |",
+        f"| {b['runs']:,} runs in the batch engine <= {TARGETS['batch_10k_s']:g} s | {b['wall_s']:.2f} s "
         f"| {_verdict(b['wall_s'] <= TARGETS['batch_10k_s'])} |",
         "",
-        "Where the time goes: the numpy cycle is a few hundred operations on 6-vectors, each paying numpy's "
-        "per-call overhead of about a microsecond; the compiled kernel does the same arithmetic in a couple of "
-        "microseconds, as the paper's C code did. In the Diagram each Python output port and update costs "
-        f"Drake a call into Python of several microseconds, and the loggers evaluate {len(LOGGED_SIGNALS)} of them "
-        "per step, so logging, not the controller, bounds the real-time factor.",
-        "",
-        "Timings on this shared two-core virtual machine vary between runs (Drake's QP has measured from 45 to "
-        "170 us per call on different runs); the ratios between implementations measured in one run are the "
-        "more stable figures.",
-        "",
-        "Reproduce: `irb-drake bench --markdown docs/benchmarks.md --json runs/bench.json` (a few seconds).",
+        "Reproduce: `irb-drake bench --markdown docs/benchmarks.md --json runs/bench.json`.",
         "",
     ]
     return "\n".join(lines)

@@ -32,7 +32,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .faults import MAX_LINEAR_SPEED_M_S
+from .control.faults import MAX_LINEAR_SPEED_M_S
 from .parameters import IKParameters
 from .robot import CONTROL_PERIOD_S
 from .trajectory import cruise_speed_m_s

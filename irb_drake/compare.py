@@ -19,8 +19,8 @@ from pydrake.systems.framework import DiagramBuilder
 
 from .baselines.schemes import SCHEMES, Scheme
 from .cases import BUILTIN_CASES, Case
+from .control.feedback import orientation_errors
 from .diagram import add_case_trajectory_and_loop, add_loggers, collect_logs
-from .feedback import orientation_error
 from .kinematics import kinematics
 from .robot import CONTROL_PERIOD_S, IRB2000
 from .simulation import step_count
@@ -51,7 +51,7 @@ def tracking_errors(case: Case, logs: dict[str, np.ndarray]) -> tuple[np.ndarray
     k = kinematics(logs["q"])
     R_d = kinematics(np.array(case.q0)).R
     e_t = np.linalg.norm(logs["p_desired"] - k.p_m, axis=-1)
-    e_o = np.linalg.norm(orientation_error(k.R, R_d), axis=-1)
+    e_o = np.linalg.norm(orientation_errors(k.R, R_d), axis=-1)
     return e_t, e_o
 
 

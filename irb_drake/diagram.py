@@ -32,9 +32,9 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, Outpu
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from .cases import Case
-from .kinematics import kinematics
+from .kinematics import IRB2000_KINEMATICS, KinematicModel, kinematics
 from .parameters import IKParameters
-from .robot import CONTROL_PERIOD_S, IRB2000, RobotTable
+from .robot import CONTROL_PERIOD_S
 from .systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo, SingularValueMonitor
 
 DESIRED_MOTION_PORTS = ("desired_position", "desired_orientation", "desired_velocity")
@@ -75,7 +75,7 @@ def add_ik_loop(
     q0_rad: np.ndarray,
     *,
     period_s: float = CONTROL_PERIOD_S,
-    robot: RobotTable = IRB2000,
+    model: KinematicModel = IRB2000_KINEMATICS,
 ) -> IKLoop:
     """Close the loop of any IK controller with a :class:`JointIncrementServo`.
 
@@ -84,7 +84,7 @@ def add_ik_loop(
     desired-motion inputs are left for the caller (see :func:`connect_desired_motion`).
     """
     controller = builder.AddSystem(controller)
-    servo = builder.AddSystem(JointIncrementServo(q0_rad, period_s=period_s, robot=robot))
+    servo = builder.AddSystem(JointIncrementServo(q0_rad, period_s=period_s, model=model))
     builder.Connect(controller.GetOutputPort("joint_increments"), servo.GetInputPort("joint_increments"))
     builder.Connect(servo.GetOutputPort("joint_positions"), controller.GetInputPort("joint_positions"))
     return IKLoop(controller, servo)
@@ -96,11 +96,11 @@ def add_dls_ik_loop(
     q0_rad: np.ndarray,
     *,
     period_s: float = CONTROL_PERIOD_S,
-    robot: RobotTable = IRB2000,
+    model: KinematicModel = IRB2000_KINEMATICS,
 ) -> IKLoop:
     """Add a :class:`DampedLeastSquaresIK` and a :class:`JointIncrementServo` in closed loop."""
-    controller = DampedLeastSquaresIK(params, period_s=period_s, robot=robot)
-    return add_ik_loop(builder, controller, q0_rad, period_s=period_s, robot=robot)
+    controller = DampedLeastSquaresIK(params, period_s=period_s, model=model)
+    return add_ik_loop(builder, controller, q0_rad, period_s=period_s, model=model)
 
 
 def connect_desired_motion(builder: DiagramBuilder, source: LeafSystem, controller: LeafSystem) -> None:
@@ -126,7 +126,7 @@ def add_loggers(
 
 #: Logged 0/1 signals, stored as booleans.
 FLAG_SIGNALS = frozenset({"speed_saturated", "range_clamped", "estimate_crossing", "damping_fallback", "leash_active"})
-#: Logged integer signals (the fault bit mask of :mod:`irb_drake.faults`).
+#: Logged integer signals (the fault bit mask of :mod:`irb_drake.control.faults`).
 INTEGER_SIGNALS = frozenset({"fault"})
 
 
@@ -201,18 +201,15 @@ def build_case_diagram(
     period_s: float = CONTROL_PERIOD_S,
     log: bool = True,
     visualize: Callable[[DiagramBuilder, OutputPort], object] | None = None,
-    cycle_function: Callable | None = None,
 ) -> CaseDiagram:
     """Build the named Diagram that simulates ``case`` at the control period.
 
     ``log=False`` leaves out the loggers (for drawing the control loop alone);
     ``visualize(builder, joint_positions_port)`` may add a visualizer, which is
-    returned as ``CaseDiagram.visualizer``; ``cycle_function`` replaces the
-    controller's :func:`~irb_drake.ik_cycle.ik_cycle` (e.g. by the compiled one).
+    returned as ``CaseDiagram.visualizer``.
     """
     builder = DiagramBuilder()
-    extra = {"cycle_function": cycle_function} if cycle_function is not None else {}
-    controller = DampedLeastSquaresIK(case.ik, period_s=period_s, **extra)
+    controller = DampedLeastSquaresIK(case.ik, period_s=period_s)
     source, loop = add_case_trajectory_and_loop(builder, case, controller, period_s=period_s)
     monitor = add_singular_value_monitor(builder, loop)
     systems = {"source": source, "controller": loop.controller, "servo": loop.servo, "monitor": monitor}

@@ -19,22 +19,25 @@ angular velocity, both in the base frame (paper eq. 1):
 ``J_i = [z_i x (p - o_i); z_i]`` with ``o_1 = o_2 = 0`` (shoulder),
 ``o_3 = a2 (s2 u + c2 e_z)`` (elbow) and ``o_4 = o_5 = p_wc``.
 
-All functions take ``q`` of shape ``(..., 6)`` [rad] and broadcast over the
-leading dimensions, so the same code serves one controller cycle and a batch of
-thousands of trajectories.
+One compiled function, :func:`closed_form_kinematics`, evaluates them for one
+configuration; :func:`kinematics` maps it over a batch, and
+:class:`ClosedFormKinematics` presents it to the controller as a
+:class:`KinematicModel`.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import math
+from typing import NamedTuple, Protocol
 
 import numpy as np
+from numba import njit
 
 from .robot import IRB2000, RobotTable
 
 
 class Kinematics(NamedTuple):
-    """Everything one control cycle needs at a configuration (base frame, SI units)."""
+    """Pose, Jacobian and wrist of frame 6 at a configuration (base frame, SI units)."""
 
     p_m: np.ndarray  # (..., 3) position of frame 6's origin (flange point) [m]
     R: np.ndarray  # (..., 3, 3) orientation of frame 6, columns n, s, a
@@ -44,93 +47,130 @@ class Kinematics(NamedTuple):
     p_wc_m: np.ndarray  # (..., 3) wrist centre [m]
 
 
-def _assemble(entries, list_ndim: int) -> np.ndarray:
-    """Nested lists of equally shaped entries -> array with the list axes last."""
-    a = np.array(entries, dtype=float)
-    if a.ndim == list_ndim:
-        return a
-    return np.moveaxis(a, tuple(range(list_ndim)), tuple(range(-list_ndim, 0)))
+@njit(cache=True)
+def closed_form_kinematics(q, geometry, p, R, J, p_wc):
+    """Pose ``p`` (3,), ``R`` (3, 3), Jacobian ``J`` (6, 6) and wrist centre ``p_wc`` (3,) at ``q`` (6,) [rad].
 
-
-def _components(x: np.ndarray):
-    """Iterate over the last axis: scalars for one vector, arrays for a batch."""
-    return x.T if x.ndim <= 2 else np.moveaxis(x, -1, 0)
-
-
-def _cross(ax, ay, az, bx, by, bz) -> tuple:
-    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
-
-
-def kinematics(q: np.ndarray, robot: RobotTable = IRB2000) -> Kinematics:
-    """Pose, Jacobian and wrist axes of frame 6 at joint angles ``q`` [rad].
-
-    Parameters
-    ----------
-    q : array_like, shape (..., 6)
-        Joint angles [rad], joints 1..6 at indices 0..5.
-    robot : RobotTable
-        Link lengths a2, a3, d4, d6 are read from it; the joint axes' layout
-        (alpha and theta offsets) is the IRb 2000's and is built into the formulas.
-
-    The products are written out component by component (one control cycle
-    is a few hundred scalar operations), and the same lines evaluate a whole
-    batch when ``q`` has leading dimensions.
+    ``geometry`` is ``[a2, a3, d4, d6]`` [m] (:func:`geometry_of`); the formulas are those of the module
+    docstring, written out component by component.
     """
-    q = np.asarray(q, dtype=float)
-    _, q2, q3, _, _, _ = _components(q)
-    s1, s2, _, s4, s5, s6 = _components(np.sin(q))
-    c1, c2, _, c4, c5, c6 = _components(np.cos(q))
-    s23, c23 = np.sin(q2 + q3), np.cos(q2 + q3)
-    zero = 0.0 * s1
-    one = zero + 1.0
-    a2, a3, d4, d6 = robot.a2_m, robot.a3_m, robot.d4_m, robot.d6_m
-
-    mx, my, mz = c1, s1, zero  # axis of joints 2 and 3
-    x3x, x3y, x3z = c23 * s1, -c23 * c1, -s23
-    z4x, z4y, z4z = s23 * s1, -s23 * c1, c23  # axis of joint 4 (the forearm)
-    z5x, z5y, z5z = s4 * x3x - c4 * mx, s4 * x3y - c4 * my, s4 * x3z  # axis of joint 5
-
+    a2, a3, d4, d6 = geometry[0], geometry[1], geometry[2], geometry[3]
+    s1, c1 = math.sin(q[0]), math.cos(q[0])
+    s2, c2 = math.sin(q[1]), math.cos(q[1])
+    s23, c23 = math.sin(q[1] + q[2]), math.cos(q[1] + q[2])
+    s4, c4 = math.sin(q[3]), math.cos(q[3])
+    s5, c5 = math.sin(q[4]), math.cos(q[4])
+    s6, c6 = math.sin(q[5]), math.cos(q[5])
+    m = (c1, s1, 0.0)  # axis of joints 2 and 3
+    x3 = (c23 * s1, -c23 * c1, -s23)
+    z4 = (s23 * s1, -s23 * c1, c23)  # axis of joint 4 (the forearm)
+    z5 = (s4 * x3[0] - c4 * m[0], s4 * x3[1] - c4 * m[1], s4 * x3[2])  # axis of joint 5
     r = a2 * s2 + a3 * c23 + d4 * s23  # signed reach of the wrist centre
     h = a2 * c2 - a3 * s23 + d4 * c23  # height of the wrist centre
-    wx, wy, wz = r * s1, -r * c1, h
-    ex, ey, ez = a2 * s2 * s1, -a2 * s2 * c1, a2 * c2  # elbow
-
-    # R_W = RotZ(q4) RotY(-q5) RotZ(q6), entry (i, j) as w[i][j].
+    p_wc[0], p_wc[1], p_wc[2] = r * s1, -r * c1, h
+    elbow = (a2 * s2 * s1, -a2 * s2 * c1, a2 * c2)
+    # R_W = RotZ(q4) RotY(-q5) RotZ(q6), entry (i, j) as w[i][j]; R = R_A R_W with R_A = [x3, m, z4]
     w = (
         (c4 * c5 * c6 - s4 * s6, -c4 * c5 * s6 - s4 * c6, -c4 * s5),
         (s4 * c5 * c6 + c4 * s6, -s4 * c5 * s6 + c4 * c6, -s4 * s5),
         (s5 * c6, -s5 * s6, c5),
     )
-    # R = R_A R_W with R_A = [x3, m, z4].
-    arm = ((x3x, mx, z4x), (x3y, my, z4y), (x3z, mz, z4z))
-    R = [[arm[i][0] * w[0][j] + arm[i][1] * w[1][j] + arm[i][2] * w[2][j] for j in range(3)] for i in range(3)]
-    ax, ay, az = R[0][2], R[1][2], R[2][2]  # approach
-    dx, dy, dz = d6 * ax, d6 * ay, d6 * az  # wrist centre to flange
-    px, py, pz = wx + dx, wy + dy, wz + dz
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = x3[i] * w[0][j] + m[i] * w[1][j] + z4[i] * w[2][j]
+    d = (d6 * R[0, 2], d6 * R[1, 2], d6 * R[2, 2])  # wrist centre to flange
+    for i in range(3):
+        p[i] = p_wc[i] + d[i]
+    # columns [z_i x (p - o_i); z_i]: axes z_i in A, lever arms p - o_i in B (o_1 = o_2 = 0, o_3 the elbow,
+    # o_4 = o_5 = p_wc, o_6 = p)
+    A = np.empty((6, 3))
+    B = np.zeros((6, 3))
+    for i in range(3):
+        A[0, i], A[1, i], A[2, i], A[3, i], A[4, i], A[5, i] = 0.0, m[i], m[i], z4[i], z5[i], R[i, 2]
+        B[0, i], B[1, i], B[2, i], B[3, i], B[4, i] = p[i], p[i], p[i] - elbow[i], d[i], d[i]
+    A[0, 2] = 1.0
+    for j in range(6):
+        J[0, j] = A[j, 1] * B[j, 2] - A[j, 2] * B[j, 1]
+        J[1, j] = A[j, 2] * B[j, 0] - A[j, 0] * B[j, 2]
+        J[2, j] = A[j, 0] * B[j, 1] - A[j, 1] * B[j, 0]
+        J[3, j], J[4, j], J[5, j] = A[j, 0], A[j, 1], A[j, 2]
 
-    # Linear rows: z_i x (p - o_i), with o_1 = o_2 = 0, o_3 the elbow, o_4 = o_5 = p_wc.
-    col1 = (-py, px, zero)
-    col2 = _cross(mx, my, mz, px, py, pz)
-    col3 = _cross(mx, my, mz, px - ex, py - ey, pz - ez)
-    col4 = _cross(z4x, z4y, z4z, dx, dy, dz)
-    col5 = _cross(z5x, z5y, z5z, dx, dy, dz)
-    J = [
-        [col1[0], col2[0], col3[0], col4[0], col5[0], zero],
-        [col1[1], col2[1], col3[1], col4[1], col5[1], zero],
-        [col1[2], col2[2], col3[2], col4[2], col5[2], zero],
-        [zero, mx, mx, z4x, z5x, ax],
-        [zero, my, my, z4y, z5y, ay],
-        [one, mz, mz, z4z, z5z, az],
-    ]
-    J = _assemble(J, 2)
+
+@njit(cache=True)
+def _closed_form_batch(q, geometry, p, R, J, p_wc):
+    for k in range(q.shape[0]):
+        closed_form_kinematics(q[k], geometry, p[k], R[k], J[k], p_wc[k])
+
+
+def geometry_of(robot: RobotTable) -> np.ndarray:
+    """``[a2, a3, d4, d6]`` [m], the link lengths :func:`closed_form_kinematics` reads."""
+    return np.array([robot.a2_m, robot.a3_m, robot.d4_m, robot.d6_m])
+
+
+def kinematics(q: np.ndarray, robot: RobotTable = IRB2000) -> Kinematics:
+    """Pose, Jacobian and wrist axes of frame 6 at joint angles ``q`` [rad], shape (..., 6).
+
+    The link lengths a2, a3, d4, d6 are read from ``robot``; the joint axes' layout (alpha and
+    theta offsets) is the IRb 2000's and is built into the formulas.  Leading dimensions are a
+    batch: one compiled call of :func:`closed_form_kinematics` per configuration.
+    """
+    q = np.asarray(q, dtype=float)
+    flat = np.ascontiguousarray(q.reshape(-1, 6))
+    count = flat.shape[0]
+    p, R, J, p_wc = np.empty((count, 3)), np.empty((count, 3, 3)), np.empty((count, 6, 6)), np.empty((count, 3))
+    _closed_form_batch(flat, geometry_of(robot), p, R, J, p_wc)
+    lead = q.shape[:-1]
+    J = J.reshape(*lead, 6, 6)
     return Kinematics(
-        p_m=_assemble([px, py, pz], 1),
-        R=_assemble(R, 2),
+        p_m=p.reshape(*lead, 3),
+        R=R.reshape(*lead, 3, 3),
         J=J,
         z4=J[..., 3:, 3],
         z5=J[..., 3:, 4],
-        p_wc_m=_assemble([wx, wy, wz], 1),
+        p_wc_m=p_wc.reshape(*lead, 3),
     )
+
+
+class KinematicModel(Protocol):
+    """What the controller needs of an arm: its limits, its wrist, and pose and Jacobian at ``q``.
+
+    The law (:mod:`irb_drake.control`) receives the results, never the table behind them.
+    """
+
+    name: str
+    num_joints: int
+    lower_limits_rad: np.ndarray
+    upper_limits_rad: np.ndarray
+    speed_limits_rad_s: np.ndarray
+    wrist_joints: tuple[int, int]
+    """0-based indices of the two joints whose axes span the wrist normal of eq. 23."""
+
+    def pose_and_jacobian(self, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``p`` (3,) [m], ``R`` (3, 3) and ``J`` (6, n) of the end-effector frame at ``q`` (n,)."""
+        ...
+
+
+class ClosedFormKinematics:
+    """The IRb 2000's closed-form kinematics as a :class:`KinematicModel`."""
+
+    def __init__(self, robot: RobotTable = IRB2000):
+        self.robot = robot
+        self.name = robot.name
+        self.num_joints = len(robot.dh)
+        self.lower_limits_rad = robot.lower_limits
+        self.upper_limits_rad = robot.upper_limits
+        self.speed_limits_rad_s = robot.speed_limits
+        self.wrist_joints = (3, 4)
+        self.geometry = geometry_of(robot)
+
+    def pose_and_jacobian(self, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        p, R, J, p_wc = np.empty(3), np.empty((3, 3)), np.empty((6, 6)), np.empty(3)
+        closed_form_kinematics(np.array(q_rad, dtype=float), self.geometry, p, R, J, p_wc)
+        return p, R, J
+
+
+#: The paper's robot.
+IRB2000_KINEMATICS = ClosedFormKinematics(IRB2000)
 
 
 def forward_kinematics(q: np.ndarray, robot: RobotTable = IRB2000) -> tuple[np.ndarray, np.ndarray]:

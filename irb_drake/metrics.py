@@ -6,7 +6,7 @@ import numpy as np
 
 from .analytic_ik import inverse_kinematics
 from .cases import Case
-from .faults import fault_names
+from .control.faults import fault_names
 from .kinematics import kinematics
 from .robot import CONTROL_PERIOD_S, IRB2000
 

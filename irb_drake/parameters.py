@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
+from .control import layout
 from .robot import CONTROL_PERIOD_S
 from .validation import check_bool, check_choice, check_number
 
@@ -20,19 +20,6 @@ MIN_EPSILON = 1e-6
 MAX_SINGULAR_VALUE_PARAMETER = 10.0
 #: Largest feedback gain [1/s]: K T <= 1 keeps the discrete correction from overshooting.
 MAX_FEEDBACK_GAIN = 1.0 / CONTROL_PERIOD_S
-
-
-class CycleSettings(NamedTuple):
-    """The numbers one control cycle needs; fields broadcast for batches of runs."""
-
-    epsilon: np.ndarray  # size of the singular region (in singular-value units)
-    lambda_max: np.ndarray  # largest damping factor
-    w_min: np.ndarray  # smallest wrist weight (1 = unweighted DLS)
-    feedback_gain: np.ndarray  # K = feedback_gain * I [1/s]
-    track_sigma5: np.ndarray  # bool: estimate sigma5 too and swap on crossings
-    exact_svd: np.ndarray  # bool: replace the estimates by a full SVD every cycle (a baseline)
-    constant_damping: np.ndarray  # bool: lambda = lambda_max everywhere (a baseline)
-    gain_shaping: np.ndarray  # bool: rho of eq. 27 (False: rho = 1 everywhere)
 
 
 @dataclass(frozen=True)
@@ -74,20 +61,20 @@ class IKParameters:
         for name in ("epsilon", "lambda_max", "w_min", "feedback_gain"):
             object.__setattr__(self, name, float(getattr(self, name)))
 
-    def cycle_settings(self) -> CycleSettings:
-        """The numeric form used by :func:`irb_drake.ik_cycle.ik_cycle`."""
-        return CycleSettings(
-            epsilon=np.asarray(self.epsilon),
-            lambda_max=np.asarray(self.lambda_max),
-            w_min=np.asarray(self.w_min if self.scheme == "wdls" else 1.0),
-            feedback_gain=np.asarray(self.feedback_gain),
-            track_sigma5=np.asarray(self.estimator == "two"),
-            exact_svd=np.asarray(self.estimator == "svd"),
-            constant_damping=np.asarray(self.damping == "constant"),
-            gain_shaping=np.asarray(self.gain_shaping),
-        )
+    def cycle_settings(self, wrist_joints: tuple[int, int] = (3, 4)) -> np.ndarray:
+        """The settings vector of :func:`irb_drake.control.cycle.dls_cycle` (:mod:`irb_drake.control.layout`).
 
-
-def stack_settings(settings: list[CycleSettings]) -> CycleSettings:
-    """Stack per-run settings into one batch, shape (N,) per field."""
-    return CycleSettings(*(np.stack(field) for field in zip(*settings, strict=True)))
+        ``wrist_joints`` are the 0-based indices of the joints whose axes span the wrist normal
+        (joints 4 and 5 of the IRb 2000).
+        """
+        s = np.zeros(layout.SETTINGS_SIZE)
+        s[layout.EPSILON] = self.epsilon
+        s[layout.LAMBDA_MAX] = self.lambda_max
+        s[layout.W_MIN] = self.w_min if self.scheme == "wdls" else 1.0
+        s[layout.FEEDBACK_GAIN] = self.feedback_gain
+        s[layout.TRACK_SIGMA5] = self.estimator == "two"
+        s[layout.GAIN_SHAPING] = self.gain_shaping
+        s[layout.CONSTANT_DAMPING] = self.damping == "constant"
+        s[layout.EXACT_SVD] = self.estimator == "svd"
+        s[layout.WRIST_JOINT_A], s[layout.WRIST_JOINT_B] = wrist_joints
+        return s

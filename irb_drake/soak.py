@@ -19,7 +19,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from .feedback import orientation_error
+from .control.feedback import orientation_errors
 from .kinematics import kinematics, shoulder_singular_q2, shoulder_singularity_function
 from .parameters import IKParameters
 from .robot import CONTROL_PERIOD_S, IRB2000
@@ -91,7 +91,7 @@ class SingularitySeekingCommand(LeafSystem):
         here, there = kinematics(self._q.Eval(context)), kinematics(x[:6])
         step = round(context.get_time() / self._period_s)
         wobble = np.random.default_rng([self._seed, 1_000_000 + step // 25]).normal(size=6) * _WOBBLE
-        twist = np.concatenate([1.5 * (there.p_m - here.p_m), 2.0 * orientation_error(here.R, there.R)]) + wobble
+        twist = np.concatenate([1.5 * (there.p_m - here.p_m), 2.0 * orientation_errors(here.R, there.R)]) + wobble
         output.SetFromVector(clamp_twist(twist, 0.3, 0.8))
 
 
@@ -232,14 +232,14 @@ def soak_markdown(report: SoakReport, seed: int) -> str:
         "",
         "* **Lagging estimate at a singularity.** The on-line estimate is an upper bound of sigma6 and can lag:",
         "  sigma6_hat >= epsilon gives lambda = 0 while J is singular. The cycle is then repeated with more",
-        "  damping (`irb_drake/ik_cycle.py`, `damping_fallback`): when the damped normal matrix is not positive",
+        "  damping (`irb_drake/control/cycle.py`, `damping_fallback`): when the damped normal matrix is not positive",
         "  definite (lambda = max(lambda_max, 0.001)), or when the DLS joint velocity exceeds 10 times a joint's",
         "  speed limit while this cycle's own inverse-iteration step already asks for more damping (lambda",
         "  from that fresher estimate). Before this guard, q5 = 1e-7 with a stale estimate gave a joint",
         "  velocity of 2.7e6 rad/s, which the limiter turned into joints 4 and 6 slamming at their limits in an",
         "  arbitrary direction; now the command is damped like any other at the singularity.",
-        "* **Bad inputs at the ports** (`irb_drake/faults.py`): non-finite joint angles, angles more than 0.05 rad",
-        "  outside their range, a non-finite or absurd desired position, a desired orientation that is not a",
+        "* **Bad inputs at the ports** (`irb_drake/control/faults.py`): non-finite joint angles, angles more than",
+        "  0.05 rad outside their range, a non-finite or absurd desired position, a desired orientation that is not a",
         "  rotation, a non-finite desired velocity or one above 10 m/s or 50 rad/s. The controller then commands",
         "  zero increments, holds its estimate, reports the fault bit mask at its `fault` port, and the summary",
         "  lists the faulted intervals. Before this guard a NaN desired position gave NaN increments.",

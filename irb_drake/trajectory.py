@@ -13,6 +13,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 
 class PathSample(NamedTuple):
@@ -21,28 +22,49 @@ class PathSample(NamedTuple):
     s_ddot: np.ndarray  # [1/s^2]
 
 
-def blend_profile(t_s: np.ndarray, duration_s: float, blend_s: float) -> PathSample:
-    """Linear segment with parabolic blends, normalised to a unit move.
+@njit(cache=True)
+def path_parameter(t_s, duration_s, blend_s):
+    """``(s, s_dot, s_ddot)`` at time ``t_s`` of the unit move (one sample).
 
-    Requires ``0 < blend_s <= duration_s / 2``; before 0 the path is at its
-    start and after ``duration_s`` at its end, at rest.  ``t_s``, ``duration_s``
-    and ``blend_s`` broadcast (a batch of paths at one time, or one path at many).
+    Requires ``0 < blend_s <= duration_s / 2``; before 0 the path is at its start and after
+    ``duration_s`` at its end, at rest.
     """
-    t = np.asarray(t_s, dtype=float)
-    T, tb = np.asarray(duration_s, dtype=float), np.asarray(blend_s, dtype=float)
+    T, tb = duration_s, blend_s
     cruise = 1.0 / (T - tb)
     accel = cruise / tb
-    t_c = np.clip(t, 0.0, T)
-    rising = t_c < tb
-    falling = t_c > T - tb
-    s = np.where(rising, 0.5 * accel * t_c**2, cruise * (t_c - 0.5 * tb))
-    s = np.where(falling, 1.0 - 0.5 * accel * (T - t_c) ** 2, s)
-    s_dot = np.where(rising, accel * t_c, np.where(falling, accel * (T - t_c), cruise))
-    moving = (t >= 0.0) & (t <= T)
-    s_dot = np.where(moving, s_dot, 0.0)
-    s_ddot = np.where(rising, accel, np.where(falling, -accel, 0.0))
-    s_ddot = np.where((t > 0.0) & (t < T), s_ddot, 0.0)
-    return PathSample(s, s_dot, s_ddot)
+    t_c = min(max(t_s, 0.0), T)
+    if t_c < tb:
+        s, s_dot, s_ddot = 0.5 * accel * t_c * t_c, accel * t_c, accel
+    elif t_c > T - tb:
+        s, s_dot, s_ddot = 1.0 - 0.5 * accel * (T - t_c) ** 2, accel * (T - t_c), -accel
+    else:
+        s, s_dot, s_ddot = cruise * (t_c - 0.5 * tb), cruise, 0.0
+    if not (t_s >= 0.0 and t_s <= T):
+        s_dot = 0.0
+    if not (t_s > 0.0 and t_s < T):
+        s_ddot = 0.0
+    return s, s_dot, s_ddot
+
+
+@njit(cache=True)
+def desired_motion_at(t_s, p0_m, dp_m, duration_s, blend_s, p_out, v_out):
+    """Desired position ``p_out`` (3,) [m] and spatial velocity ``v_out`` (6,) [m/s; rad/s] at ``t_s``.
+
+    The angular part of the velocity is zero: the orientation is held constant.
+    """
+    s, s_dot, _ = path_parameter(t_s, duration_s, blend_s)
+    for i in range(3):
+        p_out[i] = p0_m[i] + s * dp_m[i]
+        v_out[i] = s_dot * dp_m[i]
+        v_out[3 + i] = 0.0
+
+
+def blend_profile(t_s, duration_s: float, blend_s: float) -> PathSample:
+    """:func:`path_parameter` at each time of ``t_s`` (any shape)."""
+    t = np.asarray(t_s, dtype=float)
+    values = np.array([path_parameter(float(x), float(duration_s), float(blend_s)) for x in t.ravel()])
+    values = values.reshape(*t.shape, 3)
+    return PathSample(values[..., 0], values[..., 1], values[..., 2])
 
 
 def cruise_speed_m_s(dp_m: np.ndarray, duration_s: float, blend_s: float) -> float:
@@ -50,15 +72,11 @@ def cruise_speed_m_s(dp_m: np.ndarray, duration_s: float, blend_s: float) -> flo
     return float(np.linalg.norm(dp_m)) / (duration_s - blend_s)
 
 
-def desired_motion(
-    t_s: np.ndarray, p0_m: np.ndarray, dp_m: np.ndarray, duration_s: float, blend_s: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Desired position (..., 3) [m] and spatial velocity (..., 6) [m/s; rad/s] at ``t``.
-
-    The angular part of the velocity is zero: the orientation is held constant.
-    """
-    sample = blend_profile(t_s, duration_s, blend_s)
-    dp = np.asarray(dp_m, dtype=float)
-    p = np.asarray(p0_m, dtype=float) + sample.s[..., None] * dp
-    v = np.concatenate([sample.s_dot[..., None] * dp, np.zeros((*sample.s_dot.shape, 3))], axis=-1)
-    return p, v
+def desired_motion(t_s, p0_m: np.ndarray, dp_m: np.ndarray, duration_s: float, blend_s: float):
+    """:func:`desired_motion_at` at each time of ``t_s``: position (..., 3) [m], velocity (..., 6)."""
+    t = np.asarray(t_s, dtype=float)
+    p0, dp = np.asarray(p0_m, dtype=float), np.asarray(dp_m, dtype=float)
+    p, v = np.empty((t.size, 3)), np.empty((t.size, 6))
+    for k, x in enumerate(t.ravel()):
+        desired_motion_at(float(x), p0, dp, float(duration_s), float(blend_s), p[k], v[k])
+    return p.reshape(*t.shape, 3), v.reshape(*t.shape, 6)

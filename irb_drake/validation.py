@@ -20,7 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .robot import IRB2000, RobotTable
+from .robot import IRB2000
 
 #: Longest piece of user text echoed in an error message [characters].
 MAX_ECHO_CHARS = 60
@@ -143,10 +143,12 @@ def check_integer(field: str, value, *, minimum: int, maximum: int) -> int:
     return int(value)
 
 
-def check_joint_positions(field: str, value, robot: RobotTable = IRB2000) -> np.ndarray:
-    """Six joint angles [rad], each finite and inside its range of ``robot``."""
-    q = check_vector(field, value, len(robot.q_min_rad), unit="rad")
-    for i, (lo, hi) in enumerate(zip(robot.q_min_rad, robot.q_max_rad, strict=True)):
+def check_joint_positions(field: str, value, model=None) -> np.ndarray:
+    """One angle [rad] per joint of ``model`` (a kinematic model; default the IRb 2000), each finite and in range."""
+    lower = IRB2000.q_min_rad if model is None else tuple(model.lower_limits_rad)
+    upper = IRB2000.q_max_rad if model is None else tuple(model.upper_limits_rad)
+    q = check_vector(field, value, len(lower), unit="rad")
+    for i, (lo, hi) in enumerate(zip(lower, upper, strict=True)):
         if not lo <= q[i] <= hi:
             shown, _ = format_against(q[i], lo if q[i] < lo else hi)
             lo_text, hi_text = format_against(lo, q[i])[0], format_against(hi, q[i])[0]

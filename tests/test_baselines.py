@@ -101,11 +101,6 @@ def test_comparison_runs_every_scheme_and_writes_its_report(tmp_path):
     for r in ran:
         assert np.isfinite(r.logs["qdot"]).all()
         assert r.metrics["compute_time_median_us"] > 0
-    by_name = {r.scheme.name: r.metrics for r in ran}
-    # the compiled controller is the same controller
-    assert by_name["dls-compiled"]["final_translation_error_m"] == pytest.approx(
-        by_name["dls"]["final_translation_error_m"], abs=1e-9
-    )
     markdown = comparison_markdown(results, "test machine")
     assert markdown.count("\n| ") >= len(SCHEMES) * 2
     assert plot_comparison("Trajectory 1", runs, tmp_path / "c.png").stat().st_size > 10_000

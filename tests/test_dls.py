@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from irb_drake.dls import damped_normal_matrix, damping_squared, dls_solve
+from irb_drake.control.damping import damping_squared
 from irb_drake.kinematics import jacobian
-from irb_drake.linalg import cholesky_solve, cholesky_upper
 
 from .conftest import random_configurations
+from .law import damped_normal_matrix, dls_solve, factor, solve
 
 
 def dls_by_svd(J, v, lambda2):
@@ -30,46 +30,32 @@ def test_dls_solution_equals_svd_formula(rng, lam):
         assert np.allclose(G, np.triu(G))
 
 
-def test_batched_solve_equals_single_solves(rng):
-    qs = random_configurations(rng, 40)
-    J = jacobian(qs)
-    v = rng.normal(size=(40, 6))
-    lambda2 = rng.uniform(0, 0.01, size=40)
-    qdot, G, ok = dls_solve(J, v, lambda2)
-    assert ok.all()
-    for i in range(40):
-        qi, Gi, _ = dls_solve(J[i], v[i], lambda2[i])
-        np.testing.assert_allclose(qdot[i], qi, rtol=1e-10, atol=1e-12)
-        np.testing.assert_allclose(G[i], Gi, rtol=1e-12, atol=1e-14)
-
-
 def test_cholesky_reports_indefinite_matrices_without_raising(rng):
-    M = damped_normal_matrix(jacobian(random_configurations(rng, 3)), 0.0)
-    M[1] = -M[1]
-    _, ok = cholesky_upper(M)
-    assert ok.tolist() == [True, False, True]
-    _, ok_single = cholesky_upper(M[1])
-    assert not ok_single
+    M = damped_normal_matrix(jacobian(random_configurations(rng, 1)[0]), 0.0)
+    assert factor(M)[1]
+    assert not factor(-M)[1]
 
 
-def test_cholesky_solve_with_several_right_hand_sides(rng):
+def test_cholesky_solve_against_a_dense_solve(rng):
     M = damped_normal_matrix(jacobian(random_configurations(rng, 1)[0]), 0.01)
-    G, _ = cholesky_upper(M)
-    B = rng.normal(size=(6, 3))
-    np.testing.assert_allclose(M @ cholesky_solve(G, B), B, atol=1e-9)
+    G, _ = factor(M)
+    for b in rng.normal(size=(3, 6)):
+        np.testing.assert_allclose(M @ solve(G, b), b, atol=1e-9)
+        np.testing.assert_allclose(solve(G, b), np.linalg.solve(M, b), rtol=1e-9, atol=1e-9)
 
 
 def test_damping_law_break_points():
     eps, lam_max = 0.04, 0.05
-    assert damping_squared(0.04, eps, lam_max) == 0.0  # border: no damping
-    assert damping_squared(1.0, eps, lam_max) == 0.0
-    assert damping_squared(0.0, eps, lam_max) == pytest.approx(lam_max**2)  # at the singularity
-    assert damping_squared(0.02, eps, lam_max) == pytest.approx(0.75 * lam_max**2)
+    assert damping_squared(0.04, eps, lam_max, False) == 0.0  # border: no damping
+    assert damping_squared(1.0, eps, lam_max, False) == 0.0
+    assert damping_squared(0.0, eps, lam_max, False) == pytest.approx(lam_max**2)  # at the singularity
+    assert damping_squared(0.02, eps, lam_max, False) == pytest.approx(0.75 * lam_max**2)
     # continuous at the border of the singular region
-    assert damping_squared(eps * (1 - 1e-9), eps, lam_max) < 3e-9 * lam_max**2
+    assert damping_squared(eps * (1 - 1e-9), eps, lam_max, False) < 3e-9 * lam_max**2
     sigma = np.linspace(0, 0.1, 101)
-    lam2 = damping_squared(sigma, eps, lam_max)
+    lam2 = np.array([damping_squared(x, eps, lam_max, False) for x in sigma])
     assert np.all(np.diff(lam2) <= 0)  # never increases as sigma grows
+    assert damping_squared(0.5, eps, lam_max, True) == lam_max**2  # the constant-damping baseline
 
 
 def test_dls_bound_of_the_damped_solution(rng):

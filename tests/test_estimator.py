@@ -4,12 +4,29 @@ from __future__ import annotations
 
 import numpy as np
 
-from irb_drake.dls import damped_normal_matrix
-from irb_drake.estimator import SingularValueEstimate, estimate_from_svd, update_estimate
+from irb_drake.control.estimator import SingularValueEstimate
 from irb_drake.kinematics import jacobian
-from irb_drake.linalg import cholesky_upper
 
+from . import law
 from .conftest import random_configurations
+
+
+def cholesky_upper(M):
+    return law.factor(M)
+
+
+def damped_normal_matrix(J, lambda2):
+    return law.damped_normal_matrix(J, lambda2)
+
+
+def estimate_from_svd(J) -> SingularValueEstimate:
+    return SingularValueEstimate.from_vector(law.estimate_from_svd(J))
+
+
+def update_estimate(G, estimate: SingularValueEstimate, lambda2, track_sigma5):
+    """One step of the law's estimator on the named view of the estimate vector."""
+    out, crossed = law.update_estimate(G, estimate.as_vector(), lambda2, track_sigma5)
+    return SingularValueEstimate.from_vector(out), crossed
 
 
 def matrix_with_singular_values(rng, sigma):
@@ -96,22 +113,6 @@ def test_sigma6_only_follows_the_wrong_value_after_a_crossing(rng):
     assert not crossed
     np.testing.assert_allclose(est.sigma6, 0.02, rtol=1e-9)  # tracks sigma5, not the smallest
     np.testing.assert_array_equal(est.v5, stale.v5)  # untouched
-
-
-def test_batched_update_equals_single_updates(rng):
-    qs = random_configurations(rng, 10)
-    J = jacobian(qs)
-    lam2 = rng.uniform(0, 0.002, size=10)
-    start = estimate_from_svd(J + 0.05 * rng.normal(size=J.shape))
-    G, _ = cholesky_upper(damped_normal_matrix(J, lam2))
-    track = np.array([True, False] * 5)
-    batch, crossed = update_estimate(G, start, lam2, track)
-    for i in range(10):
-        single_start = SingularValueEstimate(*(f[i] for f in start))
-        single, c = update_estimate(G[i], single_start, lam2[i], track[i])
-        assert bool(c) == bool(crossed[i])
-        for a, b in zip(single, batch, strict=True):
-            np.testing.assert_allclose(a, b[i], rtol=1e-10, atol=1e-13)
 
 
 def test_vector_packing_round_trip(rng):

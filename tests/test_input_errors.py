@@ -13,7 +13,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from irb_drake.cases import MAX_CASE_FILE_BYTES, case_from_dict, load_case_file
 from irb_drake.cli import main
-from irb_drake.faults import FAULT_NAMES, MAX_LINEAR_SPEED_M_S
+from irb_drake.control.faults import FAULT_NAMES, MAX_LINEAR_SPEED_M_S
 from irb_drake.parameters import IKParameters
 from irb_drake.simulation import run_case
 from irb_drake.systems.dls_ik import DampedLeastSquaresIK

@@ -17,7 +17,6 @@ from irb_drake.kinematics import (
     wrist_centre,
 )
 from irb_drake.robot import IRB2000
-from irb_drake.weighting import wrist_normal
 
 from .conftest import random_configurations
 
@@ -98,7 +97,7 @@ def test_wrist_axes_match_jacobian_columns_and_normal_is_unit(rng):
     k = kinematics(random_configurations(rng, 50))
     np.testing.assert_allclose(k.z4, k.J[:, 3:, 3])
     np.testing.assert_allclose(k.z5, k.J[:, 3:, 4])
-    n = wrist_normal(k.z4, k.z5)
+    n = np.cross(k.z4, k.z5)
     np.testing.assert_allclose(np.linalg.norm(n, axis=-1), 1.0, atol=1e-12)
 
 

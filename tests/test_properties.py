@@ -10,13 +10,13 @@ from hypothesis import strategies as st
 
 from irb_drake.cases import case_from_dict, load_case_file
 from irb_drake.cli import main
-from irb_drake.dls import dls_solve
 from irb_drake.kinematics import kinematics
 from irb_drake.robot import IRB2000
 from irb_drake.validation import InputError
-from irb_drake.weighting import apply_weighting, weighting_matrix, wrist_normal
 
+from .law import dls_solve
 from .test_cases import GOOD
+from .test_weighting_feedback import weight_rows, weighting_matrix, wrist_normal
 
 configurations = st.lists(st.floats(0.0, 1.0), min_size=6, max_size=6).map(
     lambda u: IRB2000.lower_limits + np.array(u) * (IRB2000.upper_limits - IRB2000.lower_limits)
@@ -54,9 +54,11 @@ def test_undamped_dls_is_the_inverse_when_well_conditioned(q, v):
 @given(q=configurations, v=velocities, lam=st.one_of(st.just(0.0), st.floats(1e-4, 0.2)))
 def test_weighted_solution_with_unit_weight_is_the_unweighted_one(q, v, lam):
     k = kinematics(q)
-    n = wrist_normal(k.z4, k.z5)
+    n = wrist_normal(k.J)
     np.testing.assert_array_equal(weighting_matrix(n, 1.0), np.eye(6))
-    Jt, vt = apply_weighting(n, 1.0, k.J), apply_weighting(n, 1.0, v)
+    Jt, vt = np.ascontiguousarray(k.J.copy()), np.array(v, dtype=float)
+    weight_rows(n, 1.0, Jt)
+    weight_rows(n, 1.0, vt)
     if lam == 0.0 and np.linalg.svd(k.J, compute_uv=False)[-1] < 1e-6:
         return
     np.testing.assert_allclose(dls_solve(Jt, vt, lam**2)[0], dls_solve(k.J, v, lam**2)[0], rtol=1e-12, atol=1e-12)

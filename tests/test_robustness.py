@@ -8,10 +8,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.primitives import ConstantVectorSource
 
 from irb_drake.cases import BUILTIN_CASES
-from irb_drake.compiled_cycle import compiled_ik_cycle
-from irb_drake.estimator import estimate_from_svd
-from irb_drake.faults import FAULT_NAMES, input_fault_code
-from irb_drake.ik_cycle import ik_cycle
+from irb_drake.control.faults import FAULT_NAMES
+from irb_drake.control.faults import input_fault_code as _input_fault_code
 from irb_drake.kinematics import jacobian, kinematics, shoulder_singular_q2
 from irb_drake.parameters import IKParameters
 from irb_drake.robot import IRB2000
@@ -19,8 +17,16 @@ from irb_drake.simulation import run_case
 from irb_drake.systems import DampedLeastSquaresIK
 from irb_drake.teleop import build_teleop_diagram, teleop_logs
 
+from .law import estimate_view as estimate_from_svd
+from .law import run_cycle
+
+
+def input_fault_code(q, p_d, R_d, v_d):
+    return _input_fault_code(q, p_d, R_d, v_d, IRB2000.lower_limits, IRB2000.upper_limits)
+
+
 V = np.array([0.1, 0.2, -0.1, 0.0, 0.0, 0.0])
-CYCLES = [ik_cycle, compiled_ik_cycle]
+CYCLES = [run_cycle]
 
 
 def shoulder_singular(q: np.ndarray) -> np.ndarray:
@@ -207,29 +213,40 @@ def test_target_past_a_joint_limit_is_reported():
 
 def test_estimator_health_through_crossings():
     """Along Trajectory 2 (two crossings): unit, orthogonal vectors, non-negative estimates, recovery."""
-    from irb_drake.ik_cycle import initial_estimate, weighted_jacobian
-    from irb_drake.saturation import saturate_increments
+    from irb_drake.batch import closed_loop_step
+    from irb_drake.control import layout
+    from irb_drake.control.cycle import start_estimate
+    from irb_drake.control.estimator import SingularValueEstimate
+    from irb_drake.control.weighting import weighted_jacobians
+    from irb_drake.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.trajectory import desired_motion
 
     case = BUILTIN_CASES["traj2-a"]
     settings = case.ik.cycle_settings()
     q = np.array(case.q0)
     start = kinematics(q)
-    est = initial_estimate(q, settings)
+    est = start_estimate(q, settings, model)
+    est_out, out = np.empty(14), np.empty(layout.output_size(6))
+    applied, saturated, clamped = np.empty(6), np.empty(6, bool), np.empty(6, bool)
+    scalars = layout.scalar_index(6, 0)
     crossings, errors = [], []
     for k in range(84):
         p_d, v_d = desired_motion(k * 0.012, start.p_m, case.dp, case.duration, case.blend)
-        c = ik_cycle(q, p_d, start.R, v_d, est, settings)
-        e = c.estimate
+        closed_loop_step(
+            q, p_d, start.R, v_d, est, settings, model.geometry, model.lower_limits_rad, model.upper_limits_rad,
+            model.speed_limits_rad_s, 0.012, est_out, out, applied, saturated, clamped,
+        )  # fmt: skip
+        e = SingularValueEstimate.from_vector(est_out)
         assert abs(np.linalg.norm(e.v5) - 1) < 1e-9 and abs(np.linalg.norm(e.v6) - 1) < 1e-9
         assert abs(e.v5 @ e.v6) < 1e-9
         assert e.sigma6 >= 0 and e.sigma5 >= e.sigma6 and np.isfinite([e.sigma5, e.sigma6]).all()
-        if c.crossed:
+        if out[scalars + layout.CROSSED]:
             crossings.append(k)
-        sigma = np.linalg.svd(weighted_jacobian(q, c.wrist_weight), compute_uv=False)
+        Jt = weighted_jacobians(kinematics(q).J, out[scalars + layout.WRIST_WEIGHT])
+        sigma = np.linalg.svd(Jt, compute_uv=False)
         errors.append(abs(e.sigma6 - sigma[5]))
-        q = q + saturate_increments(q, c.joint_increments_rad, 0.012, IRB2000).dq_rad
-        est = e
+        q = q + applied
+        est = est_out.copy()
     assert len(crossings) == 2
     errors = np.array(errors)
     for k in crossings:  # ten cycles after a crossing the estimate is back on the true sigma6

@@ -40,16 +40,16 @@ def test_sweep_grid_option_errors():
 
 def test_bench_measures_every_implementation_and_renders_the_report():
     cycle = bench_cycle(repeats=1)
-    assert set(cycle) == {"numpy_cycle", "compiled_cycle", "compiled_kernel_only", "drake_differential_ik"}
+    assert set(cycle) == {"cycle", "closed_loop_step", "drake_differential_ik"}
     for stats in cycle.values():
-        assert stats["calls"] == 126 and 0 < stats["median_us"] <= stats["p99_us"]
+        assert stats["calls"] == 126 == stats["configurations"] and 0 < stats["median_us"] <= stats["p99_us"]
     batch = bench_batch(runs=20)
     assert batch["runs"] == 20 and batch["all_finite"]
-    fake_rt = {
-        f"{c}_cycle_{w}_loggers": {"wall_s": 0.01, "realtime_factor": 150.0, "per_step_us": 80.0}
-        for c in ("numpy", "compiled")
-        for w in ("with", "without")
+    rt = {
+        f"{w}_loggers": {"wall_s": 0.01, "realtime_factor": f, "per_step_us": 80.0, "steps": 125, "repeats": 5}
+        for w, f in (("with", 150.0), ("without", 300.0))
     }
-    text = benchmarks_markdown({"machine": machine_description(), "cycle": cycle, "realtime": fake_rt, "batch": batch})
-    assert "| Trajectory 1 Diagram with logging >= 100x real time | best 150x" in text
-    assert text.count("| numpy |") == 2 and text.count("| compiled |") == 2
+    text = benchmarks_markdown({"machine": machine_description(), "cycle": cycle, "realtime": rt, "batch": batch})
+    assert "| Trajectory 1 Diagram with logging >= 100x real time | 150x | met |" in text
+    assert "| with | 10.0 | 80 | 150x |" in text and "| without | 10.0 | 80 | 300x |" in text
+    assert "on the 126 configurations of a Trajectory 1 run" in text

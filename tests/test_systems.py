@@ -6,18 +6,27 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
+from irb_drake.batch import closed_loop_step
 from irb_drake.cases import BUILTIN_CASES
+from irb_drake.control import layout
+from irb_drake.control.cycle import start_estimate
+from irb_drake.control.weighting import weighted_jacobians
 from irb_drake.diagram import LOGGED_SIGNALS, build_case_diagram
-from irb_drake.estimator import estimate_from_svd
-from irb_drake.ik_cycle import ik_cycle, initial_estimate, weighted_jacobian
-from irb_drake.kinematics import kinematics
+from irb_drake.kinematics import IRB2000_KINEMATICS, kinematics
 from irb_drake.parameters import IKParameters
 from irb_drake.robot import CONTROL_PERIOD_S as T
 from irb_drake.robot import IRB2000
-from irb_drake.saturation import saturate_increments
 from irb_drake.simulation import run_case, simulate, step_count
 from irb_drake.systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo
 from irb_drake.trajectory import desired_motion
+
+from .law import estimate_view as estimate_from_svd
+from .law import run_cycle as ik_cycle
+from .law import saturate
+
+
+def weighted_jacobian(q, w):
+    return weighted_jacobians(kinematics(q).J, w)
 
 
 def test_servo_applies_saturated_increments_each_period():
@@ -26,7 +35,7 @@ def test_servo_applies_saturated_increments_each_period():
     context = servo.CreateDefaultContext()
     dq = np.array([0.001, 0.5, -0.002, 0.0, 0.0, -0.5])
     servo.GetInputPort("joint_increments").FixValue(context, dq)
-    expected = saturate_increments(q0, dq, T, IRB2000)
+    expected = saturate(q0, dq, T)
     np.testing.assert_allclose(servo.GetOutputPort("joint_velocities").Eval(context), expected.dq_rad / T)
     np.testing.assert_array_equal(servo.GetOutputPort("speed_saturated").Eval(context), [0, 1, 0, 0, 0, 1])
     simulator = Simulator(servo, context)
@@ -34,7 +43,7 @@ def test_servo_applies_saturated_increments_each_period():
     q = servo.GetOutputPort("joint_positions").Eval(simulator.get_context())
     q_expected = q0
     for _ in range(3):
-        q_expected = q_expected + saturate_increments(q_expected, dq, T, IRB2000).dq_rad
+        q_expected = q_expected + saturate(q_expected, dq, T).dq_rad
     np.testing.assert_allclose(q, q_expected, atol=1e-15)
 
 
@@ -87,19 +96,25 @@ def test_controller_outputs_equal_one_ik_cycle():
 
 
 def reference_loop(case, steps):
-    """The case simulated with the pure functions alone, independently of Drake's scheduling."""
+    """The case simulated with the closed-loop step alone, independently of Drake's scheduling."""
+    m = IRB2000_KINEMATICS
     settings = case.ik.cycle_settings()
     q = np.array(case.q0)
     start = kinematics(q)
-    est = initial_estimate(q, settings)
+    est = start_estimate(q, settings, m)
+    est_out, out = np.empty(14), np.empty(layout.output_size(6))
+    applied, saturated, clamped = np.empty(6), np.empty(6, bool), np.empty(6, bool)
     qs, dqs = [], []
     for k in range(steps + 1):
         p_d, v_d = desired_motion(k * T, start.p_m, case.dp, case.duration, case.blend)
-        cycle = ik_cycle(q, p_d, start.R, v_d, est, settings)
+        closed_loop_step(
+            q, p_d, start.R, v_d, est, settings, m.geometry, m.lower_limits_rad, m.upper_limits_rad,
+            m.speed_limits_rad_s, T, est_out, out, applied, saturated, clamped,
+        )  # fmt: skip
         qs.append(q)
-        dqs.append(cycle.joint_increments_rad)
-        q = q + saturate_increments(q, cycle.joint_increments_rad, T, IRB2000).dq_rad
-        est = cycle.estimate
+        dqs.append(out[layout.dq_slice(6)].copy())
+        q = q + applied
+        est = est_out.copy()
     return np.array(qs), np.array(dqs)
 
 
@@ -111,8 +126,8 @@ def test_diagram_timing_servo_at_step_k_applies_command_from_q_k(name):
     assert len(logs["t"]) == steps + 1
     np.testing.assert_allclose(logs["t"], np.arange(steps + 1) * T, atol=1e-12)
     q_ref, dq_ref = reference_loop(case, steps)
-    np.testing.assert_allclose(logs["q"], q_ref, atol=1e-12)
-    np.testing.assert_allclose(logs["qdot_command"] * T, dq_ref, atol=1e-12)
+    np.testing.assert_array_equal(logs["q"], q_ref)  # the same compiled functions: bitwise
+    np.testing.assert_array_equal(logs["qdot_command"], dq_ref / T)
     # sample k+1 of the servo is sample k plus the command logged at sample k
     np.testing.assert_allclose(logs["q"][1:], logs["q"][:-1] + logs["qdot"][:-1] * T, atol=1e-14)
 

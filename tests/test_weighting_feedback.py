@@ -5,11 +5,36 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from irb_drake.feedback import feedback_shaping, orientation_error, pose_error
+from irb_drake.control.feedback import feedback_shaping, orientation_errors
+from irb_drake.control.feedback import pose_error as _pose_error
+from irb_drake.control.weighting import weight_rows, wrist_weight
+from irb_drake.control.weighting import wrist_normal as _wrist_normal
 from irb_drake.kinematics import kinematics
-from irb_drake.weighting import weighting_matrix, wrist_normal, wrist_weight
 
 from .conftest import random_configurations
+
+
+def wrist_normal(J):
+    n = np.empty(3)
+    _wrist_normal(np.ascontiguousarray(J), 3, 4, n)
+    return n
+
+
+def weighting_matrix(n, w):
+    """The oracle: W = blockdiag(I_3, I_3 - (1 - w) n n^T) of eq. 23, formed."""
+    W = np.eye(6)
+    W[3:, 3:] -= (1.0 - w) * np.outer(n, n)
+    return W
+
+
+def pose_error(p, R, p_d, R_d):
+    e = np.empty(6)
+    _pose_error(*(np.asarray(x, dtype=float) for x in (p, R, p_d, R_d)), e)
+    return e
+
+
+def orientation_error(R, R_d):
+    return orientation_errors(R, R_d)
 
 
 def test_weight_law_break_points():
@@ -24,24 +49,32 @@ def test_weight_law_break_points():
 
 def test_rho_law_break_points():
     eps = 0.04
-    assert feedback_shaping(0.0, eps) == 0.0
-    assert feedback_shaping(eps, eps) == 0.0  # inside (boundary included): off
-    assert feedback_shaping(2.5 * eps, eps) == pytest.approx(0.25)
-    assert feedback_shaping(4 * eps, eps) == 1.0
-    assert feedback_shaping(4 * eps * (1 - 1e-9), eps) == pytest.approx(1.0)  # continuous at 4 eps
-    assert feedback_shaping(1.0, eps) == 1.0
+    assert feedback_shaping(0.0, eps, True) == 0.0
+    assert feedback_shaping(eps, eps, True) == 0.0  # inside (boundary included): off
+    assert feedback_shaping(2.5 * eps, eps, True) == pytest.approx(0.25)
+    assert feedback_shaping(4 * eps, eps, True) == 1.0
+    assert feedback_shaping(4 * eps * (1 - 1e-9), eps, True) == pytest.approx(1.0)  # continuous at 4 eps
+    assert feedback_shaping(1.0, eps, True) == 1.0
+    assert feedback_shaping(0.0, eps, False) == 1.0  # the ablation: no shaping
     s = np.linspace(0, 0.3, 301)
-    assert np.all(np.diff(feedback_shaping(s, eps)) >= 0)
+    assert np.all(np.diff([feedback_shaping(x, eps, True) for x in s]) >= 0)
 
 
 def test_weighting_scales_only_the_infeasible_angular_component(rng):
     k = kinematics(random_configurations(rng, 1)[0])
-    n = wrist_normal(k.z4, k.z5)
+    n = wrist_normal(k.J)
+    np.testing.assert_allclose(n, np.cross(k.z4, k.z5), atol=1e-15)
     np.testing.assert_allclose(n @ k.z4, 0, atol=1e-12)
     np.testing.assert_allclose(n @ k.z5, 0, atol=1e-12)
     W = weighting_matrix(n, 0.3)
     v = rng.normal(size=6)
     Wv = W @ v
+    weighted = v.copy()
+    weight_rows(n, 0.3, weighted)  # the law, without forming W
+    np.testing.assert_allclose(weighted, Wv, atol=1e-15)
+    JW = np.ascontiguousarray(k.J.copy())
+    weight_rows(n, 0.3, JW)
+    np.testing.assert_allclose(JW, W @ k.J, atol=1e-15)
     np.testing.assert_allclose(Wv[:3], v[:3])
     np.testing.assert_allclose(n @ Wv[3:], 0.3 * (n @ v[3:]))
     perpendicular = v[3:] - (n @ v[3:]) * n
@@ -54,7 +87,7 @@ def test_infeasible_direction_at_the_wrist_singularity(rng):
     q = random_configurations(rng, 1)[0]
     q[4] = 0.0
     k = kinematics(q)
-    n = wrist_normal(k.z4, k.z5)
+    n = wrist_normal(k.J)
     U = np.linalg.svd(k.J)[0]
     # the lost task direction u6 has a component along [0; n]
     assert abs(U[3:, 5] @ n) > 0.1

@@ -28,12 +28,6 @@ def _dls(**changes) -> Callable[[IKParameters], LeafSystem]:
     return lambda params: DampedLeastSquaresIK(replace(params, **changes))
 
 
-def _dls_compiled(params: IKParameters) -> LeafSystem:
-    from ..compiled_cycle import compiled_ik_cycle
-
-    return DampedLeastSquaresIK(replace(params, scheme="dls", estimator="two"), cycle_function=compiled_ik_cycle)
-
-
 def _drake(params: IKParameters) -> LeafSystem:
     from .drake_diffik import DrakeDifferentialIK
 
@@ -89,12 +83,6 @@ SCHEMES: dict[str, Scheme] = {
             "paper: DLS, on-line estimates",
             "eq. 10 with the sigma5/sigma6 estimates (ours)",
             _dls(scheme="dls", estimator="two"),
-        ),
-        Scheme(
-            "dls-compiled",
-            "paper: DLS, compiled cycle",
-            "the same DLS controller running the compiled kernel (irb_drake.compiled_cycle)",
-            _dls_compiled,
         ),
         Scheme(
             "wdls",

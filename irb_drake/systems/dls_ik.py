@@ -4,16 +4,18 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Callable
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from ..estimator import ESTIMATE_SIZE, SingularValueEstimate
-from ..ik_cycle import IKCycle, ik_cycle, initial_estimate
+from ..compilation import ensure_compiled
+from ..control import layout
+from ..control.cycle import IKCycle, ik_cycle, start_estimate
+from ..control.estimator import SingularValueEstimate
+from ..control.weighting import wrist_weight
+from ..kinematics import IRB2000_KINEMATICS, KinematicModel
 from ..parameters import IKParameters
-from ..robot import CONTROL_PERIOD_S, IRB2000, RobotTable
-from ..weighting import wrist_weight
+from ..robot import CONTROL_PERIOD_S
 from ._cache import declare_cached
 
 
@@ -38,10 +40,10 @@ class DampedLeastSquaresIK(LeafSystem):
     of the two smallest singular values of the weighted Jacobian ``W J`` and
     their input singular vectors.  An initialization event sets it from a full
     SVD at the measured ``q(0)``; afterwards it changes only by the one
-    inverse-iteration step per period of :func:`irb_drake.ik_cycle.ik_cycle`.
+    inverse-iteration step per period of :func:`irb_drake.control.cycle.dls_cycle`.
 
     Difference equations, at ``t_k = k T``: the outputs are
-    ``ik_cycle(q[k], p_d(t_k), R_d, v_d(t_k), est[k])`` (direct feedthrough of
+    ``dls_cycle(q[k], p_d(t_k), R_d, v_d(t_k), est[k])`` (direct feedthrough of
     the measured joint positions, so the increment computed from ``q[k]`` is
     applied by the servo's update at the same sample), and ``est[k+1]`` is the
     cycle's updated estimate.  ``singular_value_estimates`` reports that
@@ -54,26 +56,23 @@ class DampedLeastSquaresIK(LeafSystem):
         params: IKParameters,
         *,
         period_s: float = CONTROL_PERIOD_S,
-        robot: RobotTable = IRB2000,
-        cycle_function: Callable[..., IKCycle] = ik_cycle,
+        model: KinematicModel = IRB2000_KINEMATICS,
     ):
-        """``cycle_function`` is :func:`~irb_drake.ik_cycle.ik_cycle` or a drop-in
-        replacement such as :func:`~irb_drake.compiled_cycle.compiled_ik_cycle`.
-        The wall time of each call is kept in ``compute_times_s`` (last 100,000)."""
+        """The wall time of each cycle is kept in ``compute_times_s`` (last 100,000)."""
         super().__init__()
+        ensure_compiled()
         self.set_name("dls_ik")
         self.params = params
-        self._cycle_function = cycle_function
         self.compute_times_s: deque[float] = deque(maxlen=100_000)
-        self._settings = params.cycle_settings()
+        self._model = model
+        self._settings = params.cycle_settings(model.wrist_joints)
         self._period_s = float(period_s)
-        self._robot = robot
 
-        self._q = self.DeclareVectorInputPort("joint_positions", 6)
+        self._q = self.DeclareVectorInputPort("joint_positions", model.num_joints)
         self._p_d = self.DeclareVectorInputPort("desired_position", 3)
         self._R_d = self.DeclareVectorInputPort("desired_orientation", 9)
         self._v_d = self.DeclareVectorInputPort("desired_velocity", 6)
-        self._state = self.DeclareDiscreteState(ESTIMATE_SIZE)
+        self._state = self.DeclareDiscreteState(layout.estimate_size(model.num_joints))
 
         self._cycle = declare_cached(
             self,
@@ -89,12 +88,12 @@ class DampedLeastSquaresIK(LeafSystem):
 
             return self.DeclareVectorOutputPort(name, size, calc, prerequisites_of_calc=deps)
 
-        output("joint_increments", 6, lambda c: c.joint_increments_rad)
-        output("joint_velocity_command", 6, lambda c: c.joint_velocity_rad_s)
+        output("joint_increments", model.num_joints, lambda c: c.joint_increments_rad)
+        output("joint_velocity_command", model.num_joints, lambda c: c.joint_velocity_rad_s)
         output("damping", 1, lambda c: c.damping)
         self.DeclareVectorOutputPort("wrist_weight", 1, self._calc_weight, prerequisites_of_calc={self.xd_ticket()})
         output("feedback_shaping", 1, lambda c: c.feedback_shaping)
-        output("singular_value_estimates", 2, lambda c: [c.estimate.sigma5, c.estimate.sigma6])
+        output("singular_value_estimates", 2, lambda c: c.estimate[: layout.SIGMA6 + 1])
         output("translation_error", 3, lambda c: c.pose_error[:3])
         output("orientation_error", 3, lambda c: c.pose_error[3:])
         output("estimate_crossing", 1, lambda c: c.crossed)
@@ -114,11 +113,13 @@ class DampedLeastSquaresIK(LeafSystem):
             self._p_d.Eval(context),
             self._R_d.Eval(context).reshape(3, 3),
             self._v_d.Eval(context),
-            self.estimate(context),
+            context.get_discrete_state(self._state).get_value(),
             self._settings,
+            self._model,
+            self._period_s,
         )
         start = time.perf_counter()
-        cycle = self._cycle_function(*args, period_s=self._period_s, robot=self._robot)
+        cycle = ik_cycle(*args)
         self.compute_times_s.append(time.perf_counter() - start)
         return cycle
 
@@ -128,11 +129,11 @@ class DampedLeastSquaresIK(LeafSystem):
 
     def _calc_weight(self, context: Context, out: BasicVector):
         s = self._settings
-        out.SetFromVector([float(wrist_weight(self.estimate(context).sigma6, s.epsilon, s.w_min))])
+        sigma6 = context.get_discrete_state(self._state).get_value()[layout.SIGMA6]
+        out.SetFromVector([wrist_weight(sigma6, s[layout.EPSILON], s[layout.W_MIN])])
 
     def _initialize(self, context: Context, discrete_state: DiscreteValues):
-        estimate = initial_estimate(self._q.Eval(context), self._settings, self._robot)
-        discrete_state.set_value(self._state, estimate.as_vector())
+        discrete_state.set_value(self._state, start_estimate(self._q.Eval(context), self._settings, self._model))
 
     def _update(self, context: Context, discrete_state: DiscreteValues):
-        discrete_state.set_value(self._state, self.cycle(context).estimate.as_vector())
+        discrete_state.set_value(self._state, self.cycle(context).estimate)

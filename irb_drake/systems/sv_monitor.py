@@ -5,9 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from ..kinematics import kinematics
-from ..robot import IRB2000, RobotTable
-from ..weighting import apply_weighting, wrist_normal
+from ..control.weighting import weighted_jacobians
+from ..kinematics import IRB2000_KINEMATICS, KinematicModel
 from ._cache import declare_cached
 
 
@@ -24,29 +23,29 @@ class SingularValueMonitor(LeafSystem):
     never computes an SVD after t = 0; this system is for diagnostics.
     """
 
-    def __init__(self, robot: RobotTable = IRB2000):
+    def __init__(self, model: KinematicModel = IRB2000_KINEMATICS):
         super().__init__()
         self.set_name("singular_value_monitor")
-        self._robot = robot
-        self._q = self.DeclareVectorInputPort("joint_positions", 6)
+        self._model = model
+        n = model.num_joints
+        self._q = self.DeclareVectorInputPort("joint_positions", n)
         self._w = self.DeclareVectorInputPort("wrist_weight", 1)
-        self._kinematics = declare_cached(
-            self, "kinematics", lambda c: kinematics(self._q.Eval(c), self._robot), {self._q.ticket()}
+        self._jacobian = declare_cached(
+            self, "jacobian", lambda c: model.pose_and_jacobian(self._q.Eval(c))[2], {self._q.ticket()}
         )
         self.DeclareVectorOutputPort(
             "singular_values",
-            6,
+            min(6, n),
             self._calc_weighted,
-            prerequisites_of_calc={self._kinematics.ticket(), self._w.ticket()},
+            prerequisites_of_calc={self._jacobian.ticket(), self._w.ticket()},
         )
         self.DeclareVectorOutputPort(
-            "jacobian_singular_values", 6, self._calc_plain, prerequisites_of_calc={self._kinematics.ticket()}
+            "jacobian_singular_values", min(6, n), self._calc_plain, prerequisites_of_calc={self._jacobian.ticket()}
         )
 
     def _calc_weighted(self, context: Context, output: BasicVector):
-        k = self._kinematics.Eval(context)
-        J = apply_weighting(wrist_normal(k.z4, k.z5), self._w.Eval(context)[0], k.J)
+        J = weighted_jacobians(self._jacobian.Eval(context), self._w.Eval(context)[0], self._model.wrist_joints)
         output.SetFromVector(np.linalg.svd(J, compute_uv=False))
 
     def _calc_plain(self, context: Context, output: BasicVector):
-        output.SetFromVector(np.linalg.svd(self._kinematics.Eval(context).J, compute_uv=False))
+        output.SetFromVector(np.linalg.svd(self._jacobian.Eval(context), compute_uv=False))

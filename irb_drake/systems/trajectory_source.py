@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from ..trajectory import desired_motion
+from ..compilation import ensure_compiled
+from ..trajectory import desired_motion_at
 from ._cache import declare_cached
 
 
@@ -20,11 +21,12 @@ class CartesianTrajectorySource(LeafSystem):
 
     Outputs depend on time only: ``p_d(t) = p0 + s(t) dp``, ``R_d = R0``,
     ``v_d(t) = [s_dot(t) dp; 0]`` with ``s`` from
-    :func:`irb_drake.trajectory.blend_profile`, all in the base frame.
+    :func:`irb_drake.trajectory.path_parameter`, all in the base frame.
     """
 
     def __init__(self, p0_m: np.ndarray, R0: np.ndarray, dp_m: np.ndarray, duration_s: float, blend_s: float):
         super().__init__()
+        ensure_compiled()
         self.set_name("cartesian_trajectory")
         self._p0 = np.array(p0_m, dtype=float)
         self._R0 = np.array(R0, dtype=float).reshape(9)
@@ -44,7 +46,9 @@ class CartesianTrajectorySource(LeafSystem):
         )
 
     def _compute_motion(self, context: Context):
-        return desired_motion(context.get_time(), self._p0, self._dp, self._duration_s, self._blend_s)
+        p, v = np.empty(3), np.empty(6)
+        desired_motion_at(context.get_time(), self._p0, self._dp, self._duration_s, self._blend_s, p, v)
+        return p, v
 
     def _calc_position(self, context: Context, output: BasicVector):
         output.SetFromVector(self._motion.Eval(context)[0])

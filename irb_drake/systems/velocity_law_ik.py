@@ -9,10 +9,10 @@ from collections.abc import Callable
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from ..feedback import pose_error
-from ..kinematics import kinematics
-from ..robot import CONTROL_PERIOD_S, IRB2000, RobotTable
-from ..saturation import saturate_increments
+from ..control.feedback import pose_error
+from ..control.saturation import saturate_increments
+from ..kinematics import IRB2000_KINEMATICS, KinematicModel
+from ..robot import CONTROL_PERIOD_S
 from ._cache import declare_cached
 
 VelocityLaw = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -42,14 +42,14 @@ class VelocityLawIK(LeafSystem):
         *,
         feedback_gain: float = 0.0,
         period_s: float = CONTROL_PERIOD_S,
-        robot: RobotTable = IRB2000,
+        model: KinematicModel = IRB2000_KINEMATICS,
     ):
         super().__init__()
         self.set_name(name)
         self._law = law
         self._gain = float(feedback_gain)
         self._period_s = float(period_s)
-        self._robot = robot
+        self._model = model
         self.compute_times_s: deque[float] = deque(maxlen=100_000)
         self._q = self.DeclareVectorInputPort("joint_positions", 6)
         self._p_d = self.DeclareVectorInputPort("desired_position", 3)
@@ -65,14 +65,29 @@ class VelocityLawIK(LeafSystem):
         q = self._q.Eval(context)
         v = np.array(self._v_d.Eval(context))
         if self._gain:
-            k = kinematics(q, self._robot)
-            v += self._gain * pose_error(k.p_m, k.R, self._p_d.Eval(context), self._R_d.Eval(context).reshape(3, 3))
+            p, R, _ = self._model.pose_and_jacobian(q)
+            e = np.empty(6)
+            pose_error(p, R, np.array(self._p_d.Eval(context)), np.array(self._R_d.Eval(context)).reshape(3, 3), e)
+            v += self._gain * e
         start = time.perf_counter()
         qdot = np.asarray(self._law(q, v), dtype=float)
         self.compute_times_s.append(time.perf_counter() - start)
         if not np.all(np.isfinite(qdot)):
             qdot = np.zeros(6)
-        return saturate_increments(q, qdot * self._period_s, self._period_s, self._robot).dq_rad
+        m, n = self._model, len(q)
+        dq = np.empty(n)
+        flags = np.empty(n, bool), np.empty(n, bool)
+        saturate_increments(
+            np.asarray(q, dtype=float),
+            qdot * self._period_s,
+            self._period_s,
+            m.lower_limits_rad,
+            m.upper_limits_rad,
+            m.speed_limits_rad_s,
+            dq,
+            *flags,
+        )
+        return dq
 
     def _calc_increments(self, context: Context, output: BasicVector):
         output.SetFromVector(self._dq.Eval(context))

@@ -1,0 +1,287 @@
+"""One control cycle of the damped least-squares inverse kinematics (``docs/method.md`` sections 3-6).
+
+At the measured joint angles ``q``, with the pose ``(p, R)`` and Jacobian ``J``
+that the kinematic model computed there, the desired pose ``(p_d, R_d)`` and
+velocity ``v_d``, and the previous singular-value estimate:
+
+1. from ``sigma6_hat``: the weight ``w`` (eq. 24), the damping ``lambda^2``
+   (eq. 10) and the feedback shaping ``rho`` (eq. 27);
+2. the weighted task ``Jt = W J``, ``vt = W (v_d + rho K e)`` (eqs. 19, 23, 25, 26);
+3. ``(Jt^T Jt + lambda^2 I) qdot = Jt^T vt`` by Cholesky (eqs. 4, 20, 28-30);
+4. one inverse-iteration step of the estimates on the same factor, with the
+   swap on a crossing (eqs. 11-17, 31-33);
+5. the increment ``T qdot``, limited to the speed limits and the joint range.
+
+Baselines: ``CONSTANT_DAMPING`` uses ``lambda_max`` throughout, and
+``EXACT_SVD`` takes sigma6 and the next estimate from a full SVD of ``Jt``.
+
+Fallback (``FALLBACK``): the estimate can lag the truth, so that
+``sigma6_hat >= epsilon`` gives ``lambda = 0`` while ``J`` is singular.  The cycle
+is then repeated with more damping, when either (a) the normal matrix is not
+numerically positive definite: ``lambda = max(lambda_max, FALLBACK_DAMPING)``;
+or (b) the DLS joint velocity exceeds ``RETRY_SPEED_RATIO`` times a joint's
+speed limit while this cycle's own inverse-iteration step gives an estimate
+that asks for more damping than was used: ``lambda`` from that fresher estimate
+(at least ``FALLBACK_DAMPING``), whose iteration then continues on the repeated
+factorisation.  Neither happens on the paper's trajectories.
+
+Faults (``FAULT``, :mod:`irb_drake.control.faults`): non-finite or absurd
+inputs give zero increments, the estimate held, zero errors and the bit mask.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from . import layout as L
+from .damping import damping_squared
+from .estimator import estimate_from_svd, estimate_step
+from .faults import input_fault, joint_positions_fault, stand_in_positions
+from .feedback import feedback_shaping, pose_error
+from .linalg import cholesky_solve, cholesky_upper, normal_equations
+from .saturation import saturate_increments
+from .weighting import weight_rows, wrist_normal, wrist_weight
+
+#: Smallest damping [Jacobian units] of a repeated cycle (the fallback).
+FALLBACK_DAMPING = 1e-3
+#: A DLS joint velocity above this multiple of a joint's speed limit makes the cycle check its damping.
+RETRY_SPEED_RATIO = 10.0
+
+
+@njit(cache=True)
+def initial_estimate(J, settings, est_out):
+    """The estimate at t = 0: a full SVD of the weighted Jacobian ``W J`` (6, n) into ``est_out``.
+
+    The weight depends on sigma6 of the weighted Jacobian itself; it is taken from the
+    unweighted sigma6 (exact for the DLS scheme, and for WDLS whenever the start lies
+    outside the singular region).
+    """
+    n = J.shape[1]
+    sigma = np.linalg.svd(J)[1]
+    w = wrist_weight(sigma[n - 1], settings[L.EPSILON], settings[L.W_MIN])
+    Jt = J.copy()
+    normal = np.empty(3)
+    wrist_normal(J, int(settings[L.WRIST_JOINT_A]), int(settings[L.WRIST_JOINT_B]), normal)
+    weight_rows(normal, w, Jt)
+    estimate_from_svd(Jt, est_out)
+
+
+@njit(cache=True)
+def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, period_s, est_out, out):
+    """One cycle: joint increments and diagnostics into ``out``, the next estimate into ``est_out``.
+
+    Shapes for an arm of ``n`` joints: ``q`` (n,); ``p`` (3,), ``R`` (3, 3), ``J`` (6, n) at ``q``;
+    ``p_d`` (3,), ``R_d`` (3, 3), ``v_d`` (6,); ``est``, ``est_out`` (2 + 2n,); ``settings``
+    (``layout.SETTINGS_SIZE``,); limits (n,) [rad, rad/s]; ``out`` (``layout.output_size(n)``,).
+    """
+    n = q.shape[0]
+    eps, lam_max = settings[L.EPSILON], settings[L.LAMBDA_MAX]
+    gain = settings[L.FEEDBACK_GAIN]
+    track5 = settings[L.TRACK_SIGMA5] > 0.5
+    shaping = settings[L.GAIN_SHAPING] > 0.5
+    constant = settings[L.CONSTANT_DAMPING] > 0.5
+    exact = settings[L.EXACT_SVD] > 0.5
+    dq = out[0:n]
+    qdot = out[n : 2 * n]
+    limited = out[2 * n : 3 * n]
+    e = out[3 * n : 3 * n + 6]
+    scalars = 3 * n + 6
+
+    # eq. 24 at the estimate held in the state
+    sigma_hat = est[L.SIGMA6]
+    w = wrist_weight(sigma_hat, eps, settings[L.W_MIN])
+    out[scalars + L.WRIST_WEIGHT] = w
+
+    fault = input_fault(q, p_d, R_d, v_d, lower, upper)
+    out[scalars + L.FAULT] = fault
+    if fault != 0:  # hold still, hold the estimate, zero errors
+        dq[:] = 0.0
+        qdot[:] = 0.0
+        limited[:] = 0.0
+        e[:] = 0.0
+        out[scalars + L.DAMPING] = math.sqrt(damping_squared(sigma_hat, eps, lam_max, constant))
+        out[scalars + L.FEEDBACK_SHAPING] = feedback_shaping(sigma_hat, eps, shaping)
+        out[scalars + L.CROSSED] = 0.0
+        out[scalars + L.FALLBACK] = 0.0
+        est_out[:] = est
+        return
+
+    # the weighted task Jt = W J (eq. 23)
+    normal = np.empty(3)
+    wrist_normal(J, int(settings[L.WRIST_JOINT_A]), int(settings[L.WRIST_JOINT_B]), normal)
+    Jt = J.copy()
+    weight_rows(normal, w, Jt)
+    exact_estimate = np.empty(2 + 2 * n)
+    if exact:  # baseline: the laws use the exact sigma6 of this cycle's W J
+        estimate_from_svd(Jt, exact_estimate)
+        sigma_hat = exact_estimate[L.SIGMA6]
+
+    # eqs. 10 and 27
+    lambda2 = damping_squared(sigma_hat, eps, lam_max, constant)
+    rho = feedback_shaping(sigma_hat, eps, shaping)
+    out[scalars + L.FEEDBACK_SHAPING] = rho
+
+    # vt = W (v_d + rho K e) (eqs. 25-26)
+    pose_error(p, R, p_d, R_d, e)
+    v = np.empty(6)
+    for i in range(6):
+        v[i] = v_d[i] + rho * gain * e[i]
+    weight_rows(normal, w, v)
+
+    # (Jt^T Jt + lambda^2 I) qdot = Jt^T vt by Cholesky, and one inverse-iteration step sharing G
+    M = np.empty((n, n))
+    y = np.empty(n)
+    G = np.empty((n, n))
+    normal_equations(Jt, v, lambda2, M, y)
+    ok = cholesky_upper(M, G)
+    fresh = np.empty(2 + 2 * n)
+    crossed = False
+    too_fast = True
+    if ok:
+        cholesky_solve(G, y, qdot)
+        crossed = estimate_step(G, est, lambda2, track5, fresh)
+        too_fast = False
+        for i in range(n):
+            if not abs(qdot[i]) / speed[i] <= RETRY_SPEED_RATIO:
+                too_fast = True
+
+    # the fallback: repeat with more damping
+    fallback = (not ok) or (too_fast and damping_squared(fresh[L.SIGMA6], eps, lam_max, constant) > lambda2)
+    if fallback:
+        floor = FALLBACK_DAMPING * FALLBACK_DAMPING
+        if ok:
+            lambda2 = max(damping_squared(fresh[L.SIGMA6], eps, lam_max, constant), floor)
+        else:
+            lambda2 = max(lam_max * lam_max, floor)
+        normal_equations(Jt, v, lambda2, M, y)
+        if cholesky_upper(M, G):
+            cholesky_solve(G, y, qdot)
+        else:  # no solution: stand still; an identity factor keeps the estimate finite
+            qdot[:] = 0.0
+            G[:, :] = 0.0
+            for i in range(n):
+                G[i, i] = 1.0
+        crossed_again = estimate_step(G, fresh if ok else est, lambda2, track5, est_out)
+        crossed = (crossed != crossed_again) if ok else crossed_again
+    else:
+        est_out[:] = fresh
+    if exact:
+        est_out[:] = exact_estimate
+
+    # the increment, within the speed limits and the joint range
+    step = np.empty(n)
+    for i in range(n):
+        step[i] = qdot[i] * period_s
+    speed_saturated = np.empty(n, dtype=np.bool_)
+    range_clamped = np.empty(n, dtype=np.bool_)
+    saturate_increments(q, step, period_s, lower, upper, speed, dq, speed_saturated, range_clamped)
+    for i in range(n):
+        limited[i] = 1.0 if (speed_saturated[i] or range_clamped[i]) else 0.0
+    out[scalars + L.DAMPING] = math.sqrt(lambda2)
+    out[scalars + L.CROSSED] = 1.0 if crossed else 0.0
+    out[scalars + L.FALLBACK] = 1.0 if fallback else 0.0
+
+
+class IKCycle(NamedTuple):
+    """What one cycle computed, for one arm of ``n`` joints (the Python view of ``dls_cycle``'s outputs)."""
+
+    joint_increments_rad: np.ndarray  # (n,) increments to command, within the limits
+    joint_velocity_rad_s: np.ndarray  # (n,) joint_increments / T
+    dls_joint_velocity_rad_s: np.ndarray  # (n,) the DLS solution before limiting
+    command_limited: np.ndarray  # (n,) bool: the limits changed this joint's increment
+    damping: float  # lambda actually used
+    wrist_weight: float  # w
+    feedback_shaping: float  # rho
+    pose_error: np.ndarray  # (6,) e = [e_t (m); e_o (rad)]
+    estimate: np.ndarray  # (2 + 2n,) the updated estimate, of the singular values of W J(q)
+    crossed: bool  # sigma5/sigma6 estimates swapped this cycle
+    damping_fallback: bool  # the cycle was repeated with more damping
+    fault: int  # input fault bit mask (irb_drake.control.faults), 0 when the inputs are fine
+
+    @classmethod
+    def from_outputs(cls, out: np.ndarray, estimate: np.ndarray, n: int, period_s: float) -> IKCycle:
+        scalars = L.scalar_index(n, 0)
+        dq = out[L.dq_slice(n)].copy()
+        return cls(
+            joint_increments_rad=dq,
+            joint_velocity_rad_s=dq / period_s,
+            dls_joint_velocity_rad_s=out[L.qdot_slice(n)].copy(),
+            command_limited=out[L.limited_slice(n)] > 0.5,
+            damping=float(out[scalars + L.DAMPING]),
+            wrist_weight=float(out[scalars + L.WRIST_WEIGHT]),
+            feedback_shaping=float(out[scalars + L.FEEDBACK_SHAPING]),
+            pose_error=out[L.error_slice(n)].copy(),
+            estimate=estimate,
+            crossed=bool(out[scalars + L.CROSSED] > 0.5),
+            damping_fallback=bool(out[scalars + L.FALLBACK] > 0.5),
+            fault=int(out[scalars + L.FAULT]),
+        )
+
+
+def start_estimate(q_rad: np.ndarray, settings: np.ndarray, model) -> np.ndarray:
+    """The estimate at t = 0 (:func:`initial_estimate`) at the measured ``q`` of a kinematic ``model``.
+
+    Joint angles that the fault gate refuses are replaced by its stand-in first, so the start never
+    fails; the first cycle then reports the fault and holds this estimate while it lasts.
+    """
+    q = np.array(q_rad, dtype=float)
+    lower, upper = model.lower_limits_rad, model.upper_limits_rad
+    if joint_positions_fault(q, lower, upper) != 0:
+        safe = np.empty_like(q)
+        stand_in_positions(q, lower, upper, safe)
+        q = safe
+    _, _, J = model.pose_and_jacobian(q)
+    est = np.empty(L.estimate_size(model.num_joints))
+    initial_estimate(np.ascontiguousarray(J), settings, est)
+    return est
+
+
+def ik_cycle(
+    q_rad: np.ndarray,
+    p_d_m: np.ndarray,
+    R_d: np.ndarray,
+    v_d: np.ndarray,
+    estimate: np.ndarray,
+    settings: np.ndarray,
+    model,
+    period_s: float,
+) -> IKCycle:
+    """One cycle of :func:`dls_cycle` at ``q`` for a ``model`` (a :class:`~irb_drake.kinematics.KinematicModel`).
+
+    Parameters
+    ----------
+    q_rad : (n,) measured joint angles [rad].
+    p_d_m, R_d, v_d : desired position (3,) [m], orientation (3, 3) and spatial velocity (6,)
+        [m/s; rad/s] of the end-effector frame, base frame.
+    estimate : (2 + 2n,) the estimate of the previous cycle.
+    settings : (``layout.SETTINGS_SIZE``,) from :meth:`irb_drake.parameters.IKParameters.cycle_settings`.
+    period_s : control period T [s].
+    """
+    n = model.num_joints
+    # Writable copies: Drake's port and state values are read-only arrays, a type of their own to Numba.
+    q = np.array(q_rad, dtype=float)
+    p, R, J = model.pose_and_jacobian(q)
+    est_out = np.empty(L.estimate_size(n))
+    out = np.empty(L.output_size(n))
+    dls_cycle(
+        q,
+        p,
+        R,
+        np.ascontiguousarray(J),
+        np.array(p_d_m, dtype=float),
+        np.array(R_d, dtype=float),
+        np.array(v_d, dtype=float),
+        np.array(estimate, dtype=float),
+        settings,
+        model.lower_limits_rad,
+        model.upper_limits_rad,
+        model.speed_limits_rad_s,
+        float(period_s),
+        est_out,
+        out,
+    )
+    return IKCycle.from_outputs(out, est_out, n, period_s)

@@ -1,0 +1,106 @@
+"""On-line estimates of the two smallest singular values (paper eqs. 11-17, 31-33, ``docs/method.md`` section 4).
+
+One step of inverse iteration per cycle on ``M = Jt^T Jt + lambda^2 I``, reusing
+the Cholesky factor ``G`` of the DLS solve:
+
+* sigma6 (eqs. 11-13): solve ``M x = v6_hat``; ``sigma6_hat^2 = 1/||x|| - lambda^2``,
+  ``v6_hat <- x / ||x||``;
+* sigma5 (eqs. 14-17, computed as eqs. 31-33): solve ``M z = v5_hat`` and deflate the
+  v6 direction, ``x5 = z - (v6_hat . z) v6_hat``; ``sigma5_hat^2 = 1/||x5|| - lambda^2``,
+  ``v5_hat <- x5 / ||x5||``;
+* a crossing, ``sigma5_hat < sigma6_hat``, swaps the two estimates and their vectors.
+
+The estimate is the vector ``[sigma5_hat, sigma6_hat, v5_hat (n), v6_hat (n)]``
+(:mod:`irb_drake.control.layout`); the estimates start from a full SVD
+(:func:`estimate_from_svd`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .linalg import cholesky_solve
+
+
+@njit(cache=True)
+def _normalised(x, lambda2, v_out):
+    """``v_out = x / ||x||``; returns ``sqrt(max(1/||x|| - lambda^2, 0))`` (eqs. 12-13, 16-17)."""
+    norm = 0.0
+    for i in range(x.shape[0]):
+        norm += x[i] * x[i]
+    norm = math.sqrt(norm)
+    for i in range(x.shape[0]):
+        v_out[i] = x[i] / norm
+    return math.sqrt(max(1.0 / norm - lambda2, 0.0))
+
+
+@njit(cache=True)
+def estimate_step(G, est, lambda2, track_sigma5, est_out):
+    """One inverse-iteration step of the estimate ``est`` into ``est_out``; True on a crossing (swap).
+
+    Without ``track_sigma5`` (sigma6 only, eqs. 11-13) sigma5 and v5 stay as they were and no crossing
+    is seen: after one, sigma6_hat follows the singular value that is now sigma5.
+    """
+    n = G.shape[0]
+    v5_old = est[2 : 2 + n]
+    v6_old = est[2 + n : 2 + 2 * n]
+    x = np.empty(n)
+    v6 = np.empty(n)
+    cholesky_solve(G, v6_old, x)
+    sigma6 = _normalised(x, lambda2, v6)
+    sigma5 = est[0]
+    v5 = v5_old.copy()
+    crossed = False
+    if track_sigma5:
+        z = np.empty(n)
+        cholesky_solve(G, v5_old, z)
+        dot = 0.0
+        for i in range(n):
+            dot += v6[i] * z[i]
+        for i in range(n):
+            z[i] -= dot * v6[i]
+        sigma5 = _normalised(z, lambda2, v5)
+        crossed = sigma5 < sigma6
+    if crossed:
+        sigma5, sigma6 = sigma6, sigma5
+        v5, v6 = v6, v5
+    est_out[0] = sigma5
+    est_out[1] = sigma6
+    est_out[2 : 2 + n] = v5
+    est_out[2 + n : 2 + 2 * n] = v6
+    return crossed
+
+
+@njit(cache=True)
+def estimate_from_svd(J, est_out):
+    """The exact two smallest singular values of ``J`` (6, n) and their input vectors, from a full SVD."""
+    n = J.shape[1]
+    _, sigma, Vt = np.linalg.svd(J)
+    est_out[0] = sigma[n - 2]
+    est_out[1] = sigma[n - 1]
+    est_out[2 : 2 + n] = Vt[n - 2, :]
+    est_out[2 + n : 2 + 2 * n] = Vt[n - 1, :]
+
+
+class SingularValueEstimate(NamedTuple):
+    """A view of the estimate vector: the two smallest singular values and their input vectors."""
+
+    sigma5: float
+    sigma6: float
+    v5: np.ndarray  # (n,)
+    v6: np.ndarray  # (n,)
+
+    def as_vector(self) -> np.ndarray:
+        """Pack as ``[sigma5, sigma6, v5 (n), v6 (n)]``."""
+        return np.concatenate([[self.sigma5, self.sigma6], self.v5, self.v6])
+
+    @classmethod
+    def from_vector(cls, x: np.ndarray) -> SingularValueEstimate:
+        """Inverse of :meth:`as_vector`."""
+        x = np.asarray(x, dtype=float)
+        n = (x.shape[-1] - 2) // 2
+        return cls(sigma5=float(x[0]), sigma6=float(x[1]), v5=x[2 : 2 + n].copy(), v6=x[2 + n :].copy())

@@ -1,0 +1,92 @@
+"""Named places in the flat vectors the compiled law reads and writes.
+
+The law runs inside Numba, where a vector with named indices is the cheapest
+record.  Everything that packs or unpacks these vectors uses these names.
+"""
+
+from __future__ import annotations
+
+# --- settings: the controller's parameters (irb_drake.parameters.IKParameters.cycle_settings) ---------
+EPSILON = 0
+"""Size of the singular region (eqs. 10, 24, 27)."""
+LAMBDA_MAX = 1
+"""Largest damping factor (eq. 10)."""
+W_MIN = 2
+"""Smallest wrist weight (eq. 24); 1 for the unweighted scheme."""
+FEEDBACK_GAIN = 3
+"""K = feedback_gain * I [1/s] (eq. 25)."""
+TRACK_SIGMA5 = 4
+"""1: estimate sigma5 too and swap on crossings (eqs. 14-17); 0: sigma6 only."""
+GAIN_SHAPING = 5
+"""1: rho of eq. 27; 0: rho = 1 everywhere (an ablation)."""
+CONSTANT_DAMPING = 6
+"""1: lambda = lambda_max everywhere (a baseline)."""
+EXACT_SVD = 7
+"""1: the laws use the exact sigma6 of a full SVD every cycle (a baseline)."""
+WRIST_JOINT_A = 8
+WRIST_JOINT_B = 9
+"""Indices (0-based) of the two joints whose axes span the wrist normal n of eq. 23."""
+SETTINGS_SIZE = 10
+
+# --- the estimate: [sigma5_hat, sigma6_hat, v5_hat (n), v6_hat (n)] (eqs. 11-17) --------------------
+SIGMA5 = 0
+SIGMA6 = 1
+
+
+def estimate_size(n: int) -> int:
+    """Length of the estimate vector of an arm with ``n`` joints."""
+    return 2 + 2 * n
+
+
+def v5_slice(n: int) -> slice:
+    return slice(2, 2 + n)
+
+
+def v6_slice(n: int) -> slice:
+    return slice(2 + n, 2 + 2 * n)
+
+
+# --- the cycle's scalar results, after the three per-joint blocks dq, qdot_dls, limited ----------------
+DAMPING = 0
+"""lambda actually used."""
+WRIST_WEIGHT = 1
+"""w of eq. 24."""
+FEEDBACK_SHAPING = 2
+"""rho of eq. 27."""
+CROSSED = 3
+"""1 when sigma5 and sigma6 were swapped this cycle."""
+FALLBACK = 4
+"""1 when the cycle was repeated with more damping."""
+FAULT = 5
+"""The input fault bit mask (irb_drake.control.faults), 0 when the inputs are fine."""
+SCALARS = 6
+
+
+def output_size(n: int) -> int:
+    """Length of the cycle's output vector: dq (n), qdot_dls (n), limited (n), e (6), the scalars."""
+    return 3 * n + 6 + SCALARS
+
+
+def dq_slice(n: int) -> slice:
+    """The joint increments to command [rad], within the limits."""
+    return slice(0, n)
+
+
+def qdot_slice(n: int) -> slice:
+    """The DLS joint velocity before limiting [rad/s]."""
+    return slice(n, 2 * n)
+
+
+def limited_slice(n: int) -> slice:
+    """1 where the limits changed a joint's increment."""
+    return slice(2 * n, 3 * n)
+
+
+def error_slice(n: int) -> slice:
+    """The pose error e = [e_t [m]; e_o [rad]] of eq. 26."""
+    return slice(3 * n, 3 * n + 6)
+
+
+def scalar_index(n: int, name: int) -> int:
+    """Index of one of the scalar results (``DAMPING`` ... ``FAULT``)."""
+    return 3 * n + 6 + name

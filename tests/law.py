@@ -1,0 +1,88 @@
+"""Small adapters from the compiled law's in-place functions to values, for the tests to call."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from irb_drake.control.cycle import IKCycle, ik_cycle
+from irb_drake.control.estimator import SingularValueEstimate, estimate_step
+from irb_drake.control.estimator import estimate_from_svd as _estimate_from_svd
+from irb_drake.control.linalg import cholesky_solve, cholesky_upper, normal_equations
+from irb_drake.control.saturation import saturate_increments
+from irb_drake.kinematics import IRB2000_KINEMATICS
+from irb_drake.robot import CONTROL_PERIOD_S
+
+
+def damped_normal_matrix(J: np.ndarray, lambda2: float) -> np.ndarray:
+    J = np.ascontiguousarray(J, dtype=float)
+    M, y = np.empty((J.shape[1], J.shape[1])), np.empty(J.shape[1])
+    normal_equations(J, np.zeros(J.shape[0]), float(lambda2), M, y)
+    return M
+
+
+def factor(M: np.ndarray) -> tuple[np.ndarray, bool]:
+    G = np.zeros_like(M)
+    ok = cholesky_upper(np.ascontiguousarray(M, dtype=float), G)
+    return G, ok
+
+
+def solve(G: np.ndarray, b: np.ndarray) -> np.ndarray:
+    x = np.empty(len(b))
+    cholesky_solve(G, np.ascontiguousarray(b, dtype=float), x)
+    return x
+
+
+def dls_solve(J: np.ndarray, v: np.ndarray, lambda2: float) -> tuple[np.ndarray, np.ndarray, bool]:
+    """The law's DLS solve (eqs. 28-30): ``(qdot, G, ok)``."""
+    J = np.ascontiguousarray(J, dtype=float)
+    n = J.shape[1]
+    M, y = np.empty((n, n)), np.empty(n)
+    normal_equations(J, np.ascontiguousarray(v, dtype=float), float(lambda2), M, y)
+    G, ok = factor(M)
+    return (solve(G, y) if ok else np.full(n, np.nan)), G, ok
+
+
+def estimate_from_svd(J: np.ndarray) -> np.ndarray:
+    out = np.empty(2 + 2 * J.shape[1])
+    _estimate_from_svd(np.ascontiguousarray(J, dtype=float), out)
+    return out
+
+
+def update_estimate(G: np.ndarray, est: np.ndarray, lambda2: float, track_sigma5: bool) -> tuple[np.ndarray, bool]:
+    out = np.empty_like(est)
+    crossed = estimate_step(G, np.ascontiguousarray(est, dtype=float), float(lambda2), bool(track_sigma5), out)
+    return out, crossed
+
+
+def estimate_view(J: np.ndarray) -> SingularValueEstimate:
+    """The exact estimate of ``J`` as a named view."""
+    return SingularValueEstimate.from_vector(estimate_from_svd(J))
+
+
+def run_cycle(q, p_d, R_d, v_d, estimate, settings, period_s: float = CONTROL_PERIOD_S) -> IKCycle:
+    """The law's cycle for the IRb 2000, its estimate as a named view."""
+    est = estimate.as_vector() if isinstance(estimate, SingularValueEstimate) else estimate
+    c = ik_cycle(q, p_d, R_d, v_d, est, settings, IRB2000_KINEMATICS, period_s)
+    return c._replace(estimate=SingularValueEstimate.from_vector(c.estimate))
+
+
+class Saturated(NamedTuple):
+    dq_rad: np.ndarray
+    speed_saturated: np.ndarray
+    range_clamped: np.ndarray
+
+
+def saturate(q: np.ndarray, dq: np.ndarray, period_s: float = CONTROL_PERIOD_S) -> Saturated:
+    """The law's saturation of the IRb 2000 for one configuration or a batch (leading dimensions)."""
+    q, dq = np.broadcast_arrays(np.asarray(q, dtype=float), np.asarray(dq, dtype=float))
+    flat_q, flat_dq = q.reshape(-1, 6), dq.reshape(-1, 6)
+    out = Saturated(np.empty_like(flat_q), np.empty(flat_q.shape, bool), np.empty(flat_q.shape, bool))
+    m = IRB2000_KINEMATICS
+    for k in range(len(flat_q)):
+        saturate_increments(
+            np.ascontiguousarray(flat_q[k]), np.ascontiguousarray(flat_dq[k]), float(period_s), m.lower_limits_rad,
+            m.upper_limits_rad, m.speed_limits_rad_s, out.dq_rad[k], out.speed_saturated[k], out.range_clamped[k],
+        )  # fmt: skip
+    return Saturated(*(a.reshape(q.shape) for a in out))

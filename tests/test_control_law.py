@@ -1,0 +1,286 @@
+"""The one control law against the paper's equations written here in plain numpy; the closed loop written once.
+
+The oracle below restates ``docs/method.md`` sections 3-6 with dense numpy
+(np.linalg.solve, np.cross, a formed W), independently of the compiled law's
+in-place loops. The batch engine and the Drake Diagram run the same compiled
+functions: they agree bitwise, whatever else is in the batch and however many
+threads run it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import re
+import subprocess
+import sys
+
+import numba
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from irb_drake.batch import simulate_batch
+from irb_drake.cases import BUILTIN_CASES
+from irb_drake.control.faults import FAULT_NAMES, RANGE_MARGIN_RAD
+from irb_drake.control.saturation import SATURATION_TOLERANCE
+from irb_drake.kinematics import kinematics
+from irb_drake.parameters import IKParameters
+from irb_drake.robot import CONTROL_PERIOD_S as T
+from irb_drake.robot import IRB2000
+from irb_drake.simulation import run_case
+
+from .law import estimate_view, run_cycle
+
+LO, HI, SPEED = IRB2000.lower_limits, IRB2000.upper_limits, IRB2000.speed_limits
+
+
+def oracle_cycle(q, p_d, R_d, v_d, est, params: IKParameters):
+    """One cycle from the paper's equations, dense: returns (dq, qdot, lambda, w, rho, e, sigma5, sigma6, crossed)."""
+    k = kinematics(q)
+    eps, lam_max = params.epsilon, params.lambda_max
+    w_min = params.w_min if params.scheme == "wdls" else 1.0
+    s6 = est.sigma6
+    w = 1.0 if s6 >= eps else w_min + (1 - w_min) * (s6 / eps) ** 2  # eq. 24
+    n = np.cross(k.z4, k.z5)
+    W = np.eye(6)
+    W[3:, 3:] -= (1 - w) * np.outer(n, n)  # eq. 23
+    Jt = W @ k.J
+    if params.damping == "constant":
+        lam2 = lam_max**2
+    else:
+        lam2 = 0.0 if s6 >= eps else (1 - (s6 / eps) ** 2) * lam_max**2  # eq. 10
+    if not params.gain_shaping:
+        rho = 1.0
+    else:
+        rho = 0.0 if s6 <= eps else 1.0 if s6 >= 4 * eps else ((s6 - eps) / (3 * eps)) ** 2  # eq. 27
+    nn, ss, aa = k.R.T
+    nd, sd, ad = R_d.T
+    e = np.concatenate([p_d - k.p_m, 0.5 * (np.cross(nn, nd) + np.cross(ss, sd) + np.cross(aa, ad))])  # eq. 26
+    vt = W @ (v_d + rho * params.feedback_gain * e)  # eq. 25
+    M = Jt.T @ Jt + lam2 * np.eye(6)
+    qdot = np.linalg.solve(M, Jt.T @ vt)  # eq. 4
+    x = np.linalg.solve(M, est.v6)  # eqs. 11-13
+    sigma6, v6 = np.sqrt(max(1 / np.linalg.norm(x) - lam2, 0.0)), x / np.linalg.norm(x)
+    sigma5, crossed = est.sigma5, False
+    if params.estimator == "two":  # eqs. 14-17
+        z = np.linalg.solve(M, est.v5)
+        x5 = z - (v6 @ z) * v6
+        sigma5 = np.sqrt(max(1 / np.linalg.norm(x5) - lam2, 0.0))
+        if sigma5 < sigma6:
+            sigma5, sigma6, crossed = sigma6, sigma5, True
+    step = np.clip(qdot * T, -SPEED * T, SPEED * T)
+    dq = np.clip(q + step, np.minimum(LO, q), np.maximum(HI, q)) - q
+    return dq, qdot, np.sqrt(lam2), w, rho, e, sigma5, sigma6, crossed
+
+
+unit = st.floats(0.0, 1.0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    q_unit=st.lists(unit, min_size=6, max_size=6),
+    v=st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6),
+    offset=st.lists(st.floats(-0.02, 0.02), min_size=3, max_size=3),
+    scheme=st.sampled_from(["dls", "wdls"]),
+    estimator=st.sampled_from(["one", "two"]),
+    damping=st.sampled_from(["variable", "constant"]),
+    gain=st.floats(0.0, 20.0),
+    shaping=st.booleans(),
+    epsilon=st.floats(0.01, 0.3),
+    stale=st.floats(0.0, 0.2),
+)
+def test_the_cycle_is_the_papers_equations(
+    q_unit, v, offset, scheme, estimator, damping, gain, shaping, epsilon, stale
+):
+    q = LO + np.array(q_unit) * (HI - LO)
+    params = IKParameters(
+        scheme=scheme, estimator=estimator, damping=damping, feedback_gain=gain, gain_shaping=shaping, epsilon=epsilon
+    )
+    k = kinematics(q)
+    est = estimate_view(kinematics(q + stale).J)
+    p_d, v_d = k.p_m + np.array(offset), np.array(v)
+    c = run_cycle(q, p_d, k.R, v_d, est, params.cycle_settings())
+    assume(not c.damping_fallback)  # the fallback is this implementation's guard, tested on its own below
+    dq, qdot, lam, w, rho, e, sigma5, sigma6, crossed = oracle_cycle(q, p_d, k.R, v_d, est, params)
+    scale = max(1.0, np.abs(qdot).max())
+    np.testing.assert_allclose(c.dls_joint_velocity_rad_s, qdot, rtol=1e-7, atol=1e-9 * scale)
+    np.testing.assert_allclose(c.joint_increments_rad, dq, rtol=1e-7, atol=1e-9 * scale * T)
+    np.testing.assert_allclose([c.damping, c.wrist_weight, c.feedback_shaping], [lam, w, rho], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(c.pose_error, e, atol=1e-14)
+    # sigma = sqrt(1/|x| - lambda^2) turns rounding of order 1e-17 into 1e-9 near sigma = 0: compare sigma^2
+    np.testing.assert_allclose(
+        [c.estimate.sigma5**2, c.estimate.sigma6**2], [sigma5**2, sigma6**2], rtol=1e-7, atol=1e-12
+    )
+    assert c.crossed == crossed
+    assert np.all(np.abs(c.joint_increments_rad) <= SPEED * T * (1 + 1e-12))
+
+
+def test_the_fallback_damps_a_plain_inverse_at_an_exact_singularity():
+    q = np.array([0.0, 0.3, -1.5, 0.4, 0.0, 0.2])  # q5 = 0: J is singular
+    params = IKParameters(lambda_max=0.0)  # the plain inverse: lambda = 0
+    k = kinematics(q)
+    stale = estimate_view(kinematics(q + 0.3).J)  # a stale estimate far from singular
+    v = np.array([0.1, 0.0, 0.0, 0.0, 0.0, 0.0])
+    c = run_cycle(q, k.p_m, k.R, v, stale, params.cycle_settings())
+    assert c.damping_fallback and c.damping > 0
+    M = k.J.T @ k.J + c.damping**2 * np.eye(6)  # the damped normal equations hold with the raised damping
+    np.testing.assert_allclose(M @ c.dls_joint_velocity_rad_s, k.J.T @ v, atol=1e-9)
+    assert np.isfinite(c.joint_increments_rad).all()
+
+
+GOOD_Q = np.array([0.0, 0.3, -1.5, 0.0, 0.1, 0.0])
+
+
+@pytest.mark.parametrize(
+    ("field", "bad", "flag"),
+    [
+        ("q", np.array([np.nan, 0.3, -1.5, 0.0, 0.1, 0.0]), "joint_positions_not_finite"),
+        ("q", np.array([0.0, 0.3, -1.5, 0.0, 2.0 + 2 * RANGE_MARGIN_RAD, 0.0]), "joint_positions_out_of_range"),
+        ("q", np.full(6, 1e308), "joint_positions_out_of_range"),
+        ("p_d", np.array([1e308, 0.0, 0.0]), "desired_position_invalid"),
+        ("R_d", np.diag([1.0, 1.0, -1.0]), "desired_orientation_invalid"),
+        ("v_d", np.array([0.0, np.inf, 0.0, 0.0, 0.0, 0.0]), "desired_velocity_not_finite"),
+        ("v_d", np.array([0.0, 0.0, 0.0, 0.0, 1e3, 0.0]), "desired_velocity_absurd"),
+    ],
+)
+def test_faulted_inputs_hold_still_hold_the_estimate_and_limit_nothing(field, bad, flag):
+    k = kinematics(GOOD_Q)
+    inputs = {"q": GOOD_Q, "p_d": k.p_m, "R_d": k.R, "v_d": np.array([0.1, 0, 0, 0, 0, 0])}
+    inputs[field] = bad
+    est = estimate_view(k.J)
+    c = run_cycle(inputs["q"], inputs["p_d"], inputs["R_d"], inputs["v_d"], est, IKParameters().cycle_settings())
+    assert c.fault == FAULT_NAMES[flag]
+    np.testing.assert_array_equal(c.joint_increments_rad, 0.0)
+    np.testing.assert_array_equal(c.pose_error, 0.0)
+    assert not c.command_limited.any() and not c.crossed and not c.damping_fallback
+    np.testing.assert_array_equal(c.estimate.as_vector(), est.as_vector())
+
+
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+def test_a_joint_just_outside_its_range_is_not_a_fault_and_never_pushed_further_out(direction):
+    q = GOOD_Q.copy()
+    q[4] = HI[4] + 0.5 * RANGE_MARGIN_RAD  # joint 5 beyond its range, within the fault margin
+    k = kinematics(q)
+    v = np.zeros(6)
+    v[3:] = direction * 0.5 * k.J[3:, 4]  # turn about joint 5's axis, outwards (+) or back (-)
+    c = run_cycle(q, k.p_m, k.R, v, estimate_view(k.J), IKParameters().cycle_settings())
+    assert c.fault == 0
+    new = q[4] + c.joint_increments_rad[4]
+    if direction > 0:
+        assert new <= q[4] and c.command_limited[4]
+    else:
+        assert new < q[4]
+
+
+def test_speed_saturation_flags_the_limited_joints():
+    k = kinematics(GOOD_Q)
+    v = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 40.0])  # a fast turn about z: the wrist joints saturate
+    c = run_cycle(GOOD_Q, k.p_m, k.R, v, estimate_view(k.J), IKParameters().cycle_settings())
+    saturated = np.abs(c.dls_joint_velocity_rad_s) >= SPEED * (1 - SATURATION_TOLERANCE)
+    assert saturated.any()
+    np.testing.assert_array_equal(c.command_limited, saturated)
+    np.testing.assert_allclose(np.abs(c.joint_velocity_rad_s[saturated]), SPEED[saturated])
+
+
+# --- the closed loop: the Diagram and the batch engine run the same compiled functions ---------------------
+
+
+def assert_logs_identical(a: dict, b: dict, label: str):
+    assert set(a) == set(b)
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=f"{label} {key}")
+
+
+@pytest.mark.parametrize(
+    "group", [["traj1-dls", "traj1-wdls", "traj1-dls-fb", "traj1-wdls-fb"], ["traj2-a", "traj2-b"]]
+)
+def test_the_batch_engine_is_the_drake_diagram_bitwise(group):
+    cases = [BUILTIN_CASES[n] for n in group]
+    batch = simulate_batch(cases)
+    summaries = batch.summaries()
+    for i, case in enumerate(cases):
+        drake = run_case(case)
+        assert_logs_identical(batch.run_logs(i), drake.logs, case.name)
+        assert summaries[i] == drake.summary
+
+
+def variants(n: int, seed: int) -> list:
+    base = BUILTIN_CASES["traj1-wdls"]
+    rng = np.random.default_rng(seed)
+    return [
+        base.replace(
+            name=f"v{i}",
+            ik=dataclasses.replace(
+                base.ik,
+                epsilon=float(rng.uniform(0.01, 0.1)),
+                lambda_max=float(rng.uniform(0.0, 0.1)),
+                w_min=float(rng.uniform(0.0, 1.0)),
+                feedback_gain=float(rng.uniform(0.0, 12.0)),
+            ),
+        )
+        for i in range(n)
+    ]
+
+
+def test_a_run_is_bitwise_independent_of_its_batch_and_of_the_thread_count():
+    cases = variants(24, seed=3)
+    signals = ("q", "qdot", "sigma_estimates", "damping", "translation_error")
+    alone = simulate_batch([cases[5]], record=signals).run_logs(0)
+    previous = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one_thread = simulate_batch(cases, record=signals)
+        numba.set_num_threads(previous)
+        shuffled = [cases[i] for i in np.random.default_rng(0).permutation(len(cases))]
+        many_threads = simulate_batch(shuffled, record=signals)
+    finally:
+        numba.set_num_threads(previous)
+    assert_logs_identical(one_thread.run_logs(5), alone, "one thread")
+    position = next(i for i, c in enumerate(shuffled) if c.name == "v5")
+    assert_logs_identical(many_threads.run_logs(position), alone, "shuffled, all threads")
+
+
+def test_batch_rejects_mixed_durations_and_unknown_signals():
+    with pytest.raises(ValueError, match="same number of periods"):
+        simulate_batch([BUILTIN_CASES["traj1-dls"], BUILTIN_CASES["traj2-a"]])
+    with pytest.raises(ValueError, match="unknown signals"):
+        simulate_batch([BUILTIN_CASES["traj1-dls"]], record=["q", "torque"])
+
+
+PLAIN_PYTHON = """
+import numpy as np
+from irb_drake.batch import simulate_batch
+from irb_drake.cases import BUILTIN_CASES
+case = BUILTIN_CASES["traj2-a"].replace(duration=0.12, blend=0.03)
+logs = simulate_batch([case], record=("q", "sigma_estimates")).run_logs(0)
+np.save("q.npy", logs["q"])
+np.save("sigma.npy", logs["sigma_estimates"])
+"""
+
+
+def test_the_same_code_runs_as_plain_python_without_the_jit(tmp_path):
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    subprocess.run([sys.executable, "-c", PLAIN_PYTHON], cwd=tmp_path, env=env, check=True, capture_output=True)
+    compiled = simulate_batch(
+        [BUILTIN_CASES["traj2-a"].replace(duration=0.12, blend=0.03)], record=("q", "sigma_estimates")
+    ).run_logs(0)
+    np.testing.assert_allclose(np.load(tmp_path / "q.npy"), compiled["q"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.load(tmp_path / "sigma.npy"), compiled["sigma_estimates"], rtol=0, atol=1e-10)
+
+
+FIRST_USE = "from irb_drake.simulation import run_case; from irb_drake.cases import BUILTIN_CASES; " \
+    "run_case(BUILTIN_CASES['traj2-a'])"  # fmt: skip
+
+
+def test_the_first_compilation_is_announced_on_one_line_and_later_processes_use_the_cache(tmp_path):
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba-cache")}
+    first = subprocess.run([sys.executable, "-c", FIRST_USE], capture_output=True, text=True, env=env, check=True)
+    lines = first.stderr.splitlines()
+    assert len(lines) == 1, first.stderr
+    assert re.fullmatch(
+        r"numba: compiling the control law \(once; cached on disk for later runs\) \.\.\. done in \d+\.\d s", lines[0]
+    )
+    again = subprocess.run([sys.executable, "-c", FIRST_USE], capture_output=True, text=True, env=env, check=True)
+    assert again.stderr == ""
