@@ -53,3 +53,12 @@ def test_bench_measures_every_implementation_and_renders_the_report():
     assert "| Trajectory 1 Diagram with logging >= 100x real time | 150x | met |" in text
     assert "| with | 10.0 | 80 | 150x |" in text and "| without | 10.0 | 80 | 300x |" in text
     assert "on the 126 configurations of a Trajectory 1 run" in text
+
+
+def test_two_sweeps_write_identical_csvs(tmp_path, capsys):
+    # lambda_max = 0 and w_min = 0: the plain inverse through the wrist singularity, where rounding matters most
+    grid = ["--epsilon", "0.02:0.03:2", "--lambda-max", "0:0:1", "--w-min", "0:0:1"]
+    for name in ("a", "b"):
+        assert main(["sweep", *grid, "--out", str(tmp_path / name)]) == 0
+    a, b = ((tmp_path / name / "sweep_traj1.csv").read_bytes() for name in ("a", "b"))
+    assert a == b and len(a.splitlines()) == 3
