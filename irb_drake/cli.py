@@ -2,7 +2,7 @@
 
 Bad input exits with code 2 and one line ``error: <field>: <what is wrong>``
 on standard error, before any file is written: every output place is checked
-before anything is simulated (:mod:`irb_drake.outputs`).  A run that faulted
+before anything is simulated (:mod:`irb_drake.io.outputs`).  A run that faulted
 exits with code 1; an I/O failure while writing (a full disk) gives one line
 and code 1; Ctrl-C gives one line and code 130, SIGTERM code 143, and neither
 leaves partial output behind.  Output piped into a program that stops reading
@@ -20,7 +20,7 @@ import threading
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from .outputs import (
+from irb_drake.io.outputs import (
     check_docs_dir,
     check_output_dir,
     check_output_file,
@@ -29,7 +29,7 @@ from .outputs import (
     write_into,
     write_tree,
 )
-from .validation import InputError, check_integer, quote
+from irb_drake.io.validation import InputError, check_integer, quote
 
 #: Exit codes.
 EXIT_FAILED = 1
@@ -112,9 +112,9 @@ def _written(files) -> str:
 
 
 def _cmd_run(args) -> int:
-    from .cases import load_case
-    from .results_io import write_run
-    from .simulation import run_case
+    from irb_drake.io.cases import load_case
+    from irb_drake.io.run_files import write_run
+    from irb_drake.sim.simulation import run_case
 
     case = load_case(args.case)
     out_dir = _out_dir(args, Path("runs") / case.name)
@@ -129,7 +129,7 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    from .reproduce import reproduce
+    from irb_drake.studies.reproduce import reproduce
 
     out_dir = _out_dir(args, Path("runs") / "reproduce")
     reproduce(out_dir, _docs_dir(args))
@@ -137,7 +137,7 @@ def _cmd_reproduce(args) -> int:
 
 
 def _cmd_diagram(args) -> int:
-    from .drawing import diagram_writers
+    from irb_drake.viz.drawing import diagram_writers
 
     out_dir = _out_dir(args, Path("runs") / "diagram")
     docs = _docs_dir(args)
@@ -152,9 +152,9 @@ def _cmd_diagram(args) -> int:
 
 
 def _cmd_animate(args) -> int:
-    from .animation import animate_case, write_animation
-    from .cases import load_case
-    from .visualization import start_meshcat
+    from irb_drake.io.cases import load_case
+    from irb_drake.viz.meshcat_robot import start_meshcat
+    from irb_drake.viz.replay import animate_case, write_animation
 
     case = load_case(args.case)
     out = check_output_file("--out", args.out, suffixes=(".html", ".htm"))
@@ -171,13 +171,13 @@ def _cmd_animate(args) -> int:
 
 
 def _cmd_compare(args) -> int:
-    from .bench import machine_description
-    from .compare import comparison_markdown, plot_comparison, run_comparison
+    from irb_drake.studies.benchmarks import machine_description
+    from irb_drake.studies.compare import comparison_markdown, plot_comparison, run_comparison
 
     out_dir = _out_dir(args, Path("runs") / "compare")
     docs = _docs_dir(args)
     if docs is not None:
-        from .baselines.kdl_wdls import import_pykdl
+        from irb_drake.studies.baselines.kdl_wdls import import_pykdl
 
         try:
             import_pykdl()
@@ -202,7 +202,7 @@ def _cmd_compare(args) -> int:
 def _cmd_bench(args) -> int:
     import json
 
-    from .bench import benchmarks_markdown, run_benchmarks
+    from irb_drake.studies.benchmarks import benchmarks_markdown, run_benchmarks
 
     json_path = check_output_file("--json", args.json, suffixes=(".json",)) if args.json else None
     markdown_path = check_output_file("--markdown", args.markdown, suffixes=(".md",)) if args.markdown else None
@@ -226,7 +226,7 @@ def _cmd_bench(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from .sweep import DEFAULT_GRID, parse_grid, run_sweep, sweep_writers
+    from irb_drake.studies.sweep import DEFAULT_GRID, parse_grid, run_sweep, sweep_writers
 
     grid = {name: parse_grid(getattr(args, name), name) for name in DEFAULT_GRID}
     grid = {name: DEFAULT_GRID[name] if values is None else values for name, values in grid.items()}
@@ -248,7 +248,7 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_soak(args) -> int:
-    from .soak import run_soak, soak_markdown, soak_passed
+    from irb_drake.studies.soak import run_soak, soak_markdown, soak_passed
 
     cycles = check_integer("--cycles", args.cycles, minimum=1, maximum=10_000_000)
     seed = check_integer("--seed", args.seed, minimum=0, maximum=2**63 - 1)
@@ -266,7 +266,7 @@ def _cmd_soak(args) -> int:
 
 def _ik_parameters(args):
     """IKParameters from the command-line options; errors name the option (``--w-min``)."""
-    from .parameters import IKParameters
+    from irb_drake.io.parameters import IKParameters
 
     try:
         return IKParameters(
@@ -283,8 +283,8 @@ def _ik_parameters(args):
 
 
 def _cmd_teleop(args) -> int:
-    from .teleop import DEFAULT_Q0, run_teleop
-    from .validation import check_joint_positions, check_number
+    from irb_drake.io.validation import check_joint_positions, check_number
+    from irb_drake.viz.teleop import DEFAULT_Q0, run_teleop
 
     params = _ik_parameters(args)
     q0 = check_joint_positions("--q0", args.q0) if args.q0 is not None else DEFAULT_Q0
@@ -297,7 +297,7 @@ def _cmd_teleop(args) -> int:
 
 
 def _add_ik_options(parser) -> None:
-    from .parameters import IKParameters
+    from irb_drake.io.parameters import IKParameters
 
     d = IKParameters()
     parser.add_argument("--scheme", default="wdls", help='"dls" or "wdls" (default: %(default)s)')
@@ -321,7 +321,7 @@ def _add_out_options(parser, default: str, docs_help: str | None = None) -> None
 
 
 def _add_meshcat_options(parser, port: bool) -> None:
-    from .visualization import DEFAULT_MESHCAT_HOST, DEFAULT_MESHCAT_PORT
+    from irb_drake.viz.meshcat_robot import DEFAULT_MESHCAT_HOST, DEFAULT_MESHCAT_PORT
 
     parser.add_argument(
         "--host",

@@ -1,10 +1,10 @@
-"""Write models/irb2000.urdf from the kinematic table in irb_drake/robot.py.
+"""Write models/irb2000.urdf from the kinematic table in irb_drake/model/robot.py.
 
 Run from anywhere: ``python scripts/generate_urdf.py``.  tests/test_urdf.py
 fails when the committed file differs from what this script writes.
 """
 
-from irb_drake.urdf import URDF_PATH, urdf_text
+from irb_drake.model.urdf import URDF_PATH, urdf_text
 
 if __name__ == "__main__":
     URDF_PATH.parent.mkdir(parents=True, exist_ok=True)

@@ -14,10 +14,10 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from irb_drake.diagram import add_dls_ik_loop, connect_desired_motion
-from irb_drake.kinematics import kinematics
-from irb_drake.parameters import IKParameters
-from irb_drake.robot import CONTROL_PERIOD_S as T
+from irb_drake.io.parameters import IKParameters
+from irb_drake.model.kinematics import kinematics
+from irb_drake.model.robot import CONTROL_PERIOD_S as T
+from irb_drake.sim.builders import add_dls_ik_loop, connect_desired_motion
 from irb_drake.systems import CartesianTrajectorySource
 
 Q0 = np.array([0.0, np.pi / 12, -np.pi / 2, 0.0, 0.15, 0.0])  # rad

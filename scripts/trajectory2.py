@@ -1,7 +1,7 @@
 """Trajectory 2 of the paper (Section V-B): near the shoulder and through the wrist singularity.
 
 Runs the DLS scheme with both singular-value estimates (case a) and with the
-sigma6 estimate only (case b) through :func:`irb_drake.simulation.run_case`,
+sigma6 estimate only (case b) through :func:`irb_drake.sim.simulation.run_case`,
 and prints when the estimator detected the crossings of sigma5 and sigma6:
 
     python scripts/trajectory2.py
@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from irb_drake.cases import Case
-from irb_drake.parameters import IKParameters
-from irb_drake.simulation import run_case
+from irb_drake.io.cases import Case
+from irb_drake.io.parameters import IKParameters
+from irb_drake.sim.simulation import run_case
 
 Q0 = (0.0, 0.7893, -np.pi / 2, np.pi / 2, -0.05, 0.0)  # rad
 DP = (0.1, 0.1, 0.0)  # m

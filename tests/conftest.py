@@ -9,8 +9,8 @@ import pytest
 from hypothesis import settings
 from pydrake.multibody.plant import MultibodyPlant
 
-from irb_drake.robot import IRB2000
-from irb_drake.urdf import URDF_PATH, add_irb2000
+from irb_drake.model.robot import IRB2000
+from irb_drake.model.urdf import URDF_PATH, add_irb2000
 
 # Property tests draw the same examples on every run: tests stay deterministic (with the Hypothesis
 # version pinned in pyproject.toml). IRB_DRAKE_HYPOTHESIS_PROFILE=fuzz draws fresh random examples

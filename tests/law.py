@@ -11,8 +11,8 @@ from irb_drake.control.estimator import SingularValueEstimate, estimate_step
 from irb_drake.control.estimator import estimate_from_svd as _estimate_from_svd
 from irb_drake.control.linalg import cholesky_solve, cholesky_upper, normal_equations
 from irb_drake.control.saturation import saturate_increments
-from irb_drake.kinematics import IRB2000_KINEMATICS
-from irb_drake.robot import CONTROL_PERIOD_S
+from irb_drake.model.kinematics import IRB2000_KINEMATICS
+from irb_drake.model.robot import CONTROL_PERIOD_S
 
 
 def damped_normal_matrix(J: np.ndarray, lambda2: float) -> np.ndarray:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from irb_drake.analytic_ik import inverse_kinematics
-from irb_drake.kinematics import kinematics
+from irb_drake.model.inverse_kinematics import inverse_kinematics
+from irb_drake.model.kinematics import kinematics
 
 from .conftest import random_configurations
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from irb_drake.baselines import moveit_servo, sdls
-from irb_drake.baselines.drake_diffik import DrakeDifferentialIK
-from irb_drake.baselines.schemes import SCHEMES
-from irb_drake.cases import BUILTIN_CASES
-from irb_drake.compare import comparison_markdown, plot_comparison, run_comparison
-from irb_drake.kinematics import jacobian, kinematics
+from irb_drake.io.cases import BUILTIN_CASES
+from irb_drake.model.kinematics import jacobian, kinematics
+from irb_drake.studies.baselines import moveit_servo, sdls
+from irb_drake.studies.baselines.drake_diffik import DrakeDifferentialIK
+from irb_drake.studies.baselines.schemes import SCHEMES
+from irb_drake.studies.compare import comparison_markdown, plot_comparison, run_comparison
 
 WELL_CONDITIONED = np.array([0.2, 0.1, -1.3, 0.6, 1.0, -0.3])
 
@@ -74,7 +74,7 @@ def test_drake_differential_ik_tracks_a_feasible_command():
 
 
 def test_kdl_chain_and_solver_match_the_package():
-    kdl_wdls = pytest.importorskip("irb_drake.baselines.kdl_wdls")
+    kdl_wdls = pytest.importorskip("irb_drake.studies.baselines.kdl_wdls")
     try:
         law = kdl_wdls.KDLWeightedDLS(epsilon=0.04, lambda_max=0.04)
     except ImportError as err:
@@ -107,7 +107,7 @@ def test_comparison_runs_every_scheme_and_writes_its_report(tmp_path):
 
 
 def test_velocity_law_controller_calls_its_law_once_per_cycle():
-    from irb_drake.systems.velocity_law_ik import VelocityLawIK
+    from irb_drake.systems.resolved_rate_ik import VelocityLawIK
 
     calls = []
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from irb_drake.cli import main
-from irb_drake.diagram import LOGGED_SIGNALS
+from irb_drake.io.log_signals import LOGGED_SIGNALS
 
 from .test_cases import TOML
 

@@ -21,15 +21,15 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from irb_drake.batch import simulate_batch
-from irb_drake.cases import BUILTIN_CASES
 from irb_drake.control.faults import FAULT_NAMES, RANGE_MARGIN_RAD
 from irb_drake.control.saturation import SATURATION_TOLERANCE
-from irb_drake.kinematics import kinematics
-from irb_drake.parameters import IKParameters
-from irb_drake.robot import CONTROL_PERIOD_S as T
-from irb_drake.robot import IRB2000
-from irb_drake.simulation import run_case
+from irb_drake.io.cases import BUILTIN_CASES
+from irb_drake.io.parameters import IKParameters
+from irb_drake.loop.closed_loop import simulate_batch
+from irb_drake.model.kinematics import kinematics
+from irb_drake.model.robot import CONTROL_PERIOD_S as T
+from irb_drake.model.robot import IRB2000
+from irb_drake.sim.simulation import run_case
 
 from .law import estimate_view, run_cycle
 
@@ -251,8 +251,8 @@ def test_batch_rejects_mixed_durations_and_unknown_signals():
 
 PLAIN_PYTHON = """
 import numpy as np
-from irb_drake.batch import simulate_batch
-from irb_drake.cases import BUILTIN_CASES
+from irb_drake.loop.closed_loop import simulate_batch
+from irb_drake.io.cases import BUILTIN_CASES
 case = BUILTIN_CASES["traj2-a"].replace(duration=0.12, blend=0.03)
 logs = simulate_batch([case], record=("q", "sigma_estimates")).run_logs(0)
 np.save("q.npy", logs["q"])
@@ -270,7 +270,7 @@ def test_the_same_code_runs_as_plain_python_without_the_jit(tmp_path):
     np.testing.assert_allclose(np.load(tmp_path / "sigma.npy"), compiled["sigma_estimates"], rtol=0, atol=1e-10)
 
 
-FIRST_USE = "from irb_drake.simulation import run_case; from irb_drake.cases import BUILTIN_CASES; " \
+FIRST_USE = "from irb_drake.sim.simulation import run_case; from irb_drake.io.cases import BUILTIN_CASES; " \
     "run_case(BUILTIN_CASES['traj2-a'])"  # fmt: skip
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from irb_drake.control.damping import damping_squared
-from irb_drake.kinematics import jacobian
+from irb_drake.model.kinematics import jacobian
 
 from .conftest import random_configurations
 from .law import damped_normal_matrix, dls_solve, factor, solve

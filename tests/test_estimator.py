@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from irb_drake.control.estimator import SingularValueEstimate
-from irb_drake.kinematics import jacobian
+from irb_drake.model.kinematics import jacobian
 
 from . import law
 from .conftest import random_configurations

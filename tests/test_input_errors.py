@@ -11,14 +11,14 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from irb_drake.cases import MAX_CASE_FILE_BYTES, case_from_dict, load_case_file
 from irb_drake.cli import main
 from irb_drake.control.faults import FAULT_NAMES, MAX_LINEAR_SPEED_M_S
-from irb_drake.parameters import IKParameters
-from irb_drake.simulation import run_case
-from irb_drake.systems.dls_ik import DampedLeastSquaresIK
-from irb_drake.systems.joint_servo import JointIncrementServo
-from irb_drake.validation import MAX_ECHO_CHARS, InputError
+from irb_drake.io.cases import MAX_CASE_FILE_BYTES, case_from_dict, load_case_file
+from irb_drake.io.parameters import IKParameters
+from irb_drake.io.validation import MAX_ECHO_CHARS, InputError
+from irb_drake.sim.simulation import run_case
+from irb_drake.systems.damped_least_squares_ik import DampedLeastSquaresIK
+from irb_drake.systems.joint_increment_servo import JointIncrementServo
 
 from .test_cases import GOOD, TOML, with_change
 
@@ -243,9 +243,9 @@ def test_the_servo_validates_its_initial_positions(q0, message):
 
 def test_a_run_that_faulted_exits_non_zero_with_the_fault_summary(tmp_path, capsys, monkeypatch):
     # The loader refuses the motion that the controller would fault on; lift that check to get a faulted run.
-    import irb_drake.cases
+    import irb_drake.io.cases
 
-    monkeypatch.setattr(irb_drake.cases, "MAX_LINEAR_SPEED_M_S", math.inf)
+    monkeypatch.setattr(irb_drake.io.cases, "MAX_LINEAR_SPEED_M_S", math.inf)
     path = tmp_path / "fast.toml"
     path.write_text(
         TOML.replace("dp = [0.18, 0.45, -0.45]", "dp = [10, -10, 10]").replace("duration = 1.5", "duration = 1.0")

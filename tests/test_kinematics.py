@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from irb_drake.kinematics import (
+from irb_drake.model.kinematics import (
     elbow_singular_q3,
     elbow_singularity_function,
     forward_kinematics,
@@ -16,7 +16,7 @@ from irb_drake.kinematics import (
     shoulder_singularity_function,
     wrist_centre,
 )
-from irb_drake.robot import IRB2000
+from irb_drake.model.robot import IRB2000
 
 from .conftest import random_configurations
 

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from irb_drake.kinematics import elbow_singular_q3
-from irb_drake.robot import IRB2000
+from irb_drake.model.kinematics import elbow_singular_q3
+from irb_drake.model.robot import IRB2000
 
 METHOD = (Path(__file__).resolve().parent.parent / "docs" / "method.md").read_text()
 

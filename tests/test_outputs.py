@@ -13,16 +13,16 @@ from pathlib import Path
 
 import pytest
 
-import irb_drake.animation
-import irb_drake.bench
-import irb_drake.compare
-import irb_drake.drawing
-import irb_drake.reproduce
-import irb_drake.simulation
-import irb_drake.soak
-import irb_drake.sweep
+import irb_drake.sim.simulation
+import irb_drake.studies.benchmarks
+import irb_drake.studies.compare
+import irb_drake.studies.reproduce
+import irb_drake.studies.soak
+import irb_drake.studies.sweep
+import irb_drake.viz.drawing
+import irb_drake.viz.replay
 from irb_drake.cli import main
-from irb_drake.outputs import write_tree
+from irb_drake.io.outputs import write_tree
 
 REPO = Path(__file__).resolve().parent.parent
 TINY_SWEEP = ["--epsilon", "0.04:0.04:1", "--lambda-max", "0.04:0.04:1", "--w-min", "0.1:0.1:1"]
@@ -36,14 +36,14 @@ def no_work(monkeypatch):
         raise AssertionError("simulated before the output places were checked")
 
     for module, name in [
-        (irb_drake.simulation, "run_case"),
-        (irb_drake.reproduce, "run_all"),
-        (irb_drake.compare, "run_comparison"),
-        (irb_drake.sweep, "run_sweep"),
-        (irb_drake.bench, "run_benchmarks"),
-        (irb_drake.soak, "run_soak"),
-        (irb_drake.animation, "animate_case"),
-        (irb_drake.drawing, "diagram_writers"),
+        (irb_drake.sim.simulation, "run_case"),
+        (irb_drake.studies.reproduce, "run_all"),
+        (irb_drake.studies.compare, "run_comparison"),
+        (irb_drake.studies.sweep, "run_sweep"),
+        (irb_drake.studies.benchmarks, "run_benchmarks"),
+        (irb_drake.studies.soak, "run_soak"),
+        (irb_drake.viz.replay, "animate_case"),
+        (irb_drake.viz.drawing, "diagram_writers"),
     ]:
         monkeypatch.setattr(module, name, simulated)
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from irb_drake.cases import BUILTIN_CASES
-from irb_drake.simulation import run_case
+from irb_drake.io.cases import BUILTIN_CASES
+from irb_drake.sim.simulation import run_case
 
 
 @pytest.fixture(scope="module")

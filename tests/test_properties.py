@@ -8,11 +8,11 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from irb_drake.cases import case_from_dict, load_case_file
 from irb_drake.cli import main
-from irb_drake.kinematics import kinematics
-from irb_drake.robot import IRB2000
-from irb_drake.validation import InputError
+from irb_drake.io.cases import case_from_dict, load_case_file
+from irb_drake.io.validation import InputError
+from irb_drake.model.kinematics import kinematics
+from irb_drake.model.robot import IRB2000
 
 from .law import dls_solve
 from .test_cases import GOOD

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from irb_drake.cases import case_from_dict, load_case_file
+from irb_drake.io.cases import case_from_dict, load_case_file
 
 from .test_cases import GOOD
 

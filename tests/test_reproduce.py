@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 from scipy.io import loadmat
 
-from irb_drake.report import FIGURES
-from irb_drake.reproduce import report_markdown, reproduce, reproduction_cases, run_all
+from irb_drake.studies.paper_report import FIGURES
+from irb_drake.studies.reproduce import report_markdown, reproduce, reproduction_cases, run_all
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 

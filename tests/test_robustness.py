@@ -7,15 +7,15 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.primitives import ConstantVectorSource
 
-from irb_drake.cases import BUILTIN_CASES
 from irb_drake.control.faults import FAULT_NAMES
 from irb_drake.control.faults import input_fault_code as _input_fault_code
-from irb_drake.kinematics import jacobian, kinematics, shoulder_singular_q2
-from irb_drake.parameters import IKParameters
-from irb_drake.robot import IRB2000
-from irb_drake.simulation import run_case
+from irb_drake.io.cases import BUILTIN_CASES
+from irb_drake.io.parameters import IKParameters
+from irb_drake.model.kinematics import jacobian, kinematics, shoulder_singular_q2
+from irb_drake.model.robot import IRB2000
+from irb_drake.sim.simulation import run_case
 from irb_drake.systems import DampedLeastSquaresIK
-from irb_drake.teleop import build_teleop_diagram, teleop_logs
+from irb_drake.viz.teleop import build_teleop_diagram, teleop_logs
 
 from .law import estimate_view as estimate_from_svd
 from .law import run_cycle
@@ -149,9 +149,9 @@ def test_a_run_reports_faults_instead_of_crashing():
     from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
     from pydrake.trajectories import PiecewisePolynomial
 
-    from irb_drake.diagram import add_dls_ik_loop
-    from irb_drake.metrics import fault_intervals
-    from irb_drake.robot import CONTROL_PERIOD_S as T
+    from irb_drake.analysis.summary import fault_intervals
+    from irb_drake.model.robot import CONTROL_PERIOD_S as T
+    from irb_drake.sim.builders import add_dls_ik_loop
 
     q0 = np.array(BUILTIN_CASES["traj1-dls"].q0)
     start = kinematics(q0)
@@ -213,13 +213,13 @@ def test_target_past_a_joint_limit_is_reported():
 
 def test_estimator_health_through_crossings():
     """Along Trajectory 2 (two crossings): unit, orthogonal vectors, non-negative estimates, recovery."""
-    from irb_drake.batch import closed_loop_step
     from irb_drake.control import layout
     from irb_drake.control.cycle import start_estimate
     from irb_drake.control.estimator import SingularValueEstimate
     from irb_drake.control.weighting import weighted_jacobians
-    from irb_drake.kinematics import IRB2000_KINEMATICS as model
-    from irb_drake.trajectory import desired_motion
+    from irb_drake.loop.closed_loop import closed_loop_step
+    from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
+    from irb_drake.motion.blended_line import desired_motion
 
     case = BUILTIN_CASES["traj2-a"]
     settings = case.ik.cycle_settings()

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from irb_drake.robot import CONTROL_PERIOD_S as T
-from irb_drake.robot import IRB2000
-from irb_drake.trajectory import blend_profile, cruise_speed_m_s, desired_motion
+from irb_drake.model.robot import CONTROL_PERIOD_S as T
+from irb_drake.model.robot import IRB2000
+from irb_drake.motion.blended_line import blend_profile, cruise_speed_m_s, desired_motion
 
 from .law import saturate
 

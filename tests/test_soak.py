@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from irb_drake.kinematics import jacobian, shoulder_singularity_function
-from irb_drake.robot import IRB2000
-from irb_drake.soak import TARGET_KINDS, run_soak, singular_target, soak_markdown, soak_passed
+from irb_drake.model.kinematics import jacobian, shoulder_singularity_function
+from irb_drake.model.robot import IRB2000
+from irb_drake.studies.soak import run_soak, soak_markdown, soak_passed
+from irb_drake.systems.singularity_seeking_command import TARGET_KINDS, singular_target
 
 
 @pytest.mark.parametrize("kind", TARGET_KINDS)

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from irb_drake.bench import bench_batch, bench_cycle, benchmarks_markdown, machine_description
-from irb_drake.cases import BUILTIN_CASES
 from irb_drake.cli import main
-from irb_drake.outputs import write_tree
-from irb_drake.simulation import run_case
-from irb_drake.sweep import parse_grid, run_sweep, sweep_writers
-from irb_drake.validation import InputError
+from irb_drake.io.cases import BUILTIN_CASES
+from irb_drake.io.outputs import write_tree
+from irb_drake.io.validation import InputError
+from irb_drake.sim.simulation import run_case
+from irb_drake.studies.benchmarks import bench_batch, bench_cycle, benchmarks_markdown, machine_description
+from irb_drake.studies.sweep import parse_grid, run_sweep, sweep_writers
 
 
 def test_sweep_points_match_single_runs(tmp_path):

@@ -6,19 +6,20 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from irb_drake.batch import closed_loop_step
-from irb_drake.cases import BUILTIN_CASES
 from irb_drake.control import layout
 from irb_drake.control.cycle import start_estimate
 from irb_drake.control.weighting import weighted_jacobians
-from irb_drake.diagram import LOGGED_SIGNALS, build_case_diagram
-from irb_drake.kinematics import IRB2000_KINEMATICS, kinematics
-from irb_drake.parameters import IKParameters
-from irb_drake.robot import CONTROL_PERIOD_S as T
-from irb_drake.robot import IRB2000
-from irb_drake.simulation import run_case, simulate, step_count
+from irb_drake.io.cases import BUILTIN_CASES, step_count
+from irb_drake.io.log_signals import LOGGED_SIGNALS
+from irb_drake.io.parameters import IKParameters
+from irb_drake.loop.closed_loop import closed_loop_step
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, kinematics
+from irb_drake.model.robot import CONTROL_PERIOD_S as T
+from irb_drake.model.robot import IRB2000
+from irb_drake.motion.blended_line import desired_motion
+from irb_drake.sim.builders import build_case_diagram
+from irb_drake.sim.simulation import run_case, simulate
 from irb_drake.systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo
-from irb_drake.trajectory import desired_motion
 
 from .law import estimate_view as estimate_from_svd
 from .law import run_cycle as ik_cycle

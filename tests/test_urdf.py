@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from irb_drake.robot import IRB2000
-from irb_drake.urdf import URDF_PATH, urdf_text
+from irb_drake.model.robot import IRB2000
+from irb_drake.model.urdf import URDF_PATH, urdf_text
 
 
 def test_committed_urdf_is_up_to_date():

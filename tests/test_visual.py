@@ -12,18 +12,18 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.primitives import ConstantVectorSource
 
-from irb_drake.animation import DESIRED, MARKER, animate_case, write_animation
-from irb_drake.cases import BUILTIN_CASES
-from irb_drake.diagram import LOGGED_SIGNALS
-from irb_drake.drawing import DIAGRAMS, DIAGRAMS_DIR, diagram_writers, graphviz_dot
-from irb_drake.kinematics import jacobian, kinematics, shoulder_singularity_function
-from irb_drake.outputs import write_tree
-from irb_drake.parameters import IKParameters
-from irb_drake.robot import IRB2000
+from irb_drake.io.cases import BUILTIN_CASES
+from irb_drake.io.log_signals import LOGGED_SIGNALS
+from irb_drake.io.outputs import write_tree
+from irb_drake.io.parameters import IKParameters
+from irb_drake.model.kinematics import jacobian, kinematics, shoulder_singularity_function
+from irb_drake.model.robot import IRB2000
+from irb_drake.motion.twist_integration import limit_lead, rotation_from_vector, rotation_to_vector
 from irb_drake.systems.meshcat_teleop import TWIST_SLIDERS
-from irb_drake.teleop import DEFAULT_Q0, build_teleop_diagram, teleop_logs
-from irb_drake.velocity_command import limit_lead, rotation_from_vector, rotation_to_vector
-from irb_drake.visualization import start_meshcat
+from irb_drake.viz.drawing import DIAGRAMS, DIAGRAMS_DIR, diagram_writers, graphviz_dot
+from irb_drake.viz.meshcat_robot import start_meshcat
+from irb_drake.viz.replay import DESIRED, MARKER, animate_case, write_animation
+from irb_drake.viz.teleop import DEFAULT_Q0, build_teleop_diagram, teleop_logs
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ from irb_drake.control.feedback import feedback_shaping, orientation_errors
 from irb_drake.control.feedback import pose_error as _pose_error
 from irb_drake.control.weighting import weight_rows, wrist_weight
 from irb_drake.control.weighting import wrist_normal as _wrist_normal
-from irb_drake.kinematics import kinematics
+from irb_drake.model.kinematics import kinematics
 
 from .conftest import random_configurations
 

@@ -37,14 +37,14 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from . import layout as L
-from .damping import damping_squared
-from .estimator import estimate_from_svd, estimate_step
-from .faults import input_fault, joint_positions_fault, stand_in_positions
-from .feedback import feedback_shaping, pose_error
-from .linalg import cholesky_solve, cholesky_upper, normal_equations
-from .saturation import saturate_increments
-from .weighting import weight_rows, wrist_normal, wrist_weight
+from irb_drake.control import layout as L
+from irb_drake.control.damping import damping_squared
+from irb_drake.control.estimator import estimate_from_svd, estimate_step
+from irb_drake.control.faults import input_fault, joint_positions_fault, stand_in_positions
+from irb_drake.control.feedback import feedback_shaping, pose_error
+from irb_drake.control.linalg import cholesky_solve, cholesky_upper, normal_equations
+from irb_drake.control.saturation import saturate_increments
+from irb_drake.control.weighting import weight_rows, wrist_normal, wrist_weight
 
 #: Smallest damping [Jacobian units] of a repeated cycle (the fallback).
 FALLBACK_DAMPING = 1e-3
@@ -250,7 +250,7 @@ def ik_cycle(
     model,
     period_s: float,
 ) -> IKCycle:
-    """One cycle of :func:`dls_cycle` at ``q`` for a ``model`` (a :class:`~irb_drake.kinematics.KinematicModel`).
+    """One cycle of :func:`dls_cycle` at ``q`` for a ``model`` (a :class:`~irb_drake.model.kinematics.KinematicModel`).
 
     Parameters
     ----------
@@ -258,7 +258,7 @@ def ik_cycle(
     p_d_m, R_d, v_d : desired position (3,) [m], orientation (3, 3) and spatial velocity (6,)
         [m/s; rad/s] of the end-effector frame, base frame.
     estimate : (2 + 2n,) the estimate of the previous cycle.
-    settings : (``layout.SETTINGS_SIZE``,) from :meth:`irb_drake.parameters.IKParameters.cycle_settings`.
+    settings : (``layout.SETTINGS_SIZE``,) from :meth:`irb_drake.io.parameters.IKParameters.cycle_settings`.
     period_s : control period T [s].
     """
     n = model.num_joints

@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .linalg import cholesky_solve
+from irb_drake.control.linalg import cholesky_solve
 
 
 @njit(cache=True)

@@ -6,7 +6,7 @@ record.  Everything that packs or unpacks these vectors uses these names.
 
 from __future__ import annotations
 
-# --- settings: the controller's parameters (irb_drake.parameters.IKParameters.cycle_settings) ---------
+# --- settings: the controller's parameters (irb_drake.io.parameters.IKParameters.cycle_settings) ---------
 EPSILON = 0
 """Size of the singular region (eqs. 10, 24, 27)."""
 LAMBDA_MAX = 1

@@ -1,9 +1,9 @@
 """Drake LeafSystems: thin wrappers that declare ports and state and call the math."""
 
-from .dls_ik import DampedLeastSquaresIK
-from .joint_servo import JointIncrementServo
-from .sv_monitor import SingularValueMonitor
-from .trajectory_source import CartesianTrajectorySource
+from irb_drake.systems.cartesian_trajectory_source import CartesianTrajectorySource
+from irb_drake.systems.damped_least_squares_ik import DampedLeastSquaresIK
+from irb_drake.systems.joint_increment_servo import JointIncrementServo
+from irb_drake.systems.singular_value_monitor import SingularValueMonitor
 
 __all__ = [
     "CartesianTrajectorySource",

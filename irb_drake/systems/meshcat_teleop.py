@@ -7,8 +7,25 @@ from pydrake.geometry import Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from ..kinematics import kinematics
-from ..visualization import MARKER_RADIUS_M, singularity_colour
+from irb_drake.model.kinematics import kinematics
+
+#: Radius of the distance-to-singularity marker on the tool [m] (the flange is 0.05 m).
+MARKER_RADIUS_M = 0.045
+
+
+def singularity_colour(sigma6: float, epsilon: float) -> Rgba:
+    """Colour of the distance-to-singularity marker.
+
+    Red at ``sigma6 = 0``, yellow at ``sigma6 = epsilon`` (the border of the
+    singular region, where the damping starts), green from ``4 epsilon`` on
+    (where the feedback is at full gain).
+    """
+    r = float(np.clip(sigma6 / epsilon, 0.0, 4.0))
+    if r < 1.0:
+        return Rgba(0.9, 0.75 * r, 0.05, 1.0)
+    g = (r - 1.0) / 3.0
+    return Rgba(0.9 * (1.0 - g), 0.75 + 0.05 * g, 0.05, 1.0)
+
 
 #: Slider name, limit: linear [m/s] then angular [rad/s] components, base frame.
 TWIST_SLIDERS = (

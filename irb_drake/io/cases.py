@@ -1,0 +1,215 @@
+"""Case studies: a start configuration, a Cartesian move and the IK parameters.
+
+The six built-in cases are the paper's Section V experiments
+(``docs/method.md``, section 7).  Users write their own as TOML::
+
+    name = "my-case"
+    q0 = [0.0, 0.2618, -1.5708, 0.0, 0.15, 0.0]   # rad
+    dp = [0.18, 0.45, -0.45]                     # m, base frame
+    duration = 1.5                               # s
+    blend = 0.2                                  # s
+    [ik]
+    scheme = "wdls"          # "dls" | "wdls"
+    epsilon = 0.04
+    lambda_max = 0.04
+    w_min = 0.1
+    feedback_gain = 0.0      # 1/s
+    estimator = "two"        # "one" | "two" | "svd"
+    damping = "variable"     # "variable" | "constant"
+    gain_shaping = true
+
+Every top-level field and ``ik.scheme`` are required; the other ``[ik]``
+fields default to the values of :class:`~irb_drake.io.parameters.IKParameters`.
+Unknown fields are errors, so a misspelt key cannot be silently ignored.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from irb_drake.control.faults import MAX_LINEAR_SPEED_M_S
+from irb_drake.io.parameters import IKParameters
+from irb_drake.io.validation import InputError, check_joint_positions, check_number, check_vector, field_name, quote
+from irb_drake.model.robot import CONTROL_PERIOD_S
+from irb_drake.motion.blended_line import cruise_speed_m_s
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+#: Longest case a file may ask for [s] (50,000 control periods).
+MAX_DURATION_S = 600.0
+#: Shortest blend [s]: below it the blend's acceleration 1/(tb (T - tb)) loses meaning (and overflows).
+MIN_BLEND_S = 1e-3
+#: Largest Cartesian increment per axis [m]; the arm reaches about 1.7 m.
+MAX_INCREMENT_M = 10.0
+#: Largest case file read [bytes]; a larger one is refused before it is parsed.
+MAX_CASE_FILE_BYTES = 1 << 20
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
+
+
+@dataclass(frozen=True)
+class Case:
+    """One simulated experiment: start, move and controller."""
+
+    name: str
+    """Identifier, also used as a directory name: letters, digits, ``.``, ``_``, ``-``."""
+    q0: tuple[float, ...]
+    """Initial joint angles [rad], joints 1..6; inside the joint ranges."""
+    dp: tuple[float, ...]
+    """Position increment of the end effector [m], base frame."""
+    duration: float
+    """Total time T of the move [s]; the run lasts as long."""
+    blend: float
+    """Blend time tb of the parabolic segments [s], 0.001 s <= tb < T/2."""
+    ik: IKParameters = field(default_factory=IKParameters)
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not _NAME.match(self.name):
+            raise InputError("name", f"must be 1-64 letters, digits, '.', '_' or '-', got {quote(self.name)}")
+        q0 = check_joint_positions("q0", self.q0)
+        dp = check_vector("dp", self.dp, 3, bound=MAX_INCREMENT_M, unit="m")
+        duration = check_number(
+            "duration", self.duration, minimum=0.0, exclusive_minimum=True, maximum=MAX_DURATION_S, unit="s"
+        )
+        blend = check_number("blend", self.blend, minimum=MIN_BLEND_S, unit="s")
+        if duration <= 2.0 * blend:
+            raise InputError("duration", f"must be > 2 * blend = {2 * blend:g} s, got {duration:g}")
+        if duration < CONTROL_PERIOD_S:
+            raise InputError("duration", f"must be at least one control period ({CONTROL_PERIOD_S} s)")
+        if not isinstance(self.ik, IKParameters):
+            raise InputError("ik", f"must be IKParameters, got {type(self.ik).__name__}")
+        speed = cruise_speed_m_s(dp, duration, blend)
+        if speed > MAX_LINEAR_SPEED_M_S:
+            raise InputError(
+                "dp",
+                f"asks for a cruise speed of {speed:.3g} m/s (|dp| / (duration - blend)); the controller treats "
+                f"desired speeds above {MAX_LINEAR_SPEED_M_S:g} m/s as a fault",
+            )
+        object.__setattr__(self, "q0", tuple(float(x) for x in q0))
+        object.__setattr__(self, "dp", tuple(float(x) for x in dp))
+        object.__setattr__(self, "duration", duration)
+        object.__setattr__(self, "blend", blend)
+
+    def replace(self, **changes) -> Case:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """The case as the TOML file's fields."""
+        return {
+            "name": self.name,
+            "q0": list(self.q0),
+            "dp": list(self.dp),
+            "duration": self.duration,
+            "blend": self.blend,
+            "ik": dataclasses.asdict(self.ik),
+        }
+
+
+_Q0_T1 = (0.0, math.pi / 12, -math.pi / 2, 0.0, 0.15, 0.0)
+#: Trajectory 1's start [rad]: 0.15 rad from the wrist singularity, the shoulder far away.
+TRAJECTORY1_Q0_RAD = np.array(_Q0_T1)
+_Q0_T2 = (0.0, 0.7893, -math.pi / 2, math.pi / 2, -0.05, 0.0)
+
+
+def _trajectory1(name: str, **ik) -> Case:
+    return Case(name, _Q0_T1, (0.18, 0.45, -0.45), 1.5, 0.2, IKParameters(epsilon=0.04, lambda_max=0.04, **ik))
+
+
+def _trajectory2(name: str, **ik) -> Case:
+    return Case(name, _Q0_T2, (0.1, 0.1, 0.0), 1.0, 0.15, IKParameters(epsilon=0.04, lambda_max=0.04, **ik))
+
+
+#: The paper's Section V case studies.
+BUILTIN_CASES: dict[str, Case] = {
+    c.name: c
+    for c in (
+        _trajectory1("traj1-dls", scheme="dls"),
+        _trajectory1("traj1-wdls", scheme="wdls", w_min=0.1),
+        _trajectory1("traj1-dls-fb", scheme="dls", feedback_gain=12.0),
+        _trajectory1("traj1-wdls-fb", scheme="wdls", w_min=0.1, feedback_gain=12.0),
+        _trajectory2("traj2-a", scheme="dls", estimator="two"),
+        _trajectory2("traj2-b", scheme="dls", estimator="one"),
+    )
+}
+
+_TOP_FIELDS = ("name", "q0", "dp", "duration", "blend", "ik")
+_IK_FIELDS = tuple(f.name for f in dataclasses.fields(IKParameters))
+
+
+def case_from_dict(data: dict) -> Case:
+    """Build a case from the fields of a TOML case file (see the module docstring)."""
+    if not isinstance(data, dict):
+        raise InputError("case", f"must be a table of fields, got {type(data).__name__}")
+    extra = sorted(set(data) - set(_TOP_FIELDS), key=str)
+    if extra:
+        raise InputError(field_name(extra[0]), f"unknown field; allowed: {', '.join(_TOP_FIELDS)}")
+    for name in _TOP_FIELDS:
+        if name not in data:
+            raise InputError(name, "missing required field")
+    ik = data["ik"]
+    if not isinstance(ik, dict):
+        raise InputError("ik", f"must be a table ([ik]), got {type(ik).__name__}")
+    extra = sorted(set(ik) - set(_IK_FIELDS), key=str)
+    if extra:
+        raise InputError(f"ik.{field_name(extra[0])}", f"unknown field; allowed: {', '.join(_IK_FIELDS)}")
+    if "scheme" not in ik:
+        raise InputError("ik.scheme", "missing required field")
+    return Case(
+        name=data["name"],
+        q0=data["q0"],
+        dp=data["dp"],
+        duration=data["duration"],
+        blend=data["blend"],
+        ik=IKParameters(**ik),
+    )
+
+
+def load_case_file(path: Path) -> Case:
+    """Read and validate a TOML case file (UTF-8, a byte-order mark allowed, at most 1 MiB)."""
+    shown = quote(str(path))
+    try:
+        with Path(path).open("rb") as f:
+            raw = f.read(MAX_CASE_FILE_BYTES + 1)
+    except OSError as err:
+        raise InputError("case", f"cannot read {shown}: {err.strerror or err}") from None
+    if len(raw) > MAX_CASE_FILE_BYTES:
+        raise InputError("case", f"{shown} is larger than the limit of {MAX_CASE_FILE_BYTES} bytes")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise InputError("case", f"{shown} is not UTF-8 text") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise InputError("case", f"{shown} is not valid TOML: {str(err).splitlines()[0]}") from None
+    except RecursionError:
+        raise InputError("case", f"{shown} is not valid TOML: nested too deeply") from None
+    return case_from_dict(data)
+
+
+def load_case(spec: str) -> Case:
+    """A built-in case by name, or a TOML case file by path."""
+    if spec in BUILTIN_CASES:
+        return BUILTIN_CASES[spec]
+    path = Path(spec)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise InputError("case", f"no such case file: {quote(spec)}")
+        return load_case_file(path)
+    names = ", ".join(BUILTIN_CASES)
+    raise InputError("case", f"unknown case {quote(spec)}; built-in cases are {names}, or give a .toml file")
+
+
+def step_count(duration_s: float, period_s: float = CONTROL_PERIOD_S) -> int:
+    """Control periods needed to cover ``duration_s``: the run ends at the first sample at or after it."""
+    return max(1, math.ceil(duration_s / period_s - 1e-9))

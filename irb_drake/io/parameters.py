@@ -1,0 +1,80 @@
+"""Parameters of the DLS inverse-kinematics controller, validated once."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from irb_drake.control import layout
+from irb_drake.io.validation import check_bool, check_choice, check_number
+from irb_drake.model.robot import CONTROL_PERIOD_S
+
+SCHEMES = ("dls", "wdls")
+ESTIMATORS = ("one", "two", "svd")
+DAMPING_LAWS = ("variable", "constant")
+
+#: Smallest size of the singular region: below it ``(sigma6_hat / epsilon)^2`` of eqs. 10 and 24 can overflow.
+MIN_EPSILON = 1e-6
+#: Largest epsilon and lambda_max accepted (the IRb 2000's largest singular value is about 2).
+MAX_SINGULAR_VALUE_PARAMETER = 10.0
+#: Largest feedback gain [1/s]: K T <= 1 keeps the discrete correction from overshooting.
+MAX_FEEDBACK_GAIN = 1.0 / CONTROL_PERIOD_S
+
+
+@dataclass(frozen=True)
+class IKParameters:
+    """Damped least-squares controller parameters (``docs/method.md``, sections 3-6).
+
+    The defaults are the paper's Trajectory 1 values with the plain DLS scheme.
+    """
+
+    scheme: str = "dls"
+    """``"dls"`` (eq. 4) or ``"wdls"`` (weighted, eqs. 20-24)."""
+    epsilon: float = 0.04
+    """Size of the singular region, sigma6_hat < epsilon (eq. 10); in [1e-6, 10]."""
+    lambda_max: float = 0.04
+    """Largest damping factor (eq. 10); in [0, 10] (0 gives the plain inverse)."""
+    w_min: float = 0.1
+    """Smallest wrist weight (eq. 24), in [0, 1]; used by ``"wdls"`` only."""
+    feedback_gain: float = 0.0
+    """Feedback correction gain K = feedback_gain * I [1/s] (eq. 25); 0 switches it off."""
+    estimator: str = "two"
+    """``"two"``: estimate sigma5 and sigma6 and swap on crossings (eqs. 11-17);
+    ``"one"``: sigma6 only (eqs. 11-13); ``"svd"``: the exact values from a full
+    SVD every cycle (a baseline that isolates the estimator's effect)."""
+    damping: str = "variable"
+    """``"variable"``: eq. 10; ``"constant"``: lambda = lambda_max everywhere (a baseline)."""
+    gain_shaping: bool = True
+    """Shape the feedback gain with rho (eq. 27), switching it off inside the
+    singular region; False keeps rho = 1 everywhere (an ablation of the paper's choice)."""
+
+    def __post_init__(self):
+        check_choice("ik.scheme", self.scheme, SCHEMES)
+        check_number("ik.epsilon", self.epsilon, minimum=MIN_EPSILON, maximum=MAX_SINGULAR_VALUE_PARAMETER)
+        check_number("ik.lambda_max", self.lambda_max, minimum=0.0, maximum=MAX_SINGULAR_VALUE_PARAMETER)
+        check_number("ik.w_min", self.w_min, minimum=0.0, maximum=1.0)
+        check_number("ik.feedback_gain", self.feedback_gain, minimum=0.0, maximum=MAX_FEEDBACK_GAIN, unit="1/s")
+        check_choice("ik.estimator", self.estimator, ESTIMATORS)
+        check_bool("ik.gain_shaping", self.gain_shaping)
+        check_choice("ik.damping", self.damping, DAMPING_LAWS)
+        for name in ("epsilon", "lambda_max", "w_min", "feedback_gain"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+
+    def cycle_settings(self, wrist_joints: tuple[int, int] = (3, 4)) -> np.ndarray:
+        """The settings vector of :func:`irb_drake.control.cycle.dls_cycle` (:mod:`irb_drake.control.layout`).
+
+        ``wrist_joints`` are the 0-based indices of the joints whose axes span the wrist normal
+        (joints 4 and 5 of the IRb 2000).
+        """
+        s = np.zeros(layout.SETTINGS_SIZE)
+        s[layout.EPSILON] = self.epsilon
+        s[layout.LAMBDA_MAX] = self.lambda_max
+        s[layout.W_MIN] = self.w_min if self.scheme == "wdls" else 1.0
+        s[layout.FEEDBACK_GAIN] = self.feedback_gain
+        s[layout.TRACK_SIGMA5] = self.estimator == "two"
+        s[layout.GAIN_SHAPING] = self.gain_shaping
+        s[layout.CONSTANT_DAMPING] = self.damping == "constant"
+        s[layout.EXACT_SVD] = self.estimator == "svd"
+        s[layout.WRIST_JOINT_A], s[layout.WRIST_JOINT_B] = wrist_joints
+        return s

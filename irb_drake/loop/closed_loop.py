@@ -1,0 +1,187 @@
+"""Batch engine: many case studies at once, compiled, with the Diagram's timing and its bits.
+
+:func:`closed_loop_step` is one control period of the closed loop (the
+kinematics at the measured ``q``, the cycle of :mod:`irb_drake.control.cycle`,
+the servo's saturation); :func:`simulate_batch` runs it for every case in a
+``numba.prange`` loop over runs.  The Diagram's systems call the same compiled
+functions (:class:`~irb_drake.systems.CartesianTrajectorySource`,
+:class:`~irb_drake.systems.DampedLeastSquaresIK`,
+:class:`~irb_drake.systems.JointIncrementServo`) at the same sample times
+``t_k = k T``, so a run's logs are bitwise the Diagram's, and bitwise
+independent of the other runs in the batch and of the number of threads.
+Sample k holds ``q[k]`` and the command computed from it, and
+``q[k+1] = q[k] + sat(dq[k])`` (see :mod:`irb_drake.sim.builders`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+from irb_drake.analysis.summary import summarize
+from irb_drake.control import layout
+from irb_drake.control.cycle import dls_cycle, initial_estimate
+from irb_drake.control.saturation import saturate_increments
+from irb_drake.control.weighting import weighted_jacobians
+from irb_drake.io.cases import Case, step_count
+from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
+from irb_drake.loop.compilation import ensure_compiled
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, closed_form_kinematics, kinematics
+from irb_drake.model.robot import CONTROL_PERIOD_S
+from irb_drake.motion.blended_line import desired_motion_at
+
+#: Signals that need a full SVD per run and sample (the monitor's); record them only when needed.
+MONITOR_SIGNALS = ("singular_values", "jacobian_singular_values")
+
+
+@njit(cache=True)
+def closed_loop_step(
+    q, p_d, R_d, v_d, est, settings, geometry, lower, upper, speed, period_s, est_out, out, applied, saturated, clamped
+):
+    """One period of the closed loop at the measured ``q`` (6,): the controller's cycle, then the servo.
+
+    Writes the cycle's outputs (:mod:`irb_drake.control.layout`) into ``out``, the next estimate into
+    ``est_out``, and the increment the servo applies, with its limit flags, into ``applied``,
+    ``saturated``, ``clamped``; the next measured angles are ``q + applied``.
+    """
+    p = np.empty(3)
+    R = np.empty((3, 3))
+    J = np.empty((6, 6))
+    p_wc = np.empty(3)
+    closed_form_kinematics(q, geometry, p, R, J, p_wc)
+    dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, period_s, est_out, out)
+    saturate_increments(q, out[0:6], period_s, lower, upper, speed, applied, saturated, clamped)
+
+
+@njit(parallel=True, cache=True)
+def _simulate_runs(
+    q0, dp, duration, blend, settings, steps, period_s, geometry, lower, upper, speed, q_log, p_d_log, out_log,
+    est_log, applied_log, saturated_log, clamped_log,
+):  # fmt: skip
+    runs = q0.shape[0]
+    size = out_log.shape[2]
+    for r in prange(runs):
+        q = q0[r].copy()
+        p0 = np.empty(3)
+        R0 = np.empty((3, 3))
+        J = np.empty((6, 6))
+        p_wc = np.empty(3)
+        closed_form_kinematics(q, geometry, p0, R0, J, p_wc)
+        est = np.empty(14)
+        initial_estimate(J, settings[r], est)
+        est_out = np.empty(14)
+        out = np.empty(size)
+        p_d = np.empty(3)
+        v_d = np.empty(6)
+        for k in range(steps + 1):
+            desired_motion_at(k * period_s, p0, dp[r], duration[r], blend[r], p_d, v_d)
+            q_log[r, k] = q
+            p_d_log[r, k] = p_d
+            closed_loop_step(
+                q, p_d, R0, v_d, est, settings[r], geometry, lower, upper, speed, period_s, est_out, out,
+                applied_log[r, k], saturated_log[r, k], clamped_log[r, k],
+            )  # fmt: skip
+            out_log[r, k] = out
+            est_log[r, k] = est_out[0:2]
+            for i in range(6):
+                q[i] = q[i] + applied_log[r, k, i]
+            est[:] = est_out
+
+
+@dataclass
+class BatchResult:
+    cases: list[Case]
+    logs: dict[str, np.ndarray]  # name -> (runs, samples, ...)
+
+    def run_logs(self, i: int) -> dict[str, np.ndarray]:
+        """The logs of run ``i``, as :func:`irb_drake.sim.simulation.simulate` returns them."""
+        return {name: data[i] if name != "t" else data for name, data in self.logs.items()}
+
+    def summaries(self, period_s: float = CONTROL_PERIOD_S) -> list[dict]:
+        """:func:`irb_drake.analysis.summary.summarize` of every run (needs every signal recorded)."""
+        return [summarize(case, self.run_logs(i), period_s=period_s) for i, case in enumerate(self.cases)]
+
+
+def simulate_batch(
+    cases: Iterable[Case],
+    *,
+    record: Iterable[str] | None = None,
+    period_s: float = CONTROL_PERIOD_S,
+    model: ClosedFormKinematics = IRB2000_KINEMATICS,
+) -> BatchResult:
+    """Simulate cases that last the same number of control periods, all at once.
+
+    ``record`` names the signals to keep (default: all of
+    :data:`irb_drake.sim.builders.LOGGED_SIGNALS`); leaving out the monitor's
+    singular values saves a full SVD per run and sample.
+    """
+    ensure_compiled("the batch engine")
+    cases = list(cases)
+    steps = {step_count(c.duration, period_s) for c in cases}
+    if len(steps) != 1:
+        raise ValueError(f"cases in one batch must last the same number of periods, got {sorted(steps)}")
+    steps = steps.pop()
+    record = tuple(LOGGED_SIGNALS) if record is None else tuple(record)
+    unknown = set(record) - set(LOGGED_SIGNALS)
+    if unknown:
+        raise ValueError(f"unknown signals {sorted(unknown)}")
+
+    runs, samples, n = len(cases), steps + 1, model.num_joints
+    settings = np.array([c.ik.cycle_settings(model.wrist_joints) for c in cases])
+    q_log = np.empty((runs, samples, n))
+    p_d_log = np.empty((runs, samples, 3))
+    out_log = np.empty((runs, samples, layout.output_size(n)))
+    est_log = np.empty((runs, samples, 2))
+    applied = np.empty((runs, samples, n))
+    saturated = np.empty((runs, samples, n), dtype=np.bool_)
+    clamped = np.empty((runs, samples, n), dtype=np.bool_)
+    _simulate_runs(
+        np.array([c.q0 for c in cases]),
+        np.array([c.dp for c in cases]),
+        np.array([c.duration for c in cases]),
+        np.array([c.blend for c in cases]),
+        settings,
+        steps,
+        float(period_s),
+        model.geometry,
+        model.lower_limits_rad,
+        model.upper_limits_rad,
+        model.speed_limits_rad_s,
+        q_log,
+        p_d_log,
+        out_log,
+        est_log,
+        applied,
+        saturated,
+        clamped,
+    )
+    scalar = layout.scalar_index(n, 0)
+    error = out_log[..., layout.error_slice(n)]
+    makers = {
+        "q": lambda: q_log,
+        "qdot": lambda: applied / period_s,
+        "speed_saturated": lambda: saturated,
+        "range_clamped": lambda: clamped,
+        "qdot_command": lambda: out_log[..., layout.dq_slice(n)] / period_s,
+        "damping": lambda: out_log[..., scalar + layout.DAMPING],
+        "wrist_weight": lambda: out_log[..., scalar + layout.WRIST_WEIGHT],
+        "feedback_shaping": lambda: out_log[..., scalar + layout.FEEDBACK_SHAPING],
+        "sigma_estimates": lambda: est_log,
+        "translation_error": lambda: error[..., :3],
+        "orientation_error": lambda: error[..., 3:],
+        "estimate_crossing": lambda: out_log[..., scalar + layout.CROSSED],
+        "damping_fallback": lambda: out_log[..., scalar + layout.FALLBACK],
+        "fault": lambda: out_log[..., scalar + layout.FAULT],
+        "p_desired": lambda: p_d_log,
+        "singular_values": lambda: np.linalg.svd(
+            weighted_jacobians(kinematics(q_log).J, out_log[..., scalar + layout.WRIST_WEIGHT], model.wrist_joints),
+            compute_uv=False,
+        ),
+        "jacobian_singular_values": lambda: np.linalg.svd(kinematics(q_log).J, compute_uv=False),
+    }
+    logs = {"t": np.arange(samples) * period_s}
+    logs.update({name: log_array(name, np.ascontiguousarray(makers[name]())[..., None]) for name in record})
+    return BatchResult(cases, logs)

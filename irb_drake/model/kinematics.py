@@ -1,0 +1,230 @@
+"""Closed-form forward kinematics and geometric Jacobian of the IRb 2000.
+
+Hand-derived from the modified-DH table in :mod:`irb_drake.model.robot`
+(``docs/method.md`` section 1).  With ``s23 = sin(q2 + q3)`` etc.:
+
+* ``m = (c1, s1, 0)`` is the common axis of joints 2 and 3, and
+  ``u = (s1, -c1, 0)`` the horizontal direction in which the arm reaches;
+* the wrist centre is ``p_wc = r u + h e_z`` with the signed reach
+  ``r = a2 s2 + a3 c23 + d4 s23`` and height ``h = a2 c2 - a3 s23 + d4 c23``;
+* the arm frame ``R_A = [x3, m, z4]`` with ``x3 = c23 u - s23 e_z`` and the
+  forearm (joint 4) axis ``z4 = s23 u + c23 e_z``;
+* the spherical wrist adds ``R_W = RotZ(q4) RotY(-q5) RotZ(q6)``, so the
+  end-effector orientation is ``R = R_A R_W`` and the flange point is
+  ``p = p_wc + d6 a`` with ``a`` the approach (third) column of ``R``;
+* the joint 5 axis is ``z5 = s4 x3 - c4 m``.
+
+The geometric Jacobian of frame 6 stacks linear velocity of its origin over
+angular velocity, both in the base frame (paper eq. 1):
+``J_i = [z_i x (p - o_i); z_i]`` with ``o_1 = o_2 = 0`` (shoulder),
+``o_3 = a2 (s2 u + c2 e_z)`` (elbow) and ``o_4 = o_5 = p_wc``.
+
+One compiled function, :func:`closed_form_kinematics`, evaluates them for one
+configuration; :func:`kinematics` maps it over a batch, and
+:class:`ClosedFormKinematics` presents it to the controller as a
+:class:`KinematicModel`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple, Protocol
+
+import numpy as np
+from numba import njit
+
+from irb_drake.model.robot import IRB2000, RobotTable
+
+
+class Kinematics(NamedTuple):
+    """Pose, Jacobian and wrist of frame 6 at a configuration (base frame, SI units)."""
+
+    p_m: np.ndarray  # (..., 3) position of frame 6's origin (flange point) [m]
+    R: np.ndarray  # (..., 3, 3) orientation of frame 6, columns n, s, a
+    J: np.ndarray  # (..., 6, 6) geometric Jacobian, [linear; angular]
+    z4: np.ndarray  # (..., 3) unit axis of joint 4
+    z5: np.ndarray  # (..., 3) unit axis of joint 5
+    p_wc_m: np.ndarray  # (..., 3) wrist centre [m]
+
+
+@njit(cache=True)
+def closed_form_kinematics(q, geometry, p, R, J, p_wc):
+    """Pose ``p`` (3,), ``R`` (3, 3), Jacobian ``J`` (6, 6) and wrist centre ``p_wc`` (3,) at ``q`` (6,) [rad].
+
+    ``geometry`` is ``[a2, a3, d4, d6]`` [m] (:func:`geometry_of`); the formulas are those of the module
+    docstring, written out component by component.
+    """
+    a2, a3, d4, d6 = geometry[0], geometry[1], geometry[2], geometry[3]
+    s1, c1 = math.sin(q[0]), math.cos(q[0])
+    s2, c2 = math.sin(q[1]), math.cos(q[1])
+    s23, c23 = math.sin(q[1] + q[2]), math.cos(q[1] + q[2])
+    s4, c4 = math.sin(q[3]), math.cos(q[3])
+    s5, c5 = math.sin(q[4]), math.cos(q[4])
+    s6, c6 = math.sin(q[5]), math.cos(q[5])
+    m = (c1, s1, 0.0)  # axis of joints 2 and 3
+    x3 = (c23 * s1, -c23 * c1, -s23)
+    z4 = (s23 * s1, -s23 * c1, c23)  # axis of joint 4 (the forearm)
+    z5 = (s4 * x3[0] - c4 * m[0], s4 * x3[1] - c4 * m[1], s4 * x3[2])  # axis of joint 5
+    r = a2 * s2 + a3 * c23 + d4 * s23  # signed reach of the wrist centre
+    h = a2 * c2 - a3 * s23 + d4 * c23  # height of the wrist centre
+    p_wc[0], p_wc[1], p_wc[2] = r * s1, -r * c1, h
+    elbow = (a2 * s2 * s1, -a2 * s2 * c1, a2 * c2)
+    # R_W = RotZ(q4) RotY(-q5) RotZ(q6), entry (i, j) as w[i][j]; R = R_A R_W with R_A = [x3, m, z4]
+    w = (
+        (c4 * c5 * c6 - s4 * s6, -c4 * c5 * s6 - s4 * c6, -c4 * s5),
+        (s4 * c5 * c6 + c4 * s6, -s4 * c5 * s6 + c4 * c6, -s4 * s5),
+        (s5 * c6, -s5 * s6, c5),
+    )
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = x3[i] * w[0][j] + m[i] * w[1][j] + z4[i] * w[2][j]
+    d = (d6 * R[0, 2], d6 * R[1, 2], d6 * R[2, 2])  # wrist centre to flange
+    for i in range(3):
+        p[i] = p_wc[i] + d[i]
+    # columns [z_i x (p - o_i); z_i]: axes z_i in A, lever arms p - o_i in B (o_1 = o_2 = 0, o_3 the elbow,
+    # o_4 = o_5 = p_wc, o_6 = p)
+    A = np.empty((6, 3))
+    B = np.zeros((6, 3))
+    for i in range(3):
+        A[0, i], A[1, i], A[2, i], A[3, i], A[4, i], A[5, i] = 0.0, m[i], m[i], z4[i], z5[i], R[i, 2]
+        B[0, i], B[1, i], B[2, i], B[3, i], B[4, i] = p[i], p[i], p[i] - elbow[i], d[i], d[i]
+    A[0, 2] = 1.0
+    for j in range(6):
+        J[0, j] = A[j, 1] * B[j, 2] - A[j, 2] * B[j, 1]
+        J[1, j] = A[j, 2] * B[j, 0] - A[j, 0] * B[j, 2]
+        J[2, j] = A[j, 0] * B[j, 1] - A[j, 1] * B[j, 0]
+        J[3, j], J[4, j], J[5, j] = A[j, 0], A[j, 1], A[j, 2]
+
+
+@njit(cache=True)
+def _closed_form_batch(q, geometry, p, R, J, p_wc):
+    for k in range(q.shape[0]):
+        closed_form_kinematics(q[k], geometry, p[k], R[k], J[k], p_wc[k])
+
+
+def geometry_of(robot: RobotTable) -> np.ndarray:
+    """``[a2, a3, d4, d6]`` [m], the link lengths :func:`closed_form_kinematics` reads."""
+    return np.array([robot.a2_m, robot.a3_m, robot.d4_m, robot.d6_m])
+
+
+def kinematics(q: np.ndarray, robot: RobotTable = IRB2000) -> Kinematics:
+    """Pose, Jacobian and wrist axes of frame 6 at joint angles ``q`` [rad], shape (..., 6).
+
+    The link lengths a2, a3, d4, d6 are read from ``robot``; the joint axes' layout (alpha and
+    theta offsets) is the IRb 2000's and is built into the formulas.  Leading dimensions are a
+    batch: one compiled call of :func:`closed_form_kinematics` per configuration.
+    """
+    q = np.asarray(q, dtype=float)
+    flat = np.ascontiguousarray(q.reshape(-1, 6))
+    count = flat.shape[0]
+    p, R, J, p_wc = np.empty((count, 3)), np.empty((count, 3, 3)), np.empty((count, 6, 6)), np.empty((count, 3))
+    _closed_form_batch(flat, geometry_of(robot), p, R, J, p_wc)
+    lead = q.shape[:-1]
+    J = J.reshape(*lead, 6, 6)
+    return Kinematics(
+        p_m=p.reshape(*lead, 3),
+        R=R.reshape(*lead, 3, 3),
+        J=J,
+        z4=J[..., 3:, 3],
+        z5=J[..., 3:, 4],
+        p_wc_m=p_wc.reshape(*lead, 3),
+    )
+
+
+class KinematicModel(Protocol):
+    """What the controller needs of an arm: its limits, its wrist, and pose and Jacobian at ``q``.
+
+    The law (:mod:`irb_drake.control`) receives the results, never the table behind them.
+    """
+
+    name: str
+    num_joints: int
+    lower_limits_rad: np.ndarray
+    upper_limits_rad: np.ndarray
+    speed_limits_rad_s: np.ndarray
+    wrist_joints: tuple[int, int]
+    """0-based indices of the two joints whose axes span the wrist normal of eq. 23."""
+
+    def pose_and_jacobian(self, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``p`` (3,) [m], ``R`` (3, 3) and ``J`` (6, n) of the end-effector frame at ``q`` (n,)."""
+        ...
+
+
+class ClosedFormKinematics:
+    """The IRb 2000's closed-form kinematics as a :class:`KinematicModel`."""
+
+    def __init__(self, robot: RobotTable = IRB2000):
+        self.robot = robot
+        self.name = robot.name
+        self.num_joints = len(robot.dh)
+        self.lower_limits_rad = robot.lower_limits
+        self.upper_limits_rad = robot.upper_limits
+        self.speed_limits_rad_s = robot.speed_limits
+        self.wrist_joints = (3, 4)
+        self.geometry = geometry_of(robot)
+
+    def pose_and_jacobian(self, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        p, R, J, p_wc = np.empty(3), np.empty((3, 3)), np.empty((6, 6)), np.empty(3)
+        closed_form_kinematics(np.array(q_rad, dtype=float), self.geometry, p, R, J, p_wc)
+        return p, R, J
+
+
+#: The paper's robot.
+IRB2000_KINEMATICS = ClosedFormKinematics(IRB2000)
+
+
+def forward_kinematics(q: np.ndarray, robot: RobotTable = IRB2000) -> tuple[np.ndarray, np.ndarray]:
+    """Position [m] and rotation matrix of frame 6 at ``q`` [rad]."""
+    k = kinematics(q, robot)
+    return k.p_m, k.R
+
+
+def jacobian(q: np.ndarray, robot: RobotTable = IRB2000) -> np.ndarray:
+    """Geometric Jacobian of frame 6, shape (..., 6, 6), rows [linear; angular]."""
+    return kinematics(q, robot).J
+
+
+def wrist_centre(q: np.ndarray, robot: RobotTable = IRB2000) -> np.ndarray:
+    """Wrist centre position [m] (intersection of the axes of joints 4, 5, 6)."""
+    return kinematics(q, robot).p_wc_m
+
+
+def shoulder_singularity_function(q: np.ndarray, robot: RobotTable = IRB2000) -> np.ndarray:
+    """``a2 s2 + a3 c23 + d4 s23`` [m] (paper eq. 2).
+
+    Its magnitude is the distance of the wrist centre from the joint 1 axis;
+    zero at the shoulder singularity.
+    """
+    q = np.asarray(q, dtype=float)
+    q23 = q[..., 1] + q[..., 2]
+    return robot.a2_m * np.sin(q[..., 1]) + robot.a3_m * np.cos(q23) + robot.d4_m * np.sin(q23)
+
+
+def shoulder_singular_q2(q3_rad: float, robot: RobotTable = IRB2000) -> float | None:
+    """q2 within its range that puts the wrist centre on the joint 1 axis for this q3 [rad], or None.
+
+    The root of :func:`shoulder_singularity_function` in q2, by bisection to machine precision.
+    """
+    lo, hi = robot.q_min_rad[1], robot.q_max_rad[1]
+
+    def f(q2: float) -> float:
+        return float(shoulder_singularity_function(np.array([0.0, q2, q3_rad, 0.0, 0.0, 0.0]), robot))
+
+    if f(lo) * f(hi) > 0:
+        return None
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if f(lo) * f(mid) > 0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def elbow_singularity_function(q3_rad: np.ndarray, robot: RobotTable = IRB2000) -> np.ndarray:
+    """``a3 c3 + d4 s3`` [m]; zero when the elbow is stretched out (paper, section II)."""
+    q3_rad = np.asarray(q3_rad, dtype=float)
+    return robot.a3_m * np.cos(q3_rad) + robot.d4_m * np.sin(q3_rad)
+
+
+def elbow_singular_q3(robot: RobotTable = IRB2000) -> np.ndarray:
+    """The two values of q3 in (-pi, pi] at which the elbow is singular [rad]."""
+    root = np.arctan2(-robot.a3_m, robot.d4_m)
+    return np.array([root, root + np.pi if root <= 0 else root - np.pi])

@@ -1,0 +1,1 @@
+"""Desired end-effector motion: the paper's blended line, and twist commands integrated into poses."""

@@ -1,0 +1,1 @@
+"""Drake Diagrams: the builders that wire the LeafSystems, the logs, and running a case with Drake's Simulator."""

@@ -1,0 +1,182 @@
+"""Wire the case-study Diagram: trajectory source, DLS controller, servo, monitor, loggers.
+
+.. code-block:: text
+
+    cartesian_trajectory ──desired_position/orientation/velocity──> dls_ik ──joint_increments──> joint_servo
+                                                    ^                  │                              │
+                                                    └──────────── joint_positions ────────────────────┘
+    dls_ik.wrist_weight, joint_servo.joint_positions ──> singular_value_monitor
+    every signal of interest ──> VectorLogSink (one per signal, named log_<signal>)
+
+Timing, with T the control period and ``t_k = k T``:
+
+* the servo's state is ``q[k]`` on ``[t_k, t_{k+1})``;
+* at ``t_k`` the controller reads ``q[k]``, ``p_d(t_k)``, ``v_d(t_k)`` and its
+  estimate ``est[k]`` and outputs ``dq[k]`` (direct feedthrough);
+* the periodic updates at ``t_k`` are simultaneous: the servo applies
+  ``q[k+1] = q[k] + sat(dq[k])`` and the controller stores ``est[k+1]``;
+* loggers publish at ``t_k`` before those updates, so sample k of every log is
+  ``(q[k], dq[k], ...)``, the values the cycle at ``t_k`` saw and computed.
+
+A run of ``n`` periods therefore has ``n + 1`` samples, ``t_0 = 0`` to
+``t_n = n T``; the last sample's command is computed but acts after the run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, OutputPort
+from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+
+from irb_drake.io.cases import Case
+from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
+from irb_drake.io.parameters import IKParameters
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel, kinematics
+from irb_drake.model.robot import CONTROL_PERIOD_S
+from irb_drake.systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo, SingularValueMonitor
+
+DESIRED_MOTION_PORTS = ("desired_position", "desired_orientation", "desired_velocity")
+
+
+
+@dataclass
+class IKLoop:
+    """The controller and servo of one closed loop, wired to each other."""
+
+    controller: LeafSystem
+    servo: JointIncrementServo
+
+
+def add_ik_loop(
+    builder: DiagramBuilder,
+    controller: LeafSystem,
+    q0_rad: np.ndarray,
+    *,
+    period_s: float = CONTROL_PERIOD_S,
+    model: KinematicModel = IRB2000_KINEMATICS,
+) -> IKLoop:
+    """Close the loop of any IK controller with a :class:`JointIncrementServo`.
+
+    The controller takes ``joint_positions`` and the desired motion and gives
+    ``joint_increments`` (the ports of :class:`DampedLeastSquaresIK`); its
+    desired-motion inputs are left for the caller (see :func:`connect_desired_motion`).
+    """
+    controller = builder.AddSystem(controller)
+    servo = builder.AddSystem(JointIncrementServo(q0_rad, period_s=period_s, model=model))
+    builder.Connect(controller.GetOutputPort("joint_increments"), servo.GetInputPort("joint_increments"))
+    builder.Connect(servo.GetOutputPort("joint_positions"), controller.GetInputPort("joint_positions"))
+    return IKLoop(controller, servo)
+
+
+def add_dls_ik_loop(
+    builder: DiagramBuilder,
+    params: IKParameters,
+    q0_rad: np.ndarray,
+    *,
+    period_s: float = CONTROL_PERIOD_S,
+    model: KinematicModel = IRB2000_KINEMATICS,
+) -> IKLoop:
+    """Add a :class:`DampedLeastSquaresIK` and a :class:`JointIncrementServo` in closed loop."""
+    controller = DampedLeastSquaresIK(params, period_s=period_s, model=model)
+    return add_ik_loop(builder, controller, q0_rad, period_s=period_s, model=model)
+
+
+def connect_desired_motion(builder: DiagramBuilder, source: LeafSystem, controller: LeafSystem) -> None:
+    """Connect a source's desired position, orientation and velocity to a controller."""
+    for name in DESIRED_MOTION_PORTS:
+        builder.Connect(source.GetOutputPort(name), controller.GetInputPort(name))
+
+
+def add_loggers(
+    builder: DiagramBuilder,
+    systems: dict[str, LeafSystem],
+    signals: dict[str, tuple[str, str]],
+    period_s: float = CONTROL_PERIOD_S,
+) -> dict[str, VectorLogSink]:
+    """One ``VectorLogSink`` per signal (name -> (system key, output port)), named ``log_<name>``."""
+    loggers = {}
+    for name, (system_key, port_name) in signals.items():
+        logger = LogVectorOutput(systems[system_key].GetOutputPort(port_name), builder, period_s)
+        logger.set_name(f"log_{name}")
+        loggers[name] = logger
+    return loggers
+
+
+def collect_logs(loggers: dict[str, VectorLogSink], root_context) -> dict[str, np.ndarray]:
+    """``{"t": sample times, name: data, ...}`` of the loggers in a simulated diagram.
+
+    Each signal's first axis is the sample; see :func:`log_array` for its shape and type.
+    """
+    logs: dict[str, np.ndarray] = {}
+    for name, logger in loggers.items():
+        log = logger.FindLog(root_context)
+        logs.setdefault("t", log.sample_times().copy())
+        logs[name] = log_array(name, log.data().T)
+    return logs
+
+
+def add_singular_value_monitor(builder: DiagramBuilder, loop: IKLoop) -> SingularValueMonitor:
+    """Add a :class:`SingularValueMonitor` watching the loop's joints and weight."""
+    monitor = builder.AddSystem(SingularValueMonitor())
+    builder.Connect(loop.servo.GetOutputPort("joint_positions"), monitor.GetInputPort("joint_positions"))
+    builder.Connect(loop.controller.GetOutputPort("wrist_weight"), monitor.GetInputPort("wrist_weight"))
+    return monitor
+
+
+@dataclass
+class CaseDiagram:
+    """The built Diagram and handles to its systems and loggers."""
+
+    case: Case
+    diagram: Diagram
+    source: CartesianTrajectorySource
+    controller: DampedLeastSquaresIK
+    servo: JointIncrementServo
+    monitor: SingularValueMonitor
+    loggers: dict[str, VectorLogSink]
+    period_s: float
+    visualizer: object | None = None
+
+
+def add_case_trajectory_and_loop(
+    builder: DiagramBuilder,
+    case: Case,
+    controller: LeafSystem,
+    *,
+    period_s: float = CONTROL_PERIOD_S,
+) -> tuple[CartesianTrajectorySource, IKLoop]:
+    """The case's trajectory source driving ``controller`` in closed loop with the servo."""
+    q0 = np.array(case.q0)
+    start = kinematics(q0)
+    source = builder.AddSystem(CartesianTrajectorySource(start.p_m, start.R, case.dp, case.duration, case.blend))
+    loop = add_ik_loop(builder, controller, q0, period_s=period_s)
+    connect_desired_motion(builder, source, loop.controller)
+    return source, loop
+
+
+def build_case_diagram(
+    case: Case,
+    *,
+    period_s: float = CONTROL_PERIOD_S,
+    log: bool = True,
+    visualize: Callable[[DiagramBuilder, OutputPort], object] | None = None,
+) -> CaseDiagram:
+    """Build the named Diagram that simulates ``case`` at the control period.
+
+    ``log=False`` leaves out the loggers (for drawing the control loop alone);
+    ``visualize(builder, joint_positions_port)`` may add a visualizer, which is
+    returned as ``CaseDiagram.visualizer``.
+    """
+    builder = DiagramBuilder()
+    controller = DampedLeastSquaresIK(case.ik, period_s=period_s)
+    source, loop = add_case_trajectory_and_loop(builder, case, controller, period_s=period_s)
+    monitor = add_singular_value_monitor(builder, loop)
+    systems = {"source": source, "controller": loop.controller, "servo": loop.servo, "monitor": monitor}
+    loggers = add_loggers(builder, systems, LOGGED_SIGNALS, period_s) if log else {}
+    visualizer = visualize(builder, loop.servo.GetOutputPort("joint_positions")) if visualize else None
+    diagram = builder.Build()
+    diagram.set_name(f"irb2000_{case.ik.scheme}_ik")
+    return CaseDiagram(case, diagram, source, loop.controller, loop.servo, monitor, loggers, period_s, visualizer)

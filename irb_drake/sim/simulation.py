@@ -1,0 +1,50 @@
+"""Run a case: build its Diagram, simulate it with Drake's Simulator, collect the logs."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from irb_drake.analysis.summary import summarize
+from irb_drake.io.cases import Case, step_count
+from irb_drake.model.robot import CONTROL_PERIOD_S
+from irb_drake.sim.builders import CaseDiagram, build_case_diagram, collect_logs
+
+
+@dataclass
+class CaseResult:
+    """Logs (name -> array, first axis the sample) and the summary of one run."""
+
+    case: Case
+    logs: dict[str, np.ndarray]
+    summary: dict
+    wall_time_s: float
+
+
+def simulate(built: CaseDiagram, steps: int) -> dict[str, np.ndarray]:
+    """Advance the Simulator through ``steps`` control periods; return ``steps + 1`` samples per log.
+
+    The simulation stops half a period after ``t_steps``, so the sample at
+    ``t_steps`` is logged whatever the rounding of ``steps * T``, and no sample
+    after it is.
+    """
+    simulator = Simulator(built.diagram)
+    simulator.Initialize()
+    simulator.AdvanceTo((steps + 0.5) * built.period_s)
+    logs = collect_logs(built.loggers, simulator.get_context())
+    count = {len(v) for v in logs.values()}
+    if count != {steps + 1}:
+        raise RuntimeError(f"expected {steps + 1} samples per log, got {sorted(count)}")
+    return logs
+
+
+def run_case(case: Case, *, period_s: float = CONTROL_PERIOD_S) -> CaseResult:
+    """Simulate ``case`` over its duration and summarise it (see :func:`irb_drake.analysis.summary.summarize`)."""
+    start = time.perf_counter()
+    built = build_case_diagram(case, period_s=period_s)
+    logs = simulate(built, step_count(case.duration, period_s))
+    wall = time.perf_counter() - start
+    return CaseResult(case, logs, summarize(case, logs, period_s=period_s), wall)

@@ -1,0 +1,480 @@
+"""The side-by-side report of the paper's Section V and our simulation.
+
+:data:`PAPER` holds the paper's reported numbers (``docs/method.md``,
+table "Reported results"); everything in the "simulation" column is measured
+from the runs passed in, and each row's sentence is chosen by comparing the two.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from irb_drake.analysis.desired_path import desired_path_configurations, singular_region
+from irb_drake.analysis.summary import boolean_intervals
+from irb_drake.io.cases import Case
+from irb_drake.model.robot import IRB2000
+from irb_drake.sim.simulation import CaseResult
+
+#: The paper's reported values (real robot), quoted from the paper.
+PAPER = {
+    "traj1-dls": {"peak_speed": 2.0, "e_t": 0.055, "e_o": 0.06, "t_singularity": 0.6},
+    "traj1-wdls": {"e_t": 0.0025, "e_o": 0.12},
+    "traj1-dls-fb": {"saturation": "joints 4 and 6 at +5 and -5 rad/s, 0.6-0.8 s", "reorientation": np.pi},
+    "traj1-wdls-fb": {"peak_below": 5.0},
+    "traj2-a": {"crossings": (0.15, 0.37), "t_wrist": 0.22, "peak_below": 1.2, "e_t": 0.03, "e_o": 0.015},
+    "traj2-b": {"joint1_saturation": -2.0},
+}
+
+#: The extra run of the report: Trajectory 1, DLS with feedback, rho = 1 everywhere.
+ABLATION = "traj1-dls-fb-no-shaping"
+
+
+def ablation_case(base: Case) -> Case:
+    """``base`` with the feedback gain shaping of eq. 27 switched off."""
+    from dataclasses import replace
+
+    return base.replace(name=ABLATION, ik=replace(base.ik, gain_shaping=False))
+
+
+@dataclass
+class Row:
+    case: str
+    quantity: str
+    paper: str
+    ours: str
+    verdict: str  # "agrees", "same magnitude", "differs"
+    note: str
+
+
+@dataclass
+class Report:
+    rows: list[Row] = field(default_factory=list)
+    derived: list[Row] = field(default_factory=list)
+
+
+def _ratio_verdict(ours: float, paper: float) -> tuple[str, str]:
+    ratio = ours / paper
+    if 0.75 <= ratio <= 1.33:
+        return "agrees", f"{ratio:.2f}x the paper's value"
+    if 0.5 <= ratio <= 2.0:
+        return "same magnitude", f"{ratio:.2f}x the paper's value"
+    return "differs", f"{ratio:.2f}x the paper's value"
+
+
+def _joint_list(intervals) -> str:
+    if not intervals:
+        return "none"
+    return "; ".join(f"joint {j} {a:.3f}-{b:.3f} s" for j, a, b in intervals)
+
+
+def _region(logs, epsilon) -> tuple[float, float]:
+    t = logs["t"]
+    spans = boolean_intervals(t, singular_region(logs, epsilon), float(t[1] - t[0]))
+    return (spans[0][0], spans[-1][1]) if spans else (float("nan"), float("nan"))
+
+
+def _mean(x: np.ndarray) -> float:
+    return float(x.mean()) if x.size else float("nan")
+
+
+def _peak(summary) -> tuple[float, int]:
+    peaks = summary["peak_joint_speed_rad_s"]
+    j = int(np.argmax(peaks))
+    return peaks[j], j + 1
+
+
+def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.ndarray]) -> Report:
+    """Compare every reported quantity; ``desired_sigma6`` is sigma6 on the desired path per case."""
+    rep = Report()
+    S = {name: r.summary for name, r in results.items()}
+    L = {name: r.logs for name, r in results.items()}
+    add = rep.rows.append
+
+    # --- Trajectory 1, no feedback -------------------------------------------------------------
+    d, w = S["traj1-dls"], S["traj1-wdls"]
+    eps = results["traj1-dls"].case.ik.epsilon
+    peak, joint = _peak(d)
+    verdict, phrase = _ratio_verdict(peak, PAPER["traj1-dls"]["peak_speed"])
+    add(
+        Row(
+            "T1 DLS",
+            "peak joint speed",
+            "about 2 rad/s, feasible",
+            f"{peak:.2f} rad/s (joint {joint}), no saturation" if not d["saturation_intervals_s"] else f"{peak:.2f}",
+            verdict,
+            f"{phrase}; our ideal servo applies each increment within its period, where a real servo lags and "
+            "smooths the short peak of joints 4 and 6 (servo dynamics are not modelled).",
+        )
+    )
+    why = {
+        ("traj1-dls", "e_t"): "without feedback the error is what the damping gave up in the singular region, so it "
+        f"depends on how close the path comes to the singularity (smallest sigma6 {d['min_sigma6_unweighted']:.4f} "
+        f"at {d['time_of_min_sigma6_s']:.2f} s here).",
+        ("traj1-dls", "e_o"): "the damped solution loses the angular component the wrist cannot produce there.",
+        ("traj1-wdls", "e_t"): "weighting moves the inaccuracy to the infeasible angular direction; what is left "
+        "is drift of the translation through the region.",
+        ("traj1-wdls", "e_o"): "the down-weighted angular component is given up, as intended.",
+    }
+    for key, unit, label in (("e_t", "m", "translation"), ("e_o", "rad", "orientation")):
+        field_name = "final_translation_error_m" if key == "e_t" else "final_orientation_error_rad"
+        for case, s in (("traj1-dls", d), ("traj1-wdls", w)):
+            verdict, phrase = _ratio_verdict(s[field_name], PAPER[case][key])
+            add(
+                Row(
+                    "T1 " + ("DLS" if case == "traj1-dls" else "WDLS"),
+                    f"final {label} error",
+                    f"{PAPER[case][key]:g} {unit}",
+                    f"{s[field_name]:.4f} {unit}",
+                    verdict,
+                    f"{phrase}; {why[case, key]}",
+                )
+            )
+    inside_d = singular_region(L["traj1-dls"], eps)
+    inside_w = singular_region(L["traj1-wdls"], eps)
+    mean_d = _mean(L["traj1-dls"]["singular_values"][inside_d, 5])
+    mean_w = _mean(L["traj1-wdls"]["singular_values"][inside_w, 5])
+    add(
+        Row(
+            "T1 WDLS",
+            "sigma6 near the singularity",
+            "much lower than with DLS",
+            f"mean over the singular region {mean_w:.4f} (WDLS, of W J) vs {mean_d:.4f} (DLS)",
+            "agrees" if mean_w < 0.7 * mean_d else "differs",
+            f"Weighting removes most of the infeasible angular direction, so W J is {mean_d / mean_w:.1f}x "
+            "closer to singular than J in the region.",
+        )
+    )
+    t_sing = d["time_of_min_sigma6_s"]
+    add(
+        Row(
+            "T1",
+            "time of the wrist singularity",
+            "about 0.6 s",
+            f"{t_sing:.3f} s (smallest sigma6 with DLS)",
+            "agrees" if abs(t_sing - 0.6) < 0.1 else "same magnitude" if abs(t_sing - 0.6) < 0.2 else "differs",
+            "Earlier than on the robot; a lagging servo reaches the singular configuration later.",
+        )
+    )
+
+    # --- Trajectory 1, feedback -------------------------------------------------------------------
+    f, fw, ab = S["traj1-dls-fb"], S["traj1-wdls-fb"], S[ABLATION]
+    region = _region(L["traj1-dls-fb"], eps)
+    dq = f["joint_displacement_rad"]
+    dq_ab = ab["joint_displacement_rad"]
+    path = desired_path_configurations(results["traj1-dls-fb"].case, L["traj1-dls-fb"]["p_desired"])
+    path_dq = path[-1] - path[0]
+    path_speed = np.abs(np.diff(path[:, [3, 5]], axis=0)).max() / float(L["traj1-dls-fb"]["t"][1])
+    sat_46 = [iv for iv in f["saturation_intervals_s"] if iv[0] in (4, 6)]
+    add(
+        Row(
+            "T1 DLS + feedback",
+            "saturation",
+            PAPER["traj1-dls-fb"]["saturation"],
+            _joint_list(f["saturation_intervals_s"]) + f"; peak {max(f['peak_joint_speed_rad_s']):.2f} rad/s",
+            "agrees" if sat_46 else "differs",
+            (
+                "As reported."
+                if sat_46
+                else f"With rho of eq. 27 the correction is off in the whole singular region ({region[0]:.2f}-"
+                f"{region[1]:.2f} s) and the damped wrist passes q5 = 0, so nothing saturates. The paper's "
+                "saturation appears when the correction is kept on inside the region (gain_shaping = false): "
+                f"{_joint_list([iv for iv in ab['saturation_intervals_s'] if iv[0] in (4, 6)])}."
+            ),
+        )
+    )
+    add(
+        Row(
+            "T1 DLS + feedback",
+            "error after the singular region",
+            "converges to zero",
+            f"{f['final_translation_error_m']:.4f} m, {f['final_orientation_error_rad']:.4f} rad at the end",
+            "agrees"
+            if f["final_translation_error_m"] < 0.005 and f["final_orientation_error_rad"] < 0.005
+            else "differs",
+            f"The correction removes {1 - f['final_translation_error_m'] / d['final_translation_error_m']:.0%} of "
+            "the translation error left without feedback.",
+        )
+    )
+    turned = abs(dq[3]) > 2.5 and abs(dq[5]) > 2.5
+    add(
+        Row(
+            "T1 DLS + feedback",
+            "reorientation of joints 4 and 6",
+            "about +-pi",
+            f"{dq[3]:+.2f} rad and {dq[5]:+.2f} rad",
+            "agrees" if turned else "differs",
+            (
+                "As reported."
+                if turned
+                else "The wrist leaves the singular region on the q5 < 0 branch, the same end-effector pose as the "
+                f"pi-turned one. The exact solution on the desired path turns joints 4 and 6 by {path_dq[3]:+.2f} and "
+                f"{path_dq[5]:+.2f} rad (at up to {path_speed:.1f} rad/s), and so does the ablation without gain "
+                f"shaping ({dq_ab[3]:+.2f}, {dq_ab[5]:+.2f} rad), the branch the paper reports."
+            ),
+        )
+    )
+    peak_fw, joint_fw = _peak(fw)
+    add(
+        Row(
+            "T1 WDLS + feedback",
+            "joint speeds, error",
+            "feasible, peaks below 5 rad/s; error converges to zero",
+            f"peak {peak_fw:.2f} rad/s (joint {joint_fw}); final {fw['final_translation_error_m']:.4f} m, "
+            f"{fw['final_orientation_error_rad']:.4f} rad",
+            "agrees" if peak_fw < 5 and fw["final_translation_error_m"] < 0.005 else "differs",
+            "Feasible throughout; saturation: " + _joint_list(fw["saturation_intervals_s"]) + ".",
+        )
+    )
+    gap = {
+        name: abs(float(L[name]["sigma_estimates"][-1, 1] - desired_sigma6[name][-1]))
+        for name in ("traj1-dls", "traj1-dls-fb")
+    }
+    est_err_outside = max(
+        float(np.abs(L[n]["sigma_estimates"][:, 1] - L[n]["singular_values"][:, 5]).max(initial=0.0, where=far))
+        for n in ("traj1-dls", "traj1-dls-fb")
+        for far in [L[n]["singular_values"][:, 5] > 2 * eps]
+    )
+    add(
+        Row(
+            "T1 feedback",
+            "sigma6 estimate outside the singular region",
+            "tends to sigma6 with feedback, not without",
+            f"at t_f, sigma6_hat minus sigma6 on the desired path: {gap['traj1-dls-fb']:.4f} with feedback, "
+            f"{gap['traj1-dls']:.4f} without",
+            "agrees" if gap["traj1-dls-fb"] < 0.2 * gap["traj1-dls"] else "differs",
+            f"Against the actual configuration the estimate is accurate with or without feedback (error below "
+            f"{est_err_outside:.1e} where sigma6 > 2 eps); the paper's remark holds for sigma6 of the desired "
+            "path, which the arm reaches only when feedback removes the error.",
+        )
+    )
+
+    # --- Trajectory 2 ---------------------------------------------------------------------------
+    a, b = S["traj2-a"], S["traj2-b"]
+    crossings = a["sigma_crossings_s"]
+    paper_cross = PAPER["traj2-a"]["crossings"]
+    close = len(crossings) == 2 and all(abs(x - y) < 0.05 for x, y in zip(crossings, paper_cross, strict=True))
+    add(
+        Row(
+            "T2 a) two estimates",
+            "crossings detected",
+            "at about 0.15 s and 0.37 s",
+            ", ".join(f"{x:.3f} s" for x in crossings) or "none",
+            "agrees" if close else "differs",
+            "Both crossings of sigma5 and sigma6 are detected within one or two control periods of the paper's times."
+            if close
+            else "The crossings differ from the paper's.",
+        )
+    )
+    add(
+        Row(
+            "T2 a) two estimates",
+            "wrist singularity",
+            "at about 0.22 s, well damped",
+            f"smallest sigma6 {a['min_sigma6']:.4f} at {a['time_of_min_sigma6_s']:.3f} s, damping up to "
+            f"{a['max_damping']:.3f}",
+            "agrees" if abs(a["time_of_min_sigma6_s"] - 0.22) < 0.05 else "differs",
+            "The estimate follows the true sigma6 through the singularity, so the damping is near lambda_max there.",
+        )
+    )
+    peak_a, joint_a = _peak(a)
+    add(
+        Row(
+            "T2 a) two estimates",
+            "peak joint speed",
+            "below 1.2 rad/s",
+            f"{peak_a:.2f} rad/s (joint {joint_a})",
+            "agrees" if peak_a < 1.2 else "same magnitude" if peak_a < 1.5 else "differs",
+            "Joint 1 carries the shoulder passage; the ideal servo does not smooth its peak.",
+        )
+    )
+    for key, unit, label, field_name in (
+        ("e_t", "m", "translation", "final_translation_error_m"),
+        ("e_o", "rad", "orientation", "final_orientation_error_rad"),
+    ):
+        verdict, phrase = _ratio_verdict(a[field_name], PAPER["traj2-a"][key])
+        add(
+            Row(
+                "T2 a) two estimates",
+                f"final {label} error",
+                f"{PAPER['traj2-a'][key]:g} {unit}",
+                f"{a[field_name]:.4f} {unit}",
+                verdict,
+                f"{phrase}; measured at {a['final_time_s']:.3f} s, the first control sample after the 1.0 s move.",
+            )
+        )
+    t_w = a["time_of_min_sigma6_s"]
+    k = int(np.argmin(np.abs(L["traj2-b"]["t"] - t_w)))
+    est_b = float(L["traj2-b"]["sigma_estimates"][k, 1])
+    true_b = float(L["traj2-b"]["singular_values"][k, 5])
+    add(
+        Row(
+            "T2 b) sigma6 only",
+            "wrist singularity",
+            "missed: the estimate follows sigma5 after the crossing",
+            f"at {t_w:.3f} s sigma6_hat = {est_b:.4f} while sigma6 = {true_b:.4f}; no crossing detected",
+            "agrees" if est_b > 2 * true_b and not b["sigma_crossings_s"] else "differs",
+            f"Damping there is {float(L['traj2-b']['damping'][k]):.4f} against "
+            f"{float(L['traj2-a']['damping'][k]):.4f} with two estimates.",
+        )
+    )
+    q1_min = float(L["traj2-b"]["qdot"][:-1, 0].min())
+    limit = IRB2000.speed_limits[0]
+    saturated_1 = any(iv[0] == 1 for iv in b["saturation_intervals_s"])
+    add(
+        Row(
+            "T2 b) sigma6 only",
+            "joint 1",
+            "saturates at about -2 rad/s",
+            f"reaches {q1_min:.2f} rad/s ({abs(q1_min) / limit:.0%} of its {limit:g} rad/s limit)"
+            + (", saturated" if saturated_1 else ""),
+            "agrees" if saturated_1 else "same magnitude" if abs(q1_min) > 0.8 * limit else "differs",
+            f"{abs(q1_min) / S['traj2-a']['peak_joint_speed_rad_s'][0]:.1f}x the speed of case a); "
+            + ("saturates as reported." if saturated_1 else "close to, but not at, the limit in our ideal servo."),
+        )
+    )
+    smaller = (
+        b["final_translation_error_m"] < a["final_translation_error_m"]
+        and b["final_orientation_error_rad"] < a["final_orientation_error_rad"]
+    )
+    add(
+        Row(
+            "T2 b) sigma6 only",
+            "final errors",
+            "a little smaller than in a)",
+            f"{b['final_translation_error_m']:.4f} m, {b['final_orientation_error_rad']:.4f} rad",
+            "agrees" if smaller else "differs",
+            "Less damping throughout the singular region gives a more accurate, less feasible solution.",
+        )
+    )
+
+    # --- Derived comparisons ----------------------------------------------------------------------
+    der = rep.derived.append
+    ratio_t = d["final_translation_error_m"] / w["final_translation_error_m"]
+    ratio_o = w["final_orientation_error_rad"] / d["final_orientation_error_rad"]
+    der(
+        Row(
+            "T1",
+            "translation error ratio DLS / WDLS",
+            "about 20 (0.055 / 0.0025 = 22)",
+            f"{ratio_t:.1f}",
+            "agrees" if 10 <= ratio_t <= 40 else "differs",
+            "Weighting buys translation accuracy.",
+        )
+    )
+    der(
+        Row(
+            "T1",
+            "orientation error ratio WDLS / DLS",
+            "about 2 (0.12 / 0.06)",
+            f"{ratio_o:.2f}",
+            "agrees" if 1.5 <= ratio_o <= 3 else "differs",
+            "... at a modest cost in orientation.",
+        )
+    )
+    for name in ("traj1-dls", "traj1-wdls", "traj1-dls-fb", "traj1-wdls-fb", "traj2-a", "traj2-b", ABLATION):
+        der(Row(name, "speed saturation", "", _joint_list(S[name]["saturation_intervals_s"]), "", ""))
+    der(
+        Row(
+            "T1 DLS + feedback",
+            "joints 4 and 6 displacement",
+            "about +-pi",
+            f"{dq[3]:+.2f}, {dq[5]:+.2f} rad; without gain shaping {dq_ab[3]:+.2f}, {dq_ab[5]:+.2f} rad; "
+            f"exact IK on the desired path {path_dq[3]:+.2f}, {path_dq[5]:+.2f} rad",
+            "",
+            "",
+        )
+    )
+    der(Row("T2", "crossing times", "0.15 s, 0.37 s", ", ".join(f"{x:.3f} s" for x in crossings) or "none", "", ""))
+    return rep
+
+
+def _table(rows: list[Row], with_verdict: bool = True) -> list[str]:
+    if with_verdict:
+        out = ["| case | quantity | paper (robot) | simulation | verdict | difference |", "|---|---|---|---|---|---|"]
+        out += [f"| {r.case} | {r.quantity} | {r.paper} | {r.ours} | {r.verdict} | {r.note} |" for r in rows]
+    else:
+        out = ["| case | quantity | paper | simulation |", "|---|---|---|---|"]
+        out += [f"| {r.case} | {r.quantity} | {r.paper} | {r.ours} |" for r in rows]
+    return out
+
+
+FIGURES = (
+    ("fig04_traj1_joint_angles.png", "Fig. 4: joint angles, Trajectory 1 without feedback; DLS solid, WDLS dashed."),
+    ("fig04b_traj1_joint_velocities.png", "Joint velocities, Trajectory 1 without feedback, speed limits dash-dotted."),
+    (
+        "fig05_traj1_errors_singular_values.png",
+        "Fig. 5: error norms and the two smallest singular values "
+        "(estimate thin, full SVD thick, sigma6 on the desired path dotted), Trajectory 1 without feedback.",
+    ),
+    ("fig06_traj1_fb_joint_angles.png", "Fig. 6: joint angles, Trajectory 1 with feedback; DLS solid, WDLS dashed."),
+    ("fig06b_traj1_fb_joint_velocities.png", "Joint velocities, Trajectory 1 with feedback."),
+    (
+        "fig07_traj1_fb_errors_singular_values.png",
+        "Fig. 7: error norms and singular values, Trajectory 1 with feedback.",
+    ),
+    ("fig08_traj2_joint_angles.png", "Fig. 8: joint angles, Trajectory 2; case a) solid, case b) dashed."),
+    ("fig09_traj2_joint_velocities.png", "Fig. 9: joint velocities, Trajectory 2."),
+    ("fig10_traj2_errors_singular_values.png", "Fig. 10: error norms and singular values, Trajectory 2."),
+    (
+        "ablation_traj1_dls_fb_gain_shaping.png",
+        "Ablation: Trajectory 1, DLS with feedback, with (solid) and without (dashed) the gain shaping of eq. 27.",
+    ),
+)
+
+
+def render_markdown(report: Report, results: dict[str, CaseResult], figure_dir: str = "figures") -> str:
+    """The report as Markdown (deterministic: no timings, no versions)."""
+    lines = [
+        "# Section V of the paper, reproduced",
+        "",
+        "Generated by `irb-drake reproduce` from the six built-in case studies and one ablation; do not edit by hand.",
+        "Paper: Chiaverini, Siciliano, Egeland, *Review of the damped least-squares inverse kinematics with "
+        "experiments on an industrial robot manipulator*, IEEE TCST 2(2), 1994. The paper's numbers come from "
+        "the real IRb 2000; ours from the Drake diagram with ideal joint-increment servos (speed and range "
+        "saturation, no dynamics) at T = 12 ms and the reconstructed kinematic table of `docs/method.md`.",
+        "",
+        "## Reported quantities",
+        "",
+        *_table(report.rows),
+        "",
+        "## Derived comparisons",
+        "",
+        *_table(report.derived, with_verdict=False),
+        "",
+        "## Runs",
+        "",
+        "| case | final translation error [m] | final orientation error [rad] | peak joint speeds 1..6 [rad/s] "
+        "| smallest sigma6 (at) | crossings |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, r in results.items():
+        s = r.summary
+        peaks = " ".join(f"{x:.2f}" for x in s["peak_joint_speed_rad_s"])
+        crossings = ", ".join(f"{x:.3f}" for x in s["sigma_crossings_s"]) or "none"
+        lines.append(
+            f"| {name} | {s['final_translation_error_m']:.4f} | {s['final_orientation_error_rad']:.4f} | {peaks} "
+            f"| {s['min_sigma6']:.4f} ({s['time_of_min_sigma6_s']:.3f} s) | {crossings} |"
+        )
+    counts = {v: sum(r.verdict == v for r in report.rows) for v in ("agrees", "same magnitude", "differs")}
+    lines += [
+        "",
+        f"Of {len(report.rows)} reported quantities, {counts['agrees']} agree, {counts['same magnitude']} have the "
+        f"same magnitude and {counts['differs']} differ (verdicts: within a factor 1.33, within a factor 2, beyond).",
+        "",
+        "## Figures",
+        "",
+    ]
+    for file, caption in FIGURES:
+        lines += [f"![{caption}]({figure_dir}/{file})", "", f"*{caption}*", ""]
+    lines += [
+        "## Reproduce",
+        "",
+        "```bash",
+        "irb-drake reproduce --out runs/reproduce        # this report, figures and every case's logs",
+        "irb-drake reproduce --docs docs                 # refresh docs/results.md and docs/figures",
+        "```",
+        "",
+    ]
+    return "\n".join(lines)

@@ -1,0 +1,208 @@
+"""``irb-drake soak``: a long teleoperation run that keeps crossing the wrist and shoulder singularities.
+
+A :class:`SingularitySeekingCommand` plays a joystick operator who aims the
+end effector at one singular configuration after another (wrist: q5 = 0;
+shoulder: wrist centre on the joint 1 axis; both at once; or a random pose),
+with a random wobble on the command, through the teleoperation Diagram of
+:mod:`irb_drake.viz.teleop` (velocity-command source on a leash, DLS controller
+with feedback, servo).  The checks: nothing non-finite, no speed or range
+violation, the sigma6 estimate close to the full SVD wherever sigma5 and sigma6
+are well apart, and the pose error bounded.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from irb_drake.io.parameters import IKParameters
+from irb_drake.model.kinematics import shoulder_singularity_function
+from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
+from irb_drake.systems.singularity_seeking_command import SingularitySeekingCommand
+from irb_drake.viz.teleop import DEFAULT_Q0, build_teleop_diagram, teleop_logs
+
+
+@dataclass
+class SoakReport:
+    cycles: int
+    simulated_s: float
+    wall_s: float
+    figures: dict
+
+
+def soak_figures(logs: dict[str, np.ndarray]) -> dict:
+    """The soak's checks and statistics from its logs."""
+    q, qdot = logs["q"], logs["qdot"]
+    sigma = logs["singular_values"]
+    est = logs["sigma_estimates"][:, 1]
+    finite = {name: bool(np.isfinite(value).all()) for name, value in logs.items()}
+    speed_violations = int((np.abs(qdot) > IRB2000.speed_limits * (1 + 1e-12)).sum())
+    range_violations = int(((q < IRB2000.lower_limits - 1e-12) | (q > IRB2000.upper_limits + 1e-12)).sum())
+    ratio = sigma[:, 5] / sigma[:, 4]
+    crossing = np.flatnonzero(logs["estimate_crossing"])
+    near_crossing = np.zeros(len(est), dtype=bool)
+    for k in crossing:
+        near_crossing[max(0, k - 25) : k + 25] = True
+    # one inverse-iteration step contracts the error by (sigma6/sigma5)^2: a quarter or less here
+    separated = (ratio < 0.5) & ~near_crossing
+    error = np.abs(est - sigma[:, 5])
+    wrist = np.abs(q[:, 4]) < 0.01
+    shoulder = np.abs(shoulder_singularity_function(q)) < 0.01
+
+    def visits(flags):
+        return int(np.sum(np.diff(flags.astype(int)) == 1) + flags[0])
+
+    return {
+        "all_finite": all(finite.values()),
+        "non_finite_signals": [name for name, ok in finite.items() if not ok],
+        "speed_violations": speed_violations,
+        "range_violations": range_violations,
+        "peak_speed_fraction_of_limit": float((np.abs(qdot) / IRB2000.speed_limits).max()),
+        "min_sigma6": float(sigma[:, 5].min()),
+        "cycles_with_sigma6_below_0.005": int((sigma[:, 5] < 0.005).sum()),
+        "wrist_singularity_visits": visits(wrist),
+        "shoulder_singularity_visits": visits(shoulder),
+        "both_at_once_cycles": int((wrist & shoulder).sum()),
+        "sigma_crossings": len(crossing),
+        "estimate_error_separated_max": float(error[separated].max()) if separated.any() else 0.0,
+        "estimate_error_separated_p99": float(np.percentile(error[separated], 99)) if separated.any() else 0.0,
+        "estimate_error_overall_max": float(error.max()),
+        "separated_fraction": float(separated.mean()),
+        "estimates_non_negative": bool((logs["sigma_estimates"] >= 0).all()),
+        "max_translation_error_m": float(np.linalg.norm(logs["translation_error"], axis=1).max()),
+        "max_orientation_error_rad": float(np.linalg.norm(logs["orientation_error"], axis=1).max()),
+        "leash_active_fraction": float(logs["leash_active"].mean()),
+        "damping_fallbacks": int(logs["damping_fallback"].sum()),
+        "faults": int((logs["fault"] != 0).sum()),
+    }
+
+
+def run_soak(cycles: int, *, seed: int = 0, params: IKParameters | None = None, progress=print) -> SoakReport:
+    """Run the soak for ``cycles`` control periods and compute its figures."""
+    params = params or IKParameters(scheme="wdls", feedback_gain=12.0)
+    built = build_teleop_diagram(params, DEFAULT_Q0, command=SingularitySeekingCommand(seed), log=True)
+    simulator = Simulator(built.diagram)
+    simulator.Initialize()
+    start = time.perf_counter()
+    chunk = max(1, cycles // 10)
+    for k in range(chunk, cycles + chunk, chunk):
+        simulator.AdvanceTo(min(k, cycles) * CONTROL_PERIOD_S + CONTROL_PERIOD_S / 2)
+        progress(f"soak: {min(k, cycles):,} of {cycles:,} cycles, {time.perf_counter() - start:.0f} s")
+    wall = time.perf_counter() - start
+    logs = teleop_logs(built, simulator)
+    return SoakReport(cycles, cycles * CONTROL_PERIOD_S, wall, soak_figures(logs))
+
+
+#: The soak passes when its figures stay within these bounds.
+BOUNDS = {
+    # sigma6 estimate vs full SVD where sigma6 < sigma5 / 2, away from crossings: an eighth of epsilon
+    "estimate_error_separated_max": 0.005,
+    # the leash: 0.02 m and 0.05 rad ahead of the pose measured one period earlier, plus one period of
+    # motion (about 1.5 m/s of tool speed; 5.24 rad/s, the fastest joint, times 12 ms)
+    "max_translation_error_m": 0.04,
+    "max_orientation_error_rad": 0.12,
+}
+
+
+def soak_passed(figures: dict) -> list[str]:
+    """The failed checks (empty when the soak passed)."""
+    failed = []
+    if not figures["all_finite"]:
+        failed.append(f"non-finite values in {figures['non_finite_signals']}")
+    if figures["speed_violations"] or figures["range_violations"]:
+        failed.append(f"{figures['speed_violations']} speed and {figures['range_violations']} range violations")
+    if not figures["estimates_non_negative"]:
+        failed.append("negative singular-value estimates")
+    for name, bound in BOUNDS.items():
+        if figures[name] > bound:
+            failed.append(f"{name} = {figures[name]:.3g} > {bound:g}")
+    return failed
+
+
+def soak_markdown(report: SoakReport, seed: int) -> str:
+    """``docs/robustness.md``: what is guarded against, how it is tested, and the soak's figures."""
+    f = report.figures
+    failed = soak_passed(f)
+    rows = [
+        ("cycles (simulated time)", f"{report.cycles:,} ({report.simulated_s / 60:.1f} min), seed {seed}"),
+        ("wall time", f"{report.wall_s:.0f} s"),
+        ("non-finite values", "none" if f["all_finite"] else ", ".join(f["non_finite_signals"])),
+        ("speed / range violations", f"{f['speed_violations']} / {f['range_violations']}"),
+        ("largest joint speed / its limit", f"{f['peak_speed_fraction_of_limit']:.3f}"),
+        ("smallest true sigma6", f"{f['min_sigma6']:.2e}"),
+        ("cycles with sigma6 < 0.005", f"{f['cycles_with_sigma6_below_0.005']:,}"),
+        ("visits to the wrist singularity (abs(q5) < 0.01)", f"{f['wrist_singularity_visits']}"),
+        (
+            "visits to the shoulder singularity (wrist centre within 0.01 m of the axis)",
+            f"{f['shoulder_singularity_visits']}",
+        ),
+        ("cycles at both at once", f"{f['both_at_once_cycles']:,}"),
+        ("sigma5/sigma6 crossings detected", f"{f['sigma_crossings']}"),
+        (
+            "sigma6 estimate error where sigma6 < sigma5 / 2, away from crossings (max / p99)",
+            f"{f['estimate_error_separated_max']:.2e} / {f['estimate_error_separated_p99']:.2e} "
+            f"({f['separated_fraction']:.0%} of cycles)",
+        ),
+        ("sigma6 estimate error, all cycles (max)", f"{f['estimate_error_overall_max']:.2e}"),
+        ("estimates never negative", "yes" if f["estimates_non_negative"] else "NO"),
+        ("largest pose error", f"{f['max_translation_error_m']:.4f} m, {f['max_orientation_error_rad']:.4f} rad"),
+        ("cycles with the leash pulling the desired pose back", f"{f['leash_active_fraction']:.1%}"),
+        ("damping fallbacks / input faults", f"{f['damping_fallbacks']} / {f['faults']}"),
+    ]
+    lines = [
+        "# Robustness",
+        "",
+        "Generated by `irb-drake soak`. What the controller guards against, how each guard is tested, and the",
+        "figures of a long soak.",
+        "",
+        "## Guards",
+        "",
+        "* **Lagging estimate at a singularity.** The on-line estimate is an upper bound of sigma6 and can lag:",
+        "  sigma6_hat >= epsilon gives lambda = 0 while J is singular. The cycle is then repeated with more",
+        "  damping (`irb_drake/control/cycle.py`, `damping_fallback`): when the damped normal matrix is not positive",
+        "  definite (lambda = max(lambda_max, 0.001)), or when the DLS joint velocity exceeds 10 times a joint's",
+        "  speed limit while this cycle's own inverse-iteration step already asks for more damping (lambda",
+        "  from that fresher estimate). Before this guard, q5 = 1e-7 with a stale estimate gave a joint",
+        "  velocity of 2.7e6 rad/s, which the limiter turned into joints 4 and 6 slamming at their limits in an",
+        "  arbitrary direction; now the command is damped like any other at the singularity.",
+        "* **Bad inputs at the ports** (`irb_drake/control/faults.py`): non-finite joint angles, angles more than",
+        "  0.05 rad outside their range, a non-finite or absurd desired position, a desired orientation that is not a",
+        "  rotation, a non-finite desired velocity or one above 10 m/s or 50 rad/s. The controller then commands",
+        "  zero increments, holds its estimate, reports the fault bit mask at its `fault` port, and the summary",
+        "  lists the faulted intervals. Before this guard a NaN desired position gave NaN increments.",
+        "* **Targets outside the workspace or past joint limits.** The arm stretches and stops at its limits,",
+        "  damped; the summary says `target_reachable` (closed-form inverse kinematics of the final pose),",
+        "  `target_reached` and by how much it missed (`final_translation_error_m`).",
+        "* **Case files and options.** Every field validated with a one-line `error: <field>: <what is wrong>`,",
+        "  exit code 2 and nothing written; fuzzed with hypothesis (random types, missing and extra keys, huge",
+        "  and non-finite numbers, arbitrary bytes).",
+        "",
+        "Tests: `tests/test_robustness.py` (exactly singular starts at the wrist, the shoulder and both at once,",
+        "with q4 = pi/2, where the two lost directions differ and J has rank 4; the lagging estimate at",
+        "q5 = 0, 1e-9, 1e-7, 1e-5, for the numpy and the compiled cycle; every fault; unreachable targets),",
+        "`tests/test_properties.py` (normal equations to 1e-9, the DLS bound |qdot| <= |v| / (2 lambda), J^-1 v",
+        "when lambda = 0, unit weight = unweighted; loader and command-line fuzzing) and `tests/test_soak.py`",
+        "(this soak, shortened to 3,000 cycles).",
+        "",
+        "## Soak",
+        "",
+        "Teleoperation diagram, weighted DLS with feedback (K = 12 I), the leash of 0.02 m and 0.05 rad, and a",
+        "simulated operator who aims the tool at one singular configuration after another (wrist, shoulder, both,",
+        "random), 2 to 5 s each, with a random wobble on the command. Result: "
+        + ("**passed**." if not failed else "**failed**: " + "; ".join(failed) + "."),
+        "",
+        "| figure | value |",
+        "|---|---|",
+        *[f"| {a} | {b} |" for a, b in rows],
+        "",
+        "Bounds checked: "
+        + ", ".join(f"{name} <= {bound:g}" for name, bound in BOUNDS.items())
+        + "; no non-finite value, no speed or range violation, no negative estimate.",
+        "",
+        f"Reproduce: `irb-drake soak --cycles {report.cycles} --seed {seed} --markdown docs/robustness.md`.",
+        "",
+    ]
+    return "\n".join(lines)

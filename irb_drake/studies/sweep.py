@@ -1,0 +1,118 @@
+"""``irb-drake sweep``: the accuracy / feasibility trade-off over epsilon, lambda_max and w_min.
+
+Runs Trajectory 1 (weighted DLS, no feedback) for every point of a grid in the
+batch engine and plots the final translation error against the peak joint
+speed, the trade-off between accuracy and feasibility that the damping
+factor and the singular region set (paper, Section III).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import time
+from pathlib import Path
+
+import numpy as np
+
+from irb_drake.io.cases import BUILTIN_CASES, Case
+from irb_drake.io.outputs import Writer, text_writer
+from irb_drake.io.validation import InputError
+from irb_drake.loop.closed_loop import simulate_batch
+from irb_drake.model.robot import IRB2000
+
+DEFAULT_GRID = {
+    "epsilon": np.linspace(0.01, 0.12, 12),
+    "lambda_max": np.linspace(0.0, 0.12, 13),
+    "w_min": np.linspace(0.0, 1.0, 11),
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepPoint:
+    epsilon: float
+    lambda_max: float
+    w_min: float
+    final_translation_error_m: float
+    final_orientation_error_rad: float
+    peak_joint_speed_rad_s: float
+    peak_speed_fraction_of_limit: float
+
+
+def grid_cases(base: Case, grid: dict[str, np.ndarray]) -> list[Case]:
+    """One case per grid point (the base case's trajectory and other parameters)."""
+    cases = []
+    for i, (eps, lam, w_min) in enumerate(itertools.product(grid["epsilon"], grid["lambda_max"], grid["w_min"])):
+        ik = dataclasses.replace(base.ik, epsilon=float(eps), lambda_max=float(lam), w_min=float(w_min))
+        cases.append(base.replace(name=f"{base.name}-{i}", ik=ik))
+    return cases
+
+
+def run_sweep(base: Case | None = None, grid: dict[str, np.ndarray] | None = None) -> tuple[list[SweepPoint], float]:
+    """All grid points; returns the points and the batch engine's wall time [s]."""
+    base = base or BUILTIN_CASES["traj1-wdls"]
+    grid = grid or DEFAULT_GRID
+    cases = grid_cases(base, grid)
+    start = time.perf_counter()
+    result = simulate_batch(cases, record=("qdot", "translation_error", "orientation_error"))
+    wall = time.perf_counter() - start
+    e_t = np.linalg.norm(result.logs["translation_error"][:, -1], axis=-1)
+    e_o = np.linalg.norm(result.logs["orientation_error"][:, -1], axis=-1)
+    qdot = np.abs(result.logs["qdot"][:, :-1])
+    peak = qdot.max(axis=(1, 2))
+    fraction = (qdot / IRB2000.speed_limits).max(axis=(1, 2))
+    points = [
+        SweepPoint(c.ik.epsilon, c.ik.lambda_max, c.ik.w_min, float(a), float(b), float(p), float(f))
+        for c, a, b, p, f in zip(cases, e_t, e_o, peak, fraction, strict=True)
+    ]
+    return points, wall
+
+
+def plot_sweep(points: list[SweepPoint], path: Path, title: str) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5), sharey=True)
+    speed = np.array([p.peak_joint_speed_rad_s for p in points])
+    error = np.array([p.final_translation_error_m for p in points])
+    for ax, key, label in ((axes[0], "lambda_max", "lambda_max"), (axes[1], "w_min", "w_min")):
+        colour = np.array([getattr(p, key) for p in points])
+        sc = ax.scatter(speed, error, c=colour, s=8, cmap="viridis")
+        fig.colorbar(sc, ax=ax, label=label)
+        ax.set_xlabel("peak joint speed [rad/s]")
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3, which="both")
+        ax.axvline(IRB2000.speed_limits.max(), color="tab:red", lw=0.8, ls="-.", label="fastest joint's limit")
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel("final translation error [m]")
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def sweep_writers(points: list[SweepPoint], title: str) -> dict[str, Writer]:
+    """``sweep_traj1.csv`` (the points, 9 digits) and ``sweep_traj1.png`` (the figure)."""
+    fields = [f.name for f in dataclasses.fields(SweepPoint)]
+    rows = [",".join(fields)] + [",".join(f"{getattr(p, f):.9g}" for f in fields) for p in points]
+    return {
+        "sweep_traj1.csv": text_writer("\n".join(rows) + "\n"),
+        "sweep_traj1.png": lambda path: plot_sweep(points, path, title),
+    }
+
+
+def parse_grid(text: str | None, name: str) -> np.ndarray | None:
+    """``"start:stop:count"`` -> a linspace, validated; None keeps the default."""
+    if text is None:
+        return None
+    try:
+        start, stop, count = text.split(":")
+        values = np.linspace(float(start), float(stop), int(count))
+    except ValueError:
+        raise InputError(f"--{name.replace('_', '-')}", f"must be start:stop:count, got {text!r}") from None
+    if not 1 <= len(values) <= 1000:
+        raise InputError(f"--{name.replace('_', '-')}", f"count must be in [1, 1000], got {len(values)}")
+    return values

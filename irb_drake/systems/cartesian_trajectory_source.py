@@ -1,0 +1,60 @@
+"""CartesianTrajectorySource: the desired end-effector motion as a function of time."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+from irb_drake.loop.compilation import ensure_compiled
+from irb_drake.motion.blended_line import desired_motion_at
+from irb_drake.systems._cache import declare_cached
+
+
+class CartesianTrajectorySource(LeafSystem):
+    """Linear segment with parabolic blends from ``p0`` by ``dp``, constant orientation.
+
+    .. code-block:: text
+
+                                  ┌──> desired_position     (3) [m]
+        CartesianTrajectorySource ├──> desired_orientation  (9) R_d, row-major
+                                  └──> desired_velocity     (6) [m/s; rad/s]
+
+    Outputs depend on time only: ``p_d(t) = p0 + s(t) dp``, ``R_d = R0``,
+    ``v_d(t) = [s_dot(t) dp; 0]`` with ``s`` from
+    :func:`irb_drake.motion.blended_line.path_parameter`, all in the base frame.
+    """
+
+    def __init__(self, p0_m: np.ndarray, R0: np.ndarray, dp_m: np.ndarray, duration_s: float, blend_s: float):
+        super().__init__()
+        ensure_compiled()
+        self.set_name("cartesian_trajectory")
+        self._p0 = np.array(p0_m, dtype=float)
+        self._R0 = np.array(R0, dtype=float).reshape(9)
+        self._dp = np.array(dp_m, dtype=float)
+        self._duration_s = float(duration_s)
+        self._blend_s = float(blend_s)
+        self._motion = declare_cached(self, "desired motion", self._compute_motion, {self.time_ticket()})
+        time_only = {self._motion.ticket()}
+        self._position = self.DeclareVectorOutputPort(
+            "desired_position", 3, self._calc_position, prerequisites_of_calc=time_only
+        )
+        self._orientation = self.DeclareVectorOutputPort(
+            "desired_orientation", 9, self._calc_orientation, prerequisites_of_calc={self.nothing_ticket()}
+        )
+        self._velocity = self.DeclareVectorOutputPort(
+            "desired_velocity", 6, self._calc_velocity, prerequisites_of_calc=time_only
+        )
+
+    def _compute_motion(self, context: Context):
+        p, v = np.empty(3), np.empty(6)
+        desired_motion_at(context.get_time(), self._p0, self._dp, self._duration_s, self._blend_s, p, v)
+        return p, v
+
+    def _calc_position(self, context: Context, output: BasicVector):
+        output.SetFromVector(self._motion.Eval(context)[0])
+
+    def _calc_orientation(self, context: Context, output: BasicVector):
+        output.SetFromVector(self._R0)
+
+    def _calc_velocity(self, context: Context, output: BasicVector):
+        output.SetFromVector(self._motion.Eval(context)[1])

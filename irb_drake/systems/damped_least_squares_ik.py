@@ -1,0 +1,139 @@
+"""DampedLeastSquaresIK: the paper's inverse-kinematics controller as a LeafSystem."""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+
+from irb_drake.control import layout
+from irb_drake.control.cycle import IKCycle, ik_cycle, start_estimate
+from irb_drake.control.estimator import SingularValueEstimate
+from irb_drake.control.weighting import wrist_weight
+from irb_drake.io.parameters import IKParameters
+from irb_drake.loop.compilation import ensure_compiled
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
+from irb_drake.model.robot import CONTROL_PERIOD_S
+from irb_drake.systems._cache import declare_cached
+
+
+class DampedLeastSquaresIK(LeafSystem):
+    """Damped least-squares inverse kinematics with on-line singular-value estimates.
+
+    .. code-block:: text
+
+        joint_positions     (6) [rad] ─────>┌──────────┐──> joint_increments         (6) [rad]
+        desired_position    (3) [m] ───────>│          │──> joint_velocity_command   (6) [rad/s]
+        desired_orientation (9) row-major ─>│  dls_ik  │──> damping                  (1) lambda
+        desired_velocity    (6) [m/s;rad/s]>└──────────┘──> wrist_weight             (1) w
+                                                         ──> feedback_shaping         (1) rho
+                                                         ──> singular_value_estimates (2) sigma5, sigma6
+                                                         ──> translation_error        (3) e_t [m]
+                                                         ──> orientation_error        (3) e_o [rad]
+                                                         ──> estimate_crossing        (1) 1 on a swap
+                                                         ──> damping_fallback         (1) 1 if used
+                                                         ──> fault                    (1) input fault mask
+
+    State (discrete, 14): the estimate ``[sigma5_hat, sigma6_hat, v5_hat, v6_hat]``
+    of the two smallest singular values of the weighted Jacobian ``W J`` and
+    their input singular vectors.  An initialization event sets it from a full
+    SVD at the measured ``q(0)``; afterwards it changes only by the one
+    inverse-iteration step per period of :func:`irb_drake.control.cycle.dls_cycle`.
+
+    Difference equations, at ``t_k = k T``: the outputs are
+    ``dls_cycle(q[k], p_d(t_k), R_d, v_d(t_k), est[k])`` (direct feedthrough of
+    the measured joint positions, so the increment computed from ``q[k]`` is
+    applied by the servo's update at the same sample), and ``est[k+1]`` is the
+    cycle's updated estimate.  ``singular_value_estimates`` reports that
+    updated estimate, which belongs to ``W J(q[k])``; the weight ``w`` is a
+    function of the state (eq. 24) and does not depend on the inputs.
+    """
+
+    def __init__(
+        self,
+        params: IKParameters,
+        *,
+        period_s: float = CONTROL_PERIOD_S,
+        model: KinematicModel = IRB2000_KINEMATICS,
+    ):
+        """The wall time of each cycle is kept in ``compute_times_s`` (last 100,000)."""
+        super().__init__()
+        ensure_compiled()
+        self.set_name("dls_ik")
+        self.params = params
+        self.compute_times_s: deque[float] = deque(maxlen=100_000)
+        self._model = model
+        self._settings = params.cycle_settings(model.wrist_joints)
+        self._period_s = float(period_s)
+
+        self._q = self.DeclareVectorInputPort("joint_positions", model.num_joints)
+        self._p_d = self.DeclareVectorInputPort("desired_position", 3)
+        self._R_d = self.DeclareVectorInputPort("desired_orientation", 9)
+        self._v_d = self.DeclareVectorInputPort("desired_velocity", 6)
+        self._state = self.DeclareDiscreteState(layout.estimate_size(model.num_joints))
+
+        self._cycle = declare_cached(
+            self,
+            "ik_cycle",
+            self._compute_cycle,
+            {self.xd_ticket(), self._q.ticket(), self._p_d.ticket(), self._R_d.ticket(), self._v_d.ticket()},
+        )
+        cycle_dep = {self._cycle.ticket()}
+
+        def output(name: str, size: int, extract, deps=cycle_dep):
+            def calc(context: Context, out: BasicVector):
+                out.SetFromVector(np.atleast_1d(extract(self._cycle.Eval(context))).astype(float))
+
+            return self.DeclareVectorOutputPort(name, size, calc, prerequisites_of_calc=deps)
+
+        output("joint_increments", model.num_joints, lambda c: c.joint_increments_rad)
+        output("joint_velocity_command", model.num_joints, lambda c: c.joint_velocity_rad_s)
+        output("damping", 1, lambda c: c.damping)
+        self.DeclareVectorOutputPort("wrist_weight", 1, self._calc_weight, prerequisites_of_calc={self.xd_ticket()})
+        output("feedback_shaping", 1, lambda c: c.feedback_shaping)
+        output("singular_value_estimates", 2, lambda c: c.estimate[: layout.SIGMA6 + 1])
+        output("translation_error", 3, lambda c: c.pose_error[:3])
+        output("orientation_error", 3, lambda c: c.pose_error[3:])
+        output("estimate_crossing", 1, lambda c: c.crossed)
+        output("damping_fallback", 1, lambda c: c.damping_fallback)
+        output("fault", 1, lambda c: c.fault)
+
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)
+
+    def estimate(self, context: Context) -> SingularValueEstimate:
+        """The singular-value estimate held in this system's state."""
+        return SingularValueEstimate.from_vector(context.get_discrete_state(self._state).get_value())
+
+    def _compute_cycle(self, context: Context) -> IKCycle:
+        args = (
+            self._q.Eval(context),
+            self._p_d.Eval(context),
+            self._R_d.Eval(context).reshape(3, 3),
+            self._v_d.Eval(context),
+            context.get_discrete_state(self._state).get_value(),
+            self._settings,
+            self._model,
+            self._period_s,
+        )
+        start = time.perf_counter()
+        cycle = ik_cycle(*args)
+        self.compute_times_s.append(time.perf_counter() - start)
+        return cycle
+
+    def cycle(self, context: Context) -> IKCycle:
+        """Everything the current cycle computed (cached)."""
+        return self._cycle.Eval(context)
+
+    def _calc_weight(self, context: Context, out: BasicVector):
+        s = self._settings
+        sigma6 = context.get_discrete_state(self._state).get_value()[layout.SIGMA6]
+        out.SetFromVector([wrist_weight(sigma6, s[layout.EPSILON], s[layout.W_MIN])])
+
+    def _initialize(self, context: Context, discrete_state: DiscreteValues):
+        discrete_state.set_value(self._state, start_estimate(self._q.Eval(context), self._settings, self._model))
+
+    def _update(self, context: Context, discrete_state: DiscreteValues):
+        discrete_state.set_value(self._state, self.cycle(context).estimate)

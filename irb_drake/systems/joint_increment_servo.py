@@ -1,0 +1,95 @@
+"""JointIncrementServo: the plant, joint servos driven by joint increments."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+
+from irb_drake.control.saturation import saturate_increments
+from irb_drake.io.validation import check_joint_positions
+from irb_drake.loop.compilation import ensure_compiled
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
+from irb_drake.model.robot import CONTROL_PERIOD_S
+from irb_drake.systems._cache import declare_cached
+
+
+class SaturatedIncrements(NamedTuple):
+    dq_rad: np.ndarray  # (n,) increments that respect both limits [rad]
+    speed_saturated: np.ndarray  # (n,) bool: at or beyond the speed limit
+    range_clamped: np.ndarray  # (n,) bool: the increment ends at (or was cut back to) a range limit
+
+
+class JointIncrementServo(LeafSystem):
+    """Ideal joint servos at the increment interface (paper Section V-A).
+
+    .. code-block:: text
+
+                                      ┌──> joint_positions   (6) q[k] [rad]
+        joint_increments ──> servo ───┼──> joint_velocities  (6) applied dq[k]/T [rad/s]
+        (6) [rad]                     ├──> speed_saturated   (6) 1 where at the speed limit
+                                      └──> range_clamped     (6) 1 where stopped by the range
+
+    Difference equation, every period T from t = 0:
+    ``q[k+1] = clamp(q[k] + clip(dq[k], -qdot_max T, qdot_max T), q_min, q_max)``
+    (:func:`irb_drake.control.saturation.saturate_increments`).  ``joint_positions`` is
+    the state; the other outputs depend on the commanded increment and show
+    what the update at the current sample applies.
+
+    ``q0_rad`` must hold one finite angle per joint, inside the joint ranges
+    (:class:`~irb_drake.io.validation.InputError`, a ``ValueError``, otherwise).
+    """
+
+    def __init__(
+        self, q0_rad: np.ndarray, *, period_s: float = CONTROL_PERIOD_S, model: KinematicModel = IRB2000_KINEMATICS
+    ):
+        super().__init__()
+        ensure_compiled()
+        self.set_name("joint_servo")
+        self._period_s = float(period_s)
+        self._model = model
+        n = model.num_joints
+        self._increments = self.DeclareVectorInputPort("joint_increments", n)
+        q0 = check_joint_positions("q0", np.asarray(q0_rad, dtype=float).tolist(), model)
+        self._state = self.DeclareDiscreteState(q0)
+        self.DeclareStateOutputPort("joint_positions", self._state)
+        self._applied = declare_cached(
+            self, "saturated increments", self._saturate, {self.xd_ticket(), self._increments.ticket()}
+        )
+        deps = {self._applied.ticket()}
+        self.DeclareVectorOutputPort("joint_velocities", n, self._calc_velocities, prerequisites_of_calc=deps)
+        self.DeclareVectorOutputPort("speed_saturated", n, self._calc_speed_sat, prerequisites_of_calc=deps)
+        self.DeclareVectorOutputPort("range_clamped", n, self._calc_range, prerequisites_of_calc=deps)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)
+
+    def _positions(self, context: Context) -> np.ndarray:
+        return context.get_discrete_state(self._state).get_value()
+
+    def _saturate(self, context: Context) -> SaturatedIncrements:
+        q = np.array(self._positions(context))  # a writable copy: Numba types read-only arrays apart
+        m = self._model
+        n = m.num_joints
+        applied = SaturatedIncrements(np.empty(n), np.empty(n, bool), np.empty(n, bool))
+        saturate_increments(
+            q,
+            np.array(self._increments.Eval(context), dtype=float),
+            self._period_s,
+            m.lower_limits_rad,
+            m.upper_limits_rad,
+            m.speed_limits_rad_s,
+            *applied,
+        )
+        return applied
+
+    def _update(self, context: Context, discrete_state: DiscreteValues):
+        discrete_state.set_value(self._state, self._positions(context) + self._applied.Eval(context).dq_rad)
+
+    def _calc_velocities(self, context: Context, output: BasicVector):
+        output.SetFromVector(self._applied.Eval(context).dq_rad / self._period_s)
+
+    def _calc_speed_sat(self, context: Context, output: BasicVector):
+        output.SetFromVector(self._applied.Eval(context).speed_saturated.astype(float))
+
+    def _calc_range(self, context: Context, output: BasicVector):
+        output.SetFromVector(self._applied.Eval(context).range_clamped.astype(float))

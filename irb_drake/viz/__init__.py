@@ -1,0 +1,1 @@
+"""Seeing it: Meshcat (the robot, replays, live teleoperation), Graphviz drawings, the paper's figures."""
