@@ -127,5 +127,5 @@ def test_velocity_law_controller_calls_its_law_once_per_cycle():
         controller.GetInputPort(name).FixValue(context, value)
     dq = controller.GetOutputPort("joint_increments").Eval(context)
     qdot = controller.GetOutputPort("joint_velocity_command").Eval(context)
-    assert len(calls) == 1 and len(controller.compute_times_s) == 1
+    assert len(calls) == 1
     np.testing.assert_allclose(qdot * 0.012, dq)

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import time
-from collections import deque
-
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
@@ -58,12 +55,10 @@ class DampedLeastSquaresIK(LeafSystem):
         period_s: float = CONTROL_PERIOD_S,
         model: KinematicModel = IRB2000_KINEMATICS,
     ):
-        """The wall time of each cycle is kept in ``compute_times_s`` (last 100,000)."""
         super().__init__()
         ensure_compiled()
         self.set_name("dls_ik")
         self.params = params
-        self.compute_times_s: deque[float] = deque(maxlen=100_000)
         self._model = model
         self._settings = params.cycle_settings(model.wrist_joints)
         self._period_s = float(period_s)
@@ -118,10 +113,7 @@ class DampedLeastSquaresIK(LeafSystem):
             self._model,
             self._period_s,
         )
-        start = time.perf_counter()
-        cycle = ik_cycle(*args)
-        self.compute_times_s.append(time.perf_counter() - start)
-        return cycle
+        return ik_cycle(*args)
 
     def cycle(self, context: Context) -> IKCycle:
         """Everything the current cycle computed (cached)."""

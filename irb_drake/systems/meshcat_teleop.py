@@ -50,26 +50,30 @@ class MeshcatTwistSliders(LeafSystem):
         (browser sliders) ──> meshcat_twist_sliders ──> velocity_command (6) [m/s; rad/s]
 
     The output is read from the sliders whenever it is evaluated (once per
-    control period); pressing Stop sets all sliders back to zero.
+    control period); a publish event sets all sliders back to zero after a
+    click on Stop.  The system keeps no Python state: the click count lives in
+    Meshcat and is reset there.
     """
 
-    def __init__(self, meshcat: Meshcat):
+    def __init__(self, meshcat: Meshcat, *, period_s: float = 0.05):
         super().__init__()
         self.set_name("meshcat_twist_sliders")
         self._meshcat = meshcat
         for name, limit in TWIST_SLIDERS:
             meshcat.AddSlider(name, -limit, limit, limit / 100.0, 0.0)
         meshcat.AddButton(STOP_BUTTON)
-        self._stop_clicks = 0
         self.DeclareVectorOutputPort("velocity_command", 6, self._calc, prerequisites_of_calc={self.time_ticket()})
+        self.DeclarePeriodicPublishEvent(period_sec=period_s, offset_sec=0.0, publish=self._handle_stop)
 
     def _calc(self, context: Context, output: BasicVector):
-        clicks = self._meshcat.GetButtonClicks(STOP_BUTTON)
-        if clicks != self._stop_clicks:
-            self._stop_clicks = clicks
+        output.SetFromVector([self._meshcat.GetSliderValue(name) for name, _ in TWIST_SLIDERS])
+
+    def _handle_stop(self, context: Context):
+        """Every ``period_s``: after a click on Stop, all sliders to zero and the click count back to zero."""
+        if self._meshcat.GetButtonClicks(STOP_BUTTON) > 0:
             for name, _ in TWIST_SLIDERS:
                 self._meshcat.SetSliderValue(name, 0.0)
-        output.SetFromVector([self._meshcat.GetSliderValue(name) for name, _ in TWIST_SLIDERS])
+            self._meshcat.AddButton(STOP_BUTTON)  # an existing button: resets its click count
 
 
 class MeshcatStatusDisplay(LeafSystem):

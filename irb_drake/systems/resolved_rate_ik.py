@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-from collections import deque
 from collections.abc import Callable
 
 import numpy as np
@@ -31,8 +29,7 @@ class VelocityLawIK(LeafSystem):
 
     Each period: ``v = v_d + K e`` (``K = feedback_gain * I``, e of paper eq. 26),
     ``qdot = law(q, v)``, then the increment ``T qdot`` limited to the joint speed
-    limits and range (non-finite commands become zero).  The law's wall time
-    per call is kept in ``compute_times_s``.
+    limits and range (non-finite commands become zero).
     """
 
     def __init__(
@@ -50,7 +47,6 @@ class VelocityLawIK(LeafSystem):
         self._gain = float(feedback_gain)
         self._period_s = float(period_s)
         self._model = model
-        self.compute_times_s: deque[float] = deque(maxlen=100_000)
         self._q = self.DeclareVectorInputPort("joint_positions", 6)
         self._p_d = self.DeclareVectorInputPort("desired_position", 3)
         self._R_d = self.DeclareVectorInputPort("desired_orientation", 9)
@@ -69,9 +65,7 @@ class VelocityLawIK(LeafSystem):
             e = np.empty(6)
             pose_error(p, R, np.array(self._p_d.Eval(context)), np.array(self._R_d.Eval(context)).reshape(3, 3), e)
             v += self._gain * e
-        start = time.perf_counter()
         qdot = np.asarray(self._law(q, v), dtype=float)
-        self.compute_times_s.append(time.perf_counter() - start)
         if not np.all(np.isfinite(qdot)):
             qdot = np.zeros(6)
         m, n = self._model, len(q)
