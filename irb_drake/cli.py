@@ -68,31 +68,31 @@ def print_summary(summary: dict, wall_time_s: float) -> None:
     """A short human summary of one run."""
     s = summary
     print(
-        f"{s['case']}: {s['steps']} steps of {s['period_s'] * 1e3:g} ms "
-        f"({s['final_time_s']:g} s simulated in {wall_time_s:.2f} s wall time)"
+        f"{s.case}: {s.steps} steps of {s.period_s * 1e3:g} ms "
+        f"({s.final_time_s:g} s simulated in {wall_time_s:.2f} s wall time)"
     )
     print(
-        f"  final error: translation {s['final_translation_error_m']:.4f} m, "
-        f"orientation {s['final_orientation_error_rad']:.4f} rad"
+        f"  final error: translation {s.final_translation_error_m:.4f} m, "
+        f"orientation {s.final_orientation_error_rad:.4f} rad"
     )
-    print(f"  peak joint speed [rad/s]: {_format_joint_values(s['peak_joint_speed_rad_s'])}")
-    print(f"  speed saturation: {_format_intervals(s['saturation_intervals_s'])}")
-    if s["range_limit_intervals_s"]:
-        print(f"  joint range limits: {_format_intervals(s['range_limit_intervals_s'])}")
-    if s["target_reached"]:
+    print(f"  peak joint speed [rad/s]: {_format_joint_values(s.peak_joint_speed_rad_s)}")
+    print(f"  speed saturation: {_format_intervals(s.saturation_intervals_s)}")
+    if s.range_limit_intervals_s:
+        print(f"  joint range limits: {_format_intervals(s.range_limit_intervals_s)}")
+    if s.target_reached:
         print("  target: reached")
     else:
-        why = "" if s["target_reachable"] else f" (out of reach: {s['target_unreachable_reason']})"
+        why = "" if s.target_reachable else f" (out of reach: {s.target_unreachable_reason})"
         print(
-            f"  target not reached: {s['final_translation_error_m']:.4f} m and "
-            f"{s['final_orientation_error_rad']:.4f} rad from the final pose{why}"
+            f"  target not reached: {s.final_translation_error_m:.4f} m and "
+            f"{s.final_orientation_error_rad:.4f} rad from the final pose{why}"
         )
-    for a, b, names in s["fault_intervals_s"]:
+    for a, b, names in s.fault_intervals_s:
         print(f"  FAULT {a:.3f}-{b:.3f} s: {', '.join(names)} (zero increments commanded)")
-    crossings = ", ".join(f"{t:.3f} s" for t in s["sigma_crossings_s"]) or "none"
+    crossings = ", ".join(f"{t:.3f} s" for t in s.sigma_crossings_s) or "none"
     print(
-        f"  smallest sigma6 {s['min_sigma6']:.4f} at {s['time_of_min_sigma6_s']:.3f} s; "
-        f"estimate crossings: {crossings}; largest sigma6 estimate error {s['max_sigma6_estimate_error']:.2e}"
+        f"  smallest sigma6 {s.min_sigma6:.4f} at {s.time_of_min_sigma6_s:.3f} s; "
+        f"estimate crossings: {crossings}; largest sigma6 estimate error {s.max_sigma6_estimate_error:.2e}"
     )
 
 
@@ -122,8 +122,8 @@ def _cmd_run(args) -> int:
     files = write_run(result, out_dir)
     print_summary(result.summary, result.wall_time_s)
     print("  " + _written(files))
-    if result.summary["fault_count"]:
-        print(f"error: run: {result.summary['fault_count']} samples faulted (see above)", file=sys.stderr)
+    if result.summary.fault_count:
+        print(f"error: run: {result.summary.fault_count} samples faulted (see above)", file=sys.stderr)
         return EXIT_FAILED
     return 0
 
@@ -164,7 +164,7 @@ def _cmd_animate(args) -> int:
     gc.collect()
     write_animation(animation, out)
     print(
-        f"wrote {out}: {case.name} replayed in Meshcat ({animation.result.summary['steps']} steps); "
+        f"wrote {out}: {case.name} replayed in Meshcat ({animation.result.summary.steps} steps); "
         f"open it in a browser (add #t=0.5 to the address to pause at 0.5 s)"
     )
     return 0
@@ -215,11 +215,11 @@ def _cmd_bench(args) -> int:
     c = results["cycle"]
     print(
         "per cycle (median): "
-        + ", ".join(f"{name} {s['median_us']:.1f} us" for name, s in c.items())
+        + ", ".join(f"{name} {s.median_us:.1f} us" for name, s in c.items())
         + f"; batch {results['batch']['runs']} runs in {results['batch']['wall_s']:.2f} s"
     )
     for name, s in results["realtime"].items():
-        print(f"  {name}: {s['realtime_factor']:.0f}x real time")
+        print(f"  {name}: {s.realtime_factor:.0f}x real time")
     if files:
         print(_written(files))
     return 0

@@ -85,3 +85,29 @@ def test_invalid_toml_exits_2_and_writes_nothing(tmp_path, capsys):
     assert main(["run", str(path), "--out", str(out)]) == 2
     assert capsys.readouterr().err.strip() == "error: ik.w_min: must be <= 1, got 3"
     assert not out.exists()
+
+
+def test_summary_json_round_trips_and_is_the_documented_table(tmp_path):
+    import dataclasses
+    import re
+    from pathlib import Path
+
+    from irb_drake.analysis.summary import RunSummary
+    from irb_drake.io.cases import BUILTIN_CASES
+    from irb_drake.io.run_files import write_run
+    from irb_drake.sim.simulation import run_case
+
+    result = run_case(BUILTIN_CASES["traj2-b"])
+    write_run(result, tmp_path / "run")
+    assert RunSummary.from_json((tmp_path / "run" / "summary.json").read_text()) == result.summary
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    table = readme.split("### summary.json")[1].split("###")[0]
+    documented = {
+        name
+        for row in table.splitlines()
+        if row.startswith("| `")
+        for name in re.findall(r"`(\w+)`", row.split("|")[1])
+    }
+    assert documented == {f.name for f in dataclasses.fields(RunSummary)}
+    with pytest.raises(ValueError, match="not a run summary"):
+        RunSummary.from_dict({"case": "x"})

@@ -165,7 +165,7 @@ def test_the_smallest_epsilon_runs_without_numpy_warnings():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         summary = run_case(case).summary
-    assert summary["fault_count"] == 0
+    assert summary.fault_count == 0
 
 
 # --- the controller and the servo at start-up ----------------------------------------------------

@@ -193,22 +193,22 @@ def test_targets_outside_the_workspace_stretch_the_arm_damped_and_are_reported()
         assert np.isfinite(logs[key]).all()
     assert (np.abs(logs["qdot"]) <= IRB2000.speed_limits * (1 + 1e-12)).all()
     assert (logs["q"] >= IRB2000.lower_limits).all() and (logs["q"] <= IRB2000.upper_limits).all()
-    assert s["target_reachable"] is False and "out of reach" in s["target_unreachable_reason"]
-    assert s["target_reached"] is False
-    assert s["final_translation_error_m"] > 0.3
-    assert s["range_limit_intervals_s"]  # it stopped at joint limits
+    assert s.target_reachable is False and "out of reach" in s.target_unreachable_reason
+    assert s.target_reached is False
+    assert s.final_translation_error_m > 0.3
+    assert s.range_limit_intervals_s  # it stopped at joint limits
 
 
 def test_a_reachable_target_is_reported_reached():
     s = run_case(BUILTIN_CASES["traj1-wdls-fb"]).summary
-    assert s["target_reachable"] is True and s["target_reached"] is True and s["fault_count"] == 0
+    assert s.target_reachable is True and s.target_reached is True and s.fault_count == 0
 
 
 def test_target_past_a_joint_limit_is_reported():
     # joint 1 is limited to +-0.99 rad: a target behind the robot needs q1 near pi
     case = BUILTIN_CASES["traj1-dls-fb"].replace(name="behind", dp=(0.0, -1.8, 0.0), duration=2.0)
     s = run_case(case).summary
-    assert s["target_reachable"] is False and s["target_reached"] is False
+    assert s.target_reachable is False and s.target_reached is False
 
 
 def test_estimator_health_through_crossings():

@@ -20,8 +20,8 @@ def test_sweep_points_match_single_runs(tmp_path):
     assert len(points) == 4 and wall > 0
     paper = next(p for p in points if p.lambda_max == 0.04 and p.w_min == 0.1)
     reference = run_case(BUILTIN_CASES["traj1-wdls"]).summary
-    assert paper.final_translation_error_m == pytest.approx(reference["final_translation_error_m"], abs=1e-9)
-    assert paper.peak_joint_speed_rad_s == pytest.approx(max(reference["peak_joint_speed_rad_s"]), abs=1e-9)
+    assert paper.final_translation_error_m == pytest.approx(reference.final_translation_error_m, abs=1e-9)
+    assert paper.peak_joint_speed_rad_s == pytest.approx(max(reference.peak_joint_speed_rad_s), abs=1e-9)
     undamped = next(p for p in points if p.lambda_max == 0.0 and p.w_min == 1.0)
     assert undamped.peak_speed_fraction_of_limit == pytest.approx(1.0)  # the plain inverse saturates
     files = write_tree(tmp_path / "sweep", sweep_writers(points, "test"))

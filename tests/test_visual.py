@@ -69,7 +69,7 @@ def test_animation_is_a_self_contained_page_with_robot_path_and_marker(tmp_path,
     assert not re.search(r"<script[^>]+src=\"https?://", page)  # no scripts fetched from the network
     assert meshcat.HasPath(DESIRED) and meshcat.HasPath(MARKER)
     assert meshcat.HasPath("/drake/visualizer/irb2000/link_6")
-    assert animation.result.summary["steps"] == 42
+    assert animation.result.summary.steps == 42
 
 
 def test_velocity_source_leash_and_rotation_helpers(rng):

@@ -1,6 +1,10 @@
-"""Summary figures of a run, computed from its logs (pure functions)."""
+"""The summary of a run, computed from its logs: :class:`RunSummary`, the fields of ``summary.json``."""
 
 from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -37,6 +41,30 @@ def flag_intervals(flags: np.ndarray, t_s: np.ndarray, period_s: float) -> list[
     return sorted(intervals, key=lambda x: (x[1], x[0]))
 
 
+# --- metrics shared by run, reproduce, compare, soak and sweep; leading dimensions are runs -------------
+
+
+def applied_joint_velocities(logs: dict[str, np.ndarray]) -> np.ndarray:
+    """The joint velocities applied during the run [rad/s]: samples 0..n-1 (the last acts after ``t_f``)."""
+    return logs["qdot"][..., :-1, :]
+
+
+def peak_joint_speeds(qdot_rad_s: np.ndarray) -> np.ndarray:
+    """Largest ``|qdot|`` per joint over the samples (axis -2) [rad/s]; zero for an empty run."""
+    qdot = np.abs(np.asarray(qdot_rad_s))
+    return qdot.max(axis=-2) if qdot.shape[-2] else np.zeros(qdot.shape[:-2] + qdot.shape[-1:])
+
+
+def error_norms(logs: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """``|e_t|`` [m] and ``|e_o|`` [rad] (eq. 26) per sample, from the controller's logged errors."""
+    return np.linalg.norm(logs["translation_error"], axis=-1), np.linalg.norm(logs["orientation_error"], axis=-1)
+
+
+def time_flagged_s(flags: np.ndarray, period_s: float) -> np.ndarray:
+    """Time during which any joint's flag is set [s]: ``flags`` (..., samples, joints)."""
+    return np.asarray(flags, dtype=bool).any(axis=-1).sum(axis=-1) * period_s
+
+
 #: The final pose counts as reached within these errors [m], [rad].
 REACHED_TOLERANCE_M = 0.005
 REACHED_TOLERANCE_RAD = 0.01
@@ -61,8 +89,67 @@ def target_reachability(case: Case) -> tuple[bool, str]:
     return solution.reachable, solution.reason
 
 
-def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONTROL_PERIOD_S) -> dict:
-    """The run's summary (the fields of ``summary.json``).
+@dataclass(frozen=True)
+class RunSummary:
+    """What a run did (the fields of ``summary.json``, documented in the README).
+
+    Joints are numbered 1..6 in the interval lists, as a reader counts them.
+    """
+
+    case: str
+    scheme: str
+    estimator: str
+    feedback_gain_1_s: float
+    steps: int
+    period_s: float
+    final_time_s: float
+    final_translation_error_m: float
+    final_orientation_error_rad: float
+    max_translation_error_m: float
+    max_orientation_error_rad: float
+    peak_joint_speed_rad_s: list[float]
+    peak_speed_fraction_of_limit: list[float]
+    saturation_intervals_s: list[list]  # [joint 1..6, t_start, t_end]
+    range_limit_intervals_s: list[list]  # [joint 1..6, t_start, t_end]
+    min_sigma6: float
+    time_of_min_sigma6_s: float
+    min_sigma6_unweighted: float
+    sigma_crossings_s: list[float]
+    max_sigma6_estimate_error: float
+    max_damping: float
+    min_wrist_weight: float
+    damping_fallback_count: int
+    fault_count: int
+    fault_intervals_s: list[list]  # [t_start, t_end, [fault names]]
+    target_reachable: bool
+    target_unreachable_reason: str
+    target_reached: bool
+    joint_displacement_rad: list[float]
+
+    def to_dict(self) -> dict:
+        """The fields as plain JSON values, in their documented order."""
+        return dataclasses.asdict(self)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2) + "\n"
+
+    @classmethod
+    def from_dict(cls, data: dict) -> RunSummary:
+        names = [f.name for f in dataclasses.fields(cls)]
+        missing = sorted(set(names) - set(data))
+        extra = sorted(set(data) - set(names))
+        if missing or extra:
+            raise ValueError(f"not a run summary: missing {missing}, unknown {extra}")
+        return cls(**{name: data[name] for name in names})
+
+    @classmethod
+    def from_json(cls, text: str) -> RunSummary:
+        """Inverse of :meth:`to_json`."""
+        return cls.from_dict(json.loads(text))
+
+
+def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONTROL_PERIOD_S) -> RunSummary:
+    """The run's :class:`RunSummary`.
 
     Velocities and saturation are those applied during the run, samples
     0..n-1 (the command of the last sample acts after ``t_f``); errors and joint
@@ -76,17 +163,15 @@ def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONT
     """
     t = logs["t"]
     moving = slice(0, len(t) - 1)
-    qdot = logs["qdot"][moving]
-    peak = np.abs(qdot).max(axis=0) if len(qdot) else np.zeros(6)
+    peak = peak_joint_speeds(applied_joint_velocities(logs))
+    e_t_norm, e_o_norm = error_norms(logs)
     sigma6_true = logs["singular_values"][:, 5]
     sigma6_plain = logs["jacobian_singular_values"][:, 5]
     sigma6_hat = logs["sigma_estimates"][:, 1]
     i_min = int(np.argmin(sigma6_true))
-    e_t = logs["translation_error"][-1]
-    e_o = logs["orientation_error"][-1]
     crossings = t[logs["estimate_crossing"]]
     reachable, reason = target_reachability(case)
-    return {
+    fields = {
         "case": case.name,
         "scheme": case.ik.scheme,
         "estimator": case.ik.estimator,
@@ -94,10 +179,10 @@ def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONT
         "steps": len(t) - 1,
         "period_s": period_s,
         "final_time_s": round(float(t[-1]), 9),
-        "final_translation_error_m": float(np.linalg.norm(e_t)),
-        "final_orientation_error_rad": float(np.linalg.norm(e_o)),
-        "max_translation_error_m": float(np.linalg.norm(logs["translation_error"], axis=1).max()),
-        "max_orientation_error_rad": float(np.linalg.norm(logs["orientation_error"], axis=1).max()),
+        "final_translation_error_m": float(e_t_norm[-1]),
+        "final_orientation_error_rad": float(e_o_norm[-1]),
+        "max_translation_error_m": float(e_t_norm.max()),
+        "max_orientation_error_rad": float(e_o_norm.max()),
         "peak_joint_speed_rad_s": [float(x) for x in peak],
         "peak_speed_fraction_of_limit": [float(x) for x in peak / IRB2000.speed_limits],
         "saturation_intervals_s": flag_intervals(logs["speed_saturated"][moving], t, period_s),
@@ -114,8 +199,7 @@ def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONT
         "fault_intervals_s": fault_intervals(t, logs["fault"], period_s),
         "target_reachable": reachable,
         "target_unreachable_reason": reason,
-        "target_reached": bool(
-            np.linalg.norm(e_t) <= REACHED_TOLERANCE_M and np.linalg.norm(e_o) <= REACHED_TOLERANCE_RAD
-        ),
+        "target_reached": bool(e_t_norm[-1] <= REACHED_TOLERANCE_M and e_o_norm[-1] <= REACHED_TOLERANCE_RAD),
         "joint_displacement_rad": [float(x) for x in logs["q"][-1] - logs["q"][0]],
     }
+    return RunSummary(**fields)

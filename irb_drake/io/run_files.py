@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol
@@ -17,11 +16,7 @@ class RunResult(Protocol):
 
     case: Any  # has .name
     logs: dict[str, np.ndarray]
-    summary: dict
-
-
-def _write_json(data: dict) -> Callable[[Path], None]:
-    return text_writer(json.dumps(data, indent=2) + "\n")
+    summary: Any  # a RunSummary: .to_json()
 
 
 def _write_npz(logs: dict[str, np.ndarray]) -> Callable[[Path], None]:
@@ -68,7 +63,7 @@ def _write_mat(logs: dict[str, np.ndarray], case_name: str) -> Callable[[Path], 
 
 def run_writers(result: RunResult, formats: tuple[str, ...] = ("npz",)) -> dict[str, Callable[[Path], None]]:
     """The files of one run: ``summary.json`` and the logs in ``formats`` (npz, csv, mat)."""
-    writers = {"summary.json": _write_json(result.summary)}
+    writers = {"summary.json": text_writer(result.summary.to_json())}
     makers = {
         "npz": lambda: _write_npz(result.logs),
         "csv": lambda: _write_csv(result.logs),

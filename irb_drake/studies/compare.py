@@ -17,6 +17,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
+from irb_drake.analysis.summary import applied_joint_velocities, peak_joint_speeds, time_flagged_s
 from irb_drake.control.feedback import orientation_errors
 from irb_drake.io.cases import BUILTIN_CASES, Case, step_count
 from irb_drake.model.kinematics import kinematics
@@ -58,8 +59,8 @@ def tracking_errors(case: Case, logs: dict[str, np.ndarray]) -> tuple[np.ndarray
 def scheme_metrics(case: Case, logs: dict[str, np.ndarray], compute_times_s, period_s: float) -> dict:
     """Final errors, peak speed, time saturated, acceleration spike and compute time of one run."""
     e_t, e_o = tracking_errors(case, logs)
-    qdot = logs["qdot"][:-1]  # applied during the run
-    peaks = np.abs(qdot).max(axis=0)
+    qdot = applied_joint_velocities(logs)
+    peaks = peak_joint_speeds(qdot)
     joint = int(np.argmax(peaks / IRB2000.speed_limits))
     accel = np.abs(np.diff(np.vstack([np.zeros(6), qdot]), axis=0)).max() / period_s
     saturated = logs["speed_saturated"][:-1]
@@ -71,9 +72,9 @@ def scheme_metrics(case: Case, logs: dict[str, np.ndarray], compute_times_s, per
         "peak_joint_speed_rad_s": [float(x) for x in peaks],
         "peak_speed_joint": joint + 1,
         "peak_speed_fraction_of_limit": float(peaks[joint] / IRB2000.speed_limits[joint]),
-        "time_saturated_s": float(saturated.any(axis=1).sum() * period_s),
+        "time_saturated_s": float(time_flagged_s(saturated, period_s)),
         "joint_seconds_saturated": float(saturated.sum() * period_s),
-        "time_at_range_limit_s": float(logs["range_clamped"][:-1].any(axis=1).sum() * period_s),
+        "time_at_range_limit_s": float(time_flagged_s(logs["range_clamped"][:-1], period_s)),
         "max_joint_acceleration_rad_s2": float(accel),
         "compute_time_median_us": float(np.median(times)),
         "compute_time_p99_us": float(np.percentile(times, 99)),

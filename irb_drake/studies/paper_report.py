@@ -80,7 +80,7 @@ def _mean(x: np.ndarray) -> float:
 
 
 def _peak(summary) -> tuple[float, int]:
-    peaks = summary["peak_joint_speed_rad_s"]
+    peaks = summary.peak_joint_speed_rad_s
     j = int(np.argmax(peaks))
     return peaks[j], j + 1
 
@@ -102,7 +102,7 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "T1 DLS",
             "peak joint speed",
             "about 2 rad/s, feasible",
-            f"{peak:.2f} rad/s (joint {joint}), no saturation" if not d["saturation_intervals_s"] else f"{peak:.2f}",
+            f"{peak:.2f} rad/s (joint {joint}), no saturation" if not d.saturation_intervals_s else f"{peak:.2f}",
             verdict,
             f"{phrase}; our ideal servo applies each increment within its period, where a real servo lags and "
             "smooths the short peak of joints 4 and 6 (servo dynamics are not modelled).",
@@ -110,8 +110,8 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
     )
     why = {
         ("traj1-dls", "e_t"): "without feedback the error is what the damping gave up in the singular region, so it "
-        f"depends on how close the path comes to the singularity (smallest sigma6 {d['min_sigma6_unweighted']:.4f} "
-        f"at {d['time_of_min_sigma6_s']:.2f} s here).",
+        f"depends on how close the path comes to the singularity (smallest sigma6 {d.min_sigma6_unweighted:.4f} "
+        f"at {d.time_of_min_sigma6_s:.2f} s here).",
         ("traj1-dls", "e_o"): "the damped solution loses the angular component the wrist cannot produce there.",
         ("traj1-wdls", "e_t"): "weighting moves the inaccuracy to the infeasible angular direction; what is left "
         "is drift of the translation through the region.",
@@ -120,13 +120,13 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
     for key, unit, label in (("e_t", "m", "translation"), ("e_o", "rad", "orientation")):
         field_name = "final_translation_error_m" if key == "e_t" else "final_orientation_error_rad"
         for case, s in (("traj1-dls", d), ("traj1-wdls", w)):
-            verdict, phrase = _ratio_verdict(s[field_name], PAPER[case][key])
+            verdict, phrase = _ratio_verdict(getattr(s, field_name), PAPER[case][key])
             add(
                 Row(
                     "T1 " + ("DLS" if case == "traj1-dls" else "WDLS"),
                     f"final {label} error",
                     f"{PAPER[case][key]:g} {unit}",
-                    f"{s[field_name]:.4f} {unit}",
+                    f"{getattr(s, field_name):.4f} {unit}",
                     verdict,
                     f"{phrase}; {why[case, key]}",
                 )
@@ -146,7 +146,7 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "closer to singular than J in the region.",
         )
     )
-    t_sing = d["time_of_min_sigma6_s"]
+    t_sing = d.time_of_min_sigma6_s
     add(
         Row(
             "T1",
@@ -161,18 +161,18 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
     # --- Trajectory 1, feedback -------------------------------------------------------------------
     f, fw, ab = S["traj1-dls-fb"], S["traj1-wdls-fb"], S[ABLATION]
     region = _region(L["traj1-dls-fb"], eps)
-    dq = f["joint_displacement_rad"]
-    dq_ab = ab["joint_displacement_rad"]
+    dq = f.joint_displacement_rad
+    dq_ab = ab.joint_displacement_rad
     path = desired_path_configurations(results["traj1-dls-fb"].case, L["traj1-dls-fb"]["p_desired"])
     path_dq = path[-1] - path[0]
     path_speed = np.abs(np.diff(path[:, [3, 5]], axis=0)).max() / float(L["traj1-dls-fb"]["t"][1])
-    sat_46 = [iv for iv in f["saturation_intervals_s"] if iv[0] in (4, 6)]
+    sat_46 = [iv for iv in f.saturation_intervals_s if iv[0] in (4, 6)]
     add(
         Row(
             "T1 DLS + feedback",
             "saturation",
             PAPER["traj1-dls-fb"]["saturation"],
-            _joint_list(f["saturation_intervals_s"]) + f"; peak {max(f['peak_joint_speed_rad_s']):.2f} rad/s",
+            _joint_list(f.saturation_intervals_s) + f"; peak {max(f.peak_joint_speed_rad_s):.2f} rad/s",
             "agrees" if sat_46 else "differs",
             (
                 "As reported."
@@ -180,7 +180,7 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
                 else f"With rho of eq. 27 the correction is off in the whole singular region ({region[0]:.2f}-"
                 f"{region[1]:.2f} s) and the damped wrist passes q5 = 0, so nothing saturates. The paper's "
                 "saturation appears when the correction is kept on inside the region (gain_shaping = false): "
-                f"{_joint_list([iv for iv in ab['saturation_intervals_s'] if iv[0] in (4, 6)])}."
+                f"{_joint_list([iv for iv in ab.saturation_intervals_s if iv[0] in (4, 6)])}."
             ),
         )
     )
@@ -189,11 +189,11 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "T1 DLS + feedback",
             "error after the singular region",
             "converges to zero",
-            f"{f['final_translation_error_m']:.4f} m, {f['final_orientation_error_rad']:.4f} rad at the end",
+            f"{f.final_translation_error_m:.4f} m, {f.final_orientation_error_rad:.4f} rad at the end",
             "agrees"
-            if f["final_translation_error_m"] < 0.005 and f["final_orientation_error_rad"] < 0.005
+            if f.final_translation_error_m < 0.005 and f.final_orientation_error_rad < 0.005
             else "differs",
-            f"The correction removes {1 - f['final_translation_error_m'] / d['final_translation_error_m']:.0%} of "
+            f"The correction removes {1 - f.final_translation_error_m / d.final_translation_error_m:.0%} of "
             "the translation error left without feedback.",
         )
     )
@@ -221,10 +221,10 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "T1 WDLS + feedback",
             "joint speeds, error",
             "feasible, peaks below 5 rad/s; error converges to zero",
-            f"peak {peak_fw:.2f} rad/s (joint {joint_fw}); final {fw['final_translation_error_m']:.4f} m, "
-            f"{fw['final_orientation_error_rad']:.4f} rad",
-            "agrees" if peak_fw < 5 and fw["final_translation_error_m"] < 0.005 else "differs",
-            "Feasible throughout; saturation: " + _joint_list(fw["saturation_intervals_s"]) + ".",
+            f"peak {peak_fw:.2f} rad/s (joint {joint_fw}); final {fw.final_translation_error_m:.4f} m, "
+            f"{fw.final_orientation_error_rad:.4f} rad",
+            "agrees" if peak_fw < 5 and fw.final_translation_error_m < 0.005 else "differs",
+            "Feasible throughout; saturation: " + _joint_list(fw.saturation_intervals_s) + ".",
         )
     )
     gap = {
@@ -252,7 +252,7 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
 
     # --- Trajectory 2 ---------------------------------------------------------------------------
     a, b = S["traj2-a"], S["traj2-b"]
-    crossings = a["sigma_crossings_s"]
+    crossings = a.sigma_crossings_s
     paper_cross = PAPER["traj2-a"]["crossings"]
     close = len(crossings) == 2 and all(abs(x - y) < 0.05 for x, y in zip(crossings, paper_cross, strict=True))
     add(
@@ -272,9 +272,9 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "T2 a) two estimates",
             "wrist singularity",
             "at about 0.22 s, well damped",
-            f"smallest sigma6 {a['min_sigma6']:.4f} at {a['time_of_min_sigma6_s']:.3f} s, damping up to "
-            f"{a['max_damping']:.3f}",
-            "agrees" if abs(a["time_of_min_sigma6_s"] - 0.22) < 0.05 else "differs",
+            f"smallest sigma6 {a.min_sigma6:.4f} at {a.time_of_min_sigma6_s:.3f} s, damping up to "
+            f"{a.max_damping:.3f}",
+            "agrees" if abs(a.time_of_min_sigma6_s - 0.22) < 0.05 else "differs",
             "The estimate follows the true sigma6 through the singularity, so the damping is near lambda_max there.",
         )
     )
@@ -293,18 +293,18 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
         ("e_t", "m", "translation", "final_translation_error_m"),
         ("e_o", "rad", "orientation", "final_orientation_error_rad"),
     ):
-        verdict, phrase = _ratio_verdict(a[field_name], PAPER["traj2-a"][key])
+        verdict, phrase = _ratio_verdict(getattr(a, field_name), PAPER["traj2-a"][key])
         add(
             Row(
                 "T2 a) two estimates",
                 f"final {label} error",
                 f"{PAPER['traj2-a'][key]:g} {unit}",
-                f"{a[field_name]:.4f} {unit}",
+                f"{getattr(a, field_name):.4f} {unit}",
                 verdict,
-                f"{phrase}; measured at {a['final_time_s']:.3f} s, the first control sample after the 1.0 s move.",
+                f"{phrase}; measured at {a.final_time_s:.3f} s, the first control sample after the 1.0 s move.",
             )
         )
-    t_w = a["time_of_min_sigma6_s"]
+    t_w = a.time_of_min_sigma6_s
     k = int(np.argmin(np.abs(L["traj2-b"]["t"] - t_w)))
     est_b = float(L["traj2-b"]["sigma_estimates"][k, 1])
     true_b = float(L["traj2-b"]["singular_values"][k, 5])
@@ -314,14 +314,14 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "wrist singularity",
             "missed: the estimate follows sigma5 after the crossing",
             f"at {t_w:.3f} s sigma6_hat = {est_b:.4f} while sigma6 = {true_b:.4f}; no crossing detected",
-            "agrees" if est_b > 2 * true_b and not b["sigma_crossings_s"] else "differs",
+            "agrees" if est_b > 2 * true_b and not b.sigma_crossings_s else "differs",
             f"Damping there is {float(L['traj2-b']['damping'][k]):.4f} against "
             f"{float(L['traj2-a']['damping'][k]):.4f} with two estimates.",
         )
     )
     q1_min = float(L["traj2-b"]["qdot"][:-1, 0].min())
     limit = IRB2000.speed_limits[0]
-    saturated_1 = any(iv[0] == 1 for iv in b["saturation_intervals_s"])
+    saturated_1 = any(iv[0] == 1 for iv in b.saturation_intervals_s)
     add(
         Row(
             "T2 b) sigma6 only",
@@ -330,20 +330,20 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             f"reaches {q1_min:.2f} rad/s ({abs(q1_min) / limit:.0%} of its {limit:g} rad/s limit)"
             + (", saturated" if saturated_1 else ""),
             "agrees" if saturated_1 else "same magnitude" if abs(q1_min) > 0.8 * limit else "differs",
-            f"{abs(q1_min) / S['traj2-a']['peak_joint_speed_rad_s'][0]:.1f}x the speed of case a); "
+            f"{abs(q1_min) / S['traj2-a'].peak_joint_speed_rad_s[0]:.1f}x the speed of case a); "
             + ("saturates as reported." if saturated_1 else "close to, but not at, the limit in our ideal servo."),
         )
     )
     smaller = (
-        b["final_translation_error_m"] < a["final_translation_error_m"]
-        and b["final_orientation_error_rad"] < a["final_orientation_error_rad"]
+        b.final_translation_error_m < a.final_translation_error_m
+        and b.final_orientation_error_rad < a.final_orientation_error_rad
     )
     add(
         Row(
             "T2 b) sigma6 only",
             "final errors",
             "a little smaller than in a)",
-            f"{b['final_translation_error_m']:.4f} m, {b['final_orientation_error_rad']:.4f} rad",
+            f"{b.final_translation_error_m:.4f} m, {b.final_orientation_error_rad:.4f} rad",
             "agrees" if smaller else "differs",
             "Less damping throughout the singular region gives a more accurate, less feasible solution.",
         )
@@ -351,8 +351,8 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
 
     # --- Derived comparisons ----------------------------------------------------------------------
     der = rep.derived.append
-    ratio_t = d["final_translation_error_m"] / w["final_translation_error_m"]
-    ratio_o = w["final_orientation_error_rad"] / d["final_orientation_error_rad"]
+    ratio_t = d.final_translation_error_m / w.final_translation_error_m
+    ratio_o = w.final_orientation_error_rad / d.final_orientation_error_rad
     der(
         Row(
             "T1",
@@ -374,7 +374,7 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
         )
     )
     for name in ("traj1-dls", "traj1-wdls", "traj1-dls-fb", "traj1-wdls-fb", "traj2-a", "traj2-b", ABLATION):
-        der(Row(name, "speed saturation", "", _joint_list(S[name]["saturation_intervals_s"]), "", ""))
+        der(Row(name, "speed saturation", "", _joint_list(S[name].saturation_intervals_s), "", ""))
     der(
         Row(
             "T1 DLS + feedback",
@@ -451,11 +451,11 @@ def render_markdown(report: Report, results: dict[str, CaseResult], figure_dir: 
     ]
     for name, r in results.items():
         s = r.summary
-        peaks = " ".join(f"{x:.2f}" for x in s["peak_joint_speed_rad_s"])
-        crossings = ", ".join(f"{x:.3f}" for x in s["sigma_crossings_s"]) or "none"
+        peaks = " ".join(f"{x:.2f}" for x in s.peak_joint_speed_rad_s)
+        crossings = ", ".join(f"{x:.3f}" for x in s.sigma_crossings_s) or "none"
         lines.append(
-            f"| {name} | {s['final_translation_error_m']:.4f} | {s['final_orientation_error_rad']:.4f} | {peaks} "
-            f"| {s['min_sigma6']:.4f} ({s['time_of_min_sigma6_s']:.3f} s) | {crossings} |"
+            f"| {name} | {s.final_translation_error_m:.4f} | {s.final_orientation_error_rad:.4f} | {peaks} "
+            f"| {s.min_sigma6:.4f} ({s.time_of_min_sigma6_s:.3f} s) | {crossings} |"
         )
     counts = {v: sum(r.verdict == v for r in report.rows) for v in ("agrees", "same magnitude", "differs")}
     lines += [

@@ -32,7 +32,7 @@ def run_all(cases: Iterable[Case], progress: Callable[[str], None] = print) -> d
         result = run_case(case)
         results[case.name] = result
         progress(
-            f"[{i}/{len(cases)}] {case.name}: {result.summary['final_time_s']:.3f} s simulated "
+            f"[{i}/{len(cases)}] {case.name}: {result.summary.final_time_s:.3f} s simulated "
             f"in {result.wall_time_s:.2f} s wall time"
         )
     return results

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
+from irb_drake.analysis.summary import error_norms, peak_joint_speeds
 from irb_drake.io.parameters import IKParameters
 from irb_drake.model.kinematics import shoulder_singularity_function
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
@@ -36,6 +37,7 @@ class SoakReport:
 def soak_figures(logs: dict[str, np.ndarray]) -> dict:
     """The soak's checks and statistics from its logs."""
     q, qdot = logs["q"], logs["qdot"]
+    e_t, e_o = error_norms(logs)
     sigma = logs["singular_values"]
     est = logs["sigma_estimates"][:, 1]
     finite = {name: bool(np.isfinite(value).all()) for name, value in logs.items()}
@@ -60,7 +62,7 @@ def soak_figures(logs: dict[str, np.ndarray]) -> dict:
         "non_finite_signals": [name for name, ok in finite.items() if not ok],
         "speed_violations": speed_violations,
         "range_violations": range_violations,
-        "peak_speed_fraction_of_limit": float((np.abs(qdot) / IRB2000.speed_limits).max()),
+        "peak_speed_fraction_of_limit": float((peak_joint_speeds(qdot) / IRB2000.speed_limits).max()),
         "min_sigma6": float(sigma[:, 5].min()),
         "cycles_with_sigma6_below_0.005": int((sigma[:, 5] < 0.005).sum()),
         "wrist_singularity_visits": visits(wrist),
@@ -72,8 +74,8 @@ def soak_figures(logs: dict[str, np.ndarray]) -> dict:
         "estimate_error_overall_max": float(error.max()),
         "separated_fraction": float(separated.mean()),
         "estimates_non_negative": bool((logs["sigma_estimates"] >= 0).all()),
-        "max_translation_error_m": float(np.linalg.norm(logs["translation_error"], axis=1).max()),
-        "max_orientation_error_rad": float(np.linalg.norm(logs["orientation_error"], axis=1).max()),
+        "max_translation_error_m": float(e_t.max()),
+        "max_orientation_error_rad": float(e_o.max()),
         "leash_active_fraction": float(logs["leash_active"].mean()),
         "damping_fallbacks": int(logs["damping_fallback"].sum()),
         "faults": int((logs["fault"] != 0).sum()),

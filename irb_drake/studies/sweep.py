@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from irb_drake.analysis.summary import applied_joint_velocities, error_norms, peak_joint_speeds
 from irb_drake.io.cases import BUILTIN_CASES, Case
 from irb_drake.io.outputs import Writer, text_writer
 from irb_drake.io.validation import InputError
@@ -56,11 +57,10 @@ def run_sweep(base: Case | None = None, grid: dict[str, np.ndarray] | None = Non
     start = time.perf_counter()
     result = simulate_batch(cases, record=("qdot", "translation_error", "orientation_error"))
     wall = time.perf_counter() - start
-    e_t = np.linalg.norm(result.logs["translation_error"][:, -1], axis=-1)
-    e_o = np.linalg.norm(result.logs["orientation_error"][:, -1], axis=-1)
-    qdot = np.abs(result.logs["qdot"][:, :-1])
-    peak = qdot.max(axis=(1, 2))
-    fraction = (qdot / IRB2000.speed_limits).max(axis=(1, 2))
+    e_t, e_o = (norms[:, -1] for norms in error_norms(result.logs))
+    peaks = peak_joint_speeds(applied_joint_velocities(result.logs))
+    peak = peaks.max(axis=-1)
+    fraction = (peaks / IRB2000.speed_limits).max(axis=-1)
     points = [
         SweepPoint(c.ik.epsilon, c.ik.lambda_max, c.ik.w_min, float(a), float(b), float(p), float(f))
         for c, a, b, p, f in zip(cases, e_t, e_o, peak, fraction, strict=True)

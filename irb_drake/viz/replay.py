@@ -66,7 +66,7 @@ def _legend(case: Case, result: CaseResult) -> str:
     text = (
         f"<b>{html.escape(case.name)}</b>: {case.ik.scheme.upper()}, estimator {case.ik.estimator}, "
         f"K = {case.ik.feedback_gain:g}/s<br>"
-        f"final error {s['final_translation_error_m']:.4f} m, {s['final_orientation_error_rad']:.4f} rad<br>"
+        f"final error {s.final_translation_error_m:.4f} m, {s.final_orientation_error_rad:.4f} rad<br>"
         "green line: desired path; dots: end-effector trace<br>"
         "tool marker: <span style='color:#e51'>red</span> sigma6 = 0, "
         "<span style='color:#cb0'>yellow</span> sigma6 = epsilon, "
