@@ -132,3 +132,13 @@ def test_elbow_singularity_lies_outside_q3_range_and_is_singular():
     # and inside the range the elbow term never vanishes
     q3_in_range = np.linspace(IRB2000.q_min_rad[2], IRB2000.q_max_rad[2], 1001)
     assert np.abs(elbow_singularity_function(q3_in_range)).min() > 0.1
+
+
+def test_the_other_wrist_branch_reaches_the_same_pose(rng):
+    """(q4 + pi, -q5, q6 + pi) gives the same end-effector pose: the claim docs/results.md makes for Trajectory 1."""
+    for q in random_configurations(rng, 50):
+        flipped = q + np.array([0, 0, 0, np.pi, 0, np.pi])
+        flipped[4] = -q[4]
+        a, b = kinematics(q), kinematics(flipped)
+        np.testing.assert_allclose(b.p_m, a.p_m, atol=1e-12)
+        np.testing.assert_allclose(b.R, a.R, atol=1e-12)

@@ -14,7 +14,7 @@ import numpy as np
 from irb_drake.analysis.desired_path import desired_path_configurations, singular_region
 from irb_drake.analysis.summary import boolean_intervals
 from irb_drake.io.cases import Case
-from irb_drake.model.robot import IRB2000
+from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
 from irb_drake.sim.simulation import CaseResult
 
 #: The paper's reported values (real robot), quoted from the paper.
@@ -54,13 +54,28 @@ class Report:
     derived: list[Row] = field(default_factory=list)
 
 
+#: A simulated value "agrees" within this factor of the paper's, has the "same magnitude" within the second.
+AGREE_FACTOR = 4.0 / 3.0
+SAME_MAGNITUDE_FACTOR = 2.0
+#: A time "agrees" within the first of these [s] of the paper's, has the "same magnitude" within the second.
+AGREE_TIME_S = 0.1
+SAME_MAGNITUDE_TIME_S = 0.2
+#: A detected crossing agrees within this of the paper's time [s].
+CROSSING_TOLERANCE_S = 0.05
+
+
 def _ratio_verdict(ours: float, paper: float) -> tuple[str, str]:
     ratio = ours / paper
-    if 0.75 <= ratio <= 1.33:
+    if 1.0 / AGREE_FACTOR <= ratio <= AGREE_FACTOR:
         return "agrees", f"{ratio:.2f}x the paper's value"
-    if 0.5 <= ratio <= 2.0:
+    if 1.0 / SAME_MAGNITUDE_FACTOR <= ratio <= SAME_MAGNITUDE_FACTOR:
         return "same magnitude", f"{ratio:.2f}x the paper's value"
     return "differs", f"{ratio:.2f}x the paper's value"
+
+
+def _time_verdict(ours_s: float, paper_s: float) -> str:
+    gap = abs(ours_s - paper_s)
+    return "agrees" if gap < AGREE_TIME_S else "same magnitude" if gap < SAME_MAGNITUDE_TIME_S else "differs"
 
 
 def _joint_list(intervals) -> str:
@@ -153,8 +168,10 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "time of the wrist singularity",
             "about 0.6 s",
             f"{t_sing:.3f} s (smallest sigma6 with DLS)",
-            "agrees" if abs(t_sing - 0.6) < 0.1 else "same magnitude" if abs(t_sing - 0.6) < 0.2 else "differs",
-            "Earlier than on the robot; a lagging servo reaches the singular configuration later.",
+            _time_verdict(t_sing, PAPER["traj1-dls"]["t_singularity"]),
+            f"{abs(t_sing - PAPER['traj1-dls']['t_singularity']):.3f} s "
+            + ("earlier" if t_sing < PAPER["traj1-dls"]["t_singularity"] else "later")
+            + " than the paper's time.",
         )
     )
 
@@ -177,9 +194,9 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             (
                 "As reported."
                 if sat_46
-                else f"With rho of eq. 27 the correction is off in the whole singular region ({region[0]:.2f}-"
-                f"{region[1]:.2f} s) and the damped wrist passes q5 = 0, so nothing saturates. The paper's "
-                "saturation appears when the correction is kept on inside the region (gain_shaping = false): "
+                else f"rho of eq. 27 is 0 while sigma6_hat <= epsilon, from {region[0]:.2f} to {region[1]:.2f} s, and "
+                "joints 4 and 6 do not saturate. With the correction kept on inside the region "
+                "(gain_shaping = false) they do: "
                 f"{_joint_list([iv for iv in ab.saturation_intervals_s if iv[0] in (4, 6)])}."
             ),
         )
@@ -208,8 +225,9 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             (
                 "As reported."
                 if turned
-                else "The wrist leaves the singular region on the q5 < 0 branch, the same end-effector pose as the "
-                f"pi-turned one. The exact solution on the desired path turns joints 4 and 6 by {path_dq[3]:+.2f} and "
+                else f"q5 ends at {results['traj1-dls-fb'].logs['q'][-1, 4]:+.2f} rad; (q4 + pi, -q5, q6 + pi) is the "
+                "same end-effector pose, so a turn of joints 4 and 6 by pi is the other wrist branch. The exact "
+                f"solution on the desired path turns joints 4 and 6 by {path_dq[3]:+.2f} and "
                 f"{path_dq[5]:+.2f} rad (at up to {path_speed:.1f} rad/s), and so does the ablation without gain "
                 f"shaping ({dq_ab[3]:+.2f}, {dq_ab[5]:+.2f} rad), the branch the paper reports."
             ),
@@ -224,7 +242,7 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             f"peak {peak_fw:.2f} rad/s (joint {joint_fw}); final {fw.final_translation_error_m:.4f} m, "
             f"{fw.final_orientation_error_rad:.4f} rad",
             "agrees" if peak_fw < 5 and fw.final_translation_error_m < 0.005 else "differs",
-            "Feasible throughout; saturation: " + _joint_list(fw.saturation_intervals_s) + ".",
+            "Saturation: " + _joint_list(fw.saturation_intervals_s) + ".",
         )
     )
     gap = {
@@ -254,7 +272,11 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
     a, b = S["traj2-a"], S["traj2-b"]
     crossings = a.sigma_crossings_s
     paper_cross = PAPER["traj2-a"]["crossings"]
-    close = len(crossings) == 2 and all(abs(x - y) < 0.05 for x, y in zip(crossings, paper_cross, strict=True))
+    close = len(crossings) == 2 and all(
+        abs(x - y) < CROSSING_TOLERANCE_S for x, y in zip(crossings, paper_cross, strict=True)
+    )
+    period = float(L["traj2-a"]["t"][1])
+    worst_periods = max((abs(x - y) / period for x, y in zip(crossings, paper_cross, strict=False)), default=0.0)
     add(
         Row(
             "T2 a) two estimates",
@@ -262,11 +284,12 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "at about 0.15 s and 0.37 s",
             ", ".join(f"{x:.3f} s" for x in crossings) or "none",
             "agrees" if close else "differs",
-            "Both crossings of sigma5 and sigma6 are detected within one or two control periods of the paper's times."
+            f"Both crossings are detected within {worst_periods:.1f} control periods of the paper's times."
             if close
             else "The crossings differ from the paper's.",
         )
     )
+    k_a = int(np.argmin(np.abs(L["traj2-a"]["t"] - a.time_of_min_sigma6_s)))
     add(
         Row(
             "T2 a) two estimates",
@@ -274,19 +297,26 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "at about 0.22 s, well damped",
             f"smallest sigma6 {a.min_sigma6:.4f} at {a.time_of_min_sigma6_s:.3f} s, damping up to "
             f"{a.max_damping:.3f}",
-            "agrees" if abs(a.time_of_min_sigma6_s - 0.22) < 0.05 else "differs",
-            "The estimate follows the true sigma6 through the singularity, so the damping is near lambda_max there.",
+            "agrees" if abs(a.time_of_min_sigma6_s - PAPER["traj2-a"]["t_wrist"]) < CROSSING_TOLERANCE_S else "differs",
+            f"There sigma6_hat = {float(L['traj2-a']['sigma_estimates'][k_a, 1]):.4f} against sigma6 = "
+            f"{float(L['traj2-a']['singular_values'][k_a, 5]):.4f}, and lambda = "
+            f"{float(L['traj2-a']['damping'][k_a]):.4f} of lambda_max = {results['traj2-a'].case.ik.lambda_max:g}.",
         )
     )
     peak_a, joint_a = _peak(a)
+    t_peak_a = float(L["traj2-a"]["t"][int(np.argmax(np.abs(L["traj2-a"]["qdot"][:-1, joint_a - 1])))])
     add(
         Row(
             "T2 a) two estimates",
             "peak joint speed",
             "below 1.2 rad/s",
             f"{peak_a:.2f} rad/s (joint {joint_a})",
-            "agrees" if peak_a < 1.2 else "same magnitude" if peak_a < 1.5 else "differs",
-            "Joint 1 carries the shoulder passage; the ideal servo does not smooth its peak.",
+            "agrees"
+            if peak_a < PAPER["traj2-a"]["peak_below"]
+            else "same magnitude"
+            if peak_a < AGREE_FACTOR * PAPER["traj2-a"]["peak_below"]
+            else "differs",
+            f"The peak is at {t_peak_a:.3f} s.",
         )
     )
     for key, unit, label, field_name in (
@@ -345,7 +375,8 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "a little smaller than in a)",
             f"{b.final_translation_error_m:.4f} m, {b.final_orientation_error_rad:.4f} rad",
             "agrees" if smaller else "differs",
-            "Less damping throughout the singular region gives a more accurate, less feasible solution.",
+            f"Mean damping over the run: {float(L['traj2-b']['damping'].mean()):.4f} in b), "
+            f"{float(L['traj2-a']['damping'].mean()):.4f} in a).",
         )
     )
 
@@ -360,7 +391,7 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "about 20 (0.055 / 0.0025 = 22)",
             f"{ratio_t:.1f}",
             "agrees" if 10 <= ratio_t <= 40 else "differs",
-            "Weighting buys translation accuracy.",
+            "",
         )
     )
     der(
@@ -370,7 +401,7 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "about 2 (0.12 / 0.06)",
             f"{ratio_o:.2f}",
             "agrees" if 1.5 <= ratio_o <= 3 else "differs",
-            "... at a modest cost in orientation.",
+            "",
         )
     )
     for name in ("traj1-dls", "traj1-wdls", "traj1-dls-fb", "traj1-wdls-fb", "traj2-a", "traj2-b", ABLATION):
@@ -433,7 +464,8 @@ def render_markdown(report: Report, results: dict[str, CaseResult], figure_dir: 
         "Paper: Chiaverini, Siciliano, Egeland, *Review of the damped least-squares inverse kinematics with "
         "experiments on an industrial robot manipulator*, IEEE TCST 2(2), 1994. The paper's numbers come from "
         "the real IRb 2000; ours from the Drake diagram with ideal joint-increment servos (speed and range "
-        "saturation, no dynamics) at T = 12 ms and the reconstructed kinematic table of `docs/method.md`.",
+        f"saturation, no dynamics) at T = {CONTROL_PERIOD_S * 1e3:g} ms and the reconstructed kinematic table of "
+        "`docs/method.md`.",
         "",
         "## Reported quantities",
         "",
@@ -461,7 +493,9 @@ def render_markdown(report: Report, results: dict[str, CaseResult], figure_dir: 
     lines += [
         "",
         f"Of {len(report.rows)} reported quantities, {counts['agrees']} agree, {counts['same magnitude']} have the "
-        f"same magnitude and {counts['differs']} differ (verdicts: within a factor 1.33, within a factor 2, beyond).",
+        f"same magnitude and {counts['differs']} differ (verdicts: within a factor {AGREE_FACTOR:.2f}, within a factor "
+        f"{SAME_MAGNITUDE_FACTOR:g}, beyond; times within {AGREE_TIME_S:g} s and {SAME_MAGNITUDE_TIME_S:g} s, "
+        f"crossings within {CROSSING_TOLERANCE_S:g} s).",
         "",
         "## Figures",
         "",
