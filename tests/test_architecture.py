@@ -31,3 +31,16 @@ def test_a_broken_contract_is_reported(tmp_path):
     )
     proc = lint(config)
     assert proc.returncode != 0 and "BROKEN" in proc.stdout
+
+
+def test_the_pure_layers_type_check(tmp_path):
+    """mypy over the files of ``[tool.mypy]`` in pyproject.toml: the model, the law and the layers between."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "mypy", "--cache-dir", str(tmp_path / "mypy-cache")],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.stdout.startswith("Success: no issues found")

@@ -274,6 +274,7 @@ FIRST_USE = "from irb_drake.sim.simulation import run_case; from irb_drake.io.ca
     "run_case(BUILTIN_CASES['traj2-a'])"  # fmt: skip
 
 
+@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="nothing is compiled without the JIT")
 def test_the_first_compilation_is_announced_on_one_line_and_later_processes_use_the_cache(tmp_path):
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba-cache")}
     first = subprocess.run([sys.executable, "-c", FIRST_USE], capture_output=True, text=True, env=env, check=True)

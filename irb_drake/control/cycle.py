@@ -222,19 +222,23 @@ class IKCycle(NamedTuple):
         )
 
 
+def _kinematics_point(q: np.ndarray, model) -> np.ndarray:
+    """``q``, or the fault gate's stand-in where the gate refuses ``q`` (the cycle then holds still)."""
+    lower, upper = model.lower_limits_rad, model.upper_limits_rad
+    if joint_positions_fault(q, lower, upper) == 0:
+        return q
+    safe = np.empty_like(q)
+    stand_in_positions(q, lower, upper, safe)
+    return safe
+
+
 def start_estimate(q_rad: np.ndarray, settings: np.ndarray, model) -> np.ndarray:
     """The estimate at t = 0 (:func:`initial_estimate`) at the measured ``q`` of a kinematic ``model``.
 
     Joint angles that the fault gate refuses are replaced by its stand-in first, so the start never
     fails; the first cycle then reports the fault and holds this estimate while it lasts.
     """
-    q = np.array(q_rad, dtype=float)
-    lower, upper = model.lower_limits_rad, model.upper_limits_rad
-    if joint_positions_fault(q, lower, upper) != 0:
-        safe = np.empty_like(q)
-        stand_in_positions(q, lower, upper, safe)
-        q = safe
-    _, _, J = model.pose_and_jacobian(q)
+    _, _, J = model.pose_and_jacobian(_kinematics_point(np.array(q_rad, dtype=float), model))
     est = np.empty(L.estimate_size(model.num_joints))
     initial_estimate(np.ascontiguousarray(J), settings, est)
     return est
@@ -264,7 +268,7 @@ def ik_cycle(
     n = model.num_joints
     # Writable copies: Drake's port and state values are read-only arrays, a type of their own to Numba.
     q = np.array(q_rad, dtype=float)
-    p, R, J = model.pose_and_jacobian(q)
+    p, R, J = model.pose_and_jacobian(_kinematics_point(q, model))
     est_out = np.empty(L.estimate_size(n))
     out = np.empty(L.output_size(n))
     dls_cycle(

@@ -62,8 +62,8 @@ def joint_positions_fault(q, lower, upper):
 @njit(cache=True)
 def _rotation_fault(R):
     for i in range(3):
-        for j in range(3):
-            if not math.isfinite(R[i, j]):
+        for j in range(3):  # a rotation's entries lie in [-1, 1]: checked before any product can overflow
+            if not (math.isfinite(R[i, j]) and abs(R[i, j]) <= 1.0 + ROTATION_TOLERANCE):
                 return _R_INVALID
     for i in range(3):
         for j in range(3):
@@ -92,6 +92,9 @@ def input_fault(q, p_d, R_d, v_d, lower, upper):
             finite = False
     if not finite:
         return code | _V_NOT_FINITE
+    for i in range(3):  # one component beyond the limit already is: checked before squaring can overflow
+        if abs(v_d[i]) > MAX_LINEAR_SPEED_M_S or abs(v_d[3 + i]) > MAX_ANGULAR_SPEED_RAD_S:
+            return code | _V_ABSURD
     linear = math.sqrt(v_d[0] ** 2 + v_d[1] ** 2 + v_d[2] ** 2)
     angular = math.sqrt(v_d[3] ** 2 + v_d[4] ** 2 + v_d[5] ** 2)
     if linear > MAX_LINEAR_SPEED_M_S or angular > MAX_ANGULAR_SPEED_RAD_S:

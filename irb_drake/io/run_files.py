@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, cast
 
 import numpy as np
 
@@ -22,7 +22,7 @@ class RunResult(Protocol):
 def _write_npz(logs: dict[str, np.ndarray]) -> Callable[[Path], None]:
     def write(path: Path) -> None:
         with path.open("wb") as f:
-            np.savez_compressed(f, **logs)
+            np.savez_compressed(f, **cast(dict[str, Any], logs))
 
     return write
 

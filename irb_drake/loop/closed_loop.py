@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from irb_drake.analysis.summary import summarize
+from irb_drake.analysis.summary import RunSummary, summarize
 from irb_drake.control import layout
 from irb_drake.control.cycle import dls_cycle, initial_estimate
 from irb_drake.control.saturation import saturate_increments
@@ -100,7 +100,7 @@ class BatchResult:
         """The logs of run ``i``, as :func:`irb_drake.sim.simulation.simulate` returns them."""
         return {name: data[i] if name != "t" else data for name, data in self.logs.items()}
 
-    def summaries(self, period_s: float = CONTROL_PERIOD_S) -> list[dict]:
+    def summaries(self, period_s: float = CONTROL_PERIOD_S) -> list[RunSummary]:
         """:func:`irb_drake.analysis.summary.summarize` of every run (needs every signal recorded)."""
         return [summarize(case, self.run_logs(i), period_s=period_s) for i, case in enumerate(self.cases)]
 
@@ -120,10 +120,10 @@ def simulate_batch(
     """
     ensure_compiled("the batch engine")
     cases = list(cases)
-    steps = {step_count(c.duration, period_s) for c in cases}
-    if len(steps) != 1:
-        raise ValueError(f"cases in one batch must last the same number of periods, got {sorted(steps)}")
-    steps = steps.pop()
+    counts = {step_count(c.duration, period_s) for c in cases}
+    if len(counts) != 1:
+        raise ValueError(f"cases in one batch must last the same number of periods, got {sorted(counts)}")
+    steps = counts.pop()
     record = tuple(LOGGED_SIGNALS) if record is None else tuple(record)
     unknown = set(record) - set(LOGGED_SIGNALS)
     if unknown:

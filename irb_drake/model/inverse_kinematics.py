@@ -104,7 +104,7 @@ def inverse_kinematics(
     gamma = -np.arccos(cos_gamma)  # q3 + phi < 0 within the joint range
     q3 = gamma - phi
 
-    best = None
+    best: tuple[tuple[int, float], np.ndarray, list[int]] | None = None
     for q1 in q1_candidates:
         r = x * np.sin(q1) - y * np.cos(q1)
         q2 = np.arctan2(r, z) - np.arctan2(L * np.sin(gamma), a2 + L * np.cos(gamma))
@@ -114,6 +114,7 @@ def inverse_kinematics(
             cost = (len(outside), float(np.sum(_angle_diff(q, q_ref) ** 2)))
             if best is None or cost < best[0]:
                 best = (cost, q, outside)
+    assert best is not None  # every candidate of joint 1 has wrist solutions
     _, q, outside = best
     if outside:
         if len(outside) == 1:
