@@ -32,7 +32,7 @@ def test_short_soak_crosses_singularities_and_passes_its_checks():
     f = report.figures
     assert soak_passed(f) == [], f
     assert f["wrist_singularity_visits"] >= 2 and f["shoulder_singularity_visits"] >= 1
-    assert f["cycles_with_sigma6_below_0.005"] > 50
+    assert f["cycles_near_singular"] > 50
     assert f["faults"] == 0
     text = soak_markdown(report, 0)
     assert "**passed**" in text and "| cycles (simulated time) | 3,000" in text

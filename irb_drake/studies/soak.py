@@ -19,10 +19,18 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from irb_drake.analysis.summary import error_norms, peak_joint_speeds
+from irb_drake.control.cycle import FALLBACK_DAMPING, RETRY_SPEED_RATIO
+from irb_drake.control.faults import (
+    MAX_ANGULAR_SPEED_RAD_S,
+    MAX_LINEAR_SPEED_M_S,
+    MAX_POSITION_M,
+    RANGE_MARGIN_RAD,
+)
 from irb_drake.io.parameters import IKParameters
 from irb_drake.model.kinematics import shoulder_singularity_function
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
-from irb_drake.systems.singularity_seeking_command import SingularitySeekingCommand
+from irb_drake.systems.cartesian_velocity_source import MAX_LEAD_M, MAX_LEAD_RAD
+from irb_drake.systems.singularity_seeking_command import SEGMENT_S, TARGET_KINDS, SingularitySeekingCommand
 from irb_drake.viz.teleop import DEFAULT_Q0, build_teleop_diagram, teleop_logs
 
 
@@ -32,6 +40,15 @@ class SoakReport:
     simulated_s: float
     wall_s: float
     figures: dict
+    params: IKParameters
+
+
+#: A cycle counts as near a singularity below this true sigma6.
+NEAR_SINGULAR_SIGMA6 = 0.005
+#: A visit to the wrist singularity: abs(q5) below this [rad]; to the shoulder's: the wrist centre this close
+#: to the axis of joint 1 [m].
+WRIST_VISIT_RAD = 0.01
+SHOULDER_VISIT_M = 0.01
 
 
 def soak_figures(logs: dict[str, np.ndarray]) -> dict:
@@ -51,8 +68,8 @@ def soak_figures(logs: dict[str, np.ndarray]) -> dict:
     # one inverse-iteration step contracts the error by (sigma6/sigma5)^2: a quarter or less here
     separated = (ratio < 0.5) & ~near_crossing
     error = np.abs(est - sigma[:, 5])
-    wrist = np.abs(q[:, 4]) < 0.01
-    shoulder = np.abs(shoulder_singularity_function(q)) < 0.01
+    wrist = np.abs(q[:, 4]) < WRIST_VISIT_RAD
+    shoulder = np.abs(shoulder_singularity_function(q)) < SHOULDER_VISIT_M
 
     def visits(flags):
         return int(np.sum(np.diff(flags.astype(int)) == 1) + flags[0])
@@ -64,7 +81,7 @@ def soak_figures(logs: dict[str, np.ndarray]) -> dict:
         "range_violations": range_violations,
         "peak_speed_fraction_of_limit": float((peak_joint_speeds(qdot) / IRB2000.speed_limits).max()),
         "min_sigma6": float(sigma[:, 5].min()),
-        "cycles_with_sigma6_below_0.005": int((sigma[:, 5] < 0.005).sum()),
+        "cycles_near_singular": int((sigma[:, 5] < NEAR_SINGULAR_SIGMA6).sum()),
         "wrist_singularity_visits": visits(wrist),
         "shoulder_singularity_visits": visits(shoulder),
         "both_at_once_cycles": int((wrist & shoulder).sum()),
@@ -95,7 +112,7 @@ def run_soak(cycles: int, *, seed: int = 0, params: IKParameters | None = None, 
         progress(f"soak: {min(k, cycles):,} of {cycles:,} cycles, {time.perf_counter() - start:.0f} s")
     wall = time.perf_counter() - start
     logs = teleop_logs(built, simulator)
-    return SoakReport(cycles, cycles * CONTROL_PERIOD_S, wall, soak_figures(logs))
+    return SoakReport(cycles, cycles * CONTROL_PERIOD_S, wall, soak_figures(logs), params)
 
 
 #: The soak passes when its figures stay within these bounds.
@@ -126,7 +143,7 @@ def soak_passed(figures: dict) -> list[str]:
 
 def soak_markdown(report: SoakReport, seed: int) -> str:
     """``docs/robustness.md``: what is guarded against, how it is tested, and the soak's figures."""
-    f = report.figures
+    f, p = report.figures, report.params
     failed = soak_passed(f)
     rows = [
         ("cycles (simulated time)", f"{report.cycles:,} ({report.simulated_s / 60:.1f} min), seed {seed}"),
@@ -135,10 +152,10 @@ def soak_markdown(report: SoakReport, seed: int) -> str:
         ("speed / range violations", f"{f['speed_violations']} / {f['range_violations']}"),
         ("largest joint speed / its limit", f"{f['peak_speed_fraction_of_limit']:.3f}"),
         ("smallest true sigma6", f"{f['min_sigma6']:.2e}"),
-        ("cycles with sigma6 < 0.005", f"{f['cycles_with_sigma6_below_0.005']:,}"),
-        ("visits to the wrist singularity (abs(q5) < 0.01)", f"{f['wrist_singularity_visits']}"),
+        (f"cycles with sigma6 < {NEAR_SINGULAR_SIGMA6:g}", f"{f['cycles_near_singular']:,}"),
+        (f"visits to the wrist singularity (abs(q5) < {WRIST_VISIT_RAD:g} rad)", f"{f['wrist_singularity_visits']}"),
         (
-            "visits to the shoulder singularity (wrist centre within 0.01 m of the axis)",
+            f"visits to the shoulder singularity (wrist centre within {SHOULDER_VISIT_M:g} m of the axis)",
             f"{f['shoulder_singularity_visits']}",
         ),
         ("cycles at both at once", f"{f['both_at_once_cycles']:,}"),
@@ -165,16 +182,17 @@ def soak_markdown(report: SoakReport, seed: int) -> str:
         "* **Lagging estimate at a singularity.** The on-line estimate is an upper bound of sigma6 and can lag:",
         "  sigma6_hat >= epsilon gives lambda = 0 while J is singular. The cycle is then repeated with more",
         "  damping (`irb_drake/control/cycle.py`, `damping_fallback`): when the damped normal matrix is not positive",
-        "  definite (lambda = max(lambda_max, 0.001)), or when the DLS joint velocity exceeds 10 times a joint's",
-        "  speed limit while this cycle's own inverse-iteration step already asks for more damping (lambda",
-        "  from that fresher estimate). Before this guard, q5 = 1e-7 with a stale estimate gave a joint",
-        "  velocity of 2.7e6 rad/s, which the limiter turned into joints 4 and 6 slamming at their limits in an",
-        "  arbitrary direction; now the command is damped like any other at the singularity.",
+        f"  definite (lambda = max(lambda_max, {FALLBACK_DAMPING:g})), or when the DLS joint velocity exceeds "
+        f"{RETRY_SPEED_RATIO:g} times a",
+        "  joint's speed limit while this cycle's own inverse-iteration step already asks for more damping",
+        "  (lambda from that fresher estimate).",
         "* **Bad inputs at the ports** (`irb_drake/control/faults.py`): non-finite joint angles, angles more than",
-        "  0.05 rad outside their range, a non-finite or absurd desired position, a desired orientation that is not a",
-        "  rotation, a non-finite desired velocity or one above 10 m/s or 50 rad/s. The controller then commands",
-        "  zero increments, holds its estimate, reports the fault bit mask at its `fault` port, and the summary",
-        "  lists the faulted intervals. Before this guard a NaN desired position gave NaN increments.",
+        f"  {RANGE_MARGIN_RAD:g} rad outside their range, a non-finite desired position or one farther than "
+        f"{MAX_POSITION_M:g} m, a desired",
+        "  orientation that is not a rotation, a non-finite desired velocity or one above "
+        f"{MAX_LINEAR_SPEED_M_S:g} m/s or {MAX_ANGULAR_SPEED_RAD_S:g} rad/s.",
+        "  The controller then commands zero increments, holds its estimate, reports the fault bit mask at its",
+        "  `fault` port, and the summary lists the faulted intervals.",
         "* **Targets outside the workspace or past joint limits.** The arm stretches and stops at its limits,",
         "  damped; the summary says `target_reachable` (closed-form inverse kinematics of the final pose),",
         "  `target_reached` and by how much it missed (`final_translation_error_m`).",
@@ -184,16 +202,17 @@ def soak_markdown(report: SoakReport, seed: int) -> str:
         "",
         "Tests: `tests/test_robustness.py` (exactly singular starts at the wrist, the shoulder and both at once,",
         "with q4 = pi/2, where the two lost directions differ and J has rank 4; the lagging estimate at",
-        "q5 = 0, 1e-9, 1e-7, 1e-5, for the numpy and the compiled cycle; every fault; unreachable targets),",
-        "`tests/test_properties.py` (normal equations to 1e-9, the DLS bound |qdot| <= |v| / (2 lambda), J^-1 v",
-        "when lambda = 0, unit weight = unweighted; loader and command-line fuzzing) and `tests/test_soak.py`",
-        "(this soak, shortened to 3,000 cycles).",
+        "q5 = 0, 1e-9, 1e-7, 1e-5; every fault; unreachable targets), `tests/test_control_law.py` (the cycle",
+        "against the paper's equations, faulted and out-of-range inputs, the fallback), `tests/test_properties.py`",
+        "(normal equations to 1e-9, the DLS bound |qdot| <= |v| / (2 lambda), J^-1 v when lambda = 0, unit",
+        "weight = unweighted; loader and command-line fuzzing) and `tests/test_soak.py` (this soak, shortened).",
         "",
         "## Soak",
         "",
-        "Teleoperation diagram, weighted DLS with feedback (K = 12 I), the leash of 0.02 m and 0.05 rad, and a",
-        "simulated operator who aims the tool at one singular configuration after another (wrist, shoulder, both,",
-        "random), 2 to 5 s each, with a random wobble on the command. Result: "
+        f"Teleoperation diagram, {p.scheme.upper()} with feedback (K = {p.feedback_gain:g} I), estimator "
+        f"{p.estimator}, the leash of {MAX_LEAD_M:g} m and {MAX_LEAD_RAD:g} rad, and a simulated operator who aims",
+        "the tool at one singular configuration after another (" + ", ".join(TARGET_KINDS) + "), "
+        f"{SEGMENT_S[0]:g} to {SEGMENT_S[1]:g} s each, with a random wobble on the command. Result: "
         + ("**passed**." if not failed else "**failed**: " + "; ".join(failed) + "."),
         "",
         "| figure | value |",

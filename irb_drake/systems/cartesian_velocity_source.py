@@ -9,6 +9,10 @@ from irb_drake.model.kinematics import kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000, RobotTable
 from irb_drake.motion.twist_integration import clamp_twist, integrate_pose, limit_lead
 
+#: How far the desired pose may run ahead of the measured one: the leash [m], [rad].
+MAX_LEAD_M = 0.02
+MAX_LEAD_RAD = 0.05
+
 
 class CartesianVelocitySource(LeafSystem):
     """Integrates a commanded twist into the desired pose the DLS controller tracks.
@@ -34,8 +38,8 @@ class CartesianVelocitySource(LeafSystem):
         *,
         max_linear_m_s: float = 0.5,
         max_angular_rad_s: float = 1.5,
-        max_lead_m: float = 0.02,
-        max_lead_rad: float = 0.05,
+        max_lead_m: float = MAX_LEAD_M,
+        max_lead_rad: float = MAX_LEAD_RAD,
         period_s: float = CONTROL_PERIOD_S,
         robot: RobotTable = IRB2000,
     ):

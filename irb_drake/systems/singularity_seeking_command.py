@@ -14,6 +14,8 @@ from irb_drake.model.kinematics import kinematics, shoulder_singular_q2
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
 from irb_drake.motion.twist_integration import clamp_twist
 
+#: Shortest and longest time spent aiming at one target [s].
+SEGMENT_S = (2.0, 5.0)
 TARGET_KINDS = ("wrist", "shoulder", "both", "random")
 #: Standard deviation of the command's wobble, redrawn every 25 cycles [m/s; rad/s].
 _WOBBLE = np.array([0.05, 0.05, 0.05, 0.1, 0.1, 0.1])
@@ -128,7 +130,7 @@ class SingularitySeekingCommand(LeafSystem):
             rng = np.random.default_rng([self._seed, index])
             kind = TARGET_KINDS[index % len(TARGET_KINDS)] if index % 7 else "random"
             x.target_q = singular_target(rng, kind)
-            x.segment_end_s = context.get_time() + rng.uniform(2, 5)
+            x.segment_end_s = context.get_time() + rng.uniform(*SEGMENT_S)
             x.segment = index
         discrete_state.set_value(self._state, x.vector)
 
