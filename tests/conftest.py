@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import socket
 
 import numpy as np
 import pytest
@@ -37,3 +38,10 @@ def rng():
 def random_configurations(rng: np.random.Generator, n: int) -> np.ndarray:
     """``n`` joint vectors drawn uniformly inside the joint ranges [rad]."""
     return rng.uniform(IRB2000.lower_limits, IRB2000.upper_limits, size=(n, 6))
+
+
+def free_port() -> int:
+    """A TCP port on the loopback address that nothing listens on now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]

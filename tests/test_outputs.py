@@ -24,6 +24,8 @@ import irb_drake.viz.replay
 from irb_drake.cli import main
 from irb_drake.io.outputs import write_tree
 
+from .conftest import free_port
+
 REPO = Path(__file__).resolve().parent.parent
 TINY_SWEEP = ["--epsilon", "0.04:0.04:1", "--lambda-max", "0.04:0.04:1", "--w-min", "0.1:0.1:1"]
 
@@ -251,14 +253,6 @@ def listening_addresses(pid: int) -> set[tuple[str, int]]:
     import psutil
 
     return {c.laddr[:2] for c in psutil.Process(pid).net_connections(kind="inet") if c.status == psutil.CONN_LISTEN}
-
-
-def free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def test_teleop_listens_on_loopback_only_and_a_taken_port_is_an_error():

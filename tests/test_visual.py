@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import re
-import socket
 import subprocess
 import sys
 
@@ -24,6 +23,8 @@ from irb_drake.viz.drawing import DIAGRAMS, DIAGRAMS_DIR, diagram_writers, graph
 from irb_drake.viz.meshcat_robot import start_meshcat
 from irb_drake.viz.replay import DESIRED, MARKER, animate_case, write_animation
 from irb_drake.viz.teleop import DEFAULT_Q0, build_teleop_diagram, teleop_logs
+
+from .conftest import free_port
 
 
 @pytest.fixture(scope="module")
@@ -143,12 +144,6 @@ def test_sliders_drive_the_arm(meshcat):
     values = built.status.values(built.status.GetMyContextFromRoot(simulator.get_context()))
     assert 0 < values["sigma6 estimate"] < values["sigma5 estimate"]
     meshcat.SetSliderValue(TWIST_SLIDERS[2][0], 0.0)
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def test_teleop_command_line_runs_and_rejects_bad_options():
