@@ -215,11 +215,11 @@ def _cmd_bench(args) -> int:
     c = results["cycle"]
     print(
         "per cycle (median): "
-        + ", ".join(f"{name} {s.median_us:.1f} us" for name, s in c.items())
+        + ", ".join(f"{name} {s['median_us']:.1f} us" for name, s in c.items())
         + f"; batch {results['batch']['runs']} runs in {results['batch']['wall_s']:.2f} s"
     )
     for name, s in results["realtime"].items():
-        print(f"  {name}: {s.realtime_factor:.0f}x real time")
+        print(f"  {name}: {s['realtime_factor']:.0f}x real time")
     if files:
         print(_written(files))
     return 0

@@ -62,3 +62,13 @@ def test_two_sweeps_write_identical_csvs(tmp_path, capsys):
         assert main(["sweep", *grid, "--out", str(tmp_path / name)]) == 0
     a, b = ((tmp_path / name / "sweep_traj1.csv").read_bytes() for name in ("a", "b"))
     assert a == b and len(a.splitlines()) == 3
+
+
+def test_bench_command_writes_its_json_and_markdown(tmp_path, capsys):
+    import json
+
+    assert main(["bench", "--json", str(tmp_path / "b.json"), "--markdown", str(tmp_path / "b.md")]) == 0
+    results = json.loads((tmp_path / "b.json").read_text())
+    assert {"machine", "cycle", "realtime", "batch"} <= set(results)
+    assert (tmp_path / "b.md").read_text().startswith("# Benchmarks")
+    assert "per cycle (median): cycle " in capsys.readouterr().out
