@@ -51,7 +51,8 @@ class CartesianVelocitySource(LeafSystem):
         self._robot = robot
         self._command = self.DeclareVectorInputPort("velocity_command", 6)
         self._q = self.DeclareVectorInputPort("joint_positions", 6)
-        self._pose = self.DeclareDiscreteState(12)  # p_d (3), R_d row-major (9)
+        self._p_d = self.DeclareDiscreteState(3)  # desired position [m]
+        self._R_d = self.DeclareDiscreteState(9)  # desired orientation, row-major
         self._leash = self.DeclareDiscreteState(1)
         state = {self.xd_ticket()}
         self.DeclareVectorOutputPort("desired_position", 3, self._calc_position, prerequisites_of_calc=state)
@@ -72,21 +73,24 @@ class CartesianVelocitySource(LeafSystem):
 
     def _initialize(self, context: Context, discrete_state: DiscreteValues):
         p, R = self._measured_pose(context)
-        discrete_state.set_value(self._pose, np.concatenate([p, R.reshape(9)]))
+        discrete_state.set_value(self._p_d, p)
+        discrete_state.set_value(self._R_d, R.reshape(9))
         discrete_state.set_value(self._leash, [0.0])
 
     def _update(self, context: Context, discrete_state: DiscreteValues):
-        x = context.get_discrete_state(self._pose).get_value()
-        p_d, R_d = integrate_pose(x[:3], x[3:].reshape(3, 3), self._twist(context), self._period_s)
+        p_d = context.get_discrete_state(self._p_d).get_value()
+        R_d = context.get_discrete_state(self._R_d).get_value().reshape(3, 3)
+        p_d, R_d = integrate_pose(p_d, R_d, self._twist(context), self._period_s)
         p_d, R_d, pulled = limit_lead(p_d, R_d, *self._measured_pose(context), *self._lead)
-        discrete_state.set_value(self._pose, np.concatenate([p_d, R_d.reshape(9)]))
+        discrete_state.set_value(self._p_d, p_d)
+        discrete_state.set_value(self._R_d, R_d.reshape(9))
         discrete_state.set_value(self._leash, [float(pulled)])
 
     def _calc_position(self, context: Context, output: BasicVector):
-        output.SetFromVector(context.get_discrete_state(self._pose).get_value()[:3])
+        output.SetFromVector(context.get_discrete_state(self._p_d).get_value())
 
     def _calc_orientation(self, context: Context, output: BasicVector):
-        output.SetFromVector(context.get_discrete_state(self._pose).get_value()[3:])
+        output.SetFromVector(context.get_discrete_state(self._R_d).get_value())
 
     def _calc_velocity(self, context: Context, output: BasicVector):
         output.SetFromVector(self._twist(context))
