@@ -10,6 +10,7 @@ from pydrake.systems.analysis import Simulator
 
 from irb_drake.analysis.summary import summarize
 from irb_drake.io.cases import Case, step_count
+from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.sim.builders import CaseDiagram, build_case_diagram, collect_logs
 
@@ -43,6 +44,7 @@ def simulate(built: CaseDiagram, steps: int) -> dict[str, np.ndarray]:
 
 def run_case(case: Case, *, period_s: float = CONTROL_PERIOD_S) -> CaseResult:
     """Simulate ``case`` over its duration and summarise it (see :func:`irb_drake.analysis.summary.summarize`)."""
+    ensure_compiled()  # a first use compiles (announced): not part of the run's wall time
     start = time.perf_counter()
     built = build_case_diagram(case, period_s=period_s)
     logs = simulate(built, step_count(case.duration, period_s))
