@@ -31,6 +31,7 @@ inputs give zero increments, the estimate held, zero errors and the bit mask.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -204,22 +205,28 @@ class IKCycle(NamedTuple):
 
     @classmethod
     def from_outputs(cls, out: np.ndarray, estimate: np.ndarray, n: int, period_s: float) -> IKCycle:
-        scalars = L.scalar_index(n, 0)
-        dq = out[L.dq_slice(n)].copy()
+        """A view of ``dls_cycle``'s output vector ``out`` (owned by this result: not copied)."""
+        dq, qdot, limited, error, scalars = _output_places(n)
+        increments = out[dq]
         return cls(
-            joint_increments_rad=dq,
-            joint_velocity_rad_s=dq / period_s,
-            dls_joint_velocity_rad_s=out[L.qdot_slice(n)].copy(),
-            command_limited=out[L.limited_slice(n)] > 0.5,
+            joint_increments_rad=increments,
+            joint_velocity_rad_s=increments / period_s,
+            dls_joint_velocity_rad_s=out[qdot],
+            command_limited=out[limited] > 0.5,
             damping=float(out[scalars + L.DAMPING]),
             wrist_weight=float(out[scalars + L.WRIST_WEIGHT]),
             feedback_shaping=float(out[scalars + L.FEEDBACK_SHAPING]),
-            pose_error=out[L.error_slice(n)].copy(),
+            pose_error=out[error],
             estimate=estimate,
             crossed=bool(out[scalars + L.CROSSED] > 0.5),
             damping_fallback=bool(out[scalars + L.FALLBACK] > 0.5),
             fault=int(out[scalars + L.FAULT]),
         )
+
+
+@functools.cache
+def _output_places(n: int) -> tuple[slice, slice, slice, slice, int]:
+    return L.dq_slice(n), L.qdot_slice(n), L.limited_slice(n), L.error_slice(n), L.scalar_index(n, 0)
 
 
 def _kinematics_point(q: np.ndarray, model) -> np.ndarray:
