@@ -206,19 +206,17 @@ def _cmd_bench(args) -> int:
 
     json_path = check_output_file("--json", args.json, suffixes=(".json",)) if args.json else None
     markdown_path = check_output_file("--markdown", args.markdown, suffixes=(".md",)) if args.markdown else None
-    results = run_benchmarks()
+    results = run_benchmarks(start_times=not args.no_start_times)
     files = []
     if json_path is not None:
         files.append(write_file(json_path, text_writer(json.dumps(results, indent=2) + "\n")))
     if markdown_path is not None:
         files.append(write_file(markdown_path, text_writer(benchmarks_markdown(results))))
-    c = results["cycle"]
-    print(
-        "per cycle (median): "
-        + ", ".join(f"{name} {s['median_us']:.1f} us" for name, s in c.items())
-        + f"; batch {results['batch']['runs']} runs in {results['batch']['wall_s']:.2f} s"
-    )
-    for name, s in results["realtime"].items():
+    c, rt = results["cycle"], results["realtime"]
+    ours, drake = c["ours"]["median_us"], c["drake_differential_ik"]["median_us"]
+    batch = results["batch"]["cycles_per_s"]
+    print(f"cycle median {ours:.1f} us ({ours / drake:.2f}x Drake's QP); batch {batch:,.0f} cycles/s")
+    for name, s in rt.items():
         print(f"  {name}: {s['realtime_factor']:.0f}x real time")
     if files:
         print(_written(files))
@@ -378,6 +376,9 @@ def build_parser() -> argparse.ArgumentParser:
     ben = sub.add_parser("bench", help="per-cycle cost vs Drake's differential IK, real-time factor, batch engine")
     ben.add_argument("--json", metavar="FILE", help="also write the measurements as JSON")
     ben.add_argument("--markdown", metavar="FILE", help="write the report, e.g. docs/benchmarks.md")
+    ben.add_argument(
+        "--no-start-times", action="store_true", help="skip the cold- and warm-start runs (about 20 s of the bench)"
+    )
     ben.set_defaults(func=_cmd_bench)
     swp = sub.add_parser("sweep", help="scan epsilon, lambda_max, w_min on Trajectory 1 with the batch engine")
     _add_out_options(swp, "runs/sweep", "also refresh DIR/figures/sweep_traj1.{csv,png} (e.g. docs)")

@@ -40,18 +40,30 @@ def test_sweep_grid_option_errors():
 
 def test_bench_measures_every_implementation_and_renders_the_report():
     cycle = bench_cycle(repeats=1)
-    assert set(cycle) == {"cycle", "closed_loop_step", "drake_differential_ik"}
+    assert set(cycle) == {"ours", "closed_loop_step", "drake_differential_ik"}
     for stats in cycle.values():
         assert stats["calls"] == 126 == stats["configurations"] and 0 < stats["median_us"] <= stats["p99_us"]
     batch = bench_batch(runs=20)
     assert batch["runs"] == 20 and batch["all_finite"]
     rt = {
-        f"{w}_loggers": {"wall_s": 0.01, "realtime_factor": f, "per_step_us": 80.0, "steps": 125, "repeats": 5}
-        for w, f in (("with", 150.0), ("without", 300.0))
+        key: {
+            "wall_s": 0.01,
+            "realtime_factor": f,
+            "realtime_factor_range": [f - 10, f + 10],
+            "per_step_us": 80.0,
+            "steps": 125,
+            "repeats": 5,
+        }
+        for key, f in (("ours_full_logging", 150.0), ("ours_without_loggers", 300.0), ("drake_integrator", 100.0))
     }
-    text = benchmarks_markdown({"machine": machine_description(), "cycle": cycle, "realtime": rt, "batch": batch})
-    assert "| Trajectory 1 Diagram with logging >= 100x real time | 150x | met |" in text
-    assert "| with | 10.0 | 80 | 150x |" in text and "| without | 10.0 | 80 | 300x |" in text
+    results = {"machine": machine_description(), "cycle": cycle, "realtime": rt, "batch": batch, "cold_start_s": 25.0}
+    text = benchmarks_markdown(results)
+    assert "| full logging >= 2x Drake's integrator's real-time factor | 1.50x | not met |" in text
+    assert "| ours, full logging | 10.0 | 80 | 150x (140x-160x) |" in text
+    assert (
+        "| first run after an install <= 20 s (`irb-drake run traj1-wdls`, a new process) | 25.0 s | not met |" in text
+    )
+    assert "a later run" not in text  # not measured: not reported
     assert "on the 126 configurations of a Trajectory 1 run" in text
 
 
@@ -67,8 +79,10 @@ def test_two_sweeps_write_identical_csvs(tmp_path, capsys):
 def test_bench_command_writes_its_json_and_markdown(tmp_path, capsys):
     import json
 
-    assert main(["bench", "--json", str(tmp_path / "b.json"), "--markdown", str(tmp_path / "b.md")]) == 0
+    out = ["--json", str(tmp_path / "b.json"), "--markdown", str(tmp_path / "b.md")]
+    assert main(["bench", "--no-start-times", *out]) == 0
     results = json.loads((tmp_path / "b.json").read_text())
     assert {"machine", "cycle", "realtime", "batch"} <= set(results)
     assert (tmp_path / "b.md").read_text().startswith("# Benchmarks")
-    assert "per cycle (median): cycle " in capsys.readouterr().out
+    assert "x Drake's QP); batch " in capsys.readouterr().out
+    assert results["cycle"]["ours"]["median_us"] > 0 and results["realtime"]["drake_integrator"]["realtime_factor"] > 0

@@ -23,7 +23,8 @@ from numba import njit, prange
 
 from irb_drake.analysis.summary import RunSummary, summarize
 from irb_drake.control import layout
-from irb_drake.control.cycle import dls_cycle, initial_estimate
+from irb_drake.control.cycle import IKCycle, dls_cycle, initial_estimate
+from irb_drake.control.faults import joint_positions_fault, stand_in_positions
 from irb_drake.control.saturation import saturate_increments
 from irb_drake.control.weighting import weighted_jacobians
 from irb_drake.io.cases import Case, step_count
@@ -38,22 +39,56 @@ MONITOR_SIGNALS = ("singular_values", "jacobian_singular_values")
 
 
 @njit(cache=True)
-def closed_loop_step(
-    q, p_d, R_d, v_d, est, settings, geometry, lower, upper, speed, period_s, est_out, out, applied, saturated, clamped
-):
-    """One period of the closed loop at the measured ``q`` (6,): the controller's cycle, then the servo.
+def closed_form_cycle(q, p_d, R_d, v_d, est, settings, geometry, lower, upper, speed, period_s, est_out, out):
+    """The controller's cycle at the measured ``q`` (6,) of the closed-form IRb 2000: kinematics, then the law.
 
-    Writes the cycle's outputs (:mod:`irb_drake.control.layout`) into ``out``, the next estimate into
-    ``est_out``, and the increment the servo applies, with its limit flags, into ``applied``,
-    ``saturated``, ``clamped``; the next measured angles are ``q + applied``.
+    Writes the cycle's outputs (:mod:`irb_drake.control.layout`) into ``out`` and the next estimate into
+    ``est_out``.  Faulted joint angles are evaluated at the fault gate's stand-in (the cycle holds still).
     """
     p = np.empty(3)
     R = np.empty((3, 3))
     J = np.empty((6, 6))
     p_wc = np.empty(3)
-    closed_form_kinematics(q, geometry, p, R, J, p_wc)
+    if joint_positions_fault(q, lower, upper) == 0:
+        closed_form_kinematics(q, geometry, p, R, J, p_wc)
+    else:
+        safe = np.empty(6)
+        stand_in_positions(q, lower, upper, safe)
+        closed_form_kinematics(safe, geometry, p, R, J, p_wc)
     dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, period_s, est_out, out)
+
+
+@njit(cache=True)
+def closed_loop_step(
+    q, p_d, R_d, v_d, est, settings, geometry, lower, upper, speed, period_s, est_out, out, applied, saturated, clamped
+):
+    """One period of the closed loop at the measured ``q`` (6,): the controller's cycle, then the servo.
+
+    Writes :func:`closed_form_cycle`'s results and the increment the servo applies, with its limit
+    flags, into ``applied``, ``saturated``, ``clamped``; the next measured angles are ``q + applied``.
+    """
+    closed_form_cycle(q, p_d, R_d, v_d, est, settings, geometry, lower, upper, speed, period_s, est_out, out)
     saturate_increments(q, out[0:6], period_s, lower, upper, speed, applied, saturated, clamped)
+
+
+def closed_form_ik_cycle(
+    q_rad: np.ndarray,
+    p_d_m: np.ndarray,
+    R_d: np.ndarray,
+    v_d: np.ndarray,
+    estimate: np.ndarray,
+    settings: np.ndarray,
+    model: ClosedFormKinematics,
+    period_s: float,
+) -> IKCycle:
+    """:func:`irb_drake.control.cycle.ik_cycle` for the closed-form model, kinematics and law in one compiled call."""
+    est_out = np.empty(layout.estimate_size(6))
+    out = np.empty(layout.output_size(6))
+    closed_form_cycle(
+        q_rad, p_d_m, R_d, v_d, estimate, settings, model.geometry, model.lower_limits_rad, model.upper_limits_rad,
+        model.speed_limits_rad_s, float(period_s), est_out, out,
+    )  # fmt: skip
+    return IKCycle.from_outputs(out, est_out, 6, period_s)
 
 
 @njit(parallel=True, cache=True)
@@ -78,17 +113,37 @@ def _simulate_runs(
         v_d = np.empty(6)
         for k in range(steps + 1):
             desired_motion_at(k * period_s, p0, dp[r], duration[r], blend[r], p_d, v_d)
-            q_log[r, k] = q
-            p_d_log[r, k] = p_d
+            q_log[r, _slot(q_log, k)] = q
+            p_d_log[r, _slot(p_d_log, k)] = p_d
+            a = _slot(applied_log, k)
             closed_loop_step(
                 q, p_d, R0, v_d, est, settings[r], geometry, lower, upper, speed, period_s, est_out, out,
-                applied_log[r, k], saturated_log[r, k], clamped_log[r, k],
+                applied_log[r, a], saturated_log[r, _slot(saturated_log, k)], clamped_log[r, _slot(clamped_log, k)],
             )  # fmt: skip
-            out_log[r, k] = out
-            est_log[r, k] = est_out[0:2]
+            out_log[r, _slot(out_log, k)] = out
+            est_log[r, _slot(est_log, k)] = est_out[0:2]
             for i in range(6):
-                q[i] = q[i] + applied_log[r, k, i]
+                q[i] = q[i] + applied_log[r, a, i]
             est[:] = est_out
+
+
+@njit(cache=True)
+def _slot(log, k):
+    """Where sample ``k`` goes in ``log`` (runs, samples, ...): its own row, or row 0 of a log not kept."""
+    return k if log.shape[1] > 1 else 0
+
+
+#: The kernel's logs each signal needs (the others are kept one sample deep and overwritten).
+_NEEDS = {
+    "q": ("q",),
+    "qdot": ("applied",),
+    "speed_saturated": ("saturated",),
+    "range_clamped": ("clamped",),
+    "sigma_estimates": ("est",),
+    "p_desired": ("p_d",),
+    "singular_values": ("q", "out"),
+    "jacobian_singular_values": ("q",),
+}
 
 
 @dataclass
@@ -131,13 +186,14 @@ def simulate_batch(
 
     runs, samples, n = len(cases), steps + 1, model.num_joints
     settings = np.array([c.ik.cycle_settings(model.wrist_joints) for c in cases])
-    q_log = np.empty((runs, samples, n))
-    p_d_log = np.empty((runs, samples, 3))
-    out_log = np.empty((runs, samples, layout.output_size(n)))
-    est_log = np.empty((runs, samples, 2))
-    applied = np.empty((runs, samples, n))
-    saturated = np.empty((runs, samples, n), dtype=np.bool_)
-    clamped = np.empty((runs, samples, n), dtype=np.bool_)
+    kept = {log for name in record for log in _NEEDS.get(name, ("out",))}
+
+    def log(name: str, size: int, dtype=float) -> np.ndarray:
+        return np.empty((runs, samples if name in kept else 1, size), dtype=dtype)
+
+    q_log, p_d_log, est_log = log("q", n), log("p_d", 3), log("est", 2)
+    out_log = log("out", layout.output_size(n))
+    applied, saturated, clamped = log("applied", n), log("saturated", n, np.bool_), log("clamped", n, np.bool_)
     _simulate_runs(
         np.array([c.q0 for c in cases]),
         np.array([c.dp for c in cases]),

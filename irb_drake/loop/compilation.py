@@ -57,6 +57,7 @@ def _warm_up_systems() -> None:
     from irb_drake.control.saturation import saturate_increments
     from irb_drake.control.weighting import weighted_jacobians, wrist_weight
     from irb_drake.io.parameters import IKParameters
+    from irb_drake.loop.closed_loop import closed_form_ik_cycle
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.model.kinematics import kinematics
     from irb_drake.motion.blended_line import desired_motion_at
@@ -66,6 +67,15 @@ def _warm_up_systems() -> None:
     settings = IKParameters().cycle_settings()
     est = start_estimate(q, settings, model)
     ik_cycle(q, k.p_m, k.R, np.zeros(6), est, settings, model, 0.012)
+
+    def read_only(x):  # what Drake's ports and state give: read-only arrays, a type of their own to Numba
+        x = np.array(x, dtype=float)
+        x.setflags(write=False)
+        return x
+
+    closed_form_ik_cycle(
+        read_only(q), read_only(k.p_m), read_only(k.R), read_only(np.zeros(6)), read_only(est), settings, model, 0.012
+    )
     n = model.num_joints
     saturate_increments(
         q, np.zeros(n), 0.012, model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s,

@@ -4,7 +4,7 @@ Measured in one process, on the configurations of a Trajectory 1 run:
 
 * per control cycle (kinematics + Jacobian + weighting + DLS solve + both
   estimates + limiting): the compiled cycle as the LeafSystem calls it
-  (:func:`irb_drake.control.cycle.ik_cycle`, through its Python wrapper), the
+  (:func:`irb_drake.loop.closed_loop.closed_form_ik_cycle`, through its Python wrapper), the
   compiled closed-loop step alone (:func:`irb_drake.loop.closed_loop.closed_loop_step`),
   and Drake's ``DoDifferentialInverseKinematics`` (a QP); calls interleaved,
   each timed on its own, median and 99th percentile;
@@ -33,7 +33,14 @@ from irb_drake.model.robot import CONTROL_PERIOD_S
 
 PAPER_BUDGET_S = CONTROL_PERIOD_S
 PAPER_FLOPS = {"kinematics and Jacobian": 127, "DLS solve": 466, "sigma6 estimate": 92, "sigma5 estimate": 115}
-TARGETS = {"cycle_median_us": 25.0, "fraction_of_drake": 0.5, "realtime_factor": 100.0, "batch_10k_s": 10.0}
+#: The targets each run of the bench is held against (ratios are measured against anchors in the same run).
+TARGETS = {
+    "cycle_fraction_of_drake": 0.1,  # the cycle as the LeafSystem calls it, against DoDifferentialInverseKinematics
+    "realtime_multiple_of_drake_integrator": 2.0,  # the case Diagram with full logging, against Drake's integrator
+    "batch_cycles_per_s": 1_000_000.0,
+    "cold_start_s": 20.0,  # the first `irb-drake run` after an install, compilation included
+    "warm_start_s": 2.0,  # a later one
+}
 
 
 def machine_description() -> dict:
@@ -77,7 +84,7 @@ def bench_cycle(repeats: int = 20) -> dict:
     """Per-cycle cost of the cycle and of Drake's QP on the configurations of a Trajectory 1 (WDLS) run."""
     from irb_drake.control import layout
     from irb_drake.control.cycle import ik_cycle, start_estimate
-    from irb_drake.loop.closed_loop import closed_loop_step
+    from irb_drake.loop.closed_loop import closed_form_ik_cycle, closed_loop_step
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.model.kinematics import kinematics
     from irb_drake.motion.blended_line import desired_motion
@@ -108,22 +115,44 @@ def bench_cycle(repeats: int = 20) -> dict:
         )  # fmt: skip
 
     methods = {
-        "cycle": lambda k: ik_cycle(logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings, model, CONTROL_PERIOD_S),
+        "cycle": lambda k: closed_form_ik_cycle(
+            logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings, model, CONTROL_PERIOD_S
+        ),
         "closed_loop_step": step,
         "drake_differential_ik": lambda k: drake(logs["q"][k], v_d[k]),
     }
     times = {name: [] for name in methods}
+    for call in methods.values():  # any specialization for these argument types compiles before the clock
+        call(0)
     for _ in range(repeats):
         for k in range(len(logs["t"])):
             for name, call in methods.items():
                 start = time.perf_counter()
                 call(k)
                 times[name].append(time.perf_counter() - start)
-    return {name: {**_stats(t), "configurations": len(logs["t"])} for name, t in times.items()}
+    stats = {name: {**_stats(t), "configurations": len(logs["t"])} for name, t in times.items()}
+    return {
+        "ours": stats["cycle"],
+        "closed_loop_step": stats["closed_loop_step"],
+        "drake_differential_ik": stats["drake_differential_ik"],
+    }
+
+
+def _realtime(walls_s: list[float], steps: int) -> dict:
+    wall = float(np.median(walls_s))
+    simulated = steps * CONTROL_PERIOD_S
+    return {
+        "wall_s": wall,
+        "realtime_factor": simulated / wall,
+        "realtime_factor_range": [simulated / max(walls_s), simulated / min(walls_s)],
+        "per_step_us": wall / steps * 1e6,
+        "steps": steps,
+        "repeats": len(walls_s),
+    }
 
 
 def bench_realtime(repeats: int = 5) -> dict:
-    """Real-time factor of the Trajectory 1 Diagram (1.5 s simulated), median of ``repeats`` runs."""
+    """Real-time factor of the Trajectory 1 Diagram (1.5 s simulated), median of ``repeats`` runs after a warm-up."""
     from pydrake.systems.analysis import Simulator
 
     from irb_drake.io.cases import step_count
@@ -135,7 +164,7 @@ def bench_realtime(repeats: int = 5) -> dict:
     out = {}
     for log in (True, False):
         walls = []
-        for _ in range(repeats + 1):  # the first run warms caches up and is not counted
+        for _ in range(repeats + 1):
             built = build_case_diagram(case, log=log)
             start = time.perf_counter()
             if log:
@@ -145,15 +174,93 @@ def bench_realtime(repeats: int = 5) -> dict:
                 simulator.Initialize()
                 simulator.AdvanceTo((steps + 0.5) * CONTROL_PERIOD_S)
             walls.append(time.perf_counter() - start)
-        wall = float(np.median(walls[1:]))
-        out[f"{'with' if log else 'without'}_loggers"] = {
-            "wall_s": wall,
-            "realtime_factor": steps * CONTROL_PERIOD_S / wall,
-            "per_step_us": wall / steps * 1e6,
-            "steps": steps,
-            "repeats": repeats,
-        }
+        out["ours_full_logging" if log else "ours_without_loggers"] = _realtime(walls[1:], steps)
+    out["drake_integrator"] = bench_drake_integrator(repeats)
     return out
+
+
+def bench_drake_integrator(repeats: int = 5) -> dict:
+    """Drake's C++ ``DifferentialInverseKinematicsIntegrator`` on ``models/irb2000.urdf``: the anchor.
+
+    The same 12 ms, the same 1.5 s of Trajectory 1 (a straight line between its start and end poses,
+    from a ``PiecewisePose`` through a small pose source), the joint speed limits, one ``VectorLogSink``.
+    """
+    from pydrake.common.value import AbstractValue
+    from pydrake.math import RigidTransform, RotationMatrix
+    from pydrake.multibody.inverse_kinematics import (
+        DifferentialInverseKinematicsIntegrator,
+        DifferentialInverseKinematicsParameters,
+    )
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder, LeafSystem
+    from pydrake.systems.primitives import ConstantValueSource, LogVectorOutput
+    from pydrake.trajectories import PiecewisePose
+
+    from irb_drake.io.cases import step_count
+    from irb_drake.model.kinematics import kinematics
+    from irb_drake.model.robot import IRB2000
+    from irb_drake.model.urdf import URDF_PATH
+
+    case = BUILTIN_CASES["traj1-wdls"]
+    steps = step_count(case.duration)
+    plant = MultibodyPlant(0.0)
+    Parser(plant).AddModels(str(URDF_PATH))
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link"))
+    plant.Finalize()
+    start_pose = kinematics(np.array(case.q0))
+    rotation = RotationMatrix(start_pose.R)
+    path = PiecewisePose.MakeLinear(
+        [0.0, case.duration],
+        [RigidTransform(rotation, start_pose.p_m), RigidTransform(rotation, start_pose.p_m + np.array(case.dp))],
+    )
+
+    class PoseSource(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self.DeclareAbstractOutputPort("X_AE", lambda: AbstractValue.Make(RigidTransform()), self._calc)
+
+        def _calc(self, context, output):
+            output.set_value(path.GetPose(context.get_time()))
+
+    params = DifferentialInverseKinematicsParameters(6, 6)
+    params.set_time_step(CONTROL_PERIOD_S)
+    params.set_joint_velocity_limits((-IRB2000.speed_limits, IRB2000.speed_limits))
+    walls = []
+    for _ in range(repeats + 1):
+        builder = DiagramBuilder()
+        source = builder.AddSystem(PoseSource())
+        integrator = builder.AddSystem(
+            DifferentialInverseKinematicsIntegrator(plant, plant.GetFrameByName("tool0"), CONTROL_PERIOD_S, params)
+        )
+        builder.Connect(source.get_output_port(), integrator.GetInputPort("X_AE_desired"))
+        use_state = builder.AddSystem(ConstantValueSource(AbstractValue.Make(False)))
+        builder.Connect(use_state.get_output_port(), integrator.GetInputPort("use_robot_state"))
+        LogVectorOutput(integrator.get_output_port(), builder, CONTROL_PERIOD_S)
+        simulator = Simulator(builder.Build())
+        integrator.SetPositions(integrator.GetMyMutableContextFromRoot(simulator.get_mutable_context()), case.q0)
+        simulator.Initialize()
+        start = time.perf_counter()
+        simulator.AdvanceTo((steps + 0.5) * CONTROL_PERIOD_S)
+        walls.append(time.perf_counter() - start)
+    return _realtime(walls[1:], steps)
+
+
+def bench_start(cold: bool) -> float:
+    """Wall time [s] of ``irb-drake run traj1-wdls`` in a new process; ``cold``: with an empty Numba cache."""
+    import subprocess
+    import sys
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ)
+        if cold:
+            env["NUMBA_CACHE_DIR"] = str(Path(tmp) / "numba-cache")
+        command = [sys.executable, "-m", "irb_drake.cli", "run", "traj1-wdls", "--out", str(Path(tmp) / "run")]
+        start = time.perf_counter()
+        subprocess.run(command, env=env, check=True, capture_output=True)
+        return time.perf_counter() - start
 
 
 def bench_batch(runs: int = 10_000) -> dict:
@@ -178,17 +285,30 @@ def bench_batch(runs: int = 10_000) -> dict:
     result = simulate_batch(cases, record=("qdot", "translation_error"))
     wall = time.perf_counter() - start
     finite = bool(np.isfinite(result.logs["qdot"]).all())
-    return {"runs": runs, "wall_s": wall, "runs_per_s": runs / wall, "all_finite": finite}
+    cycles = runs * (len(result.logs["t"]))
+    return {
+        "runs": runs,
+        "wall_s": wall,
+        "runs_per_s": runs / wall,
+        "cycles_per_s": cycles / wall,
+        "all_finite": finite,
+    }
 
 
-def run_benchmarks(progress=print) -> dict:
+def run_benchmarks(progress=print, *, start_times: bool = True) -> dict:
+    """Every measurement of ``docs/benchmarks.md``, anchors included, in one run (the layout is in the README)."""
     progress("benchmark: per-cycle cost ...")
     cycle = bench_cycle()
-    progress("benchmark: diagram real-time factor ...")
+    progress("benchmark: diagram real-time factors, ours and Drake's integrator ...")
     realtime = bench_realtime()
     progress("benchmark: batch engine ...")
     batch = bench_batch()
-    return {"machine": machine_description(), "cycle": cycle, "realtime": realtime, "batch": batch}
+    results = {"machine": machine_description(), "cycle": cycle, "realtime": realtime, "batch": batch}
+    if start_times:
+        progress("benchmark: cold start (an empty Numba cache) and a later start ...")
+        results["cold_start_s"] = bench_start(cold=True)
+        results["warm_start_s"] = bench_start(cold=False)
+    return results
 
 
 def _verdict(ok: bool) -> str:
@@ -198,12 +318,13 @@ def _verdict(ok: bool) -> str:
 def benchmarks_markdown(r: dict) -> str:
     m, c, rt, b = r["machine"], r["cycle"], r["realtime"], r["batch"]
     drake = c["drake_differential_ik"]["median_us"]
-    ours = c["cycle"]["median_us"]
-    logged = rt["with_loggers"]
+    ours = c["ours"]["median_us"]
+    logged, anchor = rt["ours_full_logging"], rt["drake_integrator"]
+    realtime_target = TARGETS["realtime_multiple_of_drake_integrator"] * anchor["realtime_factor"]
     lines = [
         "# Benchmarks",
         "",
-        "Generated by `irb-drake bench`; the numbers are measured, on this machine:",
+        "Generated by `irb-drake bench`; every number is measured in one run, on this machine:",
         "",
         f"* CPU: {m['cpu']}, {m['cores']} cores; {m['os']}",
         f"* Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, numba {m['numba']}, Drake {m['drake']}",
@@ -211,16 +332,16 @@ def benchmarks_markdown(r: dict) -> str:
         "## One control cycle",
         "",
         "Kinematics, Jacobian, wrist weighting, feedback term, DLS solve by Cholesky, both singular-value "
-        f"estimates and the command limits (weighted DLS, two estimates), on the {c['cycle']['configurations']} "
-        "configurations of a Trajectory 1 run, each call timed on its own, implementations interleaved. The "
-        f"paper's budget was one period, {PAPER_BUDGET_S * 1e3:g} ms, for about {sum(PAPER_FLOPS.values())} "
-        f"flops ({', '.join(f'{k} {v}' for k, v in PAPER_FLOPS.items())}).",
+        f"estimates and the command limits (weighted DLS, two estimates), on the {c['ours']['configurations']} "
+        "configurations of a Trajectory 1 run, each call timed on its own, implementations interleaved, "
+        f"{c['ours']['calls']} calls each. The paper's budget was one period, {PAPER_BUDGET_S * 1e3:g} ms, for "
+        f"about {sum(PAPER_FLOPS.values())} flops ({', '.join(f'{k} {v}' for k, v in PAPER_FLOPS.items())}).",
         "",
-        "| implementation | median [us] | 99th percentile [us] | share of the 12 ms period | vs Drake's QP |",
+        "| implementation | median [us] | 99th percentile [us] | share of the period | vs Drake's QP |",
         "|---|---|---|---|---|",
     ]
     labels = {
-        "cycle": "the cycle as the LeafSystem calls it (`ik_cycle`, compiled, with its Python wrapper)",
+        "ours": "the cycle as the LeafSystem calls it (`closed_form_ik_cycle`: one compiled call, its Python wrapper)",
         "closed_loop_step": "the compiled closed-loop step alone (`closed_loop_step`: kinematics, cycle, servo)",
         "drake_differential_ik": "Drake `DoDifferentialInverseKinematics` (C++ QP, from Python)",
     }
@@ -232,40 +353,53 @@ def benchmarks_markdown(r: dict) -> str:
         )
     lines += [
         "",
-        "## The Trajectory 1 Diagram",
+        "## The Trajectory 1 Diagram, and Drake's integrator",
         "",
-        f"{logged['steps'] * CONTROL_PERIOD_S:g} s of simulated time ({logged['steps']} periods), median of "
-        f"{logged['repeats']} runs after one warm-up; with loggers means the {len(LOGGED_SIGNALS)} "
-        "`VectorLogSink`s of `build_case_diagram`.",
+        f"{logged['steps'] * CONTROL_PERIOD_S:g} s of simulated time ({logged['steps']} periods), median and "
+        f"range of {logged['repeats']} runs after one warm-up. Full logging means the {len(LOGGED_SIGNALS)} "
+        "`VectorLogSink`s of `build_case_diagram`; Drake's `DifferentialInverseKinematicsIntegrator` runs on "
+        "`models/irb2000.urdf` at the same period, along the same line, with one `VectorLogSink`.",
         "",
-        "| loggers | wall time [ms] | per step [us] | real-time factor |",
+        "| diagram | wall time [ms] | per step [us] | real-time factor (range) |",
         "|---|---|---|---|",
     ]
-    for key, s in rt.items():
+    names = {
+        "ours_full_logging": "ours, full logging",
+        "ours_without_loggers": "ours, no loggers",
+        "drake_integrator": "Drake's integrator, one logger",
+    }
+    for key, label in names.items():
+        s = rt[key]
+        low, high = s["realtime_factor_range"]
         lines.append(
-            f"| {key.split('_')[0]} | {s['wall_s'] * 1e3:.1f} | {s['per_step_us']:.0f} | {s['realtime_factor']:.0f}x |"
+            f"| {label} | {s['wall_s'] * 1e3:.1f} | {s['per_step_us']:.0f} | {s['realtime_factor']:.0f}x "
+            f"({low:.0f}x-{high:.0f}x) |"
         )
     lines += [
         "",
         "## Batch engine",
         "",
         f"{b['runs']:,} Trajectory-1 runs (weighted DLS, random epsilon, lambda_max, w_min), compiled, in parallel "
-        f"over runs: {b['wall_s']:.2f} s, {b['runs_per_s']:,.0f} runs/s; all commands finite: {b['all_finite']}.",
+        f"over runs: {b['wall_s']:.2f} s, {b['runs_per_s']:,.0f} runs/s, {b['cycles_per_s']:,.0f} control cycles/s; "
+        f"all commands finite: {b['all_finite']}.",
         "",
         "## Against the targets",
         "",
         "| target | measured | |",
         "|---|---|---|",
-        f"| cycle median <= {TARGETS['cycle_median_us']:g} us | {ours:.1f} us "
-        f"| {_verdict(ours <= TARGETS['cycle_median_us'])} |",
-        f"| at most {TARGETS['fraction_of_drake']:g} of Drake's QP ({drake:.1f} us) | {ours / drake:.2f}x "
-        f"| {_verdict(ours <= TARGETS['fraction_of_drake'] * drake)} |",
-        f"| Trajectory 1 Diagram with logging >= {TARGETS['realtime_factor']:g}x real time "
-        f"| {logged['realtime_factor']:.0f}x | {_verdict(logged['realtime_factor'] >= TARGETS['realtime_factor'])} |",
-        f"| {b['runs']:,} runs in the batch engine <= {TARGETS['batch_10k_s']:g} s | {b['wall_s']:.2f} s "
-        f"| {_verdict(b['wall_s'] <= TARGETS['batch_10k_s'])} |",
-        "",
-        "Reproduce: `irb-drake bench --markdown docs/benchmarks.md --json runs/bench.json`.",
-        "",
+        f"| the cycle <= {TARGETS['cycle_fraction_of_drake']:g}x Drake's QP | {ours / drake:.2f}x "
+        f"| {_verdict(ours <= TARGETS['cycle_fraction_of_drake'] * drake)} |",
+        f"| full logging >= {TARGETS['realtime_multiple_of_drake_integrator']:g}x Drake's integrator's real-time "
+        f"factor | {logged['realtime_factor'] / anchor['realtime_factor']:.2f}x "
+        f"| {_verdict(logged['realtime_factor'] >= realtime_target)} |",
+        f"| batch >= {TARGETS['batch_cycles_per_s']:,.0f} control cycles/s | {b['cycles_per_s']:,.0f} "
+        f"| {_verdict(b['cycles_per_s'] >= TARGETS['batch_cycles_per_s'])} |",
     ]
+    for key, label in (("cold_start_s", "first run after an install"), ("warm_start_s", "a later run")):
+        if key in r:
+            lines.append(
+                f"| {label} <= {TARGETS[key]:g} s (`irb-drake run traj1-wdls`, a new process) | {r[key]:.1f} s "
+                f"| {_verdict(r[key] <= TARGETS[key])} |"
+            )
+    lines += ["", "Reproduce: `irb-drake bench --markdown docs/benchmarks.md --json runs/bench.json`.", ""]
     return "\n".join(lines)

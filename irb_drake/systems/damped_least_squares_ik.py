@@ -10,8 +10,9 @@ from irb_drake.control.cycle import IKCycle, ik_cycle, start_estimate
 from irb_drake.control.estimator import SingularValueEstimate
 from irb_drake.control.weighting import wrist_weight
 from irb_drake.io.parameters import IKParameters
+from irb_drake.loop.closed_loop import closed_form_ik_cycle
 from irb_drake.loop.compilation import ensure_compiled
-from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.systems._cache import declare_cached
 
@@ -60,6 +61,8 @@ class DampedLeastSquaresIK(LeafSystem):
         self.set_name("dls_ik")
         self.params = params
         self._model = model
+        # the closed form runs kinematics and law in one compiled call; any other model through its Python methods
+        self._cycle_function = closed_form_ik_cycle if isinstance(model, ClosedFormKinematics) else ik_cycle
         self._settings = params.cycle_settings(model.wrist_joints)
         self._period_s = float(period_s)
 
@@ -113,7 +116,7 @@ class DampedLeastSquaresIK(LeafSystem):
             self._model,
             self._period_s,
         )
-        return ik_cycle(*args)
+        return self._cycle_function(*args)
 
     def cycle(self, context: Context) -> IKCycle:
         """Everything the current cycle computed (cached)."""
