@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -85,4 +87,14 @@ def test_bench_command_writes_its_json_and_markdown(tmp_path, capsys):
     assert {"machine", "cycle", "realtime", "batch"} <= set(results)
     assert (tmp_path / "b.md").read_text().startswith("# Benchmarks")
     assert "x Drake's QP); batch " in capsys.readouterr().out
+    # the layout the README documents
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    documented = json.loads(readme.split("`irb-drake bench --json FILE` writes")[1].split("```json")[1].split("```")[0])
+    assert set(documented) == set(results) | {"cold_start_s", "warm_start_s"}
+    for key in ("machine", "batch"):
+        assert set(documented[key]) == set(results[key])
+    assert set(documented["cycle"]) == set(results["cycle"])
+    assert set(documented["cycle"]["ours"]) == set(results["cycle"]["ours"])
+    assert set(documented["realtime"]) == set(results["realtime"])
+    assert set(documented["realtime"]["ours_full_logging"]) == set(results["realtime"]["ours_full_logging"])
     assert results["cycle"]["ours"]["median_us"] > 0 and results["realtime"]["drake_integrator"]["realtime_factor"] > 0
