@@ -84,8 +84,11 @@ def closed_form_ik_cycle(
     """:func:`irb_drake.control.cycle.ik_cycle` for the closed-form model, kinematics and law in one compiled call."""
     est_out = np.empty(layout.estimate_size(6))
     out = np.empty(layout.output_size(6))
+    # Writable copies: Drake's port and state values are read-only arrays, which Numba would compile the
+    # whole law for again; with copies, the LeafSystem and the batch engine share one compilation.
+    q, p_d, R, v, est = (np.array(x, dtype=float) for x in (q_rad, p_d_m, R_d, v_d, estimate))
     closed_form_cycle(
-        q_rad, p_d_m, R_d, v_d, estimate, settings, model.geometry, model.lower_limits_rad, model.upper_limits_rad,
+        q, p_d, R, v, est, settings, model.geometry, model.lower_limits_rad, model.upper_limits_rad,
         model.speed_limits_rad_s, float(period_s), est_out, out,
     )  # fmt: skip
     return IKCycle.from_outputs(out, est_out, 6, period_s)

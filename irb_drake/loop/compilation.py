@@ -68,14 +68,7 @@ def _warm_up_systems() -> None:
     est = start_estimate(q, settings, model)
     ik_cycle(q, k.p_m, k.R, np.zeros(6), est, settings, model, 0.012)
 
-    def read_only(x):  # what Drake's ports and state give: read-only arrays, a type of their own to Numba
-        x = np.array(x, dtype=float)
-        x.setflags(write=False)
-        return x
-
-    closed_form_ik_cycle(
-        read_only(q), read_only(k.p_m), read_only(k.R), read_only(np.zeros(6)), read_only(est), settings, model, 0.012
-    )
+    closed_form_ik_cycle(q, k.p_m, k.R, np.zeros(6), est, settings, model, 0.012)
     n = model.num_joints
     saturate_increments(
         q, np.zeros(n), 0.012, model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s,
