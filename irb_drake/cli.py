@@ -20,6 +20,7 @@ import threading
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
+from irb_drake.errors import InputError, quote
 from irb_drake.io.outputs import (
     check_docs_dir,
     check_output_dir,
@@ -29,7 +30,7 @@ from irb_drake.io.outputs import (
     write_into,
     write_tree,
 )
-from irb_drake.io.validation import InputError, check_integer, quote
+from irb_drake.io.validation import check_integer
 
 #: Exit codes.
 EXIT_FAILED = 1

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
+from irb_drake.errors import InputError
 from irb_drake.io.cases import BUILTIN_CASES, Case, case_from_dict, load_case
 from irb_drake.io.parameters import IKParameters
-from irb_drake.io.validation import InputError
 
 GOOD = {
     "name": "my-case",

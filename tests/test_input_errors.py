@@ -13,9 +13,9 @@ from pydrake.systems.framework import DiagramBuilder
 
 from irb_drake.cli import main
 from irb_drake.control.faults import FAULT_NAMES, MAX_LINEAR_SPEED_M_S
+from irb_drake.errors import MAX_ECHO_CHARS, InputError
 from irb_drake.io.cases import MAX_CASE_FILE_BYTES, case_from_dict, load_case_file
 from irb_drake.io.parameters import IKParameters
-from irb_drake.io.validation import MAX_ECHO_CHARS, InputError
 from irb_drake.sim.simulation import run_case
 from irb_drake.systems.damped_least_squares_ik import DampedLeastSquaresIK
 from irb_drake.systems.joint_increment_servo import JointIncrementServo

@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from irb_drake.cli import main
+from irb_drake.errors import InputError
 from irb_drake.io.cases import case_from_dict, load_case_file
-from irb_drake.io.validation import InputError
 from irb_drake.model.kinematics import kinematics
 from irb_drake.model.robot import IRB2000
 

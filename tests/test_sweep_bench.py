@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from irb_drake.cli import main
+from irb_drake.errors import InputError
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.io.outputs import write_tree
-from irb_drake.io.validation import InputError
 from irb_drake.sim.simulation import run_case
 from irb_drake.studies.benchmarks import bench_batch, bench_cycle, benchmarks_markdown, machine_description
 from irb_drake.studies.sweep import parse_grid, run_sweep, sweep_writers

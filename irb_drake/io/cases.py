@@ -35,8 +35,9 @@ from pathlib import Path
 import numpy as np
 
 from irb_drake.control.faults import MAX_LINEAR_SPEED_M_S
+from irb_drake.errors import InputError, field_name, quote
 from irb_drake.io.parameters import IKParameters
-from irb_drake.io.validation import InputError, check_joint_positions, check_number, check_vector, field_name, quote
+from irb_drake.io.validation import check_joint_positions, check_number, check_vector
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.motion.blended_line import cruise_speed_m_s
 

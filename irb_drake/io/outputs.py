@@ -26,7 +26,7 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-from irb_drake.io.validation import InputError, quote
+from irb_drake.errors import InputError, quote
 
 #: Writes one file at the path it is given.
 Writer = Callable[[Path], None]

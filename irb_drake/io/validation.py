@@ -4,60 +4,22 @@ Every checker raises :class:`InputError` whose text is
 ``"<field>: <what is wrong>"``; the command line prints it as
 ``error: <field>: <what is wrong>`` and exits with code 2.
 
-User text echoed in an error (field names, values, file names) goes through
-:func:`quote` or :func:`field_name`: escaped repr-style, so control characters
-and terminal escape sequences never reach the terminal raw, and cut to
-:data:`MAX_ECHO_CHARS`.  :class:`InputError` escapes whatever is left, so an
-error is always exactly one line.
+The error type and the escaping of user text live in :mod:`irb_drake.errors`.
 """
 
 from __future__ import annotations
 
 import math
-import re
 import sys
 from collections.abc import Sequence
 
 import numpy as np
 
+from irb_drake.errors import InputError, quote
 from irb_drake.model.robot import IRB2000
 
-#: Longest piece of user text echoed in an error message [characters].
-MAX_ECHO_CHARS = 60
 #: Largest magnitude of a float64; a number beyond it is refused before conversion.
 MAX_FLOAT = sys.float_info.max
-
-_PLAIN_FIELD = re.compile(r"^[A-Za-z0-9_.\-\[\]]{1,64}$")
-
-
-def _escape(text: str) -> str:
-    """``text`` with every non-printable character (newlines, ESC, bidi controls) escaped repr-style."""
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
-
-
-def quote(value, limit: int = MAX_ECHO_CHARS) -> str:
-    """``repr(value)``, escaped and cut to about ``limit`` characters (the length is said when cut)."""
-    if isinstance(value, str | bytes) and len(value) > limit:
-        return f"{_escape(repr(value[:limit]))}... ({len(value)} characters)"
-    if isinstance(value, list | tuple | dict) and len(value) > 8:
-        return f"a {type(value).__name__} of {len(value)} elements"
-    text = _escape(repr(value))
-    return text if len(text) <= limit + 20 else text[:limit] + "..."
-
-
-def field_name(key) -> str:
-    """A user-given key as a field name: as it is when plain, else quoted."""
-    return key if isinstance(key, str) and _PLAIN_FIELD.match(key) else quote(key)
-
-
-class InputError(ValueError):
-    """Invalid user input, naming the field and the allowed range; always one line."""
-
-    def __init__(self, field: str, message: str):
-        field, message = _escape(str(field)), _escape(str(message))
-        super().__init__(f"{field}: {message}")
-        self.field = field
-        self.message = message
 
 
 def format_against(value: float, bound: float) -> tuple[str, str]:

@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 
 from irb_drake.analysis.summary import applied_joint_velocities, error_norms, peak_joint_speeds
+from irb_drake.errors import InputError
 from irb_drake.io.cases import BUILTIN_CASES, Case
 from irb_drake.io.outputs import Writer, text_writer
-from irb_drake.io.validation import InputError
 from irb_drake.loop.closed_loop import simulate_batch
 from irb_drake.model.robot import IRB2000
 

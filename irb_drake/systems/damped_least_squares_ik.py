@@ -9,12 +9,16 @@ from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle, ik_cycle, start_estimate
 from irb_drake.control.estimator import SingularValueEstimate
 from irb_drake.control.weighting import wrist_weight
+from irb_drake.errors import InputError
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.closed_loop import closed_form_ik_cycle
 from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.systems._cache import declare_cached
+
+#: The number of joints the paper's joint-space form (eq. 4) serves here.
+SUPPORTED_JOINTS = 6
 
 
 class DampedLeastSquaresIK(LeafSystem):
@@ -57,6 +61,9 @@ class DampedLeastSquaresIK(LeafSystem):
         model: KinematicModel = IRB2000_KINEMATICS,
     ):
         super().__init__()
+        if model.num_joints != SUPPORTED_JOINTS:
+            handles = f"the controller handles arms of {SUPPORTED_JOINTS} joints for now"
+            raise InputError("robot.joints", f"{handles}, got {model.num_joints}")
         ensure_compiled()
         self.set_name("dls_ik")
         self.params = params

@@ -38,7 +38,7 @@ class JointIncrementServo(LeafSystem):
     what the update at the current sample applies.
 
     ``q0_rad`` must hold one finite angle per joint, inside the joint ranges
-    (:class:`~irb_drake.io.validation.InputError`, a ``ValueError``, otherwise).
+    (:class:`~irb_drake.errors.InputError`, a ``ValueError``, otherwise).
     """
 
     def __init__(

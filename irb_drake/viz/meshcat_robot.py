@@ -17,7 +17,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
-from irb_drake.io.validation import InputError, quote
+from irb_drake.errors import InputError, quote
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.model.urdf import add_irb2000
 
@@ -34,7 +34,7 @@ def start_meshcat(host: str = DEFAULT_MESHCAT_HOST, port: int | None = None) -> 
     """A Meshcat server on ``host`` (default: loopback only) and ``port`` (None: the first free of 7000-7099).
 
     The page's address is printed with the same host.  A given ``port`` that
-    is taken raises :class:`~irb_drake.io.validation.InputError` (``--port``).
+    is taken raises :class:`~irb_drake.errors.InputError` (``--port``).
     """
     _check_can_listen(host, port)
     params = MeshcatParams()

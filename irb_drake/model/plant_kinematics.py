@@ -1,0 +1,144 @@
+"""Any arm's kinematics from a URDF or SDF, through Drake's MultibodyPlant, as a :class:`KinematicModel`.
+
+The controlled joints and the end-effector frame are chosen by name; the base
+frame is welded to the world, so poses and Jacobians are in the base frame.
+Joints that are not controlled (a gripper's fingers, say) are held at their
+default positions.  Position limits come from the model (a continuous joint has
+none); speed limits come from the model or from ``speed_limits_rad_s``, and a
+joint with neither is an error.
+
+The Jacobian is Drake's ``CalcJacobianSpatialVelocity`` of the end-effector
+frame's origin, with its rows reordered to this package's ``[linear; angular]``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from irb_drake.errors import InputError, quote
+
+#: Arms of fewer joints cannot follow a six-dimensional task.
+MIN_JOINTS = 6
+
+
+class PlantKinematics:
+    """A :class:`~irb_drake.model.kinematics.KinematicModel` backed by a MultibodyPlant."""
+
+    def __init__(
+        self,
+        model_file: Path | str,
+        end_effector_frame: str,
+        base_frame: str,
+        *,
+        joints: Sequence[str] | None = None,
+        wrist_joints: Sequence[str] | None = None,
+        speed_limits_rad_s: Sequence[float] | None = None,
+        packages: dict[str, Path | str] | None = None,
+    ):
+        """Parse ``model_file`` and select the joints.
+
+        ``joints``: the controlled joints in order (default: every actuated single-degree-of-freedom joint in
+        model order). ``wrist_joints``: the two joints whose axes span the wrist normal of eq. 23 (default: the
+        fourth- and third-last controlled joints, the first two of a spherical wrist). ``packages`` maps
+        ``package://`` names to folders.  Bad input raises :class:`~irb_drake.errors.InputError`.
+        """
+        path = Path(model_file)
+        if not path.is_file():
+            raise InputError("robot.model", f"no such file: {quote(str(path))}")
+        self.plant = MultibodyPlant(0.0)
+        parser = Parser(self.plant)
+        for name, folder in (packages or {}).items():
+            parser.package_map().Add(name, Path(folder))
+        try:
+            parser.AddModels(path)
+        except RuntimeError as err:
+            raise InputError("robot.model", f"cannot parse {quote(str(path))}: {str(err).splitlines()[0]}") from None
+        for field, name in (("robot.base_frame", base_frame), ("robot.end_effector_frame", end_effector_frame)):
+            if not self.plant.HasFrameNamed(name):
+                raise InputError(field, f"no frame {quote(name)} in {quote(path.name)}")
+        self._base = self.plant.GetFrameByName(base_frame)
+        self._end_effector = self.plant.GetFrameByName(end_effector_frame)
+        if not self._attached_to_world(self._base.body()):  # some URDFs have a world joint of their own
+            self.plant.WeldFrames(self.plant.world_frame(), self._base, RigidTransform())
+        self.plant.Finalize()
+        self._context = self.plant.CreateDefaultContext()
+        self.name = path.stem
+
+        names = list(joints) if joints is not None else self._actuated_joints()
+        selected = []
+        for name in names:
+            if not self.plant.HasJointNamed(name):
+                raise InputError("robot.joints", f"no joint {quote(name)} in {quote(path.name)}")
+            joint = self.plant.GetJointByName(name)
+            if joint.num_positions() != 1 or joint.num_velocities() != 1:
+                raise InputError("robot.joints", f"{quote(name)} is not a joint of one degree of freedom")
+            selected.append(joint)
+        if len(selected) < MIN_JOINTS:
+            raise InputError("robot.joints", f"needs at least {MIN_JOINTS} joints, got {len(selected)}")
+        self.joint_names = tuple(j.name() for j in selected)
+        self.num_joints = len(selected)
+        self._q_index = np.array([j.position_start() for j in selected])
+        self._v_index = np.array([j.velocity_start() for j in selected])
+        self.lower_limits_rad = np.array([j.position_lower_limits()[0] for j in selected])
+        self.upper_limits_rad = np.array([j.position_upper_limits()[0] for j in selected])
+        self.speed_limits_rad_s = self._speed_limits(selected, speed_limits_rad_s)
+        self.wrist_joints = self._wrist(wrist_joints)
+        self._q_all = self.plant.GetPositions(self._context).copy()
+
+    def _attached_to_world(self, body) -> bool:
+        world = self.plant.world_body()
+        return any(
+            {self.plant.get_joint(i).parent_body().index(), self.plant.get_joint(i).child_body().index()}
+            == {world.index(), body.index()}
+            for i in self.plant.GetJointIndices()
+        )
+
+    def _actuated_joints(self) -> list[str]:
+        actuated = {self.plant.get_joint_actuator(i).joint().index() for i in self.plant.GetJointActuatorIndices()}
+        joints = [self.plant.get_joint(i) for i in self.plant.GetJointIndices()]
+        if actuated:
+            joints = [j for j in joints if j.index() in actuated]
+        return [j.name() for j in joints if j.num_positions() == 1 and j.num_velocities() == 1]
+
+    def _speed_limits(self, joints, override) -> np.ndarray:
+        if override is not None:
+            limits = np.array([float(x) for x in override])
+            if limits.shape != (len(joints),):
+                raise InputError("robot.speed_limits_rad_s", f"must have {len(joints)} elements, got {len(limits)}")
+        else:
+            limits = np.array([j.velocity_upper_limits()[0] for j in joints])
+        for name, limit in zip(self.joint_names, limits, strict=True):
+            if not (np.isfinite(limit) and limit > 0):
+                raise InputError(
+                    "robot.speed_limits_rad_s", f"joint {quote(name)} has no finite, positive speed limit ({limit:g})"
+                )
+        return limits
+
+    def _wrist(self, wrist_joints) -> tuple[int, int]:
+        if wrist_joints is None:
+            return (self.num_joints - 3, self.num_joints - 2)
+        names = list(wrist_joints)
+        if len(names) != 2 or any(name not in self.joint_names for name in names):
+            raise InputError("robot.wrist_joints", f"must name two of the controlled joints, got {quote(names)}")
+        return (self.joint_names.index(names[0]), self.joint_names.index(names[1]))
+
+    def pose_and_jacobian(self, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``p`` (3,) [m], ``R`` (3, 3) and ``J`` (6, n) ``[linear; angular]`` of the end effector, base frame."""
+        q = self._q_all.copy()
+        q[self._q_index] = q_rad
+        self.plant.SetPositions(self._context, q)
+        X_BE = self.plant.CalcRelativeTransform(self._context, self._base, self._end_effector)
+        J_spatial = self.plant.CalcJacobianSpatialVelocity(  # pydrake's stub spells the array type oddly
+            self._context, JacobianWrtVariable.kV, self._end_effector, np.zeros(3), self._base, self._base  # type: ignore[arg-type]
+        )
+        J = np.vstack([J_spatial[3:, self._v_index], J_spatial[:3, self._v_index]])
+        p = np.array(X_BE.translation(), dtype=float)
+        R = np.array(X_BE.rotation().matrix(), dtype=float)
+        return p, R, np.ascontiguousarray(J)

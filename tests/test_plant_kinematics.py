@@ -1,0 +1,132 @@
+"""Any arm's kinematics through MultibodyPlant: against the IRb 2000's closed form and against Pinocchio.
+
+Pinocchio (PyPI ``pin``) and the robot models of PyPI ``example-robot-data`` are test-only
+dependencies: real URDFs that nobody here wrote, read by an independent library.
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import distribution
+from pathlib import Path
+
+import numpy as np
+import pinocchio
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from irb_drake.errors import InputError
+from irb_drake.io.parameters import IKParameters
+from irb_drake.model.kinematics import kinematics
+from irb_drake.model.plant_kinematics import PlantKinematics
+from irb_drake.model.robot import IRB2000
+from irb_drake.model.urdf import URDF_PATH
+from irb_drake.sim.builders import add_dls_ik_loop, connect_desired_motion
+from irb_drake.systems import CartesianTrajectorySource
+
+#: Where example-robot-data installs its models (its cmeel prefix inside site-packages).
+ROBOTS = Path(str(distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data")))
+PACKAGES = {"example-robot-data": ROBOTS}
+UR5 = ROBOTS / "robots/ur_description/urdf/ur5_robot.urdf"
+PANDA = ROBOTS / "robots/panda_description/urdf/panda.urdf"
+
+
+def test_the_plant_model_of_the_irb2000_is_its_closed_form(rng):
+    model = PlantKinematics(URDF_PATH, "tool0", "base_link")
+    assert model.joint_names == tuple(f"joint_{i}" for i in range(1, 7))
+    np.testing.assert_array_equal(model.speed_limits_rad_s, IRB2000.speed_limits)
+    np.testing.assert_array_equal(model.lower_limits_rad, IRB2000.lower_limits)
+    for q in rng.uniform(IRB2000.lower_limits, IRB2000.upper_limits, size=(200, 6)):
+        p, R, J = model.pose_and_jacobian(q)
+        k = kinematics(q)
+        np.testing.assert_allclose(p, k.p_m, atol=1e-12)
+        np.testing.assert_allclose(R, k.R, atol=1e-12)
+        np.testing.assert_allclose(J, k.J, atol=1e-12)
+
+
+def pinocchio_pose_and_jacobian(urdf: Path, frame: str, q_all: np.ndarray, columns: list[int]):
+    robot = pinocchio.buildModelFromUrdf(str(urdf))
+    data = robot.createData()
+    pinocchio.forwardKinematics(robot, data, q_all)
+    pinocchio.updateFramePlacements(robot, data)
+    frame_id = robot.getFrameId(frame)
+    J = pinocchio.computeFrameJacobian(robot, data, q_all, frame_id, pinocchio.LOCAL_WORLD_ALIGNED)
+    X = data.oMf[frame_id]
+    return X.translation, X.rotation, J[:, columns]  # Pinocchio's motion vectors are [linear; angular] too
+
+
+@pytest.mark.parametrize(
+    ("urdf", "frame", "base", "joints"),
+    [
+        (UR5, "tool0", "base_link", None),
+        (PANDA, "panda_hand", "panda_link0", [f"panda_joint{i}" for i in range(1, 8)]),
+    ],
+    ids=["ur5", "panda"],
+)
+def test_real_robots_agree_with_pinocchio(rng, urdf, frame, base, joints):
+    model = PlantKinematics(urdf, frame, base, joints=joints, packages=PACKAGES)
+    n = model.num_joints
+    assert n == (6 if joints is None else 7)
+    robot = pinocchio.buildModelFromUrdf(str(urdf))
+    names = list(robot.names)[1:]  # the universe first
+    index = {name: robot.joints[i + 1].idx_q for i, name in enumerate(names)}
+    columns = [robot.joints[names.index(name) + 1].idx_v for name in model.joint_names]
+    lower = np.maximum(model.lower_limits_rad, -np.pi)
+    upper = np.minimum(model.upper_limits_rad, np.pi)
+    for q in rng.uniform(lower, upper, size=(50, n)):
+        q_all = pinocchio.neutral(robot)
+        for name, value in zip(model.joint_names, q, strict=True):
+            q_all[index[name]] = value
+        p, R, J = model.pose_and_jacobian(q)
+        p_ref, R_ref, J_ref = pinocchio_pose_and_jacobian(urdf, frame, q_all, columns)
+        np.testing.assert_allclose(p, p_ref, atol=1e-10)
+        np.testing.assert_allclose(R, R_ref, atol=1e-10)
+        np.testing.assert_allclose(J, J_ref, atol=1e-10)
+
+
+def test_the_ur5_tracks_a_line_under_the_dls_controller():
+    """The paper's controller in a Drake diagram, for an arm that is not the IRb 2000."""
+    model = PlantKinematics(UR5, "tool0", "base_link", packages=PACKAGES)
+    q0 = np.array([0.0, -1.2, 1.6, -1.9, -1.57, 0.0])
+    p0, R0, _ = model.pose_and_jacobian(q0)
+    builder = DiagramBuilder()
+    source = builder.AddSystem(CartesianTrajectorySource(p0, R0, [0.1, -0.1, 0.05], 1.0, 0.2))
+    loop = add_dls_ik_loop(builder, IKParameters(feedback_gain=12.0), q0, model=model)
+    connect_desired_motion(builder, source, loop.controller)
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(1.5)
+    context = simulator.get_context()
+    q = loop.servo.GetOutputPort("joint_positions").Eval(loop.servo.GetMyContextFromRoot(context))
+    p, R, _ = model.pose_and_jacobian(q)
+    np.testing.assert_allclose(p, p0 + np.array([0.1, -0.1, 0.05]), atol=1e-3)
+    np.testing.assert_allclose(R, R0, atol=1e-3)
+    velocities = loop.servo.GetOutputPort("joint_velocities").Eval(loop.servo.GetMyContextFromRoot(context))
+    assert (np.abs(velocities) <= model.speed_limits_rad_s * (1 + 1e-12)).all()
+
+
+@pytest.mark.parametrize(
+    ("changes", "field"),
+    [
+        ({"model_file": "missing.urdf"}, "robot.model"),
+        ({"end_effector_frame": "no_such_frame"}, "robot.end_effector_frame"),
+        ({"joints": ["shoulder_pan_joint", "nope"]}, "robot.joints"),
+        ({"joints": ["shoulder_pan_joint", "shoulder_lift_joint"]}, "robot.joints"),
+        ({"speed_limits_rad_s": [3.0] * 5}, "robot.speed_limits_rad_s"),
+        ({"speed_limits_rad_s": [3.0] * 5 + [float("inf")]}, "robot.speed_limits_rad_s"),
+        ({"wrist_joints": ["wrist_1_joint"]}, "robot.wrist_joints"),
+    ],
+)
+def test_bad_robot_input_is_one_line(changes, field):
+    arguments = {"model_file": UR5, "end_effector_frame": "tool0", "base_frame": "base_link", "packages": PACKAGES}
+    arguments.update(changes)
+    with pytest.raises(InputError) as err:
+        PlantKinematics(**arguments)
+    assert err.value.field == field and "\n" not in str(err.value)
+
+
+def test_the_controller_refuses_an_arm_of_seven_joints_in_one_line():
+    from irb_drake.systems import DampedLeastSquaresIK
+
+    panda = PlantKinematics(PANDA, "panda_hand", "panda_link0", joints=[f"panda_joint{i}" for i in range(1, 8)])
+    with pytest.raises(InputError, match=r"^robot\.joints: the controller handles arms of 6 joints for now, got 7$"):
+        DampedLeastSquaresIK(IKParameters(), model=panda)
