@@ -83,7 +83,10 @@ def print_summary(summary: dict, wall_time_s: float) -> None:
     if s.target_reached:
         print("  target: reached")
     else:
-        why = "" if s.target_reachable else f" (out of reach: {s.target_unreachable_reason})"
+        if s.target_reachable is None:
+            why = f" ({s.target_unreachable_reason})"
+        else:
+            why = "" if s.target_reachable else f" (out of reach: {s.target_unreachable_reason})"
         print(
             f"  target not reached: {s.final_translation_error_m:.4f} m and "
             f"{s.final_orientation_error_rad:.4f} rad from the final pose{why}"

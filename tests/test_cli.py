@@ -37,7 +37,8 @@ def test_run_builtin_writes_summary_and_log(tmp_path, capsys):
     assert summary["case"] == "traj2-a" and summary["steps"] == 84
     assert len(summary["peak_joint_speed_rad_s"]) == 6 and len(summary["joint_displacement_rad"]) == 6
     with np.load(out / "log.npz") as log:
-        assert set(log.files) == {"t", *LOGGED_SIGNALS}
+        assert set(log.files) == {"t", "joint_names", *LOGGED_SIGNALS}
+        assert log["joint_names"].tolist() == [f"joint_{j}" for j in range(1, 7)] == summary["joint_names"]
         assert log["q"].shape == (85, 6)
         for flag in ("speed_saturated", "range_clamped"):
             assert log[flag].dtype == bool and log[flag].shape == (85, 6)

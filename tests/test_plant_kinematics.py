@@ -6,6 +6,7 @@ dependencies: real URDFs that nobody here wrote, read by an independent library.
 
 from __future__ import annotations
 
+import json
 from importlib.metadata import distribution
 from pathlib import Path
 
@@ -130,3 +131,50 @@ def test_the_controller_refuses_an_arm_of_seven_joints_in_one_line():
     panda = PlantKinematics(PANDA, "panda_hand", "panda_link0", joints=[f"panda_joint{i}" for i in range(1, 8)])
     with pytest.raises(InputError, match=r"^robot\.joints: the controller handles arms of 6 joints for now, got 7$"):
         DampedLeastSquaresIK(IKParameters(), model=panda)
+
+
+def ur5_case_text(**robot) -> str:
+    table = {"model": str(UR5), "end_effector_frame": "tool0", "base_frame": "base_link", **robot}
+    lines = [f"{k} = {json.dumps(v)}" for k, v in table.items()]
+    return (
+        'name = "ur5"\nq0 = [0.0, -1.2, 1.6, -1.9, -1.57, 0.0]\ndp = [0.05, 0.0, 0.0]\nduration = 0.5\nblend = 0.1\n'
+        '[ik]\nscheme = "dls"\n[robot]\n' + "\n".join(lines) + f'\n[robot.packages]\nexample-robot-data = "{ROBOTS}"\n'
+    )
+
+
+@pytest.mark.parametrize(
+    ("robot", "q0", "message"),
+    [
+        ({"model": "missing.urdf"}, None, "error: robot.model: no such file: "),
+        ({"end_effector_frame": "nope"}, None, "error: robot.end_effector_frame: no frame 'nope'"),
+        ({"joints": ["shoulder_pan_joint", "nope"]}, None, "error: robot.joints: no joint 'nope'"),
+        ({"speed_limits_rad_s": [3.0, 3.0]}, None, "error: robot.speed_limits_rad_s: must have 6 elements, got 2"),
+        ({}, "[0.0, -1.2, 1.6, -1.9, -1.57]", "error: q0: must have 6 elements, got 5"),
+        ({}, "[0.0, -1.2, 4.0, -1.9, -1.57, 0.0]", "error: q0: joint 3 is 4 rad, outside its range"),
+    ],
+)
+def test_bad_robot_cases_are_one_line_from_the_command_line(tmp_path, capsys, robot, q0, message):
+    from irb_drake.cli import main
+
+    text = ur5_case_text(**robot)
+    if q0 is not None:
+        text = text.replace("q0 = [0.0, -1.2, 1.6, -1.9, -1.57, 0.0]", f"q0 = {q0}")
+    path = tmp_path / "case.toml"
+    path.write_text(text)
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith(message), err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_robot_case_round_trips_and_relative_paths_follow_the_case_file(tmp_path):
+    from irb_drake.io.cases import case_from_dict, load_case_file
+
+    path = tmp_path / "ur5.toml"
+    path.write_text(ur5_case_text(wrist_joints=["wrist_1_joint", "wrist_2_joint"]))
+    case = load_case_file(path)
+    assert case.robot.model == UR5 and case.robot.wrist_joints == ("wrist_1_joint", "wrist_2_joint")
+    assert case_from_dict(case.to_dict()) == case
+    relative = tmp_path / "relative.toml"
+    relative.write_text(ur5_case_text().replace(f'model = "{UR5}"', 'model = "arms/ur5.urdf"'))
+    assert load_case_file(relative).robot.model == tmp_path / "arms" / "ur5.urdf"

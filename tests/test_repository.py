@@ -47,10 +47,28 @@ def test_the_readme_has_python_blocks_to_run():
 
 
 def test_the_readme_case_file_is_valid_and_is_the_documented_example(tmp_path):
-    (block,) = fenced_blocks(README, "toml")
+    block = fenced_blocks(README, "toml")[0]
     path = tmp_path / "readme.toml"
     path.write_text(block)
     assert load_case_file(path) == case_from_dict(GOOD)
+
+
+def test_the_readme_robot_case_runs_from_the_command_line(tmp_path, capsys):
+    import json
+    from importlib.metadata import distribution
+
+    from irb_drake.cli import main
+
+    share = distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data")
+    block = fenced_blocks(README, "toml")[1]
+    path = tmp_path / "ur5.toml"
+    path.write_text(block.replace("SHARE", str(share)))
+    assert main(["run", str(path), "--out", str(tmp_path / "run")]) == 0
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["joint_names"][0] == "shoulder_pan_joint" and len(summary["joint_names"]) == 6
+    assert summary["target_reachable"] is None and summary["final_translation_error_m"] < 1e-3
+    assert "ur5-line: 84 steps of 12 ms" in capsys.readouterr().out
+    assert summary["target_unreachable_reason"] == "no closed-form inverse kinematics for ur5_robot"
 
 
 def test_the_readme_leads_with_the_two_commands_and_ci_runs_the_test_command():

@@ -11,8 +11,8 @@ import numpy as np
 from irb_drake.control.faults import fault_names
 from irb_drake.io.cases import Case
 from irb_drake.model.inverse_kinematics import inverse_kinematics
-from irb_drake.model.kinematics import kinematics
-from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel, kinematics
+from irb_drake.model.robot import CONTROL_PERIOD_S
 
 
 def boolean_intervals(t_s: np.ndarray, flags: np.ndarray, period_s: float) -> list[tuple[float, float]]:
@@ -121,10 +121,11 @@ class RunSummary:
     damping_fallback_count: int
     fault_count: int
     fault_intervals_s: list[list]  # [t_start, t_end, [fault names]]
-    target_reachable: bool
+    target_reachable: bool | None  # None: no closed-form inverse kinematics for this arm
     target_unreachable_reason: str
     target_reached: bool
     joint_displacement_rad: list[float]
+    joint_names: list[str]  # the controlled joints, 1..n
 
     def to_dict(self) -> dict:
         """The fields as plain JSON values, in their documented order."""
@@ -148,7 +149,13 @@ class RunSummary:
         return cls.from_dict(json.loads(text))
 
 
-def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONTROL_PERIOD_S) -> RunSummary:
+def summarize(
+    case: Case,
+    logs: dict[str, np.ndarray],
+    *,
+    period_s: float = CONTROL_PERIOD_S,
+    model: KinematicModel = IRB2000_KINEMATICS,
+) -> RunSummary:
     """The run's :class:`RunSummary`.
 
     Velocities and saturation are those applied during the run, samples
@@ -170,7 +177,10 @@ def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONT
     sigma6_hat = logs["sigma_estimates"][:, 1]
     i_min = int(np.argmin(sigma6_true))
     crossings = t[logs["estimate_crossing"]]
-    reachable, reason = target_reachability(case)
+    if model is IRB2000_KINEMATICS:
+        reachable, reason = target_reachability(case)
+    else:
+        reachable, reason = None, f"no closed-form inverse kinematics for {model.name}"
     return RunSummary(
         case=case.name,
         scheme=case.ik.scheme,
@@ -184,7 +194,7 @@ def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONT
         max_translation_error_m=float(e_t_norm.max()),
         max_orientation_error_rad=float(e_o_norm.max()),
         peak_joint_speed_rad_s=[float(x) for x in peak],
-        peak_speed_fraction_of_limit=[float(x) for x in peak / IRB2000.speed_limits],
+        peak_speed_fraction_of_limit=[float(x) for x in peak / model.speed_limits_rad_s],
         saturation_intervals_s=flag_intervals(logs["speed_saturated"][moving], t, period_s),
         range_limit_intervals_s=flag_intervals(logs["range_clamped"][moving], t, period_s),
         min_sigma6=float(sigma6_true[i_min]),
@@ -201,4 +211,5 @@ def summarize(case: Case, logs: dict[str, np.ndarray], *, period_s: float = CONT
         target_unreachable_reason=reason,
         target_reached=bool(e_t_norm[-1] <= REACHED_TOLERANCE_M and e_o_norm[-1] <= REACHED_TOLERANCE_RAD),
         joint_displacement_rad=[float(x) for x in logs["q"][-1] - logs["q"][0]],
+        joint_names=list(getattr(model, "joint_names", [f"joint_{j}" for j in range(1, model.num_joints + 1)])),
     )

@@ -37,6 +37,7 @@ import numpy as np
 from irb_drake.control.faults import MAX_LINEAR_SPEED_M_S
 from irb_drake.errors import InputError, field_name, quote
 from irb_drake.io.parameters import IKParameters
+from irb_drake.io.robot_spec import RobotSpec
 from irb_drake.io.validation import check_joint_positions, check_number, check_vector
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.motion.blended_line import cruise_speed_m_s
@@ -72,11 +73,19 @@ class Case:
     blend: float
     """Blend time tb of the parabolic segments [s], 0.001 s <= tb < T/2."""
     ik: IKParameters = field(default_factory=IKParameters)
+    robot: RobotSpec | None = None
+    """Another arm, from a URDF or SDF (the ``[robot]`` table); None: the IRb 2000."""
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not _NAME.match(self.name):
             raise InputError("name", f"must be 1-64 letters, digits, '.', '_' or '-', got {quote(self.name)}")
-        q0 = check_joint_positions("q0", self.q0)
+        if self.robot is None:
+            q0 = check_joint_positions("q0", self.q0)
+        else:  # the arm's joint count and ranges are checked when its model is read (irb_drake.sim.simulation)
+            if not isinstance(self.robot, RobotSpec):
+                raise InputError("robot", f"must be a RobotSpec, got {type(self.robot).__name__}")
+            count = len(self.q0) if isinstance(self.q0, list | tuple) and 1 <= len(self.q0) <= 64 else 6
+            q0 = check_vector("q0", self.q0, count, unit="rad")
         dp = check_vector("dp", self.dp, 3, bound=MAX_INCREMENT_M, unit="m")
         duration = check_number(
             "duration", self.duration, minimum=0.0, exclusive_minimum=True, maximum=MAX_DURATION_S, unit="s"
@@ -113,7 +122,19 @@ class Case:
             "duration": self.duration,
             "blend": self.blend,
             "ik": dataclasses.asdict(self.ik),
+            **({"robot": _robot_table(self.robot)} if self.robot is not None else {}),
         }
+
+
+def _robot_table(robot: RobotSpec) -> dict:
+    table: dict = {"model": str(robot.model), "end_effector_frame": robot.end_effector_frame}
+    table["base_frame"] = robot.base_frame
+    for name in ("joints", "wrist_joints", "speed_limits_rad_s"):
+        if getattr(robot, name) is not None:
+            table[name] = list(getattr(robot, name))
+    if robot.packages:
+        table["packages"] = dict(robot.packages)
+    return table
 
 
 _Q0_T1 = (0.0, math.pi / 12, -math.pi / 2, 0.0, 0.15, 0.0)
@@ -147,13 +168,16 @@ _TOP_FIELDS = ("name", "q0", "dp", "duration", "blend", "ik")
 _IK_FIELDS = tuple(f.name for f in dataclasses.fields(IKParameters))
 
 
-def case_from_dict(data: dict) -> Case:
-    """Build a case from the fields of a TOML case file (see the module docstring)."""
+def case_from_dict(data: dict, relative_to: Path | None = None) -> Case:
+    """Build a case from the fields of a TOML case file (see the module docstring).
+
+    Relative paths of a ``[robot]`` table are relative to ``relative_to`` (the case file's folder).
+    """
     if not isinstance(data, dict):
         raise InputError("case", f"must be a table of fields, got {type(data).__name__}")
-    extra = sorted(set(data) - set(_TOP_FIELDS), key=str)
+    extra = sorted(set(data) - set(_TOP_FIELDS) - {"robot"}, key=str)
     if extra:
-        raise InputError(field_name(extra[0]), f"unknown field; allowed: {', '.join(_TOP_FIELDS)}")
+        raise InputError(field_name(extra[0]), f"unknown field; allowed: {', '.join(_TOP_FIELDS)}, robot")
     for name in _TOP_FIELDS:
         if name not in data:
             raise InputError(name, "missing required field")
@@ -172,6 +196,7 @@ def case_from_dict(data: dict) -> Case:
         duration=data["duration"],
         blend=data["blend"],
         ik=IKParameters(**ik),
+        robot=RobotSpec.from_table(data["robot"], relative_to or Path.cwd()) if "robot" in data else None,
     )
 
 
@@ -195,7 +220,7 @@ def load_case_file(path: Path) -> Case:
         raise InputError("case", f"{shown} is not valid TOML: {str(err).splitlines()[0]}") from None
     except RecursionError:
         raise InputError("case", f"{shown} is not valid TOML: nested too deeply") from None
-    return case_from_dict(data)
+    return case_from_dict(data, Path(path).resolve().parent)
 
 
 def load_case(spec: str) -> Case:

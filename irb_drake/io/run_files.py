@@ -19,10 +19,11 @@ class RunResult(Protocol):
     summary: Any  # a RunSummary: .to_json()
 
 
-def _write_npz(logs: dict[str, np.ndarray]) -> Callable[[Path], None]:
+def _write_npz(logs: dict[str, np.ndarray], joint_names: list[str]) -> Callable[[Path], None]:
     def write(path: Path) -> None:
+        arrays = {**logs, "joint_names": np.array(joint_names)}  # a string array: no pickle needed to read it
         with path.open("wb") as f:
-            np.savez_compressed(f, **cast(dict[str, Any], logs))
+            np.savez_compressed(f, **cast(dict[str, Any], arrays))
 
     return write
 
@@ -65,7 +66,7 @@ def run_writers(result: RunResult, formats: tuple[str, ...] = ("npz",)) -> dict[
     """The files of one run: ``summary.json`` and the logs in ``formats`` (npz, csv, mat)."""
     writers = {"summary.json": text_writer(result.summary.to_json())}
     makers = {
-        "npz": lambda: _write_npz(result.logs),
+        "npz": lambda: _write_npz(result.logs, result.summary.joint_names),
         "csv": lambda: _write_csv(result.logs),
         "mat": lambda: _write_mat(result.logs, result.case.name),
     }

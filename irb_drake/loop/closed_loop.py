@@ -178,6 +178,8 @@ def simulate_batch(
     """
     ensure_compiled("the batch engine")
     cases = list(cases)
+    if any(c.robot is not None for c in cases):
+        raise ValueError("the batch engine runs the IRb 2000's closed form only: no [robot] cases")
     counts = {step_count(c.duration, period_s) for c in cases}
     if len(counts) != 1:
         raise ValueError(f"cases in one batch must last the same number of periods, got {sorted(counts)}")

@@ -34,7 +34,7 @@ from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 from irb_drake.io.cases import Case
 from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
 from irb_drake.io.parameters import IKParameters
-from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel, kinematics
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo, SingularValueMonitor
 
@@ -118,9 +118,11 @@ def collect_logs(loggers: dict[str, VectorLogSink], root_context) -> dict[str, n
     return logs
 
 
-def add_singular_value_monitor(builder: DiagramBuilder, loop: IKLoop) -> SingularValueMonitor:
+def add_singular_value_monitor(
+    builder: DiagramBuilder, loop: IKLoop, model: KinematicModel = IRB2000_KINEMATICS
+) -> SingularValueMonitor:
     """Add a :class:`SingularValueMonitor` watching the loop's joints and weight."""
-    monitor = builder.AddSystem(SingularValueMonitor())
+    monitor = builder.AddSystem(SingularValueMonitor(model))
     builder.Connect(loop.servo.GetOutputPort("joint_positions"), monitor.GetInputPort("joint_positions"))
     builder.Connect(loop.controller.GetOutputPort("wrist_weight"), monitor.GetInputPort("wrist_weight"))
     return monitor
@@ -147,12 +149,13 @@ def add_case_trajectory_and_loop(
     controller: LeafSystem,
     *,
     period_s: float = CONTROL_PERIOD_S,
+    model: KinematicModel = IRB2000_KINEMATICS,
 ) -> tuple[CartesianTrajectorySource, IKLoop]:
     """The case's trajectory source driving ``controller`` in closed loop with the servo."""
     q0 = np.array(case.q0)
-    start = kinematics(q0)
-    source = builder.AddSystem(CartesianTrajectorySource(start.p_m, start.R, case.dp, case.duration, case.blend))
-    loop = add_ik_loop(builder, controller, q0, period_s=period_s)
+    p0, R0, _ = model.pose_and_jacobian(q0)
+    source = builder.AddSystem(CartesianTrajectorySource(p0, R0, case.dp, case.duration, case.blend))
+    loop = add_ik_loop(builder, controller, q0, period_s=period_s, model=model)
     connect_desired_motion(builder, source, loop.controller)
     return source, loop
 
@@ -163,6 +166,7 @@ def build_case_diagram(
     period_s: float = CONTROL_PERIOD_S,
     log: bool = True,
     visualize: Callable[[DiagramBuilder, OutputPort], object] | None = None,
+    model: KinematicModel = IRB2000_KINEMATICS,
 ) -> CaseDiagram:
     """Build the named Diagram that simulates ``case`` at the control period.
 
@@ -171,12 +175,12 @@ def build_case_diagram(
     returned as ``CaseDiagram.visualizer``.
     """
     builder = DiagramBuilder()
-    controller = DampedLeastSquaresIK(case.ik, period_s=period_s)
-    source, loop = add_case_trajectory_and_loop(builder, case, controller, period_s=period_s)
-    monitor = add_singular_value_monitor(builder, loop)
+    controller = DampedLeastSquaresIK(case.ik, period_s=period_s, model=model)
+    source, loop = add_case_trajectory_and_loop(builder, case, controller, period_s=period_s, model=model)
+    monitor = add_singular_value_monitor(builder, loop, model)
     systems = {"source": source, "controller": loop.controller, "servo": loop.servo, "monitor": monitor}
     loggers = add_loggers(builder, systems, LOGGED_SIGNALS, period_s) if log else {}
     visualizer = visualize(builder, loop.servo.GetOutputPort("joint_positions")) if visualize else None
     diagram = builder.Build()
-    diagram.set_name(f"irb2000_{case.ik.scheme}_ik")
+    diagram.set_name(f"{model.name}_{case.ik.scheme}_ik")
     return CaseDiagram(case, diagram, source, loop.controller, loop.servo, monitor, loggers, period_s, visualizer)

@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from irb_drake.analysis.summary import summarize
+from irb_drake.analysis.summary import RunSummary, summarize
 from irb_drake.io.cases import Case, step_count
+from irb_drake.io.robot_spec import RobotSpec
+from irb_drake.io.validation import check_joint_positions
 from irb_drake.loop.compilation import ensure_compiled
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
+from irb_drake.model.plant_kinematics import PlantKinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.sim.builders import CaseDiagram, build_case_diagram, collect_logs
 
@@ -21,7 +26,7 @@ class CaseResult:
 
     case: Case
     logs: dict[str, np.ndarray]
-    summary: dict
+    summary: RunSummary
     wall_time_s: float
 
 
@@ -42,11 +47,38 @@ def simulate(built: CaseDiagram, steps: int) -> dict[str, np.ndarray]:
     return logs
 
 
+@functools.cache
+def _plant_model(robot: RobotSpec) -> PlantKinematics:
+    return PlantKinematics(
+        robot.model,
+        robot.end_effector_frame,
+        robot.base_frame,
+        joints=robot.joints,
+        wrist_joints=robot.wrist_joints,
+        speed_limits_rad_s=robot.speed_limits_rad_s,
+        packages=dict(robot.packages),
+    )
+
+
+def case_model(case: Case) -> KinematicModel:
+    """The kinematic model of the case's arm, with ``q0`` checked against its joints and ranges.
+
+    The IRb 2000's closed form without a ``[robot]`` table; else the arm's URDF or SDF through
+    MultibodyPlant (read once per process).  Bad robot input raises :class:`~irb_drake.errors.InputError`.
+    """
+    if case.robot is None:
+        return IRB2000_KINEMATICS
+    model = _plant_model(case.robot)
+    check_joint_positions("q0", list(case.q0), model)
+    return model
+
+
 def run_case(case: Case, *, period_s: float = CONTROL_PERIOD_S) -> CaseResult:
     """Simulate ``case`` over its duration and summarise it (see :func:`irb_drake.analysis.summary.summarize`)."""
+    model = case_model(case)
     ensure_compiled()  # a first use compiles (announced): not part of the run's wall time
     start = time.perf_counter()
-    built = build_case_diagram(case, period_s=period_s)
+    built = build_case_diagram(case, period_s=period_s, model=model)
     logs = simulate(built, step_count(case.duration, period_s))
     wall = time.perf_counter() - start
-    return CaseResult(case, logs, summarize(case, logs, period_s=period_s), wall)
+    return CaseResult(case, logs, summarize(case, logs, period_s=period_s, model=model), wall)
