@@ -161,6 +161,8 @@ def _cmd_animate(args) -> int:
     from irb_drake.viz.replay import animate_case, write_animation
 
     case = load_case(args.case)
+    if case.robot is not None:
+        raise InputError("case", "animate draws the IRb 2000 only for now: a [robot] case cannot be replayed")
     out = check_output_file("--out", args.out, suffixes=(".html", ".htm"))
     meshcat = start_meshcat(args.host, None)
     animation = animate_case(case, meshcat)

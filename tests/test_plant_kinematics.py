@@ -178,3 +178,13 @@ def test_a_robot_case_round_trips_and_relative_paths_follow_the_case_file(tmp_pa
     relative = tmp_path / "relative.toml"
     relative.write_text(ur5_case_text().replace(f'model = "{UR5}"', 'model = "arms/ur5.urdf"'))
     assert load_case_file(relative).robot.model == tmp_path / "arms" / "ur5.urdf"
+
+
+def test_animate_refuses_a_robot_case_in_one_line(tmp_path, capsys):
+    from irb_drake.cli import main
+
+    path = tmp_path / "ur5.toml"
+    path.write_text(ur5_case_text())
+    assert main(["animate", str(path), "--out", str(tmp_path / "a.html")]) == 2
+    assert capsys.readouterr().err.startswith("error: case: animate draws the IRb 2000 only for now")
+    assert not (tmp_path / "a.html").exists()
