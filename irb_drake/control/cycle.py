@@ -41,7 +41,7 @@ from numba import njit
 from irb_drake.control import layout as L
 from irb_drake.control.damping import damping_squared
 from irb_drake.control.estimator import estimate_from_svd, estimate_step
-from irb_drake.control.faults import input_fault, joint_positions_fault, stand_in_positions
+from irb_drake.control.faults import input_fault, kinematics_point
 from irb_drake.control.feedback import feedback_shaping, pose_error
 from irb_drake.control.linalg import cholesky_solve, cholesky_upper, normal_equations
 from irb_drake.control.saturation import saturate_increments
@@ -229,23 +229,14 @@ def _output_places(n: int) -> tuple[slice, slice, slice, slice, int]:
     return L.dq_slice(n), L.qdot_slice(n), L.limited_slice(n), L.error_slice(n), L.scalar_index(n, 0)
 
 
-def _kinematics_point(q: np.ndarray, model) -> np.ndarray:
-    """``q``, or the fault gate's stand-in where the gate refuses ``q`` (the cycle then holds still)."""
-    lower, upper = model.lower_limits_rad, model.upper_limits_rad
-    if joint_positions_fault(q, lower, upper) == 0:
-        return q
-    safe = np.empty_like(q)
-    stand_in_positions(q, lower, upper, safe)
-    return safe
-
-
 def start_estimate(q_rad: np.ndarray, settings: np.ndarray, model) -> np.ndarray:
     """The estimate at t = 0 (:func:`initial_estimate`) at the measured ``q`` of a kinematic ``model``.
 
     Joint angles that the fault gate refuses are replaced by its stand-in first, so the start never
     fails; the first cycle then reports the fault and holds this estimate while it lasts.
     """
-    _, _, J = model.pose_and_jacobian(_kinematics_point(np.array(q_rad, dtype=float), model))
+    q = np.array(q_rad, dtype=float)
+    _, _, J = model.pose_and_jacobian(kinematics_point(q, model.lower_limits_rad, model.upper_limits_rad))
     est = np.empty(L.estimate_size(model.num_joints))
     initial_estimate(np.ascontiguousarray(J), settings, est)
     return est
@@ -275,7 +266,7 @@ def ik_cycle(
     n = model.num_joints
     # Writable copies: Drake's port and state values are read-only arrays, a type of their own to Numba.
     q = np.array(q_rad, dtype=float)
-    p, R, J = model.pose_and_jacobian(_kinematics_point(q, model))
+    p, R, J = model.pose_and_jacobian(kinematics_point(q, model.lower_limits_rad, model.upper_limits_rad))
     est_out = np.empty(L.estimate_size(n))
     out = np.empty(L.output_size(n))
     dls_cycle(

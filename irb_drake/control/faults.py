@@ -110,6 +110,16 @@ def stand_in_positions(q, lower, upper, q_out):
         q_out[i] = min(max(x, lower[i]), upper[i])
 
 
+@njit(cache=True)
+def kinematics_point(q, lower, upper):
+    """Where the kinematics can be evaluated for ``q``: ``q`` itself, or its stand-in where the gate refuses it."""
+    if joint_positions_fault(q, lower, upper) == 0:
+        return q
+    safe = np.empty_like(q)
+    stand_in_positions(q, lower, upper, safe)
+    return safe
+
+
 def input_fault_code(q_rad, p_d_m, R_d, v_d, lower, upper) -> np.ndarray:
     """:func:`input_fault` over leading (run) dimensions: ``q`` (..., n), ``p_d`` (..., 3), ``R_d`` (..., 3, 3)."""
     q, p_d, R_d, v_d = (np.asarray(x, dtype=float) for x in (q_rad, p_d_m, R_d, v_d))

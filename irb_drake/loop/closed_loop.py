@@ -15,6 +15,7 @@ Sample k holds ``q[k]`` and the command computed from it, and
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -24,7 +25,7 @@ from numba import njit, prange
 from irb_drake.analysis.summary import RunSummary, summarize
 from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle, dls_cycle, initial_estimate
-from irb_drake.control.faults import joint_positions_fault, stand_in_positions
+from irb_drake.control.faults import kinematics_point
 from irb_drake.control.saturation import saturate_increments
 from irb_drake.control.weighting import weighted_jacobians
 from irb_drake.io.cases import Case, step_count
@@ -33,9 +34,6 @@ from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, closed_form_kinematics, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.motion.blended_line import desired_motion_at
-
-#: Signals that need a full SVD per run and sample (the monitor's); record them only when needed.
-MONITOR_SIGNALS = ("singular_values", "jacobian_singular_values")
 
 
 @njit(cache=True)
@@ -49,12 +47,7 @@ def closed_form_cycle(q, p_d, R_d, v_d, est, settings, geometry, lower, upper, s
     R = np.empty((3, 3))
     J = np.empty((6, 6))
     p_wc = np.empty(3)
-    if joint_positions_fault(q, lower, upper) == 0:
-        closed_form_kinematics(q, geometry, p, R, J, p_wc)
-    else:
-        safe = np.empty(6)
-        stand_in_positions(q, lower, upper, safe)
-        closed_form_kinematics(safe, geometry, p, R, J, p_wc)
+    closed_form_kinematics(kinematics_point(q, lower, upper), geometry, p, R, J, p_wc)
     dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, period_s, est_out, out)
 
 
@@ -173,7 +166,7 @@ def simulate_batch(
     """Simulate cases that last the same number of control periods, all at once.
 
     ``record`` names the signals to keep (default: all of
-    :data:`irb_drake.sim.builders.LOGGED_SIGNALS`); leaving out the monitor's
+    :data:`irb_drake.io.log_signals.LOGGED_SIGNALS`); leaving out the monitor's
     singular values saves a full SVD per run and sample.
     """
     ensure_compiled("the batch engine")
@@ -221,6 +214,7 @@ def simulate_batch(
     )
     scalar = layout.scalar_index(n, 0)
     error = out_log[..., layout.error_slice(n)]
+    jacobians = functools.cache(lambda: kinematics(q_log).J)  # for the monitor's two signals, computed once
     makers = {
         "q": lambda: q_log,
         "qdot": lambda: applied / period_s,
@@ -238,10 +232,10 @@ def simulate_batch(
         "fault": lambda: out_log[..., scalar + layout.FAULT],
         "p_desired": lambda: p_d_log,
         "singular_values": lambda: np.linalg.svd(
-            weighted_jacobians(kinematics(q_log).J, out_log[..., scalar + layout.WRIST_WEIGHT], model.wrist_joints),
+            weighted_jacobians(jacobians(), out_log[..., scalar + layout.WRIST_WEIGHT], model.wrist_joints),
             compute_uv=False,
         ),
-        "jacobian_singular_values": lambda: np.linalg.svd(kinematics(q_log).J, compute_uv=False),
+        "jacobian_singular_values": lambda: np.linalg.svd(jacobians(), compute_uv=False),
     }
     logs = {"t": np.arange(samples) * period_s}
     logs.update({name: log_array(name, np.ascontiguousarray(makers[name]())[..., None]) for name in record})

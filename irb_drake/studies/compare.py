@@ -110,8 +110,9 @@ def controller_times_s(controller, case: Case, logs: dict[str, np.ndarray]) -> n
     """
     context = controller.CreateDefaultContext()
     ports = {name: controller.GetInputPort(name) for name in (*DESIRED_MOTION_PORTS, "joint_positions")}
-    R_d = kinematics(np.array(case.q0)).R.reshape(9)
-    v_d = desired_motion(logs["t"], kinematics(np.array(case.q0)).p_m, case.dp, case.duration, case.blend)[1]
+    start = kinematics(np.array(case.q0))
+    R_d = start.R.reshape(9)
+    v_d = desired_motion(logs["t"], start.p_m, case.dp, case.duration, case.blend)[1]
     ports["desired_orientation"].FixValue(context, R_d)
     ports["joint_positions"].FixValue(context, logs["q"][0])
     ports["desired_position"].FixValue(context, logs["p_desired"][0])
