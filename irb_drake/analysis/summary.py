@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from irb_drake.control.faults import fault_names
+from irb_drake.control.feedback import orientation_errors
 from irb_drake.io.cases import Case
 from irb_drake.model.inverse_kinematics import inverse_kinematics
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel, kinematics
@@ -58,6 +59,29 @@ def peak_joint_speeds(qdot_rad_s: np.ndarray) -> np.ndarray:
 def error_norms(logs: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """``|e_t|`` [m] and ``|e_o|`` [rad] (eq. 26) per sample, from the controller's logged errors."""
     return np.linalg.norm(logs["translation_error"], axis=-1), np.linalg.norm(logs["orientation_error"], axis=-1)
+
+
+def tracking_error_norms(
+    q0_rad: np.ndarray, q_rad: np.ndarray, p_desired_m: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Translation and orientation error norms [m], [rad] of the IRb 2000 at ``q_rad`` (..., 6).
+
+    From the joint angles, whatever controller produced them: the desired position ``p_desired_m``
+    (..., 3) and the start orientation, held along the line, of ``q0_rad`` (6,) or one start per
+    leading index of ``q_rad`` with its sample axis removed.
+    """
+    k = kinematics(q_rad)
+    R_d = kinematics(np.asarray(q0_rad, dtype=float)).R
+    if R_d.ndim < k.R.ndim:
+        R_d = np.expand_dims(R_d, axis=tuple(range(R_d.ndim - 2, k.R.ndim - 2)))
+    e_t = np.linalg.norm(np.asarray(p_desired_m) - k.p_m, axis=-1)
+    e_o = np.linalg.norm(orientation_errors(k.R, R_d), axis=-1)
+    return e_t, e_o
+
+
+def jacobian_singular_values(q_rad: np.ndarray) -> np.ndarray:
+    """The IRb 2000's Jacobian singular values at ``q_rad`` (..., 6), descending, from a full SVD (LAPACK)."""
+    return np.linalg.svd(kinematics(q_rad).J, compute_uv=False)
 
 
 def time_flagged_s(flags: np.ndarray, period_s: float) -> np.ndarray:

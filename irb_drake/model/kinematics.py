@@ -203,19 +203,17 @@ def shoulder_singularity_function(q: np.ndarray, robot: RobotTable = IRB2000) ->
 def shoulder_singular_q2(q3_rad: float, robot: RobotTable = IRB2000) -> float | None:
     """q2 within its range that puts the wrist centre on the joint 1 axis for this q3 [rad], or None.
 
-    The root of :func:`shoulder_singularity_function` in q2, by bisection to machine precision.
+    The root of :func:`shoulder_singularity_function` in q2, in closed form: with
+    ``a3 c23 + d4 s23 = L sin(q2 + q3 + phi)``, ``L = hypot(a3, d4)``, ``phi = atan2(a3, d4)``,
+    the function is ``s2 (a2 + L cos(q3 + phi)) + c2 L sin(q3 + phi)``, zero at
+    ``q2 = atan2(-L sin(q3 + phi), a2 + L cos(q3 + phi))`` and that angle plus pi.
     """
-    lo, hi = robot.q_min_rad[1], robot.q_max_rad[1]
-
-    def f(q2: float) -> float:
-        return float(shoulder_singularity_function(np.array([0.0, q2, q3_rad, 0.0, 0.0, 0.0]), robot))
-
-    if f(lo) * f(hi) > 0:
-        return None
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if f(lo) * f(mid) > 0 else (lo, mid)
-    return 0.5 * (lo + hi)
+    L, phi = np.hypot(robot.a3_m, robot.d4_m), np.arctan2(robot.a3_m, robot.d4_m)
+    root = float(np.arctan2(-L * np.sin(q3_rad + phi), robot.a2_m + L * np.cos(q3_rad + phi)))
+    for q2 in (root, root - np.pi if root > 0 else root + np.pi):
+        if robot.q_min_rad[1] <= q2 <= robot.q_max_rad[1]:
+            return q2
+    return None
 
 
 def elbow_singularity_function(q3_rad: np.ndarray, robot: RobotTable = IRB2000) -> np.ndarray:

@@ -17,8 +17,12 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from irb_drake.analysis.summary import applied_joint_velocities, peak_joint_speeds, time_flagged_s
-from irb_drake.control.feedback import orientation_errors
+from irb_drake.analysis.summary import (
+    applied_joint_velocities,
+    peak_joint_speeds,
+    time_flagged_s,
+    tracking_error_norms,
+)
 from irb_drake.io.cases import BUILTIN_CASES, Case, step_count
 from irb_drake.model.kinematics import kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
@@ -49,11 +53,7 @@ class SchemeRun:
 
 def tracking_errors(case: Case, logs: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """Translation and orientation error norms per sample [m], [rad], from the logged joint angles."""
-    k = kinematics(logs["q"])
-    R_d = kinematics(np.array(case.q0)).R
-    e_t = np.linalg.norm(logs["p_desired"] - k.p_m, axis=-1)
-    e_o = np.linalg.norm(orientation_errors(k.R, R_d), axis=-1)
-    return e_t, e_o
+    return tracking_error_norms(np.array(case.q0), logs["q"], logs["p_desired"])
 
 
 def scheme_metrics(case: Case, logs: dict[str, np.ndarray], compute_times_s, period_s: float) -> dict:

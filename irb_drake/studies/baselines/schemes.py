@@ -22,10 +22,23 @@ class Scheme:
     label: str
     description: str
     make: Callable[[IKParameters], LeafSystem]
+    changes: dict | None = None
+    """For a scheme of our controller, the changes to the case's parameters that make it; None otherwise."""
+
+    @property
+    def batchable(self) -> bool:
+        """True when the batch engine (:func:`irb_drake.loop.closed_loop.simulate_batch`) can run it."""
+        return self.changes is not None
+
+    def parameters(self, params: IKParameters) -> IKParameters:
+        """The case's parameters as this scheme of our controller runs them."""
+        if self.changes is None:
+            raise ValueError(f"{self.name} is not a scheme of our controller")
+        return replace(params, **self.changes)
 
 
-def _dls(**changes) -> Callable[[IKParameters], LeafSystem]:
-    return lambda params: DampedLeastSquaresIK(replace(params, **changes))
+def _dls(name: str, label: str, description: str, **changes) -> Scheme:
+    return Scheme(name, label, description, lambda params: DampedLeastSquaresIK(replace(params, **changes)), changes)
 
 
 def _drake(params: IKParameters) -> LeafSystem:
@@ -65,30 +78,42 @@ def _sdls(params: IKParameters) -> LeafSystem:
 SCHEMES: dict[str, Scheme] = {
     s.name: s
     for s in (
-        Scheme("pinv", "plain inverse (lambda = 0)", "DLS with lambda_max = 0: J^-1 v", _dls(lambda_max=0.0)),
-        Scheme(
-            "dls-constant",
-            "constant damping",
-            "lambda = lambda_max everywhere",
-            _dls(scheme="dls", damping="constant"),
-        ),
-        Scheme(
+        _dls("pinv", "plain inverse (lambda = 0)", "DLS with lambda_max = 0: J^-1 v", lambda_max=0.0),
+        _dls("dls-constant", "constant damping", "lambda = lambda_max everywhere", scheme="dls", damping="constant"),
+        _dls(
             "dls-exact",
             "variable damping, exact sigma6",
             "eq. 10 with sigma6 from a full SVD every cycle",
-            _dls(scheme="dls", estimator="svd"),
+            scheme="dls",
+            estimator="svd",
         ),
-        Scheme(
+        _dls(
+            "dls-one",
+            "DLS, sigma6 estimate only",
+            "eq. 10 with the sigma6 estimate alone (eqs. 11-13): no crossing detection",
+            scheme="dls",
+            estimator="one",
+        ),
+        _dls(
             "dls",
             "paper: DLS, on-line estimates",
             "eq. 10 with the sigma5/sigma6 estimates (ours)",
-            _dls(scheme="dls", estimator="two"),
+            scheme="dls",
+            estimator="two",
         ),
-        Scheme(
+        _dls(
+            "wdls-one",
+            "WDLS, sigma6 estimate only",
+            "weighted DLS, eqs. 23-24, with the sigma6 estimate alone",
+            scheme="wdls",
+            estimator="one",
+        ),
+        _dls(
             "wdls",
             "paper: WDLS, on-line estimates",
             "weighted DLS, eqs. 23-24, with the estimates (ours)",
-            _dls(scheme="wdls", estimator="two"),
+            scheme="wdls",
+            estimator="two",
         ),
         Scheme(
             "drake-diffik",
