@@ -30,7 +30,7 @@ from irb_drake.io.outputs import (
     write_into,
     write_tree,
 )
-from irb_drake.io.validation import check_integer
+from irb_drake.io.validation import check_integer, check_number
 
 #: Exit codes.
 EXIT_FAILED = 1
@@ -268,6 +268,35 @@ def _cmd_soak(args) -> int:
     return 0 if not failed else EXIT_FAILED
 
 
+def _cmd_study(args) -> int:
+    from irb_drake.studies.benchmarks import machine_description
+    from irb_drake.studies.monte_carlo.cli_options import study_spec
+    from irb_drake.studies.monte_carlo.execution import check_scheduler_address
+    from irb_drake.studies.monte_carlo.study import prepare_out_dir, run_study
+
+    if args.workers is not None and args.scheduler is not None:
+        raise InputError("--workers", "give --workers or --scheduler, not both")
+    workers = check_integer("--workers", args.workers, minimum=1, maximum=1024) if args.workers is not None else None
+    scheduler = check_scheduler_address(args.scheduler) if args.scheduler is not None else None
+    timeout = check_number("--connect-timeout", args.connect_timeout, minimum=0.1, maximum=3600.0, unit="s")
+    spec = study_spec(args)
+    docs = _docs_dir(args)
+    owned = args.out is None
+    out_dir = Path("runs") / "study" if owned else Path(args.out)
+    out_dir = prepare_out_dir(out_dir, spec, resume=args.resume, force=args.force, owned=owned)
+    result = run_study(
+        spec, out_dir, machine=machine_description(), workers=workers, scheduler=scheduler,
+        connect_timeout_s=timeout, docs=docs, progress=not args.no_progress,
+    )  # fmt: skip
+    e = result.execution
+    print(
+        f"study: {spec.runs} runs, {result.rows} rows; this invocation ran {e.chunks_run} chunks ({e.runs_run} runs) "
+        f"{e.where} in {e.wall_s:.1f} s ({e.runs_per_s:.1f} runs/s)"
+    )
+    print(_written(result.files))
+    return 0
+
+
 def _ik_parameters(args):
     """IKParameters from the command-line options; errors name the option (``--w-min``)."""
     from irb_drake.io.parameters import IKParameters
@@ -322,6 +351,22 @@ def _add_out_options(parser, default: str, docs_help: str | None = None) -> None
     parser.add_argument("--force", action="store_true", help="replace an existing non-empty --out directory whole")
     if docs_help:
         parser.add_argument("--docs", metavar="DIR", help=docs_help)
+
+
+def _add_study_options(parser) -> None:
+    from irb_drake.studies.monte_carlo.cli_options import add_study_spec_options
+    from irb_drake.studies.monte_carlo.execution import DEFAULT_CONNECT_TIMEOUT_S
+
+    add_study_spec_options(parser)
+    _add_out_options(parser, "runs/study", "also refresh DIR/study.md and DIR/figures/study_*.png (e.g. docs)")
+    parser.add_argument("--resume", action="store_true", help="run only the chunks missing from --out's study")
+    parser.add_argument("--workers", type=int, help="start a local Dask cluster of this many worker processes")
+    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="use an existing Dask scheduler")
+    parser.add_argument(
+        "--connect-timeout", type=float, default=DEFAULT_CONNECT_TIMEOUT_S, metavar="S",
+        help="give up on --scheduler after this long (default: %(default)s s)",
+    )  # fmt: skip
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar on standard error")
 
 
 def _add_meshcat_options(parser, port: bool) -> None:
@@ -391,6 +436,9 @@ def build_parser() -> argparse.ArgumentParser:
     for name in ("epsilon", "lambda_max", "w_min"):
         swp.add_argument(f"--{name.replace('_', '-')}", dest=name, metavar="START:STOP:COUNT", help=f"grid of {name}")
     swp.set_defaults(func=_cmd_sweep)
+    sty = sub.add_parser("study", help="Monte Carlo study through the singularities, on Dask; Parquet and study.md")
+    _add_study_options(sty)
+    sty.set_defaults(func=_cmd_study)
     sok = sub.add_parser("soak", help="long teleoperation run through the singularities, with checks")
     sok.add_argument("--cycles", type=int, default=100_000, help="control periods to run (default: %(default)s)")
     sok.add_argument("--seed", type=int, default=0, help="seed of the simulated operator, >= 0 (default: %(default)s)")

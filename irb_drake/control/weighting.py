@@ -68,6 +68,11 @@ def weighted_jacobians(J: np.ndarray, w, wrist_joints: tuple[int, int] = (3, 4))
     flat = np.ascontiguousarray(J.reshape(-1, *J.shape[-2:]))
     weights = np.broadcast_to(np.asarray(w, dtype=float), lead).ravel()
     out = np.empty_like(flat)
-    for k in range(flat.shape[0]):
-        weighted_jacobian(flat[k], float(weights[k]), wrist_joints[0], wrist_joints[1], out[k])
+    _weighted_batch(flat, np.ascontiguousarray(weights), wrist_joints[0], wrist_joints[1], out)
     return out.reshape(J.shape)
+
+
+@njit(cache=True)
+def _weighted_batch(J, w, joint_a, joint_b, out):
+    for k in range(J.shape[0]):
+        weighted_jacobian(J[k], w[k], joint_a, joint_b, out[k])

@@ -81,12 +81,9 @@ def scheme_metrics(case: Case, logs: dict[str, np.ndarray], compute_times_s, per
     }
 
 
-def run_scheme(case: Case, scheme: Scheme, *, period_s: float = CONTROL_PERIOD_S) -> SchemeRun:
-    """Simulate ``case`` with ``scheme``'s controller; a scheme whose library is missing is skipped."""
-    try:
-        controller = scheme.make(case.ik)
-    except ImportError as err:
-        return SchemeRun(scheme, case, None, None, skipped=str(err))
+def simulate_scheme(case: Case, scheme: Scheme, *, period_s: float = CONTROL_PERIOD_S) -> dict[str, np.ndarray]:
+    """The logs of ``case`` run with ``scheme``'s controller in the Diagram; ImportError if its library is missing."""
+    controller = scheme.make(case.ik)
     builder = DiagramBuilder()
     source, loop = add_case_trajectory_and_loop(builder, case, controller, period_s=period_s)
     systems = {"source": source, "servo": loop.servo}
@@ -96,7 +93,15 @@ def run_scheme(case: Case, scheme: Scheme, *, period_s: float = CONTROL_PERIOD_S
     simulator.Initialize()
     steps = step_count(case.duration, period_s)
     simulator.AdvanceTo((steps + 0.5) * period_s)
-    logs = collect_logs(loggers, simulator.get_context())
+    return collect_logs(loggers, simulator.get_context())
+
+
+def run_scheme(case: Case, scheme: Scheme, *, period_s: float = CONTROL_PERIOD_S) -> SchemeRun:
+    """Simulate ``case`` with ``scheme``'s controller; a scheme whose library is missing is skipped."""
+    try:
+        logs = simulate_scheme(case, scheme, period_s=period_s)
+    except ImportError as err:
+        return SchemeRun(scheme, case, None, None, skipped=str(err))
     metrics = scheme_metrics(case, logs, controller_times_s(scheme.make(case.ik), case, logs), period_s)
     return SchemeRun(scheme, case, logs, metrics)
 

@@ -1,0 +1,100 @@
+"""One chunk of the study: draw its trajectories, run every scheme on them, measure, tabulate.
+
+:func:`run_chunk` is a pure function of (spec, chunk index): the draws come
+from ``default_rng([seed, chunk])`` (:mod:`.trajectories`), the batch engine's
+runs are bitwise independent of the other runs and of the thread count, and
+the Diagram runs are deterministic, so a chunk's table is the same on any
+worker, in any order, and when recomputed after a worker is lost.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import replace
+
+import numpy as np
+import pyarrow as pa
+
+from irb_drake.io.cases import step_count
+from irb_drake.loop.closed_loop import simulate_batch
+from irb_drake.model.robot import CONTROL_PERIOD_S
+from irb_drake.studies.baselines.schemes import SCHEMES
+from irb_drake.studies.compare import simulate_scheme
+from irb_drake.studies.monte_carlo.dataset import SCHEMA, StudySpec
+from irb_drake.studies.monte_carlo.metrics import run_metrics
+from irb_drake.studies.monte_carlo.trajectories import StudyTrajectory, draw_chunk
+
+#: What the batch engine records for the metrics (and the wrist weight for the weighted schemes).
+_BATCH_RECORD = ("q", "qdot", "speed_saturated", "range_clamped", "p_desired", "sigma_estimates",
+                 "estimate_crossing", "fault")  # fmt: skip
+
+
+def _stack(logs: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    return {name: np.stack([one[name] for one in logs]) for name in logs[0] if name != "t"}
+
+
+def _rows(spec: StudySpec, chunk: int, scheme: str, engine: str, runs: list[StudyTrajectory], metrics: dict) -> dict:
+    params = SCHEMES[scheme].parameters(spec.parameters) if SCHEMES[scheme].batchable else spec.parameters
+    count = len(runs)
+    rows = {
+        "study_seed": [spec.seed] * count,
+        "chunk": [chunk] * count,
+        "run": [t.run for t in runs],
+        "scheme": [scheme] * count,
+        "engine": [engine] * count,
+        "kind": [t.kind for t in runs],
+        "target_reachable": [t.target_reachable for t in runs],
+        "duration_s": [t.case.duration for t in runs],
+        "blend_s": [t.case.blend for t in runs],
+        "q0_rad": [list(t.case.q0) for t in runs],
+        "dp_m": [list(t.case.dp) for t in runs],
+        "q_singular_rad": [t.q_singular_rad.tolist() for t in runs],
+        "epsilon": [params.epsilon] * count,
+        "lambda_max": [params.lambda_max] * count,
+        "w_min": [params.w_min] * count,
+        "feedback_gain_1_s": [params.feedback_gain] * count,
+    }
+    rows.update({name: np.asarray(values, dtype=float) for name, values in metrics.items()})
+    return rows
+
+
+def _batch_rows(spec: StudySpec, chunk: int, scheme: str, runs: list[StudyTrajectory], period_s: float) -> dict:
+    params = SCHEMES[scheme].parameters(spec.parameters)
+    weighted = params.scheme == "wdls"
+    record = _BATCH_RECORD + (("wrist_weight",) if weighted else ())
+    result = simulate_batch([replace(t.case, ik=params) for t in runs], record=record, period_s=period_s)
+    q0 = np.array([t.case.q0 for t in runs])
+    metrics = run_metrics(q0, result.logs, params.epsilon, period_s, weighted)
+    return _rows(spec, chunk, scheme, "batch", runs, metrics)
+
+
+def _diagram_rows(spec: StudySpec, chunk: int, scheme: str, runs: list[StudyTrajectory], period_s: float) -> dict:
+    logs = _stack([simulate_scheme(t.case, SCHEMES[scheme], period_s=period_s) for t in runs])
+    metrics = run_metrics(np.array([t.case.q0 for t in runs]), logs, spec.parameters.epsilon, period_s)
+    return _rows(spec, chunk, scheme, "diagram", runs, metrics)
+
+
+def run_chunk(spec: StudySpec, chunk: int, *, period_s: float = CONTROL_PERIOD_S) -> pa.Table:
+    """The rows of chunk ``chunk`` (every run of the chunk with every scheme), in the dataset's schema."""
+    trajectories = draw_chunk(spec.seed, chunk, spec.chunk_runs(chunk), spec.parameters)
+    by_length: dict[int, list[StudyTrajectory]] = defaultdict(list)
+    for t in trajectories:
+        by_length[step_count(t.case.duration, period_s)].append(t)
+    parts = []
+    for scheme in spec.batch_schemes:
+        for length in sorted(by_length):
+            parts.append(_batch_rows(spec, chunk, scheme, by_length[length], period_s))
+    sampled = [t for t in trajectories if spec.diagram_every and t.run % spec.diagram_every == 0]
+    for scheme in spec.diagram_schemes:
+        for length in sorted({step_count(t.case.duration, period_s) for t in sampled}):
+            group = [t for t in sampled if step_count(t.case.duration, period_s) == length]
+            parts.append(_diagram_rows(spec, chunk, scheme, group, period_s))
+    columns = {name: [] for name in SCHEMA.names}
+    for part in parts:
+        for name in columns:
+            columns[name].extend(list(part[name]))
+    # NaN marks the estimate metrics of schemes that have no estimates: stored as null (from_pandas=True)
+    table = pa.table(
+        {name: pa.array(values, type=SCHEMA.field(name).type, from_pandas=True) for name, values in columns.items()}
+    )
+    return table.cast(SCHEMA).sort_by([("run", "ascending"), ("engine", "ascending"), ("scheme", "ascending")])

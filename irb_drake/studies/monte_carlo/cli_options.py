@@ -1,0 +1,70 @@
+"""The command-line options that define a study (its :class:`.dataset.StudySpec`), checked in one place."""
+
+from __future__ import annotations
+
+from irb_drake.errors import InputError
+from irb_drake.io.parameters import IKParameters
+from irb_drake.io.validation import check_integer
+from irb_drake.studies.baselines.schemes import SCHEMES
+from irb_drake.studies.monte_carlo.dataset import StudySpec
+
+#: The study's controller parameters unless given: the paper's Trajectory 1 values, with its feedback gain.
+DEFAULT_PARAMETERS = IKParameters(epsilon=0.04, lambda_max=0.04, w_min=0.1, feedback_gain=12.0)
+#: The schemes that cannot be batched, run through the Diagram on the subsample (those whose library is here).
+DIAGRAM_SCHEMES = ("drake-diffik", "kdl-wdls", "sdls")
+DEFAULT_RUNS = 1000
+DEFAULT_CHUNK_SIZE = 250
+DEFAULT_DIAGRAM_EVERY = 500
+MAX_RUNS = 10**10
+
+
+def add_study_spec_options(parser) -> None:
+    d = DEFAULT_PARAMETERS
+    parser.add_argument("--runs", type=int, default=DEFAULT_RUNS, help="trajectories to draw (default: %(default)s)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the draws, >= 0 (default: %(default)s)")
+    parser.add_argument(
+        "--chunk-size", type=int, default=DEFAULT_CHUNK_SIZE, help="runs per chunk (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--diagram-every", type=int, default=DEFAULT_DIAGRAM_EVERY,
+        help="also run every Nth run through the Diagram with Drake's QP, KDL and SDLS; 0: never "
+        "(default: %(default)s)",
+    )  # fmt: skip
+    parser.add_argument("--epsilon", type=float, default=d.epsilon, help="singular region size (default: %(default)s)")
+    parser.add_argument("--lambda-max", type=float, default=d.lambda_max, help="largest damping (default: %(default)s)")
+    parser.add_argument("--w-min", type=float, default=d.w_min, help="smallest wrist weight (default: %(default)s)")
+    parser.add_argument(
+        "--feedback-gain", type=float, default=d.feedback_gain, help="feedback gain K [1/s] (default: %(default)s)"
+    )
+
+
+def available_diagram_schemes() -> tuple[str, ...]:
+    """:data:`DIAGRAM_SCHEMES` whose libraries can be loaded here."""
+    available = []
+    for name in DIAGRAM_SCHEMES:
+        try:
+            SCHEMES[name].make(DEFAULT_PARAMETERS)
+        except ImportError:
+            continue
+        available.append(name)
+    return tuple(available)
+
+
+def study_spec(args) -> StudySpec:
+    """The study the options describe; errors name the option."""
+    try:
+        params = IKParameters(
+            epsilon=args.epsilon, lambda_max=args.lambda_max, w_min=args.w_min, feedback_gain=args.feedback_gain
+        )
+    except InputError as err:
+        raise InputError("--" + err.field.removeprefix("ik.").replace("_", "-"), err.message) from None
+    every = check_integer("--diagram-every", args.diagram_every, minimum=0, maximum=MAX_RUNS)
+    return StudySpec(
+        seed=check_integer("--seed", args.seed, minimum=0, maximum=2**63 - 1),
+        runs=check_integer("--runs", args.runs, minimum=1, maximum=MAX_RUNS),
+        chunk_size=check_integer("--chunk-size", args.chunk_size, minimum=1, maximum=100_000),
+        parameters=params,
+        batch_schemes=tuple(name for name, s in SCHEMES.items() if s.batchable),
+        diagram_schemes=available_diagram_schemes() if every else (),
+        diagram_every=every,
+    )

@@ -1,0 +1,161 @@
+"""Running a study's chunks: in this process, on a local Dask cluster, or on an existing one.
+
+* In process (the default) the chunks run one after another here.
+* ``workers=N`` starts a ``distributed.LocalCluster`` of N worker processes
+  on 127.0.0.1, one thread each, with no dashboard.
+* ``scheduler="tcp://HOST:PORT"`` sends the chunks to a running Dask
+  scheduler, whose workers must have this package installed.
+
+Whatever the place, each chunk is :func:`.chunk.run_chunk` of (spec, index);
+the main process writes each finished chunk into the dataset as it arrives,
+so an interrupted study keeps every finished chunk and ``--resume`` runs only
+the others.  A worker lost mid-chunk is replaced by Dask and its chunk run
+again elsewhere, with the same result.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import re
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from irb_drake.errors import InputError, quote
+from irb_drake.studies.monte_carlo.chunk import run_chunk
+from irb_drake.studies.monte_carlo.dataset import StudySpec, completed_chunks, write_chunk
+
+#: How long to wait for an existing scheduler before giving up [s].
+DEFAULT_CONNECT_TIMEOUT_S = 10.0
+_ADDRESS = re.compile(r"^tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.-]+):(\d{1,5})$")
+
+
+def check_scheduler_address(text: str) -> str:
+    """A Dask scheduler address ``tcp://HOST:PORT``, or an input error naming ``--scheduler``."""
+    match = _ADDRESS.match(text) if isinstance(text, str) else None
+    if match is None or not 1 <= int(match.group(2)) <= 65535:
+        raise InputError("--scheduler", f"must be tcp://HOST:PORT with a port in 1..65535, got {quote(text)}")
+    return text
+
+
+@dataclass
+class ExecutionReport:
+    where: str
+    """``"in process"``, ``"LocalCluster of N workers"`` or the scheduler's address."""
+    chunks_run: int
+    runs_run: int
+    wall_s: float
+
+    @property
+    def runs_per_s(self) -> float:
+        return self.runs_run / self.wall_s if self.wall_s > 0 else 0.0
+
+
+class _Progress:
+    """A one-line progress bar on standard error: chunks, runs and runs/s (a line per 10% when not a terminal)."""
+
+    def __init__(self, total_runs: int, enabled: bool):
+        self.total, self.done, self.enabled = total_runs, 0, enabled
+        self.start = time.perf_counter()
+        self.tty = sys.stderr.isatty()
+        self._next_decile = 1
+
+    def advance(self, runs: int) -> None:
+        self.done += runs
+        if not self.enabled:
+            return
+        elapsed = time.perf_counter() - self.start
+        rate = self.done / elapsed if elapsed > 0 else 0.0
+        width = 30
+        filled = int(width * self.done / self.total) if self.total else width
+        line = f"study [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} runs, {rate:.0f} runs/s"
+        if self.tty:
+            print("\r" + line, end="" if self.done < self.total else "\n", file=sys.stderr, flush=True)
+        elif self.done * 10 >= self._next_decile * self.total:
+            print(line, file=sys.stderr, flush=True)
+            self._next_decile = self.done * 10 // self.total + 1
+
+
+def _chunk_task(spec: StudySpec, chunk: int, threads: int | None):
+    if threads is not None:
+        import numba
+
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    return run_chunk(spec, chunk)
+
+
+def _quiet_dask() -> None:
+    for name in ("distributed", "distributed.nanny", "distributed.worker", "distributed.scheduler", "tornado"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+def _connect(scheduler: str, timeout_s: float):
+    from distributed import Client
+
+    try:
+        return Client(scheduler, timeout=f"{timeout_s}s", set_as_default=False)
+    except (OSError, TimeoutError) as err:
+        reason = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise InputError("--scheduler", f"no Dask scheduler answered at {quote(scheduler)} within {timeout_s:g} s "
+                         f"({quote(reason)})") from None  # fmt: skip
+
+
+def run_chunks(
+    spec: StudySpec,
+    out_dir: Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    connect_timeout_s: float = DEFAULT_CONNECT_TIMEOUT_S,
+    progress: bool = True,
+    on_chunk: Callable[[int, object], None] | None = None,
+) -> ExecutionReport:
+    """Run the chunks of ``spec`` not yet in ``out_dir``'s dataset and write each one as it finishes.
+
+    ``on_chunk(chunk, client)`` is called after each chunk is written (``client`` is None in process).
+    """
+    pending = sorted(set(range(spec.chunks)) - completed_chunks(out_dir))
+    bar = _Progress(sum(spec.chunk_runs(c) for c in pending), progress)
+    start = time.perf_counter()
+    if workers is None and scheduler is None:
+        for chunk in pending:
+            write_chunk(out_dir, chunk, run_chunk(spec, chunk))
+            bar.advance(spec.chunk_runs(chunk))
+            if on_chunk is not None:
+                on_chunk(chunk, None)
+        return ExecutionReport("in process", len(pending), bar.done, time.perf_counter() - start)
+
+    from distributed import Client, LocalCluster, as_completed
+
+    _quiet_dask()
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        )
+        client = Client(cluster, set_as_default=False)
+        threads = max(1, (os.cpu_count() or 1) // max(1, workers or 1))
+        where = f"LocalCluster of {workers} worker{'s' * (workers != 1)}"
+    else:
+        client = _connect(scheduler, connect_timeout_s)
+        threads, where = None, scheduler
+    try:
+        futures = {
+            client.submit(_chunk_task, spec, chunk, threads, key=f"irb-drake-study-{spec.seed}-{chunk}"): chunk
+            for chunk in pending
+        }
+        for future in as_completed(list(futures), loop=client.loop):
+            chunk = futures[future]
+            write_chunk(out_dir, chunk, future.result())
+            bar.advance(spec.chunk_runs(chunk))
+            future.release()
+            if on_chunk is not None:
+                on_chunk(chunk, client)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return ExecutionReport(where, len(pending), bar.done, time.perf_counter() - start)

@@ -1,0 +1,92 @@
+"""What the study measures of each run, from its logs, for many runs at once.
+
+Every scheme's runs are measured the same way, from the logged joint angles
+and the desired positions (the batch engine's logs and the Diagram's have the
+same names, :mod:`irb_drake.io.log_signals`).  Singular values come from a
+full SVD of the Jacobian at the logged angles
+(:func:`irb_drake.analysis.summary.jacobian_singular_values`).  The estimate
+columns exist for the schemes of our controller only (NaN otherwise, null in the dataset).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from irb_drake.analysis.summary import (
+    applied_joint_velocities,
+    jacobian_singular_values,
+    peak_joint_speeds,
+    time_flagged_s,
+    tracking_error_norms,
+)
+from irb_drake.model.kinematics import kinematics
+from irb_drake.model.robot import IRB2000
+
+#: Columns every run has, with their meaning (documented in docs/study.md from here).
+RUN_METRICS = {
+    "final_translation_error_m": "|p_d - p| at the last sample [m]",
+    "final_orientation_error_rad": "orientation error norm at the last sample [rad]",
+    "max_translation_error_m": "largest |p_d - p| over the run [m]",
+    "peak_speed_fraction": "largest |qdot_i| / qdot_max_i over joints and samples (1: at a limit)",
+    "time_saturated_s": "time during which any joint ran at its speed limit [s]",
+    "time_at_range_limit_s": "time during which any joint was held at its range limit [s]",
+    "min_sigma6": "smallest sigma6 of the Jacobian along the run: how close it came",
+    "time_singular_s": "time with sigma6 of the Jacobian below epsilon [s]",
+}
+#: Columns of the schemes of our controller only (NaN for the others).
+ESTIMATE_METRICS = {
+    "crossings_detected": "sigma5/sigma6 estimate swaps (eq. 17)",
+    "estimate_misses": (
+        "episodes in which sigma6_hat lies nearer sigma5 than sigma6 while sigma6 < epsilon (sigma5, sigma6 of "
+        "the matrix the estimator tracks, W J, by a full SVD): the estimate follows the other singular value"
+    ),
+    "time_estimate_missed_s": "time within such episodes [s]",
+    "faulted": "1 if the fault gate tripped in the run",
+}
+
+
+def run_metrics(
+    q0_rad: np.ndarray,
+    logs: dict[str, np.ndarray],
+    epsilon: float,
+    period_s: float,
+    weighted: bool = False,
+) -> dict[str, np.ndarray]:
+    """The metrics of runs whose logs have a leading run axis: ``q0_rad`` (runs, 6), ``logs[...]`` (runs, samples, ...).
+
+    With ``logs["sigma_estimates"]`` present, the estimate metrics too, against the singular values of
+    the matrix the estimator tracks: ``W J`` with the logged ``wrist_weight`` when ``weighted``, else ``J``.
+    """
+    q, p_d = logs["q"], logs["p_desired"]
+    runs = q.shape[0]
+    e_t, e_o = tracking_error_norms(q0_rad, q[:, -1], p_d[:, -1])
+    position_errors = np.linalg.norm(p_d - kinematics(q).p_m, axis=-1)
+    sigma = jacobian_singular_values(q)
+    moving = slice(0, q.shape[1] - 1)  # the last sample's command acts after the run
+    peaks = peak_joint_speeds(applied_joint_velocities(logs)) / IRB2000.speed_limits
+    out = {
+        "final_translation_error_m": e_t,
+        "final_orientation_error_rad": e_o,
+        "max_translation_error_m": position_errors.max(axis=-1),
+        "peak_speed_fraction": peaks.max(axis=-1),
+        "time_saturated_s": time_flagged_s(logs["speed_saturated"][:, moving], period_s),
+        "time_at_range_limit_s": time_flagged_s(logs["range_clamped"][:, moving], period_s),
+        "min_sigma6": sigma[..., 5].min(axis=-1),
+        "time_singular_s": (sigma[:, moving, 5] < epsilon).sum(axis=-1) * period_s,
+    }
+    if "sigma_estimates" not in logs:
+        out.update({name: np.full(runs, np.nan) for name in ESTIMATE_METRICS})
+        return out
+    tracked = jacobian_singular_values(q, logs["wrist_weight"]) if weighted else sigma
+    sigma5, sigma6, estimate = tracked[..., 4], tracked[..., 5], logs["sigma_estimates"][..., 1]
+    missed = (np.abs(estimate - sigma5) < np.abs(estimate - sigma6)) & (sigma6 < epsilon)
+    episodes = missed[:, 0].astype(int) + (missed[:, 1:] & ~missed[:, :-1]).sum(axis=-1)
+    out.update(
+        {
+            "crossings_detected": logs["estimate_crossing"].sum(axis=-1).astype(float),
+            "estimate_misses": episodes.astype(float),
+            "time_estimate_missed_s": missed[:, moving].sum(axis=-1) * period_s,
+            "faulted": (logs["fault"] != 0).any(axis=-1).astype(float),
+        }
+    )
+    return out
