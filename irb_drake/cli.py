@@ -297,6 +297,30 @@ def _cmd_study(args) -> int:
     return 0
 
 
+def _cmd_study_scale(args) -> int:
+    from irb_drake.studies.benchmarks import machine_description
+    from irb_drake.studies.monte_carlo.cli_options import study_spec
+    from irb_drake.studies.monte_carlo.scale import measure_scale, scale_markdown
+
+    spec = study_spec(args)
+    nodes = check_integer("--cluster-nodes", args.cluster_nodes, minimum=1, maximum=1_000_000)
+    markdown = check_output_file("--markdown", args.markdown, suffixes=(".md",)) if args.markdown else None
+    r = measure_scale(spec, cluster_nodes=nodes)
+    for name, m in r["measured"].items():
+        print(f"  {name}: {m['runs']} runs in {m['wall_s']:.1f} s after {m['startup_s']:.1f} s of start, "
+              f"{m['runs_per_s']:.1f} runs/s")  # fmt: skip
+    for runs, p in r["projections"].items():
+        print(f"  {int(runs):.0e} runs: {p['hours_on_this_machine']:.1f} h here, "
+              f"{p['hours_on_cluster']:.2f} h on {nodes} such machines, {p['dataset_gb']:.2f} GB")  # fmt: skip
+    if markdown is not None:
+        write_file(markdown, text_writer(scale_markdown(r, machine_description())))
+        print(f"wrote {markdown}")
+    if not r["identical_datasets"]:
+        print("error: study-scale: the three datasets differ", file=sys.stderr)
+        return EXIT_FAILED
+    return 0
+
+
 def _ik_parameters(args):
     """IKParameters from the command-line options; errors name the option (``--w-min``)."""
     from irb_drake.io.parameters import IKParameters
@@ -439,6 +463,17 @@ def build_parser() -> argparse.ArgumentParser:
     sty = sub.add_parser("study", help="Monte Carlo study through the singularities, on Dask; Parquet and study.md")
     _add_study_options(sty)
     sty.set_defaults(func=_cmd_study)
+    scl = sub.add_parser("study-scale", help="the study's runs/s in process and on 1 and 2 Dask workers")
+    from irb_drake.studies.monte_carlo.cli_options import add_study_spec_options
+    from irb_drake.studies.monte_carlo.scale import DEFAULT_CLUSTER_NODES
+
+    add_study_spec_options(scl)
+    scl.add_argument(
+        "--cluster-nodes", type=int, default=DEFAULT_CLUSTER_NODES,
+        help="machines like this one in the projected cluster (default: %(default)s)",
+    )  # fmt: skip
+    scl.add_argument("--markdown", metavar="FILE", help="write the report, e.g. docs/study_scale.md")
+    scl.set_defaults(func=_cmd_study_scale)
     sok = sub.add_parser("soak", help="long teleoperation run through the singularities, with checks")
     sok.add_argument("--cycles", type=int, default=100_000, help="control periods to run (default: %(default)s)")
     sok.add_argument("--seed", type=int, default=0, help="seed of the simulated operator, >= 0 (default: %(default)s)")

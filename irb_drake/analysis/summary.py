@@ -8,10 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from irb_drake.analysis.singular_values import singular_values
 from irb_drake.control.faults import fault_names
 from irb_drake.control.feedback import orientation_errors
-from irb_drake.control.weighting import weighted_jacobians
 from irb_drake.io.cases import Case
 from irb_drake.model.inverse_kinematics import inverse_kinematics
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel, kinematics
@@ -79,16 +77,6 @@ def tracking_error_norms(
     e_t = np.linalg.norm(np.asarray(p_desired_m) - k.p_m, axis=-1)
     e_o = np.linalg.norm(orientation_errors(k.R, R_d), axis=-1)
     return e_t, e_o
-
-
-def jacobian_singular_values(
-    q_rad: np.ndarray, wrist_weight=None, wrist_joints: tuple[int, int] = (3, 4)
-) -> np.ndarray:
-    """Singular values (..., 6), descending, of the IRb 2000's Jacobian at ``q_rad`` (..., 6), by a full
-    SVD (:func:`irb_drake.analysis.singular_values.singular_values`); with ``wrist_weight`` (...), of
-    the weighted Jacobian ``W J`` of eq. 23 that the weighted scheme inverts."""
-    J = kinematics(q_rad).J
-    return singular_values(J if wrist_weight is None else weighted_jacobians(J, wrist_weight, wrist_joints))
 
 
 def time_flagged_s(flags: np.ndarray, period_s: float) -> np.ndarray:

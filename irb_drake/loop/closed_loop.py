@@ -30,6 +30,7 @@ from irb_drake.control.saturation import saturate_increments
 from irb_drake.control.weighting import weighted_jacobians
 from irb_drake.io.cases import Case, step_count
 from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
+from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, closed_form_kinematics, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
@@ -162,12 +163,14 @@ def simulate_batch(
     record: Iterable[str] | None = None,
     period_s: float = CONTROL_PERIOD_S,
     model: ClosedFormKinematics = IRB2000_KINEMATICS,
+    parameters: IKParameters | None = None,
 ) -> BatchResult:
     """Simulate cases that last the same number of control periods, all at once.
 
     ``record`` names the signals to keep (default: all of
     :data:`irb_drake.io.log_signals.LOGGED_SIGNALS`); leaving out the monitor's
-    singular values saves a full SVD per run and sample.
+    singular values saves a full SVD per run and sample.  ``parameters``, when
+    given, replace every case's own controller parameters.
     """
     ensure_compiled("the batch engine")
     cases = list(cases)
@@ -183,7 +186,10 @@ def simulate_batch(
         raise ValueError(f"unknown signals {sorted(unknown)}")
 
     runs, samples, n = len(cases), steps + 1, model.num_joints
-    settings = np.array([c.ik.cycle_settings(model.wrist_joints) for c in cases])
+    if parameters is None:
+        settings = np.array([c.ik.cycle_settings(model.wrist_joints) for c in cases])
+    else:
+        settings = np.tile(parameters.cycle_settings(model.wrist_joints), (runs, 1))
     kept = {log for name in record for log in _NEEDS.get(name, ("out",))}
 
     def log(name: str, size: int, dtype=float) -> np.ndarray:

@@ -10,7 +10,6 @@ worker, in any order, and when recomputed after a worker is lost.
 from __future__ import annotations
 
 from collections import defaultdict
-from dataclasses import replace
 
 import numpy as np
 import pyarrow as pa
@@ -62,7 +61,7 @@ def _batch_rows(spec: StudySpec, chunk: int, scheme: str, runs: list[StudyTrajec
     params = SCHEMES[scheme].parameters(spec.parameters)
     weighted = params.scheme == "wdls"
     record = _BATCH_RECORD + (("wrist_weight",) if weighted else ())
-    result = simulate_batch([replace(t.case, ik=params) for t in runs], record=record, period_s=period_s)
+    result = simulate_batch([t.case for t in runs], record=record, period_s=period_s, parameters=params)
     q0 = np.array([t.case.q0 for t in runs])
     metrics = run_metrics(q0, result.logs, params.epsilon, period_s, weighted)
     return _rows(spec, chunk, scheme, "batch", runs, metrics)

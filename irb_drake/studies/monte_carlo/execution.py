@@ -48,6 +48,9 @@ class ExecutionReport:
     chunks_run: int
     runs_run: int
     wall_s: float
+    """From the first chunk sent to the last one written [s]."""
+    startup_s: float = 0.0
+    """Starting the local cluster or connecting to the scheduler, before that [s]."""
 
     @property
     def runs_per_s(self) -> float:
@@ -118,9 +121,10 @@ def run_chunks(
     ``on_chunk(chunk, client)`` is called after each chunk is written (``client`` is None in process).
     """
     pending = sorted(set(range(spec.chunks)) - completed_chunks(out_dir))
-    bar = _Progress(sum(spec.chunk_runs(c) for c in pending), progress)
+    total_runs = sum(spec.chunk_runs(c) for c in pending)
     start = time.perf_counter()
     if workers is None and scheduler is None:
+        bar = _Progress(total_runs, progress)
         for chunk in pending:
             write_chunk(out_dir, chunk, run_chunk(spec, chunk))
             bar.advance(spec.chunk_runs(chunk))
@@ -142,6 +146,9 @@ def run_chunks(
     else:
         client = _connect(scheduler, connect_timeout_s)
         threads, where = None, scheduler
+    startup_s = time.perf_counter() - start
+    bar = _Progress(total_runs, progress)
+    start = time.perf_counter()
     try:
         futures = {
             client.submit(_chunk_task, spec, chunk, threads, key=f"irb-drake-study-{spec.seed}-{chunk}"): chunk
@@ -158,4 +165,4 @@ def run_chunks(
         client.close()
         if cluster is not None:
             cluster.close()
-    return ExecutionReport(where, len(pending), bar.done, time.perf_counter() - start)
+    return ExecutionReport(where, len(pending), bar.done, time.perf_counter() - start, startup_s)

@@ -4,7 +4,7 @@ Every scheme's runs are measured the same way, from the logged joint angles
 and the desired positions (the batch engine's logs and the Diagram's have the
 same names, :mod:`irb_drake.io.log_signals`).  Singular values come from a
 full SVD of the Jacobian at the logged angles
-(:func:`irb_drake.analysis.summary.jacobian_singular_values`).  The estimate
+(:func:`irb_drake.analysis.singular_values.singular_values`).  The estimate
 columns exist for the schemes of our controller only (NaN otherwise, null in the dataset).
 """
 
@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from irb_drake.analysis.singular_values import singular_values
 from irb_drake.analysis.summary import (
     applied_joint_velocities,
-    jacobian_singular_values,
     peak_joint_speeds,
     time_flagged_s,
     tracking_error_norms,
 )
+from irb_drake.control.weighting import weighted_jacobians
 from irb_drake.model.kinematics import kinematics
 from irb_drake.model.robot import IRB2000
 
@@ -60,8 +61,9 @@ def run_metrics(
     q, p_d = logs["q"], logs["p_desired"]
     runs = q.shape[0]
     e_t, e_o = tracking_error_norms(q0_rad, q[:, -1], p_d[:, -1])
-    position_errors = np.linalg.norm(p_d - kinematics(q).p_m, axis=-1)
-    sigma = jacobian_singular_values(q)
+    k = kinematics(q)
+    position_errors = np.linalg.norm(p_d - k.p_m, axis=-1)
+    sigma = singular_values(k.J)
     moving = slice(0, q.shape[1] - 1)  # the last sample's command acts after the run
     peaks = peak_joint_speeds(applied_joint_velocities(logs)) / IRB2000.speed_limits
     out = {
@@ -77,7 +79,7 @@ def run_metrics(
     if "sigma_estimates" not in logs:
         out.update({name: np.full(runs, np.nan) for name in ESTIMATE_METRICS})
         return out
-    tracked = jacobian_singular_values(q, logs["wrist_weight"]) if weighted else sigma
+    tracked = singular_values(weighted_jacobians(k.J, logs["wrist_weight"])) if weighted else sigma
     sigma5, sigma6, estimate = tracked[..., 4], tracked[..., 5], logs["sigma_estimates"][..., 1]
     missed = (np.abs(estimate - sigma5) < np.abs(estimate - sigma6)) & (sigma6 < epsilon)
     episodes = missed[:, 0].astype(int) + (missed[:, 1:] & ~missed[:, :-1]).sum(axis=-1)
