@@ -27,6 +27,7 @@ from irb_drake.studies.monte_carlo.metrics import ESTIMATE_METRICS, RUN_METRICS
 SCHEMA_VERSION = 1
 DATASET_DIR = "results.parquet"
 MANIFEST = "study.json"
+EXECUTIONS = "executions.json"
 
 
 def _field(name: str, kind: pa.DataType, description: str, nullable: bool = False) -> pa.Field:
@@ -134,3 +135,13 @@ def read_results(out_dir: Path) -> pa.Table:
     """The whole dataset, sorted by run and scheme (the same table whatever order the chunks were written in)."""
     table = ds.dataset(Path(out_dir) / DATASET_DIR, format="parquet", schema=SCHEMA).to_table()
     return table.sort_by([("run", "ascending"), ("engine", "ascending"), ("scheme", "ascending")])
+
+
+def record_execution(out_dir: Path, execution, machine: dict) -> list[dict]:
+    """Add one invocation's :class:`.execution.ExecutionReport` to ``DIR/executions.json``; return them all."""
+    path = Path(out_dir) / EXECUTIONS
+    records = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else []
+    records.append({**asdict(execution), "cpu": machine["cpu"], "cores": machine["cores"]})
+    text = json.dumps(records, indent=2) + "\n"
+    write_file(path, lambda target: Path(target).write_text(text, encoding="utf-8"))
+    return records

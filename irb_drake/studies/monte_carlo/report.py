@@ -21,7 +21,6 @@ from irb_drake.model.kinematics import elbow_singular_q3
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
 from irb_drake.studies.baselines.schemes import SCHEMES
 from irb_drake.studies.monte_carlo.dataset import DATASET_DIR, SCHEMA, StudySpec
-from irb_drake.studies.monte_carlo.execution import ExecutionReport
 from irb_drake.studies.monte_carlo.trajectories import (
     BLEND_FRACTION,
     DURATION_GRID_S,
@@ -241,7 +240,7 @@ def _command(spec: StudySpec) -> str:
     )
 
 
-def study_markdown(table: pa.Table, spec: StudySpec, execution: ExecutionReport | None, machine: dict) -> str:
+def study_markdown(table: pa.Table, spec: StudySpec, executions: list[dict]) -> str:
     """The report of a finished study."""
     p = spec.parameters
     runs = len(set(table["run"].to_pylist()))
@@ -259,13 +258,14 @@ def study_markdown(table: pa.Table, spec: StudySpec, execution: ExecutionReport 
         f"* Parameters: epsilon {p.epsilon:g}, lambda_max {p.lambda_max:g}, w_min {p.w_min:g}, "
         f"feedback gain {p.feedback_gain:g} 1/s, gain shaping {p.gain_shaping}, control period "
         f"{CONTROL_PERIOD_S * 1e3:g} ms; seed {spec.seed}, {spec.chunks} chunks of {spec.chunk_size} runs.",
-        f"* Machine: {machine['cpu']}, {machine['cores']} cores.",
     ]
-    if execution is not None:
-        lines.append(
-            f"* This invocation ran {execution.chunks_run} chunks ({execution.runs_run} runs) {execution.where} "
-            f"in {execution.wall_s:.1f} s: {execution.runs_per_s:.1f} runs/s."
-        )
+    for e in executions:
+        if e["chunks_run"]:
+            rate = e["runs_run"] / e["wall_s"] if e["wall_s"] > 0 else 0.0
+            lines.append(
+                f"* Computed: {e['chunks_run']} chunks ({e['runs_run']} runs) {e['where']} on {e['cpu']}, "
+                f"{e['cores']} cores, in {e['wall_s']:.1f} s after {e['startup_s']:.1f} s of start: {rate:.1f} runs/s."
+            )
     elbow = elbow_singular_q3()
     lines += [
         "",
@@ -307,11 +307,9 @@ def study_markdown(table: pa.Table, spec: StudySpec, execution: ExecutionReport 
     return "\n".join(lines)
 
 
-def study_writers(
-    table: pa.Table, spec: StudySpec, execution: ExecutionReport | None, machine: dict
-) -> dict[str, Writer]:
+def study_writers(table: pa.Table, spec: StudySpec, executions: list[dict]) -> dict[str, Writer]:
     """Writers of ``study.md`` and its figures, by path relative to the output (or documents) folder."""
-    text = study_markdown(table, spec, execution, machine)
+    text = study_markdown(table, spec, executions)
     return {
         "study.md": lambda path: Path(path).write_text(text, encoding="utf-8"),
         FIGURE_ECDF: lambda path: _plot_ecdf(table, Path(path)),

@@ -1,7 +1,8 @@
 """``irb-drake study``: the Monte Carlo singularity study, from its output folder to its report.
 
 ``DIR/study.json`` names the study (:class:`.dataset.StudySpec`) and is
-written first; ``DIR/results.parquet`` fills chunk by chunk; ``DIR/study.md``
+written first; ``DIR/results.parquet`` fills chunk by chunk;
+``DIR/executions.json`` lists each invocation's place, chunks and time; ``DIR/study.md``
 and ``DIR/figures/`` are written when every chunk is in.  Without
 ``resume`` the folder must be new or empty (or, with ``force`` or as the
 default place under ``runs/``, it is removed first); with ``resume`` it must
@@ -16,7 +17,14 @@ from pathlib import Path
 
 from irb_drake.errors import InputError, quote
 from irb_drake.io.outputs import check_output_dir, write_into
-from irb_drake.studies.monte_carlo.dataset import MANIFEST, StudySpec, read_manifest, read_results, write_manifest
+from irb_drake.studies.monte_carlo.dataset import (
+    MANIFEST,
+    StudySpec,
+    read_manifest,
+    read_results,
+    record_execution,
+    write_manifest,
+)
 from irb_drake.studies.monte_carlo.execution import ExecutionReport, run_chunks
 from irb_drake.studies.monte_carlo.report import study_writers
 
@@ -64,8 +72,9 @@ def run_study(
     execution = run_chunks(
         spec, out_dir, workers=workers, scheduler=scheduler, progress=progress, on_chunk=on_chunk, **options
     )
+    executions = record_execution(out_dir, execution, machine)
     table = read_results(out_dir)
-    writers = study_writers(table, spec, execution, machine)
+    writers = study_writers(table, spec, executions)
     files = write_into(out_dir, writers)
     if docs is not None:
         files += write_into(docs, writers)
