@@ -217,6 +217,7 @@ def test_estimator_health_through_crossings():
     from irb_drake.control.cycle import start_estimate
     from irb_drake.control.estimator import SingularValueEstimate
     from irb_drake.control.weighting import weighted_jacobians
+    from irb_drake.io.servo_spec import IDEAL_SERVO
     from irb_drake.loop.closed_loop import closed_loop_step
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.motion.blended_line import desired_motion
@@ -228,13 +229,15 @@ def test_estimator_health_through_crossings():
     est = start_estimate(q, settings, model)
     est_out, out = np.empty(14), np.empty(layout.output_size(6))
     applied, saturated, clamped = np.empty(6), np.empty(6, bool), np.empty(6, bool)
+    servo_state = np.empty(IDEAL_SERVO.state_size(6))
     scalars = layout.scalar_index(6, 0)
     crossings, errors = [], []
     for k in range(84):
         p_d, v_d = desired_motion(k * 0.012, start.p_m, case.dp, case.duration, case.blend)
         closed_loop_step(
             q, p_d, start.R, v_d, est, settings, model.geometry, model.lower_limits_rad, model.upper_limits_rad,
-            model.speed_limits_rad_s, 0.012, est_out, out, applied, saturated, clamped,
+            model.speed_limits_rad_s, 0.012, est_out, out, applied, saturated, clamped, IDEAL_SERVO.settings(),
+            servo_state,
         )  # fmt: skip
         e = SingularValueEstimate.from_vector(est_out)
         assert abs(np.linalg.norm(e.v5) - 1) < 1e-9 and abs(np.linalg.norm(e.v6) - 1) < 1e-9

@@ -12,6 +12,7 @@ from irb_drake.control.weighting import weighted_jacobians
 from irb_drake.io.cases import BUILTIN_CASES, step_count
 from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
+from irb_drake.io.servo_spec import IDEAL_SERVO
 from irb_drake.loop.closed_loop import closed_loop_step
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S as T
@@ -105,12 +106,13 @@ def reference_loop(case, steps):
     est = start_estimate(q, settings, m)
     est_out, out = np.empty(14), np.empty(layout.output_size(6))
     applied, saturated, clamped = np.empty(6), np.empty(6, bool), np.empty(6, bool)
+    servo_state = np.empty(IDEAL_SERVO.state_size(6))
     qs, dqs = [], []
     for k in range(steps + 1):
         p_d, v_d = desired_motion(k * T, start.p_m, case.dp, case.duration, case.blend)
         closed_loop_step(
             q, p_d, start.R, v_d, est, settings, m.geometry, m.lower_limits_rad, m.upper_limits_rad,
-            m.speed_limits_rad_s, T, est_out, out, applied, saturated, clamped,
+            m.speed_limits_rad_s, T, est_out, out, applied, saturated, clamped, IDEAL_SERVO.settings(), servo_state,
         )  # fmt: skip
         qs.append(q)
         dqs.append(out[layout.dq_slice(6)].copy())

@@ -17,6 +17,10 @@ The six built-in cases are the paper's Section V experiments
     estimator = "two"        # "one" | "two" | "svd"
     damping = "variable"     # "variable" | "constant"
     gain_shaping = true
+    [servo]                  # optional: the plant's joint servos (irb_drake.io.servo_spec)
+    model = "ideal"          # "ideal" | "first_order" | "delay"
+    # time_constant_s = 0.02 # first_order only, > 0
+    # delay_periods = 1      # delay only, whole periods >= 1
 
 Every top-level field and ``ik.scheme`` are required; the other ``[ik]``
 fields default to the values of :class:`~irb_drake.io.parameters.IKParameters`.
@@ -38,6 +42,7 @@ from irb_drake.control.faults import MAX_LINEAR_SPEED_M_S
 from irb_drake.errors import InputError, field_name, quote
 from irb_drake.io.parameters import IKParameters
 from irb_drake.io.robot_spec import RobotSpec
+from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
 from irb_drake.io.validation import check_joint_positions, check_number, check_vector
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.motion.blended_line import cruise_speed_m_s
@@ -75,6 +80,8 @@ class Case:
     ik: IKParameters = field(default_factory=IKParameters)
     robot: RobotSpec | None = None
     """Another arm, from a URDF or SDF (the ``[robot]`` table); None: the IRb 2000."""
+    servo: ServoSpec = IDEAL_SERVO
+    """The plant's servo model (the ``[servo]`` table); default ideal."""
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not _NAME.match(self.name):
@@ -97,6 +104,8 @@ class Case:
             raise InputError("duration", f"must be at least one control period ({CONTROL_PERIOD_S} s)")
         if not isinstance(self.ik, IKParameters):
             raise InputError("ik", f"must be IKParameters, got {type(self.ik).__name__}")
+        if not isinstance(self.servo, ServoSpec):
+            raise InputError("servo", f"must be a ServoSpec, got {type(self.servo).__name__}")
         speed = cruise_speed_m_s(dp, duration, blend)
         if speed > MAX_LINEAR_SPEED_M_S:
             raise InputError(
@@ -123,6 +132,7 @@ class Case:
             "blend": self.blend,
             "ik": dataclasses.asdict(self.ik),
             **({"robot": _robot_table(self.robot)} if self.robot is not None else {}),
+            **({"servo": self.servo.to_table()} if self.servo != IDEAL_SERVO else {}),
         }
 
 
@@ -165,6 +175,7 @@ BUILTIN_CASES: dict[str, Case] = {
 }
 
 _TOP_FIELDS = ("name", "q0", "dp", "duration", "blend", "ik")
+_TABLES = ("robot", "servo")
 _IK_FIELDS = tuple(f.name for f in dataclasses.fields(IKParameters))
 
 
@@ -175,9 +186,9 @@ def case_from_dict(data: dict, relative_to: Path | None = None) -> Case:
     """
     if not isinstance(data, dict):
         raise InputError("case", f"must be a table of fields, got {type(data).__name__}")
-    extra = sorted(set(data) - set(_TOP_FIELDS) - {"robot"}, key=str)
+    extra = sorted(set(data) - set(_TOP_FIELDS) - set(_TABLES), key=str)
     if extra:
-        raise InputError(field_name(extra[0]), f"unknown field; allowed: {', '.join(_TOP_FIELDS)}, robot")
+        raise InputError(field_name(extra[0]), f"unknown field; allowed: {', '.join(_TOP_FIELDS + _TABLES)}")
     for name in _TOP_FIELDS:
         if name not in data:
             raise InputError(name, "missing required field")
@@ -197,6 +208,7 @@ def case_from_dict(data: dict, relative_to: Path | None = None) -> Case:
         blend=data["blend"],
         ik=IKParameters(**ik),
         robot=RobotSpec.from_table(data["robot"], relative_to or Path.cwd()) if "robot" in data else None,
+        servo=ServoSpec.from_table(data["servo"]) if "servo" in data else IDEAL_SERVO,
     )
 
 

@@ -26,7 +26,7 @@ from irb_drake.analysis.summary import RunSummary, summarize
 from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle, dls_cycle, initial_estimate
 from irb_drake.control.faults import kinematics_point
-from irb_drake.control.saturation import saturate_increments
+from irb_drake.control.servo import initial_servo_state, servo_step
 from irb_drake.control.weighting import weighted_jacobians
 from irb_drake.io.cases import Case, step_count
 from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
@@ -54,15 +54,17 @@ def closed_form_cycle(q, p_d, R_d, v_d, est, settings, geometry, lower, upper, s
 
 @njit(cache=True)
 def closed_loop_step(
-    q, p_d, R_d, v_d, est, settings, geometry, lower, upper, speed, period_s, est_out, out, applied, saturated, clamped
-):
+    q, p_d, R_d, v_d, est, settings, geometry, lower, upper, speed, period_s, est_out, out, applied, saturated, clamped,
+    servo_settings, servo_state,
+):  # fmt: skip
     """One period of the closed loop at the measured ``q`` (6,): the controller's cycle, then the servo.
 
     Writes :func:`closed_form_cycle`'s results and the increment the servo applies, with its limit
-    flags, into ``applied``, ``saturated``, ``clamped``; the next measured angles are ``q + applied``.
+    flags, into ``applied``, ``saturated``, ``clamped``, and advances the servo's ``servo_state``
+    (:func:`irb_drake.control.servo.servo_step`); the next measured angles are ``q + applied``.
     """
     closed_form_cycle(q, p_d, R_d, v_d, est, settings, geometry, lower, upper, speed, period_s, est_out, out)
-    saturate_increments(q, out[0:6], period_s, lower, upper, speed, applied, saturated, clamped)
+    servo_step(q, out[0:6], servo_settings, servo_state, period_s, lower, upper, speed, applied, saturated, clamped)
 
 
 def closed_form_ik_cycle(
@@ -90,8 +92,8 @@ def closed_form_ik_cycle(
 
 @njit(parallel=True, cache=True)
 def _simulate_runs(
-    q0, dp, duration, blend, settings, steps, period_s, geometry, lower, upper, speed, q_log, p_d_log, out_log,
-    est_log, applied_log, saturated_log, clamped_log,
+    q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, geometry, lower, upper, speed,
+    q_log, p_d_log, out_log, est_log, applied_log, saturated_log, clamped_log,
 ):  # fmt: skip
     runs = q0.shape[0]
     size = out_log.shape[2]
@@ -108,6 +110,8 @@ def _simulate_runs(
         out = np.empty(size)
         p_d = np.empty(3)
         v_d = np.empty(6)
+        servo_state = np.empty(servo_size[r])
+        initial_servo_state(q, servo_state)
         for k in range(steps + 1):
             desired_motion_at(k * period_s, p0, dp[r], duration[r], blend[r], p_d, v_d)
             q_log[r, _slot(q_log, k)] = q
@@ -116,6 +120,7 @@ def _simulate_runs(
             closed_loop_step(
                 q, p_d, R0, v_d, est, settings[r], geometry, lower, upper, speed, period_s, est_out, out,
                 applied_log[r, a], saturated_log[r, _slot(saturated_log, k)], clamped_log[r, _slot(clamped_log, k)],
+                servo_settings[r], servo_state,
             )  # fmt: skip
             out_log[r, _slot(out_log, k)] = out
             est_log[r, _slot(est_log, k)] = est_out[0:2]
@@ -204,6 +209,8 @@ def simulate_batch(
         np.array([c.duration for c in cases]),
         np.array([c.blend for c in cases]),
         settings,
+        np.array([c.servo.settings() for c in cases]),
+        np.array([c.servo.state_size(n) for c in cases], dtype=np.int64),
         steps,
         float(period_s),
         model.geometry,

@@ -34,12 +34,12 @@ from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 from irb_drake.io.cases import Case
 from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
 from irb_drake.io.parameters import IKParameters
+from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo, SingularValueMonitor
 
 DESIRED_MOTION_PORTS = ("desired_position", "desired_orientation", "desired_velocity")
-
 
 
 @dataclass
@@ -57,18 +57,19 @@ def add_ik_loop(
     *,
     period_s: float = CONTROL_PERIOD_S,
     model: KinematicModel = IRB2000_KINEMATICS,
+    servo: ServoSpec = IDEAL_SERVO,
 ) -> IKLoop:
-    """Close the loop of any IK controller with a :class:`JointIncrementServo`.
+    """Close the loop of any IK controller with a :class:`JointIncrementServo` (of the ``servo`` model).
 
     The controller takes ``joint_positions`` and the desired motion and gives
     ``joint_increments`` (the ports of :class:`DampedLeastSquaresIK`); its
     desired-motion inputs are left for the caller (see :func:`connect_desired_motion`).
     """
     controller = builder.AddSystem(controller)
-    servo = builder.AddSystem(JointIncrementServo(q0_rad, period_s=period_s, model=model))
-    builder.Connect(controller.GetOutputPort("joint_increments"), servo.GetInputPort("joint_increments"))
-    builder.Connect(servo.GetOutputPort("joint_positions"), controller.GetInputPort("joint_positions"))
-    return IKLoop(controller, servo)
+    servo_system = builder.AddSystem(JointIncrementServo(q0_rad, period_s=period_s, model=model, servo=servo))
+    builder.Connect(controller.GetOutputPort("joint_increments"), servo_system.GetInputPort("joint_increments"))
+    builder.Connect(servo_system.GetOutputPort("joint_positions"), controller.GetInputPort("joint_positions"))
+    return IKLoop(controller, servo_system)
 
 
 def add_dls_ik_loop(
@@ -78,10 +79,11 @@ def add_dls_ik_loop(
     *,
     period_s: float = CONTROL_PERIOD_S,
     model: KinematicModel = IRB2000_KINEMATICS,
+    servo: ServoSpec = IDEAL_SERVO,
 ) -> IKLoop:
     """Add a :class:`DampedLeastSquaresIK` and a :class:`JointIncrementServo` in closed loop."""
     controller = DampedLeastSquaresIK(params, period_s=period_s, model=model)
-    return add_ik_loop(builder, controller, q0_rad, period_s=period_s, model=model)
+    return add_ik_loop(builder, controller, q0_rad, period_s=period_s, model=model, servo=servo)
 
 
 def connect_desired_motion(builder: DiagramBuilder, source: LeafSystem, controller: LeafSystem) -> None:
@@ -155,7 +157,7 @@ def add_case_trajectory_and_loop(
     q0 = np.array(case.q0)
     p0, R0, _ = model.pose_and_jacobian(q0)
     source = builder.AddSystem(CartesianTrajectorySource(p0, R0, case.dp, case.duration, case.blend))
-    loop = add_ik_loop(builder, controller, q0, period_s=period_s, model=model)
+    loop = add_ik_loop(builder, controller, q0, period_s=period_s, model=model, servo=case.servo)
     connect_desired_motion(builder, source, loop.controller)
     return source, loop
 

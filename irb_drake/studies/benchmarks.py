@@ -84,6 +84,7 @@ def bench_cycle(repeats: int = 20) -> dict:
     """Per-cycle cost of the cycle and of Drake's QP on the configurations of a Trajectory 1 (WDLS) run."""
     from irb_drake.control import layout
     from irb_drake.control.cycle import ik_cycle, start_estimate
+    from irb_drake.io.servo_spec import IDEAL_SERVO
     from irb_drake.loop.closed_loop import closed_form_ik_cycle, closed_loop_step
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.model.kinematics import kinematics
@@ -111,7 +112,7 @@ def bench_cycle(repeats: int = 20) -> dict:
     def step(k):
         closed_loop_step(
             logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings, model.geometry, *limits, CONTROL_PERIOD_S,
-            est_out, out, applied, saturated, clamped,
+            est_out, out, applied, saturated, clamped, IDEAL_SERVO.settings(), np.empty(IDEAL_SERVO.state_size(n)),
         )  # fmt: skip
 
     methods = {

@@ -7,7 +7,8 @@ from typing import NamedTuple
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from irb_drake.control.saturation import saturate_increments
+from irb_drake.control.servo import initial_servo_state, servo_step
+from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
 from irb_drake.io.validation import check_joint_positions
 from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
@@ -19,10 +20,11 @@ class SaturatedIncrements(NamedTuple):
     dq_rad: np.ndarray  # (n,) increments that respect both limits [rad]
     speed_saturated: np.ndarray  # (n,) bool: at or beyond the speed limit
     range_clamped: np.ndarray  # (n,) bool: the increment ends at (or was cut back to) a range limit
+    servo_state: np.ndarray  # the servo's setpoint and queue for the next period
 
 
 class JointIncrementServo(LeafSystem):
-    """Ideal joint servos at the increment interface (paper Section V-A).
+    """Joint servos at the increment interface (paper Section V-A): ideal unless ``servo`` says otherwise.
 
     .. code-block:: text
 
@@ -31,18 +33,25 @@ class JointIncrementServo(LeafSystem):
         (6) [rad]                     ├──> speed_saturated   (6) 1 where at the speed limit
                                       └──> range_clamped     (6) 1 where stopped by the range
 
-    Difference equation, every period T from t = 0:
+    Difference equation of the ideal servo, every period T from t = 0:
     ``q[k+1] = clamp(q[k] + clip(dq[k], -qdot_max T, qdot_max T), q_min, q_max)``
-    (:func:`irb_drake.control.saturation.saturate_increments`).  ``joint_positions`` is
-    the state; the other outputs depend on the commanded increment and show
-    what the update at the current sample applies.
+    (:func:`irb_drake.control.saturation.saturate_increments`); a first-order lag or a
+    transport delay (:class:`~irb_drake.io.servo_spec.ServoSpec`) changes the increment
+    applied, never the limits (:func:`irb_drake.control.servo.servo_step`).
+    ``joint_positions`` is the state (with the servo's setpoint and queue beside
+    it); the other outputs show what the update at the current sample applies.
 
     ``q0_rad`` must hold one finite angle per joint, inside the joint ranges
     (:class:`~irb_drake.errors.InputError`, a ``ValueError``, otherwise).
     """
 
     def __init__(
-        self, q0_rad: np.ndarray, *, period_s: float = CONTROL_PERIOD_S, model: KinematicModel = IRB2000_KINEMATICS
+        self,
+        q0_rad: np.ndarray,
+        *,
+        period_s: float = CONTROL_PERIOD_S,
+        model: KinematicModel = IRB2000_KINEMATICS,
+        servo: ServoSpec = IDEAL_SERVO,
     ):
         super().__init__()
         ensure_compiled()
@@ -54,6 +63,10 @@ class JointIncrementServo(LeafSystem):
         q0 = check_joint_positions("q0", np.asarray(q0_rad, dtype=float).tolist(), model)
         self._state = self.DeclareDiscreteState(q0)
         self.DeclareStateOutputPort("joint_positions", self._state)
+        self._servo_settings = servo.settings()
+        servo_state = np.empty(servo.state_size(n))
+        initial_servo_state(np.array(q0, dtype=float), servo_state)
+        self._servo_state = self.DeclareDiscreteState(servo_state)
         self._applied = declare_cached(
             self, "saturated increments", self._saturate, {self.xd_ticket(), self._increments.ticket()}
         )
@@ -70,20 +83,25 @@ class JointIncrementServo(LeafSystem):
         q = np.array(self._positions(context))  # a writable copy: Numba types read-only arrays apart
         m = self._model
         n = m.num_joints
-        applied = SaturatedIncrements(np.empty(n), np.empty(n, bool), np.empty(n, bool))
-        saturate_increments(
+        next_state = np.array(context.get_discrete_state(self._servo_state).get_value())  # advanced in place
+        applied = SaturatedIncrements(np.empty(n), np.empty(n, bool), np.empty(n, bool), next_state)
+        servo_step(
             q,
             np.array(self._increments.Eval(context), dtype=float),
+            self._servo_settings,
+            next_state,
             self._period_s,
             m.lower_limits_rad,
             m.upper_limits_rad,
             m.speed_limits_rad_s,
-            *applied,
+            *applied[:3],
         )
         return applied
 
     def _update(self, context: Context, discrete_state: DiscreteValues):
-        discrete_state.set_value(self._state, self._positions(context) + self._applied.Eval(context).dq_rad)
+        applied = self._applied.Eval(context)
+        discrete_state.set_value(self._state, self._positions(context) + applied.dq_rad)
+        discrete_state.set_value(self._servo_state, applied.servo_state)
 
     def _calc_velocities(self, context: Context, output: BasicVector):
         output.SetFromVector(self._applied.Eval(context).dq_rad / self._period_s)
