@@ -321,6 +321,29 @@ def _cmd_study_scale(args) -> int:
     return 0
 
 
+def _cmd_fit(args) -> int:
+    from irb_drake.studies.reconstruction_fit import FIGURE, adoptable, fit_markdown, plot_loss, search, today_of
+    from irb_drake.studies.reproduce import reproduction_cases
+
+    out_dir = _out_dir(args, Path("runs") / "fit")
+    docs = _docs_dir(args)
+    evaluations = search(reproduction_cases())
+    writers = {
+        "reconstruction_fit.md": text_writer(fit_markdown(evaluations)),
+        FIGURE: lambda path: plot_loss(evaluations, path),
+    }
+    files = write_tree(out_dir, writers)
+    if docs is not None:
+        files += write_into(docs, writers)
+    best, today = evaluations[0], today_of(evaluations)
+    print(
+        f"fit: {len(evaluations)} candidates; best: {best.candidate.label()}, loss {best.loss:g} "
+        f"(today's table: {today.loss:g}); " + ("adoptable" if adoptable(best, today) else "today's table stays")
+    )
+    print(_written(files))
+    return 0
+
+
 def _ik_parameters(args):
     """IKParameters from the command-line options; errors name the option (``--w-min``)."""
     from irb_drake.io.parameters import IKParameters
@@ -474,6 +497,9 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     scl.add_argument("--markdown", metavar="FILE", help="write the report, e.g. docs/study_scale.md")
     scl.set_defaults(func=_cmd_study_scale)
+    fit = sub.add_parser("fit", help="search the reconstructed table and the servo against the paper's quantities")
+    _add_out_options(fit, "runs/fit", "also refresh DIR/reconstruction_fit.md and its figure (e.g. docs)")
+    fit.set_defaults(func=_cmd_fit)
     sok = sub.add_parser("soak", help="long teleoperation run through the singularities, with checks")
     sok.add_argument("--cycles", type=int, default=100_000, help="control periods to run (default: %(default)s)")
     sok.add_argument("--seed", type=int, default=0, help="seed of the simulated operator, >= 0 (default: %(default)s)")

@@ -56,3 +56,18 @@ def test_the_documented_elbow_singularity_is_where_the_code_finds_it():
 
 def test_the_documented_speed_of_joints_1_to_3_in_degrees():
     assert np.degrees(IRB2000.qdot_max_rad_s[0]) == pytest.approx(115.0, abs=0.2)
+
+
+def test_the_documented_candidates_are_the_fits_grid():
+    from irb_drake.studies.reconstruction_fit import CANDIDATES, SERVO_CANDIDATES
+
+    block = METHOD.split("<!-- candidates")[1].split("\n\n")[0]
+    lines = [line for line in block.splitlines() if line.startswith("- ")]
+    for line, values in zip(lines, CANDIDATES.values(), strict=False):
+        listed = line.split(":", 1)[1].split("(")[0]
+        assert [float(x) for x in listed.split(",")] == list(values), line
+    assert lines[3] == "- servo: " + ", ".join(
+        {"ideal": "ideal", "delay": "a delay of 1 period", "first_order": "a first-order lag of 24 ms"}[s.model]
+        for s in SERVO_CANDIDATES
+    )
+    assert [s.delay_periods or s.time_constant_s for s in SERVO_CANDIDATES[1:]] == [1, 0.024]

@@ -227,7 +227,7 @@ def simulate_batch(
     )
     scalar = layout.scalar_index(n, 0)
     error = out_log[..., layout.error_slice(n)]
-    jacobians = functools.cache(lambda: kinematics(q_log).J)  # for the monitor's two signals, computed once
+    jacobians = functools.cache(lambda: kinematics(q_log, model.robot).J)  # the monitor's two signals share it
     makers = {
         "q": lambda: q_log,
         "qdot": lambda: applied / period_s,

@@ -14,7 +14,7 @@ import numpy as np
 from irb_drake.analysis.desired_path import desired_path_configurations, singular_region
 from irb_drake.analysis.summary import boolean_intervals
 from irb_drake.io.cases import Case
-from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
+from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000, RobotTable
 from irb_drake.sim.simulation import CaseResult
 
 #: The paper's reported values (real robot), quoted from the paper.
@@ -54,14 +54,15 @@ class Report:
     derived: list[Row] = field(default_factory=list)
 
 
-#: A simulated value "agrees" within this factor of the paper's, has the "same magnitude" within the second.
-AGREE_FACTOR = 4.0 / 3.0
+#: The verdict bands.  A simulated value "agrees" with the paper's within this factor (20%), and has the
+#: "same magnitude" within the second; beyond, it "differs".
+AGREE_FACTOR = 1.2
 SAME_MAGNITUDE_FACTOR = 2.0
-#: A time "agrees" within the first of these [s] of the paper's, has the "same magnitude" within the second.
-AGREE_TIME_S = 0.1
-SAME_MAGNITUDE_TIME_S = 0.2
-#: A detected crossing agrees within this of the paper's time [s].
-CROSSING_TOLERANCE_S = 0.05
+#: A time (a singularity, a crossing) "agrees" within the first of these of the paper's, about four control
+#: periods, and has the "same magnitude" within the second [s].
+AGREE_TIME_S = 0.05
+SAME_MAGNITUDE_TIME_S = 0.15
+VERDICTS = ("agrees", "same magnitude", "differs")
 
 
 def _ratio_verdict(ours: float, paper: float) -> tuple[str, str]:
@@ -73,9 +74,18 @@ def _ratio_verdict(ours: float, paper: float) -> tuple[str, str]:
     return "differs", f"{ratio:.2f}x the paper's value"
 
 
+def _bound_verdict(ours: float, bound: float) -> str:
+    """A value the paper reports only as "below ``bound``"."""
+    return "agrees" if ours < bound else "same magnitude" if ours < SAME_MAGNITUDE_FACTOR * bound else "differs"
+
+
 def _time_verdict(ours_s: float, paper_s: float) -> str:
     gap = abs(ours_s - paper_s)
-    return "agrees" if gap < AGREE_TIME_S else "same magnitude" if gap < SAME_MAGNITUDE_TIME_S else "differs"
+    return "agrees" if gap <= AGREE_TIME_S else "same magnitude" if gap <= SAME_MAGNITUDE_TIME_S else "differs"
+
+
+def _worst(*verdicts: str) -> str:
+    return max(verdicts, key=VERDICTS.index)
 
 
 def _joint_list(intervals) -> str:
@@ -100,8 +110,11 @@ def _peak(summary) -> tuple[float, int]:
     return peaks[j], j + 1
 
 
-def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.ndarray]) -> Report:
-    """Compare every reported quantity; ``desired_sigma6`` is sigma6 on the desired path per case."""
+def build_report(
+    results: dict[str, CaseResult], desired_sigma6: dict[str, np.ndarray], robot: RobotTable = IRB2000
+) -> Report:
+    """Compare every reported quantity; ``desired_sigma6`` is sigma6 on the desired path per case, ``robot``
+    the kinematic table the runs used."""
     rep = Report()
     S = {name: r.summary for name, r in results.items()}
     L = {name: r.logs for name, r in results.items()}
@@ -111,6 +124,7 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
     d, w = S["traj1-dls"], S["traj1-wdls"]
     eps = results["traj1-dls"].case.ik.epsilon
     peak, joint = _peak(d)
+    t_peak_d = float(L["traj1-dls"]["t"][int(np.argmax(np.abs(L["traj1-dls"]["qdot"][:-1, joint - 1])))])
     verdict, phrase = _ratio_verdict(peak, PAPER["traj1-dls"]["peak_speed"])
     add(
         Row(
@@ -119,8 +133,8 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "about 2 rad/s, feasible",
             f"{peak:.2f} rad/s (joint {joint}), no saturation" if not d.saturation_intervals_s else f"{peak:.2f}",
             verdict,
-            f"{phrase}; our ideal servo applies each increment within its period, where a real servo lags and "
-            "smooths the short peak of joints 4 and 6 (servo dynamics are not modelled).",
+            f"{phrase}; the peak is at {t_peak_d:.3f} s, with the ideal servo (other servos: "
+            '"What the model leaves open").',
         )
     )
     why = {
@@ -156,7 +170,11 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "sigma6 near the singularity",
             "much lower than with DLS",
             f"mean over the singular region {mean_w:.4f} (WDLS, of W J) vs {mean_d:.4f} (DLS)",
-            "agrees" if mean_w < 0.7 * mean_d else "differs",
+            "agrees"
+            if mean_d >= SAME_MAGNITUDE_FACTOR * mean_w
+            else "same magnitude"
+            if mean_w < mean_d
+            else "differs",
             f"Weighting removes most of the infeasible angular direction, so W J is {mean_d / mean_w:.1f}x "
             "closer to singular than J in the region.",
         )
@@ -180,7 +198,7 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
     region = _region(L["traj1-dls-fb"], eps)
     dq = f.joint_displacement_rad
     dq_ab = ab.joint_displacement_rad
-    path = desired_path_configurations(results["traj1-dls-fb"].case, L["traj1-dls-fb"]["p_desired"])
+    path = desired_path_configurations(results["traj1-dls-fb"].case, L["traj1-dls-fb"]["p_desired"], robot)
     path_dq = path[-1] - path[0]
     path_speed = np.abs(np.diff(path[:, [3, 5]], axis=0)).max() / float(L["traj1-dls-fb"]["t"][1])
     sat_46 = [iv for iv in f.saturation_intervals_s if iv[0] in (4, 6)]
@@ -207,21 +225,23 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "error after the singular region",
             "converges to zero",
             f"{f.final_translation_error_m:.4f} m, {f.final_orientation_error_rad:.4f} rad at the end",
-            "agrees"
-            if f.final_translation_error_m < 0.005 and f.final_orientation_error_rad < 0.005
-            else "differs",
+            "agrees" if f.target_reached else "differs",
             f"The correction removes {1 - f.final_translation_error_m / d.final_translation_error_m:.0%} of "
             "the translation error left without feedback.",
         )
     )
-    turned = abs(dq[3]) > 2.5 and abs(dq[5]) > 2.5
+    turn_verdict = _worst(
+        _ratio_verdict(abs(dq[3]), PAPER["traj1-dls-fb"]["reorientation"])[0],
+        _ratio_verdict(abs(dq[5]), PAPER["traj1-dls-fb"]["reorientation"])[0],
+    )
+    turned = turn_verdict == "agrees"
     add(
         Row(
             "T1 DLS + feedback",
             "reorientation of joints 4 and 6",
             "about +-pi",
             f"{dq[3]:+.2f} rad and {dq[5]:+.2f} rad",
-            "agrees" if turned else "differs",
+            turn_verdict,
             (
                 "As reported."
                 if turned
@@ -241,7 +261,10 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "feasible, peaks below 5 rad/s; error converges to zero",
             f"peak {peak_fw:.2f} rad/s (joint {joint_fw}); final {fw.final_translation_error_m:.4f} m, "
             f"{fw.final_orientation_error_rad:.4f} rad",
-            "agrees" if peak_fw < 5 and fw.final_translation_error_m < 0.005 else "differs",
+            _worst(
+                _bound_verdict(peak_fw, PAPER["traj1-wdls-fb"]["peak_below"]),
+                "agrees" if fw.target_reached else "differs",
+            ),
             "Saturation: " + _joint_list(fw.saturation_intervals_s) + ".",
         )
     )
@@ -261,7 +284,7 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "tends to sigma6 with feedback, not without",
             f"at t_f, sigma6_hat minus sigma6 on the desired path: {gap['traj1-dls-fb']:.4f} with feedback, "
             f"{gap['traj1-dls']:.4f} without",
-            "agrees" if gap["traj1-dls-fb"] < 0.2 * gap["traj1-dls"] else "differs",
+            "agrees" if gap["traj1-dls-fb"] * SAME_MAGNITUDE_FACTOR < gap["traj1-dls"] else "differs",
             f"Against the actual configuration the estimate is accurate with or without feedback (error below "
             f"{est_err_outside:.1e} where sigma6 > 2 eps); the paper's remark holds for sigma6 of the desired "
             "path, which the arm reaches only when feedback removes the error.",
@@ -272,9 +295,12 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
     a, b = S["traj2-a"], S["traj2-b"]
     crossings = a.sigma_crossings_s
     paper_cross = PAPER["traj2-a"]["crossings"]
-    close = len(crossings) == 2 and all(
-        abs(x - y) < CROSSING_TOLERANCE_S for x, y in zip(crossings, paper_cross, strict=True)
+    crossing_verdict = (
+        _worst(*(_time_verdict(x, y) for x, y in zip(crossings, paper_cross, strict=True)))
+        if len(crossings) == len(paper_cross)
+        else "differs"
     )
+    close = crossing_verdict == "agrees"
     period = float(L["traj2-a"]["t"][1])
     worst_periods = max((abs(x - y) / period for x, y in zip(crossings, paper_cross, strict=False)), default=0.0)
     add(
@@ -283,7 +309,7 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "crossings detected",
             "at about 0.15 s and 0.37 s",
             ", ".join(f"{x:.3f} s" for x in crossings) or "none",
-            "agrees" if close else "differs",
+            crossing_verdict,
             f"Both crossings are detected within {worst_periods:.1f} control periods of the paper's times."
             if close
             else "The crossings differ from the paper's.",
@@ -295,9 +321,8 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "T2 a) two estimates",
             "wrist singularity",
             "at about 0.22 s, well damped",
-            f"smallest sigma6 {a.min_sigma6:.4f} at {a.time_of_min_sigma6_s:.3f} s, damping up to "
-            f"{a.max_damping:.3f}",
-            "agrees" if abs(a.time_of_min_sigma6_s - PAPER["traj2-a"]["t_wrist"]) < CROSSING_TOLERANCE_S else "differs",
+            f"smallest sigma6 {a.min_sigma6:.4f} at {a.time_of_min_sigma6_s:.3f} s, damping up to {a.max_damping:.3f}",
+            _time_verdict(a.time_of_min_sigma6_s, PAPER["traj2-a"]["t_wrist"]),
             f"There sigma6_hat = {float(L['traj2-a']['sigma_estimates'][k_a, 1]):.4f} against sigma6 = "
             f"{float(L['traj2-a']['singular_values'][k_a, 5]):.4f}, and lambda = "
             f"{float(L['traj2-a']['damping'][k_a]):.4f} of lambda_max = {results['traj2-a'].case.ik.lambda_max:g}.",
@@ -311,11 +336,7 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "peak joint speed",
             "below 1.2 rad/s",
             f"{peak_a:.2f} rad/s (joint {joint_a})",
-            "agrees"
-            if peak_a < PAPER["traj2-a"]["peak_below"]
-            else "same magnitude"
-            if peak_a < AGREE_FACTOR * PAPER["traj2-a"]["peak_below"]
-            else "differs",
+            _bound_verdict(peak_a, PAPER["traj2-a"]["peak_below"]),
             f"The peak is at {t_peak_a:.3f} s.",
         )
     )
@@ -349,19 +370,38 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             f"{float(L['traj2-a']['damping'][k]):.4f} with two estimates.",
         )
     )
-    q1_min = float(L["traj2-b"]["qdot"][:-1, 0].min())
-    limit = IRB2000.speed_limits[0]
+    qdot1_b, qdot1_a = L["traj2-b"]["qdot"][:-1, 0], L["traj2-a"]["qdot"][:-1, 0]
+    k_peak = int(np.argmax(np.abs(qdot1_b)))
+    q1_peak = float(qdot1_b[k_peak])
+    limit = robot.speed_limits[0]
     saturated_1 = any(iv[0] == 1 for iv in b.saturation_intervals_s)
+    reported = PAPER["traj2-b"]["joint1_saturation"]
     add(
         Row(
             "T2 b) sigma6 only",
-            "joint 1",
-            "saturates at about -2 rad/s",
-            f"reaches {q1_min:.2f} rad/s ({abs(q1_min) / limit:.0%} of its {limit:g} rad/s limit)"
-            + (", saturated" if saturated_1 else ""),
-            "agrees" if saturated_1 else "same magnitude" if abs(q1_min) > 0.8 * limit else "differs",
-            f"{abs(q1_min) / S['traj2-a'].peak_joint_speed_rad_s[0]:.1f}x the speed of case a); "
-            + ("saturates as reported." if saturated_1 else "close to, but not at, the limit in our ideal servo."),
+            "joint 1 peak speed",
+            f"saturates at about {reported:g} rad/s",
+            f"{q1_peak:.2f} rad/s at {float(L['traj2-b']['t'][k_peak]):.3f} s ({abs(q1_peak) / limit:.0%} of its "
+            f"{limit:g} rad/s limit)" + (", saturated" if saturated_1 else ", not saturated"),
+            _ratio_verdict(q1_peak, reported)[0]
+            if saturated_1
+            else _worst(_ratio_verdict(q1_peak, reported)[0], "same magnitude"),
+            f"{_ratio_verdict(q1_peak, reported)[1]}; {abs(q1_peak) / np.abs(qdot1_a).max():.1f}x the peak of "
+            f"case a), which is {float(qdot1_a[int(np.argmax(np.abs(qdot1_a)))]):.2f} rad/s."
+            + ("" if saturated_1 else " Below the limit, so not the saturation the paper reports."),
+        )
+    )
+    k_w = int(np.argmin(np.abs(L["traj2-b"]["t"][:-1] - t_w)))
+    add(
+        Row(
+            "T2 b) sigma6 only",
+            "joint 1 at the wrist singularity",
+            "driven towards its limit by the low damping there (the missed singularity)",
+            f"at {t_w:.3f} s: {float(qdot1_b[k_w]):.2f} rad/s in b), {float(qdot1_a[k_w]):.2f} rad/s in a); "
+            f"largest |qdot1| up to then {float(np.abs(qdot1_b[: k_w + 1]).max()):.2f} rad/s in b)",
+            _ratio_verdict(abs(float(qdot1_b[k_w])), abs(reported))[0],
+            f"b) runs joint 1 {abs(float(qdot1_b[k_w])) / max(abs(float(qdot1_a[k_w])), 1e-12):.2f}x as fast as a) "
+            "there: the lower damping of the missed singularity barely shows in joint 1 here.",
         )
     )
     smaller = (
@@ -390,7 +430,7 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "translation error ratio DLS / WDLS",
             "about 20 (0.055 / 0.0025 = 22)",
             f"{ratio_t:.1f}",
-            "agrees" if 10 <= ratio_t <= 40 else "differs",
+            _ratio_verdict(ratio_t, PAPER["traj1-dls"]["e_t"] / PAPER["traj1-wdls"]["e_t"])[0],
             "",
         )
     )
@@ -400,7 +440,7 @@ def build_report(results: dict[str, CaseResult], desired_sigma6: dict[str, np.nd
             "orientation error ratio WDLS / DLS",
             "about 2 (0.12 / 0.06)",
             f"{ratio_o:.2f}",
-            "agrees" if 1.5 <= ratio_o <= 3 else "differs",
+            _ratio_verdict(ratio_o, PAPER["traj1-wdls"]["e_o"] / PAPER["traj1-dls"]["e_o"])[0],
             "",
         )
     )
@@ -455,8 +495,11 @@ FIGURES = (
 )
 
 
-def render_markdown(report: Report, results: dict[str, CaseResult], figure_dir: str = "figures") -> str:
-    """The report as Markdown (deterministic: no timings, no versions)."""
+def render_markdown(
+    report: Report, results: dict[str, CaseResult], figure_dir: str = "figures", open_questions: list[str] = ()
+) -> str:
+    """The report as Markdown (deterministic: no timings, no versions); ``open_questions`` are the lines of the
+    section "What the model leaves open" (:mod:`irb_drake.studies.servo_study`)."""
     lines = [
         "# Section V of the paper, reproduced",
         "",
@@ -494,15 +537,19 @@ def render_markdown(report: Report, results: dict[str, CaseResult], figure_dir: 
     lines += [
         "",
         f"Of {len(report.rows)} reported quantities, {counts['agrees']} agree, {counts['same magnitude']} have the "
-        f"same magnitude and {counts['differs']} differ (verdicts: within a factor {AGREE_FACTOR:.2f}, within a factor "
-        f"{SAME_MAGNITUDE_FACTOR:g}, beyond; times within {AGREE_TIME_S:g} s and {SAME_MAGNITUDE_TIME_S:g} s, "
-        f"crossings within {CROSSING_TOLERANCE_S:g} s).",
+        f"same magnitude and {counts['differs']} differ. Verdict bands: a value agrees within a factor "
+        f"{AGREE_FACTOR:g} of the paper's and has the same magnitude within a factor {SAME_MAGNITUDE_FACTOR:g}; "
+        f"a value the paper gives as a bound agrees below it and has the same magnitude below "
+        f"{SAME_MAGNITUDE_FACTOR:g}x it; a time agrees within {AGREE_TIME_S:g} s and has the same magnitude "
+        f"within {SAME_MAGNITUDE_TIME_S:g} s; the worst part decides a row of several parts.",
         "",
         "## Figures",
         "",
     ]
     for file, caption in FIGURES:
         lines += [f"![{caption}]({figure_dir}/{file})", "", f"*{caption}*", ""]
+    if open_questions:
+        lines += ["## What the model leaves open", "", *open_questions, ""]
     lines += [
         "## Reproduce",
         "",

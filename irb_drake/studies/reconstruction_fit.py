@@ -1,0 +1,196 @@
+"""A search of the reconstructed parameters, jointly with the servo, against every reported quantity.
+
+The parameters the scan lost (``docs/method.md``, section 1) that take
+continuous values are searched on the grid :data:`CANDIDATES`: the upper-arm
+length a2, the elbow offset a3, the speed limit of joints 1 to 3, and the
+servo (:data:`SERVO_CANDIDATES`).  The signs of alpha and the theta offsets
+are not searched: they are fixed by the singularity conditions the paper
+states, which ``tests/test_kinematics.py`` checks in this table's joint
+coordinates.
+
+Each candidate runs the reproduction's cases on the batch engine and gets
+the report's verdicts.  The loss (:data:`VERDICT_LOSS`) adds 0 for a row
+that agrees, 1 for the same magnitude and 3 for one that differs; on a tie
+today's table comes first, then the grid's order.  A candidate is adopted
+only if it agrees on more rows than today's table and loses none of today's
+agreements (:func:`adoptable`).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from irb_drake.analysis.desired_path import desired_path_sigma6
+from irb_drake.io.cases import Case
+from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
+from irb_drake.model.kinematics import ClosedFormKinematics
+from irb_drake.model.robot import IRB2000, RobotTable
+from irb_drake.studies.paper_report import VERDICTS, Report, build_report
+from irb_drake.studies.servo_study import run_with_servo
+
+#: The grid: a2 and a3 [m] within about 10% and 0.06 m of the reconstruction, the joint 1-3 speed limit [rad/s]
+#: at 90, 115 and 150 deg/s.
+CANDIDATES = {
+    "a2_m": (0.64, 0.675, 0.71, 0.745, 0.78),
+    "a3_m": (0.065, 0.095, 0.125, 0.155, 0.185),
+    "qdot_max_1_3_rad_s": (1.571, 2.01, 2.618),
+}
+SERVO_CANDIDATES = (IDEAL_SERVO, ServoSpec("delay", delay_periods=1), ServoSpec("first_order", time_constant_s=0.024))
+VERDICT_LOSS = {"agrees": 0.0, "same magnitude": 1.0, "differs": 3.0}
+
+
+@dataclass(frozen=True)
+class Candidate:
+    a2_m: float
+    a3_m: float
+    qdot_max_1_3_rad_s: float
+    servo: ServoSpec
+
+    def robot(self) -> RobotTable:
+        dh = list(IRB2000.dh)
+        dh[2] = replace(dh[2], a_m=self.a2_m)
+        dh[3] = replace(dh[3], a_m=self.a3_m)
+        speeds = (self.qdot_max_1_3_rad_s,) * 3 + IRB2000.qdot_max_rad_s[3:]
+        return replace(IRB2000, name="irb2000-candidate", dh=tuple(dh), qdot_max_rad_s=speeds)
+
+    def label(self) -> str:
+        return (
+            f"a2 {self.a2_m:g} m, a3 {self.a3_m:g} m, joints 1-3 {self.qdot_max_1_3_rad_s:g} rad/s, "
+            f"{self.servo.label} servo"
+        )
+
+
+TODAY = Candidate(IRB2000.a2_m, IRB2000.a3_m, IRB2000.qdot_max_rad_s[0], IDEAL_SERVO)
+
+
+@dataclass
+class Evaluation:
+    candidate: Candidate
+    report: Report
+
+    @property
+    def verdicts(self) -> list[str]:
+        return [r.verdict for r in self.report.rows]
+
+    @property
+    def loss(self) -> float:
+        return sum(VERDICT_LOSS[v] for v in self.verdicts)
+
+    def tally(self) -> dict[str, int]:
+        return {v: self.verdicts.count(v) for v in VERDICTS}
+
+
+def evaluate(candidate: Candidate, cases: list[Case]) -> Evaluation:
+    """The reproduction's cases with the candidate's table and servo, and their report."""
+    robot = candidate.robot()
+    results = run_with_servo(cases, candidate.servo, model=ClosedFormKinematics(robot))
+    desired = {n: desired_path_sigma6(r.case, r.logs, robot) for n, r in results.items() if n.startswith("traj1")}
+    return Evaluation(candidate, build_report(results, desired, robot))
+
+
+def adoptable(best: Evaluation, today: Evaluation) -> bool:
+    """More rows agree, and every row that agrees today still does."""
+    kept = all(b == "agrees" for t, b in zip(today.verdicts, best.verdicts, strict=True) if t == "agrees")
+    return kept and best.tally()["agrees"] > today.tally()["agrees"]
+
+
+def search(cases: list[Case]) -> list[Evaluation]:
+    """Every candidate of the grid, best first (by loss; today's table first among equals)."""
+    grid = itertools.product(*CANDIDATES.values(), SERVO_CANDIDATES)
+    evaluations = [evaluate(Candidate(*values), cases) for values in grid]
+    return sorted(evaluations, key=lambda e: (e.loss, e.candidate != TODAY))
+
+
+def today_of(evaluations: list[Evaluation]) -> Evaluation:
+    """The evaluation of today's table and servo."""
+    return next(e for e in evaluations if e.candidate == TODAY)
+
+
+def sensitivity(evaluations: list[Evaluation]) -> dict[str, dict[int, int]]:
+    """For each parameter, per row: how many of its values change the row's verdict from today's, the others
+    held at today's values."""
+    today = today_of(evaluations)
+    out: dict[str, dict[int, int]] = {}
+    for name in (*CANDIDATES, "servo"):
+        others = {k: getattr(TODAY, k) for k in (*CANDIDATES, "servo") if k != name}
+        line = [e for e in evaluations if all(getattr(e.candidate, k) == v for k, v in others.items())]
+        out[name] = {i: sum(e.verdicts[i] != today.verdicts[i] for e in line) for i in range(len(today.verdicts))}
+    return out
+
+
+def fit_lines(evaluations: list[Evaluation]) -> list[str]:
+    """The subsection "The reconstruction" of "What the model leaves open"."""
+    today = today_of(evaluations)
+    best = evaluations[0]
+    rows = today.report.rows
+    grid = "; ".join(f"{name} {', '.join(f'{v:g}' for v in values)}" for name, values in CANDIDATES.items())
+    servos = ", ".join(s.label for s in SERVO_CANDIDATES)
+    lines = [
+        "# The reconstruction, fitted to the paper",
+        "",
+        f"{len(evaluations)} candidates: {grid}; servo {servos}. Loss: "
+        + ", ".join(f"{v} {w:g}" for v, w in VERDICT_LOSS.items())
+        + " per row; today's table first among equals. Generated by `irb-drake fit --docs docs`, with the "
+        "figure below.",
+        "",
+        f"* Today's table ({TODAY.label()}): loss {today.loss:g}, "
+        f"{today.tally()['agrees']} / {today.tally()['same magnitude']} / {today.tally()['differs']}.",
+        f"* Best candidate ({best.candidate.label()}): loss {best.loss:g}, "
+        f"{best.tally()['agrees']} / {best.tally()['same magnitude']} / {best.tally()['differs']}; "
+        + ("adopted." if adoptable(best, today) else "not adopted: "
+           + ("it loses an agreement that holds today." if best.tally()["agrees"] > today.tally()["agrees"]
+              else "it agrees on no more rows than today's table.")),
+        "",
+        "| case | quantity | today | best candidate "
+        "| values that change the verdict: a2, a3, joints 1-3 speed, servo |",
+        "|---|---|---|---|---|",
+    ]  # fmt: skip
+    sens = sensitivity(evaluations)
+    for i, row in enumerate(rows):
+        counts = ", ".join(
+            f"{sens[name][i]}/{len(values)}" for name, values in (*CANDIDATES.items(), ("servo", SERVO_CANDIDATES))
+        )
+        lines.append(
+            f"| {row.case} | {row.quantity} | {row.verdict} | {best.report.rows[i].verdict} "
+            f"({best.report.rows[i].ours}) | {counts} |"
+        )
+    return lines
+
+
+FIGURE = "figures/reconstruction_fit_loss.png"
+
+
+def fit_markdown(evaluations: list[Evaluation]) -> str:
+    return "\n".join([*fit_lines(evaluations), "", f"![loss over a2 and a3]({FIGURE})", ""])
+
+
+def plot_loss(evaluations: list[Evaluation], path) -> None:
+    """The smallest loss over the other parameters at each (a2, a3) of the grid."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    a2, a3 = CANDIDATES["a2_m"], CANDIDATES["a3_m"]
+    loss = np.full((len(a3), len(a2)), np.inf)
+    for e in evaluations:
+        i, j = a3.index(e.candidate.a3_m), a2.index(e.candidate.a2_m)
+        loss[i, j] = min(loss[i, j], e.loss)
+    fig, ax = plt.subplots(figsize=(6.5, 5))
+    image = ax.imshow(loss, origin="lower", cmap="viridis_r")
+    ax.set_xticks(range(len(a2)), [f"{x:g}" for x in a2])
+    ax.set_yticks(range(len(a3)), [f"{x:g}" for x in a3])
+    for i in range(len(a3)):
+        for j in range(len(a2)):
+            ax.text(j, i, f"{loss[i, j]:g}", ha="center", va="center", color="white", fontsize=9)
+    ax.plot(a2.index(TODAY.a2_m), a3.index(TODAY.a3_m), "r+", ms=18, mew=2)
+    ax.set_xlabel("a2 [m]")
+    ax.set_ylabel("a3 [m]")
+    fig.colorbar(image, label="smallest loss over speed limits and servos")
+    ax.set_title("Loss of the reconstruction (+: today's table)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
