@@ -217,6 +217,22 @@ def test_a_study_stopped_by_sigint_and_resumed_writes_what_an_uninterrupted_one_
     }  # the finished chunks were kept, not rewritten
 
 
+def test_ctrl_c_to_the_whole_process_group_of_a_local_cluster_study_is_one_line(tmp_path):
+    # A terminal's Ctrl-C reaches the workers too: they ignore it and the client closes the cluster.
+    out = tmp_path / "s"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "irb_drake.cli", "study", "--runs", "400", "--chunk-size", "20", "--diagram-every",
+         "0", "--workers", "2", "--out", str(out), "--no-progress"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 120
+    while len(completed_chunks(out)) < 1 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and err == "error: interrupted: stopped by Ctrl-C\n", err
+
+
 def test_bad_and_unreachable_schedulers_are_one_line_and_exit_2(capsys, tmp_path):
     assert main(["study", "--runs", "2", "--scheduler", "nonsense", "--out", str(tmp_path / "a")]) == 2
     assert capsys.readouterr().err.splitlines() == [

@@ -2,7 +2,8 @@
 
 * In process (the default) the chunks run one after another here.
 * ``workers=N`` starts a ``distributed.LocalCluster`` of N worker processes
-  on 127.0.0.1, one thread each, with no dashboard.
+  on 127.0.0.1 (its HTTP server too, on a free port), one thread each; they
+  ignore Ctrl-C, which the client handles by closing the cluster.
 * ``scheduler="tcp://HOST:PORT"`` sends the chunks to a running Dask
   scheduler, whose workers must have this package installed.
 
@@ -18,11 +19,15 @@ from __future__ import annotations
 import logging
 import os
 import re
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+
+from distributed.diagnostics.plugin import WorkerPlugin
 
 from irb_drake.errors import InputError, quote
 from irb_drake.studies.monte_carlo.chunk import run_chunk
@@ -91,8 +96,39 @@ def _chunk_task(spec: StudySpec, chunk: int, threads: int | None):
 
 
 def _quiet_dask() -> None:
+    """Dask's own log messages off in this process (:class:`_QuietWorker` in the workers)."""
     for name in ("distributed", "distributed.nanny", "distributed.worker", "distributed.scheduler", "tornado"):
         logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+class _QuietWorker(WorkerPlugin):
+    """A worker plugin: Ctrl-C reaches a terminal's whole process group, but only the client handles it
+    (and closes the cluster), and the workers' log messages stay off the terminal; workers that Dask
+    restarts get the plugin again."""
+
+    name = "irb-drake-quiet-worker"
+
+    def setup(self, worker):
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+
+
+def _start_local_cluster(workers: int):
+    """A LocalCluster on 127.0.0.1 whose worker processes ignore SIGINT from the start: they inherit the ignored
+    signal while they are spawned."""
+    from distributed import LocalCluster
+
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main else None
+    try:
+        return LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+            dashboard_address="127.0.0.1:0",
+        )  # fmt: skip
+    finally:
+        if in_main:
+            signal.signal(signal.SIGINT, previous)
 
 
 def _connect(scheduler: str, timeout_s: float):
@@ -132,15 +168,14 @@ def run_chunks(
                 on_chunk(chunk, None)
         return ExecutionReport("in process", len(pending), bar.done, time.perf_counter() - start)
 
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
 
     _quiet_dask()
     cluster = None
     if scheduler is None:
-        cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-        )
+        cluster = _start_local_cluster(workers)
         client = Client(cluster, set_as_default=False)
+        client.register_plugin(_QuietWorker())
         threads = max(1, (os.cpu_count() or 1) // max(1, workers or 1))
         where = f"LocalCluster of {workers} worker{'s' * (workers != 1)}"
     else:
