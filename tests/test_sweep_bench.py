@@ -91,10 +91,27 @@ def test_bench_command_writes_its_json_and_markdown(tmp_path, capsys):
     readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
     documented = json.loads(readme.split("`irb-drake bench --json FILE` writes")[1].split("```json")[1].split("```")[0])
     assert set(documented) == set(results) | {"cold_start_s", "warm_start_s"}
-    for key in ("machine", "batch"):
+    for key in ("machine", "batch", "kernel_vs_peak"):
         assert set(documented[key]) == set(results[key])
+    assert set(documented["flops"]) - {"..."} <= set(results["flops"])
     assert set(documented["cycle"]) == set(results["cycle"])
     assert set(documented["cycle"]["ours"]) == set(results["cycle"]["ours"])
     assert set(documented["realtime"]) == set(results["realtime"])
     assert set(documented["realtime"]["ours_full_logging"]) == set(results["realtime"]["ours_full_logging"])
     assert results["cycle"]["ours"]["median_us"] > 0 and results["realtime"]["drake_integrator"]["realtime_factor"] > 0
+
+
+def test_the_flop_count_of_a_cycle_is_the_hand_count_of_its_algorithms():
+    from irb_drake.studies.flop_count import count_cycle_flops
+
+    n = rows = 6
+    normal_equations = n * rows * 2 + (n * (n + 1) // 2) * rows * 2 + n  # J^T v, the upper half of J^T J, + lambda^2
+    cholesky = sum(2 * j + 1 + (n - 1 - j) * (2 * j + 1) for j in range(n))  # each column: its diagonal, then the rest
+    solve = 2 * n * n  # two triangular solves
+    normalise = 2 * n + 1 + n + 2 + 1  # ||x||^2, sqrt, x / ||x||, 1 / ||x|| - lambda^2, sqrt
+    counts = count_cycle_flops()
+    assert counts["dls_solve"] == normal_equations + cholesky + solve
+    assert counts["sigma6"] == solve + normalise
+    assert counts["sigma5"] == solve + 2 * n + 2 * n + normalise  # and the deflation (v6 . z) v6
+    assert counts["kinematics"] > 0 and counts["trig_calls"] == 12  # sine and cosine of six joint angles
+    assert counts["total"] == sum(counts[p] for p in ("kinematics", "dls_solve", "sigma6", "sigma5", "other"))

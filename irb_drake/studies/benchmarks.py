@@ -30,9 +30,15 @@ import numpy as np
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.model.robot import CONTROL_PERIOD_S
+from irb_drake.studies.flop_count import PAPER_FLOPS, PARTS, count_cycle_flops
 
 PAPER_BUDGET_S = CONTROL_PERIOD_S
-PAPER_FLOPS = {"kinematics and Jacobian": 127, "DLS solve": 466, "sigma6 estimate": 92, "sigma5 estimate": 115}
+#: Double-precision flops one core can finish per clock cycle, scalar code: two fused multiply-add units of
+#: 2 flops each (x86-64 since Haswell and Zen).  The physical limit of a cycle's time is its flop count over
+#: this times the clock rate.
+SCALAR_FLOPS_PER_CYCLE = 4
+_PART_LABELS = {"kinematics": "kinematics and Jacobian", "dls_solve": "DLS solve", "sigma6": "sigma6 estimate",
+                "sigma5": "sigma5 estimate", "other": "the rest of the law"}  # fmt: skip
 #: The targets each run of the bench is held against (ratios are measured against anchors in the same run).
 TARGETS = {
     "cycle_fraction_of_drake": 0.1,  # the cycle as the LeafSystem calls it, against DoDifferentialInverseKinematics
@@ -55,16 +61,18 @@ def machine_description() -> dict:
     except PackageNotFoundError:
         drake_version = "unknown"
 
-    cpu = platform.processor() or platform.machine()
+    info: dict[str, str] = {}
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
+            key, _, value = line.partition(":")
+            info.setdefault(key.strip(), value.strip())  # the first core's
     except OSError:
         pass
+    cpu = info.get("model name") or platform.processor() or platform.machine()
+    mhz = float(info["cpu MHz"]) if "cpu MHz" in info else None
     return {
         "cpu": cpu,
+        "cpu_mhz": mhz,
         "cores": os.cpu_count(),
         "python": platform.python_version(),
         "numpy": np.__version__,
@@ -304,12 +312,33 @@ def run_benchmarks(progress=print, *, start_times: bool = True) -> dict:
     realtime = bench_realtime()
     progress("benchmark: batch engine ...")
     batch = bench_batch()
+    progress("benchmark: flops of one cycle, counted on the uncompiled law ...")
     results = {"machine": machine_description(), "cycle": cycle, "realtime": realtime, "batch": batch}
+    results["flops"] = count_cycle_flops()
+    results["kernel_vs_peak"] = kernel_vs_peak(results["flops"]["total"], cycle, results["machine"]["cpu_mhz"])
     if start_times:
         progress("benchmark: cold start (an empty Numba cache) and a later start ...")
         results["cold_start_s"] = bench_start(cold=True)
         results["warm_start_s"] = bench_start(cold=False)
     return results
+
+
+def kernel_vs_peak(flops: int, cycle: dict, cpu_mhz: float | None) -> dict:
+    """The compiled kernel's time (the closed-loop step, which the count covers but for the servo's few
+    flops) against the time its flops need at this core's peak scalar rate."""
+    if not cpu_mhz:
+        return {"cpu_mhz": None}
+    peak = cpu_mhz * 1e6 * SCALAR_FLOPS_PER_CYCLE
+    limit_us = flops / peak * 1e6
+    kernel_us = cycle["closed_loop_step"]["median_us"]
+    return {
+        "cpu_mhz": cpu_mhz,
+        "scalar_flops_per_cycle": SCALAR_FLOPS_PER_CYCLE,
+        "peak_gflops": peak / 1e9,
+        "limit_us": limit_us,
+        "kernel_us": kernel_us,
+        "ratio": kernel_us / limit_us,
+    }
 
 
 def _verdict(ok: bool) -> str:
@@ -336,7 +365,7 @@ def benchmarks_markdown(r: dict) -> str:
         f"estimates and the command limits (weighted DLS, two estimates), on the {c['ours']['configurations']} "
         "configurations of a Trajectory 1 run, each call timed on its own, implementations interleaved, "
         f"{c['ours']['calls']} calls each. The paper's budget was one period, {PAPER_BUDGET_S * 1e3:g} ms, for "
-        f"about {sum(PAPER_FLOPS.values())} flops ({', '.join(f'{k} {v}' for k, v in PAPER_FLOPS.items())}).",
+        f"about {sum(PAPER_FLOPS.values())} flops (below).",
         "",
         "| implementation | median [us] | 99th percentile [us] | share of the period | vs Drake's QP |",
         "|---|---|---|---|---|",
@@ -352,6 +381,31 @@ def benchmarks_markdown(r: dict) -> str:
             f"| {label} | {s['median_us']:.1f} | {s['p99_us']:.1f} | {s['median_us'] * 1e-6 / PAPER_BUDGET_S:.2%} "
             f"| {s['median_us'] / drake:.2f}x |"
         )
+    if "flops" in r:
+        f, k = r["flops"], r.get("kernel_vs_peak", {})
+        lines += [
+            "",
+            "## Floating-point operations per cycle",
+            "",
+            f"Counted by an {f['method']}, over the {f['cycles_counted']} cycles of `{f['case']}`: the median, "
+            f"the range in brackets; besides, {f['trig_calls']} sines and cosines (kinematics).",
+            "",
+            "| part | ours | the paper (Section IV) |",
+            "|---|---|---|",
+            *(
+                f"| {_PART_LABELS[part]} | {f[part]} [{f[part + '_range'][0]}-{f[part + '_range'][1]}] "
+                f"| {PAPER_FLOPS.get(part, 'not counted')} |"
+                for part in PARTS
+            ),
+            f"| total | {f['total']} | {sum(PAPER_FLOPS.values())} |",
+            "",
+        ]
+        if k.get("cpu_mhz"):
+            lines.append(
+                f"At {k['cpu_mhz']:.0f} MHz and {k['scalar_flops_per_cycle']} scalar flops per clock, a core's peak "
+                f"is {k['peak_gflops']:.1f} GFLOP/s: {f['total']} flops take at least {k['limit_us']:.3f} us. The "
+                f"compiled closed-loop step takes {k['kernel_us']:.2f} us, {k['ratio']:.0f}x that limit."
+            )
     lines += [
         "",
         "## The Trajectory 1 Diagram, and Drake's integrator",

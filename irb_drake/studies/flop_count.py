@@ -1,0 +1,288 @@
+"""Floating-point operations of one control cycle, counted by running the cycle's own code on counting numbers.
+
+How: in a fresh interpreter with ``NUMBA_DISABLE_JIT=1`` the compiled
+functions are plain Python, the same source.  The cycle of the closed loop
+(:func:`irb_drake.loop.closed_loop.closed_form_cycle`: the closed-form
+kinematics, the DLS solve, the estimates, the rest of the law) runs on arrays
+of :class:`Counted` numbers, and every ``+ - * /`` and square root is counted
+(comparisons, ``abs`` and sign changes are not; sines and cosines are
+counted apart).  Each operation is booked to the part of the cycle whose
+function is on the call stack:
+
+* ``kinematics``: :func:`irb_drake.model.kinematics.closed_form_kinematics`, pose and Jacobian;
+* ``dls_solve``: :mod:`irb_drake.control.linalg` called by the cycle (eqs. 28-30);
+* ``sigma6`` and ``sigma5``: :func:`irb_drake.control.estimator.estimate_step`, the sigma5 part being its
+  ``if track_sigma5:`` block (with the solve it calls);
+* ``other``: the rest (weighting, damping, feedback, limits, the fault gate).
+
+``python -m irb_drake.studies.flop_count`` prints the counts of every
+cycle of Trajectory 1 (weighted DLS), as JSON.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+PARTS = ("kinematics", "dls_solve", "sigma6", "sigma5", "other")
+#: The paper's counts per cycle (Section IV), in the order of PARTS without "other".
+PAPER_FLOPS = {"kinematics": 127, "dls_solve": 466, "sigma6": 92, "sigma5": 115}
+COUNT_CASE = "traj1-wdls"
+
+
+class _Tally:
+    def __init__(self):
+        self.flops = dict.fromkeys(PARTS, 0)
+        self.trig = dict.fromkeys(PARTS, 0)
+        self.sigma5_lines: tuple[int, int] = (0, 0)
+
+    def part(self) -> str:
+        frame = sys._getframe(2)
+        found = "other"
+        while frame is not None:
+            name = frame.f_code.co_name
+            if name == "estimate_step":
+                lo, hi = self.sigma5_lines
+                return "sigma5" if lo <= frame.f_lineno < hi else "sigma6"
+            if name == "closed_form_kinematics":
+                return "kinematics"
+            if name in ("normal_equations", "cholesky_upper", "cholesky_solve"):
+                found = "dls_solve"
+            frame = frame.f_back
+        return found
+
+
+TALLY = _Tally()
+
+
+class Counted:
+    """A float whose arithmetic is counted in :data:`TALLY`."""
+
+    __slots__ = ("v",)
+    __array_ufunc__ = None  # numpy defers to the reflected operations below
+
+    def __init__(self, v):
+        self.v = float(v.v if isinstance(v, Counted) else v)
+
+    def _op(self, other, f):
+        TALLY.flops[TALLY.part()] += 1
+        return Counted(f(self.v, other.v if isinstance(other, Counted) else float(other)))
+
+    def __add__(self, o):
+        return self._op(o, lambda a, b: a + b)
+
+    def __radd__(self, o):
+        return self._op(o, lambda a, b: b + a)
+
+    def __sub__(self, o):
+        return self._op(o, lambda a, b: a - b)
+
+    def __rsub__(self, o):
+        return self._op(o, lambda a, b: b - a)
+
+    def __mul__(self, o):
+        return self._op(o, lambda a, b: a * b)
+
+    def __rmul__(self, o):
+        return self._op(o, lambda a, b: b * a)
+
+    def __truediv__(self, o):
+        return self._op(o, lambda a, b: a / b)
+
+    def __rtruediv__(self, o):
+        return self._op(o, lambda a, b: b / a)
+
+    def __pow__(self, exponent):
+        if not (isinstance(exponent, int) and exponent >= 1):
+            raise TypeError(f"only whole powers are counted, got {exponent!r}")
+        TALLY.flops[TALLY.part()] += exponent - 1  # x**k as k - 1 multiplications
+        return Counted(self.v**exponent)
+
+    def __neg__(self):
+        return Counted(-self.v)
+
+    def __abs__(self):
+        return Counted(abs(self.v))
+
+    def __float__(self):
+        return self.v
+
+    def __int__(self):
+        return int(self.v)
+
+    def __index__(self):
+        return int(self.v)
+
+    def __bool__(self):
+        return bool(self.v)
+
+    def _value(self, o):
+        return o.v if isinstance(o, Counted) else float(o)
+
+    def __lt__(self, o):
+        return self.v < self._value(o)
+
+    def __le__(self, o):
+        return self.v <= self._value(o)
+
+    def __gt__(self, o):
+        return self.v > self._value(o)
+
+    def __ge__(self, o):
+        return self.v >= self._value(o)
+
+    def __eq__(self, o):
+        return self.v == self._value(o)
+
+    def __hash__(self):
+        return hash(self.v)
+
+
+class _CountingMath:
+    """The ``math`` functions the law uses, counting square roots as flops and sines and cosines apart."""
+
+    import math as _m
+
+    pi = _m.pi
+
+    def sqrt(self, x):
+        TALLY.flops[TALLY.part()] += 1
+        return Counted(self._m.sqrt(float(x)))
+
+    def sin(self, x):
+        TALLY.trig[TALLY.part()] += 1
+        return Counted(self._m.sin(float(x)))
+
+    def cos(self, x):
+        TALLY.trig[TALLY.part()] += 1
+        return Counted(self._m.cos(float(x)))
+
+    def exp(self, x):
+        TALLY.trig[TALLY.part()] += 1
+        return Counted(self._m.exp(float(x)))
+
+    def copysign(self, a, b):
+        return Counted(self._m.copysign(float(a), float(b)))
+
+    def isfinite(self, x):
+        return self._m.isfinite(float(x))
+
+    def isnan(self, x):
+        return self._m.isnan(float(x))
+
+
+class _CountingNumpy:
+    """numpy, but new arrays hold :class:`Counted` numbers."""
+
+    def __getattr__(self, name):
+        return getattr(np, name)
+
+    @staticmethod
+    def empty(shape, dtype=float):
+        if dtype is not float:
+            return np.empty(shape, dtype=dtype)
+        out = np.empty(shape, dtype=object)
+        out.fill(Counted(0.0))
+        return out
+
+    zeros = empty
+
+    @staticmethod
+    def empty_like(a):
+        return _CountingNumpy.empty(np.shape(a))
+
+
+def counted(a) -> np.ndarray:
+    """An object array of :class:`Counted` with the values of ``a``."""
+    a = np.asarray(a, dtype=float)
+    out = np.empty(a.shape, dtype=object)
+    for index in np.ndindex(a.shape):
+        out[index] = Counted(a[index])
+    return out
+
+
+def _count_in_this_process() -> dict:
+    import inspect
+
+    import irb_drake.control.cycle as cycle
+    import irb_drake.control.damping as damping
+    import irb_drake.control.estimator as estimator
+    import irb_drake.control.faults as faults
+    import irb_drake.control.feedback as feedback
+    import irb_drake.control.linalg as linalg
+    import irb_drake.control.saturation as saturation
+    import irb_drake.control.weighting as weighting
+    import irb_drake.loop.closed_loop as closed_loop
+    import irb_drake.model.kinematics as kinematics
+    from irb_drake.io.cases import BUILTIN_CASES
+    from irb_drake.loop.closed_loop import simulate_batch
+    from irb_drake.model.robot import CONTROL_PERIOD_S
+
+    case = BUILTIN_CASES[COUNT_CASE]
+    logs = simulate_batch([case]).run_logs(0)  # the run's own samples, to count each of its cycles (before
+    # the modules are patched below)
+    model = kinematics.IRB2000_KINEMATICS
+    settings = counted(case.ik.cycle_settings(model.wrist_joints))
+    start_pose = model.pose_and_jacobian(np.array(case.q0))
+    from irb_drake.control import layout
+    from irb_drake.control.cycle import start_estimate
+    from irb_drake.motion.blended_line import desired_motion
+
+    estimates = [start_estimate(np.array(case.q0), case.ik.cycle_settings(model.wrist_joints), model)]
+    if cycle.dls_cycle.__class__.__name__ != "function":
+        raise RuntimeError("run with NUMBA_DISABLE_JIT=1: the count needs the law as plain Python")
+    for module in (cycle, damping, estimator, faults, feedback, linalg, saturation, weighting, closed_loop, kinematics):
+        module.math = _CountingMath()
+        module.np = _CountingNumpy()
+    source, first = inspect.getsourcelines(estimator.estimate_step)
+    start = next(i for i, line in enumerate(source) if "if track_sigma5:" in line)
+    end = next(i for i, line in enumerate(source) if "if crossed:" in line)
+    TALLY.sigma5_lines = (first + start, first + end)
+
+    per_cycle = []
+    steps = len(logs["t"])
+    for k in range(steps):
+        p_d, v_d = desired_motion(k * CONTROL_PERIOD_S, start_pose[0], case.dp, case.duration, case.blend)
+        for part in PARTS:
+            TALLY.flops[part] = TALLY.trig[part] = 0
+        est_out, out = _CountingNumpy.empty(layout.estimate_size(6)), _CountingNumpy.empty(layout.output_size(6))
+        closed_loop.closed_form_cycle(
+            counted(logs["q"][k]), counted(p_d), counted(start_pose[1]), counted(v_d), counted(estimates[-1]),
+            settings, counted(model.geometry), counted(model.lower_limits_rad), counted(model.upper_limits_rad),
+            counted(model.speed_limits_rad_s), CONTROL_PERIOD_S, est_out, out,
+        )  # fmt: skip
+        estimates.append(np.array([float(x) for x in est_out]))
+        per_cycle.append({"flops": dict(TALLY.flops), "trig": dict(TALLY.trig)})
+    return {"case": COUNT_CASE, "cycles": per_cycle}
+
+
+def count_cycle_flops() -> dict:
+    """Run the count in a fresh interpreter (the law uncompiled) and summarise it per part: median and range."""
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    done = subprocess.run(
+        [sys.executable, "-m", "irb_drake.studies.flop_count"], env=env, capture_output=True, text=True, check=False
+    )
+    if done.returncode != 0:
+        raise RuntimeError(f"the flop count failed: {done.stderr.strip().splitlines()[-1:]}")
+    cycles = json.loads(done.stdout)["cycles"]
+    summary = {}
+    for part in PARTS:
+        counts = np.array([c["flops"][part] for c in cycles])
+        summary[part] = int(np.median(counts))
+        summary[f"{part}_range"] = [int(counts.min()), int(counts.max())]
+    totals = np.array([sum(c["flops"].values()) for c in cycles])
+    summary["total"] = int(np.median(totals))
+    summary["total_range"] = [int(totals.min()), int(totals.max())]
+    summary["trig_calls"] = int(np.median([sum(c["trig"].values()) for c in cycles]))
+    summary["cycles_counted"] = len(cycles)
+    summary["case"] = COUNT_CASE
+    summary["method"] = "instrumented run of the same code, NUMBA_DISABLE_JIT=1, + - * / and sqrt counted"
+    return summary
+
+
+if __name__ == "__main__":
+    print(json.dumps(_count_in_this_process()))
