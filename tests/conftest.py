@@ -45,3 +45,15 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def assert_case_file_refused(tmp_path, capsys, text: str, message: str) -> None:
+    """``irb-drake run`` of a case file holding ``text``: exit 2, one line starting ``message``, nothing written."""
+    from irb_drake.cli import main
+
+    path = tmp_path / "case.toml"
+    path.write_text(text)
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith(message), err
+    assert not (tmp_path / "out").exists()

@@ -25,6 +25,8 @@ from irb_drake.model.urdf import URDF_PATH
 from irb_drake.sim.builders import add_dls_ik_loop, connect_desired_motion
 from irb_drake.systems import CartesianTrajectorySource
 
+from .conftest import assert_case_file_refused
+
 #: Where example-robot-data installs its models (its cmeel prefix inside site-packages).
 ROBOTS = Path(str(distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data")))
 PACKAGES = {"example-robot-data": ROBOTS}
@@ -154,17 +156,10 @@ def ur5_case_text(**robot) -> str:
     ],
 )
 def test_bad_robot_cases_are_one_line_from_the_command_line(tmp_path, capsys, robot, q0, message):
-    from irb_drake.cli import main
-
     text = ur5_case_text(**robot)
     if q0 is not None:
         text = text.replace("q0 = [0.0, -1.2, 1.6, -1.9, -1.57, 0.0]", f"q0 = {q0}")
-    path = tmp_path / "case.toml"
-    path.write_text(text)
-    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
-    err = capsys.readouterr().err.splitlines()
-    assert len(err) == 1 and err[0].startswith(message), err
-    assert not (tmp_path / "out").exists()
+    assert_case_file_refused(tmp_path, capsys, text, message)
 
 
 def test_a_robot_case_round_trips_and_relative_paths_follow_the_case_file(tmp_path):

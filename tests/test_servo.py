@@ -16,7 +16,6 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from irb_drake.cli import main
 from irb_drake.io.cases import BUILTIN_CASES, case_from_dict
 from irb_drake.io.servo_spec import ServoSpec
 from irb_drake.loop.closed_loop import simulate_batch
@@ -24,6 +23,8 @@ from irb_drake.model.robot import CONTROL_PERIOD_S as T
 from irb_drake.model.robot import IRB2000
 from irb_drake.sim.simulation import run_case
 from irb_drake.systems import JointIncrementServo
+
+from .conftest import assert_case_file_refused
 
 Q0 = np.array([0.0, 0.2, -1.5, 0.0, 0.5, 0.0])
 
@@ -107,9 +108,4 @@ def test_bad_servo_tables_are_one_line_and_exit_2(tmp_path, capsys, table, messa
         'name = "s"\nq0 = [0.0, 0.2618, -1.5708, 0.0, 0.15, 0.0]\ndp = [0.1, 0.0, 0.0]\nduration = 1.0\n'
         f'blend = 0.2\n[ik]\nscheme = "dls"\n[servo]\n{table}\n'
     )
-    path = tmp_path / "case.toml"
-    path.write_text(text)
-    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
-    err = capsys.readouterr().err.splitlines()
-    assert len(err) == 1 and err[0].startswith(message), err
-    assert not (tmp_path / "out").exists()
+    assert_case_file_refused(tmp_path, capsys, text, message)
