@@ -89,6 +89,15 @@ def test_each_trajectory_passes_its_singular_configuration_halfway_within_the_ra
             assert t.target_reachable
 
 
+def test_the_diagram_subsample_holds_every_kind_equally():
+    spec = replace(SMALL, runs=6000, diagram_every=50)
+    sampled = [run for run in range(spec.runs) if spec.through_diagram(run)]
+    assert len(sampled) == spec.runs // spec.diagram_every
+    kinds = [SINGULARITY_KINDS[run % len(SINGULARITY_KINDS)] for run in sampled]
+    assert {kinds.count(k) for k in SINGULARITY_KINDS} == {len(sampled) // len(SINGULARITY_KINDS)}
+    assert not any(replace(spec, diagram_every=0).through_diagram(run) for run in range(100))
+
+
 def test_a_chunk_is_drawn_from_its_seed_and_index_alone():
     a = draw_chunk(1, 5, 6, DEFAULT_PARAMETERS)
     b = draw_chunk(1, 5, 6, DEFAULT_PARAMETERS)
@@ -137,12 +146,12 @@ def test_the_single_estimate_misses_trajectory_2s_wrist_singularity_and_two_esti
 
 
 def test_a_chunks_table_has_the_schema_and_one_row_per_run_and_scheme():
-    spec = replace(SMALL, diagram_schemes=("sdls",), diagram_every=4)
-    table = run_chunk(spec, 1)
+    spec = replace(SMALL, chunk_size=8, diagram_schemes=("sdls",), diagram_every=2)
+    table = run_chunk(spec, 1)  # runs 8-15: of the blocks of six runs 1 (6-11) and 2 (12-17), block 2 is sampled
     assert table.schema.equals(SCHEMA, check_metadata=True)
-    assert table.num_rows == 3 * len(BATCH) + 1  # run 4 is the one of the subsample in chunk 1 (runs 3-5)
+    assert table.num_rows == 8 * len(BATCH) + 4
     diagram = table.filter(table["engine"].to_numpy(zero_copy_only=False) == "diagram")
-    assert diagram["run"].to_pylist() == [4] and diagram["crossings_detected"].null_count == 1
+    assert diagram["run"].to_pylist() == [12, 13, 14, 15] and diagram["crossings_detected"].null_count == 4
     pinv = table.filter(table["scheme"].to_numpy(zero_copy_only=False) == "pinv")
     assert set(pinv["lambda_max"].to_pylist()) == {0.0}  # the scheme's parameters, not the study's
     assert table.equals(run_chunk(spec, 1))

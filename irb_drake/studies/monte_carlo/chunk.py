@@ -83,7 +83,7 @@ def run_chunk(spec: StudySpec, chunk: int, *, period_s: float = CONTROL_PERIOD_S
     for scheme in spec.batch_schemes:
         for length in sorted(by_length):
             parts.append(_batch_rows(spec, chunk, scheme, by_length[length], period_s))
-    sampled = [t for t in trajectories if spec.diagram_every and t.run % spec.diagram_every == 0]
+    sampled = [t for t in trajectories if spec.through_diagram(t.run)]
     for scheme in spec.diagram_schemes:
         for length in sorted({step_count(t.case.duration, period_s) for t in sampled}):
             group = [t for t in sampled if step_count(t.case.duration, period_s) == length]

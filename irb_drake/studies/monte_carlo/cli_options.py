@@ -27,8 +27,8 @@ def add_study_spec_options(parser) -> None:
     )
     parser.add_argument(
         "--diagram-every", type=int, default=DEFAULT_DIAGRAM_EVERY,
-        help="also run every Nth run through the Diagram with Drake's QP, KDL and SDLS; 0: never "
-        "(default: %(default)s)",
+        help="also run one run in N (every Nth block of one run per kind) through the Diagram with Drake's QP, "
+        "KDL and SDLS; 0: never (default: %(default)s)",
     )  # fmt: skip
     parser.add_argument("--epsilon", type=float, default=d.epsilon, help="singular region size (default: %(default)s)")
     parser.add_argument("--lambda-max", type=float, default=d.lambda_max, help="largest damping (default: %(default)s)")

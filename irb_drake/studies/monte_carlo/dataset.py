@@ -22,9 +22,10 @@ from irb_drake.errors import InputError, quote
 from irb_drake.io.outputs import write_file
 from irb_drake.io.parameters import IKParameters
 from irb_drake.studies.monte_carlo.metrics import ESTIMATE_METRICS, RUN_METRICS
+from irb_drake.studies.monte_carlo.trajectories import SINGULARITY_KINDS
 
-#: Raised when the dataset's layout changes; a folder of another version is not resumed.
-SCHEMA_VERSION = 1
+#: Raised when the dataset's layout or meaning changes; a folder of another version is not resumed.
+SCHEMA_VERSION = 2
 DATASET_DIR = "results.parquet"
 MANIFEST = "study.json"
 EXECUTIONS = "executions.json"
@@ -73,7 +74,12 @@ class StudySpec:
     batch_schemes: tuple[str, ...] = ()
     diagram_schemes: tuple[str, ...] = ()
     diagram_every: int = 100
-    """Every this many runs (run % diagram_every == 0) also run through the Diagram with ``diagram_schemes``."""
+    """One run in this many also runs through the Diagram with ``diagram_schemes``: every ``diagram_every``th
+    block of consecutive runs, one of each kind (:meth:`through_diagram`); 0: none."""
+
+    def through_diagram(self, run: int) -> bool:
+        """Whether run ``run`` belongs to the Diagram subsample (which holds every kind equally)."""
+        return bool(self.diagram_every) and (run // len(SINGULARITY_KINDS)) % self.diagram_every == 0
 
     @property
     def chunks(self) -> int:

@@ -253,7 +253,8 @@ def study_markdown(table: pa.Table, spec: StudySpec, executions: list[dict]) -> 
         "",
         f"* {runs} runs of the IRb 2000 with the batch engine, each with {len(spec.batch_schemes)} schemes "
         f"({', '.join(f'`{s}`' for s in spec.batch_schemes)}): {table.num_rows - sampled.num_rows} simulations.",
-        f"* Through the Drake Diagram, every {spec.diagram_every}th run ({sampled_runs} runs) also with "
+        f"* Through the Drake Diagram, one run in {spec.diagram_every} ({sampled_runs} runs: every "
+        f"{spec.diagram_every}th block of {len(SINGULARITY_KINDS)} runs, one of each kind) also with "
         f"{', '.join(f'`{s}`' for s in spec.diagram_schemes) or 'no scheme'}: {sampled.num_rows} simulations.",
         f"* Parameters: epsilon {p.epsilon:g}, lambda_max {p.lambda_max:g}, w_min {p.w_min:g}, "
         f"feedback gain {p.feedback_gain:g} 1/s, gain shaping {p.gain_shaping}, control period "
