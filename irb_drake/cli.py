@@ -338,7 +338,7 @@ def _cmd_fit(args) -> int:
     best, today = evaluations[0], today_of(evaluations)
     print(
         f"fit: {len(evaluations)} candidates; best: {best.candidate.label()}, loss {best.loss:g} "
-        f"(today's table: {today.loss:g}); " + ("adoptable" if adoptable(best, today) else "today's table stays")
+        f"(today's table: {today.loss:g}); {sum(adoptable(e, today) for e in evaluations)} candidates adoptable"
     )
     print(_written(files))
     return 0

@@ -71,11 +71,12 @@ def _evaluation(*verdicts: str) -> Evaluation:
     return Evaluation(TODAY, Report(rows=rows))
 
 
-def test_a_candidate_is_adopted_only_if_it_agrees_more_and_loses_no_agreement():
+def test_a_candidate_is_adopted_only_if_it_agrees_more_and_no_row_matches_worse():
     today = _evaluation("agrees", "differs", "same magnitude")
     assert adoptable(_evaluation("agrees", "agrees", "same magnitude"), today)
-    assert not adoptable(_evaluation("same magnitude", "agrees", "agrees"), today)  # loses row 0
+    assert not adoptable(_evaluation("same magnitude", "agrees", "agrees"), today)  # row 0 agrees no more
     assert not adoptable(_evaluation("agrees", "same magnitude", "same magnitude"), today)  # no more agreements
+    assert not adoptable(_evaluation("agrees", "agrees", "differs"), today)  # row 2 loses its match
     assert today.loss == 0 + 3 + 1
 
 

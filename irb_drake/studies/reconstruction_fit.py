@@ -12,8 +12,8 @@ Each candidate runs the reproduction's cases on the batch engine and gets
 the report's verdicts.  The loss (:data:`VERDICT_LOSS`) adds 0 for a row
 that agrees, 1 for the same magnitude and 3 for one that differs; on a tie
 today's table comes first, then the grid's order.  A candidate is adopted
-only if it agrees on more rows than today's table and loses none of today's
-agreements (:func:`adoptable`).
+only if it agrees on more rows than today's table and no row matches the paper
+less well than today (:func:`adoptable`).
 """
 
 from __future__ import annotations
@@ -91,10 +91,15 @@ def evaluate(candidate: Candidate, cases: list[Case]) -> Evaluation:
     return Evaluation(candidate, build_report(results, desired, robot))
 
 
-def adoptable(best: Evaluation, today: Evaluation) -> bool:
-    """More rows agree, and every row that agrees today still does."""
-    kept = all(b == "agrees" for t, b in zip(today.verdicts, best.verdicts, strict=True) if t == "agrees")
-    return kept and best.tally()["agrees"] > today.tally()["agrees"]
+def worse_rows(candidate: Evaluation, today: Evaluation) -> list[int]:
+    """The rows whose verdict is worse than today's (agrees > same magnitude > differs)."""
+    pairs = zip(candidate.verdicts, today.verdicts, strict=True)
+    return [i for i, (c, t) in enumerate(pairs) if VERDICTS.index(c) > VERDICTS.index(t)]
+
+
+def adoptable(candidate: Evaluation, today: Evaluation) -> bool:
+    """More rows agree, and no row loses the match it has today: none agrees less well than it does now."""
+    return not worse_rows(candidate, today) and candidate.tally()["agrees"] > today.tally()["agrees"]
 
 
 def search(cases: list[Case]) -> list[Evaluation]:
@@ -121,6 +126,22 @@ def sensitivity(evaluations: list[Evaluation]) -> dict[str, dict[int, int]]:
     return out
 
 
+def most_agreeing_line(evaluations: list[Evaluation], today: Evaluation) -> str:
+    """The candidate with the most agreements (least loss among them), and what it loses of today's."""
+    most = min(evaluations, key=lambda e: (-e.tally()["agrees"], e.loss))
+    lost = [
+        f"{today.report.rows[i].case}: {today.report.rows[i].quantity} ({today.verdicts[i]} today, "
+        f"{most.verdicts[i]} there)"
+        for i in worse_rows(most, today)
+    ]
+    t = most.tally()
+    return (
+        f"* Most agreements ({most.candidate.label()}): loss {most.loss:g}, {t['agrees']} / {t['same magnitude']} / "
+        f"{t['differs']}; "
+        + ("adoptable." if adoptable(most, today) else f"not adoptable: it matches worse on {'; '.join(lost)}.")
+    )
+
+
 def fit_lines(evaluations: list[Evaluation]) -> list[str]:
     """The subsection "The reconstruction" of "What the model leaves open"."""
     today = today_of(evaluations)
@@ -141,8 +162,10 @@ def fit_lines(evaluations: list[Evaluation]) -> list[str]:
         f"* Best candidate ({best.candidate.label()}): loss {best.loss:g}, "
         f"{best.tally()['agrees']} / {best.tally()['same magnitude']} / {best.tally()['differs']}; "
         + ("adopted." if adoptable(best, today) else "not adopted: "
-           + ("it loses an agreement that holds today." if best.tally()["agrees"] > today.tally()["agrees"]
+           + ("a row matches worse than today." if best.tally()["agrees"] > today.tally()["agrees"]
               else "it agrees on no more rows than today's table.")),
+        most_agreeing_line(evaluations, today),
+        f"* Candidates that could be adopted: {sum(adoptable(e, today) for e in evaluations)} of {len(evaluations)}.",
         "",
         "| case | quantity | today | best candidate "
         "| values that change the verdict: a2, a3, joints 1-3 speed, servo |",
