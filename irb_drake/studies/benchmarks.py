@@ -295,8 +295,11 @@ def bench_batch(runs: int = 10_000) -> dict:
     wall = time.perf_counter() - start
     finite = bool(np.isfinite(result.logs["qdot"]).all())
     cycles = runs * (len(result.logs["t"]))
+    import numba
+
     return {
         "runs": runs,
+        "threads": numba.get_num_threads(),
         "wall_s": wall,
         "runs_per_s": runs / wall,
         "cycles_per_s": cycles / wall,
@@ -315,7 +318,7 @@ def run_benchmarks(progress=print, *, start_times: bool = True) -> dict:
     progress("benchmark: flops of one cycle, counted on the uncompiled law ...")
     results = {"machine": machine_description(), "cycle": cycle, "realtime": realtime, "batch": batch}
     results["flops"] = count_cycle_flops()
-    results["kernel_vs_peak"] = kernel_vs_peak(results["flops"]["total"], cycle, results["machine"]["cpu_mhz"])
+    results["kernel_vs_peak"] = kernel_vs_peak(results["flops"]["total"], batch, results["machine"]["cpu_mhz"])
     if start_times:
         progress("benchmark: cold start (an empty Numba cache) and a later start ...")
         results["cold_start_s"] = bench_start(cold=True)
@@ -323,14 +326,15 @@ def run_benchmarks(progress=print, *, start_times: bool = True) -> dict:
     return results
 
 
-def kernel_vs_peak(flops: int, cycle: dict, cpu_mhz: float | None) -> dict:
-    """The compiled kernel's time (the closed-loop step, which the count covers but for the servo's few
-    flops) against the time its flops need at this core's peak scalar rate."""
+def kernel_vs_peak(flops: int, batch: dict, cpu_mhz: float | None) -> dict:
+    """The compiled kernel's time per cycle and core, in the batch engine's loop (no Python between cycles;
+    the servo and the logs' writes besides the counted law), against the time its flops need at this core's
+    peak scalar rate."""
     if not cpu_mhz:
         return {"cpu_mhz": None}
     peak = cpu_mhz * 1e6 * SCALAR_FLOPS_PER_CYCLE
     limit_us = flops / peak * 1e6
-    kernel_us = cycle["closed_loop_step"]["median_us"]
+    kernel_us = batch["threads"] / batch["cycles_per_s"] * 1e6
     return {
         "cpu_mhz": cpu_mhz,
         "scalar_flops_per_cycle": SCALAR_FLOPS_PER_CYCLE,
@@ -403,8 +407,9 @@ def benchmarks_markdown(r: dict) -> str:
         if k.get("cpu_mhz"):
             lines.append(
                 f"At {k['cpu_mhz']:.0f} MHz and {k['scalar_flops_per_cycle']} scalar flops per clock, a core's peak "
-                f"is {k['peak_gflops']:.1f} GFLOP/s: {f['total']} flops take at least {k['limit_us']:.3f} us. The "
-                f"compiled closed-loop step takes {k['kernel_us']:.2f} us, {k['ratio']:.0f}x that limit."
+                f"is {k['peak_gflops']:.1f} GFLOP/s: {f['total']} flops take at least {k['limit_us']:.3f} us. In the "
+                f"batch engine's compiled loop a cycle takes {k['kernel_us']:.2f} us per core ({b['threads']} "
+                f"threads), {k['ratio']:.0f}x that limit."
             )
     lines += [
         "",
