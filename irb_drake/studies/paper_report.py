@@ -401,7 +401,8 @@ def build_report(
             f"largest |qdot1| up to then {float(np.abs(qdot1_b[: k_w + 1]).max()):.2f} rad/s in b)",
             _ratio_verdict(abs(float(qdot1_b[k_w])), abs(reported))[0],
             f"b) runs joint 1 {abs(float(qdot1_b[k_w])) / max(abs(float(qdot1_a[k_w])), 1e-12):.2f}x as fast as a) "
-            "there: the lower damping of the missed singularity barely shows in joint 1 here.",
+            f"there, with damping {float(L['traj2-b']['damping'][k_w]):.4f} against "
+            f"{float(L['traj2-a']['damping'][k_w]):.4f}.",
         )
     )
     smaller = (
@@ -461,14 +462,19 @@ def build_report(
     return rep
 
 
+def table_cell(text: str) -> str:
+    """Text for a Markdown table cell: a ``|`` in it would start a new column."""
+    return str(text).replace("|", "\\|")
+
+
 def _table(rows: list[Row], with_verdict: bool = True) -> list[str]:
     if with_verdict:
         out = ["| case | quantity | paper (robot) | simulation | verdict | difference |", "|---|---|---|---|---|---|"]
-        out += [f"| {r.case} | {r.quantity} | {r.paper} | {r.ours} | {r.verdict} | {r.note} |" for r in rows]
+        cells = [(r.case, r.quantity, r.paper, r.ours, r.verdict, r.note) for r in rows]
     else:
         out = ["| case | quantity | paper | simulation |", "|---|---|---|---|"]
-        out += [f"| {r.case} | {r.quantity} | {r.paper} | {r.ours} |" for r in rows]
-    return out
+        cells = [(r.case, r.quantity, r.paper, r.ours) for r in rows]
+    return out + ["| " + " | ".join(table_cell(c) for c in row) + " |" for row in cells]
 
 
 FIGURES = (

@@ -28,7 +28,7 @@ from irb_drake.io.cases import Case
 from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
 from irb_drake.model.kinematics import ClosedFormKinematics
 from irb_drake.model.robot import IRB2000, RobotTable
-from irb_drake.studies.paper_report import VERDICTS, Report, build_report
+from irb_drake.studies.paper_report import VERDICTS, Report, build_report, table_cell
 from irb_drake.studies.servo_study import run_with_servo
 
 #: The grid: a2 and a3 [m] within about 10% and 0.06 m of the reconstruction, the joint 1-3 speed limit [rad/s]
@@ -178,7 +178,7 @@ def fit_lines(evaluations: list[Evaluation]) -> list[str]:
         )
         lines.append(
             f"| {row.case} | {row.quantity} | {row.verdict} | {best.report.rows[i].verdict} "
-            f"({best.report.rows[i].ours}) | {counts} |"
+            f"({table_cell(best.report.rows[i].ours)}) | {counts} |"
         )
     return lines
 

@@ -29,6 +29,7 @@ from irb_drake.studies.monte_carlo.trajectories import (
     RANGE_MARGIN_RAD,
     SINGULARITY_KINDS,
 )
+from irb_drake.studies.paper_report import table_cell
 
 #: Confidence level of every interval in the report, and its normal quantile.
 CONFIDENCE = 0.95
@@ -227,7 +228,7 @@ def _plot_kinds(table: pa.Table, path: Path) -> None:
 def _schema_lines() -> list[str]:
     lines = ["| column | type | meaning |", "|---|---|---|"]
     for f in SCHEMA:
-        lines.append(f"| `{f.name}` | {f.type} | {f.metadata[b'description'].decode()} |")
+        lines.append(f"| `{f.name}` | {f.type} | {table_cell(f.metadata[b'description'].decode())} |")
     return lines
 
 
