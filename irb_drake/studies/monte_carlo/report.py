@@ -140,6 +140,15 @@ def _kind_tables(table: pa.Table) -> list[str]:
             flags = _column(_select(table, scheme=s, kind=kind), "time_saturated_s") > 0
             cells.append(f"{100 * flags.mean():.1f}%" if len(flags) else "n/a")
         out.append(f"| {kind} | " + " | ".join(cells) + " |")
+    ours = [s for s in schemes if SCHEMES[s].batchable]
+    out += ["", "Share of runs with an estimate miss (our controller):", "",
+            "| kind | " + " | ".join(f"`{s}`" for s in ours) + " |", "|---|" + "---|" * len(ours)]  # fmt: skip
+    for kind in SINGULARITY_KINDS:
+        cells = []
+        for s in ours:
+            misses = _column(_select(table, scheme=s, kind=kind), "estimate_misses")
+            cells.append(f"{100 * np.mean(misses > 0):.2f}%" if len(misses) else "n/a")
+        out.append(f"| {kind} | " + " | ".join(cells) + " |")
     return out
 
 
