@@ -60,7 +60,7 @@ class ServoSpec:
     @property
     def label(self) -> str:
         if self.model == "first_order":
-            return f"first-order lag {self.time_constant_s * 1e3:g} ms"
+            return f"first-order lag {float(self.time_constant_s or 0.0) * 1e3:g} ms"
         if self.model == "delay":
             return f"delay of {self.delay_periods} period{'s' * (self.delay_periods != 1)}"
         return "ideal"
