@@ -180,7 +180,7 @@ def _plot_ecdf(table: pa.Table, path: Path) -> None:
     panels = [
         ("final_translation_error_m", "final translation error [m], reachable targets", True, True),
         ("peak_speed_fraction", "peak joint speed / its limit", False, False),
-        ("time_saturated_s", "time at a speed limit [s]", False, False),
+        ("time_saturated_s", "time at a speed limit [s], runs that saturate", False, False),
         ("time_singular_s", "time with sigma6 < epsilon [s]", False, False),
     ]
     fig, axes = plt.subplots(2, 2, figsize=(11, 8))
@@ -191,6 +191,8 @@ def _plot_ecdf(table: pa.Table, path: Path) -> None:
             if reachable_only:
                 rows = _select(rows, target_reachable=True)
             x = np.sort(_column(rows, name))
+            if name == "time_saturated_s":
+                x = x[x > 0]
             if len(x) == 0:
                 continue
             style = "-" if SCHEMES[scheme].batchable else "--"
