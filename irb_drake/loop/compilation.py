@@ -19,8 +19,9 @@ from typing import TextIO
 
 import numpy as np
 
-#: A warm-up that takes longer than this [s] is compiling: it is announced.
-COMPILE_NOTICE_AFTER_S = 2.0
+#: A warm-up that takes longer than this [s] is compiling: it is announced.  Loading the cached code took up to
+#: 2.7 s on a 2-core machine busy with other work, compiling it takes 10 s and more.
+COMPILE_NOTICE_AFTER_S = 5.0
 
 
 @contextmanager
