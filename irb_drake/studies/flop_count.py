@@ -149,21 +149,21 @@ class _CountingMath:
 
     pi = _m.pi
 
+    def _call(self, tally: dict, function, x):
+        tally[TALLY.part()] += 1
+        return Counted(function(float(x)))
+
     def sqrt(self, x):
-        TALLY.flops[TALLY.part()] += 1
-        return Counted(self._m.sqrt(float(x)))
+        return self._call(TALLY.flops, self._m.sqrt, x)
 
     def sin(self, x):
-        TALLY.trig[TALLY.part()] += 1
-        return Counted(self._m.sin(float(x)))
+        return self._call(TALLY.trig, self._m.sin, x)
 
     def cos(self, x):
-        TALLY.trig[TALLY.part()] += 1
-        return Counted(self._m.cos(float(x)))
+        return self._call(TALLY.trig, self._m.cos, x)
 
     def exp(self, x):
-        TALLY.trig[TALLY.part()] += 1
-        return Counted(self._m.exp(float(x)))
+        return self._call(TALLY.trig, self._m.exp, x)
 
     def copysign(self, a, b):
         return Counted(self._m.copysign(float(a), float(b)))
