@@ -122,34 +122,39 @@ def _scheme_table(table: pa.Table) -> list[str]:
     return lines
 
 
+def _per_kind(table: pa.Table, title: str, schemes: list[str], cell) -> list[str]:
+    """A table of one statistic, ``cell(values of a scheme and kind)``, per singularity kind and scheme."""
+    out = [title, "", "| kind | " + " | ".join(f"`{s}`" for s in schemes) + " |", "|---|" + "---|" * len(schemes)]
+    for kind in SINGULARITY_KINDS:
+        cells = [cell(_select(table, scheme=s, kind=kind)) for s in schemes]
+        out.append(f"| {kind} | " + " | ".join(cells) + " |")
+    return [*out, ""]
+
+
+def _median_of(name: str):
+    return lambda rows: _fmt(quantile_interval(_column(rows, name), 0.5)[0])
+
+
+def _share_of(name: str, digits: int):
+    def cell(rows: pa.Table) -> str:
+        values = _column(rows, name)
+        return f"{100 * np.mean(values > 0):.{digits}f}%" if len(values) else "n/a"
+
+    return cell
+
+
 def _kind_tables(table: pa.Table) -> list[str]:
     schemes = _schemes(table)
-    header = "| kind | " + " | ".join(f"`{s}`" for s in schemes) + " |"
-    rule = "|---|" + "---|" * len(schemes)
-    out = ["Median final translation error [m], all targets (reachable or not):", "", header, rule]
-    for kind in SINGULARITY_KINDS:
-        cells = []
-        for s in schemes:
-            rows = _select(table, scheme=s, kind=kind)
-            cells.append(_fmt(quantile_interval(_column(rows, "final_translation_error_m"), 0.5)[0]))
-        out.append(f"| {kind} | " + " | ".join(cells) + " |")
-    out += ["", "Share of runs that saturate a joint:", "", header, rule]
-    for kind in SINGULARITY_KINDS:
-        cells = []
-        for s in schemes:
-            flags = _column(_select(table, scheme=s, kind=kind), "time_saturated_s") > 0
-            cells.append(f"{100 * flags.mean():.1f}%" if len(flags) else "n/a")
-        out.append(f"| {kind} | " + " | ".join(cells) + " |")
     ours = [s for s in schemes if SCHEMES[s].batchable]
-    out += ["", "Share of runs with an estimate miss (our controller):", "",
-            "| kind | " + " | ".join(f"`{s}`" for s in ours) + " |", "|---|" + "---|" * len(ours)]  # fmt: skip
-    for kind in SINGULARITY_KINDS:
-        cells = []
-        for s in ours:
-            misses = _column(_select(table, scheme=s, kind=kind), "estimate_misses")
-            cells.append(f"{100 * np.mean(misses > 0):.2f}%" if len(misses) else "n/a")
-        out.append(f"| {kind} | " + " | ".join(cells) + " |")
-    return out
+    return [
+        *_per_kind(table, "Median final translation error [m], all targets (reachable or not):", schemes,
+                   _median_of("final_translation_error_m")),
+        *_per_kind(table, "Median peak joint speed / its limit:", schemes, _median_of("peak_speed_fraction")),
+        *_per_kind(table, "Share of runs that saturate a joint:", schemes, _share_of("time_saturated_s", 1)),
+        *_per_kind(table, "Median time with sigma6 < epsilon [s]:", schemes, _median_of("time_singular_s")),
+        *_per_kind(table, "Share of runs with an estimate miss (our controller):", ours,
+                   _share_of("estimate_misses", 2)),
+    ]  # fmt: skip
 
 
 def _trajectory_table(table: pa.Table) -> list[str]:
