@@ -12,7 +12,8 @@ the paper's speed and range limits.  With ``q`` the measured angles and
 * delay of D periods: the applied increment is ``sat(dq[k - D])`` (zero for
   k < D), the commands waiting in a queue of D increments.
 
-The servo's state beyond ``q`` is ``[r (n), queue (D n)]``; ``r`` starts at ``q0``, the queue at 0.
+The servo's state beyond ``q`` is what its model needs: the setpoint ``r`` (n) of the lag, starting at
+``q0``; the queue (D n) of the delay, starting empty (zero); nothing for the ideal servo.
 """
 
 from __future__ import annotations
@@ -34,17 +35,18 @@ SETTINGS_SIZE = 3
 IDEAL, FIRST_ORDER, DELAYED = 0, 1, 2
 
 
-def state_size(n: int, delay_periods: int) -> int:
-    """Length of the servo state beyond ``q``: the setpoint (n) and the queue (D n)."""
-    return n + n * delay_periods
+def state_size(n: int, model: int, delay_periods: int) -> int:
+    """Length of the servo state beyond ``q``: the setpoint (n) of the lag, the queue (D n) of the delay."""
+    return n if model == FIRST_ORDER else n * delay_periods if model == DELAYED else 0
 
 
 @njit(cache=True)
-def initial_servo_state(q0, state):
-    """The servo state at the start: the setpoint at ``q0``, an empty (zero) queue."""
-    n = q0.shape[0]
-    state[:] = 0.0
-    state[0:n] = q0
+def initial_servo_state(q0, settings, state):
+    """The servo state at the start: the lag's setpoint at ``q0``, the delay's queue empty (zero)."""
+    if int(settings[MODEL]) == FIRST_ORDER:
+        state[:] = q0
+    else:
+        state[:] = 0.0
 
 
 @njit(cache=True)
@@ -60,10 +62,10 @@ def servo_step(q, dq, settings, state, period_s, lower, upper, speed, applied, s
         saturate_increments(q, applied.copy(), period_s, lower, upper, speed, applied, saturated, clamped)
     elif model == DELAYED:
         depth = int(settings[DELAY])
-        due = state[n : 2 * n].copy()
+        due = state[0:n].copy()
         for k in range(depth - 1):
-            state[n + k * n : n + (k + 1) * n] = state[n + (k + 1) * n : n + (k + 2) * n]
-        state[n + (depth - 1) * n : n + depth * n] = dq
+            state[k * n : (k + 1) * n] = state[(k + 1) * n : (k + 2) * n]
+        state[(depth - 1) * n : depth * n] = dq
         saturate_increments(q, due, period_s, lower, upper, speed, applied, saturated, clamped)
     else:
         saturate_increments(q, dq, period_s, lower, upper, speed, applied, saturated, clamped)

@@ -75,7 +75,7 @@ class ServoSpec:
 
     def state_size(self, n: int) -> int:
         """Length of the servo's state beyond the joint angles, for ``n`` joints."""
-        return servo.state_size(n, int(self.delay_periods or 0))
+        return servo.state_size(n, SERVO_MODELS.index(self.model), int(self.delay_periods or 0))
 
     @classmethod
     def from_table(cls, table) -> ServoSpec:

@@ -111,7 +111,7 @@ def _simulate_runs(
         p_d = np.empty(3)
         v_d = np.empty(6)
         servo_state = np.empty(servo_size[r])
-        initial_servo_state(q, servo_state)
+        initial_servo_state(q, servo_settings[r], servo_state)
         for k in range(steps + 1):
             desired_motion_at(k * period_s, p0, dp[r], duration[r], blend[r], p_d, v_d)
             q_log[r, _slot(q_log, k)] = q

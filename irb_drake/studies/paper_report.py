@@ -53,6 +53,14 @@ class Report:
     rows: list[Row] = field(default_factory=list)
     derived: list[Row] = field(default_factory=list)
 
+    def tally(self) -> dict[str, int]:
+        """How many reported quantities get each verdict."""
+        return {v: sum(r.verdict == v for r in self.rows) for v in VERDICTS}
+
+    def tally_text(self) -> str:
+        """The tally as "agree / same magnitude / differ"."""
+        return " / ".join(str(count) for count in self.tally().values())
+
 
 #: The verdict bands.  A simulated value "agrees" with the paper's within this factor (20%), and has the
 #: "same magnitude" within the second; beyond, it "differs".
@@ -376,6 +384,7 @@ def build_report(
     limit = robot.speed_limits[0]
     saturated_1 = any(iv[0] == 1 for iv in b.saturation_intervals_s)
     reported = PAPER["traj2-b"]["joint1_saturation"]
+    peak_verdict, peak_phrase = _ratio_verdict(q1_peak, reported)
     add(
         Row(
             "T2 b) sigma6 only",
@@ -383,10 +392,8 @@ def build_report(
             f"saturates at about {reported:g} rad/s",
             f"{q1_peak:.2f} rad/s at {float(L['traj2-b']['t'][k_peak]):.3f} s ({abs(q1_peak) / limit:.0%} of its "
             f"{limit:g} rad/s limit)" + (", saturated" if saturated_1 else ", not saturated"),
-            _ratio_verdict(q1_peak, reported)[0]
-            if saturated_1
-            else _worst(_ratio_verdict(q1_peak, reported)[0], "same magnitude"),
-            f"{_ratio_verdict(q1_peak, reported)[1]}; {abs(q1_peak) / np.abs(qdot1_a).max():.1f}x the peak of "
+            peak_verdict if saturated_1 else _worst(peak_verdict, "same magnitude"),
+            f"{peak_phrase}; {abs(q1_peak) / np.abs(qdot1_a).max():.1f}x the peak of "
             f"case a), which is {float(qdot1_a[int(np.argmax(np.abs(qdot1_a)))]):.2f} rad/s."
             + ("" if saturated_1 else " Below the limit, so not the saturation the paper reports."),
         )
@@ -539,7 +546,7 @@ def render_markdown(
             f"| {name} | {s.final_translation_error_m:.4f} | {s.final_orientation_error_rad:.4f} | {peaks} "
             f"| {s.min_sigma6:.4f} ({s.time_of_min_sigma6_s:.3f} s) | {crossings} |"
         )
-    counts = {v: sum(r.verdict == v for r in report.rows) for v in ("agrees", "same magnitude", "differs")}
+    counts = report.tally()
     lines += [
         "",
         f"Of {len(report.rows)} reported quantities, {counts['agrees']} agree, {counts['same magnitude']} have the "

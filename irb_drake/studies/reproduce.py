@@ -12,6 +12,7 @@ from irb_drake.analysis.desired_path import desired_path_sigma6
 from irb_drake.io.cases import BUILTIN_CASES, Case
 from irb_drake.io.outputs import Writer, text_writer, write_into, write_tree
 from irb_drake.io.run_files import run_writers
+from irb_drake.model.robot import IRB2000, RobotTable
 from irb_drake.sim.simulation import CaseResult, run_case
 from irb_drake.studies.paper_report import ABLATION, FIGURES, ablation_case, build_report, render_markdown
 from irb_drake.studies.servo_study import FIGURE as SERVO_FIGURE
@@ -40,14 +41,20 @@ def run_all(cases: Iterable[Case], progress: Callable[[str], None] = print) -> d
     return results
 
 
-def desired_path_sigma6_of(results: dict[str, CaseResult]) -> dict[str, np.ndarray]:
-    """sigma6 on the desired path (exact IK) for the Trajectory 1 runs, drawn in Figs. 5 and 7."""
-    return {name: desired_path_sigma6(r.case, r.logs) for name, r in results.items() if name.startswith("traj1")}
+def desired_path_sigma6_of(results: dict[str, CaseResult], robot: RobotTable = IRB2000) -> dict[str, np.ndarray]:
+    """sigma6 on the desired path (exact IK of ``robot``) for the Trajectory 1 runs, drawn in Figs. 5 and 7."""
+    return {name: desired_path_sigma6(r.case, r.logs, robot) for name, r in results.items() if name.startswith("traj1")}
 
 
-def report_markdown(results: dict[str, CaseResult], servo_runs: list[ServoRun] | None = None) -> str:
-    """The report text for these results (what ``report.md`` and ``docs/results.md`` hold)."""
-    desired = desired_path_sigma6_of(results)
+def report_markdown(
+    results: dict[str, CaseResult],
+    desired: dict[str, np.ndarray] | None = None,
+    servo_runs: list[ServoRun] | None = None,
+) -> str:
+    """The report text for these results (what ``report.md`` and ``docs/results.md`` hold); ``desired`` and
+    ``servo_runs`` are computed from the results unless given."""
+    if desired is None:
+        desired = desired_path_sigma6_of(results)
     if servo_runs is None:
         servo_runs = servo_study([r.case for r in results.values()], desired)
     return render_markdown(build_report(results, desired), results, open_questions=open_question_lines(servo_runs))
@@ -171,7 +178,7 @@ def reproduce(
     results = run_all(cases if cases is not None else reproduction_cases(), progress)
     desired = desired_path_sigma6_of(results)
     servo_runs = servo_study([r.case for r in results.values()], desired)
-    markdown = report_markdown(results, servo_runs)
+    markdown = report_markdown(results, desired, servo_runs)
     figures = {f"figures/{name}": write for name, write in figure_writers(results, desired).items()}
     figures[SERVO_FIGURE] = lambda path: plot_servo_study(servo_runs, path)
     if out_dir is not None:

@@ -23,7 +23,7 @@ from irb_drake.loop.closed_loop import simulate_batch
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
 from irb_drake.sim.simulation import CaseResult
-from irb_drake.studies.paper_report import VERDICTS, Report, build_report
+from irb_drake.studies.paper_report import Report, build_report
 
 #: Lags of 0.5 to 8 control periods and delays of 1 to 8 periods: the plausible range of a 1990s joint servo.
 SERVO_GRID = (
@@ -39,9 +39,6 @@ class ServoRun:
     servo: ServoSpec
     results: dict[str, CaseResult]
     report: Report
-
-    def tally(self) -> dict[str, int]:
-        return {v: sum(r.verdict == v for r in self.report.rows) for v in VERDICTS}
 
 
 def run_with_servo(
@@ -93,11 +90,10 @@ def servo_study_lines(runs: list[ServoRun]) -> list[str]:
         k_peak = int(np.argmax(np.abs(qdot1)))
         t_wrist = run.results["traj2-a"].summary.time_of_min_sigma6_s
         k_wrist = int(np.argmin(np.abs(b.logs["t"][:-1] - t_wrist)))
-        tally = run.tally()
         lines.append(
             f"| {run.servo.label} | {_saturation_46(fb)} | {turn[3]:+.2f}, {turn[5]:+.2f} "
             f"| {dls.summary.time_of_min_sigma6_s:.3f} | {qdot1[k_peak]:.2f} ({float(b.logs['t'][k_peak]):.3f}) "
-            f"| {qdot1[k_wrist]:.2f} | {tally['agrees']} / {tally['same magnitude']} / {tally['differs']} |"
+            f"| {qdot1[k_wrist]:.2f} | {run.report.tally_text()} |"
         )
     return lines
 

@@ -20,7 +20,7 @@ class SaturatedIncrements(NamedTuple):
     dq_rad: np.ndarray  # (n,) increments that respect both limits [rad]
     speed_saturated: np.ndarray  # (n,) bool: at or beyond the speed limit
     range_clamped: np.ndarray  # (n,) bool: the increment ends at (or was cut back to) a range limit
-    servo_state: np.ndarray  # the servo's setpoint and queue for the next period
+    servo_state: np.ndarray  # the servo's state (a lag's setpoint, a delay's queue) for the next period
 
 
 class JointIncrementServo(LeafSystem):
@@ -38,8 +38,8 @@ class JointIncrementServo(LeafSystem):
     (:func:`irb_drake.control.saturation.saturate_increments`); a first-order lag or a
     transport delay (:class:`~irb_drake.io.servo_spec.ServoSpec`) changes the increment
     applied, never the limits (:func:`irb_drake.control.servo.servo_step`).
-    ``joint_positions`` is the state (with the servo's setpoint and queue beside
-    it); the other outputs show what the update at the current sample applies.
+    ``joint_positions`` is the state (with a lag's setpoint or a delay's queue
+    beside it); the other outputs show what the update at the current sample applies.
 
     ``q0_rad`` must hold one finite angle per joint, inside the joint ranges
     (:class:`~irb_drake.errors.InputError`, a ``ValueError``, otherwise).
@@ -65,7 +65,7 @@ class JointIncrementServo(LeafSystem):
         self.DeclareStateOutputPort("joint_positions", self._state)
         self._servo_settings = servo.settings()
         servo_state = np.empty(servo.state_size(n))
-        initial_servo_state(np.array(q0, dtype=float), servo_state)
+        initial_servo_state(np.array(q0, dtype=float), self._servo_settings, servo_state)
         self._servo_state = self.DeclareDiscreteState(servo_state)
         self._applied = declare_cached(
             self, "saturated increments", self._saturate, {self.xd_ticket(), self._increments.ticket()}

@@ -38,7 +38,11 @@ class Scheme:
 
 
 def _dls(name: str, label: str, description: str, **changes) -> Scheme:
-    return Scheme(name, label, description, lambda params: DampedLeastSquaresIK(replace(params, **changes)), changes)
+    def make(params: IKParameters) -> LeafSystem:
+        return DampedLeastSquaresIK(scheme.parameters(params))
+
+    scheme = Scheme(name, label, description, make, changes)
+    return scheme
 
 
 def _drake(params: IKParameters) -> LeafSystem:

@@ -19,7 +19,7 @@ from irb_drake.loop.closed_loop import simulate_batch
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.studies.baselines.schemes import SCHEMES
 from irb_drake.studies.compare import simulate_scheme
-from irb_drake.studies.monte_carlo.dataset import SCHEMA, StudySpec
+from irb_drake.studies.monte_carlo.dataset import ROW_ORDER, SCHEMA, StudySpec
 from irb_drake.studies.monte_carlo.metrics import run_metrics
 from irb_drake.studies.monte_carlo.trajectories import StudyTrajectory, draw_chunk
 
@@ -83,11 +83,11 @@ def run_chunk(spec: StudySpec, chunk: int, *, period_s: float = CONTROL_PERIOD_S
     for scheme in spec.batch_schemes:
         for length in sorted(by_length):
             parts.append(_batch_rows(spec, chunk, scheme, by_length[length], period_s))
-    sampled = [t for t in trajectories if spec.through_diagram(t.run)]
     for scheme in spec.diagram_schemes:
-        for length in sorted({step_count(t.case.duration, period_s) for t in sampled}):
-            group = [t for t in sampled if step_count(t.case.duration, period_s) == length]
-            parts.append(_diagram_rows(spec, chunk, scheme, group, period_s))
+        for length in sorted(by_length):
+            sampled = [t for t in by_length[length] if spec.through_diagram(t.run)]
+            if sampled:
+                parts.append(_diagram_rows(spec, chunk, scheme, sampled, period_s))
     columns = {name: [] for name in SCHEMA.names}
     for part in parts:
         for name in columns:
@@ -96,4 +96,4 @@ def run_chunk(spec: StudySpec, chunk: int, *, period_s: float = CONTROL_PERIOD_S
     table = pa.table(
         {name: pa.array(values, type=SCHEMA.field(name).type, from_pandas=True) for name, values in columns.items()}
     )
-    return table.cast(SCHEMA).sort_by([("run", "ascending"), ("engine", "ascending"), ("scheme", "ascending")])
+    return table.cast(SCHEMA).sort_by(ROW_ORDER)

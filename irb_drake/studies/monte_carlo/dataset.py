@@ -27,6 +27,8 @@ from irb_drake.studies.monte_carlo.trajectories import SINGULARITY_KINDS
 #: Raised when the dataset's layout or meaning changes; a folder of another version is not resumed.
 SCHEMA_VERSION = 2
 DATASET_DIR = "results.parquet"
+#: The order of a chunk's rows, and of the whole dataset when read.
+ROW_ORDER = [("run", "ascending"), ("engine", "ascending"), ("scheme", "ascending")]
 MANIFEST = "study.json"
 EXECUTIONS = "executions.json"
 
@@ -140,7 +142,7 @@ def read_manifest(out_dir: Path) -> StudySpec:
 def read_results(out_dir: Path) -> pa.Table:
     """The whole dataset, sorted by run and scheme (the same table whatever order the chunks were written in)."""
     table = ds.dataset(Path(out_dir) / DATASET_DIR, format="parquet", schema=SCHEMA).to_table()
-    return table.sort_by([("run", "ascending"), ("engine", "ascending"), ("scheme", "ascending")])
+    return table.sort_by(ROW_ORDER)
 
 
 def record_execution(out_dir: Path, execution, machine: dict) -> list[dict]:

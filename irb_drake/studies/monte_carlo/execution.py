@@ -63,7 +63,7 @@ class ExecutionReport:
 
 
 class _Progress:
-    """A one-line progress bar on standard error: chunks, runs and runs/s (a line per 10% when not a terminal)."""
+    """A one-line progress bar on standard error: runs done and runs/s (a line per 10% when not a terminal)."""
 
     def __init__(self, total_runs: int, enabled: bool):
         self.total, self.done, self.enabled = total_runs, 0, enabled
@@ -159,13 +159,17 @@ def run_chunks(
     pending = sorted(set(range(spec.chunks)) - completed_chunks(out_dir))
     total_runs = sum(spec.chunk_runs(c) for c in pending)
     start = time.perf_counter()
+
+    def finished(chunk: int, table, client) -> None:
+        write_chunk(out_dir, chunk, table)
+        bar.advance(spec.chunk_runs(chunk))
+        if on_chunk is not None:
+            on_chunk(chunk, client)
+
     if workers is None and scheduler is None:
         bar = _Progress(total_runs, progress)
         for chunk in pending:
-            write_chunk(out_dir, chunk, run_chunk(spec, chunk))
-            bar.advance(spec.chunk_runs(chunk))
-            if on_chunk is not None:
-                on_chunk(chunk, None)
+            finished(chunk, run_chunk(spec, chunk), None)
         return ExecutionReport("in process", len(pending), bar.done, time.perf_counter() - start)
 
     from distributed import Client, as_completed
@@ -190,12 +194,9 @@ def run_chunks(
             for chunk in pending
         }
         for future in as_completed(list(futures), loop=client.loop):
-            chunk = futures[future]
-            write_chunk(out_dir, chunk, future.result())
-            bar.advance(spec.chunk_runs(chunk))
+            table = future.result()
             future.release()
-            if on_chunk is not None:
-                on_chunk(chunk, client)
+            finished(futures[future], table, client)
     finally:
         client.close()
         if cluster is not None:

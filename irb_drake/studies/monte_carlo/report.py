@@ -117,7 +117,7 @@ def _scheme_table(table: pa.Table) -> list[str]:
             f"{_median_tail(_column(reachable, 'final_translation_error_m'))} | "
             f"{_median_tail(_column(rows, 'peak_speed_fraction'))} | "
             f"{_rate(_column(rows, 'time_saturated_s') > 0)} | "
-            f"{_fmt(quantile_interval(_column(rows, 'time_singular_s'), 0.5)[0])} | {miss} |"
+            f"{_median_of('time_singular_s')(rows)} | {miss} |"
         )
     return lines
 
