@@ -98,6 +98,12 @@ def test_the_diagram_subsample_holds_every_kind_equally():
     assert not any(replace(spec, diagram_every=0).through_diagram(run) for run in range(100))
 
 
+def test_a_study_with_a_short_last_chunk_runs_each_run_once():
+    spec = replace(SMALL, runs=7, chunk_size=3, batch_schemes=("dls",))
+    runs = [run for c in range(spec.chunks) for run in run_chunk(spec, c)["run"].to_pylist()]
+    assert runs == list(range(7))
+
+
 def test_a_chunk_is_drawn_from_its_seed_and_index_alone():
     a = draw_chunk(1, 5, 6, DEFAULT_PARAMETERS)
     b = draw_chunk(1, 5, 6, DEFAULT_PARAMETERS)

@@ -75,7 +75,7 @@ def _diagram_rows(spec: StudySpec, chunk: int, scheme: str, runs: list[StudyTraj
 
 def run_chunk(spec: StudySpec, chunk: int, *, period_s: float = CONTROL_PERIOD_S) -> pa.Table:
     """The rows of chunk ``chunk`` (every run of the chunk with every scheme), in the dataset's schema."""
-    trajectories = draw_chunk(spec.seed, chunk, spec.chunk_runs(chunk), spec.parameters)
+    trajectories = draw_chunk(spec.seed, chunk, spec.chunk_size, spec.parameters, spec.chunk_runs(chunk))
     by_length: dict[int, list[StudyTrajectory]] = defaultdict(list)
     for t in trajectories:
         by_length[step_count(t.case.duration, period_s)].append(t)

@@ -110,11 +110,14 @@ def draw_trajectory(rng: np.random.Generator, run: int, kind: str, params: IKPar
     raise RuntimeError(f"no feasible {kind} trajectory in {MAX_ATTEMPTS} draws")
 
 
-def draw_chunk(seed: int, chunk: int, chunk_size: int, params: IKParameters) -> list[StudyTrajectory]:
-    """The trajectories of one chunk: runs ``chunk * chunk_size`` onwards, kinds in turn."""
+def draw_chunk(
+    seed: int, chunk: int, chunk_size: int, params: IKParameters, count: int | None = None
+) -> list[StudyTrajectory]:
+    """The trajectories of one chunk: ``count`` runs (default ``chunk_size``; fewer in a study's last chunk)
+    from run ``chunk * chunk_size`` on, kinds in turn."""
     rng = np.random.default_rng([seed, chunk])
     first = chunk * chunk_size
     return [
         draw_trajectory(rng, run, SINGULARITY_KINDS[run % len(SINGULARITY_KINDS)], params)
-        for run in range(first, first + chunk_size)
+        for run in range(first, first + (chunk_size if count is None else count))
     ]
