@@ -267,7 +267,7 @@ def count_cycle_flops() -> dict:
         [sys.executable, "-m", "irb_drake.studies.flop_count"], env=env, capture_output=True, text=True, check=False
     )
     if done.returncode != 0:
-        raise RuntimeError(f"the flop count failed: {done.stderr.strip().splitlines()[-1:]}")
+        raise RuntimeError(f"the flop count failed: {(done.stderr.strip().splitlines() or ['no message'])[-1]}")
     cycles = json.loads(done.stdout)["cycles"]
     summary = {}
     for part in PARTS:
