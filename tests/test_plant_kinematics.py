@@ -127,14 +127,6 @@ def test_bad_robot_input_is_one_line(changes, field):
     assert err.value.field == field and "\n" not in str(err.value)
 
 
-def test_the_controller_refuses_an_arm_of_seven_joints_in_one_line():
-    from irb_drake.systems import DampedLeastSquaresIK
-
-    panda = PlantKinematics(PANDA, "panda_hand", "panda_link0", joints=[f"panda_joint{i}" for i in range(1, 8)])
-    with pytest.raises(InputError, match=r"^robot\.joints: the controller handles arms of 6 joints for now, got 7$"):
-        DampedLeastSquaresIK(IKParameters(), model=panda)
-
-
 def ur5_case_text(**robot) -> str:
     table = {"model": str(UR5), "end_effector_frame": "tool0", "base_frame": "base_link", **robot}
     lines = [f"{k} = {json.dumps(v)}" for k, v in table.items()]

@@ -6,8 +6,12 @@ velocity ``v_d``, and the previous singular-value estimate:
 
 1. from ``sigma6_hat``: the weight ``w`` (eq. 24), the damping ``lambda^2``
    (eq. 10) and the feedback shaping ``rho`` (eq. 27);
-2. the weighted task ``Jt = W J``, ``vt = W (v_d + rho K e)`` (eqs. 19, 23, 25, 26);
-3. ``(Jt^T Jt + lambda^2 I) qdot = Jt^T vt`` by Cholesky (eqs. 4, 20, 28-30);
+2. the weighted task ``Jt = W J``, ``vt = W (v_d + rho K e)`` (eqs. 19, 23, 25, 26),
+   with ``W = I - (1 - w) d d^T`` along the direction ``ik.weighting`` chooses
+   (:mod:`irb_drake.control.weighting`);
+3. ``(Jt^T Jt + lambda^2 I) qdot = Jt^T vt`` by Cholesky (eqs. 4, 20, 28-30), or for a
+   redundant arm (n > 6) its task-space form ``(Jt Jt^T + lambda^2 I) y = vt``,
+   ``qdot = Jt^T y`` (:mod:`irb_drake.control.linalg`);
 4. one inverse-iteration step of the estimates on the same factor, with the
    swap on a crossing (eqs. 11-17, 31-33);
 5. the increment ``T qdot``, limited to the speed limits and the joint range.
@@ -43,9 +47,9 @@ from irb_drake.control.damping import damping_squared
 from irb_drake.control.estimator import estimate_from_svd, estimate_step
 from irb_drake.control.faults import input_fault, kinematics_point
 from irb_drake.control.feedback import feedback_shaping, pose_error
-from irb_drake.control.linalg import cholesky_solve, cholesky_upper, normal_equations
+from irb_drake.control.linalg import cholesky_upper, damped_solution, damped_system
 from irb_drake.control.saturation import saturate_increments
-from irb_drake.control.weighting import weight_rows, wrist_normal, wrist_weight
+from irb_drake.control.weighting import weight_along, weighting_direction, wrist_weight
 
 #: Smallest damping [Jacobian units] of a repeated cycle (the fallback).
 FALLBACK_DAMPING = 1e-3
@@ -59,15 +63,17 @@ def initial_estimate(J, settings, est_out):
 
     The weight depends on sigma6 of the weighted Jacobian itself; it is taken from the
     unweighted sigma6 (exact for the DLS scheme, and for WDLS whenever the start lies
-    outside the singular region).
+    outside the singular region).  The singular direction is that of the same SVD.
     """
-    n = J.shape[1]
-    sigma = np.linalg.svd(J)[1]
-    w = wrist_weight(sigma[n - 1], settings[L.EPSILON], settings[L.W_MIN])
+    U, sigma, _ = np.linalg.svd(J)
+    w = wrist_weight(sigma[5], settings[L.EPSILON], settings[L.W_MIN])
+    d = np.empty(6)
+    if int(settings[L.WEIGHTING]) == L.SINGULAR_DIRECTION_WEIGHTING:
+        d[:] = U[:, 5]
+    else:
+        weighting_direction(J, est_out, settings, d)  # the wrist normal, or none: reads no estimate
     Jt = J.copy()
-    normal = np.empty(3)
-    wrist_normal(J, int(settings[L.WRIST_JOINT_A]), int(settings[L.WRIST_JOINT_B]), normal)
-    weight_rows(normal, w, Jt)
+    weight_along(d, w, Jt)
     estimate_from_svd(Jt, est_out)
 
 
@@ -76,10 +82,11 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
     """One cycle: joint increments and diagnostics into ``out``, the next estimate into ``est_out``.
 
     Shapes for an arm of ``n`` joints: ``q`` (n,); ``p`` (3,), ``R`` (3, 3), ``J`` (6, n) at ``q``;
-    ``p_d`` (3,), ``R_d`` (3, 3), ``v_d`` (6,); ``est``, ``est_out`` (2 + 2n,); ``settings``
+    ``p_d`` (3,), ``R_d`` (3, 3), ``v_d`` (6,); ``est``, ``est_out`` (``layout.estimate_size(n)``,); ``settings``
     (``layout.SETTINGS_SIZE``,); limits (n,) [rad, rad/s]; ``out`` (``layout.output_size(n)``,).
     """
     n = q.shape[0]
+    m = est.shape[0] // 2 - 1  # the damped system's size (layout.solve_size)
     eps, lam_max = settings[L.EPSILON], settings[L.LAMBDA_MAX]
     gain = settings[L.FEEDBACK_GAIN]
     track5 = settings[L.TRACK_SIGMA5] > 0.5
@@ -91,6 +98,7 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
     limited = out[2 * n : 3 * n]
     e = out[3 * n : 3 * n + 6]
     scalars = 3 * n + 6
+    d = out[scalars + L.SCALARS : scalars + L.SCALARS + 6]
 
     # eq. 24 at the estimate held in the state
     sigma_hat = est[L.SIGMA6]
@@ -104,6 +112,7 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
         qdot[:] = 0.0
         limited[:] = 0.0
         e[:] = 0.0
+        d[:] = 0.0
         out[scalars + L.DAMPING] = math.sqrt(damping_squared(sigma_hat, eps, lam_max, constant))
         out[scalars + L.FEEDBACK_SHAPING] = feedback_shaping(sigma_hat, eps, shaping)
         out[scalars + L.CROSSED] = 0.0
@@ -112,11 +121,10 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
         return
 
     # the weighted task Jt = W J (eq. 23)
-    normal = np.empty(3)
-    wrist_normal(J, int(settings[L.WRIST_JOINT_A]), int(settings[L.WRIST_JOINT_B]), normal)
+    weighting_direction(J, est, settings, d)
     Jt = J.copy()
-    weight_rows(normal, w, Jt)
-    exact_estimate = np.empty(2 + 2 * n)
+    weight_along(d, w, Jt)
+    exact_estimate = np.empty(2 + 2 * m)
     if exact:  # baseline: the laws use the exact sigma6 of this cycle's W J
         estimate_from_svd(Jt, exact_estimate)
         sigma_hat = exact_estimate[L.SIGMA6]
@@ -131,19 +139,19 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
     v = np.empty(6)
     for i in range(6):
         v[i] = v_d[i] + rho * gain * e[i]
-    weight_rows(normal, w, v)
+    weight_along(d, w, v)
 
     # (Jt^T Jt + lambda^2 I) qdot = Jt^T vt by Cholesky, and one inverse-iteration step sharing G
-    M = np.empty((n, n))
-    y = np.empty(n)
-    G = np.empty((n, n))
-    normal_equations(Jt, v, lambda2, M, y)
+    M = np.empty((m, m))
+    y = np.empty(m)
+    G = np.empty((m, m))
+    damped_system(Jt, v, lambda2, M, y)
     ok = cholesky_upper(M, G)
-    fresh = np.empty(2 + 2 * n)
+    fresh = np.empty(2 + 2 * m)
     crossed = False
     too_fast = True
     if ok:
-        cholesky_solve(G, y, qdot)
+        damped_solution(G, y, Jt, qdot)
         crossed = estimate_step(G, est, lambda2, track5, fresh)
         too_fast = False
         for i in range(n):
@@ -158,13 +166,13 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
             lambda2 = max(damping_squared(fresh[L.SIGMA6], eps, lam_max, constant), floor)
         else:
             lambda2 = max(lam_max * lam_max, floor)
-        normal_equations(Jt, v, lambda2, M, y)
+        damped_system(Jt, v, lambda2, M, y)
         if cholesky_upper(M, G):
-            cholesky_solve(G, y, qdot)
+            damped_solution(G, y, Jt, qdot)
         else:  # no solution: stand still; an identity factor keeps the estimate finite
             qdot[:] = 0.0
             G[:, :] = 0.0
-            for i in range(n):
+            for i in range(m):
                 G[i, i] = 1.0
         crossed_again = estimate_step(G, fresh if ok else est, lambda2, track5, est_out)
         crossed = (crossed != crossed_again) if ok else crossed_again
@@ -202,11 +210,12 @@ class IKCycle(NamedTuple):
     crossed: bool  # sigma5/sigma6 estimates swapped this cycle
     damping_fallback: bool  # the cycle was repeated with more damping
     fault: int  # input fault bit mask (irb_drake.control.faults), 0 when the inputs are fine
+    weighting_direction: np.ndarray  # (6,) unit d of W = I - (1 - w) d d^T, zero without weighting
 
     @classmethod
     def from_outputs(cls, out: np.ndarray, estimate: np.ndarray, n: int, period_s: float) -> IKCycle:
         """A view of ``dls_cycle``'s output vector ``out`` (owned by this result: not copied)."""
-        dq, qdot, limited, error, scalars = _output_places(n)
+        dq, qdot, limited, error, scalars, direction = _output_places(n)
         increments = out[dq]
         return cls(
             joint_increments_rad=increments,
@@ -221,12 +230,14 @@ class IKCycle(NamedTuple):
             crossed=bool(out[scalars + L.CROSSED] > 0.5),
             damping_fallback=bool(out[scalars + L.FALLBACK] > 0.5),
             fault=int(out[scalars + L.FAULT]),
+            weighting_direction=out[direction],
         )
 
 
 @functools.cache
-def _output_places(n: int) -> tuple[slice, slice, slice, slice, int]:
-    return L.dq_slice(n), L.qdot_slice(n), L.limited_slice(n), L.error_slice(n), L.scalar_index(n, 0)
+def _output_places(n: int) -> tuple[slice, slice, slice, slice, int, slice]:
+    places = L.dq_slice(n), L.qdot_slice(n), L.limited_slice(n), L.error_slice(n), L.scalar_index(n, 0)
+    return (*places, L.direction_slice(n))
 
 
 def start_estimate(q_rad: np.ndarray, settings: np.ndarray, model) -> np.ndarray:

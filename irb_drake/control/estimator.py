@@ -10,7 +10,10 @@ the Cholesky factor ``G`` of the DLS solve:
   ``v5_hat <- x5 / ||x5||``;
 * a crossing, ``sigma5_hat < sigma6_hat``, swaps the two estimates and their vectors.
 
-The estimate is the vector ``[sigma5_hat, sigma6_hat, v5_hat (n), v6_hat (n)]``
+For a redundant arm (n > 6) ``M`` is the task-space ``Jt Jt^T + lambda^2 I`` (6 x 6) and
+the vectors are the output singular vectors ``u5_hat``, ``u6_hat``; the steps are the same.
+
+The estimate is the vector ``[sigma5_hat, sigma6_hat, v5_hat (m), v6_hat (m)]``
 (:mod:`irb_drake.control.layout`); the estimates start from a full SVD
 (:func:`estimate_from_svd`).
 """
@@ -77,13 +80,22 @@ def estimate_step(G, est, lambda2, track_sigma5, est_out):
 
 @njit(cache=True)
 def estimate_from_svd(J, est_out):
-    """The exact two smallest singular values of ``J`` (6, n) and their input vectors, from a full SVD."""
-    n = J.shape[1]
-    _, sigma, Vt = np.linalg.svd(J)
-    est_out[0] = sigma[n - 2]
-    est_out[1] = sigma[n - 1]
-    est_out[2 : 2 + n] = Vt[n - 2, :]
-    est_out[2 + n : 2 + 2 * n] = Vt[n - 1, :]
+    """The exact two smallest singular values of ``J`` (6, n) and their vectors, from a full SVD.
+
+    The input vectors ``v`` for n <= 6 (the joint-space form), the output vectors ``u`` for n > 6
+    (the task-space form; :func:`irb_drake.control.layout.solve_size`).
+    """
+    rows, n = J.shape
+    U, sigma, Vt = np.linalg.svd(J)
+    m = min(rows, n)
+    est_out[0] = sigma[m - 2]
+    est_out[1] = sigma[m - 1]
+    if n <= rows:
+        est_out[2 : 2 + m] = Vt[m - 2, :]
+        est_out[2 + m : 2 + 2 * m] = Vt[m - 1, :]
+    else:
+        est_out[2 : 2 + m] = U[:, m - 2]
+        est_out[2 + m : 2 + 2 * m] = U[:, m - 1]
 
 
 class SingularValueEstimate(NamedTuple):

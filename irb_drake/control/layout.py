@@ -26,24 +26,46 @@ EXACT_SVD = 7
 WRIST_JOINT_A = 8
 WRIST_JOINT_B = 9
 """Indices (0-based) of the two joints whose axes span the wrist normal n of eq. 23."""
-SETTINGS_SIZE = 10
+WEIGHTING = 10
+"""Which direction the weighting W = I - (1 - w) d d^T acts along: one of the codes below."""
+SETTINGS_SIZE = 11
 
-# --- the estimate: [sigma5_hat, sigma6_hat, v5_hat (n), v6_hat (n)] (eqs. 11-17) --------------------
+# --- the weighting codes (ik.weighting) -----------------------------------------------------------------
+NO_WEIGHTING = 0
+"""W = I (the DLS scheme)."""
+WRIST_WEIGHTING = 1
+"""d = [0; z_a x z_b], the wrist normal of eq. 23."""
+SINGULAR_DIRECTION_WEIGHTING = 2
+"""d = u6, the estimated output singular direction of the smallest singular value."""
+
+# --- the estimate: [sigma5_hat, sigma6_hat, v5_hat (m), v6_hat (m)] (eqs. 11-17) --------------------
 SIGMA5 = 0
 SIGMA6 = 1
+TASK_SIZE = 6
+"""Rows of the Jacobian: the dimension of the end-effector task."""
+
+
+def solve_size(n: int) -> int:
+    """Size m of the damped system the cycle factors for an arm of ``n`` joints.
+
+    ``n`` for the joint-space form of eq. 4 (n <= 6), 6 for the task-space form of a
+    redundant arm (n > 6): ``(J J^T + lambda^2 I) y = v``, ``qdot = J^T y``.  The estimates'
+    vectors have this size: input singular vectors v in joint space, output ones u in task space.
+    """
+    return min(n, TASK_SIZE)
 
 
 def estimate_size(n: int) -> int:
     """Length of the estimate vector of an arm with ``n`` joints."""
-    return 2 + 2 * n
+    return 2 + 2 * solve_size(n)
 
 
 def v5_slice(n: int) -> slice:
-    return slice(2, 2 + n)
+    return slice(2, 2 + solve_size(n))
 
 
 def v6_slice(n: int) -> slice:
-    return slice(2 + n, 2 + 2 * n)
+    return slice(2 + solve_size(n), 2 + 2 * solve_size(n))
 
 
 # --- the cycle's scalar results, after the three per-joint blocks dq, qdot_dls, limited ----------------
@@ -63,8 +85,8 @@ SCALARS = 6
 
 
 def output_size(n: int) -> int:
-    """Length of the cycle's output vector: dq (n), qdot_dls (n), limited (n), e (6), the scalars."""
-    return 3 * n + 6 + SCALARS
+    """Length of the cycle's output vector: dq (n), qdot_dls (n), limited (n), e (6), the scalars, d (6)."""
+    return 3 * n + 6 + SCALARS + TASK_SIZE
 
 
 def dq_slice(n: int) -> slice:
@@ -90,3 +112,9 @@ def error_slice(n: int) -> slice:
 def scalar_index(n: int, name: int) -> int:
     """Index of one of the scalar results (``DAMPING`` ... ``FAULT``)."""
     return 3 * n + 6 + name
+
+
+def direction_slice(n: int) -> slice:
+    """The unit direction d of this cycle's weighting ``W = I - (1 - w) d d^T`` (zero without weighting)."""
+    start = 3 * n + 6 + SCALARS
+    return slice(start, start + TASK_SIZE)

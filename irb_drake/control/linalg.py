@@ -4,12 +4,19 @@
 ``y = J^T v`` and ``M = J^T J + lambda^2 I`` (eq. 28), factor ``M = G^T G`` by
 Cholesky (eq. 29), then two triangular solves ``G^T z = y``, ``G qdot = z``
 (eq. 30).  The factor is reused by the singular-value estimates.
+
+A redundant arm (n > 6) has ``n - 6`` zero singular values in ``J^T J``, which
+the estimates would find instead of sigma6; its cycle uses the task-space form
+of the same solution, ``(J J^T + lambda^2 I) y = v``, ``qdot = J^T y``, whose
+6 x 6 matrix has the eigenvalues ``sigma_i^2 + lambda^2`` of the six singular
+values (:func:`damped_system`, :func:`damped_solution`).
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 
@@ -69,3 +76,44 @@ def cholesky_solve(G, b, x):
         for k in range(i + 1, n):
             t -= G[i, k] * x[k]
         x[i] = t / G[i, i]
+
+
+@njit(cache=True)
+def task_normal_equations(J, lambda2, M):
+    """``M = J J^T + lambda^2 I`` (6, 6) of the task-space form, for J (6, n)."""
+    rows, n = J.shape
+    for i in range(rows):
+        for j in range(i, rows):
+            s = 0.0
+            for k in range(n):
+                s += J[i, k] * J[j, k]
+            M[i, j] = s
+            M[j, i] = s
+        M[i, i] += lambda2
+
+
+@njit(cache=True)
+def damped_system(J, v, lambda2, M, y):
+    """The damped system of J (6, n): the joint-space form (eq. 28) when ``M`` is (n, n), the task-space form
+    (``M = J J^T + lambda^2 I``, ``y = v``) when ``M`` is (6, 6) and n > 6."""
+    if M.shape[0] == J.shape[1]:
+        normal_equations(J, v, lambda2, M, y)
+    else:
+        task_normal_equations(J, lambda2, M)
+        y[:] = v
+
+
+@njit(cache=True)
+def damped_solution(G, y, J, qdot):
+    """``qdot`` (n,) from the factor ``G`` of :func:`damped_system`'s matrix and its right-hand side ``y``."""
+    n = J.shape[1]
+    if G.shape[0] == n:
+        cholesky_solve(G, y, qdot)
+        return
+    x = np.empty(G.shape[0])
+    cholesky_solve(G, y, x)
+    for i in range(n):
+        s = 0.0
+        for k in range(G.shape[0]):
+            s += J[k, i] * x[k]
+        qdot[i] = s

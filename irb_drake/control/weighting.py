@@ -1,17 +1,27 @@
-"""Weighted DLS for the wrist singularity (paper eqs. 18-24, ``docs/method.md`` section 5).
+"""Weighted DLS (paper eqs. 18-24, ``docs/method.md`` section 5): ``W = I - (1 - w) d d^T`` along a unit direction d.
 
-At the wrist singularity of a spherical wrist the angular velocity the wrist
-cannot produce is along ``n = z_a x z_b``, the normal to the axes of the two
-wrist joints that align with it (joints 4 and 5 of the IRb 2000; the joint
-axes are the angular rows of their Jacobian columns).  The task is weighted by
-``W = blockdiag(I_3, I_3 - (1 - w) n n^T)`` (eq. 23), which scales that one
-component by ``w`` (eq. 24).
+The task is weighted along one direction ``d`` of the six-dimensional task space,
+scaling that one component by ``w`` (eq. 24); ``ik.weighting`` chooses ``d``:
+
+* ``"wrist"`` (eq. 23): at the wrist singularity of a spherical wrist the angular
+  velocity the wrist cannot produce is along ``n = z_a x z_b``, the normal to the
+  axes of two wrist joints (joints 4 and 5 of the IRb 2000; the joint axes are the
+  angular rows of their Jacobian columns), so ``d = [0; n]`` and
+  ``W = blockdiag(I_3, I_3 - (1 - w) n n^T)``;
+* ``"singular_direction"``, for any arm: ``d = u6``, the estimated output singular
+  direction of the smallest singular value, ``u6 = J v6_hat / ||J v6_hat||`` in the
+  joint-space form and the estimated ``u6_hat`` itself in the task-space form;
+* ``"none"``: ``W = I``.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
+
+from irb_drake.control import layout as L
 
 
 @njit(cache=True)
@@ -33,46 +43,91 @@ def wrist_normal(J, joint_a, joint_b, n):
 
 
 @njit(cache=True)
-def weight_rows(n, w, X):
-    """``X <- W X`` for the W of eq. 23, without forming W: X (6,) or (6, k), in place.
-
-    Only the angular rows change: ``X[3:] - (1 - w) n (n^T X[3:])``.
-    """
+def weight_along(d, w, X):
+    """``X <- W X`` for ``W = I - (1 - w) d d^T`` without forming W: d (6,), X (6,) or (6, k), in place."""
     shrink = 1.0 - w
+    if shrink == 0.0:
+        return
     if X.ndim == 1:
-        t = shrink * (n[0] * X[3] + n[1] * X[4] + n[2] * X[5])
-        X[3] -= t * n[0]
-        X[4] -= t * n[1]
-        X[5] -= t * n[2]
+        t = 0.0
+        for i in range(6):
+            t += d[i] * X[i]
+        t *= shrink
+        for i in range(6):
+            X[i] -= t * d[i]
         return
     for j in range(X.shape[1]):
-        t = shrink * (n[0] * X[3, j] + n[1] * X[4, j] + n[2] * X[5, j])
-        X[3, j] -= t * n[0]
-        X[4, j] -= t * n[1]
-        X[5, j] -= t * n[2]
+        t = 0.0
+        for i in range(6):
+            t += d[i] * X[i, j]
+        t *= shrink
+        for i in range(6):
+            X[i, j] -= t * d[i]
 
 
 @njit(cache=True)
-def weighted_jacobian(J, w, joint_a, joint_b, out):
-    """``out = W J`` (eq. 23) with the wrist normal of ``J`` itself and the weight ``w``."""
-    normal = np.empty(3)
-    wrist_normal(J, joint_a, joint_b, normal)
-    out[:, :] = J
-    weight_rows(normal, w, out)
+def weighting_direction(J, est, settings, d):
+    """The direction d (6,) of this cycle's weighting (the module docstring), into ``d``; zero for none.
+
+    ``est`` is the estimate held from the previous cycle (:mod:`irb_drake.control.layout`).  When
+    ``J v6_hat`` vanishes to the last bit there is no direction to weight, and d is zero.
+    """
+    code = int(settings[L.WEIGHTING])
+    d[:] = 0.0
+    if code == L.WRIST_WEIGHTING:
+        wrist_normal(J, int(settings[L.WRIST_JOINT_A]), int(settings[L.WRIST_JOINT_B]), d[3:6])
+    elif code == L.SINGULAR_DIRECTION_WEIGHTING:
+        rows, n = J.shape
+        m = est.shape[0] // 2 - 1
+        v6 = est[2 + m : 2 + 2 * m]
+        if n == m:  # joint space: u6 = J v6 / ||J v6||
+            for i in range(rows):
+                s = 0.0
+                for k in range(n):
+                    s += J[i, k] * v6[k]
+                d[i] = s
+        else:  # task space: the estimate's vectors are output singular vectors already
+            d[:] = v6
+        norm = 0.0
+        for i in range(6):
+            norm += d[i] * d[i]
+        norm = math.sqrt(norm)
+        if not (norm > 0.0 and np.isfinite(norm)):
+            d[:] = 0.0
+            return
+        for i in range(6):
+            d[i] /= norm
 
 
-def weighted_jacobians(J: np.ndarray, w, wrist_joints: tuple[int, int] = (3, 4)) -> np.ndarray:
-    """:func:`weighted_jacobian` over leading (batch) dimensions: ``J`` (..., 6, n), ``w`` (...)."""
+def weighted_jacobians(
+    J: np.ndarray, w, wrist_joints: tuple[int, int] = (3, 4), directions: np.ndarray | None = None
+) -> np.ndarray:
+    """``W J`` over leading (batch) dimensions: ``J`` (..., 6, n), ``w`` (...).
+
+    Along ``directions`` (..., 6), the logged ``weighting_direction`` of a run; without them along the
+    wrist normal ``[0; z_a x z_b]`` of each ``J`` itself, of the joints ``wrist_joints`` (eq. 23).
+    """
     J = np.asarray(J, dtype=float)
     lead = J.shape[:-2]
     flat = np.ascontiguousarray(J.reshape(-1, *J.shape[-2:]))
-    weights = np.broadcast_to(np.asarray(w, dtype=float), lead).ravel()
-    out = np.empty_like(flat)
-    _weighted_batch(flat, np.ascontiguousarray(weights), wrist_joints[0], wrist_joints[1], out)
+    weights = np.ascontiguousarray(np.broadcast_to(np.asarray(w, dtype=float), lead).ravel())
+    if directions is None:
+        d = np.zeros((flat.shape[0], 6))
+        _wrist_directions(flat, wrist_joints[0], wrist_joints[1], d)
+    else:
+        d = np.ascontiguousarray(np.broadcast_to(np.asarray(directions, dtype=float), (*lead, 6)).reshape(-1, 6))
+    out = flat.copy()
+    _weighted_batch(d, weights, out)
     return out.reshape(J.shape)
 
 
 @njit(cache=True)
-def _weighted_batch(J, w, joint_a, joint_b, out):
+def _wrist_directions(J, joint_a, joint_b, d):
     for k in range(J.shape[0]):
-        weighted_jacobian(J[k], w[k], joint_a, joint_b, out[k])
+        wrist_normal(J[k], joint_a, joint_b, d[k, 3:6])
+
+
+@njit(cache=True)
+def _weighted_batch(d, w, out):
+    for k in range(out.shape[0]):
+        weight_along(d[k], w[k], out[k])

@@ -7,12 +7,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from irb_drake.control import layout
+from irb_drake.errors import InputError
 from irb_drake.io.validation import check_bool, check_choice, check_number
 from irb_drake.model.robot import CONTROL_PERIOD_S
 
 SCHEMES = ("dls", "wdls")
 ESTIMATORS = ("one", "two", "svd")
 DAMPING_LAWS = ("variable", "constant")
+#: ``ik.weighting``: the direction of the WDLS weighting (irb_drake.control.weighting), by layout code.
+WEIGHTINGS = {
+    "none": layout.NO_WEIGHTING,
+    "wrist": layout.WRIST_WEIGHTING,
+    "singular_direction": layout.SINGULAR_DIRECTION_WEIGHTING,
+}
 
 #: Smallest size of the singular region: below it ``(sigma6_hat / epsilon)^2`` of eqs. 10 and 24 can overflow.
 MIN_EPSILON = 1e-6
@@ -48,6 +55,10 @@ class IKParameters:
     gain_shaping: bool = True
     """Shape the feedback gain with rho (eq. 27), switching it off inside the
     singular region; False keeps rho = 1 everywhere (an ablation of the paper's choice)."""
+    weighting: str | None = None
+    """The direction ``"wdls"`` weights: ``"wrist"`` (eq. 23, the two ``wrist_joints``) or
+    ``"singular_direction"`` (the estimated output singular direction u6, for any arm);
+    ``"none"`` for ``"dls"``.  Default: ``"wrist"`` for ``"wdls"``, ``"none"`` for ``"dls"``."""
 
     def __post_init__(self):
         check_choice("ik.scheme", self.scheme, SCHEMES)
@@ -58,6 +69,18 @@ class IKParameters:
         check_choice("ik.estimator", self.estimator, ESTIMATORS)
         check_bool("ik.gain_shaping", self.gain_shaping)
         check_choice("ik.damping", self.damping, DAMPING_LAWS)
+        if self.weighting is not None:
+            check_choice("ik.weighting", self.weighting, tuple(WEIGHTINGS))
+        if (self.weighting_direction == "none") != (self.scheme == "dls"):
+            wanted = '"none"' if self.scheme == "dls" else '"wrist" or "singular_direction"'
+            raise InputError("ik.weighting", f'scheme "{self.scheme}" takes {wanted}, got "{self.weighting}"')
+
+    @property
+    def weighting_direction(self) -> str:
+        """``weighting``, or its default for the scheme."""
+        if self.weighting is not None:
+            return self.weighting
+        return "wrist" if self.scheme == "wdls" else "none"
         for name in ("epsilon", "lambda_max", "w_min", "feedback_gain"):
             object.__setattr__(self, name, float(getattr(self, name)))
 
@@ -77,4 +100,5 @@ class IKParameters:
         s[layout.CONSTANT_DAMPING] = self.damping == "constant"
         s[layout.EXACT_SVD] = self.estimator == "svd"
         s[layout.WRIST_JOINT_A], s[layout.WRIST_JOINT_B] = wrist_joints
+        s[layout.WEIGHTING] = WEIGHTINGS[self.weighting_direction]
         return s

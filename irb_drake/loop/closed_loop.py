@@ -245,7 +245,11 @@ def simulate_batch(
         "fault": lambda: out_log[..., scalar + layout.FAULT],
         "p_desired": lambda: p_d_log,
         "singular_values": lambda: np.linalg.svd(
-            weighted_jacobians(jacobians(), out_log[..., scalar + layout.WRIST_WEIGHT], model.wrist_joints),
+            weighted_jacobians(
+                jacobians(),
+                out_log[..., scalar + layout.WRIST_WEIGHT],
+                directions=out_log[..., layout.direction_slice(n)],
+            ),
             compute_uv=False,
         ),
         "jacobian_singular_values": lambda: np.linalg.svd(jacobians(), compute_uv=False),

@@ -5,7 +5,7 @@
     cartesian_trajectory ──desired_position/orientation/velocity──> dls_ik ──joint_increments──> joint_servo
                                                     ^                  │                              │
                                                     └──────────── joint_positions ────────────────────┘
-    dls_ik.wrist_weight, joint_servo.joint_positions ──> singular_value_monitor
+    dls_ik.wrist_weight and weighting_direction, joint_servo.joint_positions ──> singular_value_monitor
     every signal of interest ──> VectorLogSink (one per signal, named log_<signal>)
 
 Timing, with T the control period and ``t_k = k T``:
@@ -123,10 +123,11 @@ def collect_logs(loggers: dict[str, VectorLogSink], root_context) -> dict[str, n
 def add_singular_value_monitor(
     builder: DiagramBuilder, loop: IKLoop, model: KinematicModel = IRB2000_KINEMATICS
 ) -> SingularValueMonitor:
-    """Add a :class:`SingularValueMonitor` watching the loop's joints and weight."""
+    """Add a :class:`SingularValueMonitor` watching the loop's joints and weighting."""
     monitor = builder.AddSystem(SingularValueMonitor(model))
     builder.Connect(loop.servo.GetOutputPort("joint_positions"), monitor.GetInputPort("joint_positions"))
     builder.Connect(loop.controller.GetOutputPort("wrist_weight"), monitor.GetInputPort("wrist_weight"))
+    builder.Connect(loop.controller.GetOutputPort("weighting_direction"), monitor.GetInputPort("weighting_direction"))
     return monitor
 
 

@@ -9,7 +9,6 @@ from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle, ik_cycle, start_estimate
 from irb_drake.control.estimator import SingularValueEstimate
 from irb_drake.control.weighting import wrist_weight
-from irb_drake.errors import InputError
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.closed_loop import closed_form_ik_cycle
 from irb_drake.loop.compilation import ensure_compiled
@@ -17,17 +16,13 @@ from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics,
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.systems._cache import declare_cached
 
-#: The number of joints the paper's joint-space form (eq. 4) serves here.
-SUPPORTED_JOINTS = 6
-
-
 class DampedLeastSquaresIK(LeafSystem):
     """Damped least-squares inverse kinematics with on-line singular-value estimates.
 
     .. code-block:: text
 
-        joint_positions     (6) [rad] ─────>┌──────────┐──> joint_increments         (6) [rad]
-        desired_position    (3) [m] ───────>│          │──> joint_velocity_command   (6) [rad/s]
+        joint_positions     (n) [rad] ─────>┌──────────┐──> joint_increments         (n) [rad]
+        desired_position    (3) [m] ───────>│          │──> joint_velocity_command   (n) [rad/s]
         desired_orientation (9) row-major ─>│  dls_ik  │──> damping                  (1) lambda
         desired_velocity    (6) [m/s;rad/s]>└──────────┘──> wrist_weight             (1) w
                                                          ──> feedback_shaping         (1) rho
@@ -37,10 +32,13 @@ class DampedLeastSquaresIK(LeafSystem):
                                                          ──> estimate_crossing        (1) 1 on a swap
                                                          ──> damping_fallback         (1) 1 if used
                                                          ──> fault                    (1) input fault mask
+                                                         ──> weighting_direction      (6) d of W
 
-    State (discrete, 14): the estimate ``[sigma5_hat, sigma6_hat, v5_hat, v6_hat]``
-    of the two smallest singular values of the weighted Jacobian ``W J`` and
-    their input singular vectors.  An initialization event sets it from a full
+    For an arm of n joints (n >= 6).  State (discrete, 2 + 2m): the estimate
+    ``[sigma5_hat, sigma6_hat, v5_hat, v6_hat]`` of the two smallest singular
+    values of the weighted Jacobian ``W J`` and their singular vectors: input
+    vectors (m = n = 6, the joint-space form) or output vectors (m = 6 < n, the
+    task-space form of a redundant arm; :func:`irb_drake.control.layout.solve_size`).  An initialization event sets it from a full
     SVD at the measured ``q(0)``; afterwards it changes only by the one
     inverse-iteration step per period of :func:`irb_drake.control.cycle.dls_cycle`.
 
@@ -61,9 +59,6 @@ class DampedLeastSquaresIK(LeafSystem):
         model: KinematicModel = IRB2000_KINEMATICS,
     ):
         super().__init__()
-        if model.num_joints != SUPPORTED_JOINTS:
-            handles = f"the controller handles arms of {SUPPORTED_JOINTS} joints for now"
-            raise InputError("robot.joints", f"{handles}, got {model.num_joints}")
         ensure_compiled()
         self.set_name("dls_ik")
         self.params = params
@@ -104,6 +99,7 @@ class DampedLeastSquaresIK(LeafSystem):
         output("estimate_crossing", 1, lambda c: c.crossed)
         output("damping_fallback", 1, lambda c: c.damping_fallback)
         output("fault", 1, lambda c: c.fault)
+        output("weighting_direction", 6, lambda c: c.weighting_direction)
 
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)

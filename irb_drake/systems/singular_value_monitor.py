@@ -15,11 +15,12 @@ class SingularValueMonitor(LeafSystem):
 
     .. code-block:: text
 
-        joint_positions (6) ──>┌─────────┐──> singular_values          (6) of W J, descending
-        wrist_weight    (1) ──>└─────────┘──> jacobian_singular_values (6) of J, descending
+        joint_positions     (n) ──>┌─────────┐──> singular_values          (6) of W J, descending
+        wrist_weight        (1) ──>│         │──> jacobian_singular_values (6) of J, descending
+        weighting_direction (6) ──>└─────────┘
 
-    ``W`` is the weighting matrix of paper eq. 23 built with the controller's
-    current weight ``w`` (``w = 1`` gives ``W = I``).  The controller itself
+    ``W = I - (1 - w) d d^T`` is the controller's current weighting (paper eq. 23 for
+    the wrist; ``w = 1`` or ``d = 0`` gives ``W = I``).  The controller itself
     never computes an SVD after t = 0; this system is for diagnostics.
     """
 
@@ -30,6 +31,7 @@ class SingularValueMonitor(LeafSystem):
         n = model.num_joints
         self._q = self.DeclareVectorInputPort("joint_positions", n)
         self._w = self.DeclareVectorInputPort("wrist_weight", 1)
+        self._d = self.DeclareVectorInputPort("weighting_direction", 6)
         self._jacobian = declare_cached(
             self, "jacobian", lambda c: model.pose_and_jacobian(self._q.Eval(c))[2], {self._q.ticket()}
         )
@@ -37,14 +39,14 @@ class SingularValueMonitor(LeafSystem):
             "singular_values",
             min(6, n),
             self._calc_weighted,
-            prerequisites_of_calc={self._jacobian.ticket(), self._w.ticket()},
+            prerequisites_of_calc={self._jacobian.ticket(), self._w.ticket(), self._d.ticket()},
         )
         self.DeclareVectorOutputPort(
             "jacobian_singular_values", min(6, n), self._calc_plain, prerequisites_of_calc={self._jacobian.ticket()}
         )
 
     def _calc_weighted(self, context: Context, output: BasicVector):
-        J = weighted_jacobians(self._jacobian.Eval(context), self._w.Eval(context)[0], self._model.wrist_joints)
+        J = weighted_jacobians(self._jacobian.Eval(context), self._w.Eval(context)[0], directions=self._d.Eval(context))
         output.SetFromVector(np.linalg.svd(J, compute_uv=False))
 
     def _calc_plain(self, context: Context, output: BasicVector):
