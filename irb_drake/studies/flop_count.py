@@ -238,6 +238,16 @@ def _count_in_this_process() -> dict:
     for module in (cycle, damping, estimator, faults, feedback, linalg, saturation, weighting, closed_loop, kinematics):
         module.math = _CountingMath()
         module.np = _CountingNumpy()
+    kinematics_of = closed_loop.closed_form_kinematics
+
+    def counted_kinematics(q, geometry, p, R, J, p_wc):
+        # the kinematics store literal zeros as plain floats, whose products would go uncounted in the law
+        kinematics_of(q, geometry, p, R, J, p_wc)
+        for a in (p, R, J, p_wc):
+            for index in np.ndindex(a.shape):
+                a[index] = Counted(a[index])
+
+    closed_loop.closed_form_kinematics = counted_kinematics
     source, first = inspect.getsourcelines(estimator.estimate_step)
     start = next(i for i, line in enumerate(source) if "if track_sigma5:" in line)
     end = next(i for i, line in enumerate(source) if "if crossed:" in line)
