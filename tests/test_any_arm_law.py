@@ -155,9 +155,7 @@ def test_a_weighting_that_does_not_fit_the_scheme_is_refused(changes, message):
 
 @pytest.mark.parametrize("weighting", ["none", "singular_direction"])
 def test_the_panda_tracks_a_line_in_a_drake_diagram_with_estimates_on_the_true_singular_values(panda, weighting):
-    params = IKParameters(
-        scheme="dls" if weighting == "none" else "wdls", weighting=weighting, feedback_gain=12.0
-    )
+    params = IKParameters(scheme="dls" if weighting == "none" else "wdls", weighting=weighting, feedback_gain=12.0)
     p0, R0, _ = panda.pose_and_jacobian(PANDA_Q0)
     builder = DiagramBuilder()
     source = builder.AddSystem(CartesianTrajectorySource(p0, R0, [0.1, -0.1, 0.05], 1.0, 0.2))
@@ -179,3 +177,29 @@ def test_the_panda_tracks_a_line_in_a_drake_diagram_with_estimates_on_the_true_s
     np.testing.assert_allclose(port(monitor, "jacobian_singular_values"), sigma, rtol=1e-12)
     # at rest the estimate has converged onto the two smallest of the six singular values
     np.testing.assert_allclose(port(loop.controller, "singular_value_estimates"), sigma[4:], rtol=1e-6)
+
+
+def test_a_panda_case_runs_from_the_command_line_with_its_joint_names(tmp_path):
+    import json
+
+    from irb_drake.cli import main
+
+    from .test_plant_kinematics import ROBOTS
+
+    joints = ", ".join(f'"{name}"' for name in PANDA_JOINTS)
+    path = tmp_path / "panda.toml"
+    path.write_text(
+        'name = "panda-line"\nq0 = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785]\ndp = [0.1, -0.1, 0.05]\n'
+        'duration = 1.0\nblend = 0.2\n[ik]\nscheme = "wdls"\nweighting = "singular_direction"\n'
+        f'feedback_gain = 12.0\n[robot]\nmodel = "{PANDA}"\nend_effector_frame = "panda_hand"\n'
+        f'base_frame = "panda_link0"\njoints = [{joints}]\n[robot.packages]\nexample-robot-data = "{ROBOTS}"\n'
+    )
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["joint_names"] == PANDA_JOINTS
+    assert summary["final_translation_error_m"] < 1e-3
+    assert max(summary["peak_speed_fraction_of_limit"]) <= 1.0
+    logs = np.load(tmp_path / "out" / "log.npz")
+    assert list(logs["joint_names"]) == PANDA_JOINTS and logs["q"].shape[1] == 7
+    # the log's estimates follow the two smallest of the six singular values the monitor computed
+    np.testing.assert_allclose(logs["sigma_estimates"], logs["singular_values"][:, 4:], rtol=1e-3)

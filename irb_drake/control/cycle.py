@@ -274,6 +274,12 @@ def ik_cycle(
     settings : (``layout.SETTINGS_SIZE``,) from :meth:`irb_drake.io.parameters.IKParameters.cycle_settings`.
     period_s : control period T [s].
     """
+    out, est_out = ik_cycle_vectors(q_rad, p_d_m, R_d, v_d, estimate, settings, model, period_s)
+    return IKCycle.from_outputs(out, est_out, model.num_joints, period_s)
+
+
+def ik_cycle_vectors(q_rad, p_d_m, R_d, v_d, estimate, settings, model, period_s) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`ik_cycle` as :func:`dls_cycle`'s flat vectors ``(out, est_out)`` (:mod:`irb_drake.control.layout`)."""
     n = model.num_joints
     # Writable copies: Drake's port and state values are read-only arrays, a type of their own to Numba.
     q = np.array(q_rad, dtype=float)
@@ -297,4 +303,4 @@ def ik_cycle(
         est_out,
         out,
     )
-    return IKCycle.from_outputs(out, est_out, n, period_s)
+    return out, est_out

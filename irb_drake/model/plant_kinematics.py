@@ -28,6 +28,15 @@ from irb_drake.errors import InputError, quote
 MIN_JOINTS = 6
 
 
+def _attached_to_world(plant: MultibodyPlant, body) -> bool:
+    world = plant.world_body()
+    return any(
+        {plant.get_joint(i).parent_body().index(), plant.get_joint(i).child_body().index()}
+        == {world.index(), body.index()}
+        for i in plant.GetJointIndices()
+    )
+
+
 class PlantKinematics:
     """A :class:`~irb_drake.model.kinematics.KinematicModel` backed by a MultibodyPlant."""
 
@@ -52,8 +61,8 @@ class PlantKinematics:
         path = Path(model_file)
         if not path.is_file():
             raise InputError("robot.model", f"no such file: {quote(str(path))}")
-        self.plant = MultibodyPlant(0.0)
-        parser = Parser(self.plant)
+        plant = MultibodyPlant(0.0)
+        parser = Parser(plant)
         for name, folder in (packages or {}).items():
             parser.package_map().Add(name, Path(folder))
         try:
@@ -61,21 +70,47 @@ class PlantKinematics:
         except RuntimeError as err:
             raise InputError("robot.model", f"cannot parse {quote(str(path))}: {str(err).splitlines()[0]}") from None
         for field, name in (("robot.base_frame", base_frame), ("robot.end_effector_frame", end_effector_frame)):
-            if not self.plant.HasFrameNamed(name):
+            if not plant.HasFrameNamed(name):
                 raise InputError(field, f"no frame {quote(name)} in {quote(path.name)}")
-        self._base = self.plant.GetFrameByName(base_frame)
-        self._end_effector = self.plant.GetFrameByName(end_effector_frame)
-        if not self._attached_to_world(self._base.body()):  # some URDFs have a world joint of their own
-            self.plant.WeldFrames(self.plant.world_frame(), self._base, RigidTransform())
-        self.plant.Finalize()
-        self._context = self.plant.CreateDefaultContext()
+        base = plant.GetFrameByName(base_frame)
+        if not _attached_to_world(plant, base.body()):  # some URDFs have a world joint of their own
+            plant.WeldFrames(plant.world_frame(), base, RigidTransform())
+        plant.Finalize()
+        self._select(plant, base, plant.GetFrameByName(end_effector_frame), path.name, joints, wrist_joints,
+                     speed_limits_rad_s)  # fmt: skip
         self.name = path.stem
 
+    @classmethod
+    def from_plant(
+        cls,
+        plant: MultibodyPlant,
+        frame_A,
+        frame_E,
+        *,
+        joints: Sequence[str] | None = None,
+        wrist_joints: Sequence[str] | None = None,
+        speed_limits_rad_s: Sequence[float] | None = None,
+    ) -> PlantKinematics:
+        """The kinematics of ``frame_E`` in ``frame_A`` of a user's finalized ``plant`` (used, not copied).
+
+        The joints and limits are chosen as in the constructor; the plant's other positions are held
+        at their default values.
+        """
+        self = cls.__new__(cls)
+        self._select(plant, frame_A, frame_E, "the plant", joints, wrist_joints, speed_limits_rad_s)
+        self.name = frame_E.name()
+        return self
+
+    def _select(self, plant, base, end_effector, where, joints, wrist_joints, speed_limits_rad_s) -> None:
+        self.plant = plant
+        self._base = base
+        self._end_effector = end_effector
+        self._context = plant.CreateDefaultContext()
         names = list(joints) if joints is not None else self._actuated_joints()
         selected = []
         for name in names:
             if not self.plant.HasJointNamed(name):
-                raise InputError("robot.joints", f"no joint {quote(name)} in {quote(path.name)}")
+                raise InputError("robot.joints", f"no joint {quote(name)} in {quote(where)}")
             joint = self.plant.GetJointByName(name)
             if joint.num_positions() != 1 or joint.num_velocities() != 1:
                 raise InputError("robot.joints", f"{quote(name)} is not a joint of one degree of freedom")
@@ -92,13 +127,20 @@ class PlantKinematics:
         self.wrist_joints = self._wrist(wrist_joints)
         self._q_all = self.plant.GetPositions(self._context).copy()
 
-    def _attached_to_world(self, body) -> bool:
-        world = self.plant.world_body()
-        return any(
-            {self.plant.get_joint(i).parent_body().index(), self.plant.get_joint(i).child_body().index()}
-            == {world.index(), body.index()}
-            for i in self.plant.GetJointIndices()
-        )
+    @property
+    def default_positions(self) -> np.ndarray:
+        """All the plant's positions at their defaults (the held ones), shape (plant.num_positions(),)."""
+        return self._q_all.copy()
+
+    def controlled_positions(self, q_all: np.ndarray) -> np.ndarray:
+        """The controlled joints' angles [rad] out of all the plant's positions."""
+        return np.asarray(q_all, dtype=float)[self._q_index]
+
+    def with_controlled(self, q_all: np.ndarray, q_rad: np.ndarray) -> np.ndarray:
+        """A copy of all the plant's positions with the controlled joints set to ``q_rad``."""
+        out = np.array(q_all, dtype=float)
+        out[self._q_index] = q_rad
+        return out
 
     def _actuated_joints(self) -> list[str]:
         actuated = {self.plant.get_joint_actuator(i).joint().index() for i in self.plant.GetJointActuatorIndices()}
@@ -129,14 +171,22 @@ class PlantKinematics:
             raise InputError("robot.wrist_joints", f"must name two of the controlled joints, got {quote(names)}")
         return (self.joint_names.index(names[0]), self.joint_names.index(names[1]))
 
+    def frame_pose_in_world(self, q_rad: np.ndarray, frame) -> RigidTransform:
+        """``X_WF`` of a ``frame`` of the plant with the controlled joints at ``q_rad``."""
+        self.plant.SetPositions(self._context, self.with_controlled(self._q_all, q_rad))
+        return self.plant.CalcRelativeTransform(self._context, self.plant.world_frame(), frame)
+
     def pose_and_jacobian(self, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``p`` (3,) [m], ``R`` (3, 3) and ``J`` (6, n) ``[linear; angular]`` of the end effector, base frame."""
-        q = self._q_all.copy()
-        q[self._q_index] = q_rad
-        self.plant.SetPositions(self._context, q)
+        self.plant.SetPositions(self._context, self.with_controlled(self._q_all, q_rad))
         X_BE = self.plant.CalcRelativeTransform(self._context, self._base, self._end_effector)
         J_spatial = self.plant.CalcJacobianSpatialVelocity(  # pydrake's stub spells the array type oddly
-            self._context, JacobianWrtVariable.kV, self._end_effector, np.zeros(3), self._base, self._base  # type: ignore[arg-type]
+            self._context,
+            JacobianWrtVariable.kV,
+            self._end_effector,
+            np.zeros(3),
+            self._base,
+            self._base,  # type: ignore[arg-type]
         )
         J = np.vstack([J_spatial[3:, self._v_index], J_spatial[:3, self._v_index]])
         p = np.array(X_BE.translation(), dtype=float)

@@ -16,6 +16,7 @@ from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics,
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.systems._cache import declare_cached
 
+
 class DampedLeastSquaresIK(LeafSystem):
     """Damped least-squares inverse kinematics with on-line singular-value estimates.
 
@@ -38,7 +39,8 @@ class DampedLeastSquaresIK(LeafSystem):
     ``[sigma5_hat, sigma6_hat, v5_hat, v6_hat]`` of the two smallest singular
     values of the weighted Jacobian ``W J`` and their singular vectors: input
     vectors (m = n = 6, the joint-space form) or output vectors (m = 6 < n, the
-    task-space form of a redundant arm; :func:`irb_drake.control.layout.solve_size`).  An initialization event sets it from a full
+    task-space form of a redundant arm; :func:`irb_drake.control.layout.solve_size`).
+    An initialization event sets it from a full
     SVD at the measured ``q(0)``; afterwards it changes only by the one
     inverse-iteration step per period of :func:`irb_drake.control.cycle.dls_cycle`.
 

@@ -1,0 +1,167 @@
+"""DampedLeastSquaresIntegrator: the paper's controller with the ports of Drake's differential-IK integrator."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+
+from irb_drake.control import layout
+from irb_drake.control.cycle import IKCycle, ik_cycle_vectors, start_estimate
+from irb_drake.control.weighting import wrist_weight
+from irb_drake.io.parameters import IKParameters
+from irb_drake.loop.compilation import ensure_compiled
+from irb_drake.model.plant_kinematics import PlantKinematics
+
+#: The controller's parameters when none are given: Trajectory 1's, with the paper's feedback gain K = 12 1/s.
+DEFAULT_PARAMETERS = IKParameters(feedback_gain=12.0)
+
+
+class DampedLeastSquaresIntegrator(LeafSystem):
+    """A drop-in for Drake's ``DifferentialInverseKinematicsIntegrator``, with the paper's law inside.
+
+    .. code-block:: text
+
+        X_AE_desired    (RigidTransform) ──>┌──────────────────┐──> joint_positions          (plant positions)
+        X_WE_desired    (RigidTransform) ──>│                  │──> joint_velocity_command   (n) [rad/s]
+        robot_state     (plant q, v)    ──>│    integrator    │──> singular_value_estimates (2) sigma5, sigma6
+        use_robot_state (bool)          ──>└──────────────────┘──> damping (1) lambda, wrist_weight (1) w,
+                                                                   feedback_shaping (1) rho, fault (1),
+                                                                   estimate_crossing (1), pose_error (6)
+
+    Constructed like Drake's integrator: a MultibodyPlant, the frames ``A`` (default: world) and
+    ``E``, the time step T and parameters (here :class:`~irb_drake.io.parameters.IKParameters`).
+    Connect one of ``X_AE_desired`` and ``X_WE_desired``.  ``robot_state`` and ``use_robot_state``
+    are optional; when ``use_robot_state`` is true the step starts from the measured positions of
+    ``robot_state`` instead of the integrated ones.
+
+    State (discrete): all the plant's positions (the controlled joints integrate; the others are
+    held as :meth:`SetPositions` left them), the singular-value estimate, the previous desired pose
+    and the last cycle's diagnostics.  ``joint_positions`` and the diagnostics ports read the state
+    only, so, as with Drake's integrator, no output depends directly on an input.
+
+    Each step, at ``t_k = k T``: the desired velocity is the finite difference of the desired pose,
+    ``v_d = [(p_d[k] - p_d[k-1]) / T; log(R_d[k] R_d[k-1]^T) / T]`` (zero at the first step), and
+    :func:`irb_drake.control.cycle.dls_cycle` gives the increment, within the speed limits and the
+    joint ranges: ``q[k+1] = q[k] + dq``.  The pose error ``e`` closes the loop through the gain K
+    shaped by rho (eq. 27).  The diagnostics are those of the step that produced the current state.
+    """
+
+    def __init__(
+        self,
+        plant: MultibodyPlant,
+        *frames_and_step,
+        joints: Sequence[str] | None = None,
+        wrist_joints: Sequence[str] | None = None,
+        speed_limits_rad_s: Sequence[float] | None = None,
+    ):
+        """``(plant, frame_A, frame_E, time_step[, parameters])`` or, with A the world, ``(plant, frame_E,
+        time_step[, parameters])``, as Drake's integrator; ``parameters`` are
+        :class:`~irb_drake.io.parameters.IKParameters` (default :data:`DEFAULT_PARAMETERS`), and the
+        keywords are those of :meth:`~irb_drake.model.plant_kinematics.PlantKinematics.from_plant`."""
+        super().__init__()
+        if len(frames_and_step) > 1 and isinstance(frames_and_step[1], float | int):
+            frames_and_step = (plant.world_frame(), *frames_and_step)
+        if not 3 <= len(frames_and_step) <= 4:
+            raise TypeError("expected (plant, [frame_A,] frame_E, time_step[, parameters])")
+        frame_A, frame_E, time_step = frames_and_step[:3]
+        parameters = frames_and_step[3] if len(frames_and_step) == 4 else DEFAULT_PARAMETERS
+        ensure_compiled()
+        self.model = PlantKinematics.from_plant(
+            plant, frame_A, frame_E, joints=joints, wrist_joints=wrist_joints, speed_limits_rad_s=speed_limits_rad_s
+        )
+        self.params = parameters
+        self._frame_A = frame_A
+        self._period_s = float(time_step)
+        self._settings = parameters.cycle_settings(self.model.wrist_joints)
+        n, nq = self.model.num_joints, plant.num_positions()
+
+        self._X_AE = self.DeclareAbstractInputPort("X_AE_desired", AbstractValue.Make(RigidTransform()))
+        self._X_WE = self.DeclareAbstractInputPort("X_WE_desired", AbstractValue.Make(RigidTransform()))
+        self._robot_state = self.DeclareVectorInputPort("robot_state", nq + plant.num_velocities())
+        self._use_robot_state = self.DeclareAbstractInputPort("use_robot_state", AbstractValue.Make(False))
+
+        self._positions = self.DeclareDiscreteState(self.model.default_positions)
+        self._estimate = self.DeclareDiscreteState(layout.estimate_size(n))
+        self._previous = self.DeclareDiscreteState(13)  # p_d (3), R_d row-major (9), 1 once a pose was seen
+        self._last = self.DeclareDiscreteState(layout.output_size(n))
+        self.DeclareStateOutputPort("joint_positions", self._positions)
+
+        def output(name: str, size: int, extract):
+            def calc(context: Context, out: BasicVector):
+                out.SetFromVector(np.atleast_1d(extract(self.last_cycle(context))).astype(float))
+
+            self.DeclareVectorOutputPort(name, size, calc, prerequisites_of_calc={self.xd_ticket()})
+
+        output("joint_velocity_command", n, lambda c: c.joint_velocity_rad_s)
+        output("singular_value_estimates", 2, lambda c: c.estimate[: layout.SIGMA6 + 1])
+        output("damping", 1, lambda c: c.damping)
+        self.DeclareVectorOutputPort("wrist_weight", 1, self._calc_weight, prerequisites_of_calc={self.xd_ticket()})
+        output("feedback_shaping", 1, lambda c: c.feedback_shaping)
+        output("fault", 1, lambda c: c.fault)
+        output("estimate_crossing", 1, lambda c: c.crossed)
+        output("pose_error", 6, lambda c: c.pose_error)
+
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)
+
+    def SetPositions(self, context: Context, positions: np.ndarray) -> None:
+        """Set the integrated positions (all the plant's), and restart the estimate from an SVD there."""
+        q_all = np.asarray(positions, dtype=float)
+        context.SetDiscreteState(self._positions, q_all)
+        q = self.model.controlled_positions(q_all)
+        context.SetDiscreteState(self._estimate, start_estimate(q, self._settings, self.model))
+        context.SetDiscreteState(self._previous, np.zeros(13))
+
+    def last_cycle(self, context: Context) -> IKCycle:
+        """The diagnostics of the step that produced the current state (all zero before the first)."""
+        xd = context.get_discrete_state
+        n = self.model.num_joints
+        return IKCycle.from_outputs(
+            xd(self._last).get_value().copy(), xd(self._estimate).get_value().copy(), n, self._period_s
+        )
+
+    def _calc_weight(self, context: Context, out: BasicVector):
+        s = self._settings
+        sigma6 = context.get_discrete_state(self._estimate).get_value()[layout.SIGMA6]
+        out.SetFromVector([wrist_weight(sigma6, s[layout.EPSILON], s[layout.W_MIN])])
+
+    def _measured(self, context: Context) -> np.ndarray:
+        """All the plant's positions the step starts from: measured or integrated."""
+        q_all = context.get_discrete_state(self._positions).get_value()
+        if self._use_robot_state.HasValue(context) and self._use_robot_state.Eval(context):
+            q_all = self._robot_state.Eval(context)[: len(q_all)]
+        return np.array(q_all, dtype=float)
+
+    def _desired(self, context: Context, q_rad: np.ndarray) -> RigidTransform:
+        if self._X_AE.HasValue(context):
+            return self._X_AE.Eval(context)
+        X_WE = self._X_WE.Eval(context)  # Drake's port fails here, in one line, when neither is connected
+        return self.model.frame_pose_in_world(q_rad, self._frame_A).inverse() @ X_WE
+
+    def _initialize(self, context: Context, discrete_state: DiscreteValues):
+        q = self.model.controlled_positions(self._measured(context))
+        discrete_state.set_value(self._estimate, start_estimate(q, self._settings, self.model))
+
+    def _update(self, context: Context, discrete_state: DiscreteValues):
+        q_all = self._measured(context)
+        q = self.model.controlled_positions(q_all)
+        X = self._desired(context, q)
+        p_d, R_d = np.array(X.translation()), np.array(X.rotation().matrix())
+        previous = context.get_discrete_state(self._previous).get_value()
+        v_d = np.zeros(6)
+        if previous[12] > 0.5:
+            v_d[:3] = (p_d - previous[:3]) / self._period_s
+            turn = RotationMatrix(R_d @ previous[3:12].reshape(3, 3).T).ToAngleAxis()
+            v_d[3:] = turn.axis() * turn.angle() / self._period_s
+        estimate = context.get_discrete_state(self._estimate).get_value()
+        out, est_out = ik_cycle_vectors(q, p_d, R_d, v_d, estimate, self._settings, self.model, self._period_s)
+        dq = out[layout.dq_slice(self.model.num_joints)]
+        discrete_state.set_value(self._positions, self.model.with_controlled(q_all, q + dq))
+        discrete_state.set_value(self._estimate, est_out)
+        discrete_state.set_value(self._previous, np.concatenate([p_d, R_d.reshape(9), [1.0]]))
+        discrete_state.set_value(self._last, out)

@@ -1,0 +1,297 @@
+"""The paper's controller on arms that are not the IRb 2000, beside Drake's differential-IK integrator.
+
+A UR5 and a Franka Panda (the URDFs of PyPI ``example-robot-data``) move through a
+configuration q_s where their smallest singular value vanishes: for the UR5 its wrist
+singularity (wrist 2 at 0), for the Panda the configuration of least sigma6 that a scan of
+joint 4 finds with joints 1, 3, 5 at 0.  The desired motion runs from the pose of q_s with one
+joint offset one way to the pose with it offset the other way, as a straight line and a
+constant-rate rotation, so the exact solution passes close to q_s.  One Diagram holds one
+PoseTrajectorySource (a Drake ``PiecewisePose``) driving, side by side:
+
+* ``DampedLeastSquaresIntegrator`` (ours) with the DLS scheme;
+* ours with the weighted scheme along the estimated singular direction;
+* Drake's ``DifferentialInverseKinematicsIntegrator`` with the arm's speed and range limits.
+
+It also runs the paper's Trajectory 1 on the IRb 2000 with ``ik.weighting = "wrist"`` and
+``"singular_direction"``.  It writes ``docs/any_robot.md`` and ``docs/figures/any_robot.png``:
+
+    pip install -e '.[test]'        # example-robot-data is a test and example dependency
+    python scripts/any_robot.py --docs docs
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import logging
+from importlib.metadata import distribution
+from pathlib import Path
+
+import numpy as np
+from pydrake.multibody.inverse_kinematics import (
+    DifferentialInverseKinematicsIntegrator,
+    DifferentialInverseKinematicsParameters,
+)
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.trajectories import PiecewisePose
+
+from irb_drake.control.feedback import orientation_errors
+from irb_drake.io.cases import BUILTIN_CASES
+from irb_drake.io.outputs import check_docs_dir, text_writer, write_into
+from irb_drake.io.parameters import IKParameters
+from irb_drake.model.plant_kinematics import PlantKinematics
+from irb_drake.model.robot import CONTROL_PERIOD_S
+from irb_drake.sim.simulation import run_case
+from irb_drake.studies.paper_report import table_cell
+from irb_drake.systems import DampedLeastSquaresIntegrator, PoseTrajectorySource
+
+ROBOTS = Path(str(distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data")))
+PACKAGES = {"example-robot-data": ROBOTS}
+DURATION_S = 1.5
+#: The start's and the end's offsets from the singular configuration, in the singular joint [rad].
+START_OFFSET_RAD = 0.3
+FEEDBACK_GAIN = 12.0  # 1/s, the paper's K
+
+
+@dataclasses.dataclass(frozen=True)
+class Arm:
+    name: str
+    urdf: Path
+    base: str
+    frame: str
+    joints: tuple[str, ...] | None
+    q_singular: tuple[float, ...]
+    """A configuration on the singular set, or the start of the scan that finds one."""
+    singular_joint: int
+    """0-based joint that leaves the singular set; the start is offset in it."""
+    scan: bool = False
+    """Set ``singular_joint`` to the least sigma6 of a scan around ``q_singular``."""
+
+
+ARMS = (
+    Arm("UR5", ROBOTS / "robots/ur_description/urdf/ur5_robot.urdf", "base_link", "tool0", None,
+        (0.0, -1.2, 1.6, -1.9, 0.0, 0.0), singular_joint=4),
+    Arm("Panda", ROBOTS / "robots/panda_description/urdf/panda.urdf", "panda_link0", "panda_hand",
+        tuple(f"panda_joint{i}" for i in range(1, 8)), (0.0, -0.3, 0.0, -0.5, 0.0, 2.0, 0.785), singular_joint=3,
+        scan=True),
+)  # fmt: skip
+
+SCHEMES = {
+    "ours, DLS": IKParameters(feedback_gain=FEEDBACK_GAIN),
+    "ours, WDLS along u6": IKParameters(scheme="wdls", weighting="singular_direction", feedback_gain=FEEDBACK_GAIN),
+}
+DRAKE = "Drake's integrator"
+
+
+def smallest_singular_value(model: PlantKinematics, q: np.ndarray) -> float:
+    return float(np.linalg.svd(model.pose_and_jacobian(q)[2], compute_uv=False)[-1])
+
+
+def singular_configuration(arm: Arm, model: PlantKinematics) -> np.ndarray:
+    q = np.array(arm.q_singular)
+    if arm.scan:
+        j = arm.singular_joint
+        values = np.linspace(max(model.lower_limits_rad[j], q[j] - 0.5), min(model.upper_limits_rad[j], q[j] + 0.5),
+                             2001)  # fmt: skip
+        sigmas = [smallest_singular_value(model, np.r_[q[:j], v, q[j + 1 :]]) for v in values]
+        q[j] = values[int(np.argmin(sigmas))]
+    return q
+
+
+def run_arm(arm: Arm) -> dict:
+    model = PlantKinematics(arm.urdf, arm.frame, arm.base, joints=arm.joints, packages=PACKAGES)
+    plant = model.plant
+    q_s = singular_configuration(arm, model)
+    q0, q1 = q_s.copy(), q_s.copy()
+    q0[arm.singular_joint] += START_OFFSET_RAD
+    q1[arm.singular_joint] -= START_OFFSET_RAD
+    q0_all = model.with_controlled(model.default_positions, q0)
+    X_a, X_b = (model.frame_pose_in_world(q, plant.GetFrameByName(arm.frame)) for q in (q0, q1))
+    zero = np.zeros((3, 1))
+    trajectory = PiecewisePose.MakeCubicLinearWithEndLinearVelocity([0.0, DURATION_S], [X_a, X_b], zero, zero)
+
+    builder = DiagramBuilder()
+    source = builder.AddSystem(PoseTrajectorySource(trajectory))
+    frame_A, frame_E = plant.world_frame(), plant.GetFrameByName(arm.frame)
+    controllers = {
+        name: builder.AddSystem(
+            DampedLeastSquaresIntegrator(plant, frame_A, frame_E, CONTROL_PERIOD_S, params, joints=arm.joints)
+        )
+        for name, params in SCHEMES.items()
+    }
+    parameters = DifferentialInverseKinematicsParameters(plant.num_positions(), plant.num_velocities())
+    all_lower = model.with_controlled(model.default_positions, model.lower_limits_rad)
+    all_upper = model.with_controlled(model.default_positions, model.upper_limits_rad)
+    all_speed = model.with_controlled(np.zeros(plant.num_velocities()), model.speed_limits_rad_s)
+    parameters.set_joint_position_limits((all_lower, all_upper))
+    parameters.set_joint_velocity_limits((-all_speed, all_speed))
+    controllers[DRAKE] = builder.AddSystem(
+        DifferentialInverseKinematicsIntegrator(plant, frame_A, frame_E, CONTROL_PERIOD_S, parameters)
+    )
+    for system in controllers.values():
+        builder.Connect(source.GetOutputPort("X_AE_desired"), system.GetInputPort("X_AE_desired"))
+    simulator = Simulator(builder.Build())
+    context = simulator.get_mutable_context()
+    for system in controllers.values():
+        system.SetPositions(system.GetMyMutableContextFromRoot(context), q0_all)
+
+    steps = round(DURATION_S / CONTROL_PERIOD_S)
+    q_log = {name: np.empty((steps + 1, model.num_joints)) for name in controllers}
+    stuck = np.zeros(steps + 1, dtype=bool)
+    t = np.arange(steps + 1) * CONTROL_PERIOD_S
+    for k in range(steps + 1):
+        simulator.AdvanceTo(t[k])
+        for name, system in controllers.items():
+            q_log[name][k] = model.controlled_positions(
+                system.GetOutputPort("joint_positions").Eval(system.GetMyContextFromRoot(context))
+            )
+        status = controllers[DRAKE].GetMyContextFromRoot(context).get_discrete_state(1).get_value()[0]
+        stuck[k] = status == 2  # DifferentialInverseKinematicsStatus.kStuck
+    desired = [trajectory.GetPose(x) for x in t]
+    p_d = np.array([X.translation() for X in desired])
+    R_d = np.array([X.rotation().matrix() for X in desired])
+    rows = {}
+    for name, q in q_log.items():
+        poses = [model.pose_and_jacobian(x) for x in q]
+        p = np.array([x[0] for x in poses])
+        translation = np.linalg.norm(p - p_d, axis=1)
+        orientation = np.linalg.norm(orientation_errors(np.array([x[1] for x in poses]), R_d), axis=1)
+        sigma = np.array([np.linalg.svd(x[2], compute_uv=False)[-1] for x in poses])
+        speed = np.abs(np.diff(q, axis=0)) / CONTROL_PERIOD_S / model.speed_limits_rad_s
+        rows[name] = {
+            "final_translation_mm": 1e3 * translation[-1],
+            "largest_translation_mm": 1e3 * translation.max(),
+            "final_orientation_mrad": 1e3 * orientation[-1],
+            "peak_speed_fraction": speed.max(),
+            "min_sigma6": sigma.min(),
+            "translation_mm": 1e3 * translation,
+            "sigma6": sigma,
+        }
+    return {
+        "arm": arm,
+        "model": model,
+        "q_singular": q_s,
+        "sigma6_singular": smallest_singular_value(model, q_s),
+        "length_m": float(np.linalg.norm(X_b.translation() - X_a.translation())),
+        "rotation_rad": float(abs((X_a.rotation().inverse() @ X_b.rotation()).ToAngleAxis().angle())),
+        "q0": q0,
+        "t": t,
+        "rows": rows,
+        "stuck": stuck,
+    }
+
+
+def stuck_intervals(t: np.ndarray, stuck: np.ndarray) -> str:
+    """The sample times where Drake reports ``stuck``, as intervals."""
+    if not stuck.any():
+        return "never"
+    edges = np.flatnonzero(np.diff(np.r_[0, stuck.astype(int), 0]))
+    return ", ".join(f"{t[a]:.3f}-{t[b - 1]:.3f} s" for a, b in zip(edges[::2], edges[1::2], strict=True))
+
+
+def trajectory1_weightings() -> list[tuple[str, dict]]:
+    rows = []
+    for name in ("traj1-wdls", "traj1-wdls-fb"):
+        case = BUILTIN_CASES[name]
+        for weighting in ("wrist", "singular_direction"):
+            variant = dataclasses.replace(case, ik=dataclasses.replace(case.ik, weighting=weighting))
+            summary = run_case(variant).summary
+            rows.append((f"{name}, {weighting}", dataclasses.asdict(summary)))
+    return rows
+
+
+def figure(results: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, len(results), figsize=(5.5 * len(results), 6), sharex=True, squeeze=False)
+    for column, result in enumerate(results):
+        for name, row in result["rows"].items():
+            axes[0, column].plot(result["t"], row["translation_mm"], label=name)
+            axes[1, column].plot(result["t"], row["sigma6"], label=name)
+        axes[0, column].set_title(result["arm"].name)
+        axes[0, column].set_ylabel("translation error [mm]")
+        axes[1, column].set_ylabel("sigma6 of J")
+        axes[1, column].set_xlabel("t [s]")
+        axes[0, column].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def render(results: list[dict], weightings: list[tuple[str, dict]]) -> str:
+    def fmt(x: float, digits: int = 3) -> str:
+        return f"{x:.{digits}g}"
+
+    lines = ["# Any robot: the paper's controller beside Drake's differential IK", ""]
+    lines += ["Generated by `python scripts/any_robot.py --docs docs`; every number below is computed by it.", ""]
+    lines += [
+        f"Each arm moves in {fmt(DURATION_S)} s from the pose of q0 to the pose of q1, {fmt(START_OFFSET_RAD)} rad "
+        f"on either side of the singular configuration q_s in one joint: a `PiecewisePose` of a straight line "
+        f"(a cubic, at rest at both ends) and a constant-rate rotation. The exact solution passes close to q_s "
+        f"halfway. Control period "
+        f"{fmt(CONTROL_PERIOD_S * 1e3)} ms; our feedback gain K = {fmt(FEEDBACK_GAIN)} 1/s.",
+        "",
+    ]
+    for result in results:
+        arm, model = result["arm"], result["model"]
+        lines += [f"## {arm.name} ({model.num_joints} joints)", ""]
+        names = ", ".join(f"`{n}`" for n in model.joint_names)
+        lines += [
+            f"- joints: {names}",
+            f"- q_s [rad]: {np.array2string(result['q_singular'], precision=4)}; sigma6 there "
+            f"{result['sigma6_singular']:.2e}",
+            f"- line length {fmt(result['length_m'])} m, rotation {fmt(result['rotation_rad'])} rad",
+            f"- start q0 [rad]: {np.array2string(result['q0'], precision=4)}",
+            f"- Drake's integrator reports `stuck`: {stuck_intervals(result['t'], result['stuck'])}",
+            "",
+            "| controller | final translation error [mm] | largest translation error [mm] "
+            "| final orientation error [mrad] | peak joint speed / limit | min sigma6 of J |",
+            "|---|---|---|---|---|---|",
+        ]
+        for name, row in result["rows"].items():
+            lines.append(
+                f"| {table_cell(name)} | {fmt(row['final_translation_mm'])} | {fmt(row['largest_translation_mm'])} "
+                f"| {fmt(row['final_orientation_mrad'])} | {fmt(row['peak_speed_fraction'])} "
+                f"| {row['min_sigma6']:.2e} |"
+            )
+        lines.append("")
+    lines += ["![errors and sigma6](figures/any_robot.png)", ""]
+    lines += ["## Trajectory 1 of the IRb 2000: wrist weighting against the singular direction", ""]
+    lines += [
+        "| case, ik.weighting | final translation error [mm] | final orientation error [mrad] "
+        "| peak joint speed / limit | min sigma6 |",
+        "|---|---|---|---|---|",
+    ]
+    for name, s in weightings:
+        lines.append(
+            f"| {table_cell(name)} | {fmt(1e3 * s['final_translation_error_m'])} "
+            f"| {fmt(1e3 * s['final_orientation_error_rad'])} | {fmt(max(s['peak_speed_fraction_of_limit']))} "
+            f"| {s['min_sigma6']:.2e} |"
+        )
+    lines.append("")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--docs", type=Path, help="write any_robot.md and figures/any_robot.png into this folder")
+    args = parser.parse_args(argv)
+    logging.getLogger("drake").setLevel(logging.ERROR)  # the URDFs' unsupported tags, once per parse
+    docs = check_docs_dir("--docs", args.docs) if args.docs else None
+    results = [run_arm(arm) for arm in ARMS]
+    weightings = trajectory1_weightings()
+    text = render(results, weightings)
+    if docs is None:
+        print(text)
+        return 0
+    write_into(docs, {"any_robot.md": text_writer(text), "figures/any_robot.png": lambda p: figure(results, p)})
+    print(f"wrote {docs / 'any_robot.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
