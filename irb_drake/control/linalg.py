@@ -7,7 +7,7 @@ Cholesky (eq. 29), then two triangular solves ``G^T z = y``, ``G qdot = z``
 
 A redundant arm (n > 6) has ``n - 6`` zero singular values in ``J^T J``, which
 the estimates would find instead of sigma6; its cycle uses the task-space form
-of the same solution, ``(J J^T + lambda^2 I) y = v``, ``qdot = J^T y``, whose
+of the same solution (``docs/method.md`` section 8), ``(J J^T + lambda^2 I) y = v``, ``qdot = J^T y``, whose
 6 x 6 matrix has the eigenvalues ``sigma_i^2 + lambda^2`` of the six singular
 values (:func:`damped_system`, :func:`damped_solution`).
 """
