@@ -1,4 +1,4 @@
-"""Weighted DLS (paper eqs. 18-24, ``docs/method.md`` sections 5 and 8): ``W = I - (1 - w) d d^T`` along a unit direction d.
+"""Weighted DLS (eqs. 18-24, ``docs/method.md`` sections 5 and 8): ``W = I - (1 - w) d d^T`` along a direction d.
 
 The task is weighted along one direction ``d`` of the six-dimensional task space,
 scaling that one component by ``w`` (eq. 24); ``ik.weighting`` chooses ``d``:

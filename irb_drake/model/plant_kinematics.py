@@ -180,13 +180,13 @@ class PlantKinematics:
         """``p`` (3,) [m], ``R`` (3, 3) and ``J`` (6, n) ``[linear; angular]`` of the end effector, base frame."""
         self.plant.SetPositions(self._context, self.with_controlled(self._q_all, q_rad))
         X_BE = self.plant.CalcRelativeTransform(self._context, self._base, self._end_effector)
-        J_spatial = self.plant.CalcJacobianSpatialVelocity(  # pydrake's stub spells the array type oddly
+        J_spatial = self.plant.CalcJacobianSpatialVelocity(
             self._context,
             JacobianWrtVariable.kV,
             self._end_effector,
             np.zeros(3),
             self._base,
-            self._base,  # type: ignore[arg-type]
+            self._base,
         )
         J = np.vstack([J_spatial[3:, self._v_index], J_spatial[:3, self._v_index]])
         p = np.array(X_BE.translation(), dtype=float)
