@@ -157,12 +157,12 @@ def _cmd_diagram(args) -> int:
 
 def _cmd_animate(args) -> int:
     from irb_drake.io.cases import load_case
+    from irb_drake.sim.simulation import case_model
     from irb_drake.viz.meshcat_robot import start_meshcat
     from irb_drake.viz.replay import animate_case, write_animation
 
     case = load_case(args.case)
-    if case.robot is not None:
-        raise InputError("case", "animate draws the IRb 2000 only for now: a [robot] case cannot be replayed")
+    case_model(case)  # a bad [robot] table is one line before anything starts
     out = check_output_file("--out", args.out, suffixes=(".html", ".htm"))
     meshcat = start_meshcat(args.host, None)
     animation = animate_case(case, meshcat)
@@ -357,22 +357,63 @@ def _ik_parameters(args):
             feedback_gain=args.feedback_gain,
             estimator=args.estimator,
             gain_shaping=not args.no_gain_shaping,
+            weighting=args.weighting,
         )
     except InputError as err:
         raise InputError("--" + err.field.removeprefix("ik.").replace("_", "-"), err.message) from None
 
 
+def _teleop_arm(args):
+    """The teleoperated arm and its start: the IRb 2000, a case file's arm, or ``--model FILE --frame NAME``."""
+    import numpy as np
+
+    from irb_drake.io.cases import load_case_file
+    from irb_drake.io.validation import check_joint_positions
+    from irb_drake.model.kinematics import IRB2000_KINEMATICS
+    from irb_drake.model.plant_kinematics import PlantKinematics
+    from irb_drake.sim.simulation import case_model
+    from irb_drake.viz.teleop import DEFAULT_Q0
+
+    if args.case is not None and args.model is not None:
+        raise InputError("--case", "give --case or --model, not both")
+    if (args.model is None) != (args.frame is None):
+        raise InputError("--frame" if args.model is not None else "--model", "--model and --frame go together")
+    if args.case is not None:
+        case = load_case_file(Path(args.case))
+        model, q0 = case_model(case), np.array(case.q0)
+    elif args.model is not None:
+        packages = {}
+        for item in args.package or ():
+            name, sep, folder = item.partition("=")
+            if not (sep and name and folder):
+                raise InputError("--package", f"must be NAME=FOLDER, got {quote(item)}")
+            packages[name] = folder
+        try:
+            model = PlantKinematics.with_default_base(Path(args.model), args.frame, args.base, packages=packages)
+        except InputError as err:  # the [robot] table's fields are these options here
+            options = {"robot.end_effector_frame": "--frame", "robot.base_frame": "--base"}
+            raise InputError(options.get(err.field, "--model"), err.message) from None
+        q0 = np.clip(
+            model.controlled_positions(model.default_positions), model.lower_limits_rad, model.upper_limits_rad
+        )
+    else:
+        model, q0 = IRB2000_KINEMATICS, DEFAULT_Q0
+    if args.q0 is not None:
+        q0 = check_joint_positions("--q0", args.q0, model)
+    return model, q0
+
+
 def _cmd_teleop(args) -> int:
-    from irb_drake.io.validation import check_joint_positions, check_number
-    from irb_drake.viz.teleop import DEFAULT_Q0, run_teleop
+    from irb_drake.io.validation import check_number
+    from irb_drake.viz.teleop import run_teleop
 
     params = _ik_parameters(args)
-    q0 = check_joint_positions("--q0", args.q0) if args.q0 is not None else DEFAULT_Q0
+    model, q0 = _teleop_arm(args)
     duration = None
     if args.duration is not None:
         duration = check_number("--duration", args.duration, minimum=0.0, exclusive_minimum=True, unit="s")
     port = check_integer("--port", args.port, minimum=1, maximum=65535)
-    run_teleop(params, q0, duration_s=duration, host=args.host, port=port)
+    run_teleop(params, q0, duration_s=duration, host=args.host, port=port, model=model)
     return 0
 
 
@@ -388,6 +429,9 @@ def _add_ik_options(parser) -> None:
         "--feedback-gain", type=float, default=12.0, help="feedback gain K [1/s] (default: %(default)s)"
     )
     parser.add_argument("--estimator", default=d.estimator, help='"one" or "two" (default: %(default)s)')
+    parser.add_argument(
+        "--weighting", help='wdls: "wrist" (default) or "singular_direction" (any arm); dls: "none" (default)'
+    )
     parser.add_argument("--no-gain-shaping", action="store_true", help="keep the feedback on in the singular region")
 
 
@@ -464,7 +508,12 @@ def build_parser() -> argparse.ArgumentParser:
     ani.set_defaults(func=_cmd_animate)
     tel = sub.add_parser("teleop", help="drive the arm live in Meshcat with end-effector velocity sliders")
     _add_ik_options(tel)
-    tel.add_argument("--q0", type=float, nargs=6, metavar="Q", help="start joint angles [rad], joints 1..6")
+    tel.add_argument("--q0", type=float, nargs="+", metavar="Q", help="start joint angles [rad], one per joint")
+    tel.add_argument("--case", metavar="FILE", help="the arm and start of a TOML case file (its [robot] table)")
+    tel.add_argument("--model", metavar="FILE", help="another arm's URDF or SDF (with --frame)")
+    tel.add_argument("--frame", metavar="NAME", help="--model's end-effector frame")
+    tel.add_argument("--base", metavar="NAME", help="--model's base frame (default: the parent of its first joint)")
+    tel.add_argument("--package", metavar="NAME=FOLDER", action="append", help="a package:// folder of --model")
     tel.add_argument("--duration", type=float, help="stop after this many simulated seconds (default: run until Quit)")
     _add_meshcat_options(tel, port=True)
     tel.set_defaults(func=_cmd_teleop)

@@ -167,11 +167,66 @@ def test_a_robot_case_round_trips_and_relative_paths_follow_the_case_file(tmp_pa
     assert load_case_file(relative).robot.model == tmp_path / "arms" / "ur5.urdf"
 
 
-def test_animate_refuses_a_robot_case_in_one_line(tmp_path, capsys):
+def test_animate_replays_a_robot_case_with_its_own_geometry(tmp_path, capsys):
     from irb_drake.cli import main
+    from irb_drake.io.cases import load_case_file
+    from irb_drake.viz.meshcat_robot import start_meshcat
+    from irb_drake.viz.replay import MARKER, animate_case
 
     path = tmp_path / "ur5.toml"
     path.write_text(ur5_case_text())
-    assert main(["animate", str(path), "--out", str(tmp_path / "a.html")]) == 2
-    assert capsys.readouterr().err.startswith("error: case: animate draws the IRb 2000 only for now")
-    assert not (tmp_path / "a.html").exists()
+    meshcat = start_meshcat()  # loopback only
+    animation = animate_case(load_case_file(path), meshcat)
+    for link in ("shoulder_link", "forearm_link", "wrist_3_link"):  # the UR5's own bodies
+        assert meshcat.HasPath(f"/drake/visualizer/ur5/{link}")
+    assert meshcat.HasPath(MARKER) and animation.result.summary.joint_names[0] == "shoulder_pan_joint"
+    assert main(["animate", str(path), "--out", str(tmp_path / "a.html")]) == 0
+    assert (tmp_path / "a.html").read_text().startswith("<!DOCTYPE html>")
+    assert "ur5 replayed in Meshcat (42 steps)" in capsys.readouterr().out
+
+
+def test_teleop_drives_another_arm_along_the_commanded_twist():
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from irb_drake.viz.teleop import build_teleop_diagram, teleop_logs
+
+    model = PlantKinematics(UR5, "tool0", "base_link", packages=PACKAGES)
+    q0 = np.array([0.0, -1.2, 1.6, -1.9, -1.2, 0.0])
+    twist = np.array([0.0, 0.1, 0.0, 0.0, 0.0, 0.0])  # 0.1 m/s along y of the base
+    built = build_teleop_diagram(IKParameters(feedback_gain=12.0), q0, command=ConstantVectorSource(twist), log=True,
+                                 model=model)  # fmt: skip
+    simulator = Simulator(built.diagram)
+    simulator.Initialize()
+    simulator.AdvanceTo(1.0 + 0.006)
+    logs = teleop_logs(built, simulator)
+    p0, R0, _ = model.pose_and_jacobian(q0)
+    p, R, _ = model.pose_and_jacobian(logs["q"][-1])
+    robot = pinocchio.buildModelFromUrdf(str(UR5))  # the motion checked with an independent library
+    data = robot.createData()
+    pinocchio.forwardKinematics(robot, data, logs["q"][-1])
+    pinocchio.updateFramePlacements(robot, data)
+    np.testing.assert_allclose(data.oMf[robot.getFrameId("tool0")].translation, p, atol=1e-10)
+    np.testing.assert_allclose(p - p0, [0.0, 0.1, 0.0], atol=2e-3)  # the leash lags the command by a few mm
+    np.testing.assert_allclose(R, R0, atol=1e-3)
+    assert (np.abs(logs["qdot"]) <= model.speed_limits_rad_s * (1 + 1e-12)).all()
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--model", "arm.urdf"], "error: --frame: --model and --frame go together"),
+        (["--model", "missing.urdf", "--frame", "tool0"], "error: --model: no such file: 'missing.urdf'"),
+        (["--model", str(UR5), "--frame", "tool0", "--package", "nonsense"], "error: --package: must be NAME=FOLDER"),
+        (["--model", str(UR5), "--frame", "nope", "--package", f"example-robot-data={ROBOTS}"],
+         "error: --frame: no frame 'nope'"),
+        (["--model", str(UR5), "--frame", "tool0", "--package", f"example-robot-data={ROBOTS}", "--q0", "0", "0"],
+         "error: --q0: must have 6 elements, got 2"),
+    ],
+)  # fmt: skip
+def test_bad_teleop_arms_are_one_line(capsys, arguments, message):
+    from irb_drake.cli import main
+
+    assert main(["teleop", *arguments, "--duration", "0.1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(message) and err.count("\n") == 1

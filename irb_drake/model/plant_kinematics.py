@@ -13,8 +13,11 @@ frame's origin, with its rows reordered to this package's ``[linear; angular]``.
 
 from __future__ import annotations
 
+import contextlib
+import logging
 from collections.abc import Sequence
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -26,6 +29,32 @@ from irb_drake.errors import InputError, quote
 
 #: Arms of fewer joints cannot follow a six-dimensional task.
 MIN_JOINTS = 6
+#: The name of a plant's world frame, a valid base when the model has a fixed base of its own.
+_WORLD_FRAME = "world"
+
+
+def _without_collisions(urdf: Path) -> str:
+    """The URDF's text without its ``<collision>`` elements."""
+    try:
+        root = ElementTree.parse(urdf).getroot()
+    except ElementTree.ParseError as err:
+        raise InputError("robot.model", f"cannot parse {quote(str(urdf))}: {err}") from None
+    for link in root.iter("link"):
+        for collision in link.findall("collision"):
+            link.remove(collision)
+    return ElementTree.tostring(root, encoding="unicode")
+
+
+@contextlib.contextmanager
+def _quiet_drake():
+    """Drake's parser warns once per tag it does not support (a URDF's ``safety_controller``, say): hidden."""
+    logger = logging.getLogger("drake")
+    level = logger.level
+    logger.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        logger.setLevel(level)
 
 
 def _attached_to_world(plant: MultibodyPlant, body) -> bool:
@@ -59,26 +88,58 @@ class PlantKinematics:
         ``package://`` names to folders.  Bad input raises :class:`~irb_drake.errors.InputError`.
         """
         path = Path(model_file)
-        if not path.is_file():
-            raise InputError("robot.model", f"no such file: {quote(str(path))}")
+        #: What the model was parsed from: the file, its ``package://`` folders and the base frame.
+        self.source: tuple[Path, dict[str, Path | str], str] | None = (path, dict(packages or {}), base_frame)
         plant = MultibodyPlant(0.0)
-        parser = Parser(plant)
-        for name, folder in (packages or {}).items():
-            parser.package_map().Add(name, Path(folder))
-        try:
-            parser.AddModels(path)
-        except RuntimeError as err:
-            raise InputError("robot.model", f"cannot parse {quote(str(path))}: {str(err).splitlines()[0]}") from None
-        for field, name in (("robot.base_frame", base_frame), ("robot.end_effector_frame", end_effector_frame)):
-            if not plant.HasFrameNamed(name):
-                raise InputError(field, f"no frame {quote(name)} in {quote(path.name)}")
-        base = plant.GetFrameByName(base_frame)
-        if not _attached_to_world(plant, base.body()):  # some URDFs have a world joint of their own
-            plant.WeldFrames(plant.world_frame(), base, RigidTransform())
+        base = self.add_to_plant(plant, check_frames=(("robot.end_effector_frame", end_effector_frame),))
         plant.Finalize()
         self._select(plant, base, plant.GetFrameByName(end_effector_frame), path.name, joints, wrist_joints,
                      speed_limits_rad_s)  # fmt: skip
         self.name = path.stem
+
+    def add_to_plant(
+        self, plant: MultibodyPlant, *, check_frames: tuple[tuple[str, str], ...] = (), visual_only: bool = False
+    ):
+        """Parse this model's file into another, unfinalized ``plant`` (one for drawing, say), base welded to the
+        world; returns the base frame.  Bad input raises :class:`~irb_drake.errors.InputError`.
+
+        ``visual_only`` leaves out a URDF's ``<collision>`` elements: a SceneGraph refuses the STL meshes
+        that many of them use for contact, and drawing needs none.
+        """
+        if self.source is None:
+            raise ValueError("a model of a user's plant has no file to parse again")
+        path, packages, base_frame = self.source
+        if not path.is_file():
+            raise InputError("robot.model", f"no such file: {quote(str(path))}")
+        parser = Parser(plant)
+        for name, folder in packages.items():
+            parser.package_map().Add(name, Path(folder))
+        try:
+            with _quiet_drake():
+                if visual_only and path.suffix.lower() == ".urdf":
+                    parser.AddModelsFromString(_without_collisions(path), "urdf")
+                else:
+                    parser.AddModels(path)
+        except RuntimeError as err:
+            raise InputError("robot.model", f"cannot parse {quote(str(path))}: {str(err).splitlines()[0]}") from None
+        for field, name in (("robot.base_frame", base_frame), *check_frames):
+            if not plant.HasFrameNamed(name):
+                raise InputError(field, f"no frame {quote(name)} in {quote(path.name)}")
+        base = plant.GetFrameByName(base_frame)
+        world = base.body().index() == plant.world_body().index()
+        if not world and not _attached_to_world(plant, base.body()):  # some URDFs have a world joint of their own
+            plant.WeldFrames(plant.world_frame(), base, RigidTransform())
+        return base
+
+    @classmethod
+    def with_default_base(
+        cls, model_file: Path, end_effector_frame: str, base_frame: str | None, *, packages: dict | None = None
+    ) -> PlantKinematics:
+        """The constructor's model, with the base frame, when None, that of the parent body of the first joint."""
+        if base_frame is None:
+            scratch = cls(model_file, end_effector_frame, _WORLD_FRAME, packages=packages)
+            base_frame = scratch.plant.GetJointByName(scratch.joint_names[0]).parent_body().body_frame().name()
+        return cls(model_file, end_effector_frame, base_frame, packages=packages)
 
     @classmethod
     def from_plant(
@@ -97,6 +158,7 @@ class PlantKinematics:
         at their default values.
         """
         self = cls.__new__(cls)
+        self.source = None
         self._select(plant, frame_A, frame_E, "the plant", joints, wrist_joints, speed_limits_rad_s)
         self.name = frame_E.name()
         return self

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from irb_drake.model.kinematics import kinematics
-from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000, RobotTable
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
+from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.motion.twist_integration import clamp_twist, integrate_pose, limit_lead
 
 #: How far the desired pose may run ahead of the measured one: the leash [m], [rad].
@@ -20,7 +20,7 @@ class CartesianVelocitySource(LeafSystem):
     .. code-block:: text
 
         velocity_command (6) [m/s; rad/s] ──>┌───────────────────┐──> desired_position    (3) [m]
-        joint_positions  (6) [rad] ─────────>│ velocity_command_ │──> desired_orientation (9) row-major
+        joint_positions  (n) [rad] ─────────>│ velocity_command_ │──> desired_orientation (9) row-major
                                              │ source            │──> desired_velocity    (6) [m/s; rad/s]
                                              └───────────────────┘──> leash_active        (1)
 
@@ -41,16 +41,16 @@ class CartesianVelocitySource(LeafSystem):
         max_lead_m: float = MAX_LEAD_M,
         max_lead_rad: float = MAX_LEAD_RAD,
         period_s: float = CONTROL_PERIOD_S,
-        robot: RobotTable = IRB2000,
+        model: KinematicModel = IRB2000_KINEMATICS,
     ):
         super().__init__()
         self.set_name("velocity_command_source")
         self._limits = (float(max_linear_m_s), float(max_angular_rad_s))
         self._lead = (float(max_lead_m), float(max_lead_rad))
         self._period_s = float(period_s)
-        self._robot = robot
+        self._model = model
         self._command = self.DeclareVectorInputPort("velocity_command", 6)
-        self._q = self.DeclareVectorInputPort("joint_positions", 6)
+        self._q = self.DeclareVectorInputPort("joint_positions", model.num_joints)
         self._p_d = self.DeclareDiscreteState(3)  # desired position [m]
         self._R_d = self.DeclareDiscreteState(9)  # desired orientation, row-major
         self._leash = self.DeclareDiscreteState(1)
@@ -68,8 +68,8 @@ class CartesianVelocitySource(LeafSystem):
         return clamp_twist(self._command.Eval(context), *self._limits)
 
     def _measured_pose(self, context: Context):
-        k = kinematics(self._q.Eval(context), self._robot)
-        return k.p_m, k.R
+        p, R, _ = self._model.pose_and_jacobian(self._q.Eval(context))
+        return p, R
 
     def _initialize(self, context: Context, discrete_state: DiscreteValues):
         p, R = self._measured_pose(context)

@@ -7,7 +7,7 @@ from pydrake.geometry import Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from irb_drake.model.kinematics import kinematics
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 
 #: Radius of the distance-to-singularity marker on the tool [m] (the flange is 0.05 m).
 MARKER_RADIUS_M = 0.045
@@ -84,14 +84,16 @@ class MeshcatStatusDisplay(LeafSystem):
         singular_value_estimates (2) ──>┌────────────────────────┐
         damping                  (1) ──>│ meshcat_status_display │  (read-only sliders and a
         wrist_weight             (1) ──>│                        │   marker on the tool coloured
-        joint_positions          (6) ──>└────────────────────────┘   by sigma6_hat / epsilon)
+        joint_positions          (n) ──>└────────────────────────┘   by sigma6_hat / epsilon)
 
     Publishes every ``period_s`` (default 0.1 s): the four values go to
     read-only sliders, and a sphere on the tool turns from green
     (sigma6_hat >= 4 epsilon) through yellow (epsilon) to red (0).
     """
 
-    def __init__(self, meshcat: Meshcat, epsilon: float, *, period_s: float = 0.1):
+    def __init__(
+        self, meshcat: Meshcat, epsilon: float, *, period_s: float = 0.1, model: KinematicModel = IRB2000_KINEMATICS
+    ):
         super().__init__()
         self.set_name("meshcat_status_display")
         self._meshcat = meshcat
@@ -99,7 +101,8 @@ class MeshcatStatusDisplay(LeafSystem):
         self._sigma = self.DeclareVectorInputPort("singular_value_estimates", 2)
         self._damping = self.DeclareVectorInputPort("damping", 1)
         self._weight = self.DeclareVectorInputPort("wrist_weight", 1)
-        self._q = self.DeclareVectorInputPort("joint_positions", 6)
+        self._model = model
+        self._q = self.DeclareVectorInputPort("joint_positions", model.num_joints)
         for name in STATUS_READOUTS:
             meshcat.AddSlider(name, 0.0, 1.0, 1e-4, 0.0)
         meshcat.SetObject(MARKER, Sphere(MARKER_RADIUS_M), Rgba(0.2, 0.8, 0.1, 1.0))
@@ -127,4 +130,4 @@ class MeshcatStatusDisplay(LeafSystem):
             self._meshcat.SetSliderValue(name, float(np.clip(value, 0.0, 1.0)))
         c = singularity_colour(values["sigma6 estimate"], self._epsilon)
         self._meshcat.SetProperty(MARKER, "color", [c.r(), c.g(), c.b(), c.a()])
-        self._meshcat.SetTransform(MARKER, RigidTransform(kinematics(self._q.Eval(context)).p_m))
+        self._meshcat.SetTransform(MARKER, RigidTransform(self._model.pose_and_jacobian(self._q.Eval(context))[0]))

@@ -1,8 +1,11 @@
-"""Meshcat visualisation of the IRb 2000: the URDF geometry driven by joint positions.
+"""Meshcat visualisation of the arm: its URDF geometry driven by joint positions.
 
 The robot is a MultibodyPlant used for geometry only: a
 ``MultibodyPositionToGeometryPose`` turns the servo's ``joint_positions`` into
-SceneGraph poses, and a ``MeshcatVisualizer`` draws them.
+SceneGraph poses, and a ``MeshcatVisualizer`` draws them.  The IRb 2000 comes
+from its table; any other arm from the file its
+:class:`~irb_drake.model.plant_kinematics.PlantKinematics` read, with its
+uncontrolled joints (a gripper's fingers) at their defaults.
 """
 
 from __future__ import annotations
@@ -15,9 +18,12 @@ from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatV
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder, OutputPort
+from pydrake.systems.primitives import AffineSystem
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
 from irb_drake.errors import InputError, quote
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
+from irb_drake.model.plant_kinematics import PlantKinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.model.urdf import add_irb2000
 
@@ -70,28 +76,42 @@ def add_robot_visualizer(
     meshcat: Meshcat,
     *,
     publish_period_s: float = CONTROL_PERIOD_S,
+    model: KinematicModel = IRB2000_KINEMATICS,
 ) -> MeshcatVisualizer:
-    """Draw the IRb 2000 in ``meshcat`` at the joint angles of ``joint_positions`` (6) [rad]."""
+    """Draw the arm of ``model`` in ``meshcat`` at the joint angles of ``joint_positions`` (n) [rad]."""
     scene_graph = builder.AddSystem(SceneGraph())
     scene_graph.set_name("scene_graph")
     plant = MultibodyPlant(0.0)
     plant.RegisterAsSourceForSceneGraph(scene_graph)
-    add_irb2000(plant)
+    if isinstance(model, PlantKinematics):
+        model.add_to_plant(plant, visual_only=True)
+    else:
+        add_irb2000(plant)
     plant.Finalize()
     to_pose = builder.AddSystem(MultibodyPositionToGeometryPose(plant))
     to_pose.set_name("joint_positions_to_geometry_pose")
+    if isinstance(model, PlantKinematics):  # all the plant's positions: the controlled ones, the others held
+        n = model.num_joints
+        select = np.column_stack(
+            [model.with_controlled(np.zeros(plant.num_positions()), np.eye(n)[i]) for i in range(n)]
+        )
+        held = model.with_controlled(model.default_positions, np.zeros(n))
+        positions = builder.AddSystem(AffineSystem(D=select, y0=held))
+        positions.set_name("all_plant_positions")
+        builder.Connect(joint_positions, positions.get_input_port())
+        joint_positions = positions.get_output_port()
     builder.Connect(joint_positions, to_pose.get_input_port())
     builder.Connect(to_pose.get_output_port(), scene_graph.get_source_pose_port(plant.get_source_id()))
     params = MeshcatVisualizerParams()
     params.publish_period = publish_period_s
     params.role = Role.kIllustration
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
-    set_default_view(meshcat)
+    set_default_view(meshcat, FLOOR_Z_M if not isinstance(model, PlantKinematics) else 0.0)
     return visualizer
 
 
-def set_default_view(meshcat: Meshcat) -> None:
-    """Floor under the pedestal and a camera looking at the arm from the side."""
-    meshcat.SetTransform("/Grid", RigidTransform([0.0, 0.0, FLOOR_Z_M]))
+def set_default_view(meshcat: Meshcat, floor_z_m: float = FLOOR_Z_M) -> None:
+    """Floor under the pedestal (another arm's: at its base) and a camera looking at the arm from the side."""
+    meshcat.SetTransform("/Grid", RigidTransform([0.0, 0.0, floor_z_m]))
     meshcat.SetProperty("/Axes", "visible", False)
     meshcat.SetCameraPose(np.array([2.1, 0.0, 1.2]), np.array([0.05, 0.95, 0.35]))

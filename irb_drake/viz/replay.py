@@ -25,9 +25,9 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from irb_drake.io.cases import Case
 from irb_drake.io.outputs import text_writer, write_file
-from irb_drake.model.kinematics import kinematics
+from irb_drake.model.kinematics import KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
-from irb_drake.sim.simulation import CaseResult, run_case
+from irb_drake.sim.simulation import CaseResult, case_model, run_case
 from irb_drake.systems.meshcat_teleop import MARKER_RADIUS_M, singularity_colour
 from irb_drake.viz.meshcat_robot import add_robot_visualizer, start_meshcat
 
@@ -79,7 +79,7 @@ def _legend(case: Case, result: CaseResult) -> str:
     )
 
 
-def _replay(logs: dict[str, np.ndarray], period_s: float, meshcat: Meshcat):
+def _replay(logs: dict[str, np.ndarray], period_s: float, meshcat: Meshcat, model: KinematicModel):
     """Record the logged joint positions in ``meshcat``; return the visualizer, whose recording holds them.
 
     The replay Diagram holds Drake's C++ systems only (a zero-order hold of the logged ``q``,
@@ -88,7 +88,7 @@ def _replay(logs: dict[str, np.ndarray], period_s: float, meshcat: Meshcat):
     builder = DiagramBuilder()
     q = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(logs["t"], logs["q"].T)))
     q.set_name("logged_joint_positions")
-    visualizer = add_robot_visualizer(builder, q.get_output_port(), meshcat, publish_period_s=period_s)
+    visualizer = add_robot_visualizer(builder, q.get_output_port(), meshcat, publish_period_s=period_s, model=model)
     simulator = Simulator(builder.Build())
     visualizer.StartRecording(set_transforms_while_recording=True)
     simulator.Initialize()
@@ -105,13 +105,14 @@ def animate_case(case: Case, meshcat: Meshcat | None = None) -> Animation:
     """
     result = run_case(case)
     logs = result.logs
+    model = case_model(case)
     meshcat = meshcat or start_meshcat()
-    visualizer = _replay(logs, CONTROL_PERIOD_S, meshcat)
+    visualizer = _replay(logs, CONTROL_PERIOD_S, meshcat, model)
 
     animation = visualizer.get_mutable_recording()
     animation.set_loop_mode(animation.LoopMode.kLoopOnce)
     animation.set_clamp_when_finished(True)
-    p_tool = kinematics(logs["q"]).p_m
+    p_tool = np.array([model.pose_and_jacobian(q)[0] for q in logs["q"]])
     meshcat.SetLine(DESIRED, logs["p_desired"].T, 3.0, Rgba(0.1, 0.7, 0.2, 1.0))
     meshcat.SetObject(MARKER, Sphere(MARKER_RADIUS_M), Rgba(1, 1, 1, 1))
     eps = case.ik.epsilon

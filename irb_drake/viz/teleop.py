@@ -25,6 +25,7 @@ from pydrake.systems.primitives import VectorLogSink
 
 from irb_drake.io.cases import TRAJECTORY1_Q0_RAD
 from irb_drake.io.parameters import IKParameters
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.sim.builders import (
     IKLoop,
@@ -77,20 +78,21 @@ def build_teleop_diagram(
     command: LeafSystem | None = None,
     log: bool = False,
     period_s: float = CONTROL_PERIOD_S,
+    model: KinematicModel = IRB2000_KINEMATICS,
 ) -> TeleopDiagram:
     """Teleoperation Diagram: velocity commands from ``command`` (default: Meshcat sliders).
 
     ``command`` is any system whose first output is the 6-vector twist
     [m/s; rad/s]; if it has a ``joint_positions`` input, the measured joint
     angles are connected to it.  With ``meshcat`` the robot and the controller's status are
-    drawn; with ``log`` the signals of :data:`TELEOP_LOGS` are logged.
+    drawn; with ``log`` the signals of :data:`TELEOP_LOGS` are logged.  ``model`` is the arm (default: the IRb 2000).
     """
     if command is None and meshcat is None:
         raise ValueError("teleop needs a command source or a Meshcat for its sliders")
     builder = DiagramBuilder()
     command = builder.AddSystem(command if command is not None else MeshcatTwistSliders(meshcat))
-    source = builder.AddSystem(CartesianVelocitySource(period_s=period_s))
-    loop = add_dls_ik_loop(builder, params, q0_rad, period_s=period_s)
+    source = builder.AddSystem(CartesianVelocitySource(period_s=period_s, model=model))
+    loop = add_dls_ik_loop(builder, params, q0_rad, period_s=period_s, model=model)
     builder.Connect(command.get_output_port(0), source.GetInputPort("velocity_command"))
     if command.HasInputPort("joint_positions"):  # a command that looks at the arm (e.g. the soak's)
         builder.Connect(loop.servo.GetOutputPort("joint_positions"), command.GetInputPort("joint_positions"))
@@ -98,18 +100,19 @@ def build_teleop_diagram(
     connect_desired_motion(builder, source, loop.controller)
     status = None
     if meshcat is not None:
-        add_robot_visualizer(builder, loop.servo.GetOutputPort("joint_positions"), meshcat, publish_period_s=0.04)
-        status = builder.AddSystem(MeshcatStatusDisplay(meshcat, params.epsilon))
+        q = loop.servo.GetOutputPort("joint_positions")
+        add_robot_visualizer(builder, q, meshcat, publish_period_s=0.04, model=model)
+        status = builder.AddSystem(MeshcatStatusDisplay(meshcat, params.epsilon, model=model))
         for name in ("singular_value_estimates", "damping", "wrist_weight"):
             builder.Connect(loop.controller.GetOutputPort(name), status.GetInputPort(name))
         builder.Connect(loop.servo.GetOutputPort("joint_positions"), status.GetInputPort("joint_positions"))
     loggers = {}
     if log:
         systems = {"source": source, "controller": loop.controller, "servo": loop.servo}
-        systems["monitor"] = add_singular_value_monitor(builder, loop)
+        systems["monitor"] = add_singular_value_monitor(builder, loop, model)
         loggers = add_loggers(builder, systems, TELEOP_LOGS, period_s)
     diagram = builder.Build()
-    diagram.set_name("irb2000_teleop")
+    diagram.set_name(f"{model.name}_teleop")
     return TeleopDiagram(diagram, source, loop, loggers, status)
 
 
@@ -126,11 +129,12 @@ def run_teleop(
     host: str = DEFAULT_MESHCAT_HOST,
     port: int | None = DEFAULT_MESHCAT_PORT,
     print_fn=print,
+    model: KinematicModel = IRB2000_KINEMATICS,
 ) -> None:
     """Serve the live session on ``host:port`` until Quit is pressed, Ctrl-C, or ``duration_s`` of simulated time."""
     meshcat = start_meshcat(host, port)
     meshcat.AddButton(QUIT_BUTTON)
-    built = build_teleop_diagram(params, q0_rad, meshcat=meshcat)
+    built = build_teleop_diagram(params, q0_rad, meshcat=meshcat, model=model)
     simulator = Simulator(built.diagram)
     simulator.set_target_realtime_rate(1.0)
     simulator.Initialize()
@@ -144,9 +148,7 @@ def run_teleop(
         if time.monotonic() - last_print > 1.0 and built.status is not None:
             last_print = time.monotonic()
             values = built.status.values(built.status.GetMyContextFromRoot(context))
-            q = built.loop.servo.GetOutputPort("joint_positions").Eval(
-                built.loop.servo.GetMyContextFromRoot(context)
-            )
+            q = built.loop.servo.GetOutputPort("joint_positions").Eval(built.loop.servo.GetMyContextFromRoot(context))
             print_fn(
                 f"t = {context.get_time():6.1f} s  "
                 + "  ".join(f"{k} {v:.4f}" for k, v in values.items())
