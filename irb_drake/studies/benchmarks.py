@@ -6,6 +6,9 @@ Measured in one process, on the configurations of a Trajectory 1 run:
   estimates + limiting): the compiled cycle as the LeafSystem calls it
   (:func:`irb_drake.loop.closed_loop.closed_form_ik_cycle`, through its Python wrapper), the
   compiled closed-loop step alone (:func:`irb_drake.loop.closed_loop.closed_loop_step`),
+  the same cycle on the generic path of any arm (``models/irb2000.urdf`` through
+  :class:`~irb_drake.model.plant_kinematics.PlantKinematics`, whose MultibodyPlant Jacobian
+  is called from Python, then the one compiled law), that MultibodyPlant call alone,
   and Drake's ``DoDifferentialInverseKinematics`` (a QP); calls interleaved,
   each timed on its own, median and 99th percentile;
 * the Trajectory 1 Diagram's real-time factor (simulated / wall time), with and
@@ -96,6 +99,8 @@ def bench_cycle(repeats: int = 20) -> dict:
     from irb_drake.loop.closed_loop import closed_form_ik_cycle, closed_loop_step
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.model.kinematics import kinematics
+    from irb_drake.model.plant_kinematics import PlantKinematics
+    from irb_drake.model.urdf import URDF_PATH
     from irb_drake.motion.blended_line import desired_motion
     from irb_drake.sim.simulation import run_case
     from irb_drake.studies.baselines.drake_diffik import DrakeDifferentialIK
@@ -112,6 +117,7 @@ def bench_cycle(repeats: int = 20) -> dict:
         estimates.append(est)
         est = ik_cycle(logs["q"][k], p_d[k], R_d, v_d[k], est, settings, model, CONTROL_PERIOD_S).estimate
     drake = DrakeDifferentialIK()
+    plant_model = PlantKinematics(URDF_PATH, "tool0", "base_link")
     n = model.num_joints
     est_out, out = np.empty(layout.estimate_size(n)), np.empty(layout.output_size(n))
     applied, saturated, clamped = np.empty(n), np.empty(n, bool), np.empty(n, bool)
@@ -128,6 +134,10 @@ def bench_cycle(repeats: int = 20) -> dict:
             logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings, model, CONTROL_PERIOD_S
         ),
         "closed_loop_step": step,
+        "generic_cycle": lambda k: ik_cycle(
+            logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings, plant_model, CONTROL_PERIOD_S
+        ),
+        "plant_kinematics": lambda k: plant_model.pose_and_jacobian(logs["q"][k]),
         "drake_differential_ik": lambda k: drake(logs["q"][k], v_d[k]),
     }
     times = {name: [] for name in methods}
@@ -143,6 +153,8 @@ def bench_cycle(repeats: int = 20) -> dict:
     return {
         "ours": stats["cycle"],
         "closed_loop_step": stats["closed_loop_step"],
+        "generic_cycle": stats["generic_cycle"],
+        "plant_kinematics": stats["plant_kinematics"],
         "drake_differential_ik": stats["drake_differential_ik"],
     }
 
@@ -377,6 +389,8 @@ def benchmarks_markdown(r: dict) -> str:
     labels = {
         "ours": "the cycle as the LeafSystem calls it (`closed_form_ik_cycle`: one compiled call, its Python wrapper)",
         "closed_loop_step": "the compiled closed-loop step alone (`closed_loop_step`: kinematics, cycle, servo)",
+        "generic_cycle": "the generic path of any arm (`ik_cycle` with `PlantKinematics` of `models/irb2000.urdf`)",
+        "plant_kinematics": "of which the MultibodyPlant pose and Jacobian (`PlantKinematics.pose_and_jacobian`)",
         "drake_differential_ik": "Drake `DoDifferentialInverseKinematics` (C++ QP, from Python)",
     }
     for name, label in labels.items():
