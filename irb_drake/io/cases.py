@@ -130,7 +130,7 @@ class Case:
             "dp": list(self.dp),
             "duration": self.duration,
             "blend": self.blend,
-            "ik": dataclasses.asdict(self.ik),
+            "ik": {k: v for k, v in dataclasses.asdict(self.ik).items() if v is not None},  # None: the default
             **({"robot": _robot_table(self.robot)} if self.robot is not None else {}),
             **({"servo": self.servo.to_table()} if self.servo != IDEAL_SERVO else {}),
         }

@@ -29,6 +29,10 @@ MAX_SINGULAR_VALUE_PARAMETER = 10.0
 MAX_FEEDBACK_GAIN = 1.0 / CONTROL_PERIOD_S
 
 
+def _default_weighting(scheme: str) -> str:
+    return "wrist" if scheme == "wdls" else "none"
+
+
 @dataclass(frozen=True)
 class IKParameters:
     """Damped least-squares controller parameters (``docs/method.md``, sections 3-6).
@@ -71,6 +75,8 @@ class IKParameters:
         check_choice("ik.damping", self.damping, DAMPING_LAWS)
         if self.weighting is not None:
             check_choice("ik.weighting", self.weighting, tuple(WEIGHTINGS))
+            if self.weighting == _default_weighting(self.scheme):  # one form for equal parameters: None
+                object.__setattr__(self, "weighting", None)
         if (self.weighting_direction == "none") != (self.scheme == "dls"):
             wanted = '"none"' if self.scheme == "dls" else '"wrist" or "singular_direction"'
             raise InputError("ik.weighting", f'scheme "{self.scheme}" takes {wanted}, got "{self.weighting}"')
@@ -78,9 +84,7 @@ class IKParameters:
     @property
     def weighting_direction(self) -> str:
         """``weighting``, or its default for the scheme."""
-        if self.weighting is not None:
-            return self.weighting
-        return "wrist" if self.scheme == "wdls" else "none"
+        return self.weighting if self.weighting is not None else _default_weighting(self.scheme)
         for name in ("epsilon", "lambda_max", "w_min", "feedback_gain"):
             object.__setattr__(self, name, float(getattr(self, name)))
 
