@@ -48,7 +48,9 @@ class DampedLeastSquaresIntegrator(LeafSystem):
     ``v_d = [(p_d[k] - p_d[k-1]) / T; log(R_d[k] R_d[k-1]^T) / T]`` (zero at the first step), and
     :func:`irb_drake.control.cycle.dls_cycle` gives the increment, within the speed limits and the
     joint ranges: ``q[k+1] = q[k] + dq``.  The pose error ``e`` closes the loop through the gain K
-    shaped by rho (eq. 27).  The diagnostics are those of the step that produced the current state.
+    shaped by rho (eq. 27); the first step has no feedforward, so a motion already under way at
+    t = 0 leaves a lag of one step's motion that only the feedback removes (none inside the
+    singular region, where rho = 0).  The diagnostics are those of the step that produced the current state.
     """
 
     def __init__(
