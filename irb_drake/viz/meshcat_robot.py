@@ -34,6 +34,9 @@ DEFAULT_MESHCAT_PORT = 7000
 
 #: Height of the floor below the shoulder (the base frame) [m].
 FLOOR_Z_M = -0.76
+#: Another arm's camera and where it looks [m], base frame: an arm of about a metre's reach from the side.
+OTHER_ARM_CAMERA_M = (1.3, -1.1, 0.9)
+OTHER_ARM_TARGET_M = (0.2, 0.0, 0.3)
 
 
 def start_meshcat(host: str = DEFAULT_MESHCAT_HOST, port: int | None = None) -> Meshcat:
@@ -106,12 +109,21 @@ def add_robot_visualizer(
     params.publish_period = publish_period_s
     params.role = Role.kIllustration
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
-    set_default_view(meshcat, FLOOR_Z_M if not isinstance(model, PlantKinematics) else 0.0)
+    if isinstance(model, PlantKinematics):
+        set_default_view(meshcat, 0.0, camera_m=OTHER_ARM_CAMERA_M, target_m=OTHER_ARM_TARGET_M)
+    else:
+        set_default_view(meshcat)
     return visualizer
 
 
-def set_default_view(meshcat: Meshcat, floor_z_m: float = FLOOR_Z_M) -> None:
+def set_default_view(
+    meshcat: Meshcat,
+    floor_z_m: float = FLOOR_Z_M,
+    *,
+    camera_m: tuple[float, float, float] = (2.1, 0.0, 1.2),
+    target_m: tuple[float, float, float] = (0.05, 0.95, 0.35),
+) -> None:
     """Floor under the pedestal (another arm's: at its base) and a camera looking at the arm from the side."""
     meshcat.SetTransform("/Grid", RigidTransform([0.0, 0.0, floor_z_m]))
     meshcat.SetProperty("/Axes", "visible", False)
-    meshcat.SetCameraPose(np.array([2.1, 0.0, 1.2]), np.array([0.05, 0.95, 0.35]))
+    meshcat.SetCameraPose(np.array(camera_m), np.array(target_m))
