@@ -3,9 +3,8 @@
 A UR5 and a Franka Panda (the URDFs of PyPI ``example-robot-data``) move through a
 configuration q_s where their smallest singular value vanishes: for the UR5 its wrist
 singularity (wrist 2 at 0); for the Panda, whose wrist axes do not meet (joint 7 is offset),
-so that an aligned wrist leaves it a spare joint and no singularity, one inside its workspace
-with the elbow bent: joint 2 at the least sigma6 of a scan (near 0) with joint 3 at pi/2.  The desired motion runs from the pose of q_s with one
-joint offset one way to the pose with it offset the other way, as a straight line and a
+one inside its workspace with the elbow bent: joint 2 at the least sigma6 of a scan (near 0)
+with joint 3 at pi/2.  The desired motion runs from the pose of q_s with one joint offset one way to the pose with it offset the other way, as a straight line and a
 constant-rate rotation, so the exact solution passes close to q_s.  One Diagram holds one
 PoseTrajectorySource (a Drake ``PiecewisePose``) driving, side by side:
 
