@@ -4,8 +4,9 @@ A UR5 and a Franka Panda (the URDFs of PyPI ``example-robot-data``) move through
 configuration q_s where their smallest singular value vanishes: for the UR5 its wrist
 singularity (wrist 2 at 0); for the Panda, whose wrist axes do not meet (joint 7 is offset),
 one inside its workspace with the elbow bent: joint 2 at the least sigma6 of a scan (near 0)
-with joint 3 at pi/2.  The desired motion runs from the pose of q_s with one joint offset one way to the pose with it offset the other way, as a straight line and a
-constant-rate rotation, so the exact solution passes close to q_s.  One Diagram holds one
+with joint 3 at pi/2.  The desired motion runs from the pose of q_s with one joint offset one
+way to the pose with it offset the other way, as a straight line and a constant-rate rotation,
+so the exact solution passes close to q_s.  One Diagram holds one
 PoseTrajectorySource (a Drake ``PiecewisePose``) driving, side by side:
 
 * ``DampedLeastSquaresIntegrator`` (ours) with the DLS scheme;
@@ -245,8 +246,7 @@ def render(results: list[dict], weightings: list[tuple[str, dict]]) -> str:
         names = ", ".join(f"`{n}`" for n in model.joint_names)
         lines += [
             f"- joints: {names}",
-            f"- q_s [rad]: {vector(result['q_singular'])}; sigma6 there "
-            f"{result['sigma6_singular']:.2e}",
+            f"- q_s [rad]: {vector(result['q_singular'])}; sigma6 there {result['sigma6_singular']:.2e}",
             f"- line length {fmt(result['length_m'])} m, rotation {fmt(result['rotation_rad'])} rad",
             f"- start q0 [rad]: {vector(result['q0'])}",
             f"- Drake's integrator reports `stuck`: {stuck_intervals(result['t'], result['stuck'])}",
