@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
 from typing import NamedTuple
 
 import numpy as np
 
-from irb_drake.control.cycle import IKCycle, ik_cycle
+from irb_drake.control.cycle import ik_cycle
 from irb_drake.control.estimator import SingularValueEstimate, estimate_step
 from irb_drake.control.estimator import estimate_from_svd as _estimate_from_svd
 from irb_drake.control.linalg import cholesky_solve, cholesky_upper, normal_equations
@@ -61,11 +62,11 @@ def estimate_view(J: np.ndarray) -> SingularValueEstimate:
     return SingularValueEstimate.from_vector(estimate_from_svd(J))
 
 
-def run_cycle(q, p_d, R_d, v_d, estimate, settings, period_s: float = CONTROL_PERIOD_S) -> IKCycle:
+def run_cycle(q, p_d, R_d, v_d, estimate, settings, period_s: float = CONTROL_PERIOD_S) -> SimpleNamespace:
     """The law's cycle for the IRb 2000, its estimate as a named view."""
     est = estimate.as_vector() if isinstance(estimate, SingularValueEstimate) else estimate
     c = ik_cycle(q, p_d, R_d, v_d, est, settings, IRB2000_KINEMATICS, period_s)
-    return c._replace(estimate=SingularValueEstimate.from_vector(c.estimate))
+    return SimpleNamespace(**{**c.as_dict(), "estimate": SingularValueEstimate.from_vector(c.estimate)})
 
 
 class Saturated(NamedTuple):

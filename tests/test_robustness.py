@@ -7,6 +7,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.primitives import ConstantVectorSource
 
+from irb_drake.control.cycle import IKCycle
 from irb_drake.control.faults import FAULT_NAMES
 from irb_drake.control.faults import input_fault_code as _input_fault_code
 from irb_drake.io.cases import BUILTIN_CASES
@@ -112,7 +113,7 @@ def test_bad_inputs_give_zero_increments_and_a_fault(cycle, field, bad, flag):
     c = cycle(inputs["q"], inputs["p_d"], inputs["R_d"], inputs["v_d"], estimate, IKParameters().cycle_settings())
     assert int(c.fault) & FAULT_NAMES[flag]
     np.testing.assert_array_equal(c.joint_increments_rad, 0.0)
-    for name in c._fields:
+    for name in IKCycle.FIELDS:
         value = getattr(c, name)
         arrays = value if isinstance(value, tuple) else (value,)
         for a in arrays:

@@ -42,7 +42,7 @@ def test_sweep_grid_option_errors():
 
 def test_bench_measures_every_implementation_and_renders_the_report():
     cycle = bench_cycle(repeats=1)
-    assert set(cycle) == {"ours", "closed_loop_step", "drake_differential_ik"}
+    assert set(cycle) == {"ours", "closed_loop_step", "generic_cycle", "plant_kinematics", "drake_differential_ik"}
     for stats in cycle.values():
         assert stats["calls"] == 126 == stats["configurations"] and 0 < stats["median_us"] <= stats["p99_us"]
     batch = bench_batch(runs=20)

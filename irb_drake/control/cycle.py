@@ -35,9 +35,7 @@ inputs give zero increments, the estimate held, zero errors and the bit mask.
 
 from __future__ import annotations
 
-import functools
 import math
-from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -195,49 +193,100 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
     out[scalars + L.FALLBACK] = 1.0 if fallback else 0.0
 
 
-class IKCycle(NamedTuple):
-    """What one cycle computed, for one arm of ``n`` joints (the Python view of ``dls_cycle``'s outputs)."""
+class IKCycle:
+    """What one cycle computed, for one arm of ``n`` joints: a view of ``dls_cycle``'s output vector.
 
-    joint_increments_rad: np.ndarray  # (n,) increments to command, within the limits
-    joint_velocity_rad_s: np.ndarray  # (n,) joint_increments / T
-    dls_joint_velocity_rad_s: np.ndarray  # (n,) the DLS solution before limiting
-    command_limited: np.ndarray  # (n,) bool: the limits changed this joint's increment
-    damping: float  # lambda actually used
-    wrist_weight: float  # w
-    feedback_shaping: float  # rho
-    pose_error: np.ndarray  # (6,) e = [e_t (m); e_o (rad)]
-    estimate: np.ndarray  # (2 + 2n,) the updated estimate, of the singular values of W J(q)
-    crossed: bool  # sigma5/sigma6 estimates swapped this cycle
-    damping_fallback: bool  # the cycle was repeated with more damping
-    fault: int  # input fault bit mask (irb_drake.control.faults), 0 when the inputs are fine
-    weighting_direction: np.ndarray  # (6,) unit d of W = I - (1 - w) d d^T, zero without weighting
+    The fields are read from the vector when asked for (each output port of the LeafSystem asks
+    for one), so making the view costs nothing.
+    """
+
+    __slots__ = ("_n", "_out", "_period_s", "estimate")
+
+    #: The fields, in the order :meth:`as_dict` gives them.
+    FIELDS = (
+        "joint_increments_rad", "joint_velocity_rad_s", "dls_joint_velocity_rad_s", "command_limited", "damping",
+        "wrist_weight", "feedback_shaping", "pose_error", "estimate", "crossed", "damping_fallback", "fault",
+        "weighting_direction",
+    )  # fmt: skip
+
+    def __init__(self, out: np.ndarray, estimate: np.ndarray, n: int, period_s: float):
+        self._out = out
+        self.estimate = estimate
+        """(2 + 2m,) the updated estimate, of the singular values of W J(q) (:mod:`irb_drake.control.layout`)."""
+        self._n = n
+        self._period_s = period_s
 
     @classmethod
     def from_outputs(cls, out: np.ndarray, estimate: np.ndarray, n: int, period_s: float) -> IKCycle:
         """A view of ``dls_cycle``'s output vector ``out`` (owned by this result: not copied)."""
-        dq, qdot, limited, error, scalars, direction = _output_places(n)
-        increments = out[dq]
-        return cls(
-            joint_increments_rad=increments,
-            joint_velocity_rad_s=increments / period_s,
-            dls_joint_velocity_rad_s=out[qdot],
-            command_limited=out[limited] > 0.5,
-            damping=float(out[scalars + L.DAMPING]),
-            wrist_weight=float(out[scalars + L.WRIST_WEIGHT]),
-            feedback_shaping=float(out[scalars + L.FEEDBACK_SHAPING]),
-            pose_error=out[error],
-            estimate=estimate,
-            crossed=bool(out[scalars + L.CROSSED] > 0.5),
-            damping_fallback=bool(out[scalars + L.FALLBACK] > 0.5),
-            fault=int(out[scalars + L.FAULT]),
-            weighting_direction=out[direction],
-        )
+        return cls(out, estimate, n, period_s)
 
+    def as_dict(self) -> dict:
+        """Every field by name."""
+        return {name: getattr(self, name) for name in self.FIELDS}
 
-@functools.cache
-def _output_places(n: int) -> tuple[slice, slice, slice, slice, int, slice]:
-    places = L.dq_slice(n), L.qdot_slice(n), L.limited_slice(n), L.error_slice(n), L.scalar_index(n, 0)
-    return (*places, L.direction_slice(n))
+    def _scalar(self, name: int) -> float:
+        return float(self._out[3 * self._n + 6 + name])
+
+    @property
+    def joint_increments_rad(self) -> np.ndarray:
+        """(n,) increments to command [rad], within the limits."""
+        return self._out[: self._n]
+
+    @property
+    def joint_velocity_rad_s(self) -> np.ndarray:
+        """(n,) joint_increments / T [rad/s]."""
+        return self._out[: self._n] / self._period_s
+
+    @property
+    def dls_joint_velocity_rad_s(self) -> np.ndarray:
+        """(n,) the DLS solution before limiting [rad/s]."""
+        return self._out[self._n : 2 * self._n]
+
+    @property
+    def command_limited(self) -> np.ndarray:
+        """(n,) bool: the limits changed this joint's increment."""
+        return self._out[2 * self._n : 3 * self._n] > 0.5
+
+    @property
+    def pose_error(self) -> np.ndarray:
+        """(6,) e = [e_t (m); e_o (rad)]."""
+        return self._out[3 * self._n : 3 * self._n + 6]
+
+    @property
+    def damping(self) -> float:
+        """lambda actually used."""
+        return self._scalar(L.DAMPING)
+
+    @property
+    def wrist_weight(self) -> float:
+        """w of eq. 24."""
+        return self._scalar(L.WRIST_WEIGHT)
+
+    @property
+    def feedback_shaping(self) -> float:
+        """rho of eq. 27."""
+        return self._scalar(L.FEEDBACK_SHAPING)
+
+    @property
+    def crossed(self) -> bool:
+        """sigma5/sigma6 estimates swapped this cycle."""
+        return self._scalar(L.CROSSED) > 0.5
+
+    @property
+    def damping_fallback(self) -> bool:
+        """The cycle was repeated with more damping."""
+        return self._scalar(L.FALLBACK) > 0.5
+
+    @property
+    def fault(self) -> int:
+        """Input fault bit mask (irb_drake.control.faults), 0 when the inputs are fine."""
+        return int(self._scalar(L.FAULT))
+
+    @property
+    def weighting_direction(self) -> np.ndarray:
+        """(6,) unit d of W = I - (1 - w) d d^T, zero without weighting."""
+        return self._out[L.direction_slice(self._n)]
 
 
 def start_estimate(q_rad: np.ndarray, settings: np.ndarray, model) -> np.ndarray:
