@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
 from irb_drake.control import layout
@@ -15,6 +14,7 @@ from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.systems._cache import declare_cached
+from irb_drake.systems._cycle_ports import declare_cycle_ports
 
 
 class DampedLeastSquaresIK(LeafSystem):
@@ -83,25 +83,12 @@ class DampedLeastSquaresIK(LeafSystem):
             {self.xd_ticket(), self._q.ticket(), self._p_d.ticket(), self._R_d.ticket(), self._v_d.ticket()},
         )
         cycle_dep = {self._cycle.ticket()}
-
-        def output(name: str, size: int, extract, deps=cycle_dep):
-            def calc(context: Context, out: BasicVector):
-                out.SetFromVector(np.atleast_1d(extract(self._cycle.Eval(context))).astype(float))
-
-            return self.DeclareVectorOutputPort(name, size, calc, prerequisites_of_calc=deps)
-
-        output("joint_increments", model.num_joints, lambda c: c.joint_increments_rad)
-        output("joint_velocity_command", model.num_joints, lambda c: c.joint_velocity_rad_s)
-        output("damping", 1, lambda c: c.damping)
+        n = model.num_joints
+        declare_cycle_ports(self, ("joint_increments", "joint_velocity_command", "damping"), n, self.cycle, cycle_dep)
         self.DeclareVectorOutputPort("wrist_weight", 1, self._calc_weight, prerequisites_of_calc={self.xd_ticket()})
-        output("feedback_shaping", 1, lambda c: c.feedback_shaping)
-        output("singular_value_estimates", 2, lambda c: c.estimate[: layout.SIGMA6 + 1])
-        output("translation_error", 3, lambda c: c.pose_error[:3])
-        output("orientation_error", 3, lambda c: c.pose_error[3:])
-        output("estimate_crossing", 1, lambda c: c.crossed)
-        output("damping_fallback", 1, lambda c: c.damping_fallback)
-        output("fault", 1, lambda c: c.fault)
-        output("weighting_direction", 6, lambda c: c.weighting_direction)
+        later = ("feedback_shaping", "singular_value_estimates", "translation_error", "orientation_error",
+                 "estimate_crossing", "damping_fallback", "fault", "weighting_direction")  # fmt: skip
+        declare_cycle_ports(self, later, n, self.cycle, cycle_dep)
 
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)

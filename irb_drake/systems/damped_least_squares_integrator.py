@@ -16,6 +16,7 @@ from irb_drake.control.weighting import wrist_weight
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.plant_kinematics import PlantKinematics
+from irb_drake.systems._cycle_ports import declare_cycle_ports
 
 #: The controller's parameters when none are given: Trajectory 1's, with the paper's feedback gain K = 12 1/s.
 DEFAULT_PARAMETERS = IKParameters(feedback_gain=12.0)
@@ -31,7 +32,8 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         robot_state     (plant q, v)    ──>│    integrator    │──> singular_value_estimates (2) sigma5, sigma6
         use_robot_state (bool)          ──>└──────────────────┘──> damping (1) lambda, wrist_weight (1) w,
                                                                    feedback_shaping (1) rho, fault (1),
-                                                                   estimate_crossing (1), pose_error (6)
+                                                                   estimate_crossing (1), pose_error (6),
+                                                                   weighting_direction (6)
 
     Constructed like Drake's integrator: a MultibodyPlant, the frames ``A`` (default: world) and
     ``E``, the time step T and parameters (here :class:`~irb_drake.io.parameters.IKParameters`).
@@ -93,20 +95,12 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         self._last = self.DeclareDiscreteState(layout.output_size(n))
         self.DeclareStateOutputPort("joint_positions", self._positions)
 
-        def output(name: str, size: int, extract):
-            def calc(context: Context, out: BasicVector):
-                out.SetFromVector(np.atleast_1d(extract(self.last_cycle(context))).astype(float))
-
-            self.DeclareVectorOutputPort(name, size, calc, prerequisites_of_calc={self.xd_ticket()})
-
-        output("joint_velocity_command", n, lambda c: c.joint_velocity_rad_s)
-        output("singular_value_estimates", 2, lambda c: c.estimate[: layout.SIGMA6 + 1])
-        output("damping", 1, lambda c: c.damping)
-        self.DeclareVectorOutputPort("wrist_weight", 1, self._calc_weight, prerequisites_of_calc={self.xd_ticket()})
-        output("feedback_shaping", 1, lambda c: c.feedback_shaping)
-        output("fault", 1, lambda c: c.fault)
-        output("estimate_crossing", 1, lambda c: c.crossed)
-        output("pose_error", 6, lambda c: c.pose_error)
+        state = {self.xd_ticket()}
+        first = ("joint_velocity_command", "singular_value_estimates", "damping")
+        declare_cycle_ports(self, first, n, self.last_cycle, state)
+        self.DeclareVectorOutputPort("wrist_weight", 1, self._calc_weight, prerequisites_of_calc=state)
+        later = ("feedback_shaping", "fault", "estimate_crossing", "pose_error", "weighting_direction")
+        declare_cycle_ports(self, later, n, self.last_cycle, state)
 
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)

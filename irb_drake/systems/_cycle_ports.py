@@ -1,0 +1,40 @@
+"""The output ports that show what a control cycle computed, shared by the two controller LeafSystems."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+from irb_drake.control import layout
+from irb_drake.control.cycle import IKCycle
+
+#: Port name -> (size for an arm of n joints, the value from an IKCycle).
+CYCLE_PORTS: dict[str, tuple[Callable[[int], int], Callable[[IKCycle], object]]] = {
+    "joint_increments": (lambda n: n, lambda c: c.joint_increments_rad),
+    "joint_velocity_command": (lambda n: n, lambda c: c.joint_velocity_rad_s),
+    "damping": (lambda n: 1, lambda c: c.damping),
+    "feedback_shaping": (lambda n: 1, lambda c: c.feedback_shaping),
+    "singular_value_estimates": (lambda n: 2, lambda c: c.estimate[: layout.SIGMA6 + 1]),
+    "translation_error": (lambda n: 3, lambda c: c.pose_error[:3]),
+    "orientation_error": (lambda n: 3, lambda c: c.pose_error[3:]),
+    "pose_error": (lambda n: 6, lambda c: c.pose_error),
+    "estimate_crossing": (lambda n: 1, lambda c: c.crossed),
+    "damping_fallback": (lambda n: 1, lambda c: c.damping_fallback),
+    "fault": (lambda n: 1, lambda c: c.fault),
+    "weighting_direction": (lambda n: 6, lambda c: c.weighting_direction),
+}
+
+
+def declare_cycle_ports(
+    system: LeafSystem, names: Iterable[str], n: int, cycle_of: Callable[[Context], IKCycle], prerequisites
+) -> None:
+    """Declare the output ports ``names`` of :data:`CYCLE_PORTS` on ``system``, in that order, from ``cycle_of``."""
+    for name in names:
+        size, extract = CYCLE_PORTS[name]
+
+        def calc(context: Context, out: BasicVector, extract=extract):
+            out.SetFromVector(np.atleast_1d(extract(cycle_of(context))).astype(float))
+
+        system.DeclareVectorOutputPort(name, size(n), calc, prerequisites_of_calc=set(prerequisites))
