@@ -230,3 +230,34 @@ def test_bad_teleop_arms_are_one_line(capsys, arguments, message):
     assert main(["teleop", *arguments, "--duration", "0.1"]) == 2
     err = capsys.readouterr().err
     assert err.startswith(message) and err.count("\n") == 1
+
+
+def test_the_ranges_can_be_overridden_and_the_controller_keeps_them(tmp_path):
+    import json
+
+    from irb_drake.cli import main
+
+    ranges = [[-0.05, 0.05], [-2.0, 0.0], [0.0, 3.0], [-3.0, 0.0], [-3.0, 0.0], [-1.0, 1.0]]
+    model = PlantKinematics(UR5, "tool0", "base_link", packages=PACKAGES, position_limits_rad=ranges)
+    np.testing.assert_array_equal(model.lower_limits_rad, [r[0] for r in ranges])
+    np.testing.assert_array_equal(model.upper_limits_rad, [r[1] for r in ranges])
+    path = tmp_path / "ur5.toml"
+    # the line needs joint 1 (the pan) well past 0.05 rad: the range stops it there
+    path.write_text(ur5_case_text(position_limits_rad=ranges).replace("dp = [0.05, 0.0, 0.0]", "dp = [0.0, 0.2, 0.0]"))
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
+    q = np.load(tmp_path / "out" / "log.npz")["q"]
+    assert q[:, 0].max() <= 0.05 + 1e-12 and q[:, 0].max() > 0.05 - 1e-6  # reached the limit, never past it
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["range_limit_intervals_s"]
+
+
+@pytest.mark.parametrize(
+    ("ranges", "message"),
+    [
+        ([[-1.0, 1.0]] * 5, "error: robot.position_limits_rad: must have 6 pairs [lower, upper], got shape (5, 2)"),
+        ([[1.0, -1.0]] * 6, "error: robot.position_limits_rad: joint 'shoulder_pan_joint': lower 1 must be below"),
+        ([[0.0]] * 6, "error: robot.position_limits_rad[0]: must have 2 elements, got 1"),
+        ("wide", "error: robot.position_limits_rad: must be a list of [lower, upper] pairs, got 'wide'"),
+    ],
+)
+def test_bad_ranges_are_one_line(tmp_path, capsys, ranges, message):
+    assert_case_file_refused(tmp_path, capsys, ur5_case_text(position_limits_rad=ranges), message)

@@ -142,6 +142,8 @@ def _robot_table(robot: RobotSpec) -> dict:
     for name in ("joints", "wrist_joints", "speed_limits_rad_s"):
         if getattr(robot, name) is not None:
             table[name] = list(getattr(robot, name))
+    if robot.position_limits_rad is not None:
+        table["position_limits_rad"] = [list(pair) for pair in robot.position_limits_rad]
     if robot.packages:
         table["packages"] = dict(robot.packages)
     return table

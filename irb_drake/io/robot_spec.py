@@ -21,6 +21,7 @@ ROBOT_FIELDS = (
     "joints",
     "wrist_joints",
     "speed_limits_rad_s",
+    "position_limits_rad",
     "packages",
 )
 _REQUIRED = ("model", "end_effector_frame", "base_frame")
@@ -55,6 +56,8 @@ class RobotSpec:
     """The two joints whose axes span the wrist normal of eq. 23 (weighted DLS)."""
     speed_limits_rad_s: tuple[float, ...] | None = None
     """Overrides the model's speed limits, one per controlled joint."""
+    position_limits_rad: tuple[tuple[float, float], ...] | None = None
+    """Overrides the model's joint ranges, one ``[lower, upper]`` per controlled joint."""
     packages: tuple[tuple[str, str], ...] = ()
     """``package://`` names and their folders."""
 
@@ -82,6 +85,17 @@ class RobotSpec:
             speeds = tuple(
                 float(x) for x in check_vector("robot.speed_limits_rad_s", value, count, bound=1e3, unit="rad/s")
             )
+        ranges = None
+        if "position_limits_rad" in table:
+            value = table["position_limits_rad"]
+            if not isinstance(value, list) or not value or len(value) > 64:
+                raise InputError(
+                    "robot.position_limits_rad", f"must be a list of [lower, upper] pairs, got {quote(value)}"
+                )
+            ranges = tuple(
+                tuple(float(x) for x in check_vector(f"robot.position_limits_rad[{i}]", pair, 2, bound=1e3, unit="rad"))
+                for i, pair in enumerate(value)
+            )
         packages = table.get("packages", {})
         if not isinstance(packages, dict):
             raise InputError("robot.packages", f"must be a table of names and folders, got {type(packages).__name__}")
@@ -92,6 +106,7 @@ class RobotSpec:
             joints=joints,
             wrist_joints=_names("robot.wrist_joints", table["wrist_joints"], 2) if "wrist_joints" in table else None,  # type: ignore[arg-type]
             speed_limits_rad_s=speeds,
+            position_limits_rad=ranges,  # type: ignore[arg-type]
             packages=tuple(
                 (_name("robot.packages", k), str(path(f"robot.packages.{field_name(k)}", v)))
                 for k, v in sorted(packages.items())

@@ -79,13 +79,15 @@ class PlantKinematics:
         wrist_joints: Sequence[str] | None = None,
         speed_limits_rad_s: Sequence[float] | None = None,
         packages: dict[str, Path | str] | None = None,
+        position_limits_rad: Sequence[Sequence[float]] | None = None,
     ):
         """Parse ``model_file`` and select the joints.
 
         ``joints``: the controlled joints in order (default: every actuated single-degree-of-freedom joint in
         model order). ``wrist_joints``: the two joints whose axes span the wrist normal of eq. 23 (default: the
         fourth- and third-last controlled joints, the first two of a spherical wrist). ``packages`` maps
-        ``package://`` names to folders.  Bad input raises :class:`~irb_drake.errors.InputError`.
+        ``package://`` names to folders.  ``position_limits_rad``, one ``[lower, upper]`` per controlled joint,
+        and ``speed_limits_rad_s`` override the model's.  Bad input raises :class:`~irb_drake.errors.InputError`.
         """
         path = Path(model_file)
         #: What the model was parsed from: the file, its ``package://`` folders and the base frame.
@@ -94,7 +96,7 @@ class PlantKinematics:
         base = self.add_to_plant(plant, check_frames=(("robot.end_effector_frame", end_effector_frame),))
         plant.Finalize()
         self._select(plant, base, plant.GetFrameByName(end_effector_frame), path.name, joints, wrist_joints,
-                     speed_limits_rad_s)  # fmt: skip
+                     speed_limits_rad_s, position_limits_rad)  # fmt: skip
         self.name = path.stem
 
     def add_to_plant(
@@ -151,6 +153,7 @@ class PlantKinematics:
         joints: Sequence[str] | None = None,
         wrist_joints: Sequence[str] | None = None,
         speed_limits_rad_s: Sequence[float] | None = None,
+        position_limits_rad: Sequence[Sequence[float]] | None = None,
     ) -> PlantKinematics:
         """The kinematics of ``frame_E`` in ``frame_A`` of a user's finalized ``plant`` (used, not copied).
 
@@ -159,11 +162,15 @@ class PlantKinematics:
         """
         self = cls.__new__(cls)
         self.source = None
-        self._select(plant, frame_A, frame_E, "the plant", joints, wrist_joints, speed_limits_rad_s)
+        self._select(
+            plant, frame_A, frame_E, "the plant", joints, wrist_joints, speed_limits_rad_s, position_limits_rad
+        )
         self.name = frame_E.name()
         return self
 
-    def _select(self, plant, base, end_effector, where, joints, wrist_joints, speed_limits_rad_s) -> None:
+    def _select(
+        self, plant, base, end_effector, where, joints, wrist_joints, speed_limits_rad_s, position_limits_rad=None
+    ) -> None:
         self.plant = plant
         self._base = base
         self._end_effector = end_effector
@@ -185,6 +192,8 @@ class PlantKinematics:
         self._v_index = np.array([j.velocity_start() for j in selected])
         self.lower_limits_rad = np.array([j.position_lower_limits()[0] for j in selected])
         self.upper_limits_rad = np.array([j.position_upper_limits()[0] for j in selected])
+        if position_limits_rad is not None:
+            self.lower_limits_rad, self.upper_limits_rad = self._position_limits(position_limits_rad)
         self.speed_limits_rad_s = self._speed_limits(selected, speed_limits_rad_s)
         self.wrist_joints = self._wrist(wrist_joints)
         self._q_all = self.plant.GetPositions(self._context).copy()
@@ -224,6 +233,16 @@ class PlantKinematics:
                     "robot.speed_limits_rad_s", f"joint {quote(name)} has no finite, positive speed limit ({limit:g})"
                 )
         return limits
+
+    def _position_limits(self, pairs) -> tuple[np.ndarray, np.ndarray]:
+        field = "robot.position_limits_rad"
+        limits = np.array([[float(x) for x in pair] for pair in pairs]) if len(pairs) else np.zeros((0, 2))
+        if limits.shape != (self.num_joints, 2):
+            raise InputError(field, f"must have {self.num_joints} pairs [lower, upper], got shape {limits.shape}")
+        for name, (lower, upper) in zip(self.joint_names, limits, strict=True):
+            if not (lower < upper) or np.isnan(lower) or np.isnan(upper):
+                raise InputError(field, f"joint {quote(name)}: lower {lower:g} must be below upper {upper:g}")
+        return limits[:, 0].copy(), limits[:, 1].copy()
 
     def _wrist(self, wrist_joints) -> tuple[int, int]:
         if wrist_joints is None:

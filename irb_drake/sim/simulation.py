@@ -56,6 +56,7 @@ def _plant_model(robot: RobotSpec) -> PlantKinematics:
         joints=robot.joints,
         wrist_joints=robot.wrist_joints,
         speed_limits_rad_s=robot.speed_limits_rad_s,
+        position_limits_rad=robot.position_limits_rad,
         packages=dict(robot.packages),
     )
 
