@@ -23,7 +23,8 @@ DEFAULT_PARAMETERS = IKParameters(feedback_gain=12.0)
 
 
 class DampedLeastSquaresIntegrator(LeafSystem):
-    """A drop-in for Drake's ``DifferentialInverseKinematicsIntegrator``, with the paper's law inside.
+    """A drop-in for Drake's ``DifferentialInverseKinematicsIntegrator``, with the paper's law inside
+    (``docs/method.md`` sections 3-6 and 8).
 
     .. code-block:: text
 
