@@ -29,10 +29,19 @@ def normal_equations(J, v, lambda2, M, y):
         for k in range(rows):
             s += J[k, i] * v[k]
         y[i] = s
+    damped_gram(J, lambda2, M)
+
+
+@njit(cache=True)
+def damped_gram(A, lambda2, M):
+    """``M = A^T A + lambda^2 I`` for A (r, c), into ``M`` (c, c): the joint-space matrix with ``A = J``, the
+    task-space one with ``A = J^T``."""
+    rows, n = A.shape
+    for i in range(n):
         for j in range(i, n):
             s = 0.0
             for k in range(rows):
-                s += J[k, i] * J[k, j]
+                s += A[k, i] * A[k, j]
             M[i, j] = s
             M[j, i] = s
         M[i, i] += lambda2
@@ -79,27 +88,13 @@ def cholesky_solve(G, b, x):
 
 
 @njit(cache=True)
-def task_normal_equations(J, lambda2, M):
-    """``M = J J^T + lambda^2 I`` (6, 6) of the task-space form, for J (6, n)."""
-    rows, n = J.shape
-    for i in range(rows):
-        for j in range(i, rows):
-            s = 0.0
-            for k in range(n):
-                s += J[i, k] * J[j, k]
-            M[i, j] = s
-            M[j, i] = s
-        M[i, i] += lambda2
-
-
-@njit(cache=True)
 def damped_system(J, v, lambda2, M, y):
     """The damped system of J (6, n): the joint-space form (eq. 28) when ``M`` is (n, n), the task-space form
     (``M = J J^T + lambda^2 I``, ``y = v``) when ``M`` is (6, 6) and n > 6."""
     if M.shape[0] == J.shape[1]:
         normal_equations(J, v, lambda2, M, y)
     else:
-        task_normal_equations(J, lambda2, M)
+        damped_gram(J.T, lambda2, M)
         y[:] = v
 
 
