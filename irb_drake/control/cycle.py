@@ -226,32 +226,32 @@ class IKCycle:
         return {name: getattr(self, name) for name in self.FIELDS}
 
     def _scalar(self, name: int) -> float:
-        return float(self._out[3 * self._n + 6 + name])
+        return float(self._out[L.scalar_index(self._n, name)])
 
     @property
     def joint_increments_rad(self) -> np.ndarray:
         """(n,) increments to command [rad], within the limits."""
-        return self._out[: self._n]
+        return self._out[L.dq_slice(self._n)]
 
     @property
     def joint_velocity_rad_s(self) -> np.ndarray:
         """(n,) joint_increments / T [rad/s]."""
-        return self._out[: self._n] / self._period_s
+        return self.joint_increments_rad / self._period_s
 
     @property
     def dls_joint_velocity_rad_s(self) -> np.ndarray:
         """(n,) the DLS solution before limiting [rad/s]."""
-        return self._out[self._n : 2 * self._n]
+        return self._out[L.qdot_slice(self._n)]
 
     @property
     def command_limited(self) -> np.ndarray:
         """(n,) bool: the limits changed this joint's increment."""
-        return self._out[2 * self._n : 3 * self._n] > 0.5
+        return self._out[L.limited_slice(self._n)] > 0.5
 
     @property
     def pose_error(self) -> np.ndarray:
         """(6,) e = [e_t (m); e_o (rad)]."""
-        return self._out[3 * self._n : 3 * self._n + 6]
+        return self._out[L.error_slice(self._n)]
 
     @property
     def damping(self) -> float:
