@@ -9,6 +9,7 @@ from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle
+from irb_drake.control.weighting import wrist_weight
 
 #: Port name -> (size for an arm of n joints, the value from an IKCycle).
 CYCLE_PORTS: dict[str, tuple[Callable[[int], int], Callable[[IKCycle], object]]] = {
@@ -38,3 +39,14 @@ def declare_cycle_ports(
             out.SetFromVector(np.atleast_1d(extract(cycle_of(context))).astype(float))
 
         system.DeclareVectorOutputPort(name, size(n), calc, prerequisites_of_calc=set(prerequisites))
+
+
+def declare_weight_port(system: LeafSystem, estimate_state: int, settings: np.ndarray) -> None:
+    """Declare ``wrist_weight``: w of eq. 24 at the sigma6 estimate held in the discrete state group
+    ``estimate_state`` (a function of the state alone, not of the inputs)."""
+
+    def calc(context: Context, out: BasicVector):
+        sigma6 = context.get_discrete_state(estimate_state).get_value()[layout.SIGMA6]
+        out.SetFromVector([wrist_weight(sigma6, settings[layout.EPSILON], settings[layout.W_MIN])])
+
+    system.DeclareVectorOutputPort("wrist_weight", 1, calc, prerequisites_of_calc={system.xd_ticket()})

@@ -2,19 +2,18 @@
 
 from __future__ import annotations
 
-from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
 from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle, ik_cycle, start_estimate
 from irb_drake.control.estimator import SingularValueEstimate
-from irb_drake.control.weighting import wrist_weight
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.closed_loop import closed_form_ik_cycle
 from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.systems._cache import declare_cached
-from irb_drake.systems._cycle_ports import declare_cycle_ports
+from irb_drake.systems._cycle_ports import declare_cycle_ports, declare_weight_port
 
 
 class DampedLeastSquaresIK(LeafSystem):
@@ -85,7 +84,7 @@ class DampedLeastSquaresIK(LeafSystem):
         cycle_dep = {self._cycle.ticket()}
         n = model.num_joints
         declare_cycle_ports(self, ("joint_increments", "joint_velocity_command", "damping"), n, self.cycle, cycle_dep)
-        self.DeclareVectorOutputPort("wrist_weight", 1, self._calc_weight, prerequisites_of_calc={self.xd_ticket()})
+        declare_weight_port(self, self._state, self._settings)
         later = ("feedback_shaping", "singular_value_estimates", "translation_error", "orientation_error",
                  "estimate_crossing", "damping_fallback", "fault", "weighting_direction")  # fmt: skip
         declare_cycle_ports(self, later, n, self.cycle, cycle_dep)
@@ -113,11 +112,6 @@ class DampedLeastSquaresIK(LeafSystem):
     def cycle(self, context: Context) -> IKCycle:
         """Everything the current cycle computed (cached)."""
         return self._cycle.Eval(context)
-
-    def _calc_weight(self, context: Context, out: BasicVector):
-        s = self._settings
-        sigma6 = context.get_discrete_state(self._state).get_value()[layout.SIGMA6]
-        out.SetFromVector([wrist_weight(sigma6, s[layout.EPSILON], s[layout.W_MIN])])
 
     def _initialize(self, context: Context, discrete_state: DiscreteValues):
         discrete_state.set_value(self._state, start_estimate(self._q.Eval(context), self._settings, self._model))

@@ -8,15 +8,14 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
 from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle, ik_cycle_vectors, start_estimate
-from irb_drake.control.weighting import wrist_weight
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.plant_kinematics import PlantKinematics
-from irb_drake.systems._cycle_ports import declare_cycle_ports
+from irb_drake.systems._cycle_ports import declare_cycle_ports, declare_weight_port
 
 #: The controller's parameters when none are given: Trajectory 1's, with the paper's feedback gain K = 12 1/s.
 DEFAULT_PARAMETERS = IKParameters(feedback_gain=12.0)
@@ -99,7 +98,7 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         state = {self.xd_ticket()}
         first = ("joint_velocity_command", "singular_value_estimates", "damping")
         declare_cycle_ports(self, first, n, self.last_cycle, state)
-        self.DeclareVectorOutputPort("wrist_weight", 1, self._calc_weight, prerequisites_of_calc=state)
+        declare_weight_port(self, self._estimate, self._settings)
         later = ("feedback_shaping", "fault", "estimate_crossing", "pose_error", "weighting_direction")
         declare_cycle_ports(self, later, n, self.last_cycle, state)
 
@@ -121,11 +120,6 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         return IKCycle.from_outputs(
             xd(self._last).get_value().copy(), xd(self._estimate).get_value().copy(), n, self._period_s
         )
-
-    def _calc_weight(self, context: Context, out: BasicVector):
-        s = self._settings
-        sigma6 = context.get_discrete_state(self._estimate).get_value()[layout.SIGMA6]
-        out.SetFromVector([wrist_weight(sigma6, s[layout.EPSILON], s[layout.W_MIN])])
 
     def _measured(self, context: Context) -> np.ndarray:
         """All the plant's positions the step starts from: measured or integrated."""
