@@ -240,7 +240,7 @@ class PlantKinematics:
         if limits.shape != (self.num_joints, 2):
             raise InputError(field, f"must have {self.num_joints} pairs [lower, upper], got shape {limits.shape}")
         for name, (lower, upper) in zip(self.joint_names, limits, strict=True):
-            if not (lower < upper) or np.isnan(lower) or np.isnan(upper):
+            if not lower < upper:  # NaN too
                 raise InputError(field, f"joint {quote(name)}: lower {lower:g} must be below upper {upper:g}")
         return limits[:, 0].copy(), limits[:, 1].copy()
 
