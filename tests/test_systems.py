@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.primitives import VectorLogSink
 
 from irb_drake.control import layout
 from irb_drake.control.cycle import start_estimate
@@ -14,6 +15,7 @@ from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
 from irb_drake.io.servo_spec import IDEAL_SERVO
 from irb_drake.loop.closed_loop import closed_loop_step
+from irb_drake.loop.telemetry import TELEMETRY_SYSTEMS
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S as T
 from irb_drake.model.robot import IRB2000
@@ -146,12 +148,34 @@ def test_initial_estimate_comes_from_a_full_svd_at_q0():
     np.testing.assert_allclose([est.sigma5, est.sigma6], sigma[4:], rtol=1e-12)
 
 
-def test_every_logged_signal_is_named_and_logged():
+def test_every_logged_signal_comes_from_one_telemetry_logger_per_system():
     built = build_case_diagram(BUILTIN_CASES["traj1-dls"])
-    assert set(built.loggers) == set(LOGGED_SIGNALS)
+    assert set(built.loggers) == set(TELEMETRY_SYSTEMS)
     names = {s.get_name() for s in built.diagram.GetSystems()}
     assert {"cartesian_trajectory", "dls_ik", "joint_servo", "singular_value_monitor"} <= names
-    assert {f"log_{n}" for n in LOGGED_SIGNALS} <= names
+    assert {f"log_{key}" for key in TELEMETRY_SYSTEMS} <= names
+    assert sum(isinstance(s, VectorLogSink) for s in built.diagram.GetSystems()) == len(TELEMETRY_SYSTEMS)
+    assert set(simulate(built, 3)) == {"t", *LOGGED_SIGNALS}
+
+
+@pytest.mark.parametrize("case_name", ["traj1-wdls", "traj2-b"])
+def test_each_logged_signal_is_the_port_of_its_name(case_name):
+    """The telemetry layout against the systems' own ports: sample k of each log is what the port
+    of ``LOGGED_SIGNALS`` gives at t_k, evaluated on its own."""
+    case = BUILTIN_CASES[case_name]
+    built = build_case_diagram(case)
+    systems = {"source": built.source, "controller": built.controller, "servo": built.servo, "monitor": built.monitor}
+    simulator = Simulator(built.diagram)
+    simulator.Initialize()
+    k = 40
+    simulator.AdvanceTo(k * T)  # the sample at t_k is published, the update at t_k is not yet done
+    root = simulator.get_context()
+    logs = built.collect_logs(root)
+    assert logs["t"][-1] == pytest.approx(k * T)
+    for name, (key, port) in LOGGED_SIGNALS.items():
+        system = systems[key]
+        value = system.GetOutputPort(port).Eval(system.GetMyContextFromRoot(root))
+        np.testing.assert_array_equal(np.atleast_1d(logs[name][-1]).astype(float), value, err_msg=name)
 
 
 def test_step_count_covers_the_duration():

@@ -1,4 +1,4 @@
-"""Singular values of many small matrices at once, compiled: the study's full-SVD reference.
+"""Singular values of small matrices, compiled: the monitor's and the study's full-SVD reference.
 
 LAPACK through numpy costs about 10 us per 6 x 6 matrix here, almost all of it
 call overhead, which would dominate a study of millions of samples.  This is
@@ -16,6 +16,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from irb_drake.control.weighting import weight_along
+
 #: Largest |cos| of the angle between two columns at convergence; the singular values' relative error is
 #: of the order of its square.
 TOLERANCE = 1e-10
@@ -25,7 +27,9 @@ MAX_SWEEPS = 60
 @njit(cache=True)
 def _jacobi_singular_values(A, work, s):
     rows, n = A.shape
-    work[:, :] = A
+    for i in range(rows):
+        for j in range(n):
+            work[i, j] = A[i, j]
     for _ in range(MAX_SWEEPS):
         rotated = False
         for i in range(n - 1):
@@ -79,3 +83,45 @@ def singular_values(A: np.ndarray) -> np.ndarray:
     s = np.empty((flat.shape[0], A.shape[-1]))
     _batch(flat, s)
     return s.reshape(*A.shape[:-2], A.shape[-1])
+
+
+@njit(cache=True)
+def monitor_values(J, w, d, out):
+    """The singular values of ``W J`` and of ``J`` (6, n), ``W = I - (1 - w) d d^T``, each descending,
+    into ``out`` (2 m,), ``m = min(6, n)``: what the singular-value monitor reports."""
+    rows, n = J.shape
+    m = min(rows, n)
+    A = np.empty((max(rows, n), m))  # rows >= columns: J itself, or J^T for a redundant arm
+    work = np.empty_like(A)
+    for pass_ in range(2):
+        WJ = J.copy()
+        if pass_ == 0:
+            weight_along(d, w, WJ)
+        for i in range(rows):
+            for k in range(n):
+                if n <= rows:
+                    A[i, k] = WJ[i, k]
+                else:
+                    A[k, i] = WJ[i, k]
+        _jacobi_singular_values(A, work, out[pass_ * m : (pass_ + 1) * m])
+
+
+@njit(parallel=True, cache=True)
+def _monitor_batch(J, w, d, out):
+    for k in prange(J.shape[0]):
+        monitor_values(J[k], w[k], d[k], out[k])
+
+
+def monitor_values_batch(J: np.ndarray, w: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """:func:`monitor_values` over leading (batch) dimensions: ``J`` (..., 6, n), ``w`` (...), ``d`` (..., 6)."""
+    lead = J.shape[:-2]
+    m = min(J.shape[-2:])
+    flat = np.ascontiguousarray(J.reshape(-1, *J.shape[-2:]), dtype=float)
+    out = np.empty((flat.shape[0], 2 * m))
+    _monitor_batch(
+        flat,
+        np.ascontiguousarray(np.broadcast_to(w, lead).ravel(), dtype=float),
+        np.ascontiguousarray(np.broadcast_to(d, (*lead, 6)).reshape(-1, 6), dtype=float),
+        out,
+    )
+    return out.reshape(*lead, 2 * m)

@@ -45,7 +45,7 @@ from irb_drake.control.damping import damping_squared
 from irb_drake.control.estimator import estimate_from_svd, estimate_step
 from irb_drake.control.faults import input_fault, kinematics_point
 from irb_drake.control.feedback import feedback_shaping, pose_error
-from irb_drake.control.linalg import cholesky_upper, damped_solution, damped_system
+from irb_drake.control.linalg import cholesky_upper, copy_into, damped_solution, damped_system
 from irb_drake.control.saturation import saturate_increments
 from irb_drake.control.weighting import weight_along, weighting_direction, wrist_weight
 
@@ -67,7 +67,7 @@ def initial_estimate(J, settings, est_out):
     w = wrist_weight(sigma[5], settings[L.EPSILON], settings[L.W_MIN])
     d = np.empty(6)
     if int(settings[L.WEIGHTING]) == L.SINGULAR_DIRECTION_WEIGHTING:
-        d[:] = U[:, 5]
+        copy_into(d, U[:, 5])
     else:
         weighting_direction(J, est_out, settings, d)  # the wrist normal, or none: reads no estimate
     Jt = J.copy()
@@ -115,7 +115,7 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
         out[scalars + L.FEEDBACK_SHAPING] = feedback_shaping(sigma_hat, eps, shaping)
         out[scalars + L.CROSSED] = 0.0
         out[scalars + L.FALLBACK] = 0.0
-        est_out[:] = est
+        copy_into(est_out, est)
         return
 
     # the weighted task Jt = W J (eq. 23)
@@ -175,9 +175,9 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
         crossed_again = estimate_step(G, fresh if ok else est, lambda2, track5, est_out)
         crossed = (crossed != crossed_again) if ok else crossed_again
     else:
-        est_out[:] = fresh
+        copy_into(est_out, fresh)
     if exact:
-        est_out[:] = exact_estimate
+        copy_into(est_out, exact_estimate)
 
     # the increment, within the speed limits and the joint range
     step = np.empty(n)
@@ -200,7 +200,7 @@ class IKCycle:
     for one), so making the view costs nothing.
     """
 
-    __slots__ = ("_n", "_out", "_period_s", "estimate")
+    __slots__ = ("_n", "_period_s", "estimate", "outputs")
 
     #: The fields, in the order :meth:`as_dict` gives them.
     FIELDS = (
@@ -210,7 +210,8 @@ class IKCycle:
     )  # fmt: skip
 
     def __init__(self, out: np.ndarray, estimate: np.ndarray, n: int, period_s: float):
-        self._out = out
+        self.outputs = out
+        """(``layout.output_size(n)``,) the output vector of :func:`dls_cycle` (:mod:`irb_drake.control.layout`)."""
         self.estimate = estimate
         """(2 + 2m,) the updated estimate, of the singular values of W J(q) (:mod:`irb_drake.control.layout`)."""
         self._n = n
@@ -226,12 +227,12 @@ class IKCycle:
         return {name: getattr(self, name) for name in self.FIELDS}
 
     def _scalar(self, name: int) -> float:
-        return float(self._out[L.scalar_index(self._n, name)])
+        return float(self.outputs[L.scalar_index(self._n, name)])
 
     @property
     def joint_increments_rad(self) -> np.ndarray:
         """(n,) increments to command [rad], within the limits."""
-        return self._out[L.dq_slice(self._n)]
+        return self.outputs[L.dq_slice(self._n)]
 
     @property
     def joint_velocity_rad_s(self) -> np.ndarray:
@@ -241,17 +242,17 @@ class IKCycle:
     @property
     def dls_joint_velocity_rad_s(self) -> np.ndarray:
         """(n,) the DLS solution before limiting [rad/s]."""
-        return self._out[L.qdot_slice(self._n)]
+        return self.outputs[L.qdot_slice(self._n)]
 
     @property
     def command_limited(self) -> np.ndarray:
         """(n,) bool: the limits changed this joint's increment."""
-        return self._out[L.limited_slice(self._n)] > 0.5
+        return self.outputs[L.limited_slice(self._n)] > 0.5
 
     @property
     def pose_error(self) -> np.ndarray:
         """(6,) e = [e_t (m); e_o (rad)]."""
-        return self._out[L.error_slice(self._n)]
+        return self.outputs[L.error_slice(self._n)]
 
     @property
     def damping(self) -> float:
@@ -286,7 +287,7 @@ class IKCycle:
     @property
     def weighting_direction(self) -> np.ndarray:
         """(6,) unit d of W = I - (1 - w) d d^T, zero without weighting."""
-        return self._out[L.direction_slice(self._n)]
+        return self.outputs[L.direction_slice(self._n)]
 
 
 def start_estimate(q_rad: np.ndarray, settings: np.ndarray, model) -> np.ndarray:

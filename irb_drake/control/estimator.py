@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from irb_drake.control.linalg import cholesky_solve
+from irb_drake.control.linalg import cholesky_solve, copy_into
 
 
 @njit(cache=True)
@@ -73,8 +73,8 @@ def estimate_step(G, est, lambda2, track_sigma5, est_out):
         v5, v6 = v6, v5
     est_out[0] = sigma5
     est_out[1] = sigma6
-    est_out[2 : 2 + n] = v5
-    est_out[2 + n : 2 + 2 * n] = v6
+    copy_into(est_out[2 : 2 + n], v5)
+    copy_into(est_out[2 + n : 2 + 2 * n], v6)
     return crossed
 
 
@@ -91,11 +91,11 @@ def estimate_from_svd(J, est_out):
     est_out[0] = sigma[m - 2]
     est_out[1] = sigma[m - 1]
     if n <= rows:
-        est_out[2 : 2 + m] = Vt[m - 2, :]
-        est_out[2 + m : 2 + 2 * m] = Vt[m - 1, :]
+        copy_into(est_out[2 : 2 + m], Vt[m - 2, :])
+        copy_into(est_out[2 + m : 2 + 2 * m], Vt[m - 1, :])
     else:
-        est_out[2 : 2 + m] = U[:, m - 2]
-        est_out[2 + m : 2 + 2 * m] = U[:, m - 1]
+        copy_into(est_out[2 : 2 + m], U[:, m - 2])
+        copy_into(est_out[2 + m : 2 + 2 * m], U[:, m - 1])
 
 
 class SingularValueEstimate(NamedTuple):

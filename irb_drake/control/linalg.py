@@ -21,6 +21,17 @@ from numba import njit
 
 
 @njit(cache=True)
+def copy_into(dst, src):
+    """``dst[:] = src`` for two vectors of one length, as a loop.
+
+    Numba compiles an array-to-array slice assignment with a formatted shape-mismatch error, seconds of
+    compilation per caller; the law's code copies with this instead.
+    """
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+@njit(cache=True)
 def normal_equations(J, v, lambda2, M, y):
     """``M = J^T J + lambda^2 I`` and ``y = J^T v`` (eq. 28), written into ``M`` (n, n) and ``y`` (n,)."""
     rows, n = J.shape
@@ -95,7 +106,7 @@ def damped_system(J, v, lambda2, M, y):
         normal_equations(J, v, lambda2, M, y)
     else:
         damped_gram(J.T, lambda2, M)
-        y[:] = v
+        copy_into(y, v)
 
 
 @njit(cache=True)

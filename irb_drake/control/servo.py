@@ -22,6 +22,7 @@ import math
 
 from numba import njit
 
+from irb_drake.control.linalg import copy_into
 from irb_drake.control.saturation import saturate_increments
 
 # --- settings (irb_drake.io.servo_spec.ServoSpec.settings) ---
@@ -44,7 +45,7 @@ def state_size(n: int, model: int, delay_periods: int) -> int:
 def initial_servo_state(q0, settings, state):
     """The servo state at the start: the lag's setpoint at ``q0``, the delay's queue empty (zero)."""
     if int(settings[MODEL]) == FIRST_ORDER:
-        state[:] = q0
+        copy_into(state, q0)
     else:
         state[:] = 0.0
 
@@ -64,8 +65,8 @@ def servo_step(q, dq, settings, state, period_s, lower, upper, speed, applied, s
         depth = int(settings[DELAY])
         due = state[0:n].copy()
         for k in range(depth - 1):
-            state[k * n : (k + 1) * n] = state[(k + 1) * n : (k + 2) * n]
-        state[(depth - 1) * n : depth * n] = dq
+            copy_into(state[k * n : (k + 1) * n], state[(k + 1) * n : (k + 2) * n])
+        copy_into(state[(depth - 1) * n : depth * n], dq)
         saturate_increments(q, due, period_s, lower, upper, speed, applied, saturated, clamped)
     else:
         saturate_increments(q, dq, period_s, lower, upper, speed, applied, saturated, clamped)

@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from irb_drake.control import layout as L
+from irb_drake.control.linalg import copy_into
 
 
 @njit(cache=True)
@@ -87,7 +88,7 @@ def weighting_direction(J, est, settings, d):
                     s += J[i, k] * v6[k]
                 d[i] = s
         else:  # task space: the estimate's vectors are output singular vectors already
-            d[:] = v6
+            copy_into(d, v6)
         norm = 0.0
         for i in range(6):
             norm += d[i] * d[i]

@@ -22,16 +22,18 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
+from irb_drake.analysis.singular_values import monitor_values_batch
 from irb_drake.analysis.summary import RunSummary, summarize
 from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle, dls_cycle, initial_estimate
 from irb_drake.control.faults import kinematics_point
+from irb_drake.control.linalg import copy_into
 from irb_drake.control.servo import initial_servo_state, servo_step
-from irb_drake.control.weighting import weighted_jacobians
 from irb_drake.io.cases import Case, step_count
-from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
+from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.compilation import ensure_compiled
+from irb_drake.loop.telemetry import named_signals
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, closed_form_kinematics, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.motion.blended_line import desired_motion_at
@@ -114,19 +116,19 @@ def _simulate_runs(
         initial_servo_state(q, servo_settings[r], servo_state)
         for k in range(steps + 1):
             desired_motion_at(k * period_s, p0, dp[r], duration[r], blend[r], p_d, v_d)
-            q_log[r, _slot(q_log, k)] = q
-            p_d_log[r, _slot(p_d_log, k)] = p_d
+            copy_into(q_log[r, _slot(q_log, k)], q)
+            copy_into(p_d_log[r, _slot(p_d_log, k)], p_d)
             a = _slot(applied_log, k)
             closed_loop_step(
                 q, p_d, R0, v_d, est, settings[r], geometry, lower, upper, speed, period_s, est_out, out,
                 applied_log[r, a], saturated_log[r, _slot(saturated_log, k)], clamped_log[r, _slot(clamped_log, k)],
                 servo_settings[r], servo_state,
             )  # fmt: skip
-            out_log[r, _slot(out_log, k)] = out
-            est_log[r, _slot(est_log, k)] = est_out[0:2]
+            copy_into(out_log[r, _slot(out_log, k)], out)
+            copy_into(est_log[r, _slot(est_log, k)], est_out[0:2])
             for i in range(6):
                 q[i] = q[i] + applied_log[r, a, i]
-            est[:] = est_out
+            copy_into(est, est_out)
 
 
 @njit(cache=True)
@@ -225,35 +227,29 @@ def simulate_batch(
         saturated,
         clamped,
     )
-    scalar = layout.scalar_index(n, 0)
-    error = out_log[..., layout.error_slice(n)]
-    jacobians = functools.cache(lambda: kinematics(q_log, model.robot).J)  # the monitor's two signals share it
-    makers = {
-        "q": lambda: q_log,
-        "qdot": lambda: applied / period_s,
-        "speed_saturated": lambda: saturated,
-        "range_clamped": lambda: clamped,
-        "qdot_command": lambda: out_log[..., layout.dq_slice(n)] / period_s,
-        "damping": lambda: out_log[..., scalar + layout.DAMPING],
-        "wrist_weight": lambda: out_log[..., scalar + layout.WRIST_WEIGHT],
-        "feedback_shaping": lambda: out_log[..., scalar + layout.FEEDBACK_SHAPING],
-        "sigma_estimates": lambda: est_log,
-        "translation_error": lambda: error[..., :3],
-        "orientation_error": lambda: error[..., 3:],
-        "estimate_crossing": lambda: out_log[..., scalar + layout.CROSSED],
-        "damping_fallback": lambda: out_log[..., scalar + layout.FALLBACK],
-        "fault": lambda: out_log[..., scalar + layout.FAULT],
-        "p_desired": lambda: p_d_log,
-        "singular_values": lambda: np.linalg.svd(
-            weighted_jacobians(
-                jacobians(),
-                out_log[..., scalar + layout.WRIST_WEIGHT],
-                directions=out_log[..., layout.direction_slice(n)],
-            ),
-            compute_uv=False,
-        ),
-        "jacobian_singular_values": lambda: np.linalg.svd(jacobians(), compute_uv=False),
-    }
+    m = layout.solve_size(n)
+    monitor = functools.cache(  # the monitor's two signals share one pass
+        lambda: monitor_values_batch(
+            kinematics(q_log, model.robot).J,
+            out_log[..., layout.scalar_index(n, layout.WRIST_WEIGHT)],
+            out_log[..., layout.direction_slice(n)],
+        )
+    )
     logs = {"t": np.arange(samples) * period_s}
-    logs.update({name: log_array(name, np.ascontiguousarray(makers[name]())[..., None]) for name in record})
+    logs.update(
+        named_signals(
+            record,
+            n,
+            period_s,
+            cycle=out_log,
+            sigma_estimates=est_log,
+            q=q_log,
+            applied=applied,
+            speed_saturated=saturated,
+            range_clamped=clamped,
+            p_desired=p_d_log,
+            singular_values=lambda: monitor()[..., :m],
+            jacobian_singular_values=lambda: monitor()[..., m:],
+        )
+    )
     return BatchResult(cases, logs)

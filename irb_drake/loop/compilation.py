@@ -54,6 +54,7 @@ def compile_notice(what: str, stream: TextIO | None = None, after_s: float = COM
 
 def _warm_up_systems() -> None:
     """Call what the LeafSystems call, as they call it (the same argument types)."""
+    from irb_drake.analysis.singular_values import monitor_values
     from irb_drake.control.cycle import ik_cycle, start_estimate
     from irb_drake.control.saturation import saturate_increments
     from irb_drake.control.weighting import weighted_jacobians, wrist_weight
@@ -78,6 +79,7 @@ def _warm_up_systems() -> None:
     desired_motion_at(0.0, k.p_m, np.zeros(3), 1.0, 0.1, np.empty(3), np.empty(6))
     wrist_weight(0.01, 0.04, 0.1)
     weighted_jacobians(k.J, 0.5)
+    monitor_values(k.J.copy(), 0.5, np.zeros(6), np.empty(12))
 
 
 def _warm_up_batch() -> None:

@@ -6,7 +6,7 @@
                                                     ^                  │                              │
                                                     └──────────── joint_positions ────────────────────┘
     dls_ik.wrist_weight and weighting_direction, joint_servo.joint_positions ──> singular_value_monitor
-    every signal of interest ──> VectorLogSink (one per signal, named log_<signal>)
+    each system's telemetry (the source's desired_position) ──> VectorLogSink (one per system, log_<system>)
 
 Timing, with T the control period and ``t_k = k T``:
 
@@ -32,9 +32,10 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, Outpu
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from irb_drake.io.cases import Case
-from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
+from irb_drake.io.log_signals import log_array
 from irb_drake.io.parameters import IKParameters
 from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
+from irb_drake.loop.telemetry import TELEMETRY_SYSTEMS, diagram_signals
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo, SingularValueMonitor
@@ -131,6 +132,15 @@ def add_singular_value_monitor(
     return monitor
 
 
+def add_telemetry_loggers(
+    builder: DiagramBuilder, systems: dict[str, LeafSystem], period_s: float = CONTROL_PERIOD_S
+) -> dict[str, VectorLogSink]:
+    """One ``VectorLogSink`` per system of :data:`~irb_drake.loop.telemetry.TELEMETRY_SYSTEMS`, named
+    ``log_<system>``, on its ``telemetry`` port (the source's ``desired_position``)."""
+    ports = {key: "desired_position" if key == "source" else "telemetry" for key in TELEMETRY_SYSTEMS}
+    return add_loggers(builder, systems, {key: (key, port) for key, port in ports.items()}, period_s)
+
+
 @dataclass
 class CaseDiagram:
     """The built Diagram and handles to its systems and loggers."""
@@ -144,6 +154,12 @@ class CaseDiagram:
     loggers: dict[str, VectorLogSink]
     period_s: float
     visualizer: object | None = None
+
+    def collect_logs(self, root_context) -> dict[str, np.ndarray]:
+        """``{"t": sample times, signal: data, ...}``, every signal of ``LOGGED_SIGNALS``, from the telemetry."""
+        logs = collect_logs(self.loggers, root_context)
+        signals = diagram_signals(logs, self.servo.GetOutputPort("joint_positions").size(), self.period_s)
+        return {"t": logs["t"], **signals}
 
 
 def add_case_trajectory_and_loop(
@@ -182,7 +198,7 @@ def build_case_diagram(
     source, loop = add_case_trajectory_and_loop(builder, case, controller, period_s=period_s, model=model)
     monitor = add_singular_value_monitor(builder, loop, model)
     systems = {"source": source, "controller": loop.controller, "servo": loop.servo, "monitor": monitor}
-    loggers = add_loggers(builder, systems, LOGGED_SIGNALS, period_s) if log else {}
+    loggers = add_telemetry_loggers(builder, systems, period_s) if log else {}
     visualizer = visualize(builder, loop.servo.GetOutputPort("joint_positions")) if visualize else None
     diagram = builder.Build()
     diagram.set_name(f"{model.name}_{case.ik.scheme}_ik")

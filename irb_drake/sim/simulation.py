@@ -17,7 +17,7 @@ from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.plant_kinematics import PlantKinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
-from irb_drake.sim.builders import CaseDiagram, build_case_diagram, collect_logs
+from irb_drake.sim.builders import CaseDiagram, build_case_diagram
 
 
 @dataclass
@@ -40,7 +40,7 @@ def simulate(built: CaseDiagram, steps: int) -> dict[str, np.ndarray]:
     simulator = Simulator(built.diagram)
     simulator.Initialize()
     simulator.AdvanceTo((steps + 0.5) * built.period_s)
-    logs = collect_logs(built.loggers, simulator.get_context())
+    logs = built.collect_logs(simulator.get_context())
     count = {len(v) for v in logs.values()}
     if count != {steps + 1}:
         raise RuntimeError(f"expected {steps + 1} samples per log, got {sorted(count)}")

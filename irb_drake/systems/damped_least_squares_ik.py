@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
 from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle, ik_cycle, start_estimate
 from irb_drake.control.estimator import SingularValueEstimate
 from irb_drake.io.parameters import IKParameters
+from irb_drake.loop import telemetry
 from irb_drake.loop.closed_loop import closed_form_ik_cycle
 from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, KinematicModel
@@ -33,6 +34,7 @@ class DampedLeastSquaresIK(LeafSystem):
                                                          ──> damping_fallback         (1) 1 if used
                                                          ──> fault                    (1) input fault mask
                                                          ──> weighting_direction      (6) d of W
+                                                         ──> telemetry                all of the above, one vector
 
     For an arm of n joints (n >= 6).  State (discrete, 2 + 2m): the estimate
     ``[sigma5_hat, sigma6_hat, v5_hat, v6_hat]`` of the two smallest singular
@@ -88,6 +90,9 @@ class DampedLeastSquaresIK(LeafSystem):
         later = ("feedback_shaping", "singular_value_estimates", "translation_error", "orientation_error",
                  "estimate_crossing", "damping_fallback", "fault", "weighting_direction")  # fmt: skip
         declare_cycle_ports(self, later, n, self.cycle, cycle_dep)
+        self.DeclareVectorOutputPort(
+            "telemetry", telemetry.controller_size(n), self._calc_telemetry, prerequisites_of_calc=cycle_dep
+        )
 
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)
@@ -112,6 +117,9 @@ class DampedLeastSquaresIK(LeafSystem):
     def cycle(self, context: Context) -> IKCycle:
         """Everything the current cycle computed (cached)."""
         return self._cycle.Eval(context)
+
+    def _calc_telemetry(self, context: Context, output: BasicVector):
+        output.SetFromVector(telemetry.controller_telemetry(self.cycle(context)))
 
     def _initialize(self, context: Context, discrete_state: DiscreteValues):
         discrete_state.set_value(self._state, start_estimate(self._q.Eval(context), self._settings, self._model))

@@ -10,6 +10,7 @@ from pydrake.systems.framework import BasicVector, Context, DiscreteValues, Leaf
 from irb_drake.control.servo import initial_servo_state, servo_step
 from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
 from irb_drake.io.validation import check_joint_positions
+from irb_drake.loop import telemetry
 from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
@@ -31,7 +32,8 @@ class JointIncrementServo(LeafSystem):
                                       ┌──> joint_positions   (6) q[k] [rad]
         joint_increments ──> servo ───┼──> joint_velocities  (6) applied dq[k]/T [rad/s]
         (6) [rad]                     ├──> speed_saturated   (6) 1 where at the speed limit
-                                      └──> range_clamped     (6) 1 where stopped by the range
+                                      ├──> range_clamped     (6) 1 where stopped by the range
+                                      └──> telemetry      (4 n) the four above, one vector
 
     Difference equation of the ideal servo, every period T from t = 0:
     ``q[k+1] = clamp(q[k] + clip(dq[k], -qdot_max T, qdot_max T), q_min, q_max)``
@@ -40,6 +42,8 @@ class JointIncrementServo(LeafSystem):
     applied, never the limits (:func:`irb_drake.control.servo.servo_step`).
     ``joint_positions`` is the state (with a lag's setpoint or a delay's queue
     beside it); the other outputs show what the update at the current sample applies.
+    ``telemetry`` is ``[q, dq applied, speed_saturated, range_clamped]`` (:mod:`irb_drake.loop.telemetry`),
+    for one logger.
 
     ``q0_rad`` must hold one finite angle per joint, inside the joint ranges
     (:class:`~irb_drake.errors.InputError`, a ``ValueError``, otherwise).
@@ -74,6 +78,9 @@ class JointIncrementServo(LeafSystem):
         self.DeclareVectorOutputPort("joint_velocities", n, self._calc_velocities, prerequisites_of_calc=deps)
         self.DeclareVectorOutputPort("speed_saturated", n, self._calc_speed_sat, prerequisites_of_calc=deps)
         self.DeclareVectorOutputPort("range_clamped", n, self._calc_range, prerequisites_of_calc=deps)
+        self.DeclareVectorOutputPort(
+            "telemetry", telemetry.servo_size(n), self._calc_telemetry, prerequisites_of_calc=deps
+        )
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)
 
     def _positions(self, context: Context) -> np.ndarray:
@@ -111,3 +118,9 @@ class JointIncrementServo(LeafSystem):
 
     def _calc_range(self, context: Context, output: BasicVector):
         output.SetFromVector(self._applied.Eval(context).range_clamped.astype(float))
+
+    def _calc_telemetry(self, context: Context, output: BasicVector):
+        applied = self._applied.Eval(context)
+        output.SetFromVector(
+            np.concatenate((self._positions(context), applied.dq_rad, applied.speed_saturated, applied.range_clamped))
+        )

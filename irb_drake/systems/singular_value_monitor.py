@@ -1,13 +1,13 @@
-"""SingularValueMonitor: full SVD of the Jacobians, for logging only."""
+"""SingularValueMonitor: the singular values of the Jacobians by a full (Jacobi) SVD, for logging only."""
 
 from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from irb_drake.control.weighting import weighted_jacobians
+from irb_drake.analysis.singular_values import monitor_values
+from irb_drake.loop import telemetry
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
-from irb_drake.systems._cache import declare_cached
 
 
 class SingularValueMonitor(LeafSystem):
@@ -17,7 +17,7 @@ class SingularValueMonitor(LeafSystem):
 
         joint_positions     (n) ──>┌─────────┐──> singular_values          (6) of W J, descending
         wrist_weight        (1) ──>│         │──> jacobian_singular_values (6) of J, descending
-        weighting_direction (6) ──>└─────────┘
+        weighting_direction (6) ──>└─────────┘──> telemetry               (12) both, one vector
 
     ``W = I - (1 - w) d d^T`` is the controller's current weighting (paper eq. 23 for
     the wrist; ``w = 1`` or ``d = 0`` gives ``W = I``).  The controller itself
@@ -32,22 +32,27 @@ class SingularValueMonitor(LeafSystem):
         self._q = self.DeclareVectorInputPort("joint_positions", n)
         self._w = self.DeclareVectorInputPort("wrist_weight", 1)
         self._d = self.DeclareVectorInputPort("weighting_direction", 6)
-        self._jacobian = declare_cached(
-            self, "jacobian", lambda c: model.pose_and_jacobian(self._q.Eval(c))[2], {self._q.ticket()}
+        inputs = {self._q.ticket(), self._w.ticket(), self._d.ticket()}
+        self._telemetry = self.DeclareVectorOutputPort(
+            "telemetry", telemetry.monitor_size(n), self._calc_telemetry, prerequisites_of_calc=inputs
         )
+        m = min(6, n)
         self.DeclareVectorOutputPort(
             "singular_values",
-            min(6, n),
-            self._calc_weighted,
-            prerequisites_of_calc={self._jacobian.ticket(), self._w.ticket(), self._d.ticket()},
+            m,
+            lambda c, out: out.SetFromVector(self._telemetry.Eval(c)[:m]),
+            prerequisites_of_calc=inputs,
         )
         self.DeclareVectorOutputPort(
-            "jacobian_singular_values", min(6, n), self._calc_plain, prerequisites_of_calc={self._jacobian.ticket()}
+            "jacobian_singular_values",
+            m,
+            lambda c, out: out.SetFromVector(self._telemetry.Eval(c)[m:]),
+            prerequisites_of_calc=inputs,
         )
 
-    def _calc_weighted(self, context: Context, output: BasicVector):
-        J = weighted_jacobians(self._jacobian.Eval(context), self._w.Eval(context)[0], directions=self._d.Eval(context))
-        output.SetFromVector(np.linalg.svd(J, compute_uv=False))
-
-    def _calc_plain(self, context: Context, output: BasicVector):
-        output.SetFromVector(np.linalg.svd(self._jacobian.Eval(context), compute_uv=False))
+    def _calc_telemetry(self, context: Context, output: BasicVector):
+        """The singular values of ``W J``, then of ``J`` (:func:`monitor_values`), m each."""
+        values = np.empty(telemetry.monitor_size(self._model.num_joints))
+        J = np.array(self._model.pose_and_jacobian(self._q.Eval(context))[2], dtype=float)  # writable: one signature
+        monitor_values(J, float(self._w.Eval(context)[0]), np.array(self._d.Eval(context), dtype=float), values)
+        output.SetFromVector(values)

@@ -1,0 +1,133 @@
+"""Telemetry: what a case run logs, as one vector per system, and the named signals in those vectors.
+
+A case Diagram logs one ``telemetry`` output port per system with one
+``VectorLogSink`` each, instead of one sink per signal, so that a step of the
+Simulator evaluates a handful of Python ports rather than seventeen.  The batch
+engine keeps the same pieces in its own arrays.  Both turn them into the named
+signals of :data:`irb_drake.io.log_signals.LOGGED_SIGNALS` with
+:func:`named_signals`, so a run's logs are the same whichever produced them.
+
+The vectors, for an arm of ``n`` joints (``m = min(n, 6)``):
+
+* controller (:class:`~irb_drake.systems.DampedLeastSquaresIK`), ``controller_size(n)``:
+  the cycle's output vector (:mod:`irb_drake.control.layout`: increments, DLS joint
+  velocities, limit flags, pose error, the scalars, the weighting direction), then the
+  updated estimates ``sigma5_hat``, ``sigma6_hat``;
+* servo (:class:`~irb_drake.systems.JointIncrementServo`), ``servo_size(n)``:
+  ``q[k]`` [rad], the increment applied at ``t_k`` [rad], speed-saturated flags,
+  range-clamped flags;
+* monitor (:class:`~irb_drake.systems.SingularValueMonitor`), ``monitor_size(n)``:
+  the singular values of ``W J``, then those of ``J``, each descending;
+* the trajectory source's ``desired_position`` (3) [m] is its telemetry as it stands.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+
+import numpy as np
+
+from irb_drake.control import layout
+from irb_drake.control.cycle import IKCycle
+from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
+
+#: The system of each telemetry vector, as the case Diagram names its loggers ``log_<system>``.
+TELEMETRY_SYSTEMS = ("source", "controller", "servo", "monitor")
+
+
+def controller_size(n: int) -> int:
+    """Length of the controller's telemetry vector."""
+    return layout.output_size(n) + 2
+
+
+def servo_size(n: int) -> int:
+    """Length of the servo's telemetry vector."""
+    return 4 * n
+
+
+def monitor_size(n: int) -> int:
+    """Length of the monitor's telemetry vector."""
+    return 2 * layout.solve_size(n)
+
+
+def controller_telemetry(cycle: IKCycle) -> np.ndarray:
+    """The controller's telemetry vector of one cycle."""
+    return np.concatenate((cycle.outputs, cycle.estimate[: layout.SIGMA6 + 1]))
+
+
+ArrayOrMaker = np.ndarray | Callable[[], np.ndarray]
+
+
+def named_signals(
+    record: Iterable[str],
+    n: int,
+    period_s: float,
+    *,
+    cycle: np.ndarray,
+    sigma_estimates: np.ndarray,
+    q: np.ndarray,
+    applied: np.ndarray,
+    speed_saturated: np.ndarray,
+    range_clamped: np.ndarray,
+    p_desired: np.ndarray,
+    singular_values: ArrayOrMaker,
+    jacobian_singular_values: ArrayOrMaker,
+) -> dict[str, np.ndarray]:
+    """The signals ``record`` (names of ``LOGGED_SIGNALS``) in their stored form (:func:`log_array`).
+
+    Every piece has the components on its last axis and any leading (run, sample) axes:
+    ``cycle`` (..., ``layout.output_size(n)``), ``sigma_estimates`` (..., 2), ``q``, ``applied``,
+    ``speed_saturated``, ``range_clamped`` (..., n), ``p_desired`` (..., 3); the monitor's two may be
+    zero-argument functions, called only when recorded.
+    """
+    scalar = layout.scalar_index(n, 0)
+
+    def at(index: int) -> np.ndarray:
+        return cycle[..., scalar + index : scalar + index + 1]
+
+    error = cycle[..., layout.error_slice(n)]
+    pieces: dict[str, ArrayOrMaker] = {
+        "q": q,
+        "qdot": lambda: applied / period_s,
+        "speed_saturated": speed_saturated,
+        "range_clamped": range_clamped,
+        "qdot_command": lambda: cycle[..., layout.dq_slice(n)] / period_s,
+        "damping": lambda: at(layout.DAMPING),
+        "wrist_weight": lambda: at(layout.WRIST_WEIGHT),
+        "feedback_shaping": lambda: at(layout.FEEDBACK_SHAPING),
+        "sigma_estimates": sigma_estimates,
+        "translation_error": lambda: error[..., :3],
+        "orientation_error": lambda: error[..., 3:],
+        "estimate_crossing": lambda: at(layout.CROSSED),
+        "damping_fallback": lambda: at(layout.FALLBACK),
+        "fault": lambda: at(layout.FAULT),
+        "p_desired": p_desired,
+        "singular_values": singular_values,
+        "jacobian_singular_values": jacobian_singular_values,
+    }
+    signals = {}
+    for name in record:
+        piece = pieces[name]
+        signals[name] = log_array(name, np.ascontiguousarray(piece() if callable(piece) else piece))
+    return signals
+
+
+def diagram_signals(telemetry: dict[str, np.ndarray], n: int, period_s: float) -> dict[str, np.ndarray]:
+    """Every signal of ``LOGGED_SIGNALS`` from the four logged telemetry vectors (samples, components),
+    keyed as :data:`TELEMETRY_SYSTEMS`."""
+    controller, servo, monitor = telemetry["controller"], telemetry["servo"], telemetry["monitor"]
+    size, m = layout.output_size(n), layout.solve_size(n)
+    return named_signals(
+        LOGGED_SIGNALS,
+        n,
+        period_s,
+        cycle=controller[:, :size],
+        sigma_estimates=controller[:, size:],
+        q=servo[:, :n],
+        applied=servo[:, n : 2 * n],
+        speed_saturated=servo[:, 2 * n : 3 * n],
+        range_clamped=servo[:, 3 * n :],
+        p_desired=telemetry["source"],
+        singular_values=monitor[:, :m],
+        jacobian_singular_values=monitor[:, m:],
+    )
