@@ -30,6 +30,7 @@ from irb_drake.io.outputs import (
     write_into,
     write_tree,
 )
+from irb_drake.io.servers import DEFAULT_CONNECT_TIMEOUT_S, DEFAULT_MESHCAT_HOST, DEFAULT_MESHCAT_PORT
 from irb_drake.io.validation import check_integer, check_number
 
 #: Exit codes.
@@ -446,7 +447,6 @@ def _add_out_options(parser, default: str, docs_help: str | None = None) -> None
 
 def _add_study_options(parser) -> None:
     from irb_drake.studies.monte_carlo.cli_options import add_study_spec_options
-    from irb_drake.studies.monte_carlo.execution import DEFAULT_CONNECT_TIMEOUT_S
 
     add_study_spec_options(parser)
     _add_out_options(parser, "runs/study", "also refresh DIR/study.md and DIR/figures/study_*.png (e.g. docs)")
@@ -461,8 +461,6 @@ def _add_study_options(parser) -> None:
 
 
 def _add_meshcat_options(parser, port: bool) -> None:
-    from irb_drake.viz.meshcat_robot import DEFAULT_MESHCAT_HOST, DEFAULT_MESHCAT_PORT
-
     parser.add_argument(
         "--host",
         default=DEFAULT_MESHCAT_HOST,
@@ -536,8 +534,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_study_options(sty)
     sty.set_defaults(func=_cmd_study)
     scl = sub.add_parser("study-scale", help="the study's runs/s in process and on 1 and 2 Dask workers")
-    from irb_drake.studies.monte_carlo.cli_options import add_study_spec_options
-    from irb_drake.studies.monte_carlo.scale import DEFAULT_CLUSTER_NODES
+    from irb_drake.studies.monte_carlo.cli_options import DEFAULT_CLUSTER_NODES, add_study_spec_options
 
     add_study_spec_options(scl)
     scl.add_argument(

@@ -22,15 +22,11 @@ from pydrake.systems.primitives import AffineSystem
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
 from irb_drake.errors import InputError, quote
+from irb_drake.io.servers import DEFAULT_MESHCAT_HOST
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.plant_kinematics import PlantKinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.model.urdf import add_irb2000
-
-#: Meshcat listens on this machine only unless told otherwise (Drake's own default, "*", is every interface).
-DEFAULT_MESHCAT_HOST = "127.0.0.1"
-#: The port of ``irb-drake teleop``; a taken port is an error, not a silent move to the next one.
-DEFAULT_MESHCAT_PORT = 7000
 
 #: Height of the floor below the shoulder (the base frame) [m].
 FLOOR_Z_M = -0.76

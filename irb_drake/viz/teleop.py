@@ -25,6 +25,7 @@ from pydrake.systems.primitives import VectorLogSink
 
 from irb_drake.io.cases import TRAJECTORY1_Q0_RAD
 from irb_drake.io.parameters import IKParameters
+from irb_drake.io.servers import DEFAULT_MESHCAT_HOST, DEFAULT_MESHCAT_PORT
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.sim.builders import (
@@ -37,7 +38,7 @@ from irb_drake.sim.builders import (
 )
 from irb_drake.systems.cartesian_velocity_source import CartesianVelocitySource
 from irb_drake.systems.meshcat_teleop import QUIT_BUTTON, MeshcatStatusDisplay, MeshcatTwistSliders
-from irb_drake.viz.meshcat_robot import DEFAULT_MESHCAT_HOST, DEFAULT_MESHCAT_PORT, add_robot_visualizer, start_meshcat
+from irb_drake.viz.meshcat_robot import add_robot_visualizer, start_meshcat
 
 #: The default start: Trajectory 1's.
 DEFAULT_Q0 = TRAJECTORY1_Q0_RAD

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from irb_drake.errors import InputError
 from irb_drake.io.parameters import IKParameters
 from irb_drake.io.validation import check_integer
-from irb_drake.studies.baselines.schemes import SCHEMES
-from irb_drake.studies.monte_carlo.dataset import StudySpec
+
+if TYPE_CHECKING:
+    from irb_drake.studies.monte_carlo.dataset import StudySpec
 
 #: The study's controller parameters unless given: the paper's Trajectory 1 values, with its feedback gain.
 DEFAULT_PARAMETERS = IKParameters(epsilon=0.04, lambda_max=0.04, w_min=0.1, feedback_gain=12.0)
@@ -16,6 +19,8 @@ DEFAULT_RUNS = 1000
 DEFAULT_CHUNK_SIZE = 250
 DEFAULT_DIAGRAM_EVERY = 500
 MAX_RUNS = 10**10
+#: Machines like this one in the projected cluster of ``study-scale``.
+DEFAULT_CLUSTER_NODES = 50
 
 
 def add_study_spec_options(parser) -> None:
@@ -40,6 +45,8 @@ def add_study_spec_options(parser) -> None:
 
 def available_diagram_schemes() -> tuple[str, ...]:
     """:data:`DIAGRAM_SCHEMES` whose libraries can be loaded here."""
+    from irb_drake.studies.baselines.schemes import SCHEMES  # the command line's help needs none of it
+
     available = []
     for name in DIAGRAM_SCHEMES:
         try:
@@ -52,6 +59,9 @@ def available_diagram_schemes() -> tuple[str, ...]:
 
 def study_spec(args) -> StudySpec:
     """The study the options describe; errors name the option."""
+    from irb_drake.studies.baselines.schemes import SCHEMES
+    from irb_drake.studies.monte_carlo.dataset import StudySpec
+
     try:
         params = IKParameters(
             epsilon=args.epsilon, lambda_max=args.lambda_max, w_min=args.w_min, feedback_gain=args.feedback_gain

@@ -30,11 +30,10 @@ from pathlib import Path
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from irb_drake.errors import InputError, quote
+from irb_drake.io.servers import DEFAULT_CONNECT_TIMEOUT_S
 from irb_drake.studies.monte_carlo.chunk import run_chunk
 from irb_drake.studies.monte_carlo.dataset import StudySpec, completed_chunks, write_chunk
 
-#: How long to wait for an existing scheduler before giving up [s].
-DEFAULT_CONNECT_TIMEOUT_S = 10.0
 _ADDRESS = re.compile(r"^tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.-]+):(\d{1,5})$")
 
 
