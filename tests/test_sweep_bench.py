@@ -58,7 +58,11 @@ def test_bench_measures_every_implementation_and_renders_the_report():
         }
         for key, f in (("ours_full_logging", 150.0), ("ours_without_loggers", 300.0), ("drake_integrator", 100.0))
     }
+    for key, calls in (("ours_full_logging", 13.0), ("ours_without_loggers", 8.0)):
+        rt[key].update(loggers=4 if key == "ours_full_logging" else 0, python_callbacks_per_step=calls)
+    crossing = {"update_us": 5.0, "output_port_us": 3.0, "periods": 2000}
     results = {"machine": machine_description(), "cycle": cycle, "realtime": rt, "batch": batch, "cold_start_s": 25.0}
+    results["python_crossing"] = crossing
     text = benchmarks_markdown(results)
     assert "| full logging >= 2x Drake's integrator's real-time factor | 1.50x | not met |" in text
     assert "| ours, full logging | 10.0 | 80 | 150x (140x-160x) |" in text
@@ -67,6 +71,8 @@ def test_bench_measures_every_implementation_and_renders_the_report():
     )
     assert "a later run" not in text  # not measured: not reported
     assert "on the 126 configurations of a Trajectory 1 run" in text
+    assert "Full logging means the 4 `VectorLogSink`s" in text
+    assert "13.0 times per period with full logging, 8.0 times without loggers" in text
 
 
 def test_two_sweeps_write_identical_csvs(tmp_path, capsys):

@@ -195,9 +195,73 @@ def bench_realtime(repeats: int = 5) -> dict:
                 simulator.Initialize()
                 simulator.AdvanceTo((steps + 0.5) * CONTROL_PERIOD_S)
             walls.append(time.perf_counter() - start)
-        out["ours_full_logging" if log else "ours_without_loggers"] = _realtime(walls[1:], steps)
+        key = "ours_full_logging" if log else "ours_without_loggers"
+        out[key] = _realtime(walls[1:], steps)
+        out[key]["loggers"] = len(built.loggers)
+        out[key]["python_callbacks_per_step"] = python_callbacks_per_step(log)
     out["drake_integrator"] = bench_drake_integrator(repeats)
     return out
+
+
+def python_callbacks_per_step(log: bool) -> float:
+    """How many times per period Drake's C++ calls a Python function of the Trajectory 1 Diagram (its
+    updates, output ports and cache entries), counted by cProfile as calls whose caller is pydrake."""
+    import cProfile
+    import pstats
+
+    from pydrake.systems.analysis import Simulator
+
+    from irb_drake.io.cases import step_count
+    from irb_drake.sim.builders import build_case_diagram
+
+    case = BUILTIN_CASES["traj1-wdls"]
+    steps = step_count(case.duration)
+    simulator = Simulator(build_case_diagram(case, log=log).diagram)
+    simulator.Initialize()
+    profile = cProfile.Profile()
+    profile.enable()
+    simulator.AdvanceTo((steps + 0.5) * CONTROL_PERIOD_S)
+    profile.disable()
+    calls = 0
+    for *_, callers in pstats.Stats(profile).stats.values():  # type: ignore[attr-defined]
+        calls += sum(v[0] for c, v in callers.items() if c[0] == "~" and "pydrake" in c[2])
+    return calls / steps
+
+
+def bench_python_crossing(periods: int = 2000) -> dict:
+    """What one call from Drake's C++ into Python costs per period [us], in a system that does nothing else:
+    an empty Python periodic update, and a Python output port logged by a ``VectorLogSink`` (against the same
+    system's C++ state output port logged)."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder, LeafSystem
+    from pydrake.systems.primitives import LogVectorOutput
+
+    def per_period_us(update: bool, port: str | None) -> float:
+        system = LeafSystem()
+        state = system.DeclareDiscreteState(6)
+        if update:
+            system.DeclarePeriodicDiscreteUpdateEvent(CONTROL_PERIOD_S, 0.0, lambda context, values: None)
+        builder = DiagramBuilder()
+        if port == "python":
+            out = system.DeclareVectorOutputPort(
+                "y", 6, lambda context, output: None, prerequisites_of_calc={system.time_ticket()}
+            )
+        elif port == "state":
+            out = system.DeclareStateOutputPort("y", state)
+        builder.AddSystem(system)
+        if port:
+            LogVectorOutput(out, builder, CONTROL_PERIOD_S)
+        simulator = Simulator(builder.Build())
+        simulator.Initialize()
+        start = time.perf_counter()
+        simulator.AdvanceTo((periods + 0.5) * CONTROL_PERIOD_S)
+        return (time.perf_counter() - start) / periods * 1e6
+
+    return {
+        "update_us": per_period_us(True, None) - per_period_us(False, None),
+        "output_port_us": per_period_us(False, "python") - per_period_us(False, "state"),
+        "periods": periods,
+    }
 
 
 def bench_drake_integrator(repeats: int = 5) -> dict:
@@ -329,6 +393,7 @@ def run_benchmarks(progress=print, *, start_times: bool = True) -> dict:
     batch = bench_batch()
     progress("benchmark: flops of one cycle, counted on the uncompiled law ...")
     results = {"machine": machine_description(), "cycle": cycle, "realtime": realtime, "batch": batch}
+    results["python_crossing"] = bench_python_crossing()
     results["flops"] = count_cycle_flops()
     results["kernel_vs_peak"] = kernel_vs_peak(results["flops"]["total"], batch, results["machine"]["cpu_mhz"])
     if start_times:
@@ -430,8 +495,9 @@ def benchmarks_markdown(r: dict) -> str:
         "## The Trajectory 1 Diagram, and Drake's integrator",
         "",
         f"{logged['steps'] * CONTROL_PERIOD_S:g} s of simulated time ({logged['steps']} periods), median and "
-        f"range of {logged['repeats']} runs after one warm-up. Full logging means the {len(LOGGED_SIGNALS)} "
-        "`VectorLogSink`s of `build_case_diagram`; Drake's `DifferentialInverseKinematicsIntegrator` runs on "
+        f"range of {logged['repeats']} runs after one warm-up. Full logging means the {logged['loggers']} "
+        f"`VectorLogSink`s of `build_case_diagram`, one per system's telemetry, which hold all {len(LOGGED_SIGNALS)} "
+        "logged signals; Drake's `DifferentialInverseKinematicsIntegrator` runs on "
         "`models/irb2000.urdf` at the same period, along the same line, with one `VectorLogSink`.",
         "",
         "| diagram | wall time [ms] | per step [us] | real-time factor (range) |",
@@ -448,6 +514,19 @@ def benchmarks_markdown(r: dict) -> str:
         lines.append(
             f"| {label} | {s['wall_s'] * 1e3:.1f} | {s['per_step_us']:.0f} | {s['realtime_factor']:.0f}x "
             f"({low:.0f}x-{high:.0f}x) |"
+        )
+    lines += [
+        "",
+        f"Drake calls a Python function (an update, an output port, a cache entry) "
+        f"{logged['python_callbacks_per_step']:.1f} times per period with full logging, "
+        f"{rt['ours_without_loggers']['python_callbacks_per_step']:.1f} times without loggers (counted by cProfile).",
+    ]
+    if "python_crossing" in r:
+        crossing = r["python_crossing"]
+        lines[-1] += (
+            f" In a system that does nothing else, an empty Python update costs {crossing['update_us']:.1f} us per "
+            f"period and a logged Python output port {crossing['output_port_us']:.1f} us (over "
+            f"{crossing['periods']} periods each)."
         )
     lines += [
         "",
