@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from irb_drake.analysis.singular_values import singular_values
+from irb_drake.analysis.singular_values import monitor_values_batch, singular_values
 from irb_drake.cli import main
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.loop.closed_loop import simulate_batch
@@ -59,6 +59,23 @@ def test_jacobi_singular_values_of_tall_random_matrices_and_bad_shapes(rng):
     np.testing.assert_allclose(singular_values(A), np.linalg.svd(A, compute_uv=False), rtol=1e-12, atol=1e-13)
     with pytest.raises(ValueError, match="at least as many rows"):
         singular_values(np.zeros((3, 4)))
+
+
+@pytest.mark.parametrize("n", [6, 7])
+def test_the_monitors_singular_values_are_lapacks_of_w_j_and_of_j(rng, n):
+    """``monitor_values`` against LAPACK on W J with W = I - (1 - w) d d^T formed here (eq. 23), for the
+    six-joint arm and a redundant one (whose J is wide)."""
+    J = rng.normal(size=(200, 6, n))
+    J[::4, :, -1] = J[::4, :, 0]  # rank-deficient ones among them
+    w = rng.uniform(0.0, 1.0, size=200)
+    d = rng.normal(size=(200, 6))
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    d[::5] = 0.0  # no weighting direction
+    W = np.eye(6) - (1.0 - w)[:, None, None] * d[:, :, None] * d[:, None, :]
+    values = monitor_values_batch(J, w, d)
+    m = min(6, n)
+    np.testing.assert_allclose(values[:, :m], np.linalg.svd(W @ J, compute_uv=False), rtol=0, atol=1e-13)
+    np.testing.assert_allclose(values[:, m:], np.linalg.svd(J, compute_uv=False), rtol=0, atol=1e-13)
 
 
 # --- the trajectories ----------------------------------------------------------------------------------

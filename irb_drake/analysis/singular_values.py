@@ -88,12 +88,23 @@ def singular_values(A: np.ndarray) -> np.ndarray:
 @njit(cache=True)
 def monitor_values(J, w, d, out):
     """The singular values of ``W J`` and of ``J`` (6, n), ``W = I - (1 - w) d d^T``, each descending,
-    into ``out`` (2 m,), ``m = min(6, n)``: what the singular-value monitor reports."""
+    into ``out`` (2 m,), ``m = min(6, n)``: what the singular-value monitor reports.  Where ``W = I``
+    (``w = 1`` or ``d = 0``) the two are one computation."""
     rows, n = J.shape
     m = min(rows, n)
     A = np.empty((max(rows, n), m))  # rows >= columns: J itself, or J^T for a redundant arm
     work = np.empty_like(A)
+    identity = w == 1.0
+    if not identity:
+        identity = True
+        for i in range(rows):
+            if d[i] != 0.0:
+                identity = False
     for pass_ in range(2):
+        if pass_ == 1 and identity:
+            for i in range(m):
+                out[m + i] = out[i]
+            return
         WJ = J.copy()
         if pass_ == 0:
             weight_along(d, w, WJ)

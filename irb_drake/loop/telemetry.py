@@ -1,8 +1,9 @@
 """Telemetry: what a case run logs, as one vector per system, and the named signals in those vectors.
 
-A case Diagram logs one ``telemetry`` output port per system with one
-``VectorLogSink`` each, instead of one sink per signal, so that a step of the
-Simulator evaluates a handful of Python ports rather than seventeen.  The batch
+A case Diagram stacks one ``telemetry`` output port per system (with a C++
+``Multiplexer``) into one ``VectorLogSink``, instead of one sink per signal, so
+that a step of the Simulator evaluates a handful of Python ports rather than
+seventeen.  The batch
 engine keeps the same pieces in its own arrays.  Both turn them into the named
 signals of :data:`irb_drake.io.log_signals.LOGGED_SIGNALS` with
 :func:`named_signals`, so a run's logs are the same whichever produced them.
@@ -48,6 +49,27 @@ def servo_size(n: int) -> int:
 def monitor_size(n: int) -> int:
     """Length of the monitor's telemetry vector."""
     return 2 * layout.solve_size(n)
+
+
+def sizes(n: int) -> dict[str, int]:
+    """The length of each telemetry vector, in the order of :data:`TELEMETRY_SYSTEMS`."""
+    return {"source": 3, "controller": controller_size(n), "servo": servo_size(n), "monitor": monitor_size(n)}
+
+
+def split(logged: np.ndarray, n: int) -> dict[str, np.ndarray]:
+    """The four telemetry vectors of the stacked ones ``logged`` (samples, sum of :func:`sizes`)."""
+    parts, start = {}, 0
+    for key, size in sizes(n).items():
+        parts[key] = logged[:, start : start + size]
+        start += size
+    return parts
+
+
+def weighting_cut(n: int) -> list[int]:
+    """Sizes that cut the controller's telemetry into five pieces, the second ``w`` and the fourth ``d``."""
+    w = layout.scalar_index(n, layout.WRIST_WEIGHT)
+    d = layout.direction_slice(n)
+    return [w, 1, d.start - w - 1, d.stop - d.start, controller_size(n) - d.stop]
 
 
 def controller_telemetry(cycle: IKCycle) -> np.ndarray:

@@ -6,7 +6,7 @@
                                                     ^                  │                              │
                                                     └──────────── joint_positions ────────────────────┘
     dls_ik.wrist_weight and weighting_direction, joint_servo.joint_positions ──> singular_value_monitor
-    each system's telemetry (the source's desired_position) ──> VectorLogSink (one per system, log_<system>)
+    each system's telemetry (the source's desired_position) ──> Multiplexer ──> one VectorLogSink, log_telemetry
 
 Timing, with T the control period and ``t_k = k T``:
 
@@ -29,12 +29,13 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, OutputPort
-from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, Multiplexer, VectorLogSink
 
 from irb_drake.io.cases import Case
 from irb_drake.io.log_signals import log_array
 from irb_drake.io.parameters import IKParameters
 from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
+from irb_drake.loop import telemetry
 from irb_drake.loop.telemetry import TELEMETRY_SYSTEMS, diagram_signals
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
@@ -124,21 +125,40 @@ def collect_logs(loggers: dict[str, VectorLogSink], root_context) -> dict[str, n
 def add_singular_value_monitor(
     builder: DiagramBuilder, loop: IKLoop, model: KinematicModel = IRB2000_KINEMATICS
 ) -> SingularValueMonitor:
-    """Add a :class:`SingularValueMonitor` watching the loop's joints and weighting."""
+    """Add a :class:`SingularValueMonitor` watching the loop's joints and weighting.
+
+    The weighting comes from the controller's ``telemetry`` through a C++ ``Demultiplexer`` where it
+    has one (a :class:`DampedLeastSquaresIK`), from its ``wrist_weight`` and ``weighting_direction``
+    ports otherwise.
+    """
     monitor = builder.AddSystem(SingularValueMonitor(model))
     builder.Connect(loop.servo.GetOutputPort("joint_positions"), monitor.GetInputPort("joint_positions"))
-    builder.Connect(loop.controller.GetOutputPort("wrist_weight"), monitor.GetInputPort("wrist_weight"))
-    builder.Connect(loop.controller.GetOutputPort("weighting_direction"), monitor.GetInputPort("weighting_direction"))
+    controller = loop.controller
+    if controller.HasOutputPort("telemetry"):
+        cut = builder.AddSystem(Demultiplexer(telemetry.weighting_cut(model.num_joints)))
+        cut.set_name("weighting")
+        builder.Connect(controller.GetOutputPort("telemetry"), cut.get_input_port())
+        w, d = cut.get_output_port(1), cut.get_output_port(3)
+    else:
+        w, d = controller.GetOutputPort("wrist_weight"), controller.GetOutputPort("weighting_direction")
+    builder.Connect(w, monitor.GetInputPort("wrist_weight"))
+    builder.Connect(d, monitor.GetInputPort("weighting_direction"))
     return monitor
 
 
-def add_telemetry_loggers(
-    builder: DiagramBuilder, systems: dict[str, LeafSystem], period_s: float = CONTROL_PERIOD_S
+def add_telemetry_logger(
+    builder: DiagramBuilder, systems: dict[str, LeafSystem], n: int, period_s: float = CONTROL_PERIOD_S
 ) -> dict[str, VectorLogSink]:
-    """One ``VectorLogSink`` per system of :data:`~irb_drake.loop.telemetry.TELEMETRY_SYSTEMS`, named
-    ``log_<system>``, on its ``telemetry`` port (the source's ``desired_position``)."""
-    ports = {key: "desired_position" if key == "source" else "telemetry" for key in TELEMETRY_SYSTEMS}
-    return add_loggers(builder, systems, {key: (key, port) for key, port in ports.items()}, period_s)
+    """One ``VectorLogSink``, ``log_telemetry``, of the systems' ``telemetry`` ports (the source's
+    ``desired_position``) stacked in the order of :data:`~irb_drake.loop.telemetry.TELEMETRY_SYSTEMS`."""
+    stack = builder.AddSystem(Multiplexer(list(telemetry.sizes(n).values())))
+    stack.set_name("telemetry")
+    for i, key in enumerate(TELEMETRY_SYSTEMS):
+        port = "desired_position" if key == "source" else "telemetry"
+        builder.Connect(systems[key].GetOutputPort(port), stack.get_input_port(i))
+    logger = LogVectorOutput(stack.get_output_port(), builder, period_s)
+    logger.set_name("log_telemetry")
+    return {"telemetry": logger}
 
 
 @dataclass
@@ -157,9 +177,10 @@ class CaseDiagram:
 
     def collect_logs(self, root_context) -> dict[str, np.ndarray]:
         """``{"t": sample times, signal: data, ...}``, every signal of ``LOGGED_SIGNALS``, from the telemetry."""
-        logs = collect_logs(self.loggers, root_context)
-        signals = diagram_signals(logs, self.servo.GetOutputPort("joint_positions").size(), self.period_s)
-        return {"t": logs["t"], **signals}
+        log = self.loggers["telemetry"].FindLog(root_context)
+        n = self.servo.GetOutputPort("joint_positions").size()
+        signals = diagram_signals(telemetry.split(log.data().T, n), n, self.period_s)
+        return {"t": log.sample_times().copy(), **signals}
 
 
 def add_case_trajectory_and_loop(
@@ -198,7 +219,7 @@ def build_case_diagram(
     source, loop = add_case_trajectory_and_loop(builder, case, controller, period_s=period_s, model=model)
     monitor = add_singular_value_monitor(builder, loop, model)
     systems = {"source": source, "controller": loop.controller, "servo": loop.servo, "monitor": monitor}
-    loggers = add_telemetry_loggers(builder, systems, period_s) if log else {}
+    loggers = add_telemetry_logger(builder, systems, model.num_joints, period_s) if log else {}
     visualizer = visualize(builder, loop.servo.GetOutputPort("joint_positions")) if visualize else None
     diagram = builder.Build()
     diagram.set_name(f"{model.name}_{case.ik.scheme}_ik")

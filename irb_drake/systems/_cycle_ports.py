@@ -36,7 +36,8 @@ def declare_cycle_ports(
         size, extract = CYCLE_PORTS[name]
 
         def calc(context: Context, out: BasicVector, extract=extract):
-            out.SetFromVector(np.atleast_1d(extract(cycle_of(context))).astype(float))
+            value = extract(cycle_of(context))  # a float array, or a scalar (a flag, the fault mask)
+            out.SetFromVector(value if isinstance(value, np.ndarray) else [float(value)])
 
         system.DeclareVectorOutputPort(name, size(n), calc, prerequisites_of_calc=set(prerequisites))
 

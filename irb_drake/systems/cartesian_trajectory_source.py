@@ -7,7 +7,6 @@ from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.motion.blended_line import desired_motion_at
-from irb_drake.systems._cache import declare_cached
 
 
 class CartesianTrajectorySource(LeafSystem):
@@ -33,8 +32,7 @@ class CartesianTrajectorySource(LeafSystem):
         self._dp = np.array(dp_m, dtype=float)
         self._duration_s = float(duration_s)
         self._blend_s = float(blend_s)
-        self._motion = declare_cached(self, "desired motion", self._compute_motion, {self.time_ticket()})
-        time_only = {self._motion.ticket()}
+        time_only = {self.time_ticket()}
         self._position = self.DeclareVectorOutputPort(
             "desired_position", 3, self._calc_position, prerequisites_of_calc=time_only
         )
@@ -45,16 +43,18 @@ class CartesianTrajectorySource(LeafSystem):
             "desired_velocity", 6, self._calc_velocity, prerequisites_of_calc=time_only
         )
 
-    def _compute_motion(self, context: Context):
+    def _motion(self, context: Context) -> tuple[np.ndarray, np.ndarray]:
+        """``(p_d, v_d)`` at the context's time; each port computes it (one compiled call, cheaper than a
+        cache entry's call from Drake)."""
         p, v = np.empty(3), np.empty(6)
         desired_motion_at(context.get_time(), self._p0, self._dp, self._duration_s, self._blend_s, p, v)
         return p, v
 
     def _calc_position(self, context: Context, output: BasicVector):
-        output.SetFromVector(self._motion.Eval(context)[0])
+        output.SetFromVector(self._motion(context)[0])
 
     def _calc_orientation(self, context: Context, output: BasicVector):
         output.SetFromVector(self._R0)
 
     def _calc_velocity(self, context: Context, output: BasicVector):
-        output.SetFromVector(self._motion.Eval(context)[1])
+        output.SetFromVector(self._motion(context)[1])

@@ -18,9 +18,7 @@ from irb_drake.systems._cache import declare_cached
 
 
 class SaturatedIncrements(NamedTuple):
-    dq_rad: np.ndarray  # (n,) increments that respect both limits [rad]
-    speed_saturated: np.ndarray  # (n,) bool: at or beyond the speed limit
-    range_clamped: np.ndarray  # (n,) bool: the increment ends at (or was cut back to) a range limit
+    telemetry: np.ndarray  # (4 n,) [q, dq applied (within both limits) [rad], speed_saturated, range_clamped]
     servo_state: np.ndarray  # the servo's state (a lag's setpoint, a delay's queue) for the next period
 
 
@@ -62,7 +60,7 @@ class JointIncrementServo(LeafSystem):
         self.set_name("joint_servo")
         self._period_s = float(period_s)
         self._model = model
-        n = model.num_joints
+        self._n = n = model.num_joints
         self._increments = self.DeclareVectorInputPort("joint_increments", n)
         q0 = check_joint_positions("q0", np.asarray(q0_rad, dtype=float).tolist(), model)
         self._state = self.DeclareDiscreteState(q0)
@@ -91,36 +89,39 @@ class JointIncrementServo(LeafSystem):
         m = self._model
         n = m.num_joints
         next_state = np.array(context.get_discrete_state(self._servo_state).get_value())  # advanced in place
-        applied = SaturatedIncrements(np.empty(n), np.empty(n, bool), np.empty(n, bool), next_state)
+        dq, saturated, clamped = np.empty(n), np.empty(n, bool), np.empty(n, bool)
         servo_step(
             q,
-            np.array(self._increments.Eval(context), dtype=float),
+            self._increments.Eval(context),  # a fresh writable array of its own
             self._servo_settings,
             next_state,
             self._period_s,
             m.lower_limits_rad,
             m.upper_limits_rad,
             m.speed_limits_rad_s,
-            *applied[:3],
+            dq,
+            saturated,
+            clamped,
         )
-        return applied
+        return SaturatedIncrements(np.concatenate((q, dq, saturated, clamped)), next_state)
 
     def _update(self, context: Context, discrete_state: DiscreteValues):
         applied = self._applied.Eval(context)
-        discrete_state.set_value(self._state, self._positions(context) + applied.dq_rad)
+        n = self._n
+        discrete_state.set_value(self._state, applied.telemetry[:n] + applied.telemetry[n : 2 * n])
         discrete_state.set_value(self._servo_state, applied.servo_state)
 
     def _calc_velocities(self, context: Context, output: BasicVector):
-        output.SetFromVector(self._applied.Eval(context).dq_rad / self._period_s)
+        n = self._n
+        output.SetFromVector(self._applied.Eval(context).telemetry[n : 2 * n] / self._period_s)
 
     def _calc_speed_sat(self, context: Context, output: BasicVector):
-        output.SetFromVector(self._applied.Eval(context).speed_saturated.astype(float))
+        n = self._n
+        output.SetFromVector(self._applied.Eval(context).telemetry[2 * n : 3 * n])
 
     def _calc_range(self, context: Context, output: BasicVector):
-        output.SetFromVector(self._applied.Eval(context).range_clamped.astype(float))
+        n = self._n
+        output.SetFromVector(self._applied.Eval(context).telemetry[3 * n :])
 
     def _calc_telemetry(self, context: Context, output: BasicVector):
-        applied = self._applied.Eval(context)
-        output.SetFromVector(
-            np.concatenate((self._positions(context), applied.dq_rad, applied.speed_saturated, applied.range_clamped))
-        )
+        output.SetFromVector(self._applied.Eval(context).telemetry)

@@ -53,6 +53,6 @@ class SingularValueMonitor(LeafSystem):
     def _calc_telemetry(self, context: Context, output: BasicVector):
         """The singular values of ``W J``, then of ``J`` (:func:`monitor_values`), m each."""
         values = np.empty(telemetry.monitor_size(self._model.num_joints))
-        J = np.array(self._model.pose_and_jacobian(self._q.Eval(context))[2], dtype=float)  # writable: one signature
-        monitor_values(J, float(self._w.Eval(context)[0]), np.array(self._d.Eval(context), dtype=float), values)
+        J = np.ascontiguousarray(self._model.pose_and_jacobian(self._q.Eval(context))[2], dtype=float)
+        monitor_values(J, float(self._w.Eval(context)[0]), self._d.Eval(context), values)  # Eval: fresh arrays
         output.SetFromVector(values)
