@@ -148,13 +148,14 @@ def test_initial_estimate_comes_from_a_full_svd_at_q0():
     np.testing.assert_allclose([est.sigma5, est.sigma6], sigma[4:], rtol=1e-12)
 
 
-def test_every_logged_signal_comes_from_one_telemetry_logger_per_system():
+def test_every_logged_signal_comes_from_the_one_telemetry_logger():
     built = build_case_diagram(BUILTIN_CASES["traj1-dls"])
-    assert set(built.loggers) == set(TELEMETRY_SYSTEMS)
-    names = {s.get_name() for s in built.diagram.GetSystems()}
-    assert {"cartesian_trajectory", "dls_ik", "joint_servo", "singular_value_monitor"} <= names
-    assert {f"log_{key}" for key in TELEMETRY_SYSTEMS} <= names
-    assert sum(isinstance(s, VectorLogSink) for s in built.diagram.GetSystems()) == len(TELEMETRY_SYSTEMS)
+    assert set(built.loggers) == {"telemetry"}
+    systems = {s.get_name(): s for s in built.diagram.GetSystems()}
+    assert {"cartesian_trajectory", "dls_ik", "joint_servo", "singular_value_monitor", "log_telemetry"} <= set(systems)
+    assert sum(isinstance(s, VectorLogSink) for s in systems.values()) == 1
+    stack = systems["telemetry"]  # the systems' telemetry ports, stacked in TELEMETRY_SYSTEMS order
+    assert stack.num_input_ports() == len(TELEMETRY_SYSTEMS)
     assert set(simulate(built, 3)) == {"t", *LOGGED_SIGNALS}
 
 

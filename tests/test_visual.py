@@ -14,7 +14,6 @@ from pydrake.systems.primitives import ConstantVectorSource
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.io.outputs import write_tree
 from irb_drake.io.parameters import IKParameters
-from irb_drake.loop.telemetry import TELEMETRY_SYSTEMS
 from irb_drake.model.kinematics import jacobian, kinematics, shoulder_singularity_function
 from irb_drake.model.robot import IRB2000
 from irb_drake.motion.twist_integration import limit_lead, rotation_from_vector, rotation_to_vector
@@ -45,7 +44,9 @@ def test_drawing_names_systems_ports_and_the_feedback_loop():
         assert f">{port}</TD>" in dot
     # the servo's joint_positions (s3:y0) feeds back to the controller's first input (s2:u0)
     assert "s3:y0:e -> s2:u0:w" in dot and "s2:y0:e -> s3:u0:w" in dot
-    assert graphviz_dot(with_loggers=True).count("VectorLogSink") == len(TELEMETRY_SYSTEMS)
+    logged = graphviz_dot(with_loggers=True)
+    assert logged.count("VectorLogSink") == 1 and "name=log_telemetry" in logged
+    assert logged.count("SingularValueMonitor") == 1 and "name=telemetry" in logged
 
 
 def test_write_diagrams_with_and_without_graphviz(tmp_path, monkeypatch):
