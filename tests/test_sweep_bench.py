@@ -59,7 +59,7 @@ def test_bench_measures_every_implementation_and_renders_the_report():
         for key, f in (("ours_full_logging", 150.0), ("ours_without_loggers", 300.0), ("drake_integrator", 100.0))
     }
     for key, calls in (("ours_full_logging", 13.0), ("ours_without_loggers", 8.0)):
-        rt[key].update(loggers=4 if key == "ours_full_logging" else 0, python_callbacks_per_step=calls)
+        rt[key].update(loggers=1 if key == "ours_full_logging" else 0, python_callbacks_per_step=calls)
     crossing = {"update_us": 5.0, "output_port_us": 3.0, "periods": 2000}
     results = {"machine": machine_description(), "cycle": cycle, "realtime": rt, "batch": batch, "cold_start_s": 25.0}
     results["python_crossing"] = crossing
@@ -71,7 +71,7 @@ def test_bench_measures_every_implementation_and_renders_the_report():
     )
     assert "a later run" not in text  # not measured: not reported
     assert "on the 126 configurations of a Trajectory 1 run" in text
-    assert "Full logging means the 4 `VectorLogSink`s" in text
+    assert "Full logging means `build_case_diagram`'s 1 `VectorLogSink` (one on the stacked telemetry of its 4 " in text
     assert "13.0 times per period with full logging, 8.0 times without loggers" in text
 
 

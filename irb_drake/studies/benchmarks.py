@@ -32,6 +32,7 @@ import numpy as np
 
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.io.log_signals import LOGGED_SIGNALS
+from irb_drake.loop.telemetry import TELEMETRY_SYSTEMS
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.studies.flop_count import PAPER_FLOPS, PARTS, count_cycle_flops
 
@@ -495,8 +496,9 @@ def benchmarks_markdown(r: dict) -> str:
         "## The Trajectory 1 Diagram, and Drake's integrator",
         "",
         f"{logged['steps'] * CONTROL_PERIOD_S:g} s of simulated time ({logged['steps']} periods), median and "
-        f"range of {logged['repeats']} runs after one warm-up. Full logging means the {logged['loggers']} "
-        f"`VectorLogSink`s of `build_case_diagram`, one per system's telemetry, which hold all {len(LOGGED_SIGNALS)} "
+        f"range of {logged['repeats']} runs after one warm-up. Full logging means `build_case_diagram`'s "
+        f"{logged['loggers']} `VectorLogSink` ({'one' if logged['loggers'] == 1 else 'each'} on the stacked "
+        f"telemetry of its {len(TELEMETRY_SYSTEMS)} systems), which holds all {len(LOGGED_SIGNALS)} "
         "logged signals; Drake's `DifferentialInverseKinematicsIntegrator` runs on "
         "`models/irb2000.urdf` at the same period, along the same line, with one `VectorLogSink`.",
         "",
