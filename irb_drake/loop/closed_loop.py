@@ -33,7 +33,7 @@ from irb_drake.io.cases import Case, step_count
 from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.compilation import ensure_compiled
-from irb_drake.loop.telemetry import named_signals
+from irb_drake.loop.telemetry import cycle_columns, cycle_slices, named_signals
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, closed_form_kinematics, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.motion.blended_line import desired_motion_at
@@ -92,13 +92,17 @@ def closed_form_ik_cycle(
     return IKCycle.from_outputs(out, est_out, 6, period_s)
 
 
+#: The cycle's output vector of the six-joint closed form (a global: Numba freezes it into the kernel).
+_CYCLE_OUTPUT_SIZE = layout.output_size(6)
+
+
 @njit(parallel=True, cache=True)
 def _simulate_runs(
     q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, geometry, lower, upper, speed,
-    q_log, p_d_log, out_log, est_log, applied_log, saturated_log, clamped_log,
+    q_log, p_d_log, out_columns, out_log, est_log, applied_log, saturated_log, clamped_log,
 ):  # fmt: skip
     runs = q0.shape[0]
-    size = out_log.shape[2]
+    size = _CYCLE_OUTPUT_SIZE
     for r in prange(runs):
         q = q0[r].copy()
         p0 = np.empty(3)
@@ -124,7 +128,9 @@ def _simulate_runs(
                 applied_log[r, a], saturated_log[r, _slot(saturated_log, k)], clamped_log[r, _slot(clamped_log, k)],
                 servo_settings[r], servo_state,
             )  # fmt: skip
-            copy_into(out_log[r, _slot(out_log, k)], out)
+            kept = out_log[r, _slot(out_log, k)]
+            for c in range(out_columns.shape[0]):  # only the columns the recorded signals read
+                kept[c] = out[out_columns[c]]
             copy_into(est_log[r, _slot(est_log, k)], est_out[0:2])
             for i in range(6):
                 q[i] = q[i] + applied_log[r, a, i]
@@ -203,7 +209,15 @@ def simulate_batch(
         return np.empty((runs, samples if name in kept else 1, size), dtype=dtype)
 
     q_log, p_d_log, est_log = log("q", n), log("p_d", 3), log("est", 2)
-    out_log = log("out", layout.output_size(n))
+    # only the columns of the cycle's output vector that the recorded signals read
+    out_columns = cycle_columns(record, n)
+    out_log = log("out", len(out_columns))
+    position = np.full(layout.output_size(n), -1)
+    position[out_columns] = np.arange(len(out_columns))
+
+    def cycle(part: slice) -> np.ndarray:
+        return out_log[..., position[part]]
+
     applied, saturated, clamped = log("applied", n), log("saturated", n, np.bool_), log("clamped", n, np.bool_)
     _simulate_runs(
         np.array([c.q0 for c in cases]),
@@ -221,6 +235,7 @@ def simulate_batch(
         model.speed_limits_rad_s,
         q_log,
         p_d_log,
+        out_columns,
         out_log,
         est_log,
         applied,
@@ -231,8 +246,8 @@ def simulate_batch(
     monitor = functools.cache(  # the monitor's two signals share one pass
         lambda: monitor_values_batch(
             kinematics(q_log, model.robot).J,
-            out_log[..., layout.scalar_index(n, layout.WRIST_WEIGHT)],
-            out_log[..., layout.direction_slice(n)],
+            cycle(cycle_slices(n)["wrist_weight"])[..., 0],
+            cycle(layout.direction_slice(n)),
         )
     )
     logs = {"t": np.arange(samples) * period_s}
@@ -241,7 +256,7 @@ def simulate_batch(
             record,
             n,
             period_s,
-            cycle=out_log,
+            cycle=cycle,
             sigma_estimates=est_log,
             q=q_log,
             applied=applied,

@@ -80,12 +80,45 @@ def controller_telemetry(cycle: IKCycle) -> np.ndarray:
 ArrayOrMaker = np.ndarray | Callable[[], np.ndarray]
 
 
+def cycle_slices(n: int) -> dict[str, slice]:
+    """Where each signal that comes from the cycle's output vector lies in it; the monitor's inputs
+    ``w`` and ``d`` (of ``singular_values``) under ``"wrist_weight"`` and ``"weighting_direction"``."""
+    scalar = layout.scalar_index(n, 0)
+    error = layout.error_slice(n)
+
+    def at(index: int) -> slice:
+        return slice(scalar + index, scalar + index + 1)
+
+    return {
+        "qdot_command": layout.dq_slice(n),
+        "damping": at(layout.DAMPING),
+        "wrist_weight": at(layout.WRIST_WEIGHT),
+        "feedback_shaping": at(layout.FEEDBACK_SHAPING),
+        "translation_error": slice(error.start, error.start + 3),
+        "orientation_error": slice(error.start + 3, error.stop),
+        "estimate_crossing": at(layout.CROSSED),
+        "damping_fallback": at(layout.FALLBACK),
+        "fault": at(layout.FAULT),
+        "weighting_direction": layout.direction_slice(n),
+    }
+
+
+def cycle_columns(record: Iterable[str], n: int) -> np.ndarray:
+    """The columns of the cycle's output vector that the signals ``record`` need, ascending."""
+    slices = cycle_slices(n)
+    names = set(record)
+    if "singular_values" in names:  # the monitor weights J by the cycle's own w and d
+        names |= {"wrist_weight", "weighting_direction"}
+    columns = {c for name in names if name in slices for c in range(slices[name].start, slices[name].stop)}
+    return np.array(sorted(columns), dtype=np.int64)
+
+
 def named_signals(
     record: Iterable[str],
     n: int,
     period_s: float,
     *,
-    cycle: np.ndarray,
+    cycle: Callable[[slice], np.ndarray],
     sigma_estimates: np.ndarray,
     q: np.ndarray,
     applied: np.ndarray,
@@ -98,38 +131,25 @@ def named_signals(
     """The signals ``record`` (names of ``LOGGED_SIGNALS``) in their stored form (:func:`log_array`).
 
     Every piece has the components on its last axis and any leading (run, sample) axes:
-    ``cycle`` (..., ``layout.output_size(n)``), ``sigma_estimates`` (..., 2), ``q``, ``applied``,
-    ``speed_saturated``, ``range_clamped`` (..., n), ``p_desired`` (..., 3); the monitor's two may be
-    zero-argument functions, called only when recorded.
+    ``cycle(s)`` gives the part ``s`` of the cycle's output vector (:func:`cycle_slices`),
+    ``sigma_estimates`` (..., 2), ``q``, ``applied``, ``speed_saturated``, ``range_clamped`` (..., n),
+    ``p_desired`` (..., 3); the monitor's two may be zero-argument functions, called only when recorded.
     """
-    scalar = layout.scalar_index(n, 0)
-
-    def at(index: int) -> np.ndarray:
-        return cycle[..., scalar + index : scalar + index + 1]
-
-    error = cycle[..., layout.error_slice(n)]
+    slices = cycle_slices(n)
     pieces: dict[str, ArrayOrMaker] = {
         "q": q,
         "qdot": lambda: applied / period_s,
         "speed_saturated": speed_saturated,
         "range_clamped": range_clamped,
-        "qdot_command": lambda: cycle[..., layout.dq_slice(n)] / period_s,
-        "damping": lambda: at(layout.DAMPING),
-        "wrist_weight": lambda: at(layout.WRIST_WEIGHT),
-        "feedback_shaping": lambda: at(layout.FEEDBACK_SHAPING),
+        "qdot_command": lambda: cycle(slices["qdot_command"]) / period_s,
         "sigma_estimates": sigma_estimates,
-        "translation_error": lambda: error[..., :3],
-        "orientation_error": lambda: error[..., 3:],
-        "estimate_crossing": lambda: at(layout.CROSSED),
-        "damping_fallback": lambda: at(layout.FALLBACK),
-        "fault": lambda: at(layout.FAULT),
         "p_desired": p_desired,
         "singular_values": singular_values,
         "jacobian_singular_values": jacobian_singular_values,
     }
     signals = {}
     for name in record:
-        piece = pieces[name]
+        piece = pieces.get(name, lambda name=name: cycle(slices[name]))
         signals[name] = log_array(name, np.ascontiguousarray(piece() if callable(piece) else piece))
     return signals
 
@@ -143,7 +163,7 @@ def diagram_signals(telemetry: dict[str, np.ndarray], n: int, period_s: float) -
         LOGGED_SIGNALS,
         n,
         period_s,
-        cycle=controller[:, :size],
+        cycle=lambda part: controller[:, part],
         sigma_estimates=controller[:, size:],
         q=servo[:, :n],
         applied=servo[:, n : 2 * n],
