@@ -38,6 +38,10 @@ from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics,
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.motion.blended_line import desired_motion_at
 
+#: The cycle's output and estimate vectors of the six-joint closed form (globals: Numba freezes them into the kernel).
+_CYCLE_OUTPUT_SIZE = layout.output_size(6)
+_ESTIMATE_SIZE = layout.estimate_size(6)
+
 
 @njit(cache=True)
 def closed_form_cycle(q, p_d, R_d, v_d, est, settings, geometry, lower, upper, speed, period_s, est_out, out):
@@ -80,20 +84,16 @@ def closed_form_ik_cycle(
     period_s: float,
 ) -> IKCycle:
     """:func:`irb_drake.control.cycle.ik_cycle` for the closed-form model, kinematics and law in one compiled call."""
-    est_out = np.empty(layout.estimate_size(6))
-    out = np.empty(layout.output_size(6))
+    est_out = np.empty(_ESTIMATE_SIZE)
+    out = np.empty(_CYCLE_OUTPUT_SIZE)
     # Writable copies: Drake's port and state values are read-only arrays, which Numba would compile the
     # whole law for again; with copies, the LeafSystem and the batch engine share one compilation.
-    q, p_d, R, v, est = (np.array(x, dtype=float) for x in (q_rad, p_d_m, R_d, v_d, estimate))
     closed_form_cycle(
-        q, p_d, R, v, est, settings, model.geometry, model.lower_limits_rad, model.upper_limits_rad,
+        np.array(q_rad, float), np.array(p_d_m, float), np.array(R_d, float), np.array(v_d, float),
+        np.array(estimate, float), settings, model.geometry, model.lower_limits_rad, model.upper_limits_rad,
         model.speed_limits_rad_s, float(period_s), est_out, out,
     )  # fmt: skip
-    return IKCycle.from_outputs(out, est_out, 6, period_s)
-
-
-#: The cycle's output vector of the six-joint closed form (a global: Numba freezes it into the kernel).
-_CYCLE_OUTPUT_SIZE = layout.output_size(6)
+    return IKCycle(out, est_out, 6, period_s)
 
 
 @njit(parallel=True, cache=True)
