@@ -285,3 +285,31 @@ def test_the_first_compilation_is_announced_on_one_line_and_later_processes_use_
     )
     again = subprocess.run([sys.executable, "-c", FIRST_USE], capture_output=True, text=True, env=env, check=True)
     assert again.stderr == ""
+
+
+NOTHING_LATE = """
+import sys
+from numba.core.registry import CPUDispatcher
+from irb_drake.io.cases import BUILTIN_CASES
+from irb_drake.loop.compilation import ensure_compiled
+from irb_drake.sim.simulation import run_case
+
+def signatures():
+    return {f"{name}.{attr}": len(obj.signatures) for name, module in list(sys.modules.items())
+            if name.startswith("irb_drake") for attr, obj in vars(module).items()
+            if isinstance(obj, CPUDispatcher) and obj.__module__ == name}
+
+ensure_compiled()
+before = signatures()
+for case in BUILTIN_CASES.values():
+    run_case(case)
+print(sorted(name for name, count in signatures().items() if count != before.get(name, 0)))
+"""
+
+
+@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="nothing is compiled without the JIT")
+def test_a_run_compiles_nothing_after_the_announced_warm_up():
+    """Every compiled function the case Diagrams call, with the argument types they pass, is compiled (or
+    loaded) under the one notice: nothing stalls later, unannounced."""
+    done = subprocess.run([sys.executable, "-c", NOTHING_LATE], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]", done.stdout

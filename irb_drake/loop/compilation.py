@@ -57,8 +57,10 @@ def _warm_up_systems() -> None:
     from irb_drake.analysis.singular_values import monitor_values
     from irb_drake.control.cycle import ik_cycle, start_estimate
     from irb_drake.control.saturation import saturate_increments
+    from irb_drake.control.servo import initial_servo_state, servo_step
     from irb_drake.control.weighting import weighted_jacobians, wrist_weight
     from irb_drake.io.parameters import IKParameters
+    from irb_drake.io.servo_spec import IDEAL_SERVO
     from irb_drake.loop.closed_loop import closed_form_ik_cycle
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.model.kinematics import kinematics
@@ -72,10 +74,13 @@ def _warm_up_systems() -> None:
 
     closed_form_ik_cycle(q, k.p_m, k.R, np.zeros(6), est, settings, model, 0.012)
     n = model.num_joints
-    saturate_increments(
-        q, np.zeros(n), 0.012, model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s,
-        np.empty(n), np.empty(n, bool), np.empty(n, bool),
-    )  # fmt: skip
+    limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
+    saturate_increments(q, np.zeros(n), 0.012, *limits, np.empty(n), np.empty(n, bool), np.empty(n, bool))
+    servo_settings, servo_state = IDEAL_SERVO.settings(), np.empty(IDEAL_SERVO.state_size(n))
+    initial_servo_state(q, servo_settings, servo_state)
+    servo_step(
+        q, np.zeros(n), servo_settings, servo_state, 0.012, *limits, np.empty(n), np.empty(n, bool), np.empty(n, bool)
+    )
     desired_motion_at(0.0, k.p_m, np.zeros(3), 1.0, 0.1, np.empty(3), np.empty(6))
     wrist_weight(0.01, 0.04, 0.1)
     weighted_jacobians(k.J, 0.5)
