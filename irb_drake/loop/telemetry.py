@@ -13,7 +13,7 @@ The vectors, for an arm of ``n`` joints (``m = min(n, 6)``):
 * controller (:class:`~irb_drake.systems.DampedLeastSquaresIK`), ``controller_size(n)``:
   the cycle's output vector (:mod:`irb_drake.control.layout`: increments, DLS joint
   velocities, limit flags, pose error, the scalars, the weighting direction), then the
-  updated estimates ``sigma5_hat``, ``sigma6_hat``;
+  updated estimate ``[sigma5_hat, sigma6_hat, v5_hat, v6_hat]`` (``layout.estimate_size(n)``);
 * servo (:class:`~irb_drake.systems.JointIncrementServo`), ``servo_size(n)``:
   ``q[k]`` [rad], the increment applied at ``t_k`` [rad], speed-saturated flags,
   range-clamped flags;
@@ -38,7 +38,7 @@ TELEMETRY_SYSTEMS = ("source", "controller", "servo", "monitor")
 
 def controller_size(n: int) -> int:
     """Length of the controller's telemetry vector."""
-    return layout.output_size(n) + 2
+    return layout.output_size(n) + layout.estimate_size(n)
 
 
 def servo_size(n: int) -> int:
@@ -74,7 +74,7 @@ def weighting_cut(n: int) -> list[int]:
 
 def controller_telemetry(cycle: IKCycle) -> np.ndarray:
     """The controller's telemetry vector of one cycle."""
-    return np.concatenate((cycle.outputs, cycle.estimate[: layout.SIGMA6 + 1]))
+    return np.concatenate((cycle.outputs, cycle.estimate))
 
 
 ArrayOrMaker = np.ndarray | Callable[[], np.ndarray]
@@ -164,7 +164,7 @@ def diagram_signals(telemetry: dict[str, np.ndarray], n: int, period_s: float) -
         n,
         period_s,
         cycle=lambda part: controller[:, part],
-        sigma_estimates=controller[:, size:],
+        sigma_estimates=controller[:, size : size + layout.SIGMA6 + 1],
         q=servo[:, :n],
         applied=servo[:, n : 2 * n],
         speed_saturated=servo[:, 2 * n : 3 * n],

@@ -13,7 +13,6 @@ from irb_drake.loop.closed_loop import closed_form_ik_cycle
 from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
-from irb_drake.systems._cache import declare_cached
 from irb_drake.systems._cycle_ports import declare_cycle_ports, declare_weight_port
 
 
@@ -77,22 +76,19 @@ class DampedLeastSquaresIK(LeafSystem):
         self._v_d = self.DeclareVectorInputPort("desired_velocity", 6)
         self._state = self.DeclareDiscreteState(layout.estimate_size(model.num_joints))
 
-        self._cycle = declare_cached(
-            self,
-            "ik_cycle",
-            self._compute_cycle,
-            {self.xd_ticket(), self._q.ticket(), self._p_d.ticket(), self._R_d.ticket(), self._v_d.ticket()},
-        )
-        cycle_dep = {self._cycle.ticket()}
         n = model.num_joints
-        declare_cycle_ports(self, ("joint_increments", "joint_velocity_command", "damping"), n, self.cycle, cycle_dep)
+        inputs = {self.xd_ticket(), self._q.ticket(), self._p_d.ticket(), self._R_d.ticket(), self._v_d.ticket()}
+        declare_cycle_ports(self, ("joint_increments", "joint_velocity_command", "damping"), n, self.cycle, inputs)
         declare_weight_port(self, self._state, self._settings)
         later = ("feedback_shaping", "singular_value_estimates", "translation_error", "orientation_error",
                  "estimate_crossing", "damping_fallback", "fault", "weighting_direction")  # fmt: skip
-        declare_cycle_ports(self, later, n, self.cycle, cycle_dep)
-        self.DeclareVectorOutputPort(
-            "telemetry", telemetry.controller_size(n), self._calc_telemetry, prerequisites_of_calc=cycle_dep
+        declare_cycle_ports(self, later, n, self.cycle, inputs)
+        # The cycle is computed once per period, by the telemetry port (Drake caches output ports); the other
+        # ports and the update read it there, which costs fewer calls from Drake into Python than a cache entry.
+        self._telemetry = self.DeclareVectorOutputPort(
+            "telemetry", telemetry.controller_size(n), self._calc_telemetry, prerequisites_of_calc=inputs
         )
+        self._outputs = layout.output_size(n)
 
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)
@@ -101,8 +97,8 @@ class DampedLeastSquaresIK(LeafSystem):
         """The singular-value estimate held in this system's state."""
         return SingularValueEstimate.from_vector(context.get_discrete_state(self._state).get_value())
 
-    def _compute_cycle(self, context: Context) -> IKCycle:
-        args = (
+    def _calc_telemetry(self, context: Context, output: BasicVector):
+        cycle = self._cycle_function(
             self._q.Eval(context),
             self._p_d.Eval(context),
             self._R_d.Eval(context).reshape(3, 3),
@@ -112,17 +108,16 @@ class DampedLeastSquaresIK(LeafSystem):
             self._model,
             self._period_s,
         )
-        return self._cycle_function(*args)
+        output.SetFromVector(telemetry.controller_telemetry(cycle))
 
     def cycle(self, context: Context) -> IKCycle:
-        """Everything the current cycle computed (cached)."""
-        return self._cycle.Eval(context)
-
-    def _calc_telemetry(self, context: Context, output: BasicVector):
-        output.SetFromVector(telemetry.controller_telemetry(self.cycle(context)))
+        """Everything the current cycle computed (a view of the cached ``telemetry``)."""
+        values = self._telemetry.Eval(context)
+        n = self._model.num_joints
+        return IKCycle(values[: self._outputs], values[self._outputs :], n, self._period_s)
 
     def _initialize(self, context: Context, discrete_state: DiscreteValues):
         discrete_state.set_value(self._state, start_estimate(self._q.Eval(context), self._settings, self._model))
 
     def _update(self, context: Context, discrete_state: DiscreteValues):
-        discrete_state.set_value(self._state, self.cycle(context).estimate)
+        discrete_state.set_value(self._state, self._telemetry.Eval(context)[self._outputs :])
