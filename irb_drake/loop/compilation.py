@@ -58,7 +58,7 @@ def _warm_up_systems() -> None:
     from irb_drake.control.cycle import ik_cycle, start_estimate
     from irb_drake.control.saturation import saturate_increments
     from irb_drake.control.servo import initial_servo_state, servo_step
-    from irb_drake.control.weighting import weighted_jacobians, wrist_weight
+    from irb_drake.control.weighting import wrist_weight
     from irb_drake.io.parameters import IKParameters
     from irb_drake.io.servo_spec import IDEAL_SERVO
     from irb_drake.loop.closed_loop import closed_form_ik_cycle
@@ -83,16 +83,18 @@ def _warm_up_systems() -> None:
     )
     desired_motion_at(0.0, k.p_m, np.zeros(3), 1.0, 0.1, np.empty(3), np.empty(6))
     wrist_weight(0.01, 0.04, 0.1)
-    weighted_jacobians(k.J, 0.5)
     monitor_values(k.J.copy(), 0.5, np.zeros(6), np.empty(12))
 
 
 def _warm_up_batch() -> None:
+    """Run the batch engine once, with the monitor's signals; and the batch weighting the study's metrics use."""
+    from irb_drake.control.weighting import weighted_jacobians
     from irb_drake.io.cases import BUILTIN_CASES
     from irb_drake.loop.closed_loop import simulate_batch
 
     case = BUILTIN_CASES["traj1-dls"].replace(dp=(0.0, 0.0, 0.0), duration=0.024, blend=0.006)
-    simulate_batch([case], record=("q",))
+    result = simulate_batch([case], record=("q", "singular_values"))
+    weighted_jacobians(np.zeros((1, 6, 6)), result.logs["q"][0, :1, 0])
 
 
 _compiled: set[str] = set()
