@@ -64,7 +64,7 @@ def test_bench_measures_every_implementation_and_renders_the_report():
     results = {"machine": machine_description(), "cycle": cycle, "realtime": rt, "batch": batch, "cold_start_s": 25.0}
     results["python_crossing"] = crossing
     text = benchmarks_markdown(results)
-    assert "| full logging >= 2x Drake's integrator's real-time factor | 1.50x | not met |" in text
+    assert "| full logging >= 2x Drake's integrator's real-time factor | 1.500x | not met |" in text
     assert "| ours, full logging | 10.0 | 80 | 150x (140x-160x) |" in text
     assert (
         "| first run after an install <= 20 s (`irb-drake run traj1-wdls`, a new process) | 25.0 s | not met |" in text

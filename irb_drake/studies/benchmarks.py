@@ -542,10 +542,10 @@ def benchmarks_markdown(r: dict) -> str:
         "",
         "| target | measured | |",
         "|---|---|---|",
-        f"| the cycle <= {TARGETS['cycle_fraction_of_drake']:g}x Drake's QP | {ours / drake:.2f}x "
+        f"| the cycle <= {TARGETS['cycle_fraction_of_drake']:g}x Drake's QP | {ours / drake:.3f}x "
         f"| {_verdict(ours <= TARGETS['cycle_fraction_of_drake'] * drake)} |",
         f"| full logging >= {TARGETS['realtime_multiple_of_drake_integrator']:g}x Drake's integrator's real-time "
-        f"factor | {logged['realtime_factor'] / anchor['realtime_factor']:.2f}x "
+        f"factor | {logged['realtime_factor'] / anchor['realtime_factor']:.3f}x "
         f"| {_verdict(logged['realtime_factor'] >= realtime_target)} |",
         f"| batch >= {TARGETS['batch_cycles_per_s']:,.0f} control cycles/s | {b['cycles_per_s']:,.0f} "
         f"| {_verdict(b['cycles_per_s'] >= TARGETS['batch_cycles_per_s'])} |",
