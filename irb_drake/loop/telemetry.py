@@ -2,11 +2,10 @@
 
 A case Diagram stacks one ``telemetry`` output port per system (with a C++
 ``Multiplexer``) into one ``VectorLogSink``, instead of one sink per signal, so
-that a step of the Simulator evaluates a handful of Python ports rather than
-seventeen.  The batch
-engine keeps the same pieces in its own arrays.  Both turn them into the named
-signals of :data:`irb_drake.io.log_signals.LOGGED_SIGNALS` with
-:func:`named_signals`, so a run's logs are the same whichever produced them.
+that a step of the Simulator evaluates a handful of Python ports rather than one
+per signal.  The batch engine keeps the same pieces in its own arrays.  Both
+turn them into the named signals of :data:`irb_drake.io.log_signals.LOGGED_SIGNALS`
+with :func:`named_signals`, so a run's logs are the same whichever produced them.
 
 The vectors, for an arm of ``n`` joints (``m = min(n, 6)``):
 
@@ -32,7 +31,7 @@ from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle
 from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
 
-#: The system of each telemetry vector, as the case Diagram names its loggers ``log_<system>``.
+#: The systems whose telemetry the case Diagram stacks, in this order (the keys of :func:`sizes` and :func:`split`).
 TELEMETRY_SYSTEMS = ("source", "controller", "servo", "monitor")
 
 
