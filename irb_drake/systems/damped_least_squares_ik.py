@@ -51,6 +51,9 @@ class DampedLeastSquaresIK(LeafSystem):
     cycle's updated estimate.  ``singular_value_estimates`` reports that
     updated estimate, which belongs to ``W J(q[k])``; the weight ``w`` is a
     function of the state (eq. 24) and does not depend on the inputs.
+    ``telemetry`` is the cycle's output vector followed by the whole updated
+    estimate (:mod:`irb_drake.loop.telemetry`): the cycle is computed there,
+    once per period, and the other ports and the update read it.
     """
 
     def __init__(
