@@ -217,11 +217,6 @@ class IKCycle:
         self._n = n
         self._period_s = period_s
 
-    @classmethod
-    def from_outputs(cls, out: np.ndarray, estimate: np.ndarray, n: int, period_s: float) -> IKCycle:
-        """A view of ``dls_cycle``'s output vector ``out`` (owned by this result: not copied)."""
-        return cls(out, estimate, n, period_s)
-
     def as_dict(self) -> dict:
         """Every field by name."""
         return {name: getattr(self, name) for name in self.FIELDS}
@@ -325,7 +320,7 @@ def ik_cycle(
     period_s : control period T [s].
     """
     out, est_out = ik_cycle_vectors(q_rad, p_d_m, R_d, v_d, estimate, settings, model, period_s)
-    return IKCycle.from_outputs(out, est_out, model.num_joints, period_s)
+    return IKCycle(out, est_out, model.num_joints, period_s)
 
 
 def ik_cycle_vectors(q_rad, p_d_m, R_d, v_d, estimate, settings, model, period_s) -> tuple[np.ndarray, np.ndarray]:

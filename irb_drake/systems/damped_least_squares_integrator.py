@@ -21,6 +21,10 @@ from irb_drake.systems._cycle_ports import declare_cycle_ports, declare_weight_p
 DEFAULT_PARAMETERS = IKParameters(feedback_gain=12.0)
 
 
+#: The previous desired pose, kept for the velocity by finite difference: p_d (3), R_d row-major (9), 1 once seen.
+_PREVIOUS_POSE_SIZE = 13
+
+
 class DampedLeastSquaresIntegrator(LeafSystem):
     """A drop-in for Drake's ``DifferentialInverseKinematicsIntegrator``, with the paper's law inside
     (``docs/method.md`` sections 3-6 and 8).
@@ -91,7 +95,7 @@ class DampedLeastSquaresIntegrator(LeafSystem):
 
         self._positions = self.DeclareDiscreteState(self.model.default_positions)
         self._estimate = self.DeclareDiscreteState(layout.estimate_size(n))
-        self._previous = self.DeclareDiscreteState(13)  # p_d (3), R_d row-major (9), 1 once a pose was seen
+        self._previous = self.DeclareDiscreteState(_PREVIOUS_POSE_SIZE)
         self._last = self.DeclareDiscreteState(layout.output_size(n))
         self.DeclareStateOutputPort("joint_positions", self._positions)
 
@@ -111,15 +115,13 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         context.SetDiscreteState(self._positions, q_all)
         q = self.model.controlled_positions(q_all)
         context.SetDiscreteState(self._estimate, start_estimate(q, self._settings, self.model))
-        context.SetDiscreteState(self._previous, np.zeros(13))
+        context.SetDiscreteState(self._previous, np.zeros(_PREVIOUS_POSE_SIZE))
 
     def last_cycle(self, context: Context) -> IKCycle:
         """The diagnostics of the step that produced the current state (all zero before the first)."""
         xd = context.get_discrete_state
         n = self.model.num_joints
-        return IKCycle.from_outputs(
-            xd(self._last).get_value().copy(), xd(self._estimate).get_value().copy(), n, self._period_s
-        )
+        return IKCycle(xd(self._last).get_value().copy(), xd(self._estimate).get_value().copy(), n, self._period_s)
 
     def _measured(self, context: Context) -> np.ndarray:
         """All the plant's positions the step starts from: measured or integrated."""
