@@ -15,7 +15,7 @@ from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
 from irb_drake.io.servo_spec import IDEAL_SERVO
 from irb_drake.loop.closed_loop import closed_loop_step
-from irb_drake.loop.telemetry import TELEMETRY_SYSTEMS
+from irb_drake.loop.telemetry import TELEMETRY_PORTS
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S as T
 from irb_drake.model.robot import IRB2000
@@ -154,8 +154,8 @@ def test_every_logged_signal_comes_from_the_one_telemetry_logger():
     systems = {s.get_name(): s for s in built.diagram.GetSystems()}
     assert {"cartesian_trajectory", "dls_ik", "joint_servo", "singular_value_monitor", "log_telemetry"} <= set(systems)
     assert sum(isinstance(s, VectorLogSink) for s in systems.values()) == 1
-    stack = systems["telemetry"]  # the systems' telemetry ports, stacked in TELEMETRY_SYSTEMS order
-    assert stack.num_input_ports() == len(TELEMETRY_SYSTEMS)
+    stack = systems["telemetry"]  # the systems' telemetry ports, stacked in TELEMETRY_PORTS order
+    assert stack.num_input_ports() == len(TELEMETRY_PORTS)
     assert set(simulate(built, 3)) == {"t", *LOGGED_SIGNALS}
 
 

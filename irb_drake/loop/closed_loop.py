@@ -242,12 +242,12 @@ def simulate_batch(
         saturated,
         clamped,
     )
-    m = layout.solve_size(n)
+    m, slices = layout.solve_size(n), cycle_slices(n)
     monitor = functools.cache(  # the monitor's two signals share one pass
         lambda: monitor_values_batch(
             kinematics(q_log, model.robot).J,
-            cycle(cycle_slices(n)["wrist_weight"])[..., 0],
-            cycle(layout.direction_slice(n)),
+            cycle(slices["wrist_weight"])[..., 0],
+            cycle(slices["weighting_direction"]),
         )
     )
     logs = {"t": np.arange(samples) * period_s}

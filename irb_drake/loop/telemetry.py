@@ -31,8 +31,14 @@ from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle
 from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
 
-#: The systems whose telemetry the case Diagram stacks, in this order (the keys of :func:`sizes` and :func:`split`).
-TELEMETRY_SYSTEMS = ("source", "controller", "servo", "monitor")
+#: The systems whose telemetry the case Diagram stacks, in this order (the keys of :func:`sizes` and
+#: :func:`split`), and the output port that is each one's telemetry.
+TELEMETRY_PORTS = {
+    "source": "desired_position",
+    "controller": "telemetry",
+    "servo": "telemetry",
+    "monitor": "telemetry",
+}
 
 
 def controller_size(n: int) -> int:
@@ -51,7 +57,7 @@ def monitor_size(n: int) -> int:
 
 
 def sizes(n: int) -> dict[str, int]:
-    """The length of each telemetry vector, in the order of :data:`TELEMETRY_SYSTEMS`."""
+    """The length of each telemetry vector, in the order of :data:`TELEMETRY_PORTS`."""
     return {"source": 3, "controller": controller_size(n), "servo": servo_size(n), "monitor": monitor_size(n)}
 
 
@@ -66,9 +72,9 @@ def split(logged: np.ndarray, n: int) -> dict[str, np.ndarray]:
 
 def weighting_cut(n: int) -> list[int]:
     """Sizes that cut the controller's telemetry into five pieces, the second ``w`` and the fourth ``d``."""
-    w = layout.scalar_index(n, layout.WRIST_WEIGHT)
-    d = layout.direction_slice(n)
-    return [w, 1, d.start - w - 1, d.stop - d.start, controller_size(n) - d.stop]
+    slices = cycle_slices(n)
+    w, d = slices["wrist_weight"], slices["weighting_direction"]
+    return [w.start, w.stop - w.start, d.start - w.stop, d.stop - d.start, controller_size(n) - d.stop]
 
 
 def controller_telemetry(cycle: IKCycle) -> np.ndarray:
@@ -155,7 +161,7 @@ def named_signals(
 
 def diagram_signals(telemetry: dict[str, np.ndarray], n: int, period_s: float) -> dict[str, np.ndarray]:
     """Every signal of ``LOGGED_SIGNALS`` from the four logged telemetry vectors (samples, components),
-    keyed as :data:`TELEMETRY_SYSTEMS`."""
+    keyed as :data:`TELEMETRY_PORTS`."""
     controller, servo, monitor = telemetry["controller"], telemetry["servo"], telemetry["monitor"]
     size, m = layout.output_size(n), layout.solve_size(n)
     return named_signals(

@@ -36,7 +36,7 @@ from irb_drake.io.log_signals import log_array
 from irb_drake.io.parameters import IKParameters
 from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
 from irb_drake.loop import telemetry
-from irb_drake.loop.telemetry import TELEMETRY_SYSTEMS, diagram_signals
+from irb_drake.loop.telemetry import TELEMETRY_PORTS, diagram_signals
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo, SingularValueMonitor
@@ -150,11 +150,10 @@ def add_telemetry_logger(
     builder: DiagramBuilder, systems: dict[str, LeafSystem], n: int, period_s: float = CONTROL_PERIOD_S
 ) -> dict[str, VectorLogSink]:
     """One ``VectorLogSink``, ``log_telemetry``, of the systems' ``telemetry`` ports (the source's
-    ``desired_position``) stacked in the order of :data:`~irb_drake.loop.telemetry.TELEMETRY_SYSTEMS`."""
+    ``desired_position``) stacked in the order of :data:`~irb_drake.loop.telemetry.TELEMETRY_PORTS`."""
     stack = builder.AddSystem(Multiplexer(list(telemetry.sizes(n).values())))
     stack.set_name("telemetry")
-    for i, key in enumerate(TELEMETRY_SYSTEMS):
-        port = "desired_position" if key == "source" else "telemetry"
+    for i, (key, port) in enumerate(TELEMETRY_PORTS.items()):
         builder.Connect(systems[key].GetOutputPort(port), stack.get_input_port(i))
     logger = LogVectorOutput(stack.get_output_port(), builder, period_s)
     logger.set_name("log_telemetry")

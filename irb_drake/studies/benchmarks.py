@@ -32,7 +32,7 @@ import numpy as np
 
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.io.log_signals import LOGGED_SIGNALS
-from irb_drake.loop.telemetry import TELEMETRY_SYSTEMS
+from irb_drake.loop.telemetry import TELEMETRY_PORTS
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.studies.flop_count import PAPER_FLOPS, PARTS, count_cycle_flops
 
@@ -390,11 +390,12 @@ def run_benchmarks(progress=print, *, start_times: bool = True) -> dict:
     cycle = bench_cycle()
     progress("benchmark: diagram real-time factors, ours and Drake's integrator ...")
     realtime = bench_realtime()
+    crossing = bench_python_crossing()
     progress("benchmark: batch engine ...")
     batch = bench_batch()
     progress("benchmark: flops of one cycle, counted on the uncompiled law ...")
     results = {"machine": machine_description(), "cycle": cycle, "realtime": realtime, "batch": batch}
-    results["python_crossing"] = bench_python_crossing()
+    results["python_crossing"] = crossing  # before the flops: the README's key order
     results["flops"] = count_cycle_flops()
     results["kernel_vs_peak"] = kernel_vs_peak(results["flops"]["total"], batch, results["machine"]["cpu_mhz"])
     if start_times:
@@ -498,7 +499,7 @@ def benchmarks_markdown(r: dict) -> str:
         f"{logged['steps'] * CONTROL_PERIOD_S:g} s of simulated time ({logged['steps']} periods), median and "
         f"range of {logged['repeats']} runs after one warm-up. Full logging means `build_case_diagram`'s "
         f"{logged['loggers']} `VectorLogSink` ({'one' if logged['loggers'] == 1 else 'each'} on the stacked "
-        f"telemetry of its {len(TELEMETRY_SYSTEMS)} systems), which holds all {len(LOGGED_SIGNALS)} "
+        f"telemetry of its {len(TELEMETRY_PORTS)} systems), which holds all {len(LOGGED_SIGNALS)} "
         "logged signals; Drake's `DifferentialInverseKinematicsIntegrator` runs on "
         "`models/irb2000.urdf` at the same period, along the same line, with one `VectorLogSink`.",
         "",
