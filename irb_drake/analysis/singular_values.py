@@ -16,6 +16,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from irb_drake.control.linalg import copy_into
 from irb_drake.control.weighting import weight_along
 
 #: Largest |cos| of the angle between two columns at convergence; the singular values' relative error is
@@ -92,29 +93,35 @@ def monitor_values(J, w, d, out):
     (``w = 1`` or ``d = 0``) the two are one computation."""
     rows, n = J.shape
     m = min(rows, n)
-    A = np.empty((max(rows, n), m))  # rows >= columns: J itself, or J^T for a redundant arm
+    A = np.empty((max(rows, n), m))
     work = np.empty_like(A)
+    _tall(J, A)
+    _jacobi_singular_values(A, work, out[m:])
     identity = w == 1.0
     if not identity:
         identity = True
         for i in range(rows):
             if d[i] != 0.0:
                 identity = False
-    for pass_ in range(2):
-        if pass_ == 1 and identity:
-            for i in range(m):
-                out[m + i] = out[i]
-            return
-        WJ = J.copy()
-        if pass_ == 0:
-            weight_along(d, w, WJ)
-        for i in range(rows):
-            for k in range(n):
-                if n <= rows:
-                    A[i, k] = WJ[i, k]
-                else:
-                    A[k, i] = WJ[i, k]
-        _jacobi_singular_values(A, work, out[pass_ * m : (pass_ + 1) * m])
+    if identity:
+        copy_into(out[:m], out[m:])
+        return
+    WJ = J.copy()
+    weight_along(d, w, WJ)
+    _tall(WJ, A)
+    _jacobi_singular_values(A, work, out[:m])
+
+
+@njit(cache=True)
+def _tall(M, A):
+    """``A = M`` (r, c) where r >= c, else ``A = M^T``: the rows >= columns shape the Jacobi SVD takes."""
+    rows, n = M.shape
+    for i in range(rows):
+        for k in range(n):
+            if n <= rows:
+                A[i, k] = M[i, k]
+            else:
+                A[k, i] = M[i, k]
 
 
 @njit(parallel=True, cache=True)

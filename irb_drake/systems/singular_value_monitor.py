@@ -6,6 +6,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from irb_drake.analysis.singular_values import monitor_values
+from irb_drake.control import layout
 from irb_drake.loop import telemetry
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 
@@ -33,10 +34,7 @@ class SingularValueMonitor(LeafSystem):
         self._w = self.DeclareVectorInputPort("wrist_weight", 1)
         self._d = self.DeclareVectorInputPort("weighting_direction", 6)
         inputs = {self._q.ticket(), self._w.ticket(), self._d.ticket()}
-        self._telemetry = self.DeclareVectorOutputPort(
-            "telemetry", telemetry.monitor_size(n), self._calc_telemetry, prerequisites_of_calc=inputs
-        )
-        m = min(6, n)
+        m = layout.solve_size(n)
         self.DeclareVectorOutputPort(
             "singular_values",
             m,
@@ -48,6 +46,10 @@ class SingularValueMonitor(LeafSystem):
             m,
             lambda c, out: out.SetFromVector(self._telemetry.Eval(c)[m:]),
             prerequisites_of_calc=inputs,
+        )
+        # Computed here; the two ports above read it. Declared last, so those keep their indices.
+        self._telemetry = self.DeclareVectorOutputPort(
+            "telemetry", telemetry.monitor_size(n), self._calc_telemetry, prerequisites_of_calc=inputs
         )
 
     def _calc_telemetry(self, context: Context, output: BasicVector):
