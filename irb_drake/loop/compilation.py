@@ -91,10 +91,11 @@ def _warm_up_batch() -> None:
     from irb_drake.control.weighting import weighted_jacobians
     from irb_drake.io.cases import BUILTIN_CASES
     from irb_drake.loop.closed_loop import simulate_batch
+    from irb_drake.model.kinematics import kinematics
 
     case = BUILTIN_CASES["traj1-dls"].replace(dp=(0.0, 0.0, 0.0), duration=0.024, blend=0.006)
-    result = simulate_batch([case], record=("q", "singular_values"))
-    weighted_jacobians(np.zeros((1, 6, 6)), result.logs["q"][0, :1, 0])
+    logs = simulate_batch([case], record=("q", "wrist_weight", "singular_values")).logs
+    weighted_jacobians(kinematics(logs["q"]).J, logs["wrist_weight"])  # as irb_drake.studies.monte_carlo.metrics
 
 
 _compiled: set[str] = set()
