@@ -54,6 +54,23 @@ def test_the_first_order_servo_follows_a_ramped_setpoint_as_the_lag_equation_say
         np.testing.assert_allclose(q[k], expected, rtol=0, atol=1e-12)
 
 
+def test_the_servo_telemetry_ends_with_the_lag_setpoint_for_the_next_period():
+    """[q, applied, flags] then the lag's setpoint r[k+1] = q0 + (k + 1) delta, which the update stores."""
+    delta, n = np.array([0.001, -0.002, 0.0005, 0.003, -0.001, 0.002]), len(Q0)
+    builder = DiagramBuilder()
+    source = builder.AddSystem(ConstantVectorSource(delta))
+    plant = builder.AddSystem(JointIncrementServo(Q0, servo=ServoSpec("first_order", time_constant_s=0.05)))
+    builder.Connect(source.get_output_port(), plant.GetInputPort("joint_increments"))
+    log = LogVectorOutput(plant.GetOutputPort("telemetry"), builder, T)
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(10.5 * T)
+    telemetry = log.FindLog(simulator.get_context()).data().T
+    assert telemetry.shape == (11, 5 * n)
+    for k, row in enumerate(telemetry):
+        np.testing.assert_allclose(row[4 * n :], Q0 + (k + 1) * delta, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(telemetry[1:, :n], telemetry[:-1, :n] + telemetry[:-1, n : 2 * n], rtol=0, atol=0)
+
+
 def test_the_first_order_servo_keeps_the_speed_limits():
     q = _servo_alone(ServoSpec("first_order", time_constant_s=0.001), np.full(6, 0.5), 20)
     steps = np.abs(np.diff(q["joint_positions"], axis=0))

@@ -165,7 +165,7 @@ def test_each_logged_signal_is_the_port_of_its_name(case_name):
     of ``LOGGED_SIGNALS`` gives at t_k, evaluated on its own."""
     case = BUILTIN_CASES[case_name]
     built = build_case_diagram(case)
-    systems = {"source": built.source, "controller": built.controller, "servo": built.servo, "monitor": built.monitor}
+    systems = built.systems()
     simulator = Simulator(built.diagram)
     simulator.Initialize()
     k = 40
@@ -173,10 +173,19 @@ def test_each_logged_signal_is_the_port_of_its_name(case_name):
     root = simulator.get_context()
     logs = built.collect_logs(root)
     assert logs["t"][-1] == pytest.approx(k * T)
-    for name, (key, port) in LOGGED_SIGNALS.items():
-        system = systems[key]
-        value = system.GetOutputPort(port).Eval(system.GetMyContextFromRoot(root))
+
+    def port(system, name):
+        return system.GetOutputPort(name).Eval(system.GetMyContextFromRoot(root))
+
+    for name, (key, port_name) in LOGGED_SIGNALS.items():
+        value = port(systems[key], port_name)
         np.testing.assert_array_equal(np.atleast_1d(logs[name][-1]).astype(float), value, err_msg=name)
+    # the servo and the monitor read the controller's pieces through a Demultiplexer of its telemetry: the
+    # values of its own ports of those names
+    servo, monitor = built.servo, built.monitor
+    for system, name in ((servo, "joint_increments"), (monitor, "wrist_weight"), (monitor, "weighting_direction")):
+        delivered = system.GetInputPort(name).Eval(system.GetMyContextFromRoot(root))
+        np.testing.assert_array_equal(delivered, port(built.controller, name), err_msg=name)
 
 
 def test_step_count_covers_the_duration():

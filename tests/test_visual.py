@@ -38,12 +38,15 @@ def test_committed_dot_files_match_the_built_diagram(stem, with_loggers):
 
 def test_drawing_names_systems_ports_and_the_feedback_loop():
     dot = graphviz_dot(with_loggers=False)
-    for name in ("name=cartesian_trajectory", "name=dls_ik", "name=joint_servo", "name=singular_value_monitor"):
-        assert name in dot
-    for port in ("joint_positions", "joint_increments", "desired_velocity", "wrist_weight"):
+    names = ("cartesian_trajectory", "dls_ik", "joint_servo", "dls_ik_pieces", "singular_value_monitor")
+    for name in names:
+        assert f"name={name}" in dot
+    for port in ("joint_positions", "joint_increments", "desired_velocity", "wrist_weight", "telemetry"):
         assert f">{port}</TD>" in dot
-    # the servo's joint_positions (s3:y0) feeds back to the controller's first input (s2:u0)
-    assert "s3:y0:e -> s2:u0:w" in dot and "s2:y0:e -> s3:u0:w" in dot
+    # the servo's joint_positions (s3:y0) feeds back to the controller's first input (s2:u0); the controller's
+    # telemetry (its last port, s2:y12) goes to the C++ Demultiplexer (s4), whose first piece, the increments,
+    # drives the servo (s3:u0)
+    assert "s3:y0:e -> s2:u0:w" in dot and "s2:y12:e -> s4:u0:w" in dot and "s4:y0:e -> s3:u0:w" in dot
     logged = graphviz_dot(with_loggers=True)
     assert logged.count("VectorLogSink") == 1 and "name=log_telemetry" in logged
     assert logged.count("SingularValueMonitor") == 1 and "name=telemetry" in logged

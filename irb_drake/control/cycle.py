@@ -307,6 +307,9 @@ def ik_cycle(
     settings: np.ndarray,
     model,
     period_s: float,
+    *,
+    out: np.ndarray | None = None,
+    estimate_out: np.ndarray | None = None,
 ) -> IKCycle:
     """One cycle of :func:`dls_cycle` at ``q`` for a ``model`` (a :class:`~irb_drake.model.kinematics.KinematicModel`).
 
@@ -318,19 +321,25 @@ def ik_cycle(
     estimate : (2 + 2n,) the estimate of the previous cycle.
     settings : (``layout.SETTINGS_SIZE``,) from :meth:`irb_drake.io.parameters.IKParameters.cycle_settings`.
     period_s : control period T [s].
+    out, estimate_out : writable float vectors to write the outputs and the updated estimate into
+        (new arrays when not given).
     """
-    out, est_out = ik_cycle_vectors(q_rad, p_d_m, R_d, v_d, estimate, settings, model, period_s)
-    return IKCycle(out, est_out, model.num_joints, period_s)
+    out, estimate_out = ik_cycle_vectors(
+        q_rad, p_d_m, R_d, v_d, estimate, settings, model, period_s, out=out, estimate_out=estimate_out
+    )
+    return IKCycle(out, estimate_out, model.num_joints, period_s)
 
 
-def ik_cycle_vectors(q_rad, p_d_m, R_d, v_d, estimate, settings, model, period_s) -> tuple[np.ndarray, np.ndarray]:
+def ik_cycle_vectors(
+    q_rad, p_d_m, R_d, v_d, estimate, settings, model, period_s, *, out=None, estimate_out=None
+) -> tuple[np.ndarray, np.ndarray]:
     """:func:`ik_cycle` as :func:`dls_cycle`'s flat vectors ``(out, est_out)`` (:mod:`irb_drake.control.layout`)."""
     n = model.num_joints
     # Writable copies: Drake's port and state values are read-only arrays, a type of their own to Numba.
     q = np.array(q_rad, dtype=float)
     p, R, J = model.pose_and_jacobian(kinematics_point(q, model.lower_limits_rad, model.upper_limits_rad))
-    est_out = np.empty(L.estimate_size(n))
-    out = np.empty(L.output_size(n))
+    est_out = np.empty(L.estimate_size(n)) if estimate_out is None else estimate_out
+    out = np.empty(L.output_size(n)) if out is None else out
     dls_cycle(
         q,
         p,

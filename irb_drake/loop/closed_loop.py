@@ -82,18 +82,25 @@ def closed_form_ik_cycle(
     settings: np.ndarray,
     model: ClosedFormKinematics,
     period_s: float,
+    *,
+    out: np.ndarray | None = None,
+    estimate_out: np.ndarray | None = None,
 ) -> IKCycle:
-    """:func:`irb_drake.control.cycle.ik_cycle` for the closed-form model, kinematics and law in one compiled call."""
-    est_out = np.empty(_ESTIMATE_SIZE)
-    out = np.empty(_CYCLE_OUTPUT_SIZE)
+    """:func:`irb_drake.control.cycle.ik_cycle` for the closed-form model, kinematics and law in one compiled call.
+
+    ``out`` and ``estimate_out``, when given, are the writable float vectors the cycle's outputs and updated
+    estimate are written into (a LeafSystem's output buffer, say); new arrays otherwise.
+    """
+    out = np.empty(_CYCLE_OUTPUT_SIZE) if out is None else out
+    estimate_out = np.empty(_ESTIMATE_SIZE) if estimate_out is None else estimate_out
     # Writable copies: Drake's port and state values are read-only arrays, which Numba would compile the
     # whole law for again; with copies, the LeafSystem and the batch engine share one compilation.
     closed_form_cycle(
         np.array(q_rad, float), np.array(p_d_m, float), np.array(R_d, float), np.array(v_d, float),
         np.array(estimate, float), settings, model.geometry, model.lower_limits_rad, model.upper_limits_rad,
-        model.speed_limits_rad_s, float(period_s), est_out, out,
+        model.speed_limits_rad_s, float(period_s), estimate_out, out,
     )  # fmt: skip
-    return IKCycle(out, est_out, 6, period_s)
+    return IKCycle(out, estimate_out, 6, period_s)
 
 
 @njit(parallel=True, cache=True)

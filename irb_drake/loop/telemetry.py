@@ -13,9 +13,10 @@ The vectors, for an arm of ``n`` joints (``m = min(n, 6)``):
   the cycle's output vector (:mod:`irb_drake.control.layout`: increments, DLS joint
   velocities, limit flags, pose error, the scalars, the weighting direction), then the
   updated estimate ``[sigma5_hat, sigma6_hat, v5_hat, v6_hat]`` (``layout.estimate_size(n)``);
-* servo (:class:`~irb_drake.systems.JointIncrementServo`), ``servo_size(n)``:
+* servo (:class:`~irb_drake.systems.JointIncrementServo`), ``servo_size(n, s)``:
   ``q[k]`` [rad], the increment applied at ``t_k`` [rad], speed-saturated flags,
-  range-clamped flags;
+  range-clamped flags, then the ``s`` values of the servo model's own state for the next
+  period (a lag's setpoint, a delay's queue; none for the ideal servo);
 * monitor (:class:`~irb_drake.systems.SingularValueMonitor`), ``monitor_size(n)``:
   the singular values of ``W J``, then those of ``J``, each descending;
 * the trajectory source's ``desired_position`` (3) [m] is its telemetry as it stands.
@@ -28,7 +29,6 @@ from collections.abc import Callable, Iterable
 import numpy as np
 
 from irb_drake.control import layout
-from irb_drake.control.cycle import IKCycle
 from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
 
 #: The systems whose telemetry the case Diagram stacks, in this order (the keys of :func:`sizes` and
@@ -46,9 +46,10 @@ def controller_size(n: int) -> int:
     return layout.output_size(n) + layout.estimate_size(n)
 
 
-def servo_size(n: int) -> int:
-    """Length of the servo's telemetry vector."""
-    return 4 * n
+def servo_size(n: int, state_size: int = 0) -> int:
+    """Length of the servo's telemetry vector, for a servo model with ``state_size`` values of state beyond
+    ``q`` (:meth:`irb_drake.io.servo_spec.ServoSpec.state_size`)."""
+    return 4 * n + state_size
 
 
 def monitor_size(n: int) -> int:
@@ -56,30 +57,42 @@ def monitor_size(n: int) -> int:
     return 2 * layout.solve_size(n)
 
 
-def sizes(n: int) -> dict[str, int]:
-    """The length of each telemetry vector, in the order of :data:`TELEMETRY_PORTS`."""
-    return {"source": 3, "controller": controller_size(n), "servo": servo_size(n), "monitor": monitor_size(n)}
+def port_sizes(systems: dict) -> dict[str, int]:
+    """The length of each system's telemetry port (``systems`` keyed as :data:`TELEMETRY_PORTS`), in that order."""
+    return {key: systems[key].GetOutputPort(port).size() for key, port in TELEMETRY_PORTS.items()}
 
 
-def split(logged: np.ndarray, n: int) -> dict[str, np.ndarray]:
-    """The four telemetry vectors of the stacked ones ``logged`` (samples, sum of :func:`sizes`)."""
+def split(logged: np.ndarray, sizes: dict[str, int]) -> dict[str, np.ndarray]:
+    """The telemetry vectors of the stacked ones ``logged`` (samples, sum of ``sizes``, from :func:`port_sizes`)."""
     parts, start = {}, 0
-    for key, size in sizes(n).items():
+    for key, size in sizes.items():
         parts[key] = logged[:, start : start + size]
         start += size
     return parts
 
 
-def weighting_cut(n: int) -> list[int]:
-    """Sizes that cut the controller's telemetry into five pieces, the second ``w`` and the fourth ``d``."""
-    slices = cycle_slices(n)
-    w, d = slices["wrist_weight"], slices["weighting_direction"]
-    return [w.start, w.stop - w.start, d.start - w.stop, d.stop - d.start, controller_size(n) - d.stop]
+#: The pieces of the controller's telemetry that other systems of a case Diagram read (the servo its
+#: increments, the monitor the weighting), cut out by a C++ ``Demultiplexer`` (:func:`controller_cut`).
+CONTROLLER_PIECES = ("joint_increments", "wrist_weight", "weighting_direction")
 
 
-def controller_telemetry(cycle: IKCycle) -> np.ndarray:
-    """The controller's telemetry vector of one cycle."""
-    return np.concatenate((cycle.outputs, cycle.estimate))
+def controller_cut(n: int) -> tuple[list[int], dict[str, int]]:
+    """Sizes that cut the controller's telemetry into consecutive pieces, and which piece is each of
+    :data:`CONTROLLER_PIECES` (its output index on the ``Demultiplexer``)."""
+    slices = {**cycle_slices(n), "joint_increments": layout.dq_slice(n)}
+    cut: list[int] = []
+    index: dict[str, int] = {}
+    at = 0
+    for name in sorted(CONTROLLER_PIECES, key=lambda name: slices[name].start):
+        part = slices[name]
+        if part.start > at:
+            cut.append(part.start - at)
+        index[name] = len(cut)
+        cut.append(part.stop - part.start)
+        at = part.stop
+    if controller_size(n) > at:
+        cut.append(controller_size(n) - at)
+    return cut, index
 
 
 ArrayOrMaker = np.ndarray | Callable[[], np.ndarray]
@@ -173,7 +186,7 @@ def diagram_signals(telemetry: dict[str, np.ndarray], n: int, period_s: float) -
         q=servo[:, :n],
         applied=servo[:, n : 2 * n],
         speed_saturated=servo[:, 2 * n : 3 * n],
-        range_clamped=servo[:, 3 * n :],
+        range_clamped=servo[:, 3 * n : 4 * n],
         p_desired=telemetry["source"],
         singular_values=monitor[:, :m],
         jacobian_singular_values=monitor[:, m:],

@@ -2,11 +2,15 @@
 
 .. code-block:: text
 
-    cartesian_trajectory ──desired_position/orientation/velocity──> dls_ik ──joint_increments──> joint_servo
-                                                    ^                  │                              │
-                                                    └──────────── joint_positions ────────────────────┘
-    dls_ik.wrist_weight and weighting_direction, joint_servo.joint_positions ──> singular_value_monitor
+    cartesian_trajectory ──desired_position/orientation/velocity──> dls_ik ──telemetry──> dls_ik_pieces
+                                                    ^                            joint_increments │
+                                                    │                                            v
+                                                    └────────── joint_positions ─────────── joint_servo
+    dls_ik_pieces (wrist_weight, weighting_direction), joint_servo.joint_positions ──> singular_value_monitor
     each system's telemetry (the source's desired_position) ──> Multiplexer ──> one VectorLogSink, log_telemetry
+
+``dls_ik_pieces`` is a C++ ``Demultiplexer`` of the controller's telemetry (:class:`IKLoop`), so the
+servo and the monitor read the controller's results without a call into Python.
 
 Timing, with T the control period and ``t_k = k T``:
 
@@ -46,10 +50,17 @@ DESIRED_MOTION_PORTS = ("desired_position", "desired_orientation", "desired_velo
 
 @dataclass
 class IKLoop:
-    """The controller and servo of one closed loop, wired to each other."""
+    """The controller and servo of one closed loop, wired to each other.
+
+    ``controller_outputs`` holds the controller's ports that other systems read
+    (:data:`~irb_drake.loop.telemetry.CONTROLLER_PIECES`): for a :class:`DampedLeastSquaresIK`, the
+    outputs of a C++ ``Demultiplexer`` of its ``telemetry``, which cost no call into Python; otherwise
+    its own ports of those names.
+    """
 
     controller: LeafSystem
     servo: JointIncrementServo
+    controller_outputs: dict[str, OutputPort]
 
 
 def add_ik_loop(
@@ -69,9 +80,22 @@ def add_ik_loop(
     """
     controller = builder.AddSystem(controller)
     servo_system = builder.AddSystem(JointIncrementServo(q0_rad, period_s=period_s, model=model, servo=servo))
-    builder.Connect(controller.GetOutputPort("joint_increments"), servo_system.GetInputPort("joint_increments"))
+    outputs = _controller_outputs(builder, controller)
+    builder.Connect(outputs["joint_increments"], servo_system.GetInputPort("joint_increments"))
     builder.Connect(servo_system.GetOutputPort("joint_positions"), controller.GetInputPort("joint_positions"))
-    return IKLoop(controller, servo_system)
+    return IKLoop(controller, servo_system, outputs)
+
+
+def _controller_outputs(builder: DiagramBuilder, controller: LeafSystem) -> dict[str, OutputPort]:
+    """The ports of :data:`~irb_drake.loop.telemetry.CONTROLLER_PIECES` (see :class:`IKLoop`)."""
+    names = telemetry.CONTROLLER_PIECES
+    if not isinstance(controller, DampedLeastSquaresIK):
+        return {name: controller.GetOutputPort(name) for name in names if controller.HasOutputPort(name)}
+    cut, index = telemetry.controller_cut(controller.GetInputPort("joint_positions").size())
+    pieces = builder.AddSystem(Demultiplexer(cut))
+    pieces.set_name(f"{controller.get_name()}_pieces")
+    builder.Connect(controller.GetOutputPort("telemetry"), pieces.get_input_port())
+    return {name: pieces.get_output_port(index[name]) for name in names}
 
 
 def add_dls_ik_loop(
@@ -125,33 +149,21 @@ def collect_logs(loggers: dict[str, VectorLogSink], root_context) -> dict[str, n
 def add_singular_value_monitor(
     builder: DiagramBuilder, loop: IKLoop, model: KinematicModel = IRB2000_KINEMATICS
 ) -> SingularValueMonitor:
-    """Add a :class:`SingularValueMonitor` watching the loop's joints and weighting.
-
-    The weighting comes from the controller's ``telemetry`` through a C++ ``Demultiplexer`` where it
-    has one (a :class:`DampedLeastSquaresIK`), from its ``wrist_weight`` and ``weighting_direction``
-    ports otherwise.
-    """
+    """Add a :class:`SingularValueMonitor` watching the loop's joints and weighting
+    (``loop.controller_outputs``)."""
     monitor = builder.AddSystem(SingularValueMonitor(model))
     builder.Connect(loop.servo.GetOutputPort("joint_positions"), monitor.GetInputPort("joint_positions"))
-    controller = loop.controller
-    if controller.HasOutputPort("telemetry"):
-        cut = builder.AddSystem(Demultiplexer(telemetry.weighting_cut(model.num_joints)))
-        cut.set_name("weighting")
-        builder.Connect(controller.GetOutputPort("telemetry"), cut.get_input_port())
-        w, d = cut.get_output_port(1), cut.get_output_port(3)
-    else:
-        w, d = controller.GetOutputPort("wrist_weight"), controller.GetOutputPort("weighting_direction")
-    builder.Connect(w, monitor.GetInputPort("wrist_weight"))
-    builder.Connect(d, monitor.GetInputPort("weighting_direction"))
+    for name in ("wrist_weight", "weighting_direction"):
+        builder.Connect(loop.controller_outputs[name], monitor.GetInputPort(name))
     return monitor
 
 
 def add_telemetry_logger(
-    builder: DiagramBuilder, systems: dict[str, LeafSystem], n: int, period_s: float = CONTROL_PERIOD_S
+    builder: DiagramBuilder, systems: dict[str, LeafSystem], period_s: float = CONTROL_PERIOD_S
 ) -> dict[str, VectorLogSink]:
     """One ``VectorLogSink``, ``log_telemetry``, of the systems' ``telemetry`` ports (the source's
     ``desired_position``) stacked in the order of :data:`~irb_drake.loop.telemetry.TELEMETRY_PORTS`."""
-    stack = builder.AddSystem(Multiplexer(list(telemetry.sizes(n).values())))
+    stack = builder.AddSystem(Multiplexer(list(telemetry.port_sizes(systems).values())))
     stack.set_name("telemetry")
     for i, (key, port) in enumerate(TELEMETRY_PORTS.items()):
         builder.Connect(systems[key].GetOutputPort(port), stack.get_input_port(i))
@@ -174,11 +186,16 @@ class CaseDiagram:
     period_s: float
     visualizer: object | None = None
 
+    def systems(self) -> dict[str, LeafSystem]:
+        """The systems keyed as :data:`~irb_drake.loop.telemetry.TELEMETRY_PORTS`."""
+        return {"source": self.source, "controller": self.controller, "servo": self.servo, "monitor": self.monitor}
+
     def collect_logs(self, root_context) -> dict[str, np.ndarray]:
         """``{"t": sample times, signal: data, ...}``, every signal of ``LOGGED_SIGNALS``, from the telemetry."""
         log = self.loggers["telemetry"].FindLog(root_context)
         n = self.servo.GetOutputPort("joint_positions").size()
-        signals = diagram_signals(telemetry.split(log.data().T, n), n, self.period_s)
+        pieces = telemetry.split(log.data().T, telemetry.port_sizes(self.systems()))
+        signals = diagram_signals(pieces, n, self.period_s)
         return {"t": log.sample_times().copy(), **signals}
 
 
@@ -218,7 +235,7 @@ def build_case_diagram(
     source, loop = add_case_trajectory_and_loop(builder, case, controller, period_s=period_s, model=model)
     monitor = add_singular_value_monitor(builder, loop, model)
     systems = {"source": source, "controller": loop.controller, "servo": loop.servo, "monitor": monitor}
-    loggers = add_telemetry_logger(builder, systems, model.num_joints, period_s) if log else {}
+    loggers = add_telemetry_logger(builder, systems, period_s) if log else {}
     visualizer = visualize(builder, loop.servo.GetOutputPort("joint_positions")) if visualize else None
     diagram = builder.Build()
     diagram.set_name(f"{model.name}_{case.ik.scheme}_ik")

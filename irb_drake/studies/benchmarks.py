@@ -121,6 +121,7 @@ def bench_cycle(repeats: int = 20) -> dict:
     plant_model = PlantKinematics(URDF_PATH, "tool0", "base_link")
     n = model.num_joints
     est_out, out = np.empty(layout.estimate_size(n)), np.empty(layout.output_size(n))
+    size, telemetry = layout.output_size(n), np.empty(layout.output_size(n) + layout.estimate_size(n))
     applied, saturated, clamped = np.empty(n), np.empty(n, bool), np.empty(n, bool)
     limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
 
@@ -131,8 +132,17 @@ def bench_cycle(repeats: int = 20) -> dict:
         )  # fmt: skip
 
     methods = {
-        "cycle": lambda k: closed_form_ik_cycle(
-            logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings, model, CONTROL_PERIOD_S
+        "cycle": lambda k: closed_form_ik_cycle(  # as the LeafSystem calls it: into its output vector
+            logs["q"][k],
+            p_d[k],
+            R_d,
+            v_d[k],
+            estimates[k],
+            settings,
+            model,
+            CONTROL_PERIOD_S,
+            out=telemetry[:size],
+            estimate_out=telemetry[size:],
         ),
         "closed_loop_step": step,
         "generic_cycle": lambda k: ik_cycle(

@@ -43,18 +43,16 @@ class CartesianTrajectorySource(LeafSystem):
             "desired_velocity", 6, self._calc_velocity, prerequisites_of_calc=time_only
         )
 
-    def _motion(self, context: Context) -> tuple[np.ndarray, np.ndarray]:
-        """``(p_d, v_d)`` at the context's time; each port computes it (one compiled call, cheaper than a
-        cache entry's call from Drake)."""
-        p, v = np.empty(3), np.empty(6)
+    def _motion_into(self, context: Context, p: np.ndarray, v: np.ndarray) -> None:
+        """``p_d`` and ``v_d`` at the context's time, into ``p`` and ``v``; each port computes both (one
+        compiled call, cheaper than a cache entry's call from Drake) and keeps its own."""
         desired_motion_at(context.get_time(), self._p0, self._dp, self._duration_s, self._blend_s, p, v)
-        return p, v
 
     def _calc_position(self, context: Context, output: BasicVector):
-        output.SetFromVector(self._motion(context)[0])
+        self._motion_into(context, output.get_mutable_value(), np.empty(6))
 
     def _calc_orientation(self, context: Context, output: BasicVector):
         output.SetFromVector(self._R0)
 
     def _calc_velocity(self, context: Context, output: BasicVector):
-        output.SetFromVector(self._motion(context)[1])
+        self._motion_into(context, np.empty(3), output.get_mutable_value())

@@ -101,7 +101,8 @@ class DampedLeastSquaresIK(LeafSystem):
         return SingularValueEstimate.from_vector(context.get_discrete_state(self._state).get_value())
 
     def _calc_telemetry(self, context: Context, output: BasicVector):
-        cycle = self._cycle_function(
+        values = output.get_mutable_value()  # the cycle writes into the port's own vector
+        self._cycle_function(
             self._q.Eval(context),
             self._p_d.Eval(context),
             self._R_d.Eval(context).reshape(3, 3),
@@ -110,8 +111,9 @@ class DampedLeastSquaresIK(LeafSystem):
             self._settings,
             self._model,
             self._period_s,
+            out=values[: self._outputs],
+            estimate_out=values[self._outputs :],
         )
-        output.SetFromVector(telemetry.controller_telemetry(cycle))
 
     def cycle(self, context: Context) -> IKCycle:
         """Everything the current cycle computed (a view of the cached ``telemetry``)."""

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import functools
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
@@ -14,12 +14,6 @@ from irb_drake.loop import telemetry
 from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
-from irb_drake.systems._cache import declare_cached
-
-
-class SaturatedIncrements(NamedTuple):
-    telemetry: np.ndarray  # (4 n,) [q, dq applied (within both limits) [rad], speed_saturated, range_clamped]
-    servo_state: np.ndarray  # the servo's state (a lag's setpoint, a delay's queue) for the next period
 
 
 class JointIncrementServo(LeafSystem):
@@ -31,7 +25,8 @@ class JointIncrementServo(LeafSystem):
         joint_increments ──> servo ───┼──> joint_velocities  (6) applied dq[k]/T [rad/s]
         (6) [rad]                     ├──> speed_saturated   (6) 1 where at the speed limit
                                       ├──> range_clamped     (6) 1 where stopped by the range
-                                      └──> telemetry      (4 n) the four above, one vector
+                                      └──> telemetry  (4 n + s) the four above, one vector,
+                                                              then the servo model's state
 
     Difference equation of the ideal servo, every period T from t = 0:
     ``q[k+1] = clamp(q[k] + clip(dq[k], -qdot_max T, qdot_max T), q_min, q_max)``
@@ -40,8 +35,9 @@ class JointIncrementServo(LeafSystem):
     applied, never the limits (:func:`irb_drake.control.servo.servo_step`).
     ``joint_positions`` is the state (with a lag's setpoint or a delay's queue
     beside it); the other outputs show what the update at the current sample applies.
-    ``telemetry`` is ``[q, dq applied, speed_saturated, range_clamped]`` (:mod:`irb_drake.loop.telemetry`),
-    for one logger.
+    ``telemetry`` is ``[q, dq applied, speed_saturated, range_clamped]`` followed by the servo
+    model's state for the next period (:mod:`irb_drake.loop.telemetry`), for one logger: the step
+    is computed there, once per period, and the other ports and the update read it.
 
     ``q0_rad`` must hold one finite angle per joint, inside the joint ranges
     (:class:`~irb_drake.errors.InputError`, a ``ValueError``, otherwise).
@@ -69,27 +65,26 @@ class JointIncrementServo(LeafSystem):
         servo_state = np.empty(servo.state_size(n))
         initial_servo_state(np.array(q0, dtype=float), self._servo_settings, servo_state)
         self._servo_state = self.DeclareDiscreteState(servo_state)
-        self._applied = declare_cached(
-            self, "saturated increments", self._saturate, {self.xd_ticket(), self._increments.ticket()}
-        )
-        deps = {self._applied.ticket()}
-        self.DeclareVectorOutputPort("joint_velocities", n, self._calc_velocities, prerequisites_of_calc=deps)
-        self.DeclareVectorOutputPort("speed_saturated", n, self._calc_speed_sat, prerequisites_of_calc=deps)
-        self.DeclareVectorOutputPort("range_clamped", n, self._calc_range, prerequisites_of_calc=deps)
-        self.DeclareVectorOutputPort(
-            "telemetry", telemetry.servo_size(n), self._calc_telemetry, prerequisites_of_calc=deps
+        inputs = {self.xd_ticket(), self._increments.ticket()}
+        for name, part in (("joint_velocities", 1), ("speed_saturated", 2), ("range_clamped", 3)):
+            self.DeclareVectorOutputPort(
+                name, n, functools.partial(self._calc_part, part), prerequisites_of_calc=inputs
+            )
+        # The step is computed here; the ports above and the update read it. Declared last, so those keep
+        # their indices.
+        self._telemetry = self.DeclareVectorOutputPort(
+            "telemetry", telemetry.servo_size(n, servo_state.size), self._calc_telemetry, prerequisites_of_calc=inputs
         )
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)
 
-    def _positions(self, context: Context) -> np.ndarray:
-        return context.get_discrete_state(self._state).get_value()
-
-    def _saturate(self, context: Context) -> SaturatedIncrements:
-        q = np.array(self._positions(context))  # a writable copy: Numba types read-only arrays apart
+    def _calc_telemetry(self, context: Context, output: BasicVector):
+        values = output.get_mutable_value()  # the step writes into the port's own vector
+        n = self._n
+        q = np.array(context.get_discrete_state(self._state).get_value())  # writable: Numba types read-only apart
+        next_state = values[4 * n :]
+        next_state[:] = context.get_discrete_state(self._servo_state).get_value()  # advanced in place
+        saturated, clamped = np.empty(n, bool), np.empty(n, bool)
         m = self._model
-        n = m.num_joints
-        next_state = np.array(context.get_discrete_state(self._servo_state).get_value())  # advanced in place
-        dq, saturated, clamped = np.empty(n), np.empty(n, bool), np.empty(n, bool)
         servo_step(
             q,
             self._increments.Eval(context),  # a fresh writable array of its own
@@ -99,29 +94,23 @@ class JointIncrementServo(LeafSystem):
             m.lower_limits_rad,
             m.upper_limits_rad,
             m.speed_limits_rad_s,
-            dq,
+            values[n : 2 * n],
             saturated,
             clamped,
         )
-        return SaturatedIncrements(np.concatenate((q, dq, saturated, clamped)), next_state)
+        values[:n] = q
+        values[2 * n : 3 * n] = saturated
+        values[3 * n : 4 * n] = clamped
+
+    def _calc_part(self, part: int, context: Context, output: BasicVector):
+        """Part ``part`` of the telemetry: 1 the applied velocity [rad/s], 2 and 3 the limit flags."""
+        n = self._n
+        values = self._telemetry.Eval(context)[part * n : (part + 1) * n]
+        output.SetFromVector(values / self._period_s if part == 1 else values)
 
     def _update(self, context: Context, discrete_state: DiscreteValues):
-        applied = self._applied.Eval(context)
+        values = self._telemetry.Eval(context)
         n = self._n
-        discrete_state.set_value(self._state, applied.telemetry[:n] + applied.telemetry[n : 2 * n])
-        discrete_state.set_value(self._servo_state, applied.servo_state)
-
-    def _calc_velocities(self, context: Context, output: BasicVector):
-        n = self._n
-        output.SetFromVector(self._applied.Eval(context).telemetry[n : 2 * n] / self._period_s)
-
-    def _calc_speed_sat(self, context: Context, output: BasicVector):
-        n = self._n
-        output.SetFromVector(self._applied.Eval(context).telemetry[2 * n : 3 * n])
-
-    def _calc_range(self, context: Context, output: BasicVector):
-        n = self._n
-        output.SetFromVector(self._applied.Eval(context).telemetry[3 * n :])
-
-    def _calc_telemetry(self, context: Context, output: BasicVector):
-        output.SetFromVector(self._applied.Eval(context).telemetry)
+        discrete_state.set_value(self._state, values[:n] + values[n : 2 * n])
+        if values.size > 4 * n:  # the ideal servo has no state of its own
+            discrete_state.set_value(self._servo_state, values[4 * n :])

@@ -54,7 +54,6 @@ class SingularValueMonitor(LeafSystem):
 
     def _calc_telemetry(self, context: Context, output: BasicVector):
         """The singular values of ``W J``, then of ``J`` (:func:`monitor_values`), m each."""
-        values = np.empty(telemetry.monitor_size(self._model.num_joints))
         J = np.ascontiguousarray(self._model.pose_and_jacobian(self._q.Eval(context))[2], dtype=float)
-        monitor_values(J, float(self._w.Eval(context)[0]), self._d.Eval(context), values)  # Eval: fresh arrays
-        output.SetFromVector(values)
+        w = self._w.Eval(context)  # Eval: fresh arrays; the values go into the port's own vector
+        monitor_values(J, w[0], self._d.Eval(context), output.get_mutable_value())
