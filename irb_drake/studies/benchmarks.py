@@ -26,6 +26,7 @@ import dataclasses
 import os
 import platform
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -184,7 +185,12 @@ def _realtime(walls_s: list[float], steps: int) -> dict:
 
 
 def bench_realtime(repeats: int = 5) -> dict:
-    """Real-time factor of the Trajectory 1 Diagram (1.5 s simulated), median of ``repeats`` runs after a warm-up."""
+    """Real-time factors of the Trajectory 1 Diagram (1.5 s simulated), with and without its loggers, and of
+    Drake's integrator (:func:`drake_integrator_run`): medians of ``repeats`` runs after one warm-up each.
+
+    The three take turns, repeat after repeat, so that a change of this machine's speed during the
+    measurement reaches all three alike rather than the one measured last.
+    """
     from pydrake.systems.analysis import Simulator
 
     from irb_drake.io.cases import step_count
@@ -193,24 +199,35 @@ def bench_realtime(repeats: int = 5) -> dict:
 
     case = BUILTIN_CASES["traj1-wdls"]
     steps = step_count(case.duration)
-    out = {}
-    for log in (True, False):
-        walls = []
-        for _ in range(repeats + 1):
-            built = build_case_diagram(case, log=log)
-            start = time.perf_counter()
-            if log:
-                simulate(built, steps)
-            else:
-                simulator = Simulator(built.diagram)
-                simulator.Initialize()
-                simulator.AdvanceTo((steps + 0.5) * CONTROL_PERIOD_S)
-            walls.append(time.perf_counter() - start)
-        key = "ours_full_logging" if log else "ours_without_loggers"
-        out[key] = _realtime(walls[1:], steps)
-        out[key]["loggers"] = len(built.loggers)
+    loggers = {}
+
+    def ours(log: bool) -> float:
+        built = build_case_diagram(case, log=log)
+        loggers[log] = len(built.loggers)
+        start = time.perf_counter()
+        if log:
+            simulate(built, steps)
+        else:
+            simulator = Simulator(built.diagram)
+            simulator.Initialize()
+            simulator.AdvanceTo((steps + 0.5) * CONTROL_PERIOD_S)
+        return time.perf_counter() - start
+
+    runs = {
+        "ours_full_logging": lambda: ours(True),
+        "ours_without_loggers": lambda: ours(False),
+        "drake_integrator": drake_integrator_run(),
+    }
+    walls: dict[str, list[float]] = {key: [] for key in runs}
+    for repeat in range(repeats + 1):
+        for key, run in runs.items():
+            wall = run()
+            if repeat:  # the first of each is the warm-up
+                walls[key].append(wall)
+    out = {key: _realtime(walls[key], steps) for key in runs}
+    for key, log in (("ours_full_logging", True), ("ours_without_loggers", False)):
+        out[key]["loggers"] = loggers[log]
         out[key]["python_callbacks_per_step"] = python_callbacks_per_step(log)
-    out["drake_integrator"] = bench_drake_integrator(repeats)
     return out
 
 
@@ -275,8 +292,9 @@ def bench_python_crossing(periods: int = 2000) -> dict:
     }
 
 
-def bench_drake_integrator(repeats: int = 5) -> dict:
-    """Drake's C++ ``DifferentialInverseKinematicsIntegrator`` on ``models/irb2000.urdf``: the anchor.
+def drake_integrator_run() -> Callable[[], float]:
+    """Drake's C++ ``DifferentialInverseKinematicsIntegrator`` on ``models/irb2000.urdf``, the anchor: a
+    function that builds its Diagram, simulates it and returns the wall time [s] of the simulation.
 
     The same 12 ms, the same 1.5 s of Trajectory 1 (a straight line between its start and end poses,
     from a ``PiecewisePose`` through a small pose source), the joint speed limits, one ``VectorLogSink``.
@@ -323,8 +341,8 @@ def bench_drake_integrator(repeats: int = 5) -> dict:
     params = DifferentialInverseKinematicsParameters(6, 6)
     params.set_time_step(CONTROL_PERIOD_S)
     params.set_joint_velocity_limits((-IRB2000.speed_limits, IRB2000.speed_limits))
-    walls = []
-    for _ in range(repeats + 1):
+
+    def run() -> float:
         builder = DiagramBuilder()
         source = builder.AddSystem(PoseSource())
         integrator = builder.AddSystem(
@@ -339,8 +357,9 @@ def bench_drake_integrator(repeats: int = 5) -> dict:
         simulator.Initialize()
         start = time.perf_counter()
         simulator.AdvanceTo((steps + 0.5) * CONTROL_PERIOD_S)
-        walls.append(time.perf_counter() - start)
-    return _realtime(walls[1:], steps)
+        return time.perf_counter() - start
+
+    return run
 
 
 def bench_start(cold: bool) -> float:
@@ -502,12 +521,18 @@ def benchmarks_markdown(r: dict) -> str:
                 f"batch engine's compiled loop a cycle takes {k['kernel_us']:.2f} us per core ({b['threads']} "
                 f"threads), {k['ratio']:.0f}x that limit."
             )
+    names = {
+        "ours_full_logging": "ours, full logging",
+        "ours_without_loggers": "ours, no loggers",
+        "drake_integrator": "Drake's integrator, one logger",
+    }
     lines += [
         "",
         "## The Trajectory 1 Diagram, and Drake's integrator",
         "",
         f"{logged['steps'] * CONTROL_PERIOD_S:g} s of simulated time ({logged['steps']} periods), median and "
-        f"range of {logged['repeats']} runs after one warm-up. Full logging means `build_case_diagram`'s "
+        f"range of {logged['repeats']} runs after one warm-up each, the {len(names)} diagrams below taking turns. "
+        "Full logging means `build_case_diagram`'s "
         f"{logged['loggers']} `VectorLogSink` ({'one' if logged['loggers'] == 1 else 'each'} on the stacked "
         f"telemetry of its {len(TELEMETRY_PORTS)} systems), which holds all {len(LOGGED_SIGNALS)} "
         "logged signals; Drake's `DifferentialInverseKinematicsIntegrator` runs on "
@@ -516,11 +541,6 @@ def benchmarks_markdown(r: dict) -> str:
         "| diagram | wall time [ms] | per step [us] | real-time factor (range) |",
         "|---|---|---|---|",
     ]
-    names = {
-        "ours_full_logging": "ours, full logging",
-        "ours_without_loggers": "ours, no loggers",
-        "drake_integrator": "Drake's integrator, one logger",
-    }
     for key, label in names.items():
         s = rt[key]
         low, high = s["realtime_factor_range"]
