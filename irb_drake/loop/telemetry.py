@@ -52,6 +52,18 @@ def servo_size(n: int, state_size: int = 0) -> int:
     return 4 * n + state_size
 
 
+def servo_slices(n: int) -> dict[str, slice]:
+    """Where each part lies in the servo's telemetry vector: ``q``, ``applied`` (the increment), the two
+    limit flags, and the servo model's own ``state`` (to the end)."""
+    return {
+        "q": slice(0, n),
+        "applied": slice(n, 2 * n),
+        "speed_saturated": slice(2 * n, 3 * n),
+        "range_clamped": slice(3 * n, 4 * n),
+        "state": slice(4 * n, None),
+    }
+
+
 def monitor_size(n: int) -> int:
     """Length of the monitor's telemetry vector."""
     return 2 * layout.solve_size(n)
@@ -176,17 +188,17 @@ def diagram_signals(telemetry: dict[str, np.ndarray], n: int, period_s: float) -
     """Every signal of ``LOGGED_SIGNALS`` from the four logged telemetry vectors (samples, components),
     keyed as :data:`TELEMETRY_PORTS`."""
     controller, servo, monitor = telemetry["controller"], telemetry["servo"], telemetry["monitor"]
-    size, m = layout.output_size(n), layout.solve_size(n)
+    size, m, at = layout.output_size(n), layout.solve_size(n), servo_slices(n)
     return named_signals(
         LOGGED_SIGNALS,
         n,
         period_s,
         cycle=lambda part: controller[:, part],
         sigma_estimates=controller[:, size : size + layout.SIGMA6 + 1],
-        q=servo[:, :n],
-        applied=servo[:, n : 2 * n],
-        speed_saturated=servo[:, 2 * n : 3 * n],
-        range_clamped=servo[:, 3 * n : 4 * n],
+        q=servo[:, at["q"]],
+        applied=servo[:, at["applied"]],
+        speed_saturated=servo[:, at["speed_saturated"]],
+        range_clamped=servo[:, at["range_clamped"]],
         p_desired=telemetry["source"],
         singular_values=monitor[:, :m],
         jacobian_singular_values=monitor[:, m:],

@@ -66,7 +66,8 @@ class JointIncrementServo(LeafSystem):
         initial_servo_state(np.array(q0, dtype=float), self._servo_settings, servo_state)
         self._servo_state = self.DeclareDiscreteState(servo_state)
         inputs = {self.xd_ticket(), self._increments.ticket()}
-        for name, part in (("joint_velocities", 1), ("speed_saturated", 2), ("range_clamped", 3)):
+        self._slices = telemetry.servo_slices(n)
+        for name, part in (("joint_velocities", "applied"), ("speed_saturated",) * 2, ("range_clamped",) * 2):
             self.DeclareVectorOutputPort(
                 name, n, functools.partial(self._calc_part, part), prerequisites_of_calc=inputs
             )
@@ -79,11 +80,11 @@ class JointIncrementServo(LeafSystem):
 
     def _calc_telemetry(self, context: Context, output: BasicVector):
         values = output.get_mutable_value()  # the step writes into the port's own vector
-        n = self._n
+        at = self._slices
         q = np.array(context.get_discrete_state(self._state).get_value())  # writable: Numba types read-only apart
-        next_state = values[4 * n :]
+        next_state = values[at["state"]]
         next_state[:] = context.get_discrete_state(self._servo_state).get_value()  # advanced in place
-        saturated, clamped = np.empty(n, bool), np.empty(n, bool)
+        saturated, clamped = np.empty(self._n, bool), np.empty(self._n, bool)
         m = self._model
         servo_step(
             q,
@@ -94,23 +95,23 @@ class JointIncrementServo(LeafSystem):
             m.lower_limits_rad,
             m.upper_limits_rad,
             m.speed_limits_rad_s,
-            values[n : 2 * n],
+            values[at["applied"]],
             saturated,
             clamped,
         )
-        values[:n] = q
-        values[2 * n : 3 * n] = saturated
-        values[3 * n : 4 * n] = clamped
+        values[at["q"]] = q
+        values[at["speed_saturated"]] = saturated
+        values[at["range_clamped"]] = clamped
 
-    def _calc_part(self, part: int, context: Context, output: BasicVector):
-        """Part ``part`` of the telemetry: 1 the applied velocity [rad/s], 2 and 3 the limit flags."""
-        n = self._n
-        values = self._telemetry.Eval(context)[part * n : (part + 1) * n]
-        output.SetFromVector(values / self._period_s if part == 1 else values)
+    def _calc_part(self, part: str, context: Context, output: BasicVector):
+        """Part ``part`` of the telemetry (:func:`~irb_drake.loop.telemetry.servo_slices`); the increment
+        applied as a velocity [rad/s]."""
+        values = self._telemetry.Eval(context)[self._slices[part]]
+        output.SetFromVector(values / self._period_s if part == "applied" else values)
 
     def _update(self, context: Context, discrete_state: DiscreteValues):
         values = self._telemetry.Eval(context)
-        n = self._n
-        discrete_state.set_value(self._state, values[:n] + values[n : 2 * n])
-        if values.size > 4 * n:  # the ideal servo has no state of its own
-            discrete_state.set_value(self._servo_state, values[4 * n :])
+        at = self._slices
+        discrete_state.set_value(self._state, values[at["q"]] + values[at["applied"]])
+        if values.size > at["state"].start:  # the ideal servo has no state of its own
+            discrete_state.set_value(self._servo_state, values[at["state"]])
