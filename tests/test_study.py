@@ -265,6 +265,22 @@ def test_ctrl_c_to_the_whole_process_group_of_a_local_cluster_study_is_one_line(
     assert proc.returncode == 130 and err == "error: interrupted: stopped by Ctrl-C\n", err
 
 
+def test_every_logger_dask_configures_is_silenced_children_with_their_own_level_included():
+    # Dask's config gives distributed.client and tornado.application their own levels; a Ctrl-C that lands
+    # while the client waits makes both write to the terminal unless they are silenced by name.
+    probe = (
+        "import logging, distributed\n"
+        "from irb_drake.studies.monte_carlo.execution import _quiet_dask\n"
+        "names = ['distributed', 'distributed.client', 'tornado.application', 'distributed.worker']\n"
+        "print([logging.getLogger(n).isEnabledFor(logging.ERROR) for n in names])\n"
+        "_quiet_dask()\n"
+        "print([logging.getLogger(n).isEnabledFor(logging.ERROR) for n in names])\n"
+    )
+    before, after = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                                   check=True).stdout.splitlines()  # fmt: skip
+    assert before == "[True, True, True, True]" and after == "[False, False, False, False]"
+
+
 def test_bad_and_unreachable_schedulers_are_one_line_and_exit_2(capsys, tmp_path):
     assert main(["study", "--runs", "2", "--scheduler", "nonsense", "--out", str(tmp_path / "a")]) == 2
     assert capsys.readouterr().err.splitlines() == [

@@ -94,9 +94,22 @@ def _chunk_task(spec: StudySpec, chunk: int, threads: int | None):
     return run_chunk(spec, chunk)
 
 
+_DASK_LOGGERS = ("distributed", "tornado", "bokeh")
+
+
 def _quiet_dask() -> None:
-    """Dask's own log messages off in this process (:class:`_QuietWorker` in the workers)."""
-    for name in ("distributed", "distributed.nanny", "distributed.worker", "distributed.scheduler", "tornado"):
+    """Dask's own log messages off in this process (:class:`_QuietWorker` in the workers).
+
+    Dask's logging config gives some children their own level (``distributed.client``: WARNING,
+    ``tornado.application``: ERROR), so they do not follow their parent's: each configured logger under
+    these names is set too.  Without that, a Ctrl-C that lands while the client waits on a result makes
+    ``distributed.utils.sync``'s cancel callback log a traceback (a NameError in Dask's own code, whose
+    future is not yet assigned) and the client warn that it reschedules a key.
+    """
+    names = set(_DASK_LOGGERS) | {
+        name for name in logging.root.manager.loggerDict if name.split(".")[0] in _DASK_LOGGERS
+    }
+    for name in names:
         logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
@@ -110,7 +123,7 @@ class _QuietWorker(WorkerPlugin):
     def setup(self, worker):
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGINT, signal.SIG_IGN)
-        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+        _quiet_dask()
 
 
 def _start_local_cluster(workers: int):
