@@ -313,3 +313,16 @@ def test_a_run_compiles_nothing_after_the_announced_warm_up():
     loaded) under the one notice: nothing stalls later, unannounced."""
     done = subprocess.run([sys.executable, "-c", NOTHING_LATE], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]", done.stdout
+
+
+def test_the_law_takes_writable_float_arrays_as_they_are_and_copies_anything_else():
+    from irb_drake.control.linalg import kernel_array
+
+    x = np.arange(6.0)
+    assert kernel_array(x) is x  # no copy on the LeafSystem's path: Drake's port values are writable arrays
+    read_only = x.copy()
+    read_only.flags.writeable = False
+    for other in (read_only, np.repeat(x, 2)[::2], np.arange(6), [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]):
+        copied = kernel_array(other)
+        assert copied is not other and copied.flags.carray and copied.dtype == np.float64
+        np.testing.assert_array_equal(copied, x)

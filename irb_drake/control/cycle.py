@@ -45,7 +45,7 @@ from irb_drake.control.damping import damping_squared
 from irb_drake.control.estimator import estimate_from_svd, estimate_step
 from irb_drake.control.faults import input_fault, kinematics_point
 from irb_drake.control.feedback import feedback_shaping, pose_error
-from irb_drake.control.linalg import cholesky_upper, copy_into, damped_solution, damped_system
+from irb_drake.control.linalg import cholesky_upper, copy_into, damped_solution, damped_system, kernel_array
 from irb_drake.control.saturation import saturate_increments
 from irb_drake.control.weighting import weight_along, weighting_direction, wrist_weight
 
@@ -335,8 +335,7 @@ def ik_cycle_vectors(
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`ik_cycle` as :func:`dls_cycle`'s flat vectors ``(out, est_out)`` (:mod:`irb_drake.control.layout`)."""
     n = model.num_joints
-    # Writable copies: Drake's port and state values are read-only arrays, a type of their own to Numba.
-    q = np.array(q_rad, dtype=float)
+    q = kernel_array(q_rad)  # Drake's state values are read-only arrays, a type of their own to Numba
     p, R, J = model.pose_and_jacobian(kinematics_point(q, model.lower_limits_rad, model.upper_limits_rad))
     est_out = np.empty(L.estimate_size(n)) if estimate_out is None else estimate_out
     out = np.empty(L.output_size(n)) if out is None else out
@@ -344,11 +343,11 @@ def ik_cycle_vectors(
         q,
         p,
         R,
-        np.ascontiguousarray(J),
-        np.array(p_d_m, dtype=float),
-        np.array(R_d, dtype=float),
-        np.array(v_d, dtype=float),
-        np.array(estimate, dtype=float),
+        kernel_array(J),
+        kernel_array(p_d_m),
+        kernel_array(R_d),
+        kernel_array(v_d),
+        kernel_array(estimate),
         settings,
         model.lower_limits_rad,
         model.upper_limits_rad,

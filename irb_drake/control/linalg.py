@@ -19,6 +19,19 @@ import math
 import numpy as np
 from numba import njit
 
+_FLOAT = np.dtype(np.float64)
+
+
+def kernel_array(x) -> np.ndarray:
+    """``x`` as the compiled law takes its arrays: a writable, C-contiguous float64 array, ``x`` itself when it is.
+
+    Anything else (a read-only array, as Drake's state values are; a strided view; a list) is copied: Numba
+    types such arrays apart and would compile the whole law again for them.  The law only reads its inputs.
+    """
+    if type(x) is np.ndarray and x.flags.carray and x.dtype is _FLOAT:
+        return x
+    return np.array(x, dtype=float, order="C")
+
 
 @njit(cache=True)
 def copy_into(dst, src):

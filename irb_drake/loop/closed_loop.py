@@ -27,7 +27,7 @@ from irb_drake.analysis.summary import RunSummary, summarize
 from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle, dls_cycle, initial_estimate
 from irb_drake.control.faults import kinematics_point
-from irb_drake.control.linalg import copy_into
+from irb_drake.control.linalg import copy_into, kernel_array
 from irb_drake.control.servo import initial_servo_state, servo_step
 from irb_drake.io.cases import Case, step_count
 from irb_drake.io.log_signals import LOGGED_SIGNALS
@@ -93,12 +93,11 @@ def closed_form_ik_cycle(
     """
     out = np.empty(_CYCLE_OUTPUT_SIZE) if out is None else out
     estimate_out = np.empty(_ESTIMATE_SIZE) if estimate_out is None else estimate_out
-    # Writable copies: Drake's port and state values are read-only arrays, which Numba would compile the
-    # whole law for again; with copies, the LeafSystem and the batch engine share one compilation.
+    # kernel_array: the LeafSystem and the batch engine share one compilation (Drake's state values are read-only)
     closed_form_cycle(
-        np.array(q_rad, float), np.array(p_d_m, float), np.array(R_d, float), np.array(v_d, float),
-        np.array(estimate, float), settings, model.geometry, model.lower_limits_rad, model.upper_limits_rad,
-        model.speed_limits_rad_s, float(period_s), estimate_out, out,
+        kernel_array(q_rad), kernel_array(p_d_m), kernel_array(R_d), kernel_array(v_d), kernel_array(estimate),
+        settings, model.geometry, model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s,
+        float(period_s), estimate_out, out,
     )  # fmt: skip
     return IKCycle(out, estimate_out, 6, period_s)
 
