@@ -86,3 +86,20 @@ def test_trajectory2_sigma6_only_underdamps_the_wrist_singularity(results):
     assert max(a.summary.peak_joint_speed_rad_s) < 1.5  # paper: below 1.2 rad/s
     assert b.summary.final_translation_error_m < a.summary.final_translation_error_m
     assert 0.015 < a.summary.final_translation_error_m < 0.06  # paper: 0.03 m
+
+
+def test_the_readmes_short_account_of_the_results_is_what_the_simulation_gives(results):
+    # The README's "Results" paragraph types three numbers in; they are read from it here and recomputed.
+    import re
+    from pathlib import Path
+
+    text = " ".join((Path(__file__).parents[1] / "README.md").read_text().split())
+    found = re.search(r"final translation error by about (\d+)x for about (\d+)x the orientation error", text)
+    within = re.search(r"detects both crossings of Trajectory 2 within (\d+) ms of the paper's times", text)
+    assert found and within, "the README's Results paragraph changed: update this test with it"
+    dls, wdls = results["traj1-dls"].summary, results["traj1-wdls"].summary
+    assert round(dls.final_translation_error_m / wdls.final_translation_error_m) == int(found[1])
+    assert round(wdls.final_orientation_error_rad / dls.final_orientation_error_rad) == int(found[2])
+    crossings = results["traj2-a"].summary.sigma_crossings_s
+    assert len(crossings) == 2  # the paper's, at about 0.15 s and 0.37 s
+    assert max(abs(crossings[0] - 0.15), abs(crossings[1] - 0.37)) <= int(within[1]) / 1000 + 1e-9
