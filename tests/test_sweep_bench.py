@@ -71,7 +71,18 @@ def test_bench_measures_every_implementation_and_renders_the_report():
     )
     assert "a later run" not in text  # not measured: not reported
     assert "on the 126 configurations of a Trajectory 1 run" in text
-    assert "Full logging means `build_case_diagram`'s 1 `VectorLogSink` (one on the stacked telemetry of its 4 " in text
+    # the counts the report renders are the built Diagram's: the Multiplexer's inputs, the signals after the run
+    from irb_drake.io.log_signals import LOGGED_SIGNALS
+    from irb_drake.sim.builders import build_case_diagram
+
+    systems = {s.get_name(): s for s in build_case_diagram(BUILTIN_CASES["traj1-wdls"]).diagram.GetSystems()}
+    stacked = systems["telemetry"].num_input_ports()
+    after = len(LOGGED_SIGNALS) - 2  # singular_values and jacobian_singular_values, from the log
+    assert (
+        f"Full logging means `build_case_diagram`'s 1 `VectorLogSink` (one on the stacked telemetry of its {stacked} "
+        f"systems), which holds {after} of the {len(LOGGED_SIGNALS)} logged signals; the other 2 "
+        "(`singular_values`, `jacobian_singular_values`) are computed from the log after the run" in text
+    )
     assert "13.0 times per period with full logging, 8.0 times without loggers" in text
 
 

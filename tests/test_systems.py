@@ -22,7 +22,7 @@ from irb_drake.model.robot import IRB2000
 from irb_drake.motion.blended_line import desired_motion
 from irb_drake.sim.builders import build_case_diagram
 from irb_drake.sim.simulation import run_case, simulate
-from irb_drake.systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo
+from irb_drake.systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo, SingularValueMonitor
 
 from .law import estimate_view as estimate_from_svd
 from .law import run_cycle as ik_cycle
@@ -149,14 +149,23 @@ def test_initial_estimate_comes_from_a_full_svd_at_q0():
 
 
 def test_every_logged_signal_comes_from_the_one_telemetry_logger():
-    built = build_case_diagram(BUILTIN_CASES["traj1-dls"])
+    built = build_case_diagram(BUILTIN_CASES["traj1-wdls"])
     assert set(built.loggers) == {"telemetry"}
     systems = {s.get_name(): s for s in built.diagram.GetSystems()}
-    assert {"cartesian_trajectory", "dls_ik", "joint_servo", "singular_value_monitor", "log_telemetry"} <= set(systems)
+    assert {"cartesian_trajectory", "dls_ik", "joint_servo", "log_telemetry"} <= set(systems)
+    assert "singular_value_monitor" not in systems  # its signals come from the logs, after the run
     assert sum(isinstance(s, VectorLogSink) for s in systems.values()) == 1
     stack = systems["telemetry"]  # the systems' telemetry ports, stacked in TELEMETRY_PORTS order
     assert stack.num_input_ports() == len(TELEMETRY_PORTS)
-    assert set(simulate(built, 3)) == {"t", *LOGGED_SIGNALS}
+    logs = simulate(built, 40)
+    assert set(logs) == {"t", *LOGGED_SIGNALS}
+    # the monitor's signals, computed after the run, against LAPACK's SVD of J and W J at the logged q and w
+    # (the wrist normal of eq. 23 from each J); the run enters the singular region, where W differs from I
+    J = kinematics(logs["q"]).J
+    assert (logs["wrist_weight"] < 1).any()
+    WJ = weighted_jacobians(J, logs["wrist_weight"])
+    np.testing.assert_allclose(logs["jacobian_singular_values"], np.linalg.svd(J, compute_uv=False), rtol=1e-9)
+    np.testing.assert_allclose(logs["singular_values"], np.linalg.svd(WJ, compute_uv=False), rtol=1e-9)
 
 
 @pytest.mark.parametrize("case_name", ["traj1-wdls", "traj2-b"])
@@ -177,15 +186,24 @@ def test_each_logged_signal_is_the_port_of_its_name(case_name):
     def port(system, name):
         return system.GetOutputPort(name).Eval(system.GetMyContextFromRoot(root))
 
+    # the monitor's signals, computed after the run: what a SingularValueMonitor fed the same q, w, d gives
+    monitor = SingularValueMonitor()
+    monitor_context = monitor.CreateDefaultContext()
+    for name, value in (("joint_positions", port(built.servo, "joint_positions")),
+                        ("wrist_weight", port(built.controller, "wrist_weight")),
+                        ("weighting_direction", port(built.controller, "weighting_direction"))):  # fmt: skip
+        monitor.GetInputPort(name).FixValue(monitor_context, value)
+    systems = {**systems, "monitor": monitor}
     for name, (key, port_name) in LOGGED_SIGNALS.items():
-        value = port(systems[key], port_name)
+        system = systems[key]
+        context = monitor_context if key == "monitor" else system.GetMyContextFromRoot(root)
+        value = system.GetOutputPort(port_name).Eval(context)
         np.testing.assert_array_equal(np.atleast_1d(logs[name][-1]).astype(float), value, err_msg=name)
-    # the servo and the monitor read the controller's pieces through a Demultiplexer of its telemetry: the
-    # values of its own ports of those names
-    servo, monitor = built.servo, built.monitor
-    for system, name in ((servo, "joint_increments"), (monitor, "wrist_weight"), (monitor, "weighting_direction")):
-        delivered = system.GetInputPort(name).Eval(system.GetMyContextFromRoot(root))
-        np.testing.assert_array_equal(delivered, port(built.controller, name), err_msg=name)
+    # the servo reads the controller's increments through a Demultiplexer of its telemetry: the values of
+    # the controller's own port of that name
+    servo = built.servo
+    delivered = servo.GetInputPort("joint_increments").Eval(servo.GetMyContextFromRoot(root))
+    np.testing.assert_array_equal(delivered, port(built.controller, "joint_increments"))
 
 
 def test_step_count_covers_the_duration():

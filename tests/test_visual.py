@@ -38,7 +38,7 @@ def test_committed_dot_files_match_the_built_diagram(stem, with_loggers):
 
 def test_drawing_names_systems_ports_and_the_feedback_loop():
     dot = graphviz_dot(with_loggers=False)
-    names = ("cartesian_trajectory", "dls_ik", "joint_servo", "dls_ik_pieces", "singular_value_monitor")
+    names = ("cartesian_trajectory", "dls_ik", "joint_servo", "dls_ik_pieces")
     for name in names:
         assert f"name={name}" in dot
     for port in ("joint_positions", "joint_increments", "desired_velocity", "wrist_weight", "telemetry"):
@@ -49,7 +49,7 @@ def test_drawing_names_systems_ports_and_the_feedback_loop():
     assert "s3:y0:e -> s2:u0:w" in dot and "s2:y12:e -> s4:u0:w" in dot and "s4:y0:e -> s3:u0:w" in dot
     logged = graphviz_dot(with_loggers=True)
     assert logged.count("VectorLogSink") == 1 and "name=log_telemetry" in logged
-    assert logged.count("SingularValueMonitor") == 1 and "name=telemetry" in logged
+    assert "SingularValueMonitor" not in logged and "name=telemetry" in logged  # its signals: after the run
 
 
 def test_write_diagrams_with_and_without_graphviz(tmp_path, monkeypatch):

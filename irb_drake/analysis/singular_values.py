@@ -16,8 +16,10 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from irb_drake.control.linalg import copy_into
+from irb_drake.control import layout
+from irb_drake.control.linalg import copy_into, kernel_array
 from irb_drake.control.weighting import weight_along
+from irb_drake.model.kinematics import ClosedFormKinematics, kinematics
 
 #: Largest |cos| of the angle between two columns at convergence; the singular values' relative error is
 #: of the order of its square.
@@ -110,6 +112,27 @@ def monitor_values(J, w, d, out):
     weight_along(d, w, WJ)
     _tall(WJ, A)
     _jacobi_singular_values(A, work, out[:m])
+
+
+def monitor_values_of_run(model, q_rad: np.ndarray, w: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """What a :class:`~irb_drake.systems.SingularValueMonitor` reports at each sample of a run: :func:`monitor_values`
+    of the Jacobian of ``model`` (a :class:`~irb_drake.model.kinematics.KinematicModel`) at the logged ``q``
+    (samples, n), weighted by the logged ``w`` (samples,) and ``d`` (samples, 6).  (samples, 2 m).
+
+    Each sample is the monitor's own computation on the values it would have read, so the result is the
+    monitor's bit for bit.
+    """
+    q = np.asarray(q_rad, dtype=float)
+    if isinstance(model, ClosedFormKinematics):  # one compiled pass of the function pose_and_jacobian calls
+        J = kinematics(q, model.robot).J
+    else:
+        J = np.array([model.pose_and_jacobian(x)[2] for x in q], dtype=float)
+    m = layout.solve_size(q.shape[-1])
+    out = np.empty((q.shape[0], 2 * m))
+    for k in range(q.shape[0]):
+        # kernel_array: the monitor's argument types (a log's rows may be read-only, which Numba types apart)
+        monitor_values(J[k], float(w[k]), kernel_array(d[k]), out[k])
+    return out
 
 
 @njit(cache=True)

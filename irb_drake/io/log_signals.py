@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Logged signals: log name -> (system attribute, output port name).
+#: Logged signals: log name -> (system attribute, output port name).  A case Diagram has no "monitor": it
+#: computes that system's two signals from its logs after the run (``irb_drake.loop.telemetry.AFTER_THE_RUN``).
 LOGGED_SIGNALS: dict[str, tuple[str, str]] = {
     "q": ("servo", "joint_positions"),
     "qdot": ("servo", "joint_velocities"),

@@ -17,17 +17,23 @@ The vectors, for an arm of ``n`` joints (``m = min(n, 6)``):
   ``q[k]`` [rad], the increment applied at ``t_k`` [rad], speed-saturated flags,
   range-clamped flags, then the ``s`` values of the servo model's own state for the next
   period (a lag's setpoint, a delay's queue; none for the ideal servo);
-* monitor (:class:`~irb_drake.systems.SingularValueMonitor`), ``monitor_size(n)``:
-  the singular values of ``W J``, then those of ``J``, each descending;
 * the trajectory source's ``desired_position`` (3) [m] is its telemetry as it stands.
+
+The signals of :data:`AFTER_THE_RUN` are in no telemetry vector: they are computed from the logged ``q``,
+``w`` and ``d`` once the run is over (:func:`~irb_drake.analysis.singular_values.monitor_values_of_run`), as the batch
+engine computes them, and are the values a :class:`~irb_drake.systems.SingularValueMonitor` in the Diagram
+would report, bit for bit; its ``telemetry`` vector, ``monitor_size(n)``, holds the singular values of
+``W J``, then those of ``J``, each descending.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Iterable
 
 import numpy as np
 
+from irb_drake.analysis.singular_values import monitor_values_of_run
 from irb_drake.control import layout
 from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
 
@@ -37,8 +43,11 @@ TELEMETRY_PORTS = {
     "source": "desired_position",
     "controller": "telemetry",
     "servo": "telemetry",
-    "monitor": "telemetry",
 }
+
+#: The signals of ``LOGGED_SIGNALS`` that a case run computes after the run from its logs (the monitor's),
+#: rather than in a system of the Diagram at every step.
+AFTER_THE_RUN = ("singular_values", "jacobian_singular_values")
 
 
 def controller_size(n: int) -> int:
@@ -184,11 +193,20 @@ def named_signals(
     return signals
 
 
-def diagram_signals(telemetry: dict[str, np.ndarray], n: int, period_s: float) -> dict[str, np.ndarray]:
-    """Every signal of ``LOGGED_SIGNALS`` from the four logged telemetry vectors (samples, components),
-    keyed as :data:`TELEMETRY_PORTS`."""
-    controller, servo, monitor = telemetry["controller"], telemetry["servo"], telemetry["monitor"]
+def diagram_signals(telemetry: dict[str, np.ndarray], n: int, period_s: float, model) -> dict[str, np.ndarray]:
+    """Every signal of ``LOGGED_SIGNALS`` from the logged telemetry vectors (samples, components), keyed as
+    :data:`TELEMETRY_PORTS`; those of :data:`AFTER_THE_RUN` from the Jacobians of ``model`` at the logged ``q``."""
+    controller, servo = telemetry["controller"], telemetry["servo"]
     size, m, at = layout.output_size(n), layout.solve_size(n), servo_slices(n)
+    slices = cycle_slices(n)
+    monitor = functools.cache(  # the monitor's two signals share one pass
+        lambda: monitor_values_of_run(
+            model,
+            servo[:, at["q"]],
+            controller[:, slices["wrist_weight"]][:, 0],
+            controller[:, slices["weighting_direction"]],
+        )
+    )
     return named_signals(
         LOGGED_SIGNALS,
         n,
@@ -200,6 +218,6 @@ def diagram_signals(telemetry: dict[str, np.ndarray], n: int, period_s: float) -
         speed_saturated=servo[:, at["speed_saturated"]],
         range_clamped=servo[:, at["range_clamped"]],
         p_desired=telemetry["source"],
-        singular_values=monitor[:, :m],
-        jacobian_singular_values=monitor[:, m:],
+        singular_values=lambda: monitor()[:, :m],
+        jacobian_singular_values=lambda: monitor()[:, m:],
     )

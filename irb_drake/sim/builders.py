@@ -1,4 +1,4 @@
-"""Wire the case-study Diagram: trajectory source, DLS controller, servo, monitor, loggers.
+"""Wire the case-study Diagram: trajectory source, DLS controller, servo, loggers.
 
 .. code-block:: text
 
@@ -6,11 +6,12 @@
                                                     ^                            joint_increments │
                                                     │                                            v
                                                     └────────── joint_positions ─────────── joint_servo
-    dls_ik_pieces (wrist_weight, weighting_direction), joint_servo.joint_positions ──> singular_value_monitor
     each system's telemetry (the source's desired_position) ──> Multiplexer ──> one VectorLogSink, log_telemetry
 
 ``dls_ik_pieces`` is a C++ ``Demultiplexer`` of the controller's telemetry (:class:`IKLoop`), so the
-servo and the monitor read the controller's results without a call into Python.
+servo (and a :class:`~irb_drake.systems.SingularValueMonitor`, :func:`add_singular_value_monitor`) read the
+controller's results without a call into Python.  The case Diagram has no monitor: its singular values are
+computed from the logs after the run (:data:`~irb_drake.loop.telemetry.AFTER_THE_RUN`).
 
 Timing, with T the control period and ``t_k = k T``:
 
@@ -181,21 +182,21 @@ class CaseDiagram:
     source: CartesianTrajectorySource
     controller: DampedLeastSquaresIK
     servo: JointIncrementServo
-    monitor: SingularValueMonitor
     loggers: dict[str, VectorLogSink]
     period_s: float
+    model: KinematicModel
     visualizer: object | None = None
 
     def systems(self) -> dict[str, LeafSystem]:
         """The systems keyed as :data:`~irb_drake.loop.telemetry.TELEMETRY_PORTS`."""
-        return {"source": self.source, "controller": self.controller, "servo": self.servo, "monitor": self.monitor}
+        return {"source": self.source, "controller": self.controller, "servo": self.servo}
 
     def collect_logs(self, root_context) -> dict[str, np.ndarray]:
         """``{"t": sample times, signal: data, ...}``, every signal of ``LOGGED_SIGNALS``, from the telemetry."""
         log = self.loggers["telemetry"].FindLog(root_context)
         n = self.servo.GetOutputPort("joint_positions").size()
         pieces = telemetry.split(log.data().T, telemetry.port_sizes(self.systems()))
-        signals = diagram_signals(pieces, n, self.period_s)
+        signals = diagram_signals(pieces, n, self.period_s, self.model)
         return {"t": log.sample_times().copy(), **signals}
 
 
@@ -233,10 +234,9 @@ def build_case_diagram(
     builder = DiagramBuilder()
     controller = DampedLeastSquaresIK(case.ik, period_s=period_s, model=model)
     source, loop = add_case_trajectory_and_loop(builder, case, controller, period_s=period_s, model=model)
-    monitor = add_singular_value_monitor(builder, loop, model)
-    systems = {"source": source, "controller": loop.controller, "servo": loop.servo, "monitor": monitor}
+    systems = {"source": source, "controller": loop.controller, "servo": loop.servo}
     loggers = add_telemetry_logger(builder, systems, period_s) if log else {}
     visualizer = visualize(builder, loop.servo.GetOutputPort("joint_positions")) if visualize else None
     diagram = builder.Build()
     diagram.set_name(f"{model.name}_{case.ik.scheme}_ik")
-    return CaseDiagram(case, diagram, source, loop.controller, loop.servo, monitor, loggers, period_s, visualizer)
+    return CaseDiagram(case, diagram, source, loop.controller, loop.servo, loggers, period_s, model, visualizer)

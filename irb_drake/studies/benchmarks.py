@@ -33,7 +33,7 @@ import numpy as np
 
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.io.log_signals import LOGGED_SIGNALS
-from irb_drake.loop.telemetry import TELEMETRY_PORTS
+from irb_drake.loop.telemetry import AFTER_THE_RUN, TELEMETRY_PORTS
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.studies.flop_count import PAPER_FLOPS, PARTS, count_cycle_flops
 
@@ -534,8 +534,10 @@ def benchmarks_markdown(r: dict) -> str:
         f"range of {logged['repeats']} runs after one warm-up each, the {len(names)} diagrams below taking turns. "
         "Full logging means `build_case_diagram`'s "
         f"{logged['loggers']} `VectorLogSink` ({'one' if logged['loggers'] == 1 else 'each'} on the stacked "
-        f"telemetry of its {len(TELEMETRY_PORTS)} systems), which holds all {len(LOGGED_SIGNALS)} "
-        "logged signals; Drake's `DifferentialInverseKinematicsIntegrator` runs on "
+        f"telemetry of its {len(TELEMETRY_PORTS)} systems), which holds {len(LOGGED_SIGNALS) - len(AFTER_THE_RUN)} "
+        f"of the {len(LOGGED_SIGNALS)} logged signals; the other {len(AFTER_THE_RUN)} "
+        f"({', '.join(f'`{name}`' for name in AFTER_THE_RUN)}) are computed from the log after the run, "
+        "inside the wall time; Drake's `DifferentialInverseKinematicsIntegrator` runs on "
         "`models/irb2000.urdf` at the same period, along the same line, with one `VectorLogSink`.",
         "",
         "| diagram | wall time [ms] | per step [us] | real-time factor (range) |",
