@@ -204,6 +204,11 @@ def test_each_logged_signal_is_the_port_of_its_name(case_name):
     servo = built.servo
     delivered = servo.GetInputPort("joint_increments").Eval(servo.GetMyContextFromRoot(root))
     np.testing.assert_array_equal(delivered, port(built.controller, "joint_increments"))
+    # ... and the controller the source's desired motion through a Demultiplexer of the source's telemetry
+    controller_context = built.controller.GetMyContextFromRoot(root)
+    for name in ("desired_position", "desired_velocity", "desired_orientation"):
+        delivered = built.controller.GetInputPort(name).Eval(controller_context)
+        np.testing.assert_array_equal(delivered, port(built.source, name), err_msg=name)
 
 
 def test_step_count_covers_the_duration():

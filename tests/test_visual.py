@@ -38,7 +38,7 @@ def test_committed_dot_files_match_the_built_diagram(stem, with_loggers):
 
 def test_drawing_names_systems_ports_and_the_feedback_loop():
     dot = graphviz_dot(with_loggers=False)
-    names = ("cartesian_trajectory", "dls_ik", "joint_servo", "dls_ik_pieces")
+    names = ("cartesian_trajectory", "cartesian_trajectory_pieces", "dls_ik", "joint_servo", "dls_ik_pieces")
     for name in names:
         assert f"name={name}" in dot
     for port in ("joint_positions", "joint_increments", "desired_velocity", "wrist_weight", "telemetry"):

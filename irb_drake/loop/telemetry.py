@@ -17,7 +17,8 @@ The vectors, for an arm of ``n`` joints (``m = min(n, 6)``):
   ``q[k]`` [rad], the increment applied at ``t_k`` [rad], speed-saturated flags,
   range-clamped flags, then the ``s`` values of the servo model's own state for the next
   period (a lag's setpoint, a delay's queue; none for the ideal servo);
-* the trajectory source's ``desired_position`` (3) [m] is its telemetry as it stands.
+* trajectory source (:class:`~irb_drake.systems.CartesianTrajectorySource`), 9: ``p_d`` (3) [m], then
+  ``v_d`` (6) [m/s; rad/s].
 
 The signals of :data:`AFTER_THE_RUN` are in no telemetry vector: they are computed from the logged ``q``,
 ``w`` and ``d`` once the run is over (:func:`~irb_drake.analysis.singular_values.monitor_values_of_run`), as the batch
@@ -40,7 +41,7 @@ from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
 #: The systems whose telemetry the case Diagram stacks, in this order (the keys of :func:`sizes` and
 #: :func:`split`), and the output port that is each one's telemetry.
 TELEMETRY_PORTS = {
-    "source": "desired_position",
+    "source": "telemetry",
     "controller": "telemetry",
     "servo": "telemetry",
 }
@@ -217,7 +218,7 @@ def diagram_signals(telemetry: dict[str, np.ndarray], n: int, period_s: float, m
         applied=servo[:, at["applied"]],
         speed_saturated=servo[:, at["speed_saturated"]],
         range_clamped=servo[:, at["range_clamped"]],
-        p_desired=telemetry["source"],
+        p_desired=telemetry["source"][:, :3],
         singular_values=lambda: monitor()[:, :m],
         jacobian_singular_values=lambda: monitor()[:, m:],
     )

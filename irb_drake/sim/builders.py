@@ -2,13 +2,16 @@
 
 .. code-block:: text
 
-    cartesian_trajectory ──desired_position/orientation/velocity──> dls_ik ──telemetry──> dls_ik_pieces
-                                                    ^                            joint_increments │
-                                                    │                                            v
-                                                    └────────── joint_positions ─────────── joint_servo
-    each system's telemetry (the source's desired_position) ──> Multiplexer ──> one VectorLogSink, log_telemetry
+    cartesian_trajectory ──telemetry──> cartesian_trajectory_pieces ──desired_position, desired_velocity──┐
+    cartesian_trajectory ──desired_orientation──────────────────────────────────────────────────────────┤
+                                                                                                        v
+                                       dls_ik_pieces <──telemetry── dls_ik <──── joint_positions ──── joint_servo
+                                             │                                                          ^
+                                             └─────────────────────── joint_increments ─────────────────┘
+    each system's telemetry ──> Multiplexer ──> one VectorLogSink, log_telemetry
 
-``dls_ik_pieces`` is a C++ ``Demultiplexer`` of the controller's telemetry (:class:`IKLoop`), so the
+``cartesian_trajectory_pieces`` is a C++ ``Demultiplexer`` of the source's telemetry
+(:func:`connect_desired_motion`); ``dls_ik_pieces`` one of the controller's telemetry (:class:`IKLoop`), so the
 servo (and a :class:`~irb_drake.systems.SingularValueMonitor`, :func:`add_singular_value_monitor`) read the
 controller's results without a call into Python.  The case Diagram has no monitor: its singular values are
 computed from the logs after the run (:data:`~irb_drake.loop.telemetry.AFTER_THE_RUN`).
@@ -114,9 +117,19 @@ def add_dls_ik_loop(
 
 
 def connect_desired_motion(builder: DiagramBuilder, source: LeafSystem, controller: LeafSystem) -> None:
-    """Connect a source's desired position, orientation and velocity to a controller."""
-    for name in DESIRED_MOTION_PORTS:
-        builder.Connect(source.GetOutputPort(name), controller.GetInputPort(name))
+    """Connect a source's desired position, orientation and velocity to a controller.
+
+    A :class:`CartesianTrajectorySource` gives the position and velocity through a C++ ``Demultiplexer`` of its
+    ``telemetry`` (``<source>_pieces``): one call into Python per period instead of one per port.
+    """
+    outputs = {name: source.GetOutputPort(name) for name in DESIRED_MOTION_PORTS}
+    if isinstance(source, CartesianTrajectorySource):
+        pieces = builder.AddSystem(Demultiplexer([3, 6]))
+        pieces.set_name(f"{source.get_name()}_pieces")
+        builder.Connect(source.GetOutputPort("telemetry"), pieces.get_input_port())
+        outputs["desired_position"], outputs["desired_velocity"] = pieces.get_output_port(0), pieces.get_output_port(1)
+    for name, port in outputs.items():
+        builder.Connect(port, controller.GetInputPort(name))
 
 
 def add_loggers(
@@ -162,8 +175,8 @@ def add_singular_value_monitor(
 def add_telemetry_logger(
     builder: DiagramBuilder, systems: dict[str, LeafSystem], period_s: float = CONTROL_PERIOD_S
 ) -> dict[str, VectorLogSink]:
-    """One ``VectorLogSink``, ``log_telemetry``, of the systems' ``telemetry`` ports (the source's
-    ``desired_position``) stacked in the order of :data:`~irb_drake.loop.telemetry.TELEMETRY_PORTS`."""
+    """One ``VectorLogSink``, ``log_telemetry``, of the systems' ``telemetry`` ports stacked in the order of
+    :data:`~irb_drake.loop.telemetry.TELEMETRY_PORTS`."""
     stack = builder.AddSystem(Multiplexer(list(telemetry.port_sizes(systems).values())))
     stack.set_name("telemetry")
     for i, (key, port) in enumerate(TELEMETRY_PORTS.items()):

@@ -16,11 +16,14 @@ class CartesianTrajectorySource(LeafSystem):
 
                                   ┌──> desired_position     (3) [m]
         CartesianTrajectorySource ├──> desired_orientation  (9) R_d, row-major
-                                  └──> desired_velocity     (6) [m/s; rad/s]
+                                  ├──> desired_velocity     (6) [m/s; rad/s]
+                                  └──> telemetry            (9) desired_position, then desired_velocity
 
     Outputs depend on time only: ``p_d(t) = p0 + s(t) dp``, ``R_d = R0``,
     ``v_d(t) = [s_dot(t) dp; 0]`` with ``s`` from
     :func:`irb_drake.motion.blended_line.path_parameter`, all in the base frame.
+    ``telemetry`` holds both time-varying outputs, from one call into Python per period
+    (:func:`irb_drake.sim.builders.connect_desired_motion` cuts it with a C++ ``Demultiplexer``).
     """
 
     def __init__(self, p0_m: np.ndarray, R0: np.ndarray, dp_m: np.ndarray, duration_s: float, blend_s: float):
@@ -42,6 +45,7 @@ class CartesianTrajectorySource(LeafSystem):
         self._velocity = self.DeclareVectorOutputPort(
             "desired_velocity", 6, self._calc_velocity, prerequisites_of_calc=time_only
         )
+        self.DeclareVectorOutputPort("telemetry", 9, self._calc_telemetry, prerequisites_of_calc=time_only)
 
     def _motion_into(self, context: Context, p: np.ndarray, v: np.ndarray) -> None:
         """``p_d`` and ``v_d`` at the context's time, into ``p`` and ``v``; each port computes both (one
@@ -56,3 +60,7 @@ class CartesianTrajectorySource(LeafSystem):
 
     def _calc_velocity(self, context: Context, output: BasicVector):
         self._motion_into(context, np.empty(3), output.get_mutable_value())
+
+    def _calc_telemetry(self, context: Context, output: BasicVector):
+        values = output.get_mutable_value()
+        self._motion_into(context, values[:3], values[3:])
