@@ -83,7 +83,8 @@ class JointIncrementServo(LeafSystem):
         at = self._slices
         q = np.array(context.get_discrete_state(self._state).get_value())  # writable: Numba types read-only apart
         next_state = values[at["state"]]
-        next_state[:] = context.get_discrete_state(self._servo_state).get_value()  # advanced in place
+        if next_state.size:  # the ideal servo has no state of its own
+            next_state[:] = context.get_discrete_state(self._servo_state).get_value()  # advanced in place
         saturated, clamped = np.empty(self._n, bool), np.empty(self._n, bool)
         m = self._model
         servo_step(
