@@ -60,7 +60,7 @@ class JointIncrementServo(LeafSystem):
         self._increments = self.DeclareVectorInputPort("joint_increments", n)
         q0 = check_joint_positions("q0", np.asarray(q0_rad, dtype=float).tolist(), model)
         self._state = self.DeclareDiscreteState(q0)
-        self.DeclareStateOutputPort("joint_positions", self._state)
+        self._positions = self.DeclareStateOutputPort("joint_positions", self._state)
         self._servo_settings = servo.settings()
         servo_state = np.empty(servo.state_size(n))
         initial_servo_state(np.array(q0, dtype=float), self._servo_settings, servo_state)
@@ -81,7 +81,7 @@ class JointIncrementServo(LeafSystem):
     def _calc_telemetry(self, context: Context, output: BasicVector):
         values = output.get_mutable_value()  # the step writes into the port's own vector
         at = self._slices
-        q = np.array(context.get_discrete_state(self._state).get_value())  # writable: Numba types read-only apart
+        q = self._positions.Eval(context)  # a fresh writable copy of the state (Numba types read-only arrays apart)
         next_state = values[at["state"]]
         if next_state.size:  # the ideal servo has no state of its own
             next_state[:] = context.get_discrete_state(self._servo_state).get_value()  # advanced in place
