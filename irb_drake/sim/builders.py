@@ -2,12 +2,9 @@
 
 .. code-block:: text
 
-    cartesian_trajectory ──telemetry──> cartesian_trajectory_pieces ──desired_position, desired_velocity──┐
-    cartesian_trajectory ──desired_orientation──────────────────────────────────────────────────────────┤
-                                                                                                        v
-                                       dls_ik_pieces <──telemetry── dls_ik <──── joint_positions ──── joint_servo
-                                             │                                                          ^
-                                             └─────────────────────── joint_increments ─────────────────┘
+    cartesian_trajectory ──telemetry──> cartesian_trajectory_pieces ──desired_position, desired_velocity──> dls_ik
+    cartesian_trajectory ──desired_orientation──────────────────────────────────────────────────────────> dls_ik
+    dls_ik ──telemetry──> dls_ik_pieces ──joint_increments──> joint_servo ──joint_positions──> dls_ik (the loop)
     each system's telemetry ──> Multiplexer ──> one VectorLogSink, log_telemetry
 
 ``cartesian_trajectory_pieces`` is a C++ ``Demultiplexer`` of the source's telemetry
