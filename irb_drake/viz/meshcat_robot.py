@@ -82,14 +82,15 @@ def add_robot_visualizer(
     scene_graph.set_name("scene_graph")
     plant = MultibodyPlant(0.0)
     plant.RegisterAsSourceForSceneGraph(scene_graph)
-    if isinstance(model, PlantKinematics):
+    from_file = isinstance(model, PlantKinematics)  # another arm, from its model file; else the IRb 2000
+    if from_file:
         model.add_to_plant(plant, visual_only=True)
     else:
         add_irb2000(plant)
     plant.Finalize()
     to_pose = builder.AddSystem(MultibodyPositionToGeometryPose(plant))
     to_pose.set_name("joint_positions_to_geometry_pose")
-    if isinstance(model, PlantKinematics):  # all the plant's positions: the controlled ones, the others held
+    if from_file:  # all the plant's positions: the controlled ones, the others held
         n = model.num_joints
         select = np.column_stack(
             [model.with_controlled(np.zeros(plant.num_positions()), np.eye(n)[i]) for i in range(n)]
@@ -105,7 +106,7 @@ def add_robot_visualizer(
     params.publish_period = publish_period_s
     params.role = Role.kIllustration
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
-    if isinstance(model, PlantKinematics):
+    if from_file:
         set_default_view(meshcat, 0.0, camera_m=OTHER_ARM_CAMERA_M, target_m=OTHER_ARM_TARGET_M)
     else:
         set_default_view(meshcat)
