@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -15,9 +16,11 @@ from irb_drake.io.robot_spec import RobotSpec
 from irb_drake.io.validation import check_joint_positions
 from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
-from irb_drake.model.plant_kinematics import PlantKinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.sim.builders import CaseDiagram, build_case_diagram
+
+if TYPE_CHECKING:
+    from irb_drake.model.plant_kinematics import PlantKinematics
 
 
 @dataclass
@@ -49,6 +52,8 @@ def simulate(built: CaseDiagram, steps: int) -> dict[str, np.ndarray]:
 
 @functools.cache
 def _plant_model(robot: RobotSpec) -> PlantKinematics:
+    from irb_drake.model.plant_kinematics import PlantKinematics  # MultibodyPlant: only a [robot] case needs it
+
     return PlantKinematics(
         robot.model,
         robot.end_effector_frame,

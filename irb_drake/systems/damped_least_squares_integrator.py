@@ -3,19 +3,21 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
 from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle, ik_cycle_vectors, start_estimate
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.compilation import ensure_compiled
-from irb_drake.model.plant_kinematics import PlantKinematics
 from irb_drake.systems._cycle_ports import declare_cycle_ports, declare_weight_port
+
+if TYPE_CHECKING:
+    from pydrake.multibody.plant import MultibodyPlant
 
 #: The controller's parameters when none are given: Trajectory 1's, with the paper's feedback gain K = 12 1/s.
 DEFAULT_PARAMETERS = IKParameters(feedback_gain=12.0)
@@ -79,6 +81,8 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         frame_A, frame_E, time_step = frames_and_step[:3]
         parameters = frames_and_step[3] if len(frames_and_step) == 4 else DEFAULT_PARAMETERS
         ensure_compiled()
+        from irb_drake.model.plant_kinematics import PlantKinematics  # MultibodyPlant, loaded when first needed
+
         self.model = PlantKinematics.from_plant(
             plant, frame_A, frame_E, joints=joints, wrist_joints=wrist_joints, speed_limits_rad_s=speed_limits_rad_s
         )
