@@ -15,7 +15,6 @@ Sample k holds ``q[k]`` and the command computed from it, and
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -33,7 +32,7 @@ from irb_drake.io.cases import Case, step_count
 from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.compilation import ensure_compiled
-from irb_drake.loop.telemetry import cycle_columns, cycle_slices, named_signals
+from irb_drake.loop.telemetry import cycle_columns, named_signals
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, closed_form_kinematics, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.motion.blended_line import desired_motion_at
@@ -248,14 +247,6 @@ def simulate_batch(
         saturated,
         clamped,
     )
-    m, slices = layout.solve_size(n), cycle_slices(n)
-    monitor = functools.cache(  # the monitor's two signals share one pass
-        lambda: monitor_values_batch(
-            kinematics(q_log, model.robot).J,
-            cycle(slices["wrist_weight"])[..., 0],
-            cycle(slices["weighting_direction"]),
-        )
-    )
     logs = {"t": np.arange(samples) * period_s}
     logs.update(
         named_signals(
@@ -269,8 +260,7 @@ def simulate_batch(
             speed_saturated=saturated,
             range_clamped=clamped,
             p_desired=p_d_log,
-            singular_values=lambda: monitor()[..., :m],
-            jacobian_singular_values=lambda: monitor()[..., m:],
+            monitor=lambda q, w, d: monitor_values_batch(kinematics(q, model.robot).J, w, d),
         )
     )
     return BatchResult(cases, logs)

@@ -38,7 +38,7 @@ from irb_drake.analysis.singular_values import monitor_values_of_run
 from irb_drake.control import layout
 from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
 
-#: The systems whose telemetry the case Diagram stacks, in this order (the keys of :func:`sizes` and
+#: The systems whose telemetry the case Diagram stacks, in this order (the keys of :func:`port_sizes` and
 #: :func:`split`), and the output port that is each one's telemetry.
 TELEMETRY_PORTS = {
     "source": "telemetry",
@@ -165,17 +165,22 @@ def named_signals(
     speed_saturated: np.ndarray,
     range_clamped: np.ndarray,
     p_desired: np.ndarray,
-    singular_values: ArrayOrMaker,
-    jacobian_singular_values: ArrayOrMaker,
+    monitor: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
 ) -> dict[str, np.ndarray]:
     """The signals ``record`` (names of ``LOGGED_SIGNALS``) in their stored form (:func:`log_array`).
 
     Every piece has the components on its last axis and any leading (run, sample) axes:
     ``cycle(s)`` gives the part ``s`` of the cycle's output vector (:func:`cycle_slices`),
     ``sigma_estimates`` (..., 2), ``q``, ``applied``, ``speed_saturated``, ``range_clamped`` (..., n),
-    ``p_desired`` (..., 3); the monitor's two may be zero-argument functions, called only when recorded.
+    ``p_desired`` (..., 3).  ``monitor(q, w, d)`` gives the singular values of ``W J`` then of ``J``
+    (..., 2 m) at the logged ``q``, ``w`` (...) and ``d`` (..., 6): the signals of :data:`AFTER_THE_RUN`,
+    called once, and only when one of them is recorded.
     """
     slices = cycle_slices(n)
+    m = layout.solve_size(n)
+    after = functools.cache(  # the two signals share one pass
+        lambda: monitor(q, cycle(slices["wrist_weight"])[..., 0], cycle(slices["weighting_direction"]))
+    )
     pieces: dict[str, ArrayOrMaker] = {
         "q": q,
         "qdot": lambda: applied / period_s,
@@ -184,8 +189,8 @@ def named_signals(
         "qdot_command": lambda: cycle(slices["qdot_command"]) / period_s,
         "sigma_estimates": sigma_estimates,
         "p_desired": p_desired,
-        "singular_values": singular_values,
-        "jacobian_singular_values": jacobian_singular_values,
+        "singular_values": lambda: after()[..., :m],
+        "jacobian_singular_values": lambda: after()[..., m:],
     }
     signals = {}
     for name in record:
@@ -198,16 +203,7 @@ def diagram_signals(telemetry: dict[str, np.ndarray], n: int, period_s: float, m
     """Every signal of ``LOGGED_SIGNALS`` from the logged telemetry vectors (samples, components), keyed as
     :data:`TELEMETRY_PORTS`; those of :data:`AFTER_THE_RUN` from the Jacobians of ``model`` at the logged ``q``."""
     controller, servo = telemetry["controller"], telemetry["servo"]
-    size, m, at = layout.output_size(n), layout.solve_size(n), servo_slices(n)
-    slices = cycle_slices(n)
-    monitor = functools.cache(  # the monitor's two signals share one pass
-        lambda: monitor_values_of_run(
-            model,
-            servo[:, at["q"]],
-            controller[:, slices["wrist_weight"]][:, 0],
-            controller[:, slices["weighting_direction"]],
-        )
-    )
+    size, at = layout.output_size(n), servo_slices(n)
     return named_signals(
         LOGGED_SIGNALS,
         n,
@@ -219,6 +215,5 @@ def diagram_signals(telemetry: dict[str, np.ndarray], n: int, period_s: float, m
         speed_saturated=servo[:, at["speed_saturated"]],
         range_clamped=servo[:, at["range_clamped"]],
         p_desired=telemetry["source"][:, :3],
-        singular_values=lambda: monitor()[:, :m],
-        jacobian_singular_values=lambda: monitor()[:, m:],
+        monitor=lambda q, w, d: monitor_values_of_run(model, q, w, d),
     )
