@@ -17,8 +17,8 @@ The vectors, for an arm of ``n`` joints (``m = min(n, 6)``):
   ``q[k]`` [rad], the increment applied at ``t_k`` [rad], speed-saturated flags,
   range-clamped flags, then the ``s`` values of the servo model's own state for the next
   period (a lag's setpoint, a delay's queue; none for the ideal servo);
-* trajectory source (:class:`~irb_drake.systems.CartesianTrajectorySource`), 9: ``p_d`` (3) [m], then
-  ``v_d`` (6) [m/s; rad/s].
+* trajectory source (:class:`~irb_drake.systems.CartesianTrajectorySource`), 9 (``source_slices()``):
+  ``p_d`` (3) [m], then ``v_d`` (6) [m/s; rad/s].
 
 The signals of :data:`AFTER_THE_RUN` are in no telemetry vector: they are computed from the logged ``q``,
 ``w`` and ``d`` once the run is over (:func:`~irb_drake.analysis.singular_values.monitor_values_of_run`), as the batch
@@ -72,6 +72,12 @@ def servo_slices(n: int) -> dict[str, slice]:
         "range_clamped": slice(3 * n, 4 * n),
         "state": slice(4 * n, None),
     }
+
+
+def source_slices() -> dict[str, slice]:
+    """Where the trajectory source's desired position [m] and velocity [m/s; rad/s] lie in its telemetry, in
+    this order, to the end."""
+    return {"desired_position": slice(0, 3), "desired_velocity": slice(3, 9)}
 
 
 def monitor_size(n: int) -> int:
@@ -214,6 +220,6 @@ def diagram_signals(telemetry: dict[str, np.ndarray], n: int, period_s: float, m
         applied=servo[:, at["applied"]],
         speed_saturated=servo[:, at["speed_saturated"]],
         range_clamped=servo[:, at["range_clamped"]],
-        p_desired=telemetry["source"][:, :3],
+        p_desired=telemetry["source"][:, source_slices()["desired_position"]],
         monitor=lambda q, w, d: monitor_values_of_run(model, q, w, d),
     )

@@ -121,10 +121,12 @@ def connect_desired_motion(builder: DiagramBuilder, source: LeafSystem, controll
     """
     outputs = {name: source.GetOutputPort(name) for name in DESIRED_MOTION_PORTS}
     if isinstance(source, CartesianTrajectorySource):
-        pieces = builder.AddSystem(Demultiplexer([3, 6]))
+        slices = telemetry.source_slices()
+        pieces = builder.AddSystem(Demultiplexer([part.stop - part.start for part in slices.values()]))
         pieces.set_name(f"{source.get_name()}_pieces")
         builder.Connect(source.GetOutputPort("telemetry"), pieces.get_input_port())
-        outputs["desired_position"], outputs["desired_velocity"] = pieces.get_output_port(0), pieces.get_output_port(1)
+        for i, name in enumerate(slices):
+            outputs[name] = pieces.get_output_port(i)
     for name, port in outputs.items():
         builder.Connect(port, controller.GetInputPort(name))
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
+from irb_drake.loop import telemetry
 from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.motion.blended_line import desired_motion_at
 
@@ -45,7 +46,9 @@ class CartesianTrajectorySource(LeafSystem):
         self._velocity = self.DeclareVectorOutputPort(
             "desired_velocity", 6, self._calc_velocity, prerequisites_of_calc=time_only
         )
-        self.DeclareVectorOutputPort("telemetry", 9, self._calc_telemetry, prerequisites_of_calc=time_only)
+        self._slices = telemetry.source_slices()
+        size = self._slices["desired_velocity"].stop
+        self.DeclareVectorOutputPort("telemetry", size, self._calc_telemetry, prerequisites_of_calc=time_only)
 
     def _motion_into(self, context: Context, p: np.ndarray, v: np.ndarray) -> None:
         """``p_d`` and ``v_d`` at the context's time, into ``p`` and ``v``; each port computes both (one
@@ -63,4 +66,5 @@ class CartesianTrajectorySource(LeafSystem):
 
     def _calc_telemetry(self, context: Context, output: BasicVector):
         values = output.get_mutable_value()
-        self._motion_into(context, values[:3], values[3:])
+        at = self._slices
+        self._motion_into(context, values[at["desired_position"]], values[at["desired_velocity"]])
