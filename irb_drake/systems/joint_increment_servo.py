@@ -65,6 +65,7 @@ class JointIncrementServo(LeafSystem):
         servo_state = np.empty(servo.state_size(n))
         initial_servo_state(np.array(q0, dtype=float), self._servo_settings, servo_state)
         self._servo_state = self.DeclareDiscreteState(servo_state)
+        self._has_servo_state = servo_state.size > 0  # the ideal servo has no state of its own
         inputs = {self.xd_ticket(), self._increments.ticket()}
         self._slices = telemetry.servo_slices(n)
         for name, part in (("joint_velocities", "applied"), ("speed_saturated",) * 2, ("range_clamped",) * 2):
@@ -83,7 +84,7 @@ class JointIncrementServo(LeafSystem):
         at = self._slices
         q = self._positions.Eval(context)  # a fresh writable copy of the state (Numba types read-only arrays apart)
         next_state = values[at["state"]]
-        if next_state.size:  # the ideal servo has no state of its own
+        if self._has_servo_state:
             next_state[:] = context.get_discrete_state(self._servo_state).get_value()  # advanced in place
         saturated, clamped = np.empty(self._n, bool), np.empty(self._n, bool)
         m = self._model
@@ -114,5 +115,5 @@ class JointIncrementServo(LeafSystem):
         values = self._telemetry.Eval(context)
         at = self._slices
         discrete_state.set_value(self._state, values[at["q"]] + values[at["applied"]])
-        if values.size > at["state"].start:  # the ideal servo has no state of its own
+        if self._has_servo_state:
             discrete_state.set_value(self._servo_state, values[at["state"]])
