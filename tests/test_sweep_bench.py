@@ -60,6 +60,7 @@ def test_bench_measures_every_implementation_and_renders_the_report():
     }
     for key, calls in (("ours_full_logging", 13.0), ("ours_without_loggers", 8.0)):
         rt[key].update(loggers=1 if key == "ours_full_logging" else 0, python_callbacks_per_step=calls)
+    rt["ours_full_logging"].update(logs_s=0.0025, realtime_factor_with_logs=120.0)
     crossing = {"update_us": 5.0, "output_port_us": 3.0, "periods": 2000}
     results = {"machine": machine_description(), "cycle": cycle, "realtime": rt, "batch": batch, "cold_start_s": 25.0}
     results["python_crossing"] = crossing
@@ -82,6 +83,10 @@ def test_bench_measures_every_implementation_and_renders_the_report():
         f"Full logging means `build_case_diagram`'s 1 `VectorLogSink` (one on the stacked telemetry of its {stacked} "
         f"systems), which holds {after} of the {len(LOGGED_SIGNALS)} logged signals; the other 2 "
         "(`singular_values`, `jacobian_singular_values`) are computed from the log after the run" in text
+    )
+    assert (
+        "the 2 computed after the run included, took 2.5 ms more (median), which makes the real-time factor with "
+        "full logging 120x (1.20x Drake's)" in text
     )
     assert "13.0 times per period with full logging, 8.0 times without loggers" in text
 

@@ -15,7 +15,7 @@ Sample k holds ``q[k]`` and the command computed from it, and
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,9 +24,9 @@ from numba import njit, prange
 from irb_drake.analysis.singular_values import monitor_values_batch
 from irb_drake.analysis.summary import RunSummary, summarize
 from irb_drake.control import layout
-from irb_drake.control.cycle import IKCycle, dls_cycle, initial_estimate
+from irb_drake.control.cycle import dls_cycle, ik_cycle_vectors, initial_estimate
 from irb_drake.control.faults import kinematics_point
-from irb_drake.control.linalg import copy_into, kernel_array
+from irb_drake.control.linalg import copy_into
 from irb_drake.control.servo import initial_servo_state, servo_step
 from irb_drake.io.cases import Case, step_count
 from irb_drake.io.log_signals import LOGGED_SIGNALS
@@ -37,9 +37,8 @@ from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics,
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.motion.blended_line import desired_motion_at
 
-#: The cycle's output and estimate vectors of the six-joint closed form (globals: Numba freezes them into the kernel).
+#: The cycle's output vector of the six-joint closed form (a global: Numba freezes it into the kernel).
 _CYCLE_OUTPUT_SIZE = layout.output_size(6)
-_ESTIMATE_SIZE = layout.estimate_size(6)
 
 
 @njit(cache=True)
@@ -72,33 +71,49 @@ def closed_loop_step(
     servo_step(q, out[0:6], servo_settings, servo_state, period_s, lower, upper, speed, applied, saturated, clamped)
 
 
-def closed_form_ik_cycle(
-    q_rad: np.ndarray,
-    p_d_m: np.ndarray,
-    R_d: np.ndarray,
-    v_d: np.ndarray,
-    estimate: np.ndarray,
-    settings: np.ndarray,
-    model: ClosedFormKinematics,
-    period_s: float,
-    *,
-    out: np.ndarray | None = None,
-    estimate_out: np.ndarray | None = None,
-) -> IKCycle:
-    """:func:`irb_drake.control.cycle.ik_cycle` for the closed-form model, kinematics and law in one compiled call.
+#: ``cycle(q, p_d, R_d, v_d, estimate, values)``: see :func:`telemetry_cycle`.
+TelemetryCycle = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]
 
-    ``out`` and ``estimate_out``, when given, are the writable float vectors the cycle's outputs and updated
-    estimate are written into (a LeafSystem's output buffer, say); new arrays otherwise.
+
+def telemetry_cycle(settings: np.ndarray, model, period_s: float) -> TelemetryCycle:
+    """The cycle as a controller's ``telemetry`` port computes it, its constant arguments bound once.
+
+    ``cycle(q_rad, p_d_m, R_d, v_d, estimate, values)`` runs one cycle of
+    :func:`irb_drake.control.cycle.dls_cycle` for ``model`` (a
+    :class:`~irb_drake.model.kinematics.KinematicModel`) with ``settings``
+    (:meth:`irb_drake.io.parameters.IKParameters.cycle_settings`) and writes the cycle's
+    outputs, then the updated estimate, into ``values``
+    (:func:`irb_drake.loop.telemetry.controller_size` long).  ``R_d`` is (3, 3).
+
+    For the closed-form IRb 2000 this is one compiled call, kinematics and law together
+    (:func:`closed_form_cycle`).  Its arrays must be writable, C-contiguous float64 arrays,
+    as Drake's ``Eval`` and ``CopyToVector`` give them
+    (:func:`~irb_drake.control.linalg.kernel_array` otherwise): Numba types other
+    arrays apart and would compile the law again for them.
     """
-    out = np.empty(_CYCLE_OUTPUT_SIZE) if out is None else out
-    estimate_out = np.empty(_ESTIMATE_SIZE) if estimate_out is None else estimate_out
-    # kernel_array: the LeafSystem and the batch engine share one compilation (Drake's state values are read-only)
-    closed_form_cycle(
-        kernel_array(q_rad), kernel_array(p_d_m), kernel_array(R_d), kernel_array(v_d), kernel_array(estimate),
-        settings, model.geometry, model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s,
-        float(period_s), estimate_out, out,
-    )  # fmt: skip
-    return IKCycle(out, estimate_out, 6, period_s)
+    n = model.num_joints
+    size = layout.output_size(n)
+    outputs, estimate_part = slice(0, size), slice(size, None)
+    period_s = float(period_s)
+    if not isinstance(model, ClosedFormKinematics):
+
+        def generic(q, p_d, R_d, v_d, estimate, values):
+            ik_cycle_vectors(
+                q, p_d, R_d, v_d, estimate, settings, model, period_s,
+                out=values[outputs], estimate_out=values[estimate_part],
+            )  # fmt: skip
+
+        return generic
+    geometry, lower, upper = model.geometry, model.lower_limits_rad, model.upper_limits_rad
+    speed = model.speed_limits_rad_s
+
+    def closed_form(q, p_d, R_d, v_d, estimate, values):
+        closed_form_cycle(
+            q, p_d, R_d, v_d, estimate, settings, geometry, lower, upper, speed, period_s,
+            values[estimate_part], values[outputs],
+        )  # fmt: skip
+
+    return closed_form
 
 
 @njit(parallel=True, cache=True)

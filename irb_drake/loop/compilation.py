@@ -61,7 +61,8 @@ def _warm_up_systems() -> None:
     from irb_drake.control.weighting import wrist_weight
     from irb_drake.io.parameters import IKParameters
     from irb_drake.io.servo_spec import IDEAL_SERVO
-    from irb_drake.loop.closed_loop import closed_form_ik_cycle
+    from irb_drake.loop.closed_loop import telemetry_cycle
+    from irb_drake.loop.telemetry import controller_size
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.model.kinematics import kinematics
     from irb_drake.motion.blended_line import desired_motion_at
@@ -72,7 +73,7 @@ def _warm_up_systems() -> None:
     est = start_estimate(q, settings, model)
     ik_cycle(q, k.p_m, k.R, np.zeros(6), est, settings, model, 0.012)
 
-    closed_form_ik_cycle(q, k.p_m, k.R, np.zeros(6), est, settings, model, 0.012)
+    telemetry_cycle(settings, model, 0.012)(q, k.p_m, k.R, np.zeros(6), est, np.empty(controller_size(6)))
     n = model.num_joints
     limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
     saturate_increments(q, np.zeros(n), 0.012, *limits, np.empty(n), np.empty(n, bool), np.empty(n, bool))

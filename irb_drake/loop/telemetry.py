@@ -64,12 +64,13 @@ def servo_size(n: int, state_size: int = 0) -> int:
 
 def servo_slices(n: int) -> dict[str, slice]:
     """Where each part lies in the servo's telemetry vector: ``q``, ``applied`` (the increment), the two
-    limit flags, and the servo model's own ``state`` (to the end)."""
+    limit flags, and the servo model's own ``state`` (to the end); ``flags`` spans the two flags, in this order."""
     return {
         "q": slice(0, n),
         "applied": slice(n, 2 * n),
         "speed_saturated": slice(2 * n, 3 * n),
         "range_clamped": slice(3 * n, 4 * n),
+        "flags": slice(2 * n, 4 * n),
         "state": slice(4 * n, None),
     }
 

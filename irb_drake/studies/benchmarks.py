@@ -4,7 +4,7 @@ Measured in one process, on the configurations of a Trajectory 1 run:
 
 * per control cycle (kinematics + Jacobian + weighting + DLS solve + both
   estimates + limiting): the compiled cycle as the LeafSystem calls it
-  (:func:`irb_drake.loop.closed_loop.closed_form_ik_cycle`, through its Python wrapper), the
+  (:func:`irb_drake.loop.closed_loop.telemetry_cycle`, through its Python wrapper), the
   compiled closed-loop step alone (:func:`irb_drake.loop.closed_loop.closed_loop_step`),
   the same cycle on the generic path of any arm (``models/irb2000.urdf`` through
   :class:`~irb_drake.model.plant_kinematics.PlantKinematics`, whose MultibodyPlant Jacobian
@@ -98,7 +98,7 @@ def bench_cycle(repeats: int = 20) -> dict:
     from irb_drake.control import layout
     from irb_drake.control.cycle import ik_cycle, start_estimate
     from irb_drake.io.servo_spec import IDEAL_SERVO
-    from irb_drake.loop.closed_loop import closed_form_ik_cycle, closed_loop_step
+    from irb_drake.loop.closed_loop import closed_loop_step, telemetry_cycle
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.model.kinematics import kinematics
     from irb_drake.model.plant_kinematics import PlantKinematics
@@ -122,7 +122,9 @@ def bench_cycle(repeats: int = 20) -> dict:
     plant_model = PlantKinematics(URDF_PATH, "tool0", "base_link")
     n = model.num_joints
     est_out, out = np.empty(layout.estimate_size(n)), np.empty(layout.output_size(n))
-    size, telemetry = layout.output_size(n), np.empty(layout.output_size(n) + layout.estimate_size(n))
+    telemetry = np.empty(layout.output_size(n) + layout.estimate_size(n))
+    cycle = telemetry_cycle(settings, model, CONTROL_PERIOD_S)
+    inputs = [[np.array(x) for x in (logs["q"][k], p_d[k], R_d, v_d[k], estimates[k])] for k in range(len(logs["t"]))]
     applied, saturated, clamped = np.empty(n), np.empty(n, bool), np.empty(n, bool)
     limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
 
@@ -133,18 +135,8 @@ def bench_cycle(repeats: int = 20) -> dict:
         )  # fmt: skip
 
     methods = {
-        "cycle": lambda k: closed_form_ik_cycle(  # as the LeafSystem calls it: into its output vector
-            logs["q"][k],
-            p_d[k],
-            R_d,
-            v_d[k],
-            estimates[k],
-            settings,
-            model,
-            CONTROL_PERIOD_S,
-            out=telemetry[:size],
-            estimate_out=telemetry[size:],
-        ),
+        # as the LeafSystem calls it: into its telemetry vector, from fresh writable arrays (as Drake's Eval gives)
+        "cycle": lambda k: cycle(*inputs[k], telemetry),
         "closed_loop_step": step,
         "generic_cycle": lambda k: ik_cycle(
             logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings, plant_model, CONTROL_PERIOD_S
@@ -188,6 +180,11 @@ def bench_realtime(repeats: int = 5) -> dict:
     """Real-time factors of the Trajectory 1 Diagram (1.5 s simulated), with and without its loggers, and of
     Drake's integrator (:func:`drake_integrator_run`): medians of ``repeats`` runs after one warm-up each.
 
+    Each wall time is the Simulator's ``AdvanceTo`` alone, as for Drake's integrator. With full logging, the
+    time then taken to read the log into the named signals, those computed after the run included
+    (:meth:`~irb_drake.sim.builders.CaseDiagram.collect_logs`), is ``logs_s``, and
+    ``realtime_factor_with_logs`` counts it in.
+
     The three take turns, repeat after repeat, so that a change of this machine's speed during the
     measurement reaches all three alike rather than the one measured last.
     """
@@ -195,23 +192,27 @@ def bench_realtime(repeats: int = 5) -> dict:
 
     from irb_drake.io.cases import step_count
     from irb_drake.sim.builders import build_case_diagram
-    from irb_drake.sim.simulation import simulate
 
     case = BUILTIN_CASES["traj1-wdls"]
     steps = step_count(case.duration)
     loggers = {}
+    logs_s: list[float] = []
 
     def ours(log: bool) -> float:
         built = build_case_diagram(case, log=log)
         loggers[log] = len(built.loggers)
+        simulator = Simulator(built.diagram)
+        simulator.Initialize()
         start = time.perf_counter()
+        simulator.AdvanceTo((steps + 0.5) * CONTROL_PERIOD_S)
+        wall = time.perf_counter() - start
         if log:
-            simulate(built, steps)
-        else:
-            simulator = Simulator(built.diagram)
-            simulator.Initialize()
-            simulator.AdvanceTo((steps + 0.5) * CONTROL_PERIOD_S)
-        return time.perf_counter() - start
+            start = time.perf_counter()
+            logs = built.collect_logs(simulator.get_context())
+            logs_s.append(time.perf_counter() - start)
+            if len(logs["t"]) != steps + 1:
+                raise RuntimeError(f"expected {steps + 1} samples, got {len(logs['t'])}")
+        return wall
 
     runs = {
         "ours_full_logging": lambda: ours(True),
@@ -228,6 +229,11 @@ def bench_realtime(repeats: int = 5) -> dict:
     for key, log in (("ours_full_logging", True), ("ours_without_loggers", False)):
         out[key]["loggers"] = loggers[log]
         out[key]["python_callbacks_per_step"] = python_callbacks_per_step(log)
+    logged = out["ours_full_logging"]
+    logged["logs_s"] = float(np.median(logs_s[1:]))
+    logged["realtime_factor_with_logs"] = _realtime(
+        [wall + read for wall, read in zip(walls["ours_full_logging"], logs_s[1:], strict=True)], steps
+    )["realtime_factor"]
     return out
 
 
@@ -483,7 +489,7 @@ def benchmarks_markdown(r: dict) -> str:
         "|---|---|---|---|---|",
     ]
     labels = {
-        "ours": "the cycle as the LeafSystem calls it (`closed_form_ik_cycle`: one compiled call, its Python wrapper)",
+        "ours": "the cycle as the LeafSystem calls it (`telemetry_cycle`: one compiled call, its Python wrapper)",
         "closed_loop_step": "the compiled closed-loop step alone (`closed_loop_step`: kinematics, cycle, servo)",
         "generic_cycle": "the generic path of any arm (`ik_cycle` with `PlantKinematics` of `models/irb2000.urdf`)",
         "plant_kinematics": "of which the MultibodyPlant pose and Jacobian (`PlantKinematics.pose_and_jacobian`)",
@@ -536,9 +542,13 @@ def benchmarks_markdown(r: dict) -> str:
         f"{logged['loggers']} `VectorLogSink` ({'one' if logged['loggers'] == 1 else 'each'} on the stacked "
         f"telemetry of its {len(TELEMETRY_PORTS)} systems), which holds {len(LOGGED_SIGNALS) - len(AFTER_THE_RUN)} "
         f"of the {len(LOGGED_SIGNALS)} logged signals; the other {len(AFTER_THE_RUN)} "
-        f"({', '.join(f'`{name}`' for name in AFTER_THE_RUN)}) are computed from the log after the run, "
-        "inside the wall time; Drake's `DifferentialInverseKinematicsIntegrator` runs on "
-        "`models/irb2000.urdf` at the same period, along the same line, with one `VectorLogSink`.",
+        f"({', '.join(f'`{name}`' for name in AFTER_THE_RUN)}) are computed from the log after the run. "
+        "Drake's `DifferentialInverseKinematicsIntegrator` runs on "
+        "`models/irb2000.urdf` at the same period, along the same line, with one `VectorLogSink`. Each wall time "
+        "is the Simulator's `AdvanceTo` alone, ours as Drake's; reading our log into its named signals, the "
+        f"{len(AFTER_THE_RUN)} computed after the run included, took {logged['logs_s'] * 1e3:.1f} ms more "
+        f"(median), which makes the real-time factor with full logging {logged['realtime_factor_with_logs']:.0f}x "
+        f"({logged['realtime_factor_with_logs'] / anchor['realtime_factor']:.2f}x Drake's).",
         "",
         "| diagram | wall time [ms] | per step [us] | real-time factor (range) |",
         "|---|---|---|---|",

@@ -46,8 +46,9 @@ class CartesianTrajectorySource(LeafSystem):
         self._velocity = self.DeclareVectorOutputPort(
             "desired_velocity", 6, self._calc_velocity, prerequisites_of_calc=time_only
         )
-        self._slices = telemetry.source_slices()
-        size = self._slices["desired_velocity"].stop
+        slices = telemetry.source_slices()
+        self._at_position, self._at_velocity = slices["desired_position"], slices["desired_velocity"]
+        size = self._at_velocity.stop
         self.DeclareVectorOutputPort("telemetry", size, self._calc_telemetry, prerequisites_of_calc=time_only)
 
     def _motion_into(self, context: Context, p: np.ndarray, v: np.ndarray) -> None:
@@ -66,5 +67,4 @@ class CartesianTrajectorySource(LeafSystem):
 
     def _calc_telemetry(self, context: Context, output: BasicVector):
         values = output.get_mutable_value()
-        at = self._slices
-        self._motion_into(context, values[at["desired_position"]], values[at["desired_velocity"]])
+        self._motion_into(context, values[self._at_position], values[self._at_velocity])

@@ -5,13 +5,13 @@ from __future__ import annotations
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
 from irb_drake.control import layout
-from irb_drake.control.cycle import IKCycle, ik_cycle, start_estimate
+from irb_drake.control.cycle import IKCycle, start_estimate
 from irb_drake.control.estimator import SingularValueEstimate
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop import telemetry
-from irb_drake.loop.closed_loop import closed_form_ik_cycle
+from irb_drake.loop.closed_loop import telemetry_cycle
 from irb_drake.loop.compilation import ensure_compiled
-from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, KinematicModel
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.systems._cycle_ports import declare_cycle_ports, declare_weight_port
 
@@ -68,16 +68,16 @@ class DampedLeastSquaresIK(LeafSystem):
         self.set_name("dls_ik")
         self.params = params
         self._model = model
-        # the closed form runs kinematics and law in one compiled call; any other model through its Python methods
-        self._cycle_function = closed_form_ik_cycle if isinstance(model, ClosedFormKinematics) else ik_cycle
         self._settings = params.cycle_settings(model.wrist_joints)
         self._period_s = float(period_s)
+        # the closed form runs kinematics and law in one compiled call; any other model through its Python methods
+        self._cycle_into = telemetry_cycle(self._settings, model, self._period_s)
 
         self._q = self.DeclareVectorInputPort("joint_positions", model.num_joints)
         self._p_d = self.DeclareVectorInputPort("desired_position", 3)
         self._R_d = self.DeclareVectorInputPort("desired_orientation", 9)
         self._v_d = self.DeclareVectorInputPort("desired_velocity", 6)
-        self._state = self.DeclareDiscreteState(layout.estimate_size(model.num_joints))
+        self._state = self.DeclareDiscreteState(layout.estimate_size(model.num_joints))  # the only group
 
         n = model.num_joints
         inputs = {self.xd_ticket(), self._q.ticket(), self._p_d.ticket(), self._R_d.ticket(), self._v_d.ticket()}
@@ -101,18 +101,13 @@ class DampedLeastSquaresIK(LeafSystem):
         return SingularValueEstimate.from_vector(context.get_discrete_state(self._state).get_value())
 
     def _calc_telemetry(self, context: Context, output: BasicVector):
-        values = output.get_mutable_value()  # the cycle writes into the port's own vector
-        self._cycle_function(
+        self._cycle_into(  # into the port's own vector, from fresh writable copies of the inputs and the state
             self._q.Eval(context),
             self._p_d.Eval(context),
             self._R_d.Eval(context).reshape(3, 3),
             self._v_d.Eval(context),
-            context.get_discrete_state(self._state).get_value(),
-            self._settings,
-            self._model,
-            self._period_s,
-            out=values[: self._outputs],
-            estimate_out=values[self._outputs :],
+            context.get_discrete_state_vector().CopyToVector(),  # the estimate: this system's one state group
+            output.get_mutable_value(),
         )
 
     def cycle(self, context: Context) -> IKCycle:

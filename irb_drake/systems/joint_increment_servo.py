@@ -67,7 +67,10 @@ class JointIncrementServo(LeafSystem):
         self._servo_state = self.DeclareDiscreteState(servo_state)
         self._has_servo_state = servo_state.size > 0  # the ideal servo has no state of its own
         inputs = {self.xd_ticket(), self._increments.ticket()}
-        self._slices = telemetry.servo_slices(n)
+        self._slices = at = telemetry.servo_slices(n)
+        self._at_q, self._at_applied, self._at_flags, self._at_state = at["q"], at["applied"], at["flags"], at["state"]
+        self._flags = np.zeros((2, n), bool)  # the step's two flags, written, then copied into the telemetry
+        self._lower, self._upper, self._speed = model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s
         for name, part in (("joint_velocities", "applied"), ("speed_saturated",) * 2, ("range_clamped",) * 2):
             self.DeclareVectorOutputPort(
                 name, n, functools.partial(self._calc_part, part), prerequisites_of_calc=inputs
@@ -81,29 +84,26 @@ class JointIncrementServo(LeafSystem):
 
     def _calc_telemetry(self, context: Context, output: BasicVector):
         values = output.get_mutable_value()  # the step writes into the port's own vector
-        at = self._slices
         q = self._positions.Eval(context)  # a fresh writable copy of the state (Numba types read-only arrays apart)
-        next_state = values[at["state"]]
+        next_state = values[self._at_state]
         if self._has_servo_state:
             next_state[:] = context.get_discrete_state(self._servo_state).get_value()  # advanced in place
-        saturated, clamped = np.empty(self._n, bool), np.empty(self._n, bool)
-        m = self._model
+        flags = self._flags
         servo_step(
             q,
             self._increments.Eval(context),  # a fresh writable array of its own
             self._servo_settings,
             next_state,
             self._period_s,
-            m.lower_limits_rad,
-            m.upper_limits_rad,
-            m.speed_limits_rad_s,
-            values[at["applied"]],
-            saturated,
-            clamped,
+            self._lower,
+            self._upper,
+            self._speed,
+            values[self._at_applied],
+            flags[0],
+            flags[1],
         )
-        values[at["q"]] = q
-        values[at["speed_saturated"]] = saturated
-        values[at["range_clamped"]] = clamped
+        values[self._at_q] = q
+        values[self._at_flags] = flags.reshape(-1)
 
     def _calc_part(self, part: str, context: Context, output: BasicVector):
         """Part ``part`` of the telemetry (:func:`~irb_drake.loop.telemetry.servo_slices`); the increment
@@ -113,7 +113,6 @@ class JointIncrementServo(LeafSystem):
 
     def _update(self, context: Context, discrete_state: DiscreteValues):
         values = self._telemetry.Eval(context)
-        at = self._slices
-        discrete_state.set_value(self._state, values[at["q"]] + values[at["applied"]])
+        discrete_state.set_value(self._state, values[self._at_q] + values[self._at_applied])
         if self._has_servo_state:
-            discrete_state.set_value(self._servo_state, values[at["state"]])
+            discrete_state.set_value(self._servo_state, values[self._at_state])
