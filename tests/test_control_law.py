@@ -10,6 +10,7 @@ threads run it.
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import re
 import subprocess
@@ -270,21 +271,54 @@ def test_the_same_code_runs_as_plain_python_without_the_jit(tmp_path):
     np.testing.assert_allclose(np.load(tmp_path / "sigma.npy"), compiled["sigma_estimates"], rtol=0, atol=1e-10)
 
 
-FIRST_USE = "from irb_drake.sim.simulation import run_case; from irb_drake.io.cases import BUILTIN_CASES; " \
-    "run_case(BUILTIN_CASES['traj2-a'])"  # fmt: skip
+FIRST_USE = """
+import json, subprocess, sys
+from numba.core.registry import CPUDispatcher
+
+started = []  # the second processes the warm-up starts
+
+class Recorded(subprocess.Popen):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        started.append(self)
+
+subprocess.Popen = Recorded
+from irb_drake.io.cases import BUILTIN_CASES
+from irb_drake.loop import compilation
+from irb_drake.sim.simulation import run_case
+
+def signatures():
+    return {f"{name}.{attr}": len(obj.signatures) for name, module in list(sys.modules.items())
+            if name.startswith("irb_drake") for attr, obj in vars(module).items()
+            if isinstance(obj, CPUDispatcher) and obj.__module__ == name}
+
+cold = compilation._cache_is_cold("the control law")
+run_case(BUILTIN_CASES["traj2-a"])
+before = signatures()
+compilation._alongside_systems()  # with a cold cache, every overload the warm-up needs is in memory now
+grown = sorted(name for name, count in signatures().items() if count != before.get(name, 0))
+print(json.dumps({"cold": cold, "cold_after": compilation._cache_is_cold("the control law"), "started": len(started),
+                  "stopped": all(p.returncode is not None for p in started), "grown": grown}))
+"""
 
 
 @pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="nothing is compiled without the JIT")
 def test_the_first_compilation_is_announced_on_one_line_and_later_processes_use_the_cache(tmp_path):
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba-cache")}
+    """A cold cache: one line of notice, a second process compiling alongside and stopped at the end, whose
+    share is only overloads the warm-up itself needs (none grows when it runs after the warm-up).  Then a
+    warm cache: no line, no second process."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba-cache"), "IRB_DRAKE_COMPILE_ALONGSIDE": "1"}
     first = subprocess.run([sys.executable, "-c", FIRST_USE], capture_output=True, text=True, env=env, check=True)
     lines = first.stderr.splitlines()
     assert len(lines) == 1, first.stderr
     assert re.fullmatch(
         r"numba: compiling the control law \(once; cached on disk for later runs\) \.\.\. done in \d+\.\d s", lines[0]
     )
+    expected = {"cold": True, "cold_after": False, "started": 1 if (os.cpu_count() or 1) > 1 else 0, "stopped": True}
+    assert json.loads(first.stdout) == {**expected, "grown": []}
     again = subprocess.run([sys.executable, "-c", FIRST_USE], capture_output=True, text=True, env=env, check=True)
     assert again.stderr == ""
+    assert json.loads(again.stdout)["started"] == 0 and not json.loads(again.stdout)["cold"]
 
 
 NOTHING_LATE = """

@@ -5,17 +5,22 @@ engine are ``numba.njit(cache=True)`` functions: compiled at their first call
 and cached on disk (Numba's cache, beside the modules or in ``NUMBA_CACHE_DIR``).
 :func:`ensure_compiled` calls each entry point once with small inputs, under
 one notice on standard error when that takes long (a cold cache), so that no
-later call stalls.
+later call stalls.  On a cold cache a second process compiles a share of the same
+functions into the same cache meanwhile (:func:`compiling_alongside`): Numba
+compiles one function at a time per process, and the machine has more than one core.
 """
 
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
 import sys
 import threading
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import TextIO
+from typing import Any, TextIO
 
 import numpy as np
 
@@ -56,6 +61,7 @@ def _warm_up_systems() -> None:
     """Call what the LeafSystems call, as they call it (the same argument types)."""
     from irb_drake.analysis.singular_values import monitor_values
     from irb_drake.control.cycle import ik_cycle, start_estimate
+    from irb_drake.control.layout import estimate_size
     from irb_drake.control.saturation import saturate_increments
     from irb_drake.control.servo import initial_servo_state, servo_step
     from irb_drake.control.weighting import wrist_weight
@@ -70,10 +76,12 @@ def _warm_up_systems() -> None:
     q = np.array([0.0, 0.2, -1.5, 0.0, 0.1, 0.0])
     k = kinematics(q)
     settings = IKParameters().cycle_settings()
-    est = start_estimate(q, settings, model)
+    # The cycle first, then what it does not call: the order the second process's share assumes
+    # (_alongside_systems).  Any estimate gives the cycle its argument types.
+    est = np.ones(estimate_size(model.num_joints))
     ik_cycle(q, k.p_m, k.R, np.zeros(6), est, settings, model, 0.012)
-
     telemetry_cycle(settings, model, 0.012)(q, k.p_m, k.R, np.zeros(6), est, np.empty(controller_size(6)))
+    start_estimate(q, settings, model)
     n = model.num_joints
     limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
     saturate_increments(q, np.zeros(n), 0.012, *limits, np.empty(n), np.empty(n, bool), np.empty(n, bool))
@@ -85,6 +93,62 @@ def _warm_up_systems() -> None:
     desired_motion_at(0.0, k.p_m, np.zeros(3), 1.0, 0.1, np.empty(3), np.empty(6))
     wrist_weight(0.01, 0.04, 0.1)
     monitor_values(k.J.copy(), 0.5, np.zeros(6), np.empty(12))
+
+
+def _alongside_systems() -> None:
+    """The second process's share of :func:`_warm_up_systems` on a cold cache (:func:`compiling_alongside`).
+
+    The leaves of :func:`~irb_drake.control.cycle.dls_cycle` in the reverse of the order in which compiling
+    the cycle reaches them (the warm-up compiles the cycle first), then the entry points that the warm-up
+    compiles after the cycle, while it compiles the cycle itself and the closed form around it: each with the
+    argument types the cycle or the warm-up gives it, so that each lands in the cache as the overload the
+    warm-up will look for (``tests/test_control_law.py`` checks that it compiles nothing else).
+    """
+    from irb_drake.analysis.singular_values import monitor_values
+    from irb_drake.control.cycle import initial_estimate
+    from irb_drake.control.damping import damping_squared
+    from irb_drake.control.estimator import estimate_from_svd, estimate_step
+    from irb_drake.control.faults import input_fault
+    from irb_drake.control.feedback import feedback_shaping, pose_error
+    from irb_drake.control.linalg import cholesky_upper, damped_solution, damped_system
+    from irb_drake.control.saturation import saturate_increments
+    from irb_drake.control.servo import initial_servo_state, servo_step
+    from irb_drake.control.weighting import weight_along, weighting_direction, wrist_weight
+    from irb_drake.io.parameters import IKParameters
+    from irb_drake.io.servo_spec import IDEAL_SERVO
+    from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
+    from irb_drake.motion.blended_line import desired_motion_at
+
+    n = model.num_joints
+    q, v, y, p = np.zeros(n), np.ones(6), np.zeros(n), np.zeros(3)
+    J, M, G, R = np.eye(n), np.empty((n, n)), np.eye(n), np.eye(3)
+    est, fresh = np.ones(2 + 2 * n), np.empty(2 + 2 * n)
+    settings = IKParameters(scheme="wdls").cycle_settings()
+    limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
+    flags = (np.empty(n, bool), np.empty(n, bool))
+    steps = (
+        lambda: saturate_increments(q, y, 0.012, *limits, np.empty(n), *flags),
+        lambda: estimate_step(G, est, 0.01, True, fresh),
+        lambda: damped_solution(G, y, J, np.empty(n)),
+        lambda: cholesky_upper(J, M),
+        lambda: damped_system(J, v, 0.01, M, y),
+        lambda: weight_along(v / np.sqrt(6.0), 0.5, np.ones(6)),
+        lambda: pose_error(p, R, p, R, np.empty(6)),
+        lambda: feedback_shaping(0.1, 0.04, True),
+        lambda: damping_squared(0.1, 0.04, 0.04, False),
+        lambda: input_fault(q, p, R, np.zeros(6), *limits[:2]),
+        lambda: estimate_from_svd(J, fresh),
+        lambda: weight_along(v / np.sqrt(6.0), 0.5, J.copy()),
+        lambda: weighting_direction(J, est, settings, np.empty(6)),
+        lambda: wrist_weight(0.01, 0.04, 0.1),
+        lambda: initial_estimate(J, settings, fresh),
+        lambda: monitor_values(J.copy(), 0.5, np.zeros(6), np.empty(2 * n)),
+        lambda: desired_motion_at(0.0, p, np.zeros(3), 1.0, 0.1, np.empty(3), np.empty(6)),
+        lambda: initial_servo_state(q, IDEAL_SERVO.settings(), np.empty(0)),
+        lambda: servo_step(q, y, IDEAL_SERVO.settings(), np.empty(0), 0.012, *limits, np.empty(n), *flags),
+    )
+    for step in steps:
+        step()
 
 
 def _warm_up_batch() -> None:
@@ -99,6 +163,67 @@ def _warm_up_batch() -> None:
     weighted_jacobians(kinematics(logs["q"]).J, logs["wrist_weight"])  # as irb_drake.studies.monte_carlo.metrics
 
 
+def _cache_is_cold(part: str) -> bool:
+    """Whether Numba's disk cache lacks the code of ``part``: no saved overload, for the current source, of
+    the warm-up's largest entry points (read from the cache's index files, compiling nothing)."""
+    if part != "the control law":
+        return False
+    from irb_drake.analysis.singular_values import monitor_values
+    from irb_drake.control.cycle import dls_cycle
+    from irb_drake.control.servo import servo_step
+    from irb_drake.loop.closed_loop import closed_form_cycle
+
+    entry_points: tuple[Any, ...] = (closed_form_cycle, dls_cycle, monitor_values, servo_step)
+    try:
+        return not all(f._cache._cache_file._load_index() for f in entry_points)
+    except Exception:  # Numba's cache internals moved: no second process, the warm-up compiles alone
+        return False
+
+
+#: The second process's share of a part's warm-up (see :func:`compiling_alongside`).
+_ALONGSIDE = {"the control law": _alongside_systems}
+
+
+def compile_alongside(part: str) -> None:
+    """The second process's work: compile ``part``'s share into the disk cache, then exit."""
+    signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(0))  # unwinds: a cache file half-written is removed
+    try:
+        _ALONGSIDE[part]()
+    except Exception:  # nothing to report: whatever failed here, the warm-up compiles itself and reports
+        pass
+
+
+@contextmanager
+def compiling_alongside(part: str) -> Iterator[subprocess.Popen | None]:
+    """While the block compiles ``part``, compile its share (:data:`_ALONGSIDE`) in a second process.
+
+    Only on a cold cache (:func:`_cache_is_cold`), with at least two CPUs, and unless the environment sets
+    ``IRB_DRAKE_COMPILE_ALONGSIDE=0``.  Numba compiles one function at a time per process; the two
+    processes meet in the disk cache, where each finds what the other saved.  The second process writes
+    nothing but the cache and is stopped when the block ends.
+    """
+    helper = None
+    wanted = os.environ.get("IRB_DRAKE_COMPILE_ALONGSIDE", "1") != "0" and (os.cpu_count() or 1) > 1
+    if part in _ALONGSIDE and wanted and _cache_is_cold(part):
+        command = [
+            sys.executable,
+            "-c",
+            f"from irb_drake.loop.compilation import compile_alongside; compile_alongside({part!r})",
+        ]
+        try:
+            helper = subprocess.Popen(
+                command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+            )
+        except OSError:
+            helper = None
+    try:
+        yield helper
+    finally:
+        if helper is not None:
+            helper.terminate()  # what it has not finished, the warm-up has compiled itself
+            helper.wait()
+
+
 _compiled: set[str] = set()
 _PARTS = {"the control law": _warm_up_systems, "the batch engine": _warm_up_batch}
 
@@ -108,5 +233,5 @@ def ensure_compiled(part: str = "the control law") -> None:
     if part in _compiled:
         return
     _compiled.add(part)  # before the warm-up: the batch engine's warm-up runs the batch engine
-    with compile_notice(part):
+    with compile_notice(part), compiling_alongside(part):
         _PARTS[part]()
