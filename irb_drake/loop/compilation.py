@@ -221,7 +221,11 @@ def compiling_alongside(part: str) -> Iterator[subprocess.Popen | None]:
     finally:
         if helper is not None:
             helper.terminate()  # what it has not finished, the warm-up has compiled itself
-            helper.wait()
+            try:
+                helper.wait(timeout=10.0)
+            except subprocess.TimeoutExpired:  # deaf to SIGTERM inside a long LLVM call
+                helper.kill()
+                helper.wait()
 
 
 _compiled: set[str] = set()
