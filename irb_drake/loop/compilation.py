@@ -60,8 +60,8 @@ def compile_notice(what: str, stream: TextIO | None = None, after_s: float = COM
 def _warm_up_systems() -> None:
     """Call what the LeafSystems call, as they call it (the same argument types)."""
     from irb_drake.analysis.singular_values import monitor_values
-    from irb_drake.control.cycle import ik_cycle, start_estimate
-    from irb_drake.control.layout import estimate_size
+    from irb_drake.control.cycle import dls_cycle, ik_cycle, start_estimate
+    from irb_drake.control.layout import estimate_size, output_size
     from irb_drake.control.saturation import saturate_increments
     from irb_drake.control.servo import initial_servo_state, servo_step
     from irb_drake.control.weighting import wrist_weight
@@ -74,16 +74,31 @@ def _warm_up_systems() -> None:
     from irb_drake.motion.blended_line import desired_motion_at
 
     q = np.array([0.0, 0.2, -1.5, 0.0, 0.1, 0.0])
-    k = kinematics(q)
-    settings = IKParameters().cycle_settings()
-    # The cycle first, then what it does not call: the order the second process's share assumes
-    # (_alongside_systems).  Any estimate gives the cycle its argument types.
-    est = np.ones(estimate_size(model.num_joints))
-    ik_cycle(q, k.p_m, k.R, np.zeros(6), est, settings, model, 0.012)
-    telemetry_cycle(settings, model, 0.012)(q, k.p_m, k.R, np.zeros(6), est, np.empty(controller_size(6)))
-    start_estimate(q, settings, model)
     n = model.num_joints
+    settings = IKParameters().cycle_settings()
     limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
+    # The law first, then what it does not call: the order the second process's share assumes
+    # (_alongside_systems).  Any pose, Jacobian and estimate give the law its argument types.
+    p, R, est = np.zeros(3), np.eye(3), np.ones(estimate_size(n))
+    dls_cycle(
+        q,
+        p,
+        R,
+        np.eye(6),
+        p,
+        R,
+        np.zeros(6),
+        est,
+        settings,
+        *limits,
+        0.012,
+        np.empty(est.size),
+        np.empty(output_size(n)),
+    )
+    k = kinematics(q)
+    telemetry_cycle(settings, model, 0.012)(q, k.p_m, k.R, np.zeros(6), est, np.empty(controller_size(n)))
+    ik_cycle(q, k.p_m, k.R, np.zeros(6), est, settings, model, 0.012)
+    start_estimate(q, settings, model)
     saturate_increments(q, np.zeros(n), 0.012, *limits, np.empty(n), np.empty(n, bool), np.empty(n, bool))
     servo_settings, servo_state = IDEAL_SERVO.settings(), np.empty(IDEAL_SERVO.state_size(n))
     initial_servo_state(q, servo_settings, servo_state)
@@ -99,8 +114,8 @@ def _alongside_systems() -> None:
     """The second process's share of :func:`_warm_up_systems` on a cold cache (:func:`compiling_alongside`).
 
     The leaves of :func:`~irb_drake.control.cycle.dls_cycle` in the reverse of the order in which compiling
-    the cycle reaches them (the warm-up compiles the cycle first), then the entry points that the warm-up
-    compiles after the cycle, while it compiles the cycle itself and the closed form around it: each with the
+    the law reaches them (the warm-up compiles the law first), then, while the warm-up compiles the law
+    itself and the closed form around it, the entry points it compiles after those, in its order: each with the
     argument types the cycle or the warm-up gives it, so that each lands in the cache as the overload the
     warm-up will look for (``tests/test_control_law.py`` checks that it compiles nothing else).
     """
@@ -108,7 +123,7 @@ def _alongside_systems() -> None:
     from irb_drake.control.cycle import initial_estimate
     from irb_drake.control.damping import damping_squared
     from irb_drake.control.estimator import estimate_from_svd, estimate_step
-    from irb_drake.control.faults import input_fault
+    from irb_drake.control.faults import input_fault, kinematics_point
     from irb_drake.control.feedback import feedback_shaping, pose_error
     from irb_drake.control.linalg import cholesky_upper, damped_solution, damped_system
     from irb_drake.control.saturation import saturate_increments
@@ -117,6 +132,7 @@ def _alongside_systems() -> None:
     from irb_drake.io.parameters import IKParameters
     from irb_drake.io.servo_spec import IDEAL_SERVO
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
+    from irb_drake.model.kinematics import kinematics
     from irb_drake.motion.blended_line import desired_motion_at
 
     n = model.num_joints
@@ -141,11 +157,12 @@ def _alongside_systems() -> None:
         lambda: weight_along(v / np.sqrt(6.0), 0.5, J.copy()),
         lambda: weighting_direction(J, est, settings, np.empty(6)),
         lambda: wrist_weight(0.01, 0.04, 0.1),
+        lambda: kinematics(kinematics_point(q, *limits[:2])),
         lambda: initial_estimate(J, settings, fresh),
-        lambda: monitor_values(J.copy(), 0.5, np.zeros(6), np.empty(2 * n)),
-        lambda: desired_motion_at(0.0, p, np.zeros(3), 1.0, 0.1, np.empty(3), np.empty(6)),
         lambda: initial_servo_state(q, IDEAL_SERVO.settings(), np.empty(0)),
         lambda: servo_step(q, y, IDEAL_SERVO.settings(), np.empty(0), 0.012, *limits, np.empty(n), *flags),
+        lambda: desired_motion_at(0.0, p, np.zeros(3), 1.0, 0.1, np.empty(3), np.empty(6)),
+        lambda: monitor_values(J.copy(), 0.5, np.zeros(6), np.empty(2 * n)),
     )
     for step in steps:
         step()
