@@ -314,7 +314,9 @@ def test_the_first_compilation_is_announced_on_one_line_and_later_processes_use_
     assert re.fullmatch(
         r"numba: compiling the control law \(once; cached on disk for later runs\) \.\.\. done in \d+\.\d s", lines[0]
     )
-    expected = {"cold": True, "cold_after": False, "started": 1 if (os.cpu_count() or 1) > 1 else 0, "stopped": True}
+    from irb_drake.loop.compilation import usable_cpus
+
+    expected = {"cold": True, "cold_after": False, "started": 1 if usable_cpus() > 1 else 0, "stopped": True}
     assert json.loads(first.stdout) == {**expected, "grown": []}
     again = subprocess.run([sys.executable, "-c", FIRST_USE], capture_output=True, text=True, env=env, check=True)
     assert again.stderr == ""

@@ -197,6 +197,11 @@ def _cache_is_cold(part: str) -> bool:
         return False
 
 
+def usable_cpus() -> int:
+    """How many CPUs this process may run on (its affinity, where the system tells it)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
 #: The second process's share of a part's warm-up (see :func:`compiling_alongside`).
 _ALONGSIDE = {"the control law": _alongside_systems}
 
@@ -220,7 +225,7 @@ def compiling_alongside(part: str) -> Iterator[subprocess.Popen | None]:
     nothing but the cache and is stopped when the block ends.
     """
     helper = None
-    wanted = os.environ.get("IRB_DRAKE_COMPILE_ALONGSIDE", "1") != "0" and (os.cpu_count() or 1) > 1
+    wanted = os.environ.get("IRB_DRAKE_COMPILE_ALONGSIDE", "1") != "0" and usable_cpus() > 1
     if part in _ALONGSIDE and wanted and _cache_is_cold(part):
         command = [
             sys.executable,
