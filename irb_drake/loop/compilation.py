@@ -12,13 +12,14 @@ compiles one function at a time per process, and the machine has more than one c
 
 from __future__ import annotations
 
+import functools
 import os
 import signal
 import subprocess
 import sys
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any, TextIO
 
@@ -57,8 +58,13 @@ def compile_notice(what: str, stream: TextIO | None = None, after_s: float = COM
             stream.flush()
 
 
-def _warm_up_systems() -> None:
-    """Call what the LeafSystems call, as they call it (the same argument types)."""
+def _system_steps() -> list[tuple[str, Callable[[], object]]]:
+    """The control law's warm-up, in order: what the LeafSystems call, as they call it (the same argument types).
+
+    The law comes first, then what it does not call: the second process's share (:func:`_alongside_systems`)
+    takes the steps after ``"any arm"`` from here.  Any pose, Jacobian and estimate give the law its
+    argument types.
+    """
     from irb_drake.analysis.singular_values import monitor_values
     from irb_drake.control.cycle import dls_cycle, ik_cycle, start_estimate
     from irb_drake.control.layout import estimate_size, output_size
@@ -77,63 +83,55 @@ def _warm_up_systems() -> None:
     n = model.num_joints
     settings = IKParameters().cycle_settings()
     limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
-    # The law first, then what it does not call: the order the second process's share assumes
-    # (_alongside_systems).  Any pose, Jacobian and estimate give the law its argument types.
     p, R, est = np.zeros(3), np.eye(3), np.ones(estimate_size(n))
-    dls_cycle(
-        q,
-        p,
-        R,
-        np.eye(6),
-        p,
-        R,
-        np.zeros(6),
-        est,
-        settings,
-        *limits,
-        0.012,
-        np.empty(est.size),
-        np.empty(output_size(n)),
-    )
-    k = kinematics(q)
-    telemetry_cycle(settings, model, 0.012)(q, k.p_m, k.R, np.zeros(6), est, np.empty(controller_size(n)))
-    ik_cycle(q, k.p_m, k.R, np.zeros(6), est, settings, model, 0.012)
-    start_estimate(q, settings, model)
-    saturate_increments(q, np.zeros(n), 0.012, *limits, np.empty(n), np.empty(n, bool), np.empty(n, bool))
+    pose = functools.cache(lambda: kinematics(q))  # compiled at the first step that needs it
     servo_settings, servo_state = IDEAL_SERVO.settings(), np.empty(IDEAL_SERVO.state_size(n))
-    initial_servo_state(q, servo_settings, servo_state)
-    servo_step(
-        q, np.zeros(n), servo_settings, servo_state, 0.012, *limits, np.empty(n), np.empty(n, bool), np.empty(n, bool)
-    )
-    desired_motion_at(0.0, k.p_m, np.zeros(3), 1.0, 0.1, np.empty(3), np.empty(6))
-    wrist_weight(0.01, 0.04, 0.1)
-    monitor_values(k.J.copy(), 0.5, np.zeros(6), np.empty(12))
+
+    def flags() -> tuple[np.ndarray, np.ndarray]:
+        return np.empty(n, bool), np.empty(n, bool)
+
+    return [
+        ("law", lambda: dls_cycle(q, p, R, np.eye(6), p, R, np.zeros(6), est, settings, *limits, 0.012,
+                                  np.empty(est.size), np.empty(output_size(n)))),
+        ("closed form", lambda: telemetry_cycle(settings, model, 0.012)(
+            q, pose().p_m, pose().R, np.zeros(6), est, np.empty(controller_size(n)))),
+        ("any arm", lambda: ik_cycle(q, pose().p_m, pose().R, np.zeros(6), est, settings, model, 0.012)),
+        ("start", lambda: start_estimate(q, settings, model)),
+        ("saturation", lambda: saturate_increments(q, np.zeros(n), 0.012, *limits, np.empty(n), *flags())),
+        ("servo start", lambda: initial_servo_state(q, servo_settings, servo_state)),
+        ("servo", lambda: servo_step(q, np.zeros(n), servo_settings, servo_state, 0.012, *limits, np.empty(n),
+                                     *flags())),
+        ("motion", lambda: desired_motion_at(0.0, pose().p_m, np.zeros(3), 1.0, 0.1, np.empty(3), np.empty(6))),
+        ("weight", lambda: wrist_weight(0.01, 0.04, 0.1)),
+        ("monitor", lambda: monitor_values(pose().J.copy(), 0.5, np.zeros(6), np.empty(2 * n))),
+    ]  # fmt: skip
+
+
+def _warm_up_systems() -> None:
+    """Run :func:`_system_steps`, in order."""
+    for _, step in _system_steps():
+        step()
 
 
 def _alongside_systems() -> None:
     """The second process's share of :func:`_warm_up_systems` on a cold cache (:func:`compiling_alongside`).
 
     The leaves of :func:`~irb_drake.control.cycle.dls_cycle` in the reverse of the order in which compiling
-    the law reaches them (the warm-up compiles the law first), then, while the warm-up compiles the law
-    itself and the closed form around it, the entry points it compiles after those, in its order: each with the
-    argument types the cycle or the warm-up gives it, so that each lands in the cache as the overload the
+    the law reaches them (the warm-up compiles the law first); then, while the warm-up compiles the law itself
+    and the closed form around it, the closed-form kinematics and the warm-up's own steps after the law's.  Each
+    leaf with the argument types the law gives it, so that each lands in the cache as the overload the
     warm-up will look for (``tests/test_control_law.py`` checks that it compiles nothing else).
     """
-    from irb_drake.analysis.singular_values import monitor_values
-    from irb_drake.control.cycle import initial_estimate
     from irb_drake.control.damping import damping_squared
     from irb_drake.control.estimator import estimate_from_svd, estimate_step
-    from irb_drake.control.faults import input_fault, kinematics_point
+    from irb_drake.control.faults import input_fault
     from irb_drake.control.feedback import feedback_shaping, pose_error
     from irb_drake.control.linalg import cholesky_upper, damped_solution, damped_system
     from irb_drake.control.saturation import saturate_increments
-    from irb_drake.control.servo import initial_servo_state, servo_step
-    from irb_drake.control.weighting import weight_along, weighting_direction, wrist_weight
+    from irb_drake.control.weighting import weight_along, weighting_direction
     from irb_drake.io.parameters import IKParameters
-    from irb_drake.io.servo_spec import IDEAL_SERVO
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.model.kinematics import kinematics
-    from irb_drake.motion.blended_line import desired_motion_at
 
     n = model.num_joints
     q, v, y, p = np.zeros(n), np.ones(6), np.zeros(n), np.zeros(3)
@@ -141,9 +139,8 @@ def _alongside_systems() -> None:
     est, fresh = np.ones(2 + 2 * n), np.empty(2 + 2 * n)
     settings = IKParameters(scheme="wdls").cycle_settings()
     limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
-    flags = (np.empty(n, bool), np.empty(n, bool))
-    steps = (
-        lambda: saturate_increments(q, y, 0.012, *limits, np.empty(n), *flags),
+    leaves = (
+        lambda: saturate_increments(q, y, 0.012, *limits, np.empty(n), np.empty(n, bool), np.empty(n, bool)),
         lambda: estimate_step(G, est, 0.01, True, fresh),
         lambda: damped_solution(G, y, J, np.empty(n)),
         lambda: cholesky_upper(J, M),
@@ -156,15 +153,11 @@ def _alongside_systems() -> None:
         lambda: estimate_from_svd(J, fresh),
         lambda: weight_along(v / np.sqrt(6.0), 0.5, J.copy()),
         lambda: weighting_direction(J, est, settings, np.empty(6)),
-        lambda: wrist_weight(0.01, 0.04, 0.1),
-        lambda: kinematics(kinematics_point(q, *limits[:2])),
-        lambda: initial_estimate(J, settings, fresh),
-        lambda: initial_servo_state(q, IDEAL_SERVO.settings(), np.empty(0)),
-        lambda: servo_step(q, y, IDEAL_SERVO.settings(), np.empty(0), 0.012, *limits, np.empty(n), *flags),
-        lambda: desired_motion_at(0.0, p, np.zeros(3), 1.0, 0.1, np.empty(3), np.empty(6)),
-        lambda: monitor_values(J.copy(), 0.5, np.zeros(6), np.empty(2 * n)),
+        lambda: kinematics(q),  # the closed form's kinematics, which the warm-up needs after the law
     )
-    for step in steps:
+    steps = _system_steps()
+    after = [name for name, _ in steps].index("any arm") + 1  # not the law again, which the warm-up compiles
+    for step in (*leaves, *(step for _, step in steps[after:])):
         step()
 
 
