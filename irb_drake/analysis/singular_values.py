@@ -129,9 +129,11 @@ def monitor_values_of_run(model, q_rad: np.ndarray, w: np.ndarray, d: np.ndarray
         J = np.array([model.pose_and_jacobian(x)[2] for x in q], dtype=float)
     m = layout.solve_size(q.shape[-1])
     out = np.empty((q.shape[0], 2 * m))
+    # kernel_array: the monitor's argument types, once for every row (a log's columns are strided or read-only
+    # views, which Numba types apart)
+    d = kernel_array(d)
     for k in range(q.shape[0]):
-        # kernel_array: the monitor's argument types (a log's rows may be read-only, which Numba types apart)
-        monitor_values(J[k], float(w[k]), kernel_array(d[k]), out[k])
+        monitor_values(J[k], float(w[k]), d[k], out[k])
     return out
 
 
