@@ -53,11 +53,12 @@ def _write_csv(logs: dict[str, np.ndarray]) -> Callable[[Path], None]:
     return write
 
 
-def _write_mat(logs: dict[str, np.ndarray], case_name: str) -> Callable[[Path], None]:
+def _write_mat(logs: dict[str, np.ndarray], case_name: str, joint_names: list[str]) -> Callable[[Path], None]:
     def write(path: Path) -> None:
         from scipy.io import savemat
 
-        savemat(path, {**logs, "case_name": case_name}, do_compression=True, oned_as="column")
+        names = np.array(joint_names, dtype=object)  # a cell array of strings in MATLAB
+        savemat(path, {**logs, "case_name": case_name, "joint_names": names}, do_compression=True, oned_as="column")
 
     return write
 
@@ -68,7 +69,7 @@ def run_writers(result: RunResult, formats: tuple[str, ...] = ("npz",)) -> dict[
     makers = {
         "npz": lambda: _write_npz(result.logs, result.summary.joint_names),
         "csv": lambda: _write_csv(result.logs),
-        "mat": lambda: _write_mat(result.logs, result.case.name),
+        "mat": lambda: _write_mat(result.logs, result.case.name, result.summary.joint_names),
     }
     for fmt in formats:
         writers[f"log.{fmt}"] = makers[fmt]()

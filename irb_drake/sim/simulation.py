@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -33,16 +34,31 @@ class CaseResult:
     wall_time_s: float
 
 
-def simulate(built: CaseDiagram, steps: int) -> dict[str, np.ndarray]:
+#: Simulated time between two calls of a run's progress callback [s].
+PROGRESS_EVERY_S = 0.25
+#: A callback told the simulated time and the run's end time [s].
+Progress = Callable[[float, float], None]
+
+
+def simulate(built: CaseDiagram, steps: int, progress: Progress | None = None) -> dict[str, np.ndarray]:
     """Advance the Simulator through ``steps`` control periods; return ``steps + 1`` samples per log.
 
     The simulation stops half a period after ``t_steps``, so the sample at
     ``t_steps`` is logged whatever the rounding of ``steps * T``, and no sample
-    after it is.
+    after it is.  ``progress(t, end)`` is called every :data:`PROGRESS_EVERY_S`
+    of simulated time (the Diagram is discrete: where it stops between
+    periods changes nothing).
     """
     simulator = Simulator(built.diagram)
     simulator.Initialize()
-    simulator.AdvanceTo((steps + 0.5) * built.period_s)
+    end = (steps + 0.5) * built.period_s
+    if progress is not None:
+        t = PROGRESS_EVERY_S
+        while t < end:
+            simulator.AdvanceTo(t)
+            progress(t, end)
+            t += PROGRESS_EVERY_S
+    simulator.AdvanceTo(end)
     logs = built.collect_logs(simulator.get_context())
     count = {len(v) for v in logs.values()}
     if count != {steps + 1}:
@@ -79,12 +95,13 @@ def case_model(case: Case) -> KinematicModel:
     return model
 
 
-def run_case(case: Case, *, period_s: float = CONTROL_PERIOD_S) -> CaseResult:
-    """Simulate ``case`` over its duration and summarise it (see :func:`irb_drake.analysis.summary.summarize`)."""
+def run_case(case: Case, *, period_s: float = CONTROL_PERIOD_S, progress: Progress | None = None) -> CaseResult:
+    """Simulate ``case`` over its duration and summarise it (see :func:`irb_drake.analysis.summary.summarize`);
+    ``progress`` as :func:`simulate`'s."""
     model = case_model(case)
     ensure_compiled()  # a first use compiles (announced): not part of the run's wall time
     start = time.perf_counter()
     built = build_case_diagram(case, period_s=period_s, model=model)
-    logs = simulate(built, step_count(case.duration, period_s))
+    logs = simulate(built, step_count(case.duration, period_s), progress)
     wall = time.perf_counter() - start
     return CaseResult(case, logs, summarize(case, logs, period_s=period_s, model=model), wall)

@@ -27,6 +27,19 @@ PAPER = {
     "traj2-b": {"joint1_saturation": -2.0},
 }
 
+def expected_outcome(case: Case) -> str | None:
+    """What the paper reports for a built-in case left short of its final pose, in words; None for others."""
+    from irb_drake.io.cases import BUILTIN_CASES
+
+    reported = PAPER.get(case.name, {})
+    if BUILTIN_CASES.get(case.name) != case or "e_t" not in reported:
+        return None
+    return (
+        f"expected: the paper reports {reported['e_t']:g} m and {reported['e_o']:g} rad for this case; without "
+        "feedback, what the damping gives up in the singular region is not recovered"
+    )
+
+
 #: The extra run of the report: Trajectory 1, DLS with feedback, rho = 1 everywhere.
 ABLATION = "traj1-dls-fb-no-shaping"
 
