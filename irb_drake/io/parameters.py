@@ -80,13 +80,13 @@ class IKParameters:
         if (self.weighting_direction == "none") != (self.scheme == "dls"):
             wanted = '"none"' if self.scheme == "dls" else '"wrist" or "singular_direction"'
             raise InputError("ik.weighting", f'scheme "{self.scheme}" takes {wanted}, got "{self.weighting}"')
+        for name in ("epsilon", "lambda_max", "w_min", "feedback_gain"):  # ints given (1, 12) are stored as floats
+            object.__setattr__(self, name, float(getattr(self, name)))
 
     @property
     def weighting_direction(self) -> str:
         """``weighting``, or its default for the scheme."""
         return self.weighting if self.weighting is not None else _default_weighting(self.scheme)
-        for name in ("epsilon", "lambda_max", "w_min", "feedback_gain"):
-            object.__setattr__(self, name, float(getattr(self, name)))
 
     def cycle_settings(self, wrist_joints: tuple[int, int] = (3, 4)) -> np.ndarray:
         """The settings vector of :func:`irb_drake.control.cycle.dls_cycle` (:mod:`irb_drake.control.layout`).
