@@ -17,7 +17,6 @@ import contextlib
 import logging
 from collections.abc import Sequence
 from pathlib import Path
-from xml.etree import ElementTree
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -25,24 +24,13 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from irb_drake.errors import InputError, quote
+from irb_drake.errors import InputError, field_name, quote
+from irb_drake.model.model_files import check_model_file, visual_urdf_text
 
 #: Arms of fewer joints cannot follow a six-dimensional task.
 MIN_JOINTS = 6
 #: The name of a plant's world frame, a valid base when the model has a fixed base of its own.
 _WORLD_FRAME = "world"
-
-
-def _without_collisions(urdf: Path) -> str:
-    """The URDF's text without its ``<collision>`` elements."""
-    try:
-        root = ElementTree.parse(urdf).getroot()
-    except ElementTree.ParseError as err:
-        raise InputError("robot.model", f"cannot parse {quote(str(urdf))}: {err}") from None
-    for link in root.iter("link"):
-        for collision in link.findall("collision"):
-            link.remove(collision)
-    return ElementTree.tostring(root, encoding="unicode")
 
 
 @contextlib.contextmanager
@@ -115,14 +103,19 @@ class PlantKinematics:
             raise InputError("robot.model", f"no such file: {quote(str(path))}")
         parser = Parser(plant)
         for name, folder in packages.items():
+            if parser.package_map().Contains(name):
+                raise InputError(f"robot.packages.{field_name(name)}", "is one of Drake's own packages")
+            if not Path(folder).is_dir():
+                raise InputError(f"robot.packages.{field_name(name)}", f"{quote(str(folder))} is not a folder")
             parser.package_map().Add(name, Path(folder))
+        check_model_file(path, packages)
         try:
             with _quiet_drake():
                 if visual_only and path.suffix.lower() == ".urdf":
-                    parser.AddModelsFromString(_without_collisions(path), "urdf")
+                    parser.AddModelsFromString(visual_urdf_text(path), "urdf")
                 else:
                     parser.AddModels(path)
-        except RuntimeError as err:
+        except (RuntimeError, SystemExit) as err:  # pydrake raises SystemExit where Drake's C++ aborts
             raise InputError("robot.model", f"cannot parse {quote(str(path))}: {str(err).splitlines()[0]}") from None
         for field, name in (("robot.base_frame", base_frame), *check_frames):
             if not plant.HasFrameNamed(name):
@@ -175,7 +168,12 @@ class PlantKinematics:
         self._base = base
         self._end_effector = end_effector
         self._context = plant.CreateDefaultContext()
+        if end_effector.index() == base.index():
+            raise InputError("robot.end_effector_frame", f"{quote(end_effector.name())} is the base frame itself")
         names = list(joints) if joints is not None else self._actuated_joints()
+        twice = sorted({name for name in names if names.count(name) > 1})
+        if twice:
+            raise InputError("robot.joints", f"{quote(twice[0])} is listed more than once")
         selected = []
         for name in names:
             if not self.plant.HasJointNamed(name):
@@ -248,8 +246,8 @@ class PlantKinematics:
         if wrist_joints is None:
             return (self.num_joints - 3, self.num_joints - 2)
         names = list(wrist_joints)
-        if len(names) != 2 or any(name not in self.joint_names for name in names):
-            raise InputError("robot.wrist_joints", f"must name two of the controlled joints, got {quote(names)}")
+        if len(names) != 2 or names[0] == names[1] or any(name not in self.joint_names for name in names):
+            raise InputError("robot.wrist_joints", f"must name two different controlled joints, got {quote(names)}")
         return (self.joint_names.index(names[0]), self.joint_names.index(names[1]))
 
     def frame_pose_in_world(self, q_rad: np.ndarray, frame) -> RigidTransform:
