@@ -11,7 +11,9 @@ uncontrolled joints (a gripper's fingers) at their defaults.
 from __future__ import annotations
 
 import errno
+import ipaddress
 import socket
+import sys
 
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Role, SceneGraph
@@ -41,11 +43,19 @@ def start_meshcat(host: str = DEFAULT_MESHCAT_HOST, port: int | None = None) -> 
     The page's address is printed with the same host.  A given ``port`` that
     is taken raises :class:`~irb_drake.errors.InputError` (``--port``).
     """
+    if not isinstance(host, str) or not host.strip():
+        raise InputError("--host", "must not be empty: give 127.0.0.1 (this machine), or '*' for every interface")
     _check_can_listen(host, port)
+    if not _is_loopback(host):
+        print(
+            f"warning: --host: the viewer on {quote(host)} has no authentication and can be reached from the "
+            "network by anyone who can reach this machine",
+            file=sys.stderr,
+        )
     params = MeshcatParams()
     params.host = host
     params.port = port
-    params.web_url_pattern = "http://{host}:{port}" if host not in ("*", "") else "http://localhost:{port}"
+    params.web_url_pattern = _web_url_pattern(host)
     try:
         return Meshcat(params)
     except RuntimeError as err:  # a race with another server, or no free port in 7000-7099
@@ -53,9 +63,37 @@ def start_meshcat(host: str = DEFAULT_MESHCAT_HOST, port: int | None = None) -> 
         raise InputError(field, f"cannot start Meshcat on {quote(host)}: {err}") from None
 
 
+#: Hosts that mean every interface: Drake's "*", and the IPv4 and IPv6 wildcard addresses.
+_EVERY_INTERFACE = ("*", "0.0.0.0", "::")
+
+
+def _is_loopback(host: str) -> bool:
+    """Whether every address ``host`` names is a loopback address (127.0.0.0/8, ::1)."""
+    if host in _EVERY_INTERFACE:
+        return False
+    try:
+        infos = socket.getaddrinfo(host, None, type=socket.SOCK_STREAM)
+    except (socket.gaierror, UnicodeError):
+        return False
+    return bool(infos) and all(ipaddress.ip_address(info[4][0].split("%")[0]).is_loopback for info in infos)
+
+
+def _web_url_pattern(host: str) -> str:
+    """The page's address: this machine's own name where the server listens on every interface, an IPv6
+    address in brackets."""
+    if host in _EVERY_INTERFACE:
+        return "http://localhost:{port}"
+    try:
+        if ipaddress.ip_address(host).version == 6:
+            return "http://[{host}]:{port}"
+    except ValueError:
+        pass
+    return "http://{host}:{port}"
+
+
 def _check_can_listen(host: str, port: int | None) -> None:
     """Bind a socket as the server will, to report an unknown address or a taken port in words."""
-    address = "0.0.0.0" if host in ("*", "") else host
+    address = "0.0.0.0" if host == "*" else host
     try:
         family = socket.getaddrinfo(address, None, type=socket.SOCK_STREAM)[0][0]
     except (socket.gaierror, UnicodeError):
