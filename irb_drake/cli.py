@@ -4,7 +4,8 @@ Bad input exits with code 2 and one line ``error: <field>: <what is wrong>``
 on standard error, before any file is written: every output place is checked
 before anything is simulated (:mod:`irb_drake.io.outputs`).  A run that faulted
 exits with code 1; an I/O failure while writing (a full disk) gives one line
-and code 1; Ctrl-C gives one line and code 130, SIGTERM code 143, and neither
+and code 1; a study whose Dask scheduler went away gives one line and code 3
+(its finished chunks are kept for ``--resume``); Ctrl-C gives one line and code 130, SIGTERM code 143, and neither
 leaves partial output behind.  Output piped into a program that stops reading
 (``| head``) ends quietly.
 """
@@ -14,21 +15,23 @@ from __future__ import annotations
 import argparse
 import gc
 import os
+import shlex
 import signal
 import sys
 import threading
-from importlib.metadata import PackageNotFoundError, version
+import time
 from pathlib import Path
 
 from irb_drake.errors import InputError, quote
 from irb_drake.io.outputs import (
+    OutputDir,
     check_docs_dir,
     check_output_dir,
     check_output_file,
     text_writer,
+    tool_version,
     write_file,
     write_into,
-    write_tree,
 )
 from irb_drake.io.servers import DEFAULT_CONNECT_TIMEOUT_S, DEFAULT_MESHCAT_HOST, DEFAULT_MESHCAT_PORT
 from irb_drake.io.validation import check_integer, check_number
@@ -36,6 +39,7 @@ from irb_drake.io.validation import check_integer, check_number
 #: Exit codes.
 EXIT_FAILED = 1
 EXIT_INPUT_ERROR = 2
+EXIT_SCHEDULER_LOST = 3
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143
 EXIT_BROKEN_PIPE = 141
@@ -66,8 +70,8 @@ def _format_intervals(intervals) -> str:
     return ", ".join(f"joint {j} {a:.3f}-{b:.3f} s" for j, a, b in intervals)
 
 
-def print_summary(summary: dict, wall_time_s: float) -> None:
-    """A short human summary of one run."""
+def print_summary(summary, wall_time_s: float, expected: str | None = None) -> None:
+    """A short human summary of one run; ``expected`` says why a built-in case ends short of its target."""
     s = summary
     print(
         f"{s.case}: {s.steps} steps of {s.period_s * 1e3:g} ms "
@@ -92,6 +96,8 @@ def print_summary(summary: dict, wall_time_s: float) -> None:
             f"  target not reached: {s.final_translation_error_m:.4f} m and "
             f"{s.final_orientation_error_rad:.4f} rad from the final pose{why}"
         )
+        if expected is not None:
+            print(f"    {expected}")
     for a, b, names in s.fault_intervals_s:
         print(f"  FAULT {a:.3f}-{b:.3f} s: {', '.join(names)} (zero increments commanded)")
     crossings = ", ".join(f"{t:.3f} s" for t in s.sigma_crossings_s) or "none"
@@ -101,11 +107,34 @@ def print_summary(summary: dict, wall_time_s: float) -> None:
     )
 
 
-def _out_dir(args, default: Path) -> Path:
-    """The command's ``--out`` directory, checked; the default place under ``runs/`` is replaced whole."""
+#: A run shows its progress on a terminal once it has taken this long [s].
+PROGRESS_AFTER_S = 2.0
+
+
+def _terminal_progress(name: str):
+    """A progress callback for :func:`irb_drake.sim.simulation.run_case` that keeps one line on standard error,
+    once the run has taken :data:`PROGRESS_AFTER_S`, and clears it at the end."""
+    start = time.monotonic()
+    shown = []
+
+    def progress(t_s: float, end_s: float) -> None:
+        elapsed = time.monotonic() - start
+        if elapsed < PROGRESS_AFTER_S:
+            return
+        line = f"{name}: {t_s:.2f} of {end_s:.2f} s simulated, {t_s / elapsed:.2f}x real time (Ctrl-C stops)"
+        print("\r" + line, end="", file=sys.stderr, flush=True)
+        shown.append(len(line))
+        if t_s + 0.25 >= end_s:
+            print("\r" + " " * max(shown) + "\r", end="", file=sys.stderr, flush=True)
+
+    return progress
+
+
+def _out_dir(args, default: Path) -> OutputDir:
+    """The command's ``--out`` directory, checked; an output of the tool's at the default place is replaced whole."""
     if args.out is None:
-        return check_output_dir("--out", default, owned=True)
-    return check_output_dir("--out", args.out, force=args.force)
+        return check_output_dir("--out", default, owned=True, command=args.command_line)
+    return check_output_dir("--out", args.out, force=args.force, command=args.command_line)
 
 
 def _docs_dir(args) -> Path | None:
@@ -118,14 +147,15 @@ def _written(files) -> str:
 
 def _cmd_run(args) -> int:
     from irb_drake.io.cases import load_case
-    from irb_drake.io.run_files import write_run
+    from irb_drake.io.run_files import run_writers
     from irb_drake.sim.simulation import run_case
+    from irb_drake.studies.paper_report import expected_outcome
 
     case = load_case(args.case)
     out_dir = _out_dir(args, Path("runs") / case.name)
-    result = run_case(case)
-    files = write_run(result, out_dir)
-    print_summary(result.summary, result.wall_time_s)
+    result = run_case(case, progress=_terminal_progress(case.name) if sys.stderr.isatty() else None)
+    files = out_dir.write(run_writers(result))
+    print_summary(result.summary, result.wall_time_s, expected_outcome(case))
     print("  " + _written(files))
     if result.summary.fault_count:
         print(f"error: run: {result.summary.fault_count} samples faulted (see above)", file=sys.stderr)
@@ -147,7 +177,7 @@ def _cmd_diagram(args) -> int:
     out_dir = _out_dir(args, Path("runs") / "diagram")
     docs = _docs_dir(args)
     writers, hint = diagram_writers()
-    files = write_tree(out_dir, writers)
+    files = out_dir.write(writers)
     if docs is not None:
         files += write_into(docs, writers)
     print(_written(files))
@@ -199,7 +229,7 @@ def _cmd_compare(args) -> int:
         for title, runs in results.items()
     }
     writers["comparison.md"] = text_writer(comparison_markdown(results, f"{m['cpu']} ({m['cores']} cores)"))
-    files = write_tree(out_dir, writers)
+    files = out_dir.write(writers)
     if docs is not None:
         files += write_into(docs, writers)
     print(_written(files))
@@ -240,7 +270,7 @@ def _cmd_sweep(args) -> int:
     points, wall = run_sweep(grid=grid)
     title = f"Trajectory 1, weighted DLS: {len(points)} runs of the batch engine in {wall:.1f} s"
     writers = sweep_writers(points, title.split(":")[0] + f" ({len(points)} parameter sets)")
-    files = write_tree(out_dir, writers)
+    files = out_dir.write(writers)
     if docs is not None:
         files += write_into(docs, {f"figures/{name}": write for name, write in writers.items()})
     best = min(points, key=lambda p: p.final_translation_error_m if p.peak_speed_fraction_of_limit < 0.999 else 1e9)
@@ -272,7 +302,7 @@ def _cmd_soak(args) -> int:
 def _cmd_study(args) -> int:
     from irb_drake.studies.benchmarks import machine_description
     from irb_drake.studies.monte_carlo.cli_options import study_spec
-    from irb_drake.studies.monte_carlo.execution import check_scheduler_address
+    from irb_drake.studies.monte_carlo.execution import SchedulerLost, check_scheduler_address
     from irb_drake.studies.monte_carlo.study import prepare_out_dir, run_study
 
     if args.workers is not None and args.scheduler is not None:
@@ -284,11 +314,19 @@ def _cmd_study(args) -> int:
     docs = _docs_dir(args)
     owned = args.out is None
     out_dir = Path("runs") / "study" if owned else Path(args.out)
-    out_dir = prepare_out_dir(out_dir, spec, resume=args.resume, force=args.force, owned=owned)
-    result = run_study(
-        spec, out_dir, machine=machine_description(), workers=workers, scheduler=scheduler,
-        connect_timeout_s=timeout, docs=docs, progress=not args.no_progress,
-    )  # fmt: skip
+    place = prepare_out_dir(
+        out_dir, spec, resume=args.resume, force=args.force, owned=owned, command=args.command_line
+    )
+    for note in place.notes:
+        print(note, file=sys.stderr)
+    try:
+        result = run_study(
+            spec, place, machine=machine_description(), workers=workers, scheduler=scheduler,
+            connect_timeout_s=timeout, docs=docs, progress=not args.no_progress,
+        )  # fmt: skip
+    except SchedulerLost as err:
+        print(f"error: --scheduler: {err}", file=sys.stderr)
+        return EXIT_SCHEDULER_LOST
     e = result.execution
     print(
         f"study: {spec.runs} runs, {result.rows} rows; this invocation ran {e.chunks_run} chunks ({e.runs_run} runs) "
@@ -333,7 +371,7 @@ def _cmd_fit(args) -> int:
         "reconstruction_fit.md": text_writer(fit_markdown(evaluations)),
         FIGURE: lambda path: plot_loss(evaluations, path),
     }
-    files = write_tree(out_dir, writers)
+    files = out_dir.write(writers)
     if docs is not None:
         files += write_into(docs, writers)
     best, today = evaluations[0], today_of(evaluations)
@@ -475,19 +513,12 @@ def _add_meshcat_options(parser, port: bool) -> None:
         )
 
 
-def package_version() -> str:
-    try:
-        return version("irb-drake")
-    except PackageNotFoundError:  # pragma: no cover - running from a source tree that is not installed
-        return "unknown"
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="irb-drake",
         description="Damped least-squares inverse kinematics of the ABB IRb 2000 (Chiaverini et al. 1994) in Drake.",
     )
-    parser.add_argument("--version", action="version", version=f"irb-drake {package_version()}")
+    parser.add_argument("--version", action="version", version=f"irb-drake {tool_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     run = sub.add_parser("run", help="simulate one case study and write summary.json and log.npz")
     run.add_argument("case", metavar="CASE", help="built-in case name (traj1-dls, ..., traj2-b) or a TOML case file")
@@ -568,6 +599,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
+        args.command_line = shlex.join(["irb-drake", *(sys.argv[1:] if argv is None else argv)])
         if args.command is None:
             parser.print_help(sys.stderr)
             return EXIT_INPUT_ERROR

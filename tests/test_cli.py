@@ -52,7 +52,7 @@ def test_run_builtin_writes_summary_and_log(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "traj2-a: 84 steps" in printed and "summary.json" in printed
     assert "target not reached: 0.0347 m" in printed  # no feedback: the drift stays
-    assert sorted(p.name for p in out.iterdir()) == ["log.npz", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [".irb-drake", "log.npz", "summary.json"]
 
 
 def test_run_toml_case(tmp_path):

@@ -110,24 +110,22 @@ def test_a_docs_directory_must_exist(tmp_path, capsys, no_work, command):
     assert capsys.readouterr().err.startswith("error: --docs: ")
 
 
-def test_run_refuses_an_old_runs_directory_and_force_replaces_it_whole(tmp_path, capsys):
+def test_run_refuses_an_earlier_output_and_force_replaces_it_whole(tmp_path, capsys):
     out = tmp_path / "out"
-    out.mkdir()
-    (out / "log.csv").write_text("an old run's file\n")
+    write_tree(out, {"log.csv": lambda p: p.write_text("an old run's file\n")})  # an earlier output of the tool's
     assert main(["run", "traj2-a", "--out", str(out)]) == 2
     assert "exists and is not empty; --force replaces it whole" in capsys.readouterr().err
     assert main(["run", "traj2-a", "--out", str(out), "--force"]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["log.npz", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [".irb-drake", "log.npz", "summary.json"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no staging or old copies beside it
 
 
 def test_the_default_place_under_runs_is_replaced_whole(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     old = tmp_path / "runs" / "traj2-a"
-    old.mkdir(parents=True)
-    (old / "log.csv").write_text("old\n")
+    write_tree(old, {"log.csv": lambda p: p.write_text("old\n")})
     assert main(["run", "traj2-a"]) == 0
-    assert sorted(p.name for p in old.iterdir()) == ["log.npz", "summary.json"]
+    assert sorted(p.name for p in old.iterdir()) == [".irb-drake", "log.npz", "summary.json"]
 
 
 def test_no_output_place_is_the_working_directory_or_a_repository(tmp_path, capsys, monkeypatch):

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 from scipy.io import loadmat
 
+from irb_drake.io.outputs import check_output_dir
 from irb_drake.studies.paper_report import FIGURES
 from irb_drake.studies.reproduce import report_markdown, reproduce, reproduction_cases, run_all
 
@@ -18,7 +19,7 @@ def test_reproduce_writes_report_figures_and_exports_for_shortened_cases(tmp_pat
     cases = [c.replace(duration=0.6, blend=0.1) for c in reproduction_cases()]
     lines = []
     out, docs = tmp_path / "out", tmp_path / "docs"
-    reproduce(out, docs, cases=cases, progress=lines.append)
+    reproduce(check_output_dir("--out", out), docs, cases=cases, progress=lines.append)
     assert [line.split(":")[0] for line in lines[: len(cases)]] == [f"[{i}/7] {c.name}" for i, c in enumerate(cases, 1)]
     assert "0.600 s simulated in" in lines[0]
     report = (out / "report.md").read_text()

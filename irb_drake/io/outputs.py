@@ -1,35 +1,65 @@
-"""Where the commands write: output places checked before any work, written all or nothing.
+"""Where the commands write: output places checked before any work, written all or nothing, never the user's.
 
 Every command checks its output places first (:func:`check_output_dir`,
 :func:`check_output_file`, :func:`check_docs_dir`), so a bad path is one
 error line before anything is simulated.  Then:
 
 * a run's output directory is built whole in a staging directory beside it and
-  renamed into place (:func:`write_tree`), replacing an old one whole, so its
-  files never mix with an old run's;
+  renamed into place (:func:`write_tree`), so its files never mix with an old
+  run's;
 * a single file is written beside its place and renamed into it
   (:func:`write_file`);
 * refreshing committed documents writes each file beside its place first and
   then renames them all (:func:`write_into`), leaving the directory's other
   files as they are.
 
+**What may be replaced.**  Every output directory carries a marker file,
+:data:`MARKER` (``.irb-drake``: the tool, its version, the command and the
+paths it wrote, :func:`marker_text`).  A directory is replaced only if it is
+empty, or holds that marker and nothing but what the marker lists (no other
+file, no link): :func:`replaceable_reason` says why not.  A place with anything
+else in it (a checkout's ``.git``, ``docs/``, ``/etc``) is refused whatever the
+options.  A tool-written place is replaced only with ``--force`` or as a
+command's default place under ``runs/``.
+
+**The check and the replacement are one step.**  The final rename never
+replaces what it did not check: the old place is moved aside in one rename,
+checked again there (and moved back if it is not what the check allowed, for
+example a folder of the user's that appeared at ``--out`` while the run went
+on), and the new tree is renamed in with ``RENAME_NOREPLACE``, so of two runs
+aimed at one new place the second is refused in one line rather than merged.
+
 An interrupt (Ctrl-C, SIGTERM turned into an exception by the command line)
 or a full disk while writing removes the staging files and any directory
-that this call created, and leaves the old output as it was.
+that this call created, and leaves the old output as it was.  New
+directories and files honour the umask.
 """
 
 from __future__ import annotations
 
+import ctypes
+import errno
+import json
 import os
+import secrets
 import shutil
-import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from fnmatch import fnmatchcase
 from pathlib import Path
 
 from irb_drake.errors import InputError, quote
 
 #: Writes one file at the path it is given.
 Writer = Callable[[Path], None]
+#: The file that marks a directory as written by this tool.
+MARKER = ".irb-drake"
+_NOT_OURS = "remove it yourself or choose another --out"
+
+
+def _path(path: Path | str) -> str:
+    """A path in an error message: escaped, and cut only when very long."""
+    return quote(str(path), limit=200)
 
 
 def text_writer(text: str) -> Writer:
@@ -39,6 +69,77 @@ def text_writer(text: str) -> Writer:
         path.write_text(text, encoding="utf-8")
 
     return write
+
+
+def tool_version() -> str:
+    """This package's installed version ("unknown" in a source tree that is not installed)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("irb-drake")
+    except PackageNotFoundError:  # pragma: no cover - a source tree that is not installed
+        return "unknown"
+
+
+def marker_text(contents: Iterable[str], command: str = "") -> str:
+    """The marker of a directory that holds ``contents`` (paths relative to it, ``*`` patterns allowed)."""
+    record = {"tool": "irb-drake", "version": tool_version(), "command": command, "contents": sorted(contents)}
+    return json.dumps(record, indent=2) + "\n"
+
+
+def _marker_contents(directory: Path) -> list[str] | None:
+    """The paths the marker of ``directory`` lists, or None where there is no valid marker."""
+    marker = directory / MARKER
+    if marker.is_symlink() or not marker.is_file():
+        return None
+    try:
+        record = json.loads(marker.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(record, dict) or record.get("tool") != "irb-drake":
+        return None
+    contents = record.get("contents")
+    if not isinstance(contents, list) or not all(isinstance(c, str) for c in contents):
+        return None
+    return contents
+
+
+def _matches(relative: str, pattern: str) -> bool:
+    parts, wanted = relative.split("/"), pattern.split("/")
+    return len(parts) == len(wanted) and all(fnmatchcase(p, w) for p, w in zip(parts, wanted, strict=True))
+
+
+def replaceable_reason(directory: Path) -> str | None:
+    """Why ``directory`` may not be replaced by this tool, or None if it is empty or all of it is the tool's."""
+    entries = list(directory.iterdir())
+    if not entries:
+        return None
+    contents = _marker_contents(directory)
+    if contents is None:
+        return f"no {MARKER} marker"
+    folders = {"/".join(c.split("/")[:i]) for c in contents for i in range(1, c.count("/") + 1)}
+    pending = [(directory, "")]
+    while pending:
+        folder, prefix = pending.pop()
+        for entry in os.scandir(folder):
+            relative = prefix + entry.name
+            if entry.is_symlink():
+                return f"it holds a link, {quote(relative)}"
+            if entry.is_dir():
+                if not any(_matches(relative, f) for f in folders):
+                    return f"it holds {quote(relative + '/')}, which the tool did not write"
+                pending.append((Path(entry.path), relative + "/"))
+            elif not (relative == MARKER or (entry.is_file() and any(_matches(relative, c) for c in contents))):
+                return f"it holds {quote(relative)}, which the tool did not write"
+    return None
+
+
+def remove_tool_output(directory: Path) -> bool:
+    """Remove ``directory`` if all of it is this tool's (:func:`replaceable_reason`); return whether it was."""
+    if not directory.is_dir() or directory.is_symlink() or replaceable_reason(directory) is not None:
+        return False
+    shutil.rmtree(directory)
+    return True
 
 
 def _nearest_existing(path: Path) -> Path:
@@ -52,46 +153,69 @@ def _check_writable_parent(field: str, path: Path) -> None:
     """The nearest existing ancestor of ``path`` is a directory in which this process can create files."""
     ancestor = _nearest_existing(Path(path).parent)
     if not ancestor.is_dir():
-        raise InputError(field, f"{quote(str(path))} is under {quote(str(ancestor))}, which is not a directory")
+        raise InputError(field, f"{_path(path)} is under {_path(ancestor)}, which is not a directory")
     try:  # a real probe: os.access says yes to root, even on a read-only file system
-        os.rmdir(tempfile.mkdtemp(prefix=".irb-drake-probe-", dir=ancestor))
+        os.rmdir(_new_dir(ancestor, ".irb-drake-probe-"))
     except OSError as err:
-        raise InputError(field, f"cannot write in {quote(str(ancestor))}: {err.strerror or err}") from None
+        raise InputError(field, f"cannot write in {_path(ancestor)}: {err.strerror or err}") from None
 
 
 def _is_precious(path: Path) -> bool:
-    """Directories never replaced whole: the working directory, its ancestors, home, a repository."""
+    """Directories never replaced, whatever they hold: the working directory, its ancestors, home."""
     resolved = path.resolve()
     cwd = Path.cwd().resolve()
-    return resolved == cwd or resolved in cwd.parents or resolved == Path.home().resolve() or (path / ".git").exists()
+    return resolved == cwd or resolved in cwd.parents or resolved == Path.home().resolve()
 
 
-def check_output_dir(field: str, path: Path | str, *, force: bool = False, owned: bool = False) -> Path:
+@dataclass(frozen=True)
+class OutputDir:
+    """A checked output directory: where it is, and whether a tool-written one there may be replaced."""
+
+    path: Path
+    """The place, absolute, with links and ``..`` resolved before any work."""
+    replace: bool = False
+    """``--force`` or a command's default place: an old output of this tool there is replaced."""
+    command: str = ""
+    """The command that writes it, recorded in the marker."""
+    field: str = "--out"
+
+    def write(self, writers: dict[str, Writer]) -> list[Path]:
+        """:func:`write_tree` of ``writers`` at this place."""
+        return write_tree(self.path, writers, replace=self.replace, command=self.command, field=self.field)
+
+
+def check_output_dir(
+    field: str, path: Path | str, *, force: bool = False, owned: bool = False, command: str = ""
+) -> OutputDir:
     """An output directory that :func:`write_tree` can fill.
 
     ``path`` must be absent, an empty directory, or (with ``force``, or
-    ``owned`` for a command's default place under ``runs/``) a directory to
-    be replaced whole.
+    ``owned`` for a command's default place under ``runs/``) a directory this
+    tool wrote (:func:`replaceable_reason`), to be replaced whole.
     """
-    path = Path(path)
+    given = _path(path)
+    path = Path(os.path.realpath(path))
     if path.exists() and not path.is_dir():
-        raise InputError(field, f"{quote(str(path))} exists and is not a directory")
+        raise InputError(field, f"{given} exists and is not a directory")
     if path.is_dir():
         if _is_precious(path):
-            raise InputError(field, f"{quote(str(path))} is not a place for outputs (it would be replaced whole)")
+            raise InputError(field, f"{given} is not a place for outputs (it would be replaced whole)")
+        reason = replaceable_reason(path)
+        if reason is not None:
+            raise InputError(field, f"{given} is not an irb-drake output ({reason}): {_NOT_OURS}")
         if not (force or owned) and any(path.iterdir()):
-            raise InputError(field, f"{quote(str(path))} exists and is not empty; --force replaces it whole")
+            raise InputError(field, f"{given} exists and is not empty; --force replaces it whole")
     _check_writable_parent(field, path)
-    return path
+    return OutputDir(path, replace=force or owned, command=command, field=field)
 
 
 def check_output_file(field: str, path: Path | str, *, suffixes: tuple[str, ...] = ()) -> Path:
     """An output file that :func:`write_file` can write (an existing file is replaced)."""
     path = Path(path)
     if suffixes and path.suffix.lower() not in suffixes:
-        raise InputError(field, f"must end in {' or '.join(suffixes)}, got {quote(str(path))}")
+        raise InputError(field, f"must end in {' or '.join(suffixes)}, got {_path(path)}")
     if path.is_dir():
-        raise InputError(field, f"{quote(str(path))} is a directory, not a file")
+        raise InputError(field, f"{_path(path)} is a directory, not a file")
     _check_writable_parent(field, path)
     return path
 
@@ -100,9 +224,20 @@ def check_docs_dir(field: str, path: Path | str) -> Path:
     """An existing documents directory whose files :func:`write_into` refreshes."""
     path = Path(path)
     if not path.is_dir():
-        raise InputError(field, f"{quote(str(path))} is not an existing directory")
+        raise InputError(field, f"{_path(path)} is not an existing directory")
     _check_writable_parent(field, path / "x")
     return path
+
+
+def _new_dir(parent: Path, prefix: str) -> Path:
+    """A new directory of a fresh name in ``parent``, created with the umask's mode."""
+    while True:
+        candidate = Path(parent) / f"{prefix}{secrets.token_hex(4)}"
+        try:
+            candidate.mkdir()
+            return candidate
+        except FileExistsError:
+            continue
 
 
 def _make_parents(directory: Path) -> list[Path]:
@@ -127,47 +262,129 @@ def _remove_created(created: list[Path]) -> None:
             pass
 
 
-def write_tree(out_dir: Path | str, writers: dict[str, Writer]) -> list[Path]:
-    """Write the files ``writers`` names (paths relative to ``out_dir``) as one new ``out_dir``.
+_RENAME_NOREPLACE = 1
+_AT_FDCWD = -100
+
+
+def _renameat2():
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        function = libc.renameat2
+    except (OSError, AttributeError):  # pragma: no cover - not Linux with glibc 2.28 or later
+        return None
+    function.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    return function
+
+
+_RENAMEAT2 = _renameat2()
+
+
+def rename_noreplace(source: Path, target: Path) -> None:
+    """Rename ``source`` to ``target`` in one step that fails (FileExistsError) if ``target`` exists."""
+    if _RENAMEAT2 is not None:
+        if _RENAMEAT2(_AT_FDCWD, os.fsencode(source), _AT_FDCWD, os.fsencode(target), _RENAME_NOREPLACE) == 0:
+            return
+        code = ctypes.get_errno()
+        if code not in (errno.EINVAL, errno.ENOSYS):  # EINVAL, ENOSYS: not supported by this file system
+            raise OSError(code, os.strerror(code), str(target))
+    if os.path.lexists(target):  # pragma: no cover - the fallback, where renameat2 is not there
+        raise FileExistsError(errno.EEXIST, os.strerror(errno.EEXIST), str(target))
+    os.rename(source, target)  # pragma: no cover
+
+
+def publish_tree(staging: Path, out_dir: Path, *, replace: bool, field: str = "--out") -> None:
+    """Rename the finished ``staging`` directory to ``out_dir``, replacing only what the check allowed.
+
+    ``out_dir`` may be absent or an empty directory; with ``replace``, also a
+    directory of this tool's (:func:`replaceable_reason`).  Anything else found
+    there now, such as a folder that appeared while the work went on, is left
+    as it is, ``staging`` is removed and an :class:`InputError` says so.
+    """
+    aside = None
+    try:
+        if os.path.lexists(out_dir):
+            aside = _new_dir(out_dir.parent, f".{out_dir.name}.old-")
+            os.rename(out_dir, aside / "tree")
+            old = aside / "tree"
+            reason = "it is not a directory" if old.is_symlink() or not old.is_dir() else replaceable_reason(old)
+            if reason is None and not replace and any(old.iterdir()):
+                reason = "another run wrote it meanwhile, and --force was not given"
+            if reason is not None:
+                rename_noreplace(old, out_dir)
+                raise InputError(
+                    field, f"{_path(out_dir)} changed while this command ran ({reason}): it is left as it is, "
+                    "and this command's output is not written",
+                )  # fmt: skip
+        try:
+            rename_noreplace(staging, out_dir)
+        except FileExistsError:
+            kept = f" (the old output is kept at {_path(aside / 'tree')})" if aside is not None else ""
+            aside = None
+            raise InputError(
+                field, f"{_path(out_dir)} appeared while this command wrote it: it is left as it is, "
+                f"and this command's output is not written{kept}",
+            ) from None  # fmt: skip
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+        if aside is not None:
+            shutil.rmtree(aside, ignore_errors=True)
+
+
+def write_tree(
+    out_dir: Path | str,
+    writers: dict[str, Writer],
+    *,
+    replace: bool = False,
+    command: str = "",
+    field: str = "--out",
+    contents: Iterable[str] | None = None,
+) -> list[Path]:
+    """Write the files ``writers`` names (paths relative to ``out_dir``), and its marker, as one new ``out_dir``.
+
+    The marker lists ``contents`` (what the directory may come to hold, as patterns) or, by default, the files
+    written.
 
     The tree is built in a staging directory beside ``out_dir`` and renamed
-    into place; an existing ``out_dir`` is replaced whole.  On any failure or
-    interrupt the staging directory and the directories this call created are
-    removed, and an old ``out_dir`` stays as it was.
+    into place by :func:`publish_tree` (an old tool output there is replaced
+    whole with ``replace``).  On any failure or interrupt the staging
+    directory and the directories this call created are removed, and an old
+    ``out_dir`` stays as it was.
     """
     out_dir = Path(out_dir)
     created = _make_parents(out_dir.parent)
-    staging = old = None
+    staging = None
     try:
-        staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.staging-", dir=out_dir.parent))
-        for relative, write in writers.items():
+        staging = _new_dir(out_dir.parent, f".{out_dir.name}.staging-")
+        marker = text_writer(marker_text(writers if contents is None else contents, command))
+        for relative, write in {**writers, MARKER: marker}.items():
             target = staging / relative
             target.parent.mkdir(parents=True, exist_ok=True)
             write(target)
-        if out_dir.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.old-", dir=out_dir.parent))
-            os.replace(out_dir, old / "tree")
-        os.replace(staging, out_dir)
-        staging = None
+        publish_tree(staging, out_dir, replace=replace, field=field)
     except BaseException:
         if staging is not None:
             shutil.rmtree(staging, ignore_errors=True)
-        if old is not None and (old / "tree").exists() and not out_dir.exists():
-            os.replace(old / "tree", out_dir)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-        _remove_created(created)
+        if not out_dir.exists():
+            _remove_created(created)
         raise
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
     return [out_dir / relative for relative in writers]
+
+
+def temporary_pattern(relative: str) -> str:
+    """The names :func:`write_into` gives the temporary file of ``relative`` (a path or pattern), as a pattern."""
+    path = Path(relative)
+    return str(path.with_name(f".{path.stem}.*.tmp{path.suffix}"))
 
 
 def _temporary_beside(path: Path) -> Path:
     # The temporary name keeps the suffix: writers such as matplotlib's savefig choose the format by it.
-    fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent)
-    os.close(fd)
-    return Path(name)
+    while True:
+        candidate = path.parent / f".{path.stem}.{secrets.token_hex(4)}.tmp{path.suffix}"
+        try:
+            os.close(os.open(candidate, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))  # the umask applies
+            return candidate
+        except FileExistsError:
+            continue
 
 
 def write_into(directory: Path | str, writers: dict[str, Writer]) -> list[Path]:

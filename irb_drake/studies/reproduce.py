@@ -10,7 +10,7 @@ import numpy as np
 
 from irb_drake.analysis.desired_path import desired_path_sigma6
 from irb_drake.io.cases import BUILTIN_CASES, Case
-from irb_drake.io.outputs import Writer, text_writer, write_into, write_tree
+from irb_drake.io.outputs import OutputDir, Writer, text_writer, write_into
 from irb_drake.io.run_files import run_writers
 from irb_drake.model.robot import IRB2000, RobotTable
 from irb_drake.sim.simulation import CaseResult, run_case
@@ -161,15 +161,15 @@ def figure_writers(results: dict[str, CaseResult], desired) -> dict[str, Callabl
 
 
 def reproduce(
-    out_dir: Path | None,
+    out_dir: OutputDir | None,
     docs_dir: Path | None = None,
     cases: Iterable[Case] | None = None,
     progress: Callable[[str], None] = print,
 ) -> dict[str, CaseResult]:
     """Run the cases and write ``out_dir``: ``report.md``, ``figures/`` and one folder per case.
 
-    ``out_dir`` is written as a whole, replacing an old one (see
-    :func:`irb_drake.io.outputs.write_tree`).  With ``docs_dir`` the files
+    ``out_dir`` is written as a whole, replacing an old output of the tool's
+    where it allows it (see :func:`irb_drake.io.outputs.write_tree`).  With ``docs_dir`` the files
     ``docs_dir/results.md`` (the same report) and ``docs_dir/figures/*.png``
     are refreshed too.  Check the places first with
     :func:`irb_drake.io.outputs.check_output_dir` and ``check_docs_dir``.
@@ -185,10 +185,10 @@ def reproduce(
         tree: dict[str, Writer] = {"report.md": text_writer(markdown), **figures}
         for name, result in results.items():
             tree.update({f"{name}/{file}": write for file, write in run_writers(result, LOG_FORMATS).items()})
-        write_tree(out_dir, tree)
+        out_dir.write(tree)
         progress(
-            f"wrote {out_dir / 'report.md'}, {len(figures)} figures and summary.json, log.npz/.csv/.mat "
-            f"of {len(results)} cases under {out_dir}"
+            f"wrote {out_dir.path / 'report.md'}, {len(figures)} figures and summary.json, log.npz/.csv/.mat "
+            f"of {len(results)} cases under {out_dir.path}"
         )
     if docs_dir is not None:
         write_into(docs_dir, {"results.md": text_writer(markdown), **figures})

@@ -16,6 +16,7 @@ again elsewhere, with the same result.
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import os
 import re
@@ -24,15 +25,17 @@ import sys
 import threading
 import time
 from collections.abc import Callable
+from concurrent.futures import CancelledError
 from dataclasses import dataclass
 from pathlib import Path
 
+from distributed.comm.core import CommClosedError
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from irb_drake.errors import InputError, quote
 from irb_drake.io.servers import DEFAULT_CONNECT_TIMEOUT_S
 from irb_drake.studies.monte_carlo.chunk import run_chunk
-from irb_drake.studies.monte_carlo.dataset import StudySpec, completed_chunks, write_chunk
+from irb_drake.studies.monte_carlo.dataset import StudySpec, completed_chunks, pending_chunks, write_chunk
 
 _ADDRESS = re.compile(r"^tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.-]+):(\d{1,5})$")
 
@@ -143,15 +146,48 @@ def _start_local_cluster(workers: int):
             signal.signal(signal.SIGINT, previous)
 
 
+class SchedulerLost(Exception):
+    """The connection to the Dask scheduler broke while chunks were under way: finished chunks are kept."""
+
+
+async def _identify(scheduler: str, timeout_s: float) -> dict:
+    """The scheduler's answer to Dask's ``identity`` call, the whole exchange within ``timeout_s``."""
+    from distributed.comm import connect
+
+    async def exchange():
+        comm = await connect(scheduler, timeout=timeout_s)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    return await asyncio.wait_for(exchange(), timeout_s)
+
+
 def _connect(scheduler: str, timeout_s: float):
+    """A client of the Dask scheduler at ``scheduler``.
+
+    Dask's own ``Client(timeout=...)`` bounds the TCP connection but not the handshake after it, so a
+    listener that is not a Dask scheduler (an HTTP server, a silent port) would hold it forever: the whole
+    exchange is tried first, with the deadline on all of it.
+    """
     from distributed import Client
 
     try:
+        identity = asyncio.run(_identify(scheduler, timeout_s))
+        if not isinstance(identity, dict) or identity.get("type") != "Scheduler":
+            raise OSError(f"it answered, but not as a Dask scheduler: {str(identity)[:40]}")
         return Client(scheduler, timeout=f"{timeout_s}s", set_as_default=False)
-    except (OSError, TimeoutError) as err:
+    except (OSError, TimeoutError, ValueError) as err:
         reason = str(err).splitlines()[0] if str(err) else type(err).__name__
         raise InputError("--scheduler", f"no Dask scheduler answered at {quote(scheduler)} within {timeout_s:g} s "
                          f"({quote(reason)})") from None  # fmt: skip
+
+
+#: Chunks submitted ahead of those finished, per worker thread: enough to keep every worker busy, while the
+#: client's memory does not grow with the number of chunks.
+_IN_FLIGHT_PER_THREAD = 4
 
 
 def run_chunks(
@@ -168,8 +204,9 @@ def run_chunks(
 
     ``on_chunk(chunk, client)`` is called after each chunk is written (``client`` is None in process).
     """
-    pending = sorted(set(range(spec.chunks)) - completed_chunks(out_dir))
-    total_runs = sum(spec.chunk_runs(c) for c in pending)
+    done = completed_chunks(out_dir)
+    total_runs = spec.runs - sum(spec.chunk_runs(c) for c in done if c < spec.chunks)
+    total_chunks = spec.chunks - len({c for c in done if c < spec.chunks})
     start = time.perf_counter()
 
     def finished(chunk: int, table, client) -> None:
@@ -180,9 +217,9 @@ def run_chunks(
 
     if workers is None and scheduler is None:
         bar = _Progress(total_runs, progress)
-        for chunk in pending:
+        for chunk in pending_chunks(spec, done):
             finished(chunk, run_chunk(spec, chunk), None)
-        return ExecutionReport("in process", len(pending), bar.done, time.perf_counter() - start)
+        return ExecutionReport("in process", total_chunks, bar.done, time.perf_counter() - start)
 
     from distributed import Client, as_completed
 
@@ -200,17 +237,39 @@ def run_chunks(
     startup_s = time.perf_counter() - start
     bar = _Progress(total_runs, progress)
     start = time.perf_counter()
+    identity = spec.identity()  # task keys: two studies on one scheduler never share a result
+    pending = pending_chunks(spec, done)
+    finished_chunks = 0
     try:
-        futures = {
-            client.submit(_chunk_task, spec, chunk, threads, key=f"irb-drake-study-{spec.seed}-{chunk}"): chunk
-            for chunk in pending
-        }
-        for future in as_completed(list(futures), loop=client.loop):
+        window = _IN_FLIGHT_PER_THREAD * max(1, sum(client.nthreads().values()))
+        futures = {}
+
+        def submit_next() -> None:
+            chunk = next(pending, None)
+            if chunk is not None:
+                key = f"irb-drake-study-{identity}-{chunk}"
+                futures[client.submit(_chunk_task, spec, chunk, threads, key=key)] = chunk
+
+        for _ in range(window):
+            submit_next()
+        queue = as_completed(list(futures), loop=client.loop)
+        for future in queue:
             table = future.result()
             future.release()
-            finished(futures[future], table, client)
+            finished(futures.pop(future), table, client)
+            finished_chunks += 1
+            before = set(futures)
+            submit_next()
+            queue.update(set(futures) - before)
+    except (CancelledError, CommClosedError, OSError) as err:
+        if isinstance(err, OSError) and not isinstance(err, CommClosedError | ConnectionError):
+            raise  # writing the chunk failed (a full disk): the command line's I/O error
+        raise SchedulerLost(
+            f"lost the Dask scheduler at {quote(where)} after {finished_chunks} of {total_chunks} chunks "
+            f"({type(err).__name__}); the finished chunks are kept: the same command with --resume runs the rest"
+        ) from None
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
-    return ExecutionReport(where, len(pending), bar.done, time.perf_counter() - start, startup_s)
+    return ExecutionReport(where, total_chunks, bar.done, time.perf_counter() - start, startup_s)

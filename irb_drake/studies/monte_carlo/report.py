@@ -36,6 +36,7 @@ CONFIDENCE = 0.95
 _Z = 1.959963984540054
 #: Tail quantile reported beside the median.
 TAIL = 0.99
+REPORT = "study.md"
 FIGURE_ECDF = "figures/study_ecdf.png"
 FIGURE_KINDS = "figures/study_kinds.png"
 
@@ -329,7 +330,7 @@ def study_writers(table: pa.Table, spec: StudySpec, executions: list[dict]) -> d
     """Writers of ``study.md`` and its figures, by path relative to the output (or documents) folder."""
     text = study_markdown(table, spec, executions)
     return {
-        "study.md": lambda path: Path(path).write_text(text, encoding="utf-8"),
+        REPORT: lambda path: Path(path).write_text(text, encoding="utf-8"),
         FIGURE_ECDF: lambda path: _plot_ecdf(table, Path(path)),
         FIGURE_KINDS: lambda path: _plot_kinds(table, Path(path)),
     }
