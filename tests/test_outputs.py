@@ -208,7 +208,7 @@ def test_an_interrupt_is_one_line_with_its_exit_code_and_leaves_nothing(tmp_path
     out = tmp_path / "parent" / "out"
     proc = cli("reproduce", "--out", str(out), "--force")
     first = proc.stdout.readline()  # the first case is done: the run is under way
-    assert first.startswith("[1/7]"), first
+    assert first.startswith("[1/8]"), first
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == code, err

@@ -20,7 +20,7 @@ def test_reproduce_writes_report_figures_and_exports_for_shortened_cases(tmp_pat
     lines = []
     out, docs = tmp_path / "out", tmp_path / "docs"
     reproduce(check_output_dir("--out", out), docs, cases=cases, progress=lines.append)
-    assert [line.split(":")[0] for line in lines[: len(cases)]] == [f"[{i}/7] {c.name}" for i, c in enumerate(cases, 1)]
+    assert [line.split(":")[0] for line in lines[: len(cases)]] == [f"[{i}/8] {c.name}" for i, c in enumerate(cases, 1)]
     assert "0.600 s simulated in" in lines[0]
     report = (out / "report.md").read_text()
     assert report == (docs / "results.md").read_text()

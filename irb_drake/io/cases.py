@@ -169,8 +169,10 @@ BUILTIN_CASES: dict[str, Case] = {
     for c in (
         _trajectory1("traj1-dls", scheme="dls"),
         _trajectory1("traj1-wdls", scheme="wdls", w_min=0.1),
-        _trajectory1("traj1-dls-fb", scheme="dls", feedback_gain=12.0),
-        _trajectory1("traj1-wdls-fb", scheme="wdls", w_min=0.1, feedback_gain=12.0),
+        # Section V: "repeated with a feedback correction term according to (25) and (26) with K = diag(12...12)":
+        # K = 12 I, not the shaped gain of eq. 27 (docs/method.md, section 6)
+        _trajectory1("traj1-dls-fb", scheme="dls", feedback_gain=12.0, gain_shaping=False),
+        _trajectory1("traj1-wdls-fb", scheme="wdls", w_min=0.1, feedback_gain=12.0, gain_shaping=False),
         _trajectory2("traj2-a", scheme="dls", estimator="two"),
         _trajectory2("traj2-b", scheme="dls", estimator="one"),
     )

@@ -40,15 +40,25 @@ def expected_outcome(case: Case) -> str | None:
     )
 
 
-#: The extra run of the report: Trajectory 1, DLS with feedback, rho = 1 everywhere.
-ABLATION = "traj1-dls-fb-no-shaping"
+#: The report's extra runs: the paper's remedy of eq. 27, the shaped feedback gain, on the two feedback cases,
+#: which follow the text of Section V (K = 12 I by eqs. 25-26).
+SHAPED = {"traj1-dls-fb": "traj1-dls-fb-shaped", "traj1-wdls-fb": "traj1-wdls-fb-shaped"}
+#: The sentences of the paper the feedback cases follow (``docs/method.md``, section 6).
+FEEDBACK_READING = (
+    'Section V: "The same experiments were repeated with a feedback correction term according to (25) and (26) '
+    'with K = diag(12...12)". It names K, not K0, and cites (25) and (26), not the shaping of (27); and '
+    "Section III-D motivates rho = 0 inside the singular region by what this case shows: \"if a velocity is "
+    "assigned along a near-degenerate direction and a nonzero gain is used for the feedback correction term, "
+    'the error e will eventually approach zero; however, the resulting joint velocities may cause the '
+    'manipulator to reach the joint limits".'
+)
 
 
-def ablation_case(base: Case) -> Case:
-    """``base`` with the feedback gain shaping of eq. 27 switched off."""
+def shaped_case(base: Case) -> Case:
+    """``base``, a feedback case of the paper, with the gain shaping rho of eq. 27 (the paper's remedy)."""
     from dataclasses import replace
 
-    return base.replace(name=ABLATION, ik=replace(base.ik, gain_shaping=False))
+    return base.replace(name=SHAPED[base.name], ik=replace(base.ik, gain_shaping=True))
 
 
 @dataclass
@@ -125,6 +135,15 @@ def _mean(x: np.ndarray) -> float:
     return float(x.mean()) if x.size else float("nan")
 
 
+def first_zero_crossing_s(t: np.ndarray, x: np.ndarray) -> float:
+    """When ``x`` first changes sign, interpolated linearly between the two samples around it [s]."""
+    k = np.flatnonzero(np.sign(x[1:]) != np.sign(x[:-1]))
+    if not k.size:
+        return float("nan")
+    i = int(k[0])
+    return float(t[i] + (t[i + 1] - t[i]) * x[i] / (x[i] - x[i + 1]))
+
+
 def _peak(summary) -> tuple[float, int]:
     peaks = summary.peak_joint_speed_rad_s
     j = int(np.argmax(peaks))
@@ -144,18 +163,22 @@ def build_report(
     # --- Trajectory 1, no feedback -------------------------------------------------------------
     d, w = S["traj1-dls"], S["traj1-wdls"]
     eps = results["traj1-dls"].case.ik.epsilon
-    peak, joint = _peak(d)
-    t_peak_d = float(L["traj1-dls"]["t"][int(np.argmax(np.abs(L["traj1-dls"]["qdot"][:-1, joint - 1])))])
-    verdict, phrase = _ratio_verdict(peak, PAPER["traj1-dls"]["peak_speed"])
+    peaks = {}
+    for name, label in (("traj1-dls", "DLS"), ("traj1-wdls", "WDLS")):
+        peak, joint = _peak(S[name])
+        t_peak = float(L[name]["t"][int(np.argmax(np.abs(L[name]["qdot"][:-1, joint - 1])))])
+        peaks[label] = (peak, joint, t_peak, _ratio_verdict(peak, PAPER["traj1-dls"]["peak_speed"]))
+    saturated = [name for name in ("traj1-dls", "traj1-wdls") if S[name].saturation_intervals_s]
     add(
         Row(
-            "T1 DLS",
+            "T1 DLS and WDLS",
             "peak joint speed",
-            "about 2 rad/s, feasible",
-            f"{peak:.2f} rad/s (joint {joint}), no saturation" if not d.saturation_intervals_s else f"{peak:.2f}",
-            verdict,
-            f"{phrase}; the peak is at {t_peak_d:.3f} s, with the ideal servo (other servos: "
-            '"What the model leaves open").',
+            'about 2 rad/s, feasible ("In both cases")',
+            "; ".join(f"{label} {v[0]:.2f} rad/s (joint {v[1]}, at {v[2]:.3f} s)" for label, v in peaks.items())
+            + (", no saturation" if not saturated else f", saturated: {', '.join(saturated)}"),
+            _worst(*(v[3][0] for v in peaks.values())),
+            "; ".join(f"{label} {v[3][1]}" for label, v in peaks.items())
+            + ', with the ideal servo (other servos: "What the model leaves open").',
         )
     )
     why = {
@@ -201,24 +224,31 @@ def build_report(
         )
     )
     t_sing = d.time_of_min_sigma6_s
+    t_cross = first_zero_crossing_s(L["traj1-dls"]["t"], L["traj1-dls"]["q"][:, 4])
+    q5_path = np.abs(desired_path_configurations(results["traj1-dls"].case, L["traj1-dls"]["p_desired"], robot)[:, 4])
+    t_near = float(L["traj1-dls"]["t"][int(np.argmin(q5_path))])
     add(
         Row(
             "T1",
             "time of the wrist singularity",
             "about 0.6 s",
-            f"{t_sing:.3f} s (smallest sigma6 with DLS)",
-            _time_verdict(t_sing, PAPER["traj1-dls"]["t_singularity"]),
-            f"{abs(t_sing - PAPER['traj1-dls']['t_singularity']):.3f} s "
-            + ("earlier" if t_sing < PAPER["traj1-dls"]["t_singularity"] else "later")
-            + " than the paper's time.",
+            f"{t_cross:.3f} s, where the damped arm (DLS) crosses q5 = 0 (smallest sigma6 at {t_sing:.3f} s); "
+            f"the desired path comes closest at {t_near:.3f} s",
+            _time_verdict(t_cross, PAPER["traj1-dls"]["t_singularity"]),
+            f"{abs(t_cross - PAPER['traj1-dls']['t_singularity']):.3f} s "
+            + ("earlier" if t_cross < PAPER["traj1-dls"]["t_singularity"] else "later")
+            + " than the paper's time. The reconstructed desired path never reaches the singularity: it comes "
+            f"within {q5_path.min():.3f} rad of q5 = 0 at {t_near:.3f} s; the damped arm, "
+            "which lags the path there, crosses q5 = 0 later.",
         )
     )
 
     # --- Trajectory 1, feedback -------------------------------------------------------------------
-    f, fw, ab = S["traj1-dls-fb"], S["traj1-wdls-fb"], S[ABLATION]
-    region = _region(L["traj1-dls-fb"], eps)
+    f, fw = S["traj1-dls-fb"], S["traj1-wdls-fb"]
+    fs, fws = S[SHAPED["traj1-dls-fb"]], S[SHAPED["traj1-wdls-fb"]]
+    region = _region(L[SHAPED["traj1-dls-fb"]], eps)
     dq = f.joint_displacement_rad
-    dq_ab = ab.joint_displacement_rad
+    dq_s = fs.joint_displacement_rad
     path = desired_path_configurations(results["traj1-dls-fb"].case, L["traj1-dls-fb"]["p_desired"], robot)
     path_dq = path[-1] - path[0]
     path_speed = np.abs(np.diff(path[:, [3, 5]], axis=0)).max() / float(L["traj1-dls-fb"]["t"][1])
@@ -230,14 +260,11 @@ def build_report(
             PAPER["traj1-dls-fb"]["saturation"],
             _joint_list(f.saturation_intervals_s) + f"; peak {max(f.peak_joint_speed_rad_s):.2f} rad/s",
             "agrees" if sat_46 else "differs",
-            (
-                "As reported."
-                if sat_46
-                else f"rho of eq. 27 is 0 while sigma6_hat <= epsilon, from {region[0]:.2f} to {region[1]:.2f} s, and "
-                "joints 4 and 6 do not saturate. With the correction kept on inside the region "
-                "(gain_shaping = false) they do: "
-                f"{_joint_list([iv for iv in ab.saturation_intervals_s if iv[0] in (4, 6)])}."
-            ),
+            ("Joints 4 and 6 saturate, as reported." if sat_46 else "Joints 4 and 6 do not saturate.")
+            + " With the gain shaping of eq. 27 (the paper's remedy, rho = 0 while sigma6_hat <= epsilon, here "
+            f"from {region[0]:.2f} to {region[1]:.2f} s): "
+            f"{_joint_list([iv for iv in fs.saturation_intervals_s if iv[0] in (4, 6)])}, peak "
+            f"{max(fs.peak_joint_speed_rad_s):.2f} rad/s.",
         )
     )
     add(
@@ -248,7 +275,8 @@ def build_report(
             f"{f.final_translation_error_m:.4f} m, {f.final_orientation_error_rad:.4f} rad at the end",
             "agrees" if f.target_reached else "differs",
             f"The correction removes {1 - f.final_translation_error_m / d.final_translation_error_m:.0%} of "
-            "the translation error left without feedback.",
+            "the translation error left without feedback; with the shaping of eq. 27 the run ends at "
+            f"{fs.final_translation_error_m:.4f} m, {fs.final_orientation_error_rad:.4f} rad.",
         )
     )
     turn_verdict = _worst(
@@ -263,15 +291,12 @@ def build_report(
             "about +-pi",
             f"{dq[3]:+.2f} rad and {dq[5]:+.2f} rad",
             turn_verdict,
-            (
-                "As reported."
-                if turned
-                else f"q5 ends at {results['traj1-dls-fb'].logs['q'][-1, 4]:+.2f} rad; (q4 + pi, -q5, q6 + pi) is the "
-                "same end-effector pose, so a turn of joints 4 and 6 by pi is the other wrist branch. The exact "
-                f"solution on the desired path turns joints 4 and 6 by {path_dq[3]:+.2f} and "
-                f"{path_dq[5]:+.2f} rad (at up to {path_speed:.1f} rad/s), and so does the ablation without gain "
-                f"shaping ({dq_ab[3]:+.2f}, {dq_ab[5]:+.2f} rad), the branch the paper reports."
-            ),
+            ("As reported" if turned else "Not the turn the paper reports")
+            + f"; the exact solution on the desired path turns joints 4 and 6 by {path_dq[3]:+.2f} and "
+            f"{path_dq[5]:+.2f} rad (at up to {path_speed:.1f} rad/s). With the shaping of eq. 27 they turn by "
+            f"{dq_s[3]:+.2f} and {dq_s[5]:+.2f} rad: q5 ends at "
+            f"{results[SHAPED['traj1-dls-fb']].logs['q'][-1, 4]:+.2f} rad, and (q4 + pi, -q5, q6 + pi) is the same "
+            "end-effector pose, the other wrist branch.",
         )
     )
     peak_fw, joint_fw = _peak(fw)
@@ -286,7 +311,9 @@ def build_report(
                 _bound_verdict(peak_fw, PAPER["traj1-wdls-fb"]["peak_below"]),
                 "agrees" if fw.target_reached else "differs",
             ),
-            "Saturation: " + _joint_list(fw.saturation_intervals_s) + ".",
+            "Saturation: " + _joint_list(fw.saturation_intervals_s) + f". With the shaping of eq. 27: peak "
+            f"{max(fws.peak_joint_speed_rad_s):.2f} rad/s, final {fws.final_translation_error_m:.4f} m, "
+            f"{fws.final_orientation_error_rad:.4f} rad.",
         )
     )
     gap = {
@@ -387,8 +414,8 @@ def build_report(
             "missed: the estimate follows sigma5 after the crossing",
             f"at {t_w:.3f} s sigma6_hat = {est_b:.4f} while sigma6 = {true_b:.4f}; no crossing detected",
             "agrees" if est_b > 2 * true_b and not b.sigma_crossings_s else "differs",
-            f"Damping there is {float(L['traj2-b']['damping'][k]):.4f} against "
-            f"{float(L['traj2-a']['damping'][k]):.4f} with two estimates.",
+            "The estimate tracks sigma5 after the crossing, as reported; what that does to the damping is the "
+            "next row but one.",
         )
     )
     qdot1_b, qdot1_a = L["traj2-b"]["qdot"][:-1, 0], L["traj2-a"]["qdot"][:-1, 0]
@@ -411,18 +438,21 @@ def build_report(
             + ("" if saturated_1 else " Below the limit, so not the saturation the paper reports."),
         )
     )
-    k_w = int(np.argmin(np.abs(L["traj2-b"]["t"][:-1] - t_w)))
+    lambda_b, lambda_a = float(L["traj2-b"]["damping"][k]), float(L["traj2-a"]["damping"][k])
+    lower = lambda_a / max(lambda_b, 1e-12)  # how many times lower b's damping is than a's, there
     add(
         Row(
             "T2 b) sigma6 only",
-            "joint 1 at the wrist singularity",
-            "driven towards its limit by the low damping there (the missed singularity)",
-            f"at {t_w:.3f} s: {float(qdot1_b[k_w]):.2f} rad/s in b), {float(qdot1_a[k_w]):.2f} rad/s in a); "
-            f"largest |qdot1| up to then {float(np.abs(qdot1_b[: k_w + 1]).max()):.2f} rad/s in b)",
-            _ratio_verdict(abs(float(qdot1_b[k_w])), abs(reported))[0],
-            f"b) runs joint 1 {abs(float(qdot1_b[k_w])) / max(abs(float(qdot1_a[k_w])), 1e-12):.2f}x as fast as a) "
-            f"there, with damping {float(L['traj2-b']['damping'][k_w]):.4f} against "
-            f"{float(L['traj2-a']['damping'][k_w]):.4f}.",
+            "damping around the wrist singularity",
+            "a low damping factor (the missed singularity)",
+            f"at {t_w:.3f} s: lambda = {lambda_b:.4f} in b), {lambda_a:.4f} in a) (lambda_max = "
+            f"{results['traj2-b'].case.ik.lambda_max:g})",
+            "agrees" if lower >= SAME_MAGNITUDE_FACTOR else "same magnitude" if lower >= AGREE_FACTOR else "differs",
+            f"b)'s damping is {lower:.2f}x lower than a)'s there (agrees: at least {SAME_MAGNITUDE_FACTOR:g}x lower; "
+            f"same magnitude: {AGREE_FACTOR:g}x). The estimate b) follows, sigma5 = {est_b:.4f}, still lies inside "
+            f"the singular region (epsilon = {results['traj2-b'].case.ik.epsilon:g}), so eq. 10 still damps; "
+            f"joint 1 runs at {float(L['traj2-b']['qdot'][k, 0]):.2f} rad/s in b) against "
+            f"{float(L['traj2-a']['qdot'][k, 0]):.2f} rad/s in a) there.",
         )
     )
     smaller = (
@@ -465,14 +495,14 @@ def build_report(
             "",
         )
     )
-    for name in ("traj1-dls", "traj1-wdls", "traj1-dls-fb", "traj1-wdls-fb", "traj2-a", "traj2-b", ABLATION):
+    for name in ("traj1-dls", "traj1-wdls", "traj1-dls-fb", "traj1-wdls-fb", "traj2-a", "traj2-b", *SHAPED.values()):
         der(Row(name, "speed saturation", "", _joint_list(S[name].saturation_intervals_s), "", ""))
     der(
         Row(
             "T1 DLS + feedback",
             "joints 4 and 6 displacement",
             "about +-pi",
-            f"{dq[3]:+.2f}, {dq[5]:+.2f} rad; without gain shaping {dq_ab[3]:+.2f}, {dq_ab[5]:+.2f} rad; "
+            f"{dq[3]:+.2f}, {dq[5]:+.2f} rad; with the shaping of eq. 27 {dq_s[3]:+.2f}, {dq_s[5]:+.2f} rad; "
             f"exact IK on the desired path {path_dq[3]:+.2f}, {path_dq[5]:+.2f} rad",
             "",
             "",
@@ -515,8 +545,9 @@ FIGURES = (
     ("fig09_traj2_joint_velocities.png", "Fig. 9: joint velocities, Trajectory 2."),
     ("fig10_traj2_errors_singular_values.png", "Fig. 10: error norms and singular values, Trajectory 2."),
     (
-        "ablation_traj1_dls_fb_gain_shaping.png",
-        "Ablation: Trajectory 1, DLS with feedback, with (solid) and without (dashed) the gain shaping of eq. 27.",
+        "traj1_dls_fb_gain_shaping.png",
+        "Trajectory 1, DLS with feedback: K = 12 I as the text has it (solid), and the gain shaping of eq. 27, "
+        "the paper's remedy (dashed).",
     ),
 )
 
@@ -529,13 +560,18 @@ def render_markdown(
     lines = [
         "# Section V of the paper, reproduced",
         "",
-        f"Generated by `irb-drake reproduce` from {len(results) - 1} built-in case studies and one ablation "
-        f"(`{ABLATION}`); do not edit by hand.",
+        f"Generated by `irb-drake reproduce` from {len(results) - len(SHAPED)} built-in case studies and the "
+        f"paper's remedy of eq. 27 on the two feedback cases ({', '.join(f'`{n}`' for n in SHAPED.values())}); "
+        "do not edit by hand.",
         "Paper: Chiaverini, Siciliano, Egeland, *Review of the damped least-squares inverse kinematics with "
         "experiments on an industrial robot manipulator*, IEEE TCST 2(2), 1994. The paper's numbers come from "
         "the real IRb 2000; ours from the Drake diagram with ideal joint-increment servos (speed and range "
         f"saturation, no dynamics) at T = {CONTROL_PERIOD_S * 1e3:g} ms and the reconstructed kinematic table of "
         "`docs/method.md`.",
+        "",
+        "**The feedback cases follow the text.** `traj1-dls-fb` and `traj1-wdls-fb` use the feedback correction "
+        "of eqs. 25-26 with K = 12 I (`gain_shaping = false`); the shaped gain of eq. 27, which the paper proposes "
+        "as the remedy, runs beside them. The reading rests on the paper's own words: " + FEEDBACK_READING,
         "",
         "## Reported quantities",
         "",
@@ -563,7 +599,8 @@ def render_markdown(
     lines += [
         "",
         f"Of {len(report.rows)} reported quantities, {counts['agrees']} agree, {counts['same magnitude']} have the "
-        f"same magnitude and {counts['differs']} differ. Verdict bands: a value agrees within a factor "
+        f"same magnitude and {counts['differs']} {'differs' if counts['differs'] == 1 else 'differ'}. "
+        "Verdict bands: a value agrees within a factor "
         f"{AGREE_FACTOR:g} of the paper's and has the same magnitude within a factor {SAME_MAGNITUDE_FACTOR:g}; "
         f"a value the paper gives as a bound agrees below it and has the same magnitude below "
         f"{SAME_MAGNITUDE_FACTOR:g}x it; a time agrees within {AGREE_TIME_S:g} s and has the same magnitude "

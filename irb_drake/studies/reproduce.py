@@ -14,7 +14,7 @@ from irb_drake.io.outputs import OutputDir, Writer, text_writer, write_into
 from irb_drake.io.run_files import run_writers
 from irb_drake.model.robot import IRB2000, RobotTable
 from irb_drake.sim.simulation import CaseResult, run_case
-from irb_drake.studies.paper_report import ABLATION, FIGURES, ablation_case, build_report, render_markdown
+from irb_drake.studies.paper_report import FIGURES, SHAPED, build_report, render_markdown, shaped_case
 from irb_drake.studies.servo_study import FIGURE as SERVO_FIGURE
 from irb_drake.studies.servo_study import ServoRun, plot_servo_study, servo_study, servo_study_lines
 from irb_drake.viz.paper_figures import Curve, plot_errors_and_singular_values, plot_joint_angles, plot_joint_velocities
@@ -23,8 +23,8 @@ LOG_FORMATS = ("npz", "csv", "mat")
 
 
 def reproduction_cases() -> list[Case]:
-    """The six built-in cases and the gain-shaping ablation."""
-    return [*BUILTIN_CASES.values(), ablation_case(BUILTIN_CASES["traj1-dls-fb"])]
+    """The six built-in cases and the paper's remedy of eq. 27 on the two feedback cases."""
+    return [*BUILTIN_CASES.values(), *(shaped_case(BUILTIN_CASES[name]) for name in SHAPED)]
 
 
 def run_all(cases: Iterable[Case], progress: Callable[[str], None] = print) -> dict[str, CaseResult]:
@@ -145,11 +145,11 @@ def figure_writers(results: dict[str, CaseResult], desired) -> dict[str, Callabl
             t2_labels,
             "Trajectory 2 (DLS): errors and singular values",
         ),
-        "ablation_traj1_dls_fb_gain_shaping.png": (
+        "traj1_dls_fb_gain_shaping.png": (
             plot_joint_velocities,
-            ("traj1-dls-fb", ABLATION),
-            ("rho of eq. 27", "rho = 1 (no shaping)"),
-            "Trajectory 1, DLS with feedback: gain shaping on and off",
+            ("traj1-dls-fb", SHAPED["traj1-dls-fb"]),
+            ("K = 12 I (eqs. 25-26, the text)", "rho K of eq. 27 (the remedy)"),
+            "Trajectory 1, DLS with feedback: K = 12 I, and the gain shaping of eq. 27",
         ),
     }
     assert set(plans) == {name for name, _ in FIGURES}

@@ -3,9 +3,10 @@
 Every case of the reproduction runs with each servo of :data:`SERVO_GRID` on
 the batch engine (bitwise the Diagram, tested), and the same report is built
 from the runs, so each servo gets its own verdicts.  The table follows the
-behaviours the ideal servo misses: the saturation and the turn of joints 4
-and 6 in Trajectory 1 with feedback, the time of its wrist singularity, and
-joint 1 in Trajectory 2 b.
+behaviours a servo may change: the saturation and the turn of joints 4 and 6
+in Trajectory 1 with feedback (K = 12 I, as the text has it), when the arm
+crosses the wrist singularity in Trajectory 1, and joint 1 and the damping
+around the wrist singularity in Trajectory 2 b.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from irb_drake.loop.closed_loop import simulate_batch
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
 from irb_drake.sim.simulation import CaseResult
-from irb_drake.studies.paper_report import Report, build_report
+from irb_drake.studies.paper_report import Report, build_report, first_zero_crossing_s
 
 #: Lags of 0.5 to 8 control periods and delays of 1 to 8 periods: the plausible range of a 1990s joint servo.
 SERVO_GRID = (
@@ -78,8 +79,8 @@ def _saturation_46(result: CaseResult) -> str:
 def servo_study_lines(runs: list[ServoRun]) -> list[str]:
     """The table of the section "What the model leaves open"."""
     lines = [
-        "| servo | T1 DLS + fb: joints 4, 6 saturated | turn of joints 4, 6 [rad] | T1 DLS: smallest sigma6 at [s] "
-        "| T2 b: joint 1 peak [rad/s] (at [s]) | T2 b: joint 1 at the wrist singularity [rad/s] "
+        "| servo | T1 DLS + fb: joints 4, 6 saturated | turn of joints 4, 6 [rad] | T1 DLS: crosses q5 = 0 at [s] "
+        "| T2 b: joint 1 peak [rad/s] (at [s]) | T2 b: damping at the wrist singularity (a: two estimates) "
         "| agree / same magnitude / differ |",
         "|---|---|---|---|---|---|---|",
     ]
@@ -89,11 +90,13 @@ def servo_study_lines(runs: list[ServoRun]) -> list[str]:
         qdot1 = b.logs["qdot"][:-1, 0]
         k_peak = int(np.argmax(np.abs(qdot1)))
         t_wrist = run.results["traj2-a"].summary.time_of_min_sigma6_s
-        k_wrist = int(np.argmin(np.abs(b.logs["t"][:-1] - t_wrist)))
+        k_wrist = int(np.argmin(np.abs(b.logs["t"] - t_wrist)))
+        lambda_a = float(run.results["traj2-a"].logs["damping"][k_wrist])
+        crossing = first_zero_crossing_s(dls.logs["t"], dls.logs["q"][:, 4])
         lines.append(
             f"| {run.servo.label} | {_saturation_46(fb)} | {turn[3]:+.2f}, {turn[5]:+.2f} "
-            f"| {dls.summary.time_of_min_sigma6_s:.3f} | {qdot1[k_peak]:.2f} ({float(b.logs['t'][k_peak]):.3f}) "
-            f"| {qdot1[k_wrist]:.2f} | {run.report.tally_text()} |"
+            f"| {crossing:.3f} | {qdot1[k_peak]:.2f} ({float(b.logs['t'][k_peak]):.3f}) "
+            f"| {float(b.logs['damping'][k_wrist]):.4f} ({lambda_a:.4f}) | {run.report.tally_text()} |"
         )
     return lines
 
