@@ -361,14 +361,25 @@ def _cmd_study_scale(args) -> int:
 
 
 def _cmd_fit(args) -> int:
-    from irb_drake.studies.reconstruction_fit import FIGURE, adoptable, fit_markdown, plot_loss, search, today_of
+    from irb_drake.io.cases import BUILTIN_CASES
+    from irb_drake.studies.reconstruction_fit import (
+        FIGURE,
+        adoptable,
+        fit_markdown,
+        plot_loss,
+        search,
+        sign_variants,
+        today_of,
+    )
     from irb_drake.studies.reproduce import reproduction_cases
 
     out_dir = _out_dir(args, Path("runs") / "fit")
     docs = _docs_dir(args)
     evaluations = search(reproduction_cases())
+    t1, t2 = BUILTIN_CASES["traj1-dls"], BUILTIN_CASES["traj2-a"]
+    variants = sign_variants(t1, t2)
     writers = {
-        "reconstruction_fit.md": text_writer(fit_markdown(evaluations)),
+        "reconstruction_fit.md": text_writer(fit_markdown(evaluations, variants, t1.ik.epsilon)),
         FIGURE: lambda path: plot_loss(evaluations, path),
     }
     files = out_dir.write(writers)

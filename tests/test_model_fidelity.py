@@ -90,3 +90,40 @@ def test_the_servo_grid_runs_with_the_candidate_table_on_the_batch_engine():
     np.testing.assert_allclose(result.logs["p_desired"][0], start.p_m, atol=1e-12)
     sigma = np.linalg.svd(k.J, compute_uv=False)
     np.testing.assert_allclose(result.logs["jacobian_singular_values"], sigma, rtol=1e-12, atol=1e-14)
+
+
+def test_the_trajectories_pin_the_signs_the_singularity_conditions_leave_free(rng):
+    """docs/method.md, section 1: of the eight tables that the base heading, the direction of q4 and the sign of
+    q5 make, only this one runs Trajectory 1 near the wrist singularity and gives Trajectory 2's two crossings.
+    A variant is run in this table, its move turned and its q4 and q5 flipped; the turn is checked here on a table
+    of its own, joint 1's offset turned, read by MultibodyPlant from its URDF: its poses are this table's turned
+    about z (so the law, which is invariant under a rotation of the task, runs the turned move alike)."""
+    from dataclasses import replace
+
+    from irb_drake.io.cases import BUILTIN_CASES
+    from irb_drake.studies.reconstruction_fit import SIGN_VARIANTS, TODAY_SIGNS, sign_variants
+
+    t1, t2 = BUILTIN_CASES["traj1-dls"], BUILTIN_CASES["traj2-a"]
+    runs = sign_variants(t1, t2)
+    near = [r.variant for r in runs if r.min_sigma6_t1 < 0.1 * t1.ik.epsilon]
+    two = [r.variant for r in runs if r.crossings_t2 == 2]
+    assert len({r.variant for r in runs}) == len(SIGN_VARIANTS) == 8
+    # as docs/method.md says: near in two (this table and its mirror in q4), two crossings in two, both in one
+    assert near == [TODAY_SIGNS, replace(TODAY_SIGNS, joint4=-1)] and len(two) == 2
+    assert [v for v in near if v in two] == [TODAY_SIGNS]
+    heading = next(v.heading_rad for v in SIGN_VARIANTS if v.heading_rad != 0)
+    dh = list(IRB2000.dh)
+    dh[0] = replace(dh[0], theta_offset_rad=dh[0].theta_offset_rad + heading)
+    table = replace(IRB2000, name="turned", dh=tuple(dh))
+    plant = MultibodyPlant(0.0)
+    add_irb2000(plant, table, urdf=urdf_text(table))
+    plant.Finalize()
+    context = plant.CreateDefaultContext()
+    c, s = np.cos(heading), np.sin(heading)
+    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    qs = random_configurations(rng, 20)
+    k = kinematics(qs)
+    for i, q in enumerate(qs):
+        p, R, _ = drake_pose_and_jacobian(plant, context, q)
+        np.testing.assert_allclose(p, Rz @ k.p_m[i], atol=1e-9)
+        np.testing.assert_allclose(R, Rz @ k.R[i], atol=1e-9)

@@ -4,9 +4,10 @@ The parameters the scan lost (``docs/method.md``, section 1) that take
 continuous values are searched on the grid :data:`CANDIDATES`: the upper-arm
 length a2, the elbow offset a3, the speed limit of joints 1 to 3, and the
 servo (:data:`SERVO_CANDIDATES`).  The signs of alpha and the theta offsets
-are not searched: they are fixed by the singularity conditions the paper
-states, which ``tests/test_kinematics.py`` checks in this table's joint
-coordinates.
+are discrete, and not searched.  The singularity conditions the paper states
+do not pin them (both are unchanged by the base heading, the direction of q4
+and the sign of q5); the trajectories do: :func:`sign_variants` runs
+Trajectories 1 and 2 in each of the eight variants those three choices make.
 
 Each candidate runs the reproduction's cases on the batch engine and gets
 the report's verdicts.  The loss (:data:`VERDICT_LOSS`) adds 0 for a row
@@ -180,11 +181,86 @@ def fit_lines(evaluations: list[Evaluation]) -> list[str]:
     return lines
 
 
+@dataclass(frozen=True)
+class SignVariant:
+    """One of the tables the singularity conditions allow: the base turned by ``heading_rad`` about z (an
+    offset of joint 1 of pi/2 + heading), and the directions of joints 4 and 5 (+1 as in the table, -1 reversed).
+    """
+
+    heading_rad: float
+    joint4: int
+    joint5: int
+
+    def label(self) -> str:
+        heading = "pi/2" if self.heading_rad == 0.0 else "-pi/2"
+        return f"offset 1 {heading}, q4 {'+-'[self.joint4 < 0]}, q5 {'+-'[self.joint5 < 0]}"
+
+    def case(self, case: Case) -> Case:
+        """``case`` in this variant, written in the table's own coordinates: a variant's joint angles q are the
+        table's (joint 4 and 5 flipped where reversed), and its base frame is the table's turned by the heading,
+        so the move ``dp`` given in it is ``Rz(-heading) dp`` in the table's (the law is invariant under both)."""
+        c, s = np.cos(self.heading_rad), np.sin(self.heading_rad)
+        dp = np.array(case.dp)
+        q0 = np.array(case.q0) * np.array([1, 1, 1, self.joint4, self.joint5, 1])
+        return case.replace(q0=tuple(q0), dp=(c * dp[0] + s * dp[1], -s * dp[0] + c * dp[1], dp[2]))
+
+
+SIGN_VARIANTS = tuple(SignVariant(h, j4, j5) for h in (0.0, np.pi) for j4 in (1, -1) for j5 in (1, -1))
+TODAY_SIGNS = SIGN_VARIANTS[0]
+
+
+@dataclass(frozen=True)
+class VariantRun:
+    variant: SignVariant
+    min_sigma6_t1: float
+    """Trajectory 1 (DLS): the smallest singular value of J over the run."""
+    crossings_t2: int
+    """Trajectory 2 a (two estimates): the crossings detected."""
+
+
+def sign_variants(trajectory1: Case, trajectory2: Case) -> list[VariantRun]:
+    """Trajectories 1 and 2 in each of :data:`SIGN_VARIANTS`, on the batch engine."""
+    from irb_drake.loop.closed_loop import simulate_batch
+
+    t1 = simulate_batch([v.case(trajectory1) for v in SIGN_VARIANTS])
+    t2 = simulate_batch([v.case(trajectory2) for v in SIGN_VARIANTS])
+    smallest = t1.logs["jacobian_singular_values"][:, :, 5].min(axis=1)
+    crossings = t2.logs["estimate_crossing"].sum(axis=1)
+    return [VariantRun(v, float(smallest[i]), int(crossings[i])) for i, v in enumerate(SIGN_VARIANTS)]
+
+
+def sign_variant_lines(runs: list[VariantRun], epsilon: float) -> list[str]:
+    """The section on what pins the signs and offsets: a row per variant."""
+    near = [r for r in runs if r.min_sigma6_t1 < 0.1 * epsilon]
+    two = [r for r in runs if r.crossings_t2 == 2]
+    both = [r.variant.label() for r in near if r in two]
+    lines = [
+        "## What pins the signs and offsets: the trajectories",
+        "",
+        "The singularity conditions of `docs/method.md` (section 1) hold in every variant below: they do not "
+        "involve the base heading, and q5 = 0 does not depend on the directions of joints 4 and 5. The paper's "
+        f"trajectories tell the variants apart. Trajectory 1 passes near the wrist singularity (smallest sigma6 "
+        f"below {0.1 * epsilon:g}, a tenth of epsilon) in {len(near)} of {len(runs)}; Trajectory 2 gives the "
+        f"paper's two crossings in {len(two)} of {len(runs)}; both hold in {len(both)} "
+        f"({'; '.join(both) or 'none'}). Variants that differ only in the direction of joint 4 start Trajectory 1 "
+        "at the same pose (q4 = 0 there) and so run it alike.",
+        "",
+        "| variant | T1 DLS: smallest sigma6 | T2 a: crossings detected |",
+        "|---|---|---|",
+    ]
+    for r in runs:
+        mark = " (this table)" if r.variant == TODAY_SIGNS else ""
+        lines.append(f"| {r.variant.label()}{mark} | {r.min_sigma6_t1:.4f} | {r.crossings_t2} |")
+    return lines
+
+
 FIGURE = "figures/reconstruction_fit_loss.png"
 
 
-def fit_markdown(evaluations: list[Evaluation]) -> str:
-    return "\n".join([*fit_lines(evaluations), "", f"![loss over a2 and a3]({FIGURE})", ""])
+def fit_markdown(evaluations: list[Evaluation], variants: list[VariantRun], epsilon: float) -> str:
+    return "\n".join([
+        *fit_lines(evaluations), "", f"![loss over a2 and a3]({FIGURE})", "", *sign_variant_lines(variants, epsilon), ""
+    ])  # fmt: skip
 
 
 def plot_loss(evaluations: list[Evaluation], path) -> None:
