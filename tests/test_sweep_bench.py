@@ -137,3 +137,18 @@ def test_the_flop_count_of_a_cycle_is_the_hand_count_of_its_algorithms():
     assert counts["sigma5"] == solve + 2 * n + 2 * n + normalise  # and the deflation (v6 . z) v6
     assert counts["kinematics"] > 0 and counts["trig_calls"] == 12  # sine and cosine of six joint angles
     assert counts["total"] == sum(counts[p] for p in ("kinematics", "dls_solve", "sigma6", "sigma5", "other"))
+
+
+def test_counted_as_the_paper_counts_the_solve_and_the_estimates_are_the_papers_numbers():
+    """Section IV: 466 flops for the DLS solve, 92 for the sigma6 estimate, 115 for sigma5. Our count differs only
+    by the additions that start each sum at zero (6 sums of J^T v and 21 of the upper half of J^T J; one sum in
+    the sigma6 estimate's norm, two in sigma5's, the norm and the deflation's v6 . z) and by the square root each
+    estimate takes of sigma_hat^2, which the paper keeps (eq. 12)."""
+    from irb_drake.studies.flop_count import count_cycle_flops
+
+    counts = count_cycle_flops()
+    assert counts["accumulator_starts"]["dls_solve"] == 6 + 21
+    assert (counts["accumulator_starts"]["sigma6"], counts["accumulator_starts"]["sigma5"]) == (1, 2)
+    assert (counts["estimate_square_roots"]["sigma6"], counts["estimate_square_roots"]["sigma5"]) == (1, 1)
+    paper = {"dls_solve": 466, "sigma6": 92, "sigma5": 115}
+    assert {part: counts["as_the_paper_counts"][part] for part in paper} == paper

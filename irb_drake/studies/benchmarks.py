@@ -15,9 +15,10 @@ Measured in one process, on the configurations of a Trajectory 1 run:
   without its loggers;
 * the batch engine: 10,000 Trajectory-1 runs at once.
 
-The paper's budget is the reference: one 12 ms period per cycle, about 800
-flops on a 25 MHz Motorola 68040 (127 kinematics and Jacobian, 466 DLS solve,
-92 sigma6 estimate, 115 sigma5 estimate).
+The paper's controller is the reference: one cycle per 12 ms period on a 25 MHz
+Motorola 68040, whose parts the paper counts (127 flops kinematics and Jacobian,
+466 DLS solve, 92 sigma6 estimate, 115 sigma5 estimate; their sum, 800, is ours:
+the paper states no total).
 """
 
 from __future__ import annotations
@@ -482,8 +483,8 @@ def benchmarks_markdown(r: dict) -> str:
         "Kinematics, Jacobian, wrist weighting, feedback term, DLS solve by Cholesky, both singular-value "
         f"estimates and the command limits (weighted DLS, two estimates), on the {c['ours']['configurations']} "
         "configurations of a Trajectory 1 run, each call timed on its own, implementations interleaved, "
-        f"{c['ours']['calls']} calls each. The paper's budget was one period, {PAPER_BUDGET_S * 1e3:g} ms, for "
-        f"about {sum(PAPER_FLOPS.values())} flops (below).",
+        f"{c['ours']['calls']} calls each. The paper's controller ran one cycle per {PAPER_BUDGET_S * 1e3:g} ms "
+        f"period; the parts of it the paper counts sum to {sum(PAPER_FLOPS.values())} flops (below).",
         "",
         "| implementation | median [us] | 99th percentile [us] | share of the period | vs Drake's QP |",
         "|---|---|---|---|---|",
@@ -508,16 +509,24 @@ def benchmarks_markdown(r: dict) -> str:
             "## Floating-point operations per cycle",
             "",
             f"Counted by an {f['method']}, over the {f['cycles_counted']} cycles of `{f['case']}`: the median, "
-            f"the range in brackets; besides, {f['trig_calls']} sines and cosines (kinematics).",
+            f"the range in brackets; besides, {f['trig_calls']} sines and cosines (kinematics). Counted as the paper "
+            "counts: without the additions that start a sum at zero (`s = 0.0; s += ...`; the paper counts an inner "
+            "product of n terms as n products and n - 1 additions) and without the estimates' square roots of "
+            "sigma_hat^2 (the paper keeps the squares, eq. 12). The rest of the law (weighting, damping, feedback, "
+            f"limits, the fault gate) is in none of the paper's counts, and {sum(PAPER_FLOPS.values())} is our sum "
+            "of its four, not a total it states.",
             "",
-            "| part | ours | the paper (Section IV) |",
-            "|---|---|---|",
+            "| part | ours | ours, as the paper counts (sum starts, estimates' roots) | the paper (Section IV) |",
+            "|---|---|---|---|",
             *(
                 f"| {_PART_LABELS[part]} | {f[part]} [{f[part + '_range'][0]}-{f[part + '_range'][1]}] "
-                f"| {PAPER_FLOPS.get(part, 'not counted')} |"
+                f"| {f['as_the_paper_counts'][part]} ({f['accumulator_starts'][part]}, "
+                f"{f['estimate_square_roots'][part]}) | {PAPER_FLOPS.get(part, 'not counted')} |"
                 for part in PARTS
             ),
-            f"| total | {f['total']} | {sum(PAPER_FLOPS.values())} |",
+            f"| the four parts the paper counts | {sum(f[p] for p in PAPER_FLOPS)} "
+            f"| {sum(f['as_the_paper_counts'][p] for p in PAPER_FLOPS)} | {sum(PAPER_FLOPS.values())} (our sum) |",
+            f"| total | {f['total']} | {sum(f['as_the_paper_counts'].values())} | |",
             "",
         ]
         if k.get("cpu_mhz"):

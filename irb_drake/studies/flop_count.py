@@ -15,6 +15,14 @@ function is on the call stack:
   ``if track_sigma5:`` block (with the solve it calls);
 * ``other``: the rest (weighting, damping, feedback, limits, the fault gate).
 
+Counted as the paper counts (Section IV): a sum written ``s = 0.0; s += a * b``
+adds to an exact zero first, where the paper's count of an inner product of n
+terms is n products and n - 1 additions, and the estimates take the square
+roots of ``sigma_hat^2``, which the paper does not (it computes the squares,
+eq. 12).  Both are tallied apart, per part (``accumulator_starts`` and
+``estimate_square_roots``), and :func:`count_cycle_flops` gives the count
+without them beside ours.
+
 ``python -m irb_drake.studies.flop_count`` prints the counts of every
 cycle of Trajectory 1 (weighted DLS), as JSON.
 """
@@ -38,7 +46,11 @@ class _Tally:
     def __init__(self):
         self.flops = dict.fromkeys(PARTS, 0)
         self.trig = dict.fromkeys(PARTS, 0)
+        self.starts = dict.fromkeys(PARTS, 0)
+        self.roots = dict.fromkeys(PARTS, 0)
         self.sigma5_lines: tuple[int, int] = (0, 0)
+        #: Where the estimates take sigma_hat = sqrt(sigma_hat^2): the function's name and the line.
+        self.sigma_root: tuple[str, int] = ("", 0)
 
     def part(self) -> str:
         frame = sys._getframe(2)
@@ -76,6 +88,8 @@ class Counted:
         return self._op(o, lambda a, b: a + b)
 
     def __radd__(self, o):
+        if o == 0:  # a plain zero on the left: a sum's start, ``s = 0.0; s += ...`` in the source
+            TALLY.starts[TALLY.part()] += 1
         return self._op(o, lambda a, b: b + a)
 
     def __sub__(self, o):
@@ -154,6 +168,9 @@ class _CountingMath:
         return Counted(function(float(x)))
 
     def sqrt(self, x):
+        caller = sys._getframe(1)
+        if (caller.f_code.co_name, caller.f_lineno) == TALLY.sigma_root:  # sigma_hat from sigma_hat^2 (eq. 12)
+            TALLY.roots[TALLY.part()] += 1
         return self._call(TALLY.flops, self._m.sqrt, x)
 
     def sin(self, x):
@@ -252,13 +269,15 @@ def _count_in_this_process() -> dict:
     start = next(i for i, line in enumerate(source) if "if track_sigma5:" in line)
     end = next(i for i, line in enumerate(source) if "if crossed:" in line)
     TALLY.sigma5_lines = (first + start, first + end)
+    source, first = inspect.getsourcelines(estimator._normalised)
+    TALLY.sigma_root = ("_normalised", first + next(i for i, line in enumerate(source) if "return math.sqrt(" in line))
 
     per_cycle = []
     steps = len(logs["t"])
     for k in range(steps):
         p_d, v_d = desired_motion(k * CONTROL_PERIOD_S, start_pose[0], case.dp, case.duration, case.blend)
         for part in PARTS:
-            TALLY.flops[part] = TALLY.trig[part] = 0
+            TALLY.flops[part] = TALLY.trig[part] = TALLY.starts[part] = TALLY.roots[part] = 0
         est_out, out = _CountingNumpy.empty(layout.estimate_size(6)), _CountingNumpy.empty(layout.output_size(6))
         closed_loop.closed_form_cycle(
             counted(logs["q"][k]), counted(p_d), counted(start_pose[1]), counted(v_d), counted(estimates[-1]),
@@ -266,7 +285,8 @@ def _count_in_this_process() -> dict:
             counted(model.speed_limits_rad_s), CONTROL_PERIOD_S, est_out, out,
         )  # fmt: skip
         estimates.append(np.array([float(x) for x in est_out]))
-        per_cycle.append({"flops": dict(TALLY.flops), "trig": dict(TALLY.trig)})
+        per_cycle.append({"flops": dict(TALLY.flops), "trig": dict(TALLY.trig), "starts": dict(TALLY.starts),
+                          "roots": dict(TALLY.roots)})  # fmt: skip
     return {"case": COUNT_CASE, "cycles": per_cycle}
 
 
@@ -279,11 +299,16 @@ def count_cycle_flops() -> dict:
     if done.returncode != 0:
         raise RuntimeError(f"the flop count failed: {(done.stderr.strip().splitlines() or ['no message'])[-1]}")
     cycles = json.loads(done.stdout)["cycles"]
-    summary = {}
+    summary: dict = {}
     for part in PARTS:
         counts = np.array([c["flops"][part] for c in cycles])
         summary[part] = int(np.median(counts))
         summary[f"{part}_range"] = [int(counts.min()), int(counts.max())]
+    summary["accumulator_starts"] = {p: int(np.median([c["starts"][p] for c in cycles])) for p in PARTS}
+    summary["estimate_square_roots"] = {p: int(np.median([c["roots"][p] for c in cycles])) for p in PARTS}
+    summary["as_the_paper_counts"] = {
+        p: int(np.median([c["flops"][p] - c["starts"][p] - c["roots"][p] for c in cycles])) for p in PARTS
+    }
     totals = np.array([sum(c["flops"].values()) for c in cycles])
     summary["total"] = int(np.median(totals))
     summary["total_range"] = [int(totals.min()), int(totals.max())]
