@@ -117,3 +117,40 @@ def test_pose_error_stacks_translation_over_orientation(rng):
     R = rotation([1, 2, 3], 0.4)
     e = pose_error([1.0, 2.0, 3.0], R, [1.5, 2.0, 2.0], R)
     np.testing.assert_allclose(e, [0.5, 0.0, -1.0, 0, 0, 0], atol=1e-15)
+
+
+def _frame4_rotation(q):
+    """R_04 of this table's modified Denavit-Hartenberg chain, formed here from the rows (docs/method.md, section 1):
+    ``T_{i-1,i} = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(q_i + offset_i) TransZ(d_i)``, rotations only."""
+    from irb_drake.model.robot import IRB2000
+
+    def rot_x(a):
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+    def rot_z(a):
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+    R = np.eye(3)
+    for row, angle in zip(IRB2000.dh[:4], q[:4], strict=True):
+        R = R @ rot_x(row.alpha_rad) @ rot_z(angle + row.theta_offset_rad)
+    return R
+
+
+def test_eq_23_in_the_papers_frame_of_link_4_is_the_weighting_along_n(rng):
+    """The paper: W = blockdiag(I, R4 diag(1, 1, w) R4^T), R4 a frame of link 4 whose z axis is the infeasible
+    direction. Ours: W = blockdiag(I, I - (1 - w) n n^T), n = z4 x z5 from the Jacobian. In this table's frames the
+    infeasible direction is frame 4's x axis, so the paper's R4 is R_04 with its axes relabelled (y, z, x)."""
+    for q in random_configurations(rng, 50):
+        R04 = _frame4_rotation(q)
+        n = wrist_normal(kinematics(q).J)
+        assert abs(float(np.dot(n, R04[:, 0]))) == pytest.approx(1.0, abs=1e-12)  # n is frame 4's x axis
+        R4 = R04[:, [1, 2, 0]]
+        assert np.linalg.det(R4) == pytest.approx(1.0)
+        w = rng.uniform(0.1, 1.0)
+        paper = np.eye(6)
+        paper[3:, 3:] = R4 @ np.diag([1.0, 1.0, w]) @ R4.T
+        X = np.eye(6)
+        weight_rows(n, w, X)  # the law's W, applied to the identity
+        np.testing.assert_allclose(X, paper, atol=1e-12)

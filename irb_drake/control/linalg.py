@@ -1,9 +1,10 @@
 """The damped normal equations and their solution without an inverse (paper eqs. 4, 28-30).
 
 ``(J^T J + lambda^2 I) qdot = J^T v`` (eq. 4) is solved as the paper does: form
-``y = J^T v`` and ``M = J^T J + lambda^2 I`` (eq. 28), factor ``M = G^T G`` by
-Cholesky (eq. 29), then two triangular solves ``G^T z = y``, ``G qdot = z``
-(eq. 30).  The factor is reused by the singular-value estimates.
+``y = J^T v`` (eq. 28), then solve the linear system ``(J^T J + lambda^2 I) qdot = y``
+(eq. 29) through the Cholesky factorisation ``J^T J + lambda^2 I = G^T G``
+(eq. 30): two triangular solves, ``G^T z = y`` and ``G qdot = z``.  The factor is
+reused by the singular-value estimates.
 
 A redundant arm (n > 6) has ``n - 6`` zero singular values in ``J^T J``, which
 the estimates would find instead of sigma6; its cycle uses the task-space form
@@ -46,7 +47,8 @@ def copy_into(dst, src):
 
 @njit(cache=True)
 def normal_equations(J, v, lambda2, M, y):
-    """``M = J^T J + lambda^2 I`` and ``y = J^T v`` (eq. 28), written into ``M`` (n, n) and ``y`` (n,)."""
+    """``y = J^T v`` (eq. 28) and ``M = J^T J + lambda^2 I``, the matrix of eq. 29, written into ``y`` (n,) and
+    ``M`` (n, n)."""
     rows, n = J.shape
     for i in range(n):
         s = 0.0
@@ -73,7 +75,7 @@ def damped_gram(A, lambda2, M):
 
 @njit(cache=True)
 def cholesky_upper(M, G):
-    """Upper triangular ``G`` with ``M = G^T G`` (eq. 29; Golub and Van Loan, algorithm 4.2.2).
+    """Upper triangular ``G`` with ``M = G^T G`` (eq. 30; Golub and Van Loan, algorithm 4.2.2).
 
     Returns False, and leaves ``G`` incomplete, when ``M`` is not numerically positive definite.
     """
@@ -97,7 +99,8 @@ def cholesky_upper(M, G):
 
 @njit(cache=True)
 def cholesky_solve(G, b, x):
-    """``x`` with ``G^T G x = b`` (eq. 30): forward substitution with ``G^T``, back substitution with ``G``."""
+    """``x`` with ``G^T G x = b`` (eq. 29 through the factor of eq. 30): forward substitution with ``G^T``, back
+    substitution with ``G``."""
     n = G.shape[0]
     for i in range(n):
         t = b[i]
@@ -113,7 +116,7 @@ def cholesky_solve(G, b, x):
 
 @njit(cache=True)
 def damped_system(J, v, lambda2, M, y):
-    """The damped system of J (6, n): the joint-space form (eq. 28) when ``M`` is (n, n), the task-space form
+    """The damped system of J (6, n): the joint-space form (eqs. 28-29) when ``M`` is (n, n), the task-space form
     (``M = J J^T + lambda^2 I``, ``y = v``) when ``M`` is (6, 6) and n > 6."""
     if M.shape[0] == J.shape[1]:
         normal_equations(J, v, lambda2, M, y)
