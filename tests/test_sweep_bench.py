@@ -100,9 +100,13 @@ def test_two_sweeps_write_identical_csvs(tmp_path, capsys):
     assert a == b and len(a.splitlines()) == 3
 
 
-def test_bench_command_writes_its_json_and_markdown(tmp_path, capsys):
+def test_bench_command_writes_its_json_and_markdown(tmp_path, capsys, monkeypatch):
     import json
 
+    import irb_drake.model.urdf
+
+    # an installed package has no checkout's models/: the bench builds its plants from the table's URDF text
+    monkeypatch.setattr(irb_drake.model.urdf, "URDF_PATH", tmp_path / "no-checkout" / "irb2000.urdf")
     out = ["--json", str(tmp_path / "b.json"), "--markdown", str(tmp_path / "b.md")]
     assert main(["bench", "--no-start-times", *out]) == 0
     results = json.loads((tmp_path / "b.json").read_text())

@@ -21,6 +21,8 @@ import numpy as np
 from irb_drake.model.robot import IRB2000, RobotTable
 
 #: Where the committed model lives in a source checkout.
+#: The committed URDF, in a checkout (``scripts/generate_urdf.py`` writes it, a test keeps it equal to
+#: :func:`urdf_text`). Commands do not read it: they parse :func:`urdf_text`, so an installed package needs none.
 URDF_PATH = Path(__file__).resolve().parents[2] / "models" / "irb2000.urdf"
 
 _ORANGE = "0.95 0.45 0.05 1"

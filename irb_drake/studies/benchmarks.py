@@ -94,6 +94,19 @@ def _stats(times_s) -> dict:
     return {"median_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99)), "calls": int(us.size)}
 
 
+def _irb2000_plant():
+    """A finalized MultibodyPlant of the IRb 2000 from the URDF text its table generates (what
+    ``models/irb2000.urdf`` holds, so an installed package needs no checkout), its base and tool frames."""
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from irb_drake.model.urdf import add_irb2000
+
+    plant = MultibodyPlant(0.0)
+    add_irb2000(plant)
+    plant.Finalize()
+    return plant, plant.GetFrameByName("base_link"), plant.GetFrameByName("tool0")
+
+
 def bench_cycle(repeats: int = 20) -> dict:
     """Per-cycle cost of the cycle and of Drake's QP on the configurations of a Trajectory 1 (WDLS) run."""
     from irb_drake.control import layout
@@ -103,7 +116,6 @@ def bench_cycle(repeats: int = 20) -> dict:
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.model.kinematics import kinematics
     from irb_drake.model.plant_kinematics import PlantKinematics
-    from irb_drake.model.urdf import URDF_PATH
     from irb_drake.motion.blended_line import desired_motion
     from irb_drake.sim.simulation import run_case
     from irb_drake.studies.baselines.drake_diffik import DrakeDifferentialIK
@@ -120,7 +132,7 @@ def bench_cycle(repeats: int = 20) -> dict:
         estimates.append(est)
         est = ik_cycle(logs["q"][k], p_d[k], R_d, v_d[k], est, settings, model, CONTROL_PERIOD_S).estimate
     drake = DrakeDifferentialIK()
-    plant_model = PlantKinematics(URDF_PATH, "tool0", "base_link")
+    plant_model = PlantKinematics.from_plant(*_irb2000_plant())
     n = model.num_joints
     est_out, out = np.empty(layout.estimate_size(n)), np.empty(layout.output_size(n))
     telemetry = np.empty(layout.output_size(n) + layout.estimate_size(n))
@@ -312,8 +324,6 @@ def drake_integrator_run() -> Callable[[], float]:
         DifferentialInverseKinematicsIntegrator,
         DifferentialInverseKinematicsParameters,
     )
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import MultibodyPlant
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder, LeafSystem
     from pydrake.systems.primitives import ConstantValueSource, LogVectorOutput
@@ -322,14 +332,9 @@ def drake_integrator_run() -> Callable[[], float]:
     from irb_drake.io.cases import step_count
     from irb_drake.model.kinematics import kinematics
     from irb_drake.model.robot import IRB2000
-    from irb_drake.model.urdf import URDF_PATH
-
     case = BUILTIN_CASES["traj1-wdls"]
     steps = step_count(case.duration)
-    plant = MultibodyPlant(0.0)
-    Parser(plant).AddModels(str(URDF_PATH))
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link"))
-    plant.Finalize()
+    plant, _, _ = _irb2000_plant()
     start_pose = kinematics(np.array(case.q0))
     rotation = RotationMatrix(start_pose.R)
     path = PiecewisePose.MakeLinear(
