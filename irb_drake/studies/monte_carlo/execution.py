@@ -17,6 +17,7 @@ again elsewhere, with the same result.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import logging
 import os
 import re
@@ -25,11 +26,10 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from concurrent.futures import CancelledError
+from concurrent.futures import CancelledError, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from distributed.comm.core import CommClosedError
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from irb_drake.errors import InputError, quote
@@ -175,7 +175,8 @@ def _connect(scheduler: str, timeout_s: float):
     from distributed import Client
 
     try:
-        identity = asyncio.run(_identify(scheduler, timeout_s))
+        with ThreadPoolExecutor(1) as probe:  # a loop of its own, even where the caller's thread runs one
+            identity = probe.submit(asyncio.run, _identify(scheduler, timeout_s)).result()
         if not isinstance(identity, dict) or identity.get("type") != "Scheduler":
             raise OSError(f"it answered, but not as a Dask scheduler: {str(identity)[:40]}")
         return Client(scheduler, timeout=f"{timeout_s}s", set_as_default=False)
@@ -209,8 +210,11 @@ def run_chunks(
     total_chunks = spec.chunks - len({c for c in done if c < spec.chunks})
     start = time.perf_counter()
 
+    written: list[int] = []
+
     def finished(chunk: int, table, client) -> None:
         write_chunk(out_dir, chunk, table)
+        written.append(chunk)
         bar.advance(spec.chunk_runs(chunk))
         if on_chunk is not None:
             on_chunk(chunk, client)
@@ -219,7 +223,7 @@ def run_chunks(
         bar = _Progress(total_runs, progress)
         for chunk in pending_chunks(spec, done):
             finished(chunk, run_chunk(spec, chunk), None)
-        return ExecutionReport("in process", total_chunks, bar.done, time.perf_counter() - start)
+        return ExecutionReport("in process", len(written), bar.done, time.perf_counter() - start)
 
     from distributed import Client, as_completed
 
@@ -239,37 +243,42 @@ def run_chunks(
     start = time.perf_counter()
     identity = spec.identity()  # task keys: two studies on one scheduler never share a result
     pending = pending_chunks(spec, done)
-    finished_chunks = 0
+    futures: dict = {}
+
+    @contextlib.contextmanager
+    def scheduler_calls():
+        """A broken connection to the scheduler, in what is inside, as :class:`SchedulerLost` (writing a chunk
+        is outside: a full disk stays the command line's I/O error)."""
+        try:
+            yield
+        except (CancelledError, OSError) as err:
+            raise SchedulerLost(
+                f"lost the Dask scheduler at {quote(where)} after {len(written)} of {total_chunks} chunks "
+                f"({type(err).__name__}); the finished chunks are kept: the same command with --resume runs the rest"
+            ) from None
+
+    def top_up() -> list:
+        """Submit chunks until as many are in flight as the workers that are there now can take."""
+        window = _IN_FLIGHT_PER_THREAD * max(1, sum(client.nthreads().values()))  # workers may join later
+        submitted = []
+        while len(futures) < window and (chunk := next(pending, None)) is not None:
+            future = client.submit(_chunk_task, spec, chunk, threads, key=f"irb-drake-study-{identity}-{chunk}")
+            futures[future] = chunk
+            submitted.append(future)
+        return submitted
+
     try:
-        window = _IN_FLIGHT_PER_THREAD * max(1, sum(client.nthreads().values()))
-        futures = {}
-
-        def submit_next() -> None:
-            chunk = next(pending, None)
-            if chunk is not None:
-                key = f"irb-drake-study-{identity}-{chunk}"
-                futures[client.submit(_chunk_task, spec, chunk, threads, key=key)] = chunk
-
-        for _ in range(window):
-            submit_next()
-        queue = as_completed(list(futures), loop=client.loop)
+        with scheduler_calls():
+            queue = as_completed(top_up(), loop=client.loop)
         for future in queue:
-            table = future.result()
-            future.release()
+            with scheduler_calls():
+                table = future.result()
+                future.release()
             finished(futures.pop(future), table, client)
-            finished_chunks += 1
-            before = set(futures)
-            submit_next()
-            queue.update(set(futures) - before)
-    except (CancelledError, CommClosedError, OSError) as err:
-        if isinstance(err, OSError) and not isinstance(err, CommClosedError | ConnectionError):
-            raise  # writing the chunk failed (a full disk): the command line's I/O error
-        raise SchedulerLost(
-            f"lost the Dask scheduler at {quote(where)} after {finished_chunks} of {total_chunks} chunks "
-            f"({type(err).__name__}); the finished chunks are kept: the same command with --resume runs the rest"
-        ) from None
+            with scheduler_calls():
+                queue.update(top_up())
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
-    return ExecutionReport(where, total_chunks, bar.done, time.perf_counter() - start, startup_s)
+    return ExecutionReport(where, len(written), bar.done, time.perf_counter() - start, startup_s)
