@@ -15,12 +15,11 @@ from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
 from irb_drake.io.servo_spec import IDEAL_SERVO
 from irb_drake.loop.closed_loop import closed_loop_step
-from irb_drake.loop.telemetry import TELEMETRY_PORTS
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S as T
 from irb_drake.model.robot import IRB2000
 from irb_drake.motion.blended_line import desired_motion
-from irb_drake.sim.builders import build_case_diagram
+from irb_drake.sim.builders import TELEMETRY_PORTS, build_case_diagram
 from irb_drake.sim.simulation import run_case, simulate
 from irb_drake.systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo, SingularValueMonitor
 

@@ -38,14 +38,6 @@ from irb_drake.analysis.singular_values import monitor_values_of_run
 from irb_drake.control import layout
 from irb_drake.io.log_signals import LOGGED_SIGNALS, log_array
 
-#: The systems whose telemetry the case Diagram stacks, in this order (the keys of :func:`port_sizes` and
-#: :func:`split`), and the output port that is each one's telemetry.
-TELEMETRY_PORTS = {
-    "source": "telemetry",
-    "controller": "telemetry",
-    "servo": "telemetry",
-}
-
 #: The signals of ``LOGGED_SIGNALS`` that a case run computes after the run from its logs (the monitor's),
 #: rather than in a system of the Diagram at every step.
 AFTER_THE_RUN = ("singular_values", "jacobian_singular_values")
@@ -86,42 +78,13 @@ def monitor_size(n: int) -> int:
     return 2 * layout.solve_size(n)
 
 
-def port_sizes(systems: dict) -> dict[str, int]:
-    """The length of each system's telemetry port (``systems`` keyed as :data:`TELEMETRY_PORTS`), in that order."""
-    return {key: systems[key].GetOutputPort(port).size() for key, port in TELEMETRY_PORTS.items()}
-
-
 def split(logged: np.ndarray, sizes: dict[str, int]) -> dict[str, np.ndarray]:
-    """The telemetry vectors of the stacked ones ``logged`` (samples, sum of ``sizes``, from :func:`port_sizes`)."""
+    """The telemetry vectors of the stacked ones ``logged`` (samples, sum of ``sizes``, in their order)."""
     parts, start = {}, 0
     for key, size in sizes.items():
         parts[key] = logged[:, start : start + size]
         start += size
     return parts
-
-
-#: The pieces of the controller's telemetry that other systems of a case Diagram read (the servo its
-#: increments, the monitor the weighting), cut out by a C++ ``Demultiplexer`` (:func:`controller_cut`).
-CONTROLLER_PIECES = ("joint_increments", "wrist_weight", "weighting_direction")
-
-
-def controller_cut(n: int) -> tuple[list[int], dict[str, int]]:
-    """Sizes that cut the controller's telemetry into consecutive pieces, and which piece is each of
-    :data:`CONTROLLER_PIECES` (its output index on the ``Demultiplexer``)."""
-    slices = {**cycle_slices(n), "joint_increments": layout.dq_slice(n)}
-    cut: list[int] = []
-    index: dict[str, int] = {}
-    at = 0
-    for name in sorted(CONTROLLER_PIECES, key=lambda name: slices[name].start):
-        part = slices[name]
-        if part.start > at:
-            cut.append(part.start - at)
-        index[name] = len(cut)
-        cut.append(part.stop - part.start)
-        at = part.stop
-    if controller_size(n) > at:
-        cut.append(controller_size(n) - at)
-    return cut, index
 
 
 ArrayOrMaker = np.ndarray | Callable[[], np.ndarray]
@@ -207,8 +170,9 @@ def named_signals(
 
 
 def diagram_signals(telemetry: dict[str, np.ndarray], n: int, period_s: float, model) -> dict[str, np.ndarray]:
-    """Every signal of ``LOGGED_SIGNALS`` from the logged telemetry vectors (samples, components), keyed as
-    :data:`TELEMETRY_PORTS`; those of :data:`AFTER_THE_RUN` from the Jacobians of ``model`` at the logged ``q``."""
+    """Every signal of ``LOGGED_SIGNALS`` from the logged telemetry vectors (samples, components), keyed
+    ``source``, ``controller``, ``servo``; those of :data:`AFTER_THE_RUN` from the Jacobians of ``model`` at
+    the logged ``q``."""
     controller, servo = telemetry["controller"], telemetry["servo"]
     size, at = layout.output_size(n), servo_slices(n)
     return named_signals(

@@ -36,17 +36,55 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, OutputPort
 from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, Multiplexer, VectorLogSink
 
+from irb_drake.control import layout
 from irb_drake.io.cases import Case
 from irb_drake.io.log_signals import log_array
 from irb_drake.io.parameters import IKParameters
 from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
 from irb_drake.loop import telemetry
-from irb_drake.loop.telemetry import TELEMETRY_PORTS, diagram_signals
+from irb_drake.loop.telemetry import controller_size, cycle_slices, diagram_signals
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo, SingularValueMonitor
 
 DESIRED_MOTION_PORTS = ("desired_position", "desired_orientation", "desired_velocity")
+
+#: The systems whose telemetry the case Diagram stacks, in this order (the keys of :func:`port_sizes` and
+#: of :func:`irb_drake.loop.telemetry.split`'s parts), and the output port that is each one's telemetry.
+TELEMETRY_PORTS = {
+    "source": "telemetry",
+    "controller": "telemetry",
+    "servo": "telemetry",
+}
+
+
+def port_sizes(systems: dict) -> dict[str, int]:
+    """The length of each system's telemetry port (``systems`` keyed as :data:`TELEMETRY_PORTS`), in that order."""
+    return {key: systems[key].GetOutputPort(port).size() for key, port in TELEMETRY_PORTS.items()}
+
+
+#: The pieces of the controller's telemetry that other systems of a case Diagram read (the servo its
+#: increments, the monitor the weighting), cut out by a C++ ``Demultiplexer`` (:func:`controller_cut`).
+CONTROLLER_PIECES = ("joint_increments", "wrist_weight", "weighting_direction")
+
+
+def controller_cut(n: int) -> tuple[list[int], dict[str, int]]:
+    """Sizes that cut the controller's telemetry into consecutive pieces, and which piece is each of
+    :data:`CONTROLLER_PIECES` (its output index on the ``Demultiplexer``)."""
+    slices = {**cycle_slices(n), "joint_increments": layout.dq_slice(n)}
+    cut: list[int] = []
+    index: dict[str, int] = {}
+    at = 0
+    for name in sorted(CONTROLLER_PIECES, key=lambda name: slices[name].start):
+        part = slices[name]
+        if part.start > at:
+            cut.append(part.start - at)
+        index[name] = len(cut)
+        cut.append(part.stop - part.start)
+        at = part.stop
+    if controller_size(n) > at:
+        cut.append(controller_size(n) - at)
+    return cut, index
 
 
 @dataclass
@@ -54,7 +92,7 @@ class IKLoop:
     """The controller and servo of one closed loop, wired to each other.
 
     ``controller_outputs`` holds the controller's ports that other systems read
-    (:data:`~irb_drake.loop.telemetry.CONTROLLER_PIECES`): for a :class:`DampedLeastSquaresIK`, the
+    (:data:`~irb_drake.loop.CONTROLLER_PIECES`): for a :class:`DampedLeastSquaresIK`, the
     outputs of a C++ ``Demultiplexer`` of its ``telemetry``, which cost no call into Python; otherwise
     its own ports of those names.
     """
@@ -88,11 +126,11 @@ def add_ik_loop(
 
 
 def _controller_outputs(builder: DiagramBuilder, controller: LeafSystem) -> dict[str, OutputPort]:
-    """The ports of :data:`~irb_drake.loop.telemetry.CONTROLLER_PIECES` (see :class:`IKLoop`)."""
-    names = telemetry.CONTROLLER_PIECES
+    """The ports of :data:`~irb_drake.loop.CONTROLLER_PIECES` (see :class:`IKLoop`)."""
+    names = CONTROLLER_PIECES
     if not isinstance(controller, DampedLeastSquaresIK):
         return {name: controller.GetOutputPort(name) for name in names if controller.HasOutputPort(name)}
-    cut, index = telemetry.controller_cut(controller.GetInputPort("joint_positions").size())
+    cut, index = controller_cut(controller.GetInputPort("joint_positions").size())
     pieces = builder.AddSystem(Demultiplexer(cut))
     pieces.set_name(f"{controller.get_name()}_pieces")
     builder.Connect(controller.GetOutputPort("telemetry"), pieces.get_input_port())
@@ -175,8 +213,8 @@ def add_telemetry_logger(
     builder: DiagramBuilder, systems: dict[str, LeafSystem], period_s: float = CONTROL_PERIOD_S
 ) -> dict[str, VectorLogSink]:
     """One ``VectorLogSink``, ``log_telemetry``, of the systems' ``telemetry`` ports stacked in the order of
-    :data:`~irb_drake.loop.telemetry.TELEMETRY_PORTS`."""
-    stack = builder.AddSystem(Multiplexer(list(telemetry.port_sizes(systems).values())))
+    :data:`TELEMETRY_PORTS`."""
+    stack = builder.AddSystem(Multiplexer(list(port_sizes(systems).values())))
     stack.set_name("telemetry")
     for i, (key, port) in enumerate(TELEMETRY_PORTS.items()):
         builder.Connect(systems[key].GetOutputPort(port), stack.get_input_port(i))
@@ -200,14 +238,14 @@ class CaseDiagram:
     visualizer: object | None = None
 
     def systems(self) -> dict[str, LeafSystem]:
-        """The systems keyed as :data:`~irb_drake.loop.telemetry.TELEMETRY_PORTS`."""
+        """The systems keyed as :data:`TELEMETRY_PORTS`."""
         return {"source": self.source, "controller": self.controller, "servo": self.servo}
 
     def collect_logs(self, root_context) -> dict[str, np.ndarray]:
         """``{"t": sample times, signal: data, ...}``, every signal of ``LOGGED_SIGNALS``, from the telemetry."""
         log = self.loggers["telemetry"].FindLog(root_context)
         n = self.servo.GetOutputPort("joint_positions").size()
-        pieces = telemetry.split(log.data().T, telemetry.port_sizes(self.systems()))
+        pieces = telemetry.split(log.data().T, port_sizes(self.systems()))
         signals = diagram_signals(pieces, n, self.period_s, self.model)
         return {"t": log.sample_times().copy(), **signals}
 

@@ -34,8 +34,9 @@ import numpy as np
 
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.io.log_signals import LOGGED_SIGNALS
-from irb_drake.loop.telemetry import AFTER_THE_RUN, TELEMETRY_PORTS
+from irb_drake.loop.telemetry import AFTER_THE_RUN
 from irb_drake.model.robot import CONTROL_PERIOD_S
+from irb_drake.sim.builders import TELEMETRY_PORTS
 from irb_drake.studies.flop_count import PAPER_FLOPS, PARTS, count_cycle_flops
 
 PAPER_BUDGET_S = CONTROL_PERIOD_S
