@@ -208,13 +208,13 @@ def _cmd_animate(args) -> int:
 
 
 def _cmd_compare(args) -> int:
-    from irb_drake.studies.benchmarks import machine_description
+    from irb_drake.io.machine import machine_description
     from irb_drake.studies.compare import comparison_markdown, plot_comparison, run_comparison
 
     out_dir = _out_dir(args, Path("runs") / "compare")
     docs = _docs_dir(args)
     if docs is not None:
-        from irb_drake.studies.baselines.kdl_wdls import import_pykdl
+        from irb_drake.schemes.kdl_wdls import import_pykdl
 
         try:
             import_pykdl()
@@ -239,7 +239,7 @@ def _cmd_compare(args) -> int:
 def _cmd_bench(args) -> int:
     import json
 
-    from irb_drake.studies.benchmarks import benchmarks_markdown, run_benchmarks
+    from irb_drake.bench.benchmarks import benchmarks_markdown, run_benchmarks
 
     json_path = check_output_file("--json", args.json, suffixes=(".json",)) if args.json else None
     markdown_path = check_output_file("--markdown", args.markdown, suffixes=(".md",)) if args.markdown else None
@@ -300,10 +300,10 @@ def _cmd_soak(args) -> int:
 
 
 def _cmd_study(args) -> int:
-    from irb_drake.studies.benchmarks import machine_description
-    from irb_drake.studies.monte_carlo.cli_options import study_spec
-    from irb_drake.studies.monte_carlo.execution import SchedulerLost, check_scheduler_address
-    from irb_drake.studies.monte_carlo.study import prepare_out_dir, run_study
+    from irb_drake.io.machine import machine_description
+    from irb_drake.montecarlo.cli_options import study_spec
+    from irb_drake.montecarlo.execution import SchedulerLost, check_scheduler_address
+    from irb_drake.montecarlo.study import prepare_out_dir, run_study
 
     if args.workers is not None and args.scheduler is not None:
         raise InputError("--workers", "give --workers or --scheduler, not both")
@@ -337,9 +337,9 @@ def _cmd_study(args) -> int:
 
 
 def _cmd_study_scale(args) -> int:
-    from irb_drake.studies.benchmarks import machine_description
-    from irb_drake.studies.monte_carlo.cli_options import study_spec
-    from irb_drake.studies.monte_carlo.scale import measure_scale, scale_markdown
+    from irb_drake.io.machine import machine_description
+    from irb_drake.montecarlo.cli_options import study_spec
+    from irb_drake.montecarlo.scale import measure_scale, scale_markdown
 
     spec = study_spec(args)
     nodes = check_integer("--cluster-nodes", args.cluster_nodes, minimum=1, maximum=1_000_000)
@@ -495,7 +495,7 @@ def _add_out_options(parser, default: str, docs_help: str | None = None) -> None
 
 
 def _add_study_options(parser) -> None:
-    from irb_drake.studies.monte_carlo.cli_options import add_study_spec_options
+    from irb_drake.montecarlo.cli_options import add_study_spec_options
 
     add_study_spec_options(parser)
     _add_out_options(parser, "runs/study", "also refresh DIR/study.md and DIR/figures/study_*.png (e.g. docs)")
@@ -576,7 +576,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_study_options(sty)
     sty.set_defaults(func=_cmd_study)
     scl = sub.add_parser("study-scale", help="the study's runs/s in process and on 1 and 2 Dask workers")
-    from irb_drake.studies.monte_carlo.cli_options import DEFAULT_CLUSTER_NODES, add_study_spec_options
+    from irb_drake.montecarlo.cli_options import DEFAULT_CLUSTER_NODES, add_study_spec_options
 
     add_study_spec_options(scl)
     scl.add_argument(

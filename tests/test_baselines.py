@@ -7,9 +7,9 @@ import pytest
 
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.model.kinematics import jacobian, kinematics
-from irb_drake.studies.baselines import moveit_servo, sdls
-from irb_drake.studies.baselines.drake_diffik import DrakeDifferentialIK
-from irb_drake.studies.baselines.schemes import SCHEMES
+from irb_drake.schemes import moveit_servo, sdls
+from irb_drake.schemes.catalog import SCHEMES
+from irb_drake.schemes.drake_diffik import DrakeDifferentialIK
 from irb_drake.studies.compare import comparison_markdown, plot_comparison, run_comparison
 
 WELL_CONDITIONED = np.array([0.2, 0.1, -1.3, 0.6, 1.0, -0.3])
@@ -74,7 +74,7 @@ def test_drake_differential_ik_tracks_a_feasible_command():
 
 
 def test_kdl_chain_and_solver_match_the_package():
-    kdl_wdls = pytest.importorskip("irb_drake.studies.baselines.kdl_wdls")
+    kdl_wdls = pytest.importorskip("irb_drake.schemes.kdl_wdls")
     try:
         law = kdl_wdls.KDLWeightedDLS(epsilon=0.04, lambda_max=0.04)
     except ImportError as err:

@@ -22,15 +22,15 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
+import irb_drake.montecarlo.execution
 import irb_drake.sim.simulation
-import irb_drake.studies.monte_carlo.execution
 from irb_drake.cli import main
 from irb_drake.errors import InputError
 from irb_drake.io.outputs import MARKER, check_output_dir, write_tree
-from irb_drake.studies.monte_carlo.cli_options import DEFAULT_PARAMETERS
-from irb_drake.studies.monte_carlo.dataset import StudySpec, chunk_path, completed_chunks, read_results
-from irb_drake.studies.monte_carlo.execution import run_chunks
-from irb_drake.studies.monte_carlo.study import prepare_out_dir, run_study
+from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
+from irb_drake.montecarlo.dataset import StudySpec, chunk_path, completed_chunks, read_results
+from irb_drake.montecarlo.execution import run_chunks
+from irb_drake.montecarlo.study import prepare_out_dir, run_study
 
 REPO = Path(__file__).resolve().parent.parent
 STUDY = ["study", "--runs", "6", "--chunk-size", "2", "--diagram-every", "0", "--no-progress"]
@@ -107,7 +107,7 @@ def no_simulation(monkeypatch):
         raise AssertionError("simulated before the output place was checked")
 
     monkeypatch.setattr(irb_drake.sim.simulation, "run_case", simulated)
-    monkeypatch.setattr(irb_drake.studies.monte_carlo.study, "run_chunks", simulated)
+    monkeypatch.setattr(irb_drake.montecarlo.study, "run_chunks", simulated)
 
 
 # --- 1. --force replaces only what the tool wrote ------------------------------------------------------
@@ -326,7 +326,7 @@ def test_two_studies_with_one_seed_on_one_scheduler_keep_their_own_results(tmp_p
     options = ["study", "--runs", "4", "--chunk-size", "2", "--diagram-every", "0", "--no-progress",
                "--scheduler", address, "--seed", "3"]  # fmt: skip
     ran = []
-    real = irb_drake.studies.monte_carlo.execution.write_chunk
+    real = irb_drake.montecarlo.execution.write_chunk
 
     def second_study_while_the_first_holds_its_results(out_dir, chunk, table):
         if not ran:  # the first study's first chunk: its futures are still held on the scheduler
@@ -334,7 +334,7 @@ def test_two_studies_with_one_seed_on_one_scheduler_keep_their_own_results(tmp_p
             ran[0] = main([*options, "--epsilon", "0.08", "--out", str(tmp_path / "b")])
         return real(out_dir, chunk, table)
 
-    monkeypatch.setattr(irb_drake.studies.monte_carlo.execution, "write_chunk",
+    monkeypatch.setattr(irb_drake.montecarlo.execution, "write_chunk",
                         second_study_while_the_first_holds_its_results)  # fmt: skip
     assert main([*options, "--epsilon", "0.04", "--out", str(tmp_path / "a")]) == 0
     assert ran == [0]
@@ -349,7 +349,7 @@ def test_a_scheduler_lost_mid_study_is_one_line_with_its_exit_code_and_resume_co
     cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://", host="127.0.0.1",
                            dashboard_address="127.0.0.1:0")  # fmt: skip
     out = tmp_path / "s"
-    real = irb_drake.studies.monte_carlo.execution.write_chunk
+    real = irb_drake.montecarlo.execution.write_chunk
 
     def lose_the_scheduler_after_the_first_chunk(out_dir, chunk, table):
         path = real(out_dir, chunk, table)
@@ -357,7 +357,7 @@ def test_a_scheduler_lost_mid_study_is_one_line_with_its_exit_code_and_resume_co
             cluster.close()
         return path
 
-    monkeypatch.setattr(irb_drake.studies.monte_carlo.execution, "write_chunk",
+    monkeypatch.setattr(irb_drake.montecarlo.execution, "write_chunk",
                         lose_the_scheduler_after_the_first_chunk)  # fmt: skip
     options = ["study", "--runs", "40", "--chunk-size", "2", "--diagram-every", "0", "--no-progress"]
     code = main([*options, "--scheduler", cluster.scheduler_address, "--out", str(out)])

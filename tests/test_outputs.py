@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
+import irb_drake.bench.benchmarks
 import irb_drake.sim.simulation
-import irb_drake.studies.benchmarks
 import irb_drake.studies.compare
 import irb_drake.studies.reproduce
 import irb_drake.studies.soak
@@ -42,7 +42,7 @@ def no_work(monkeypatch):
         (irb_drake.studies.reproduce, "run_all"),
         (irb_drake.studies.compare, "run_comparison"),
         (irb_drake.studies.sweep, "run_sweep"),
-        (irb_drake.studies.benchmarks, "run_benchmarks"),
+        (irb_drake.bench.benchmarks, "run_benchmarks"),
         (irb_drake.studies.soak, "run_soak"),
         (irb_drake.viz.replay, "animate_case"),
         (irb_drake.viz.drawing, "diagram_writers"),

@@ -25,15 +25,15 @@ from irb_drake.loop.closed_loop import simulate_batch
 from irb_drake.model.inverse_kinematics import inverse_kinematics
 from irb_drake.model.kinematics import jacobian, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
+from irb_drake.montecarlo.chunk import run_chunk
+from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
+from irb_drake.montecarlo.dataset import SCHEMA, StudySpec, chunk_path, completed_chunks, read_results
+from irb_drake.montecarlo.execution import run_chunks
+from irb_drake.montecarlo.metrics import run_metrics
+from irb_drake.montecarlo.report import quantile_interval, rate_interval
+from irb_drake.montecarlo.trajectories import RANGE_MARGIN_RAD, SINGULARITY_KINDS, draw_chunk
+from irb_drake.schemes.catalog import SCHEMES
 from irb_drake.sim.simulation import run_case
-from irb_drake.studies.baselines.schemes import SCHEMES
-from irb_drake.studies.monte_carlo.chunk import run_chunk
-from irb_drake.studies.monte_carlo.cli_options import DEFAULT_PARAMETERS
-from irb_drake.studies.monte_carlo.dataset import SCHEMA, StudySpec, chunk_path, completed_chunks, read_results
-from irb_drake.studies.monte_carlo.execution import run_chunks
-from irb_drake.studies.monte_carlo.metrics import run_metrics
-from irb_drake.studies.monte_carlo.report import quantile_interval, rate_interval
-from irb_drake.studies.monte_carlo.trajectories import RANGE_MARGIN_RAD, SINGULARITY_KINDS, draw_chunk
 
 from .conftest import free_port, random_configurations
 
@@ -270,7 +270,7 @@ def test_every_logger_dask_configures_is_silenced_children_with_their_own_level_
     # while the client waits makes both write to the terminal unless they are silenced by name.
     probe = (
         "import logging, distributed\n"
-        "from irb_drake.studies.monte_carlo.execution import _quiet_dask\n"
+        "from irb_drake.montecarlo.execution import _quiet_dask\n"
         "names = ['distributed', 'distributed.client', 'tornado.application', 'distributed.worker']\n"
         "print([logging.getLogger(n).isEnabledFor(logging.ERROR) for n in names])\n"
         "_quiet_dask()\n"

@@ -7,12 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from irb_drake.bench.benchmarks import bench_batch, bench_cycle, benchmarks_markdown
 from irb_drake.cli import main
 from irb_drake.errors import InputError
 from irb_drake.io.cases import BUILTIN_CASES
+from irb_drake.io.machine import machine_description
 from irb_drake.io.outputs import write_tree
 from irb_drake.sim.simulation import run_case
-from irb_drake.studies.benchmarks import bench_batch, bench_cycle, benchmarks_markdown, machine_description
 from irb_drake.studies.sweep import parse_grid, run_sweep, sweep_writers
 
 
@@ -128,7 +129,7 @@ def test_bench_command_writes_its_json_and_markdown(tmp_path, capsys, monkeypatc
 
 
 def test_the_flop_count_of_a_cycle_is_the_hand_count_of_its_algorithms():
-    from irb_drake.studies.flop_count import count_cycle_flops
+    from irb_drake.bench.flop_count import count_cycle_flops
 
     n = rows = 6
     normal_equations = n * rows * 2 + (n * (n + 1) // 2) * rows * 2 + n  # J^T v, the upper half of J^T J, + lambda^2
@@ -148,7 +149,7 @@ def test_counted_as_the_paper_counts_the_solve_and_the_estimates_are_the_papers_
     by the additions that start each sum at zero (6 sums of J^T v and 21 of the upper half of J^T J; one sum in
     the sigma6 estimate's norm, two in sigma5's, the norm and the deflation's v6 . z) and by the square root each
     estimate takes of sigma_hat^2, which the paper keeps (eq. 12)."""
-    from irb_drake.studies.flop_count import count_cycle_flops
+    from irb_drake.bench.flop_count import count_cycle_flops
 
     counts = count_cycle_flops()
     assert counts["accumulator_starts"]["dls_solve"] == 6 + 21

@@ -170,7 +170,7 @@ def _warm_up_batch() -> None:
 
     case = BUILTIN_CASES["traj1-dls"].replace(dp=(0.0, 0.0, 0.0), duration=0.024, blend=0.006)
     logs = simulate_batch([case], record=("q", "wrist_weight", "singular_values")).logs
-    weighted_jacobians(kinematics(logs["q"]).J, logs["wrist_weight"])  # as irb_drake.studies.monte_carlo.metrics
+    weighted_jacobians(kinematics(logs["q"]).J, logs["wrist_weight"])  # as irb_drake.montecarlo.metrics
 
 
 def _cache_is_cold(part: str) -> bool:

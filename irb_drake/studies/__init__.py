@@ -1,1 +1,2 @@
-"""Studies built on the rest: the paper's Section V, other schemes, benchmarks, the parameter sweep, the soak."""
+"""Studies built on the rest: the paper's Section V, the comparison of schemes, the parameter sweep, the soak,
+the servo study and the fit of the reconstruction."""

@@ -1,7 +1,7 @@
 """``irb-drake compare``: every singularity-handling scheme on Trajectories 1 and 2, side by side.
 
 Each scheme's controller runs in the same Diagram (trajectory source, servo,
-loggers; see :mod:`irb_drake.studies.baselines.schemes`) without feedback correction,
+loggers; see :mod:`irb_drake.schemes.catalog`) without feedback correction,
 as in the paper's base cases.  Errors are measured from the logged joint
 angles by the closed-form kinematics, the same way for every scheme.
 """
@@ -27,8 +27,8 @@ from irb_drake.io.cases import BUILTIN_CASES, Case, step_count
 from irb_drake.model.kinematics import kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
 from irb_drake.motion.blended_line import desired_motion
+from irb_drake.schemes.catalog import SCHEMES, Scheme
 from irb_drake.sim.builders import DESIRED_MOTION_PORTS, add_case_trajectory_and_loop, add_loggers, collect_logs
-from irb_drake.studies.baselines.schemes import SCHEMES, Scheme
 
 #: The compared trajectories: the paper's two, the DLS parameters of its cases, no feedback.
 TRAJECTORIES: dict[str, Case] = {"Trajectory 1": BUILTIN_CASES["traj1-dls"], "Trajectory 2": BUILTIN_CASES["traj2-a"]}

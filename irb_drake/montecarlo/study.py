@@ -35,7 +35,7 @@ from irb_drake.io.outputs import (
     write_into,
     write_tree,
 )
-from irb_drake.studies.monte_carlo.dataset import (
+from irb_drake.montecarlo.dataset import (
     DATASET_DIR,
     EXECUTIONS,
     MANIFEST,
@@ -48,8 +48,8 @@ from irb_drake.studies.monte_carlo.dataset import (
     read_results,
     record_execution,
 )
-from irb_drake.studies.monte_carlo.execution import ExecutionReport, run_chunks
-from irb_drake.studies.monte_carlo.report import FIGURE_ECDF, FIGURE_KINDS, REPORT, study_writers
+from irb_drake.montecarlo.execution import ExecutionReport, run_chunks
+from irb_drake.montecarlo.report import FIGURE_ECDF, FIGURE_KINDS, REPORT, study_writers
 
 _STUDY_FILES = (MANIFEST, EXECUTIONS, f"{DATASET_DIR}/chunk-*.parquet", REPORT, FIGURE_ECDF, FIGURE_KINDS)
 #: What a study folder may hold beside its marker (the patterns its marker lists): its files, and the temporary

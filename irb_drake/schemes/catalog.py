@@ -46,26 +46,26 @@ def _dls(name: str, label: str, description: str, **changes) -> Scheme:
 
 
 def _drake(params: IKParameters) -> LeafSystem:
-    from irb_drake.studies.baselines.drake_diffik import DrakeDifferentialIK
+    from irb_drake.schemes.drake_diffik import DrakeDifferentialIK
 
     return VelocityLawIK("drake_differential_ik", DrakeDifferentialIK(), feedback_gain=params.feedback_gain)
 
 
 def _kdl(params: IKParameters) -> LeafSystem:
-    from irb_drake.studies.baselines.kdl_wdls import KDLWeightedDLS
+    from irb_drake.schemes.kdl_wdls import KDLWeightedDLS
 
     law = KDLWeightedDLS(epsilon=params.epsilon, lambda_max=params.lambda_max)
     return VelocityLawIK("kdl_wdls", law, feedback_gain=params.feedback_gain)
 
 
 def _moveit(params: IKParameters) -> LeafSystem:
-    from irb_drake.studies.baselines.moveit_servo import moveit_servo_velocity
+    from irb_drake.schemes.moveit_servo import moveit_servo_velocity
 
     return VelocityLawIK("moveit_servo_scaling", moveit_servo_velocity, feedback_gain=params.feedback_gain)
 
 
 def _moveit_scaled(params: IKParameters) -> LeafSystem:
-    from irb_drake.studies.baselines.moveit_servo import ARM_SCALED_THRESHOLDS, moveit_servo_velocity
+    from irb_drake.schemes.moveit_servo import ARM_SCALED_THRESHOLDS, moveit_servo_velocity
 
     def law(q, v):
         return moveit_servo_velocity(q, v, **ARM_SCALED_THRESHOLDS)
@@ -74,7 +74,7 @@ def _moveit_scaled(params: IKParameters) -> LeafSystem:
 
 
 def _sdls(params: IKParameters) -> LeafSystem:
-    from irb_drake.studies.baselines.sdls import sdls_velocity
+    from irb_drake.schemes.sdls import sdls_velocity
 
     return VelocityLawIK("selectively_damped_ls", sdls_velocity, feedback_gain=params.feedback_gain)
 

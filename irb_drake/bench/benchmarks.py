@@ -25,19 +25,19 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import platform
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
+from irb_drake.bench.flop_count import PAPER_FLOPS, PARTS, count_cycle_flops
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.io.log_signals import LOGGED_SIGNALS
+from irb_drake.io.machine import machine_description
 from irb_drake.loop.telemetry import AFTER_THE_RUN
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.sim.builders import TELEMETRY_PORTS
-from irb_drake.studies.flop_count import PAPER_FLOPS, PARTS, count_cycle_flops
 
 PAPER_BUDGET_S = CONTROL_PERIOD_S
 #: Double-precision flops one core can finish per clock cycle, scalar code: two fused multiply-add units of
@@ -54,40 +54,6 @@ TARGETS = {
     "cold_start_s": 20.0,  # the first `irb-drake run` after an install, compilation included
     "warm_start_s": 2.0,  # a later one
 }
-
-
-def machine_description() -> dict:
-    """CPU, cores and the versions that matter for these numbers."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    import numba
-    import scipy
-
-    try:
-        drake_version = version("drake")
-    except PackageNotFoundError:
-        drake_version = "unknown"
-
-    info: dict[str, str] = {}
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            key, _, value = line.partition(":")
-            info.setdefault(key.strip(), value.strip())  # the first core's
-    except OSError:
-        pass
-    cpu = info.get("model name") or platform.processor() or platform.machine()
-    mhz = float(info["cpu MHz"]) if "cpu MHz" in info else None
-    return {
-        "cpu": cpu,
-        "cpu_mhz": mhz,
-        "cores": os.cpu_count(),
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "scipy": scipy.__version__,
-        "numba": numba.__version__,
-        "drake": drake_version,
-        "os": f"{platform.system()} {platform.release()}",
-    }
 
 
 def _stats(times_s) -> dict:
@@ -118,8 +84,8 @@ def bench_cycle(repeats: int = 20) -> dict:
     from irb_drake.model.kinematics import kinematics
     from irb_drake.model.plant_kinematics import PlantKinematics
     from irb_drake.motion.blended_line import desired_motion
+    from irb_drake.schemes.drake_diffik import DrakeDifferentialIK
     from irb_drake.sim.simulation import run_case
-    from irb_drake.studies.baselines.drake_diffik import DrakeDifferentialIK
 
     case = BUILTIN_CASES["traj1-wdls"]
     logs = run_case(case).logs

@@ -34,8 +34,8 @@ from distributed.diagnostics.plugin import WorkerPlugin
 
 from irb_drake.errors import InputError, quote
 from irb_drake.io.servers import DEFAULT_CONNECT_TIMEOUT_S
-from irb_drake.studies.monte_carlo.chunk import run_chunk
-from irb_drake.studies.monte_carlo.dataset import StudySpec, completed_chunks, pending_chunks, write_chunk
+from irb_drake.montecarlo.chunk import run_chunk
+from irb_drake.montecarlo.dataset import StudySpec, completed_chunks, pending_chunks, write_chunk
 
 _ADDRESS = re.compile(r"^tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.-]+):(\d{1,5})$")
 

@@ -13,9 +13,9 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-from irb_drake.studies.monte_carlo.cli_options import DEFAULT_CLUSTER_NODES
-from irb_drake.studies.monte_carlo.dataset import DATASET_DIR, StudySpec, read_results, write_manifest
-from irb_drake.studies.monte_carlo.execution import run_chunks
+from irb_drake.montecarlo.cli_options import DEFAULT_CLUSTER_NODES
+from irb_drake.montecarlo.dataset import DATASET_DIR, StudySpec, read_results, write_manifest
+from irb_drake.montecarlo.execution import run_chunks
 
 #: Studies whose duration on a cluster is projected [runs].
 PROJECTED_RUNS = (10**6, 10**8)

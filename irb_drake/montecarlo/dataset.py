@@ -25,8 +25,8 @@ import pyarrow.parquet as pq
 from irb_drake.errors import InputError, quote
 from irb_drake.io.outputs import Writer, temporary_pattern, text_writer, tool_version, write_file
 from irb_drake.io.parameters import IKParameters
-from irb_drake.studies.monte_carlo.metrics import ESTIMATE_METRICS, RUN_METRICS
-from irb_drake.studies.monte_carlo.trajectories import SINGULARITY_KINDS
+from irb_drake.montecarlo.metrics import ESTIMATE_METRICS, RUN_METRICS
+from irb_drake.montecarlo.trajectories import SINGULARITY_KINDS
 
 #: Raised when the dataset's layout or meaning changes; a folder of another version is not resumed.
 SCHEMA_VERSION = 2

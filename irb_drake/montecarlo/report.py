@@ -19,9 +19,8 @@ import pyarrow.compute as pc
 from irb_drake.io.outputs import Writer
 from irb_drake.model.kinematics import elbow_singular_q3
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
-from irb_drake.studies.baselines.schemes import SCHEMES
-from irb_drake.studies.monte_carlo.dataset import DATASET_DIR, SCHEMA, StudySpec
-from irb_drake.studies.monte_carlo.trajectories import (
+from irb_drake.montecarlo.dataset import DATASET_DIR, SCHEMA, StudySpec
+from irb_drake.montecarlo.trajectories import (
     BLEND_FRACTION,
     DURATION_GRID_S,
     HALF_LENGTH_M,
@@ -29,6 +28,7 @@ from irb_drake.studies.monte_carlo.trajectories import (
     RANGE_MARGIN_RAD,
     SINGULARITY_KINDS,
 )
+from irb_drake.schemes.catalog import SCHEMES
 from irb_drake.studies.paper_report import table_cell
 
 #: Confidence level of every interval in the report, and its normal quantile.

@@ -9,7 +9,7 @@ from irb_drake.io.parameters import IKParameters
 from irb_drake.io.validation import check_integer
 
 if TYPE_CHECKING:
-    from irb_drake.studies.monte_carlo.dataset import StudySpec
+    from irb_drake.montecarlo.dataset import StudySpec
 
 #: The study's controller parameters unless given: the paper's Trajectory 1 values, with its feedback gain.
 DEFAULT_PARAMETERS = IKParameters(epsilon=0.04, lambda_max=0.04, w_min=0.1, feedback_gain=12.0)
@@ -45,7 +45,7 @@ def add_study_spec_options(parser) -> None:
 
 def available_diagram_schemes() -> tuple[str, ...]:
     """:data:`DIAGRAM_SCHEMES` whose libraries can be loaded here."""
-    from irb_drake.studies.baselines.schemes import SCHEMES  # the command line's help needs none of it
+    from irb_drake.schemes.catalog import SCHEMES  # the command line's help needs none of it
 
     available = []
     for name in DIAGRAM_SCHEMES:
@@ -59,8 +59,8 @@ def available_diagram_schemes() -> tuple[str, ...]:
 
 def study_spec(args) -> StudySpec:
     """The study the options describe; errors name the option."""
-    from irb_drake.studies.baselines.schemes import SCHEMES
-    from irb_drake.studies.monte_carlo.dataset import StudySpec
+    from irb_drake.montecarlo.dataset import StudySpec
+    from irb_drake.schemes.catalog import SCHEMES
 
     try:
         params = IKParameters(

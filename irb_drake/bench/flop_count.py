@@ -23,7 +23,7 @@ eq. 12).  Both are tallied apart, per part (``accumulator_starts`` and
 ``estimate_square_roots``), and :func:`count_cycle_flops` gives the count
 without them beside ours.
 
-``python -m irb_drake.studies.flop_count`` prints the counts of every
+``python -m irb_drake.bench.flop_count`` prints the counts of every
 cycle of Trajectory 1 (weighted DLS), as JSON.
 """
 
@@ -294,7 +294,7 @@ def count_cycle_flops() -> dict:
     """Run the count in a fresh interpreter (the law uncompiled) and summarise it per part: median and range."""
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
     done = subprocess.run(
-        [sys.executable, "-m", "irb_drake.studies.flop_count"], env=env, capture_output=True, text=True, check=False
+        [sys.executable, "-m", "irb_drake.bench.flop_count"], env=env, capture_output=True, text=True, check=False
     )
     if done.returncode != 0:
         raise RuntimeError(f"the flop count failed: {(done.stderr.strip().splitlines() or ['no message'])[-1]}")

@@ -17,11 +17,11 @@ import pyarrow as pa
 from irb_drake.io.cases import step_count
 from irb_drake.loop.closed_loop import simulate_batch
 from irb_drake.model.robot import CONTROL_PERIOD_S
-from irb_drake.studies.baselines.schemes import SCHEMES
+from irb_drake.montecarlo.dataset import ROW_ORDER, SCHEMA, StudySpec
+from irb_drake.montecarlo.metrics import run_metrics
+from irb_drake.montecarlo.trajectories import StudyTrajectory, draw_chunk
+from irb_drake.schemes.catalog import SCHEMES
 from irb_drake.studies.compare import simulate_scheme
-from irb_drake.studies.monte_carlo.dataset import ROW_ORDER, SCHEMA, StudySpec
-from irb_drake.studies.monte_carlo.metrics import run_metrics
-from irb_drake.studies.monte_carlo.trajectories import StudyTrajectory, draw_chunk
 
 #: What the batch engine records for the metrics (and the wrist weight for the weighted schemes).
 _BATCH_RECORD = ("q", "qdot", "speed_saturated", "range_clamped", "p_desired", "sigma_estimates",
