@@ -82,9 +82,46 @@ def test_real_robots_agree_with_pinocchio(rng, urdf, frame, base, joints):
             q_all[index[name]] = value
         p, R, J = model.pose_and_jacobian(q)
         p_ref, R_ref, J_ref = pinocchio_pose_and_jacobian(urdf, frame, q_all, columns)
-        np.testing.assert_allclose(p, p_ref, atol=1e-10)
-        np.testing.assert_allclose(R, R_ref, atol=1e-10)
-        np.testing.assert_allclose(J, J_ref, atol=1e-10)
+        np.testing.assert_allclose(p, p_ref, atol=1e-12)
+        np.testing.assert_allclose(R, R_ref, atol=1e-12)
+        np.testing.assert_allclose(J, J_ref, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("urdf", "frame", "base", "joints"),
+    [
+        (URDF_PATH, "tool0", "base_link", None),
+        (UR5, "tool0", "base_link", None),
+        (PANDA, "panda_hand", "panda_link0", [f"panda_joint{i}" for i in range(1, 8)]),
+    ],
+    ids=["irb2000", "ur5", "panda"],
+)
+def test_the_compiled_serial_chain_is_multibody_plants_kinematics(rng, urdf, frame, base, joints):
+    """The chain read once from the plant gives the plant's own pose and Jacobian (Drake's CalcRelativeTransform
+    and CalcJacobianSpatialVelocity, at 200 configurations) to 1e-12."""
+    model = PlantKinematics(urdf, frame, base, joints=joints, packages=PACKAGES)
+    assert model.kinematics_source == "compiled serial chain"
+    lower = np.maximum(model.lower_limits_rad, -np.pi)
+    upper = np.minimum(model.upper_limits_rad, np.pi)
+    for q in rng.uniform(lower, upper, size=(200, model.num_joints)):
+        for ours, plants in zip(model.pose_and_jacobian(q), model._plant_pose_and_jacobian(q), strict=True):
+            np.testing.assert_allclose(ours, plants, rtol=0, atol=1e-12)
+
+
+def test_joints_that_are_not_one_chain_in_order_fall_back_to_the_plant_and_say_why(rng):
+    joints = ["shoulder_lift_joint", "shoulder_pan_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
+              "wrist_3_joint"]  # fmt: skip
+    model = PlantKinematics(UR5, "tool0", "base_link", joints=joints, packages=PACKAGES)
+    assert model.kinematics_source == (
+        "MultibodyPlant: the controlled joints are not one serial chain to the end effector"
+    )
+    reference = PlantKinematics(UR5, "tool0", "base_link", packages=PACKAGES)  # the chain, in model order
+    q = rng.uniform(-np.pi, np.pi, size=6)
+    p, R, J = model.pose_and_jacobian(q)
+    p_ref, R_ref, J_ref = reference.pose_and_jacobian(q[[1, 0, 2, 3, 4, 5]])
+    np.testing.assert_allclose(p, p_ref, atol=1e-12)
+    np.testing.assert_allclose(R, R_ref, atol=1e-12)
+    np.testing.assert_allclose(J, J_ref[:, [1, 0, 2, 3, 4, 5]], atol=1e-12)
 
 
 def test_the_ur5_tracks_a_line_under_the_dls_controller():
@@ -261,3 +298,16 @@ def test_the_ranges_can_be_overridden_and_the_controller_keeps_them(tmp_path):
 )
 def test_bad_ranges_are_one_line(tmp_path, capsys, ranges, message):
     assert_case_file_refused(tmp_path, capsys, ur5_case_text(position_limits_rad=ranges), message)
+
+
+def test_a_prismatic_joint_in_the_chain_moves_along_its_axis_as_the_plant_says(tmp_path, rng):
+    joint_3 = '<joint name="joint_3" type="revolute">'
+    text = URDF_PATH.read_text().replace(joint_3, joint_3.replace("revolute", "prismatic"))
+    assert 'type="prismatic"' in text
+    urdf = tmp_path / "irb2000_prismatic.urdf"
+    urdf.write_text(text)
+    model = PlantKinematics(urdf, "tool0", "base_link")
+    assert model.kinematics_source == "compiled serial chain"
+    for q in rng.uniform(model.lower_limits_rad, model.upper_limits_rad, size=(100, 6)):
+        for ours, plants in zip(model.pose_and_jacobian(q), model._plant_pose_and_jacobian(q), strict=True):
+            np.testing.assert_allclose(ours, plants, rtol=0, atol=1e-12)

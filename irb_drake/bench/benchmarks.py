@@ -6,9 +6,10 @@ Measured in one process, on the configurations of a Trajectory 1 run:
   estimates + limiting): the compiled cycle as the LeafSystem calls it
   (:func:`irb_drake.loop.closed_loop.telemetry_cycle`, through its Python wrapper), the
   compiled closed-loop step alone (:func:`irb_drake.loop.closed_loop.closed_loop_step`),
-  the same cycle on the generic path of any arm (``models/irb2000.urdf`` through
-  :class:`~irb_drake.model.plant_kinematics.PlantKinematics`, whose MultibodyPlant Jacobian
-  is called from Python, then the one compiled law), that MultibodyPlant call alone,
+  the same cycle on the generic path of any arm (the IRb 2000's URDF through
+  :class:`~irb_drake.model.plant_kinematics.PlantKinematics`, whose pose and Jacobian come
+  from its compiled serial chain, read once from the MultibodyPlant, then the one compiled
+  law), that pose and Jacobian call alone,
   and Drake's ``DoDifferentialInverseKinematics`` (a QP); calls interleaved,
   each timed on its own, median and 99th percentile;
 * the Trajectory 1 Diagram's real-time factor (simulated / wall time), with and
@@ -138,7 +139,7 @@ def bench_cycle(repeats: int = 20) -> dict:
         "ours": stats["cycle"],
         "closed_loop_step": stats["closed_loop_step"],
         "generic_cycle": stats["generic_cycle"],
-        "plant_kinematics": stats["plant_kinematics"],
+        "plant_kinematics": {**stats["plant_kinematics"], "source": plant_model.kinematics_source},
         "drake_differential_ik": stats["drake_differential_ik"],
     }
 
@@ -464,8 +465,9 @@ def benchmarks_markdown(r: dict) -> str:
     labels = {
         "ours": "the cycle as the LeafSystem calls it (`telemetry_cycle`: one compiled call, its Python wrapper)",
         "closed_loop_step": "the compiled closed-loop step alone (`closed_loop_step`: kinematics, cycle, servo)",
-        "generic_cycle": "the generic path of any arm (`ik_cycle` with `PlantKinematics` of `models/irb2000.urdf`)",
-        "plant_kinematics": "of which the MultibodyPlant pose and Jacobian (`PlantKinematics.pose_and_jacobian`)",
+        "generic_cycle": "the generic path of any arm (`ik_cycle` with `PlantKinematics` of the IRb 2000's URDF)",
+        "plant_kinematics": "of which the pose and Jacobian (`PlantKinematics.pose_and_jacobian`: "
+        f"{c['plant_kinematics'].get('source', 'MultibodyPlant')})",
         "drake_differential_ik": "Drake `DoDifferentialInverseKinematics` (C++ QP, from Python)",
     }
     for name, label in labels.items():

@@ -7,8 +7,13 @@ default positions.  Position limits come from the model (a continuous joint has
 none); speed limits come from the model or from ``speed_limits_rad_s``, and a
 joint with neither is an error.
 
-The Jacobian is Drake's ``CalcJacobianSpatialVelocity`` of the end-effector
-frame's origin, with its rows reordered to this package's ``[linear; angular]``.
+Pose and Jacobian come from the compiled :mod:`irb_drake.model.serial_chain`
+when the controlled joints form one serial chain of revolute and prismatic
+joints from the base frame to the end effector (read once from the plant, and
+checked against it); otherwise, from Drake's ``CalcRelativeTransform`` and
+``CalcJacobianSpatialVelocity`` of the end-effector frame's origin, rows reordered
+to this package's ``[linear; angular]``.  :attr:`PlantKinematics.kinematics_source`
+says which, and why.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from irb_drake.errors import InputError, field_name, quote
 from irb_drake.model.model_files import check_model_file, visual_urdf_text
+from irb_drake.model.serial_chain import PRISMATIC, REVOLUTE, SerialChain
 
 #: Arms of fewer joints cannot follow a six-dimensional task.
 MIN_JOINTS = 6
@@ -195,6 +201,33 @@ class PlantKinematics:
         self.speed_limits_rad_s = self._speed_limits(selected, speed_limits_rad_s)
         self.wrist_joints = self._wrist(wrist_joints)
         self._q_all = self.plant.GetPositions(self._context).copy()
+        self._chain, self.kinematics_source = self._serial_chain(selected)
+
+    def _serial_chain(self, joints) -> tuple[SerialChain | None, str]:
+        """The compiled chain of the controlled ``joints``, and the source of the kinematics in words; the chain
+        is None, with the reason, where the joints are not one serial chain of revolute and prismatic joints
+        from the base to the end effector (checked against the plant at a few configurations)."""
+        kinds = {"revolute": REVOLUTE, "prismatic": PRISMATIC}
+        for joint in joints:
+            if joint.type_name() not in kinds:
+                return None, f"MultibodyPlant: joint {joint.name()!r} is a {joint.type_name()} joint"
+        context = self.plant.CreateDefaultContext()  # the held joints at their defaults
+        fixed, axes, previous = [], [], self._base
+        for joint in joints:
+            fixed.append(self.plant.CalcRelativeTransform(context, previous, joint.frame_on_parent()).GetAsMatrix4())
+            axis = joint.revolute_axis() if joint.type_name() == "revolute" else joint.translation_axis()
+            axes.append(np.asarray(axis, dtype=float) / np.linalg.norm(axis))
+            previous = joint.frame_on_child()
+        tip = self.plant.CalcRelativeTransform(context, previous, self._end_effector).GetAsMatrix4()
+        chain = SerialChain(np.array([kinds[j.type_name()] for j in joints], dtype=np.int64), np.array(fixed),
+                            np.array(axes), tip)  # fmt: skip
+        lower = np.where(np.isfinite(self.lower_limits_rad), self.lower_limits_rad, -np.pi)
+        upper = np.where(np.isfinite(self.upper_limits_rad), self.upper_limits_rad, np.pi)
+        for q in np.random.default_rng(0).uniform(lower, upper, size=(4, self.num_joints)):
+            ours, plants = chain.pose_and_jacobian(q), self._plant_pose_and_jacobian(q)
+            if max(float(np.abs(a - b).max()) for a, b in zip(ours, plants, strict=True)) > 1e-9:
+                return None, "MultibodyPlant: the controlled joints are not one serial chain to the end effector"
+        return chain, "compiled serial chain"
 
     @property
     def default_positions(self) -> np.ndarray:
@@ -256,7 +289,14 @@ class PlantKinematics:
         return self.plant.CalcRelativeTransform(self._context, self.plant.world_frame(), frame)
 
     def pose_and_jacobian(self, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``p`` (3,) [m], ``R`` (3, 3) and ``J`` (6, n) ``[linear; angular]`` of the end effector, base frame."""
+        """``p`` (3,) [m], ``R`` (3, 3) and ``J`` (6, n) ``[linear; angular]`` of the end effector, base frame:
+        from the compiled chain where there is one (:attr:`kinematics_source`), else from the plant."""
+        if self._chain is not None:
+            return self._chain.pose_and_jacobian(q_rad)
+        return self._plant_pose_and_jacobian(q_rad)
+
+    def _plant_pose_and_jacobian(self, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`pose_and_jacobian` from MultibodyPlant's own calculations."""
         self.plant.SetPositions(self._context, self.with_controlled(self._q_all, q_rad))
         X_BE = self.plant.CalcRelativeTransform(self._context, self._base, self._end_effector)
         J_spatial = self.plant.CalcJacobianSpatialVelocity(
