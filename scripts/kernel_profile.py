@@ -27,7 +27,7 @@ from irb_drake.control.linalg import cholesky_upper, damped_solution, damped_sys
 from irb_drake.control.servo import servo_step
 from irb_drake.control.weighting import weight_along, weighting_direction
 from irb_drake.io.cases import BUILTIN_CASES
-from irb_drake.loop.closed_loop import closed_loop_step
+from irb_drake.loop.closed_loop import closed_loop_step, compiled_arm
 from irb_drake.model.kinematics import IRB2000_KINEMATICS as MODEL
 from irb_drake.model.kinematics import closed_form_kinematics, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
@@ -111,13 +111,15 @@ def _desired(repeats, samples, p0, dp, duration, blend, period_s):
 
 
 @njit
-def _step(repeats, q, p_d, R_d, v_d, est, settings, geometry, lower, upper, speed, period_s, servo_settings):
+def _step(repeats, q, p_d, R_d, v_d, est, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s,
+          servo_settings):  # fmt: skip
     est_out, out = np.empty(est.shape[1]), np.empty(_OUTPUT_SIZE)
     applied, saturated, clamped, state = np.empty(6), np.empty(6, np.bool_), np.empty(6, np.bool_), np.empty(0)
     for _ in range(repeats):
         for k in range(q.shape[0]):
-            closed_loop_step(q[k], p_d[k], R_d, v_d[k], est[k], settings, geometry, lower, upper, speed, period_s,
-                             est_out, out, applied, saturated, clamped, servo_settings, state)  # fmt: skip
+            closed_loop_step(q[k], p_d[k], R_d, v_d[k], est[k], settings, geometry, kinds, fixed, axes, tip, lower,
+                             upper, speed, period_s, est_out, out, applied, saturated, clamped, servo_settings,
+                             state)  # fmt: skip
 
 
 @njit
@@ -165,7 +167,8 @@ def main() -> None:
         "desired motion": (_desired, (samples, start.p_m, np.array(case.dp), case.duration, case.blend, period)),
         "the closed-loop step (closed_loop_step: kinematics, law, servo)": (
             _step,
-            (q, p_d, R_d, v_d, est, settings, MODEL.geometry, lower, upper, speed, period, servo_settings),
+            (q, p_d, R_d, v_d, est, settings, *compiled_arm(MODEL).arrays(), lower, upper, speed, period,
+             servo_settings),
         ),
         "one np.empty(6), for scale": (_allocations, (samples,)),
     }

@@ -203,3 +203,60 @@ def test_a_panda_case_runs_from_the_command_line_with_its_joint_names(tmp_path):
     assert list(logs["joint_names"]) == PANDA_JOINTS and logs["q"].shape[1] == 7
     # the log's estimates follow the two smallest of the six singular values the monitor computed
     np.testing.assert_allclose(logs["sigma_estimates"], logs["singular_values"][:, 4:], rtol=1e-3)
+
+
+def _robot_case(kind: str, servo):
+    from irb_drake.io.cases import case_from_dict
+
+    from .test_plant_kinematics import ROBOTS
+
+    if kind == "ur5":
+        robot = {"model": str(UR5), "end_effector_frame": "tool0", "base_frame": "base_link"}
+        head = {"name": "ur5-line", "q0": [0.0, -1.2, 1.6, -1.9, -1.57, 0.0], "dp": [0.1, -0.1, 0.05]}
+        ik = {"scheme": "dls", "feedback_gain": 12.0}
+    else:
+        robot = {"model": str(PANDA), "end_effector_frame": "panda_hand", "base_frame": "panda_link0",
+                 "joints": PANDA_JOINTS}  # fmt: skip
+        head = {"name": "panda-line", "q0": list(PANDA_Q0), "dp": [0.1, -0.1, 0.05]}
+        ik = {"scheme": "wdls", "weighting": "singular_direction", "feedback_gain": 12.0}
+    robot["packages"] = {"example-robot-data": str(ROBOTS)}
+    return case_from_dict({**head, "duration": 0.36, "blend": 0.1, "ik": ik, "robot": robot, "servo": servo})
+
+
+@pytest.mark.parametrize(
+    ("kind", "servo"),
+    [("ur5", {"model": "ideal"}), ("ur5", {"model": "delay", "delay_periods": 2}),
+     ("panda", {"model": "first_order", "time_constant_s": 0.024})],
+    ids=["ur5-ideal", "ur5-delay", "panda-lag"],
+)  # fmt: skip
+def test_the_batch_engine_runs_any_serial_arm_and_is_its_diagram_bitwise(kind, servo):
+    """A [robot] case on the batch engine (the arm's compiled serial chain) against the same case's Drake
+    Diagram (the LeafSystems on the same PlantKinematics): every logged signal bit for bit, six and seven joints."""
+    from irb_drake.loop.closed_loop import simulate_batch
+    from irb_drake.sim.simulation import case_model, run_case
+
+    case = _robot_case(kind, servo)
+    model = case_model(case)
+    assert model.kinematics_source == "compiled serial chain"
+    batch = simulate_batch([case, case.replace(name="again")], model=model)
+    drake = run_case(case)
+    for i in range(2):
+        logs = batch.run_logs(i)
+        assert set(logs) == set(drake.logs)
+        for name in logs:
+            np.testing.assert_array_equal(logs[name], drake.logs[name], err_msg=f"{kind} {name}")
+
+
+def test_the_batch_engine_refuses_an_arm_it_cannot_compile_and_robot_cases_without_their_model():
+    from irb_drake.loop.closed_loop import simulate_batch
+    from irb_drake.sim.simulation import case_model
+
+    case = _robot_case("ur5", {"model": "ideal"})
+    with pytest.raises(ValueError, match=r"\[robot\] cases need model="):
+        simulate_batch([case])
+    joints = ["shoulder_lift_joint", "shoulder_pan_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
+              "wrist_3_joint"]  # fmt: skip
+    shuffled = PlantKinematics(UR5, "tool0", "base_link", joints=joints, packages=PACKAGES)
+    with pytest.raises(ValueError, match="not one serial chain"):
+        simulate_batch([case], model=shuffled)
+    assert case_model(case).serial_chain is not None

@@ -219,7 +219,7 @@ def test_estimator_health_through_crossings():
     from irb_drake.control.estimator import SingularValueEstimate
     from irb_drake.control.weighting import weighted_jacobians
     from irb_drake.io.servo_spec import IDEAL_SERVO
-    from irb_drake.loop.closed_loop import closed_loop_step
+    from irb_drake.loop.closed_loop import closed_loop_step, compiled_arm
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.motion.blended_line import desired_motion
 
@@ -236,8 +236,9 @@ def test_estimator_health_through_crossings():
     for k in range(84):
         p_d, v_d = desired_motion(k * 0.012, start.p_m, case.dp, case.duration, case.blend)
         closed_loop_step(
-            q, p_d, start.R, v_d, est, settings, model.geometry, model.lower_limits_rad, model.upper_limits_rad,
-            model.speed_limits_rad_s, 0.012, est_out, out, applied, saturated, clamped, IDEAL_SERVO.settings(),
+            q, p_d, start.R, v_d, est, settings, *compiled_arm(model).arrays(), model.lower_limits_rad,
+            model.upper_limits_rad, model.speed_limits_rad_s, 0.012, est_out, out, applied, saturated, clamped,
+            IDEAL_SERVO.settings(),
             servo_state,
         )  # fmt: skip
         e = SingularValueEstimate.from_vector(est_out)

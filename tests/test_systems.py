@@ -14,7 +14,7 @@ from irb_drake.io.cases import BUILTIN_CASES, step_count
 from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
 from irb_drake.io.servo_spec import IDEAL_SERVO
-from irb_drake.loop.closed_loop import closed_loop_step
+from irb_drake.loop.closed_loop import closed_loop_step, compiled_arm
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S as T
 from irb_drake.model.robot import IRB2000
@@ -112,7 +112,7 @@ def reference_loop(case, steps):
     for k in range(steps + 1):
         p_d, v_d = desired_motion(k * T, start.p_m, case.dp, case.duration, case.blend)
         closed_loop_step(
-            q, p_d, start.R, v_d, est, settings, m.geometry, m.lower_limits_rad, m.upper_limits_rad,
+            q, p_d, start.R, v_d, est, settings, *compiled_arm(m).arrays(), m.lower_limits_rad, m.upper_limits_rad,
             m.speed_limits_rad_s, T, est_out, out, applied, saturated, clamped, IDEAL_SERVO.settings(), servo_state,
         )  # fmt: skip
         qs.append(q)

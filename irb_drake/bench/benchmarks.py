@@ -51,7 +51,9 @@ _PART_LABELS = {"kinematics": "kinematics and Jacobian", "dls_solve": "DLS solve
 TARGETS = {
     "cycle_fraction_of_drake": 0.1,  # the cycle as the LeafSystem calls it, against DoDifferentialInverseKinematics
     "realtime_multiple_of_drake_integrator": 2.0,  # the case Diagram with full logging, against Drake's integrator
+    "generic_cycle_fraction_of_drake": 0.1,  # the same for any arm, with the user's plant
     "batch_cycles_per_s": 1_000_000.0,
+    "batch_serial_chain_cycles_per_s": 500_000.0,  # any arm: a serial chain read from its plant
     "cold_start_s": 20.0,  # the first `irb-drake run` after an install, compilation included
     "warm_start_s": 2.0,  # a later one
 }
@@ -80,7 +82,7 @@ def bench_cycle(repeats: int = 20) -> dict:
     from irb_drake.control import layout
     from irb_drake.control.cycle import ik_cycle, start_estimate
     from irb_drake.io.servo_spec import IDEAL_SERVO
-    from irb_drake.loop.closed_loop import closed_loop_step, telemetry_cycle
+    from irb_drake.loop.closed_loop import closed_loop_step, compiled_arm, telemetry_cycle
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.model.kinematics import kinematics
     from irb_drake.model.plant_kinematics import PlantKinematics
@@ -108,10 +110,11 @@ def bench_cycle(repeats: int = 20) -> dict:
     inputs = [[np.array(x) for x in (logs["q"][k], p_d[k], R_d, v_d[k], estimates[k])] for k in range(len(logs["t"]))]
     applied, saturated, clamped = np.empty(n), np.empty(n, bool), np.empty(n, bool)
     limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
+    arm = compiled_arm(model).arrays()
 
     def step(k):
         closed_loop_step(
-            logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings, model.geometry, *limits, CONTROL_PERIOD_S,
+            logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings, *arm, *limits, CONTROL_PERIOD_S,
             est_out, out, applied, saturated, clamped, IDEAL_SERVO.settings(), np.empty(IDEAL_SERVO.state_size(n)),
         )  # fmt: skip
 
@@ -358,9 +361,18 @@ def bench_start(cold: bool) -> float:
         return time.perf_counter() - start
 
 
-def bench_batch(runs: int = 10_000) -> dict:
-    """Wall time of ``runs`` Trajectory-1-sized runs (random epsilon, lambda_max, w_min) in the batch engine."""
+def bench_batch(runs: int = 10_000, *, serial_chain: bool = False) -> dict:
+    """Wall time of ``runs`` Trajectory-1-sized runs (random epsilon, lambda_max, w_min) in the batch engine: on
+    the IRb 2000's closed form, or with ``serial_chain`` on the same arm as any arm runs, the compiled serial
+    chain that :class:`~irb_drake.model.plant_kinematics.PlantKinematics` reads from its plant."""
     from irb_drake.loop.closed_loop import simulate_batch
+    from irb_drake.model.kinematics import IRB2000_KINEMATICS
+
+    model = IRB2000_KINEMATICS
+    if serial_chain:
+        from irb_drake.model.plant_kinematics import PlantKinematics
+
+        model = PlantKinematics.from_plant(*_irb2000_plant())
 
     base = BUILTIN_CASES["traj1-wdls"]
     rng = np.random.default_rng(0)
@@ -377,7 +389,7 @@ def bench_batch(runs: int = 10_000) -> dict:
         for i in range(runs)
     ]
     start = time.perf_counter()
-    result = simulate_batch(cases, record=("qdot", "translation_error"))
+    result = simulate_batch(cases, record=("qdot", "translation_error"), model=model)
     wall = time.perf_counter() - start
     finite = bool(np.isfinite(result.logs["qdot"]).all())
     cycles = runs * (len(result.logs["t"]))
@@ -400,10 +412,12 @@ def run_benchmarks(progress=print, *, start_times: bool = True) -> dict:
     progress("benchmark: diagram real-time factors, ours and Drake's integrator ...")
     realtime = bench_realtime()
     crossing = bench_python_crossing()
-    progress("benchmark: batch engine ...")
+    progress("benchmark: batch engine, closed form and serial chain ...")
     batch = bench_batch()
+    batch_chain = bench_batch(serial_chain=True)
     progress("benchmark: flops of one cycle, counted on the uncompiled law ...")
-    results = {"machine": machine_description(), "cycle": cycle, "realtime": realtime, "batch": batch}
+    results = {"machine": machine_description(), "cycle": cycle, "realtime": realtime, "batch": batch,
+               "batch_serial_chain": batch_chain}  # fmt: skip
     results["python_crossing"] = crossing  # before the flops: the README's key order
     results["flops"] = count_cycle_flops()
     results["kernel_vs_peak"] = kernel_vs_peak(results["flops"]["total"], batch, results["machine"]["cpu_mhz"])
@@ -564,6 +578,17 @@ def benchmarks_markdown(r: dict) -> str:
         f"over runs: {b['wall_s']:.2f} s, {b['runs_per_s']:,.0f} runs/s, {b['cycles_per_s']:,.0f} control cycles/s; "
         f"all commands finite: {b['all_finite']}.",
         "",
+    ]
+    if "batch_serial_chain" in r:
+        bc = r["batch_serial_chain"]
+        lines += [
+            f"The same runs on the arm as any arm runs (its compiled serial chain, read from the IRb 2000's URDF "
+            f"through `PlantKinematics`): {bc['wall_s']:.2f} s, {bc['cycles_per_s']:,.0f} control cycles/s; all "
+            f"commands finite: {bc['all_finite']}.",
+            "",
+        ]
+    generic = c["generic_cycle"]["median_us"]
+    lines += [
         "## Against the targets",
         "",
         "| target | measured | |",
@@ -573,9 +598,18 @@ def benchmarks_markdown(r: dict) -> str:
         f"| full logging >= {TARGETS['realtime_multiple_of_drake_integrator']:g}x Drake's integrator's real-time "
         f"factor | {logged['realtime_factor'] / anchor['realtime_factor']:.3f}x "
         f"| {_verdict(logged['realtime_factor'] >= realtime_target)} |",
+        f"| the cycle of any arm, with its plant, <= {TARGETS['generic_cycle_fraction_of_drake']:g}x Drake's QP "
+        f"| {generic / drake:.3f}x | {_verdict(generic <= TARGETS['generic_cycle_fraction_of_drake'] * drake)} |",
         f"| batch >= {TARGETS['batch_cycles_per_s']:,.0f} control cycles/s | {b['cycles_per_s']:,.0f} "
         f"| {_verdict(b['cycles_per_s'] >= TARGETS['batch_cycles_per_s'])} |",
     ]
+    if "batch_serial_chain" in r:
+        bc = r["batch_serial_chain"]
+        lines.append(
+            f"| batch, any arm (a serial chain) >= {TARGETS['batch_serial_chain_cycles_per_s']:,.0f} control "
+            f"cycles/s | {bc['cycles_per_s']:,.0f} "
+            f"| {_verdict(bc['cycles_per_s'] >= TARGETS['batch_serial_chain_cycles_per_s'])} |"
+        )
     for key, label in (("cold_start_s", "first run after an install"), ("warm_start_s", "a later run")):
         if key in r:
             lines.append(

@@ -2,7 +2,7 @@
 
 How: in a fresh interpreter with ``NUMBA_DISABLE_JIT=1`` the compiled
 functions are plain Python, the same source.  The cycle of the closed loop
-(:func:`irb_drake.loop.closed_loop.closed_form_cycle`: the closed-form
+(:func:`irb_drake.loop.closed_loop.compiled_cycle` of the closed-form IRb 2000: the
 kinematics, the DLS solve, the estimates, the rest of the law) runs on arrays
 of :class:`Counted` numbers, and every ``+ - * /`` and square root is counted
 (comparisons, ``abs`` and sign changes are not; sines and cosines are
@@ -265,6 +265,7 @@ def _count_in_this_process() -> dict:
                 a[index] = Counted(a[index])
 
     closed_loop.closed_form_kinematics = counted_kinematics
+    arm = closed_loop.compiled_arm(model).arrays()
     source, first = inspect.getsourcelines(estimator.estimate_step)
     start = next(i for i, line in enumerate(source) if "if track_sigma5:" in line)
     end = next(i for i, line in enumerate(source) if "if crossed:" in line)
@@ -279,10 +280,10 @@ def _count_in_this_process() -> dict:
         for part in PARTS:
             TALLY.flops[part] = TALLY.trig[part] = TALLY.starts[part] = TALLY.roots[part] = 0
         est_out, out = _CountingNumpy.empty(layout.estimate_size(6)), _CountingNumpy.empty(layout.output_size(6))
-        closed_loop.closed_form_cycle(
+        closed_loop.compiled_cycle(
             counted(logs["q"][k]), counted(p_d), counted(start_pose[1]), counted(v_d), counted(estimates[-1]),
-            settings, counted(model.geometry), counted(model.lower_limits_rad), counted(model.upper_limits_rad),
-            counted(model.speed_limits_rad_s), CONTROL_PERIOD_S, est_out, out,
+            settings, counted(model.geometry), *arm[1:], counted(model.lower_limits_rad),
+            counted(model.upper_limits_rad), counted(model.speed_limits_rad_s), CONTROL_PERIOD_S, est_out, out,
         )  # fmt: skip
         estimates.append(np.array([float(x) for x in est_out]))
         per_cycle.append({"flops": dict(TALLY.flops), "trig": dict(TALLY.trig), "starts": dict(TALLY.starts),

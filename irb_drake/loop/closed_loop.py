@@ -33,42 +33,83 @@ from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.loop.telemetry import cycle_columns, named_signals
-from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, closed_form_kinematics, kinematics
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, closed_form_kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
+from irb_drake.model.serial_chain import chain_pose_and_jacobian
 from irb_drake.motion.blended_line import desired_motion_at
 
-#: The cycle's output vector of the six-joint closed form (a global: Numba freezes it into the kernel).
-_CYCLE_OUTPUT_SIZE = layout.output_size(6)
+
+@dataclass(frozen=True)
+class CompiledArm:
+    """An arm's kinematics as the compiled loop takes them: the IRb 2000's closed form (``geometry``, an empty
+    chain) or a serial chain (:class:`~irb_drake.model.serial_chain.SerialChain`'s arrays, ``geometry`` unused)."""
+
+    geometry: np.ndarray
+    kinds: np.ndarray
+    fixed: np.ndarray
+    axes: np.ndarray
+    tip: np.ndarray
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``geometry, kinds, fixed, axes, tip``, in the order the compiled functions take them."""
+        return (self.geometry, self.kinds, self.fixed, self.axes, self.tip)
+
+
+def compiled_arm(model) -> CompiledArm | None:
+    """The compiled kinematics of ``model``: a :class:`~irb_drake.model.kinematics.ClosedFormKinematics`, or a
+    model with a compiled serial chain (``model.serial_chain``, as
+    :class:`~irb_drake.model.plant_kinematics.PlantKinematics` has); None for any other model."""
+    if isinstance(model, ClosedFormKinematics):
+        return CompiledArm(model.geometry, np.zeros(0, np.int64), np.zeros((0, 4, 4)), np.zeros((0, 3)), np.eye(4))
+    chain = getattr(model, "serial_chain", None)
+    if chain is None:
+        return None
+    return CompiledArm(np.zeros(4), chain.kinds, chain.fixed, chain.axes, chain.tip)
 
 
 @njit(cache=True)
-def closed_form_cycle(q, p_d, R_d, v_d, est, settings, geometry, lower, upper, speed, period_s, est_out, out):
-    """The controller's cycle at the measured ``q`` (6,) of the closed-form IRb 2000: kinematics, then the law.
+def arm_kinematics(q, geometry, kinds, fixed, axes, tip, p, R, J):
+    """Pose ``p``, ``R`` and Jacobian ``J`` (6, n) at ``q`` of the arm a :class:`CompiledArm`'s arrays describe."""
+    if kinds.shape[0] == 0:
+        p_wc = np.empty(3)
+        closed_form_kinematics(q, geometry, p, R, J, p_wc)
+    else:
+        chain_pose_and_jacobian(q, kinds, fixed, axes, tip, p, R, J)
+
+
+@njit(cache=True)
+def compiled_cycle(
+    q, p_d, R_d, v_d, est, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s, est_out, out
+):  # fmt: skip
+    """The controller's cycle at the measured ``q`` (n,) of a compiled arm (:class:`CompiledArm`'s arrays):
+    kinematics, then the law.
 
     Writes the cycle's outputs (:mod:`irb_drake.control.layout`) into ``out`` and the next estimate into
     ``est_out``.  Faulted joint angles are evaluated at the fault gate's stand-in (the cycle holds still).
     """
     p = np.empty(3)
     R = np.empty((3, 3))
-    J = np.empty((6, 6))
-    p_wc = np.empty(3)
-    closed_form_kinematics(kinematics_point(q, lower, upper), geometry, p, R, J, p_wc)
+    J = np.empty((6, q.shape[0]))
+    arm_kinematics(kinematics_point(q, lower, upper), geometry, kinds, fixed, axes, tip, p, R, J)
     dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, period_s, est_out, out)
 
 
 @njit(cache=True)
 def closed_loop_step(
-    q, p_d, R_d, v_d, est, settings, geometry, lower, upper, speed, period_s, est_out, out, applied, saturated, clamped,
-    servo_settings, servo_state,
+    q, p_d, R_d, v_d, est, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s, est_out, out,
+    applied, saturated, clamped, servo_settings, servo_state,
 ):  # fmt: skip
-    """One period of the closed loop at the measured ``q`` (6,): the controller's cycle, then the servo.
+    """One period of the closed loop at the measured ``q`` (n,): the controller's cycle, then the servo.
 
-    Writes :func:`closed_form_cycle`'s results and the increment the servo applies, with its limit
+    Writes :func:`compiled_cycle`'s results and the increment the servo applies, with its limit
     flags, into ``applied``, ``saturated``, ``clamped``, and advances the servo's ``servo_state``
     (:func:`irb_drake.control.servo.servo_step`); the next measured angles are ``q + applied``.
     """
-    closed_form_cycle(q, p_d, R_d, v_d, est, settings, geometry, lower, upper, speed, period_s, est_out, out)
-    servo_step(q, out[0:6], servo_settings, servo_state, period_s, lower, upper, speed, applied, saturated, clamped)
+    compiled_cycle(
+        q, p_d, R_d, v_d, est, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s, est_out, out
+    )  # fmt: skip
+    n = q.shape[0]
+    servo_step(q, out[0:n], servo_settings, servo_state, period_s, lower, upper, speed, applied, saturated, clamped)
 
 
 #: ``cycle(q, p_d, R_d, v_d, estimate, values)``: see :func:`telemetry_cycle`.
@@ -85,9 +126,9 @@ def telemetry_cycle(settings: np.ndarray, model, period_s: float) -> TelemetryCy
     outputs, then the updated estimate, into ``values``
     (:func:`irb_drake.loop.telemetry.controller_size` long).  ``R_d`` is (3, 3).
 
-    For the closed-form IRb 2000 this is one compiled call, kinematics and law together
-    (:func:`closed_form_cycle`).  Its arrays must be writable, C-contiguous float64 arrays,
-    as Drake's ``Eval`` and ``CopyToVector`` give them
+    For a compiled arm (:func:`compiled_arm`: the closed-form IRb 2000, or a serial chain) this is
+    one compiled call, kinematics and law together (:func:`compiled_cycle`).  Its arrays must be
+    writable, C-contiguous float64 arrays, as Drake's ``Eval`` and ``CopyToVector`` give them
     (:func:`~irb_drake.control.linalg.kernel_array` otherwise): Numba types other
     arrays apart and would compile the law again for them.
     """
@@ -95,7 +136,8 @@ def telemetry_cycle(settings: np.ndarray, model, period_s: float) -> TelemetryCy
     size = layout.output_size(n)
     outputs, estimate_part = slice(0, size), slice(size, None)
     period_s = float(period_s)
-    if not isinstance(model, ClosedFormKinematics):
+    arm = compiled_arm(model)
+    if arm is None:
 
         def generic(q, p_d, R_d, v_d, estimate, values):
             ik_cycle_vectors(
@@ -104,36 +146,35 @@ def telemetry_cycle(settings: np.ndarray, model, period_s: float) -> TelemetryCy
             )  # fmt: skip
 
         return generic
-    geometry, lower, upper = model.geometry, model.lower_limits_rad, model.upper_limits_rad
-    speed = model.speed_limits_rad_s
+    geometry, kinds, fixed, axes, tip = arm.arrays()
+    lower, upper, speed = model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s
 
-    def closed_form(q, p_d, R_d, v_d, estimate, values):
-        closed_form_cycle(
-            q, p_d, R_d, v_d, estimate, settings, geometry, lower, upper, speed, period_s,
+    def compiled(q, p_d, R_d, v_d, estimate, values):
+        compiled_cycle(
+            q, p_d, R_d, v_d, estimate, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s,
             values[estimate_part], values[outputs],
         )  # fmt: skip
 
-    return closed_form
+    return compiled
 
 
 @njit(parallel=True, cache=True)
 def _simulate_runs(
-    q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, geometry, lower, upper, speed,
-    q_log, p_d_log, out_columns, out_log, est_log, applied_log, saturated_log, clamped_log,
+    q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, geometry, kinds, fixed, axes, tip,
+    lower, upper, speed, estimate_size, output_size, q_log, p_d_log, out_columns, out_log, est_log, applied_log,
+    saturated_log, clamped_log,
 ):  # fmt: skip
-    runs = q0.shape[0]
-    size = _CYCLE_OUTPUT_SIZE
+    runs, n = q0.shape
     for r in prange(runs):
         q = q0[r].copy()
         p0 = np.empty(3)
         R0 = np.empty((3, 3))
-        J = np.empty((6, 6))
-        p_wc = np.empty(3)
-        closed_form_kinematics(q, geometry, p0, R0, J, p_wc)
-        est = np.empty(14)
+        J = np.empty((6, n))
+        arm_kinematics(q, geometry, kinds, fixed, axes, tip, p0, R0, J)
+        est = np.empty(estimate_size)
         initial_estimate(J, settings[r], est)
-        est_out = np.empty(14)
-        out = np.empty(size)
+        est_out = np.empty(estimate_size)
+        out = np.empty(output_size)
         p_d = np.empty(3)
         v_d = np.empty(6)
         servo_state = np.empty(servo_size[r])
@@ -144,17 +185,33 @@ def _simulate_runs(
             copy_into(p_d_log[r, _slot(p_d_log, k)], p_d)
             a = _slot(applied_log, k)
             closed_loop_step(
-                q, p_d, R0, v_d, est, settings[r], geometry, lower, upper, speed, period_s, est_out, out,
-                applied_log[r, a], saturated_log[r, _slot(saturated_log, k)], clamped_log[r, _slot(clamped_log, k)],
-                servo_settings[r], servo_state,
+                q, p_d, R0, v_d, est, settings[r], geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s,
+                est_out, out, applied_log[r, a], saturated_log[r, _slot(saturated_log, k)],
+                clamped_log[r, _slot(clamped_log, k)], servo_settings[r], servo_state,
             )  # fmt: skip
             kept = out_log[r, _slot(out_log, k)]
             for c in range(out_columns.shape[0]):  # only the columns the recorded signals read
                 kept[c] = out[out_columns[c]]
             copy_into(est_log[r, _slot(est_log, k)], est_out[0:2])
-            for i in range(6):
+            for i in range(n):
                 q[i] = q[i] + applied_log[r, a, i]
             copy_into(est, est_out)
+
+
+@njit(cache=True)
+def _jacobians(q, geometry, kinds, fixed, axes, tip, J):
+    p, R = np.empty(3), np.empty((3, 3))
+    for k in range(q.shape[0]):
+        arm_kinematics(q[k], geometry, kinds, fixed, axes, tip, p, R, J[k])
+
+
+def arm_jacobians(arm: CompiledArm, q: np.ndarray) -> np.ndarray:
+    """The Jacobians (..., 6, n) of the arm at joint angles ``q`` (..., n)."""
+    q = np.asarray(q, dtype=float)
+    flat = np.ascontiguousarray(q.reshape(-1, q.shape[-1]))
+    J = np.empty((flat.shape[0], 6, flat.shape[1]))
+    _jacobians(flat, *arm.arrays(), J)
+    return J.reshape(*q.shape[:-1], 6, q.shape[-1])
 
 
 @njit(cache=True)
@@ -195,20 +252,26 @@ def simulate_batch(
     *,
     record: Iterable[str] | None = None,
     period_s: float = CONTROL_PERIOD_S,
-    model: ClosedFormKinematics = IRB2000_KINEMATICS,
+    model=IRB2000_KINEMATICS,
     parameters: IKParameters | None = None,
 ) -> BatchResult:
-    """Simulate cases that last the same number of control periods, all at once.
+    """Simulate cases that last the same number of control periods, all at once, on the arm of ``model``.
 
-    ``record`` names the signals to keep (default: all of
-    :data:`irb_drake.io.log_signals.LOGGED_SIGNALS`); leaving out the monitor's
-    singular values saves a full SVD per run and sample.  ``parameters``, when
-    given, replace every case's own controller parameters.
+    ``model`` is a compiled arm (:func:`compiled_arm`): the IRb 2000's closed form, or the
+    :class:`~irb_drake.model.plant_kinematics.PlantKinematics` of the cases' ``[robot]`` table
+    (:func:`irb_drake.sim.simulation.case_model`) with a serial chain.  ``record`` names the signals
+    to keep (default: all of :data:`irb_drake.io.log_signals.LOGGED_SIGNALS`); leaving out the
+    monitor's singular values saves a full SVD per run and sample.  ``parameters``, when given,
+    replace every case's own controller parameters.
     """
     ensure_compiled("the batch engine")
     cases = list(cases)
-    if any(c.robot is not None for c in cases):
-        raise ValueError("the batch engine runs the IRb 2000's closed form only: no [robot] cases")
+    arm = compiled_arm(model)
+    if arm is None:
+        reason = getattr(model, "kinematics_source", "it is neither the closed form nor a serial chain")
+        raise ValueError(f"the batch engine runs compiled arms only; {model.name}: {reason}")
+    if any(c.robot is not None for c in cases) and isinstance(model, ClosedFormKinematics):
+        raise ValueError("[robot] cases need model=, their arm's model (irb_drake.sim.simulation.case_model)")
     counts = {step_count(c.duration, period_s) for c in cases}
     if len(counts) != 1:
         raise ValueError(f"cases in one batch must last the same number of periods, got {sorted(counts)}")
@@ -249,10 +312,12 @@ def simulate_batch(
         np.array([c.servo.state_size(n) for c in cases], dtype=np.int64),
         steps,
         float(period_s),
-        model.geometry,
+        *arm.arrays(),
         model.lower_limits_rad,
         model.upper_limits_rad,
         model.speed_limits_rad_s,
+        layout.estimate_size(n),
+        layout.output_size(n),
         q_log,
         p_d_log,
         out_columns,
@@ -275,7 +340,7 @@ def simulate_batch(
             speed_saturated=saturated,
             range_clamped=clamped,
             p_desired=p_d_log,
-            monitor=lambda q, w, d: monitor_values_batch(kinematics(q, model.robot).J, w, d),
+            monitor=lambda q, w, d: monitor_values_batch(arm_jacobians(arm, q), w, d),
         )
     )
     return BatchResult(cases, logs)

@@ -181,9 +181,9 @@ def _cache_is_cold(part: str) -> bool:
     from irb_drake.analysis.singular_values import monitor_values
     from irb_drake.control.cycle import dls_cycle
     from irb_drake.control.servo import servo_step
-    from irb_drake.loop.closed_loop import closed_form_cycle
+    from irb_drake.loop.closed_loop import compiled_cycle
 
-    entry_points: tuple[Any, ...] = (closed_form_cycle, dls_cycle, monitor_values, servo_step)
+    entry_points: tuple[Any, ...] = (compiled_cycle, dls_cycle, monitor_values, servo_step)
     try:
         return not all(f._cache._cache_file._load_index() for f in entry_points)
     except Exception:  # Numba's cache internals moved: no second process, the warm-up compiles alone

@@ -201,7 +201,8 @@ class PlantKinematics:
         self.speed_limits_rad_s = self._speed_limits(selected, speed_limits_rad_s)
         self.wrist_joints = self._wrist(wrist_joints)
         self._q_all = self.plant.GetPositions(self._context).copy()
-        self._chain, self.kinematics_source = self._serial_chain(selected)
+        #: The controlled joints as a compiled serial chain, or None (then :attr:`kinematics_source` says why).
+        self.serial_chain, self.kinematics_source = self._serial_chain(selected)
 
     def _serial_chain(self, joints) -> tuple[SerialChain | None, str]:
         """The compiled chain of the controlled ``joints``, and the source of the kinematics in words; the chain
@@ -291,8 +292,8 @@ class PlantKinematics:
     def pose_and_jacobian(self, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``p`` (3,) [m], ``R`` (3, 3) and ``J`` (6, n) ``[linear; angular]`` of the end effector, base frame:
         from the compiled chain where there is one (:attr:`kinematics_source`), else from the plant."""
-        if self._chain is not None:
-            return self._chain.pose_and_jacobian(q_rad)
+        if self.serial_chain is not None:
+            return self.serial_chain.pose_and_jacobian(q_rad)
         return self._plant_pose_and_jacobian(q_rad)
 
     def _plant_pose_and_jacobian(self, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
