@@ -6,10 +6,10 @@ Measured in one process, on the configurations of a Trajectory 1 run:
   estimates + limiting): the compiled cycle as the LeafSystem calls it
   (:func:`irb_drake.loop.closed_loop.telemetry_cycle`, through its Python wrapper), the
   compiled closed-loop step alone (:func:`irb_drake.loop.closed_loop.closed_loop_step`),
-  the same cycle on the generic path of any arm (the IRb 2000's URDF through
-  :class:`~irb_drake.model.plant_kinematics.PlantKinematics`, whose pose and Jacobian come
-  from its compiled serial chain, read once from the MultibodyPlant, then the one compiled
-  law), that pose and Jacobian call alone,
+  the same cycle for any arm, as its LeafSystem calls it (the IRb 2000's URDF through
+  :class:`~irb_drake.model.plant_kinematics.PlantKinematics`, whose compiled serial chain,
+  read once from the MultibodyPlant, and the law are one compiled call), that arm's pose and
+  Jacobian call alone,
   and Drake's ``DoDifferentialInverseKinematics`` (a QP); calls interleaved,
   each timed on its own, median and 99th percentile;
 * the Trajectory 1 Diagram's real-time factor (simulated / wall time), with and
@@ -107,6 +107,7 @@ def bench_cycle(repeats: int = 20) -> dict:
     est_out, out = np.empty(layout.estimate_size(n)), np.empty(layout.output_size(n))
     telemetry = np.empty(layout.output_size(n) + layout.estimate_size(n))
     cycle = telemetry_cycle(settings, model, CONTROL_PERIOD_S)
+    plant_cycle = telemetry_cycle(settings, plant_model, CONTROL_PERIOD_S)  # any arm's, as its LeafSystem calls it
     inputs = [[np.array(x) for x in (logs["q"][k], p_d[k], R_d, v_d[k], estimates[k])] for k in range(len(logs["t"]))]
     applied, saturated, clamped = np.empty(n), np.empty(n, bool), np.empty(n, bool)
     limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
@@ -122,9 +123,7 @@ def bench_cycle(repeats: int = 20) -> dict:
         # as the LeafSystem calls it: into its telemetry vector, from fresh writable arrays (as Drake's Eval gives)
         "cycle": lambda k: cycle(*inputs[k], telemetry),
         "closed_loop_step": step,
-        "generic_cycle": lambda k: ik_cycle(
-            logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings, plant_model, CONTROL_PERIOD_S
-        ),
+        "generic_cycle": lambda k: plant_cycle(*inputs[k], telemetry),
         "plant_kinematics": lambda k: plant_model.pose_and_jacobian(logs["q"][k]),
         "drake_differential_ik": lambda k: drake(logs["q"][k], v_d[k]),
     }
@@ -479,7 +478,7 @@ def benchmarks_markdown(r: dict) -> str:
     labels = {
         "ours": "the cycle as the LeafSystem calls it (`telemetry_cycle`: one compiled call, its Python wrapper)",
         "closed_loop_step": "the compiled closed-loop step alone (`closed_loop_step`: kinematics, cycle, servo)",
-        "generic_cycle": "the generic path of any arm (`ik_cycle` with `PlantKinematics` of the IRb 2000's URDF)",
+        "generic_cycle": "the same for any arm (`telemetry_cycle` with the `PlantKinematics` of the IRb 2000's URDF)",
         "plant_kinematics": "of which the pose and Jacobian (`PlantKinematics.pose_and_jacobian`: "
         f"{c['plant_kinematics'].get('source', 'MultibodyPlant')})",
         "drake_differential_ik": "Drake `DoDifferentialInverseKinematics` (C++ QP, from Python)",
