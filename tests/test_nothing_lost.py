@@ -360,7 +360,8 @@ def test_a_scheduler_lost_mid_study_is_one_line_with_its_exit_code_and_resume_co
     monkeypatch.setattr(irb_drake.montecarlo.execution, "write_chunk",
                         lose_the_scheduler_after_the_first_chunk)  # fmt: skip
     options = ["study", "--runs", "40", "--chunk-size", "2", "--diagram-every", "0", "--no-progress"]
-    code = main([*options, "--scheduler", cluster.scheduler_address, "--out", str(out)])
+    # the client gives up on the closed scheduler after --connect-timeout: a short one keeps the test short
+    code = main([*options, "--scheduler", cluster.scheduler_address, "--connect-timeout", "1", "--out", str(out)])
     err = capsys.readouterr().err.splitlines()
     assert code == 3 and len(err) == 1, err
     assert err[0].startswith("error: --scheduler: lost the Dask scheduler at ") and "--resume" in err[0], err

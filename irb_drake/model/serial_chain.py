@@ -117,6 +117,12 @@ class SerialChain:
     tip: np.ndarray
     """(4, 4) ``X_{M(n) E}``: the last joint's child frame to the end-effector frame [m]."""
 
+    def __post_init__(self):
+        # the compiled functions take C-contiguous arrays of fixed dtypes: any other layout (Drake's 4 x 4
+        # matrices are column-major) would be a type of its own, and the whole loop would compile again for it
+        for name, dtype in (("kinds", np.int64), ("fixed", np.float64), ("axes", np.float64), ("tip", np.float64)):
+            object.__setattr__(self, name, np.ascontiguousarray(getattr(self, name), dtype=dtype))
+
     @property
     def num_joints(self) -> int:
         return len(self.kinds)
