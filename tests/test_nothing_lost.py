@@ -212,9 +212,8 @@ def test_outputs_honour_the_umask(tmp_path, capsys):
 # --- a study's folder ------------------------------------------------------------------------------------
 
 
-def test_study_force_keeps_the_old_study_until_the_new_one_is_complete(tmp_path, capsys):
-    out = tmp_path / "s"
-    assert main([*STUDY, "--out", str(out)]) == 0
+def test_study_force_keeps_the_old_study_until_the_new_one_is_complete(tmp_path, study_folder, capsys):
+    out = study_folder
     old = snapshot(out)
     spec = StudySpec(seed=1, runs=6, chunk_size=2, parameters=DEFAULT_PARAMETERS, batch_schemes=("dls",),
                      diagram_every=0)  # fmt: skip
@@ -232,15 +231,25 @@ def test_study_force_keeps_the_old_study_until_the_new_one_is_complete(tmp_path,
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s"]
 
 
-def _study_folder(tmp_path: Path) -> Path:
-    out = tmp_path / "s"
+@pytest.fixture(scope="module")
+def finished_study(tmp_path_factory) -> Path:
+    """A finished study of :data:`STUDY`, made once for the module's tests, which work on copies of it."""
+    out = tmp_path_factory.mktemp("study") / "s"
     assert main([*STUDY, "--out", str(out)]) == 0
     return out
 
 
+@pytest.fixture
+def study_folder(tmp_path, finished_study) -> Path:
+    """A copy of :func:`finished_study` of this test's own."""
+    import shutil
+
+    return Path(shutil.copytree(finished_study, tmp_path / "s"))
+
+
 @pytest.mark.parametrize("name", ["chunk-000099.parquet", "chunk-abc.parquet", "notes.txt"])
-def test_resume_refuses_files_that_are_not_the_studys_chunks(tmp_path, capsys, name):
-    out = _study_folder(tmp_path)
+def test_resume_refuses_files_that_are_not_the_studys_chunks(study_folder, capsys, name):
+    out = study_folder
     (out / "results.parquet" / name).write_bytes(chunk_path(out, 0).read_bytes())
     capsys.readouterr()
     assert main([*STUDY, "--out", str(out), "--resume"]) == 2
@@ -249,8 +258,8 @@ def test_resume_refuses_files_that_are_not_the_studys_chunks(tmp_path, capsys, n
     assert "remove it" in err[0]
 
 
-def test_resume_runs_a_corrupt_or_wrong_chunk_again_and_removes_temporary_files(tmp_path, capsys):
-    out = _study_folder(tmp_path)
+def test_resume_runs_a_corrupt_or_wrong_chunk_again_and_removes_temporary_files(study_folder, capsys):
+    out = study_folder
     whole = read_results(out)
     chunk_path(out, 0).write_bytes(b"PAR1 not a parquet file")
     table = pq.read_table(chunk_path(out, 1))
@@ -270,8 +279,8 @@ def test_resume_runs_a_corrupt_or_wrong_chunk_again_and_removes_temporary_files(
     ("file", "text"),
     [("study.json", "[]"), ("study.json", '{"schema_version": 2}'), ("executions.json", "{")],
 )
-def test_bad_manifests_are_one_line_and_exit_2(tmp_path, capsys, file, text):
-    out = _study_folder(tmp_path)
+def test_bad_manifests_are_one_line_and_exit_2(study_folder, capsys, file, text):
+    out = study_folder
     (out / file).write_text(text)
     capsys.readouterr()
     assert main([*STUDY, "--out", str(out), "--resume"]) == 2
@@ -279,10 +288,10 @@ def test_bad_manifests_are_one_line_and_exit_2(tmp_path, capsys, file, text):
     assert len(err) == 1 and err[0].startswith("error: --resume: "), err
 
 
-def test_a_manifest_with_an_unknown_parameter_is_one_line(tmp_path, capsys):
+def test_a_manifest_with_an_unknown_parameter_is_one_line(study_folder, capsys):
     import json
 
-    out = _study_folder(tmp_path)
+    out = study_folder
     data = json.loads((out / "study.json").read_text())
     data["parameters"]["colour"] = "red"
     (out / "study.json").write_text(json.dumps(data))
@@ -409,12 +418,12 @@ def test_a_listener_that_is_not_dask_gives_up_within_the_connect_timeout_and_lea
     try:
         start = time.monotonic()
         out = tmp_path / "s"
-        args = [*STUDY, "--scheduler", f"tcp://127.0.0.1:{port}", "--connect-timeout", "2", "--out", str(out)]
+        args = [*STUDY, "--scheduler", f"tcp://127.0.0.1:{port}", "--connect-timeout", "1", "--out", str(out)]
         assert main(args) == 2
         elapsed = time.monotonic() - start
         err = capsys.readouterr().err.splitlines()
         assert len(err) == 1 and err[0].startswith("error: --scheduler: no Dask scheduler answered at "), err
-        assert elapsed < 10 and list(tmp_path.iterdir()) == []  # a failed start leaves nothing
+        assert elapsed < 6 and list(tmp_path.iterdir()) == []  # a failed start leaves nothing
         assert main(args) == 2 and "exists" not in capsys.readouterr().err  # the same command is not refused
     finally:
         stop()
