@@ -111,23 +111,26 @@ def print_summary(summary, wall_time_s: float, expected: str | None = None) -> N
 PROGRESS_AFTER_S = 2.0
 
 
-def _terminal_progress(name: str):
-    """A progress callback for :func:`irb_drake.sim.simulation.run_case` that keeps one line on standard error,
-    once the run has taken :data:`PROGRESS_AFTER_S`, and clears it at the end."""
-    start = time.monotonic()
-    shown = []
+class _TerminalProgress:
+    """A progress callback for :func:`irb_drake.sim.simulation.run_case` that keeps one line on standard error
+    once the run has taken :data:`PROGRESS_AFTER_S`; :meth:`clear` removes it (at the end, or on an interrupt,
+    so that an error line starts a line of its own)."""
 
-    def progress(t_s: float, end_s: float) -> None:
-        elapsed = time.monotonic() - start
+    def __init__(self, name: str):
+        self.name, self.start, self.width = name, time.monotonic(), 0
+
+    def __call__(self, t_s: float, end_s: float) -> None:
+        elapsed = time.monotonic() - self.start
         if elapsed < PROGRESS_AFTER_S:
             return
-        line = f"{name}: {t_s:.2f} of {end_s:.2f} s simulated, {t_s / elapsed:.2f}x real time (Ctrl-C stops)"
-        print("\r" + line, end="", file=sys.stderr, flush=True)
-        shown.append(len(line))
-        if t_s + 0.25 >= end_s:
-            print("\r" + " " * max(shown) + "\r", end="", file=sys.stderr, flush=True)
+        line = f"{self.name}: {t_s:.2f} of {end_s:.2f} s simulated, {t_s / elapsed:.2f}x real time (Ctrl-C stops)"
+        print("\r" + line.ljust(self.width), end="", file=sys.stderr, flush=True)
+        self.width = max(self.width, len(line))
 
-    return progress
+    def clear(self) -> None:
+        if self.width:
+            print("\r" + " " * self.width + "\r", end="", file=sys.stderr, flush=True)
+            self.width = 0
 
 
 def _out_dir(args, default: Path) -> OutputDir:
@@ -153,7 +156,12 @@ def _cmd_run(args) -> int:
 
     case = load_case(args.case)
     out_dir = _out_dir(args, Path("runs") / case.name)
-    result = run_case(case, progress=_terminal_progress(case.name) if sys.stderr.isatty() else None)
+    progress = _TerminalProgress(case.name) if sys.stderr.isatty() else None
+    try:
+        result = run_case(case, progress=progress)
+    finally:
+        if progress is not None:
+            progress.clear()
     files = out_dir.write(run_writers(result))
     print_summary(result.summary, result.wall_time_s, expected_outcome(case))
     print("  " + _written(files))
