@@ -30,17 +30,23 @@ PRISMATIC = 1
 
 
 @njit(cache=True)
-def _compose(R, t, X):
-    """``(R, t) <- (R, t) X`` for the homogeneous matrix ``X`` (4, 4), in place."""
+def _right_multiply(R, Q):
+    """``R <- R Q`` for 3 x 3 ``R`` and the top-left 3 x 3 block of ``Q``, in place."""
     Rn = np.empty((3, 3))
     for i in range(3):
         for j in range(3):
-            Rn[i, j] = R[i, 0] * X[0, j] + R[i, 1] * X[1, j] + R[i, 2] * X[2, j]
-    for i in range(3):
-        t[i] += R[i, 0] * X[0, 3] + R[i, 1] * X[1, 3] + R[i, 2] * X[2, 3]
+            Rn[i, j] = R[i, 0] * Q[0, j] + R[i, 1] * Q[1, j] + R[i, 2] * Q[2, j]
     for i in range(3):
         for j in range(3):
             R[i, j] = Rn[i, j]
+
+
+@njit(cache=True)
+def _compose(R, t, X):
+    """``(R, t) <- (R, t) X`` for the homogeneous matrix ``X`` (4, 4), in place."""
+    for i in range(3):
+        t[i] += R[i, 0] * X[0, 3] + R[i, 1] * X[1, 3] + R[i, 2] * X[2, 3]
+    _right_multiply(R, X)
 
 
 @njit(cache=True)
@@ -58,13 +64,7 @@ def _rotate_about(R, a, angle):
     Q[2, 0] = a[2] * a[0] * v - a[1] * s
     Q[2, 1] = a[2] * a[1] * v + a[0] * s
     Q[2, 2] = c + a[2] * a[2] * v
-    Rn = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            Rn[i, j] = R[i, 0] * Q[0, j] + R[i, 1] * Q[1, j] + R[i, 2] * Q[2, j]
-    for i in range(3):
-        for j in range(3):
-            R[i, j] = Rn[i, j]
+    _right_multiply(R, Q)
 
 
 @njit(cache=True)

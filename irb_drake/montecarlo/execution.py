@@ -205,9 +205,9 @@ def run_chunks(
 
     ``on_chunk(chunk, client)`` is called after each chunk is written (``client`` is None in process).
     """
-    done = completed_chunks(out_dir)
-    total_runs = spec.runs - sum(spec.chunk_runs(c) for c in done if c < spec.chunks)
-    total_chunks = spec.chunks - len({c for c in done if c < spec.chunks})
+    done = {c for c in completed_chunks(out_dir) if c < spec.chunks}
+    total_runs = spec.runs - sum(spec.chunk_runs(c) for c in done)
+    total_chunks = spec.chunks - len(done)
     start = time.perf_counter()
 
     written: list[int] = []
