@@ -229,15 +229,21 @@ def check_docs_dir(field: str, path: Path | str) -> Path:
     return path
 
 
-def _new_dir(parent: Path, prefix: str) -> Path:
-    """A new directory of a fresh name in ``parent``, created with the umask's mode."""
+def _create_fresh(name_of: Callable[[str], Path], create: Callable[[Path], object]) -> Path:
+    """The path ``name_of(token)`` for a fresh random token, created by ``create`` (which refuses an existing
+    one with FileExistsError, so that nothing of anybody's is reused)."""
     while True:
-        candidate = Path(parent) / f"{prefix}{secrets.token_hex(4)}"
+        candidate = name_of(secrets.token_hex(4))
         try:
-            candidate.mkdir()
+            create(candidate)
             return candidate
         except FileExistsError:
             continue
+
+
+def _new_dir(parent: Path, prefix: str) -> Path:
+    """A new directory of a fresh name in ``parent``, created with the umask's mode."""
+    return _create_fresh(lambda token: Path(parent) / f"{prefix}{token}", Path.mkdir)
 
 
 def _make_parents(directory: Path) -> list[Path]:
@@ -378,13 +384,10 @@ def temporary_pattern(relative: str) -> str:
 
 def _temporary_beside(path: Path) -> Path:
     # The temporary name keeps the suffix: writers such as matplotlib's savefig choose the format by it.
-    while True:
-        candidate = path.parent / f".{path.stem}.{secrets.token_hex(4)}.tmp{path.suffix}"
-        try:
-            os.close(os.open(candidate, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))  # the umask applies
-            return candidate
-        except FileExistsError:
-            continue
+    def create(candidate: Path) -> None:
+        os.close(os.open(candidate, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))  # the umask applies
+
+    return _create_fresh(lambda token: path.parent / f".{path.stem}.{token}.tmp{path.suffix}", create)
 
 
 def write_into(directory: Path | str, writers: dict[str, Writer]) -> list[Path]:
