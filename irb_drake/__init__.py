@@ -1,0 +1,6 @@
+"""Singularity-robust damped least-squares inverse kinematics (Chiaverini, Siciliano, Egeland 1994) in Drake."""
+
+from irb_drake.compiled import install_source_finder, uncompiled
+
+if uncompiled():
+    install_source_finder()

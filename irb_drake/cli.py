@@ -322,9 +322,7 @@ def _cmd_study(args) -> int:
     docs = _docs_dir(args)
     owned = args.out is None
     out_dir = Path("runs") / "study" if owned else Path(args.out)
-    place = prepare_out_dir(
-        out_dir, spec, resume=args.resume, force=args.force, owned=owned, command=args.command_line
-    )
+    place = prepare_out_dir(out_dir, spec, resume=args.resume, force=args.force, owned=owned, command=args.command_line)
     for note in place.notes:
         print(note, file=sys.stderr)
     try:
@@ -572,7 +570,9 @@ def build_parser() -> argparse.ArgumentParser:
     ben.add_argument("--json", metavar="FILE", help="also write the measurements as JSON")
     ben.add_argument("--markdown", metavar="FILE", help="write the report, e.g. docs/benchmarks.md")
     ben.add_argument(
-        "--no-start-times", action="store_true", help="skip the cold- and warm-start runs (about 20 s of the bench)"
+        "--no-start-times",
+        action="store_true",
+        help="skip the start-time runs (new processes; about 10 s of the bench)",
     )
     ben.set_defaults(func=_cmd_bench)
     swp = sub.add_parser("sweep", help="scan epsilon, lambda_max, w_min on Trajectory 1 with the batch engine")

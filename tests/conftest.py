@@ -21,17 +21,6 @@ settings.register_profile("fuzz", derandomize=False, deadline=None, print_blob=T
 settings.load_profile(os.environ.get("IRB_DRAKE_HYPOTHESIS_PROFILE", "deterministic"))
 
 
-@pytest.fixture(scope="session", autouse=True)
-def compiled_code_in_the_disk_cache():
-    """Numba's disk cache filled before any test starts a command in a new process, whatever the order of the
-    tests: with a cold cache, that process's standard error would begin with the compile notice's line, which
-    the tests that expect exactly one line there would count."""
-    from irb_drake.loop.compilation import ensure_compiled
-
-    for part in ("the control law", "the batch engine"):
-        ensure_compiled(part)
-
-
 @pytest.fixture(scope="session")
 def plant_and_context():
     """MultibodyPlant parsed from models/irb2000.urdf (the committed file), and a context."""

@@ -53,7 +53,8 @@ def estimate_from_svd(J: np.ndarray) -> np.ndarray:
 
 def update_estimate(G: np.ndarray, est: np.ndarray, lambda2: float, track_sigma5: bool) -> tuple[np.ndarray, bool]:
     out = np.empty_like(est)
-    crossed = estimate_step(G, np.ascontiguousarray(est, dtype=float), float(lambda2), bool(track_sigma5), out)
+    work = np.empty((4, G.shape[0]))
+    crossed = estimate_step(G, np.asarray(est, dtype=float), float(lambda2), bool(track_sigma5), out, work)
     return out, crossed
 
 
@@ -84,6 +85,7 @@ def saturate(q: np.ndarray, dq: np.ndarray, period_s: float = CONTROL_PERIOD_S) 
     for k in range(len(flat_q)):
         saturate_increments(
             np.ascontiguousarray(flat_q[k]), np.ascontiguousarray(flat_dq[k]), float(period_s), m.lower_limits_rad,
-            m.upper_limits_rad, m.speed_limits_rad_s, out.dq_rad[k], out.speed_saturated[k], out.range_clamped[k],
+            m.upper_limits_rad, m.speed_limits_rad_s, out.dq_rad[k], out.speed_saturated[k].view(np.uint8),
+            out.range_clamped[k].view(np.uint8),
         )  # fmt: skip
     return Saturated(*(a.reshape(q.shape) for a in out))

@@ -10,24 +10,25 @@ threads run it.
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import json
 import os
-import re
 import subprocess
 import sys
 
-import numba
 import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from irb_drake.compiled import COMPILED_MODULES, UNCOMPILED_SWITCH, engine_threads, is_compiled
+from irb_drake.control.cycle import ik_cycle, start_estimate
 from irb_drake.control.faults import FAULT_NAMES, RANGE_MARGIN_RAD
 from irb_drake.control.saturation import SATURATION_TOLERANCE
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.closed_loop import simulate_batch
-from irb_drake.model.kinematics import kinematics
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S as T
 from irb_drake.model.robot import IRB2000
 from irb_drake.sim.simulation import run_case
@@ -225,22 +226,19 @@ def variants(n: int, seed: int) -> list:
     ]
 
 
-def test_a_run_is_bitwise_independent_of_its_batch_and_of_the_thread_count():
+def test_a_run_is_bitwise_independent_of_its_batch_and_of_the_thread_count(monkeypatch):
     cases = variants(24, seed=3)
     signals = ("q", "qdot", "sigma_estimates", "damping", "translation_error")
     alone = simulate_batch([cases[5]], record=signals).run_logs(0)
-    previous = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
-        one_thread = simulate_batch(cases, record=signals)
-        numba.set_num_threads(previous)
-        shuffled = [cases[i] for i in np.random.default_rng(0).permutation(len(cases))]
-        many_threads = simulate_batch(shuffled, record=signals)
-    finally:
-        numba.set_num_threads(previous)
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")
+    assert engine_threads() == 1
+    one_thread = simulate_batch(cases, record=signals)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")  # more threads than this machine's cores, as a cluster node may have
+    shuffled = [cases[i] for i in np.random.default_rng(0).permutation(len(cases))]
+    many_threads = simulate_batch(shuffled, record=signals)
     assert_logs_identical(one_thread.run_logs(5), alone, "one thread")
     position = next(i for i, c in enumerate(shuffled) if c.name == "v5")
-    assert_logs_identical(many_threads.run_logs(position), alone, "shuffled, all threads")
+    assert_logs_identical(many_threads.run_logs(position), alone, "shuffled, three threads")
 
 
 def test_batch_rejects_mixed_durations_and_unknown_signals():
@@ -251,114 +249,71 @@ def test_batch_rejects_mixed_durations_and_unknown_signals():
 
 
 PLAIN_PYTHON = """
+import json
+import sys
 import numpy as np
+from irb_drake.compiled import COMPILED_MODULES, is_compiled
 from irb_drake.loop.closed_loop import simulate_batch
 from irb_drake.io.cases import BUILTIN_CASES
 case = BUILTIN_CASES["traj2-a"].replace(duration=0.12, blend=0.03)
 logs = simulate_batch([case], record=("q", "sigma_estimates")).run_logs(0)
 np.save("q.npy", logs["q"])
 np.save("sigma.npy", logs["sigma_estimates"])
+used = [name for name in COMPILED_MODULES if name in sys.modules]
+print(json.dumps({"used": len(used), "compiled": sorted(name for name in used if is_compiled(sys.modules[name]))}))
 """
 
 
-def test_the_same_code_runs_as_plain_python_without_the_jit(tmp_path):
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
-    subprocess.run([sys.executable, "-c", PLAIN_PYTHON], cwd=tmp_path, env=env, check=True, capture_output=True)
+def test_the_same_code_runs_uncompiled_from_its_sources(tmp_path):
+    """``IRB_DRAKE_UNCOMPILED=1`` runs the ``.py`` files themselves, and they compute what the compiled modules
+    compute; this process runs the compiled ones."""
+    env = {**os.environ, UNCOMPILED_SWITCH: "1"}
+    done = subprocess.run([sys.executable, "-c", PLAIN_PYTHON], cwd=tmp_path, env=env, check=True, capture_output=True)
+    # every compiled module but the bench's timing loops was imported, and none of them compiled
+    assert json.loads(done.stdout) == {"used": len(COMPILED_MODULES) - 1, "compiled": []}
     compiled = simulate_batch(
         [BUILTIN_CASES["traj2-a"].replace(duration=0.12, blend=0.03)], record=("q", "sigma_estimates")
     ).run_logs(0)
+    assert all(is_compiled(importlib.import_module(name)) for name in COMPILED_MODULES)
     np.testing.assert_allclose(np.load(tmp_path / "q.npy"), compiled["q"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(np.load(tmp_path / "sigma.npy"), compiled["sigma_estimates"], rtol=0, atol=1e-10)
 
 
-FIRST_USE = """
-import json, subprocess, sys
-from numba.core.registry import CPUDispatcher
-
-started = []  # the second processes the warm-up starts
-
-class Recorded(subprocess.Popen):
-    def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
-        started.append(self)
-
-subprocess.Popen = Recorded
-from irb_drake.io.cases import BUILTIN_CASES
-from irb_drake.loop import compilation
-from irb_drake.sim.simulation import run_case
-
-def signatures():
-    return {f"{name}.{attr}": len(obj.signatures) for name, module in list(sys.modules.items())
-            if name.startswith("irb_drake") for attr, obj in vars(module).items()
-            if isinstance(obj, CPUDispatcher) and obj.__module__ == name}
-
-cold = compilation._cache_is_cold("the control law")
-run_case(BUILTIN_CASES["traj2-a"])
-before = signatures()
-compilation._alongside_systems()  # with a cold cache, every overload the warm-up needs is in memory now
-grown = sorted(name for name, count in signatures().items() if count != before.get(name, 0))
-print(json.dumps({"cold": cold, "cold_after": compilation._cache_is_cold("the control law"), "started": len(started),
-                  "stopped": all(p.returncode is not None for p in started), "grown": grown}))
-"""
-
-
-@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="nothing is compiled without the JIT")
-def test_the_first_compilation_is_announced_on_one_line_and_later_processes_use_the_cache(tmp_path):
-    """A cold cache: one line of notice, a second process compiling alongside and stopped at the end, whose
-    share is only overloads the warm-up itself needs (none grows when it runs after the warm-up).  Then a
-    warm cache: no line, no second process."""
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba-cache"), "IRB_DRAKE_COMPILE_ALONGSIDE": "1"}
-    first = subprocess.run([sys.executable, "-c", FIRST_USE], capture_output=True, text=True, env=env, check=True)
-    lines = first.stderr.splitlines()
-    assert len(lines) == 1, first.stderr
-    assert re.fullmatch(
-        r"numba: compiling the control law \(once; cached on disk for later runs\) \.\.\. done in \d+\.\d s", lines[0]
-    )
-    from irb_drake.loop.compilation import usable_cpus
-
-    expected = {"cold": True, "cold_after": False, "started": 1 if usable_cpus() > 1 else 0, "stopped": True}
-    assert json.loads(first.stdout) == {**expected, "grown": []}
-    again = subprocess.run([sys.executable, "-c", FIRST_USE], capture_output=True, text=True, env=env, check=True)
-    assert again.stderr == ""
-    assert json.loads(again.stdout)["started"] == 0 and not json.loads(again.stdout)["cold"]
-
-
-NOTHING_LATE = """
+NO_COMPILER = """
+import json
 import sys
-from numba.core.registry import CPUDispatcher
 from irb_drake.io.cases import BUILTIN_CASES
-from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.sim.simulation import run_case
-
-def signatures():
-    return {f"{name}.{attr}": len(obj.signatures) for name, module in list(sys.modules.items())
-            if name.startswith("irb_drake") for attr, obj in vars(module).items()
-            if isinstance(obj, CPUDispatcher) and obj.__module__ == name}
-
-ensure_compiled()
-before = signatures()
-for case in BUILTIN_CASES.values():
-    run_case(case)
-print(sorted(name for name, count in signatures().items() if count != before.get(name, 0)))
+run_case(BUILTIN_CASES["traj2-a"])
+compilers = ("numba", "llvmlite", "Cython", "cython")
+print(json.dumps(sorted(name for name in sys.modules if name.split(".")[0] in compilers)))
 """
 
 
-@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="nothing is compiled without the JIT")
-def test_a_run_compiles_nothing_after_the_announced_warm_up():
-    """Every compiled function the case Diagrams call, with the argument types they pass, is compiled (or
-    loaded) under the one notice: nothing stalls later, unannounced."""
-    done = subprocess.run([sys.executable, "-c", NOTHING_LATE], capture_output=True, text=True, check=True)
-    assert done.stdout.strip() == "[]", done.stdout
+def test_a_run_imports_no_compiler_and_prints_nothing_on_standard_error():
+    """The engine was compiled at install: a run loads it, and nothing of Numba, LLVM or Cython."""
+    env = {key: value for key, value in os.environ.items() if key != UNCOMPILED_SWITCH}
+    done = subprocess.run([sys.executable, "-c", NO_COMPILER], capture_output=True, text=True, check=True, env=env)
+    assert done.stderr == ""
+    assert json.loads(done.stdout) == []
 
 
-def test_the_law_takes_writable_float_arrays_as_they_are_and_copies_anything_else():
-    from irb_drake.control.linalg import kernel_array
+def test_the_law_takes_read_only_and_strided_arrays_as_they_are():
+    """Drake's state values are read-only arrays and a log's columns are strided views: the compiled law reads
+    them in place, and computes what it computes from fresh contiguous copies."""
+    model = IRB2000_KINEMATICS
+    q = np.array([0.1, 0.3, -1.2, 0.4, 0.05, -0.2])
+    k = kinematics(q + 0.01)
+    settings = IKParameters(scheme="wdls").cycle_settings()
+    est = start_estimate(q, settings, model)
+    inputs = (q, k.p_m, k.R, np.full(6, 0.01), est)
+    fresh = ik_cycle(*(np.array(x) for x in inputs), settings, model, 0.012).as_dict()
 
-    x = np.arange(6.0)
-    assert kernel_array(x) is x  # no copy on the LeafSystem's path: Drake's port values are writable arrays
-    read_only = x.copy()
-    read_only.flags.writeable = False
-    for other in (read_only, np.repeat(x, 2)[::2], np.arange(6), [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]):
-        copied = kernel_array(other)
-        assert copied is not other and copied.flags.carray and copied.dtype == np.float64
-        np.testing.assert_array_equal(copied, x)
+    def awkward(x):
+        strided = np.repeat(np.asarray(x, dtype=float), 2, axis=-1)[..., ::2]
+        strided.flags.writeable = False
+        return strided
+
+    odd = ik_cycle(*(awkward(x) for x in inputs), awkward(settings), model, 0.012).as_dict()
+    for name, value in fresh.items():
+        np.testing.assert_array_equal(odd[name], value, err_msg=name)

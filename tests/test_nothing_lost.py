@@ -351,8 +351,7 @@ def test_two_studies_with_one_seed_on_one_scheduler_keep_their_own_results(tmp_p
     assert set(read_results(tmp_path / "b")["epsilon"].to_pylist()) == {0.08}
 
 
-def test_a_scheduler_lost_mid_study_is_one_line_with_its_exit_code_and_resume_continues(tmp_path, capsys,
-                                                                                         monkeypatch):
+def test_a_scheduler_lost_mid_study_is_one_line_with_its_exit_code_and_resume_continues(tmp_path, capsys, monkeypatch):
     from distributed import LocalCluster
 
     cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://", host="127.0.0.1",
@@ -456,8 +455,12 @@ def _case(tmp_path: Path, model: Path, robot_extra: str = "", share: Path | None
     [
         ('[robot.packages]\nfoo = "/nonexistent"\n', "robot.packages.foo", "is not a folder"),
         ('[robot.packages]\ndrake = "/tmp"\n', "robot.packages.drake", "is one of Drake's own packages"),
-        ('joints = ["shoulder_pan_joint", "shoulder_pan_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", '
-         '"wrist_3_joint"]\n', "robot.joints", "is listed more than once"),
+        (
+            'joints = ["shoulder_pan_joint", "shoulder_pan_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", '
+            '"wrist_3_joint"]\n',
+            "robot.joints",
+            "is listed more than once",
+        ),
         ('wrist_joints = ["wrist_1_joint", "wrist_1_joint"]\n', "robot.wrist_joints", "two different"),
     ],
 )

@@ -229,7 +229,8 @@ def test_estimator_health_through_crossings():
     start = kinematics(q)
     est = start_estimate(q, settings, model)
     est_out, out = np.empty(14), np.empty(layout.output_size(6))
-    applied, saturated, clamped = np.empty(6), np.empty(6, bool), np.empty(6, bool)
+    applied, saturated, clamped = np.empty(6), np.empty(6, np.uint8), np.empty(6, np.uint8)
+    work = np.empty(layout.work_shape(6))
     servo_state = np.empty(IDEAL_SERVO.state_size(6))
     scalars = layout.scalar_index(6, 0)
     crossings, errors = [], []
@@ -240,6 +241,7 @@ def test_estimator_health_through_crossings():
             model.upper_limits_rad, model.speed_limits_rad_s, 0.012, est_out, out, applied, saturated, clamped,
             IDEAL_SERVO.settings(),
             servo_state,
+            work,
         )  # fmt: skip
         e = SingularValueEstimate.from_vector(est_out)
         assert abs(np.linalg.norm(e.v5) - 1) < 1e-9 and abs(np.linalg.norm(e.v6) - 1) < 1e-9

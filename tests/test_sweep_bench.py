@@ -63,15 +63,21 @@ def test_bench_measures_every_implementation_and_renders_the_report():
         rt[key].update(loggers=1 if key == "ours_full_logging" else 0, python_callbacks_per_step=calls)
     rt["ours_full_logging"].update(logs_s=0.0025, realtime_factor_with_logs=120.0)
     crossing = {"update_us": 5.0, "output_port_us": 3.0, "periods": 2000}
-    results = {"machine": machine_description(), "cycle": cycle, "realtime": rt, "batch": batch, "cold_start_s": 25.0}
+    results = {
+        "machine": machine_description(),
+        "cycle": cycle,
+        "realtime": rt,
+        "batch": batch,
+        "start": {"run_s": 1.6, "pydrake_import_s": 0.3, "over_pydrake_import_s": 1.3, "repeats": 3},
+    }
     results["python_crossing"] = crossing
     text = benchmarks_markdown(results)
-    assert "| full logging >= 2x Drake's integrator's real-time factor | 1.500x | not met |" in text
+    assert "| full logging >= 3x Drake's integrator's real-time factor | 1.500x | not met |" in text
     assert "| ours, full logging | 10.0 | 80 | 150x (140x-160x) |" in text
     assert (
-        "| first run after an install <= 20 s (`irb-drake run traj1-wdls`, a new process) | 25.0 s | not met |" in text
+        "| `irb-drake run traj1-wdls` in a new process, the first after an install as any later one: <= 0.8 s more "
+        "than a bare `import pydrake.systems` | 1.60 s against 0.30 s: 1.30 s more | not met |" in text
     )
-    assert "a later run" not in text  # not measured: not reported
     assert "on the 126 configurations of a Trajectory 1 run" in text
     # the counts the report renders are the built Diagram's: the Multiplexer's inputs, the signals after the run
     from irb_drake.io.log_signals import LOGGED_SIGNALS
@@ -117,7 +123,7 @@ def test_bench_command_writes_its_json_and_markdown(tmp_path, capsys, monkeypatc
     # the layout the README documents
     readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
     documented = json.loads(readme.split("`irb-drake bench --json FILE` writes")[1].split("```json")[1].split("```")[0])
-    assert set(documented) == set(results) | {"cold_start_s", "warm_start_s"}
+    assert set(documented) == set(results) | {"start"}
     for key in ("machine", "batch", "kernel_vs_peak"):
         assert set(documented[key]) == set(results[key])
     assert set(documented["flops"]) - {"..."} <= set(results["flops"])

@@ -106,7 +106,8 @@ def reference_loop(case, steps):
     start = kinematics(q)
     est = start_estimate(q, settings, m)
     est_out, out = np.empty(14), np.empty(layout.output_size(6))
-    applied, saturated, clamped = np.empty(6), np.empty(6, bool), np.empty(6, bool)
+    applied, saturated, clamped = np.empty(6), np.empty(6, np.uint8), np.empty(6, np.uint8)
+    work = np.empty(layout.work_shape(6))
     servo_state = np.empty(IDEAL_SERVO.state_size(6))
     qs, dqs = [], []
     for k in range(steps + 1):
@@ -114,6 +115,7 @@ def reference_loop(case, steps):
         closed_loop_step(
             q, p_d, start.R, v_d, est, settings, *compiled_arm(m).arrays(), m.lower_limits_rad, m.upper_limits_rad,
             m.speed_limits_rad_s, T, est_out, out, applied, saturated, clamped, IDEAL_SERVO.settings(), servo_state,
+            work,
         )  # fmt: skip
         qs.append(q)
         dqs.append(out[layout.dq_slice(6)].copy())

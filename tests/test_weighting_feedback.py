@@ -7,7 +7,7 @@ import pytest
 
 from irb_drake.control.feedback import feedback_shaping, orientation_errors
 from irb_drake.control.feedback import pose_error as _pose_error
-from irb_drake.control.weighting import weight_along, wrist_weight
+from irb_drake.control.weighting import weight_columns, weight_vector, wrist_weight
 from irb_drake.control.weighting import wrist_normal as _wrist_normal
 from irb_drake.model.kinematics import kinematics
 
@@ -21,8 +21,9 @@ def wrist_normal(J):
 
 
 def weight_rows(n, w, X):
-    """The law's ``X <- W X`` along the wrist direction ``d = [0; n]``, in place."""
-    weight_along(np.concatenate([np.zeros(3), n]), float(w), X)
+    """The law's ``X <- W X`` along the wrist direction ``d = [0; n]``, in place: a vector, or columns."""
+    weight = weight_vector if X.ndim == 1 else weight_columns
+    weight(np.concatenate([np.zeros(3), n]), float(w), X)
 
 
 def weighting_matrix(n, w):

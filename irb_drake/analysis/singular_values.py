@@ -11,29 +11,36 @@ values have small relative errors even for tiny values (Demmel and Veselic,
 
 from __future__ import annotations
 
-import math
-
+import cython
 import numpy as np
-from numba import njit, prange
+from cython.cimports.irb_drake.control.linalg import copy_into
+from cython.cimports.irb_drake.control.weighting import weight_columns
+from cython.cimports.libc.math import copysign, sqrt
 
+from irb_drake.compiled import run_in_blocks
 from irb_drake.control import layout
-from irb_drake.control.linalg import copy_into, kernel_array
-from irb_drake.control.weighting import weight_along
 from irb_drake.model.kinematics import ClosedFormKinematics, kinematics
 
 #: Largest |cos| of the angle between two columns at convergence; the singular values' relative error is
 #: of the order of its square.
 TOLERANCE = 1e-10
 MAX_SWEEPS = 60
+_TOLERANCE = cython.declare(cython.double, TOLERANCE)  # the same values, as C constants of the compiled SVD
+_MAX_SWEEPS = cython.declare(cython.int, MAX_SWEEPS)
 
 
-@njit(cache=True)
 def _jacobi_singular_values(A, work, s):
-    rows, n = A.shape
+    """The singular values of ``A`` (rows, n), rows >= n, descending, into ``s`` (n,); ``work`` (rows, n)."""
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
+    k: cython.Py_ssize_t
+    _sweep: cython.int
+    rotated: cython.bint
+    rows, n = A.shape[0], A.shape[1]
     for i in range(rows):
         for j in range(n):
             work[i, j] = A[i, j]
-    for _ in range(MAX_SWEEPS):
+    for _sweep in range(_MAX_SWEEPS):
         rotated = False
         for i in range(n - 1):
             for j in range(i + 1, n):
@@ -44,12 +51,12 @@ def _jacobi_singular_values(A, work, s):
                     a += work[k, i] * work[k, i]
                     b += work[k, j] * work[k, j]
                     c += work[k, i] * work[k, j]
-                if abs(c) <= TOLERANCE * math.sqrt(a * b):
+                if abs(c) <= _TOLERANCE * sqrt(a * b):
                     continue
                 rotated = True
                 zeta = (b - a) / (2.0 * c)
-                t = math.copysign(1.0, zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
-                cs = 1.0 / math.sqrt(1.0 + t * t)
+                t = copysign(1.0, zeta) / (abs(zeta) + sqrt(1.0 + zeta * zeta))
+                cs = 1.0 / sqrt(1.0 + t * t)
                 sn = cs * t
                 for k in range(rows):
                     x = work[k, i]
@@ -62,7 +69,7 @@ def _jacobi_singular_values(A, work, s):
         total = 0.0
         for k in range(rows):
             total += work[k, i] * work[k, i]
-        value = math.sqrt(total)
+        value = sqrt(total)
         j = i  # insertion into the descending order
         while j > 0 and s[j - 1] < value:
             s[j] = s[j - 1]
@@ -70,11 +77,11 @@ def _jacobi_singular_values(A, work, s):
         s[j] = value
 
 
-@njit(parallel=True, cache=True)
-def _batch(A, s):
-    for m in prange(A.shape[0]):
-        work = np.empty((A.shape[1], A.shape[2]))
-        _jacobi_singular_values(A[m], work, s[m])
+def _batch(A, s, work):
+    m: cython.Py_ssize_t
+    with cython.nogil:
+        for m in range(A.shape[0]):
+            _jacobi_singular_values(A[m], work, s[m])
 
 
 def singular_values(A: np.ndarray) -> np.ndarray:
@@ -84,22 +91,31 @@ def singular_values(A: np.ndarray) -> np.ndarray:
         raise ValueError(f"need matrices with at least as many rows as columns, got shape {A.shape}")
     flat = np.ascontiguousarray(A.reshape(-1, *A.shape[-2:]))
     s = np.empty((flat.shape[0], A.shape[-1]))
-    _batch(flat, s)
+    run_in_blocks(len(flat), lambda a, b: _batch(flat[a:b], s[a:b], np.empty(A.shape[-2:])))
     return s.reshape(*A.shape[:-2], A.shape[-1])
 
 
-@njit(cache=True)
-def monitor_values(J, w, d, out):
+def monitor_work_shape(n: int) -> tuple[int, int, int]:
+    """Shape of :func:`monitor_values`'s work space for an arm of ``n`` joints."""
+    side = max(layout.TASK_SIZE, n)
+    return (3, side, side)
+
+
+def monitor_values(J, w, d, out, work):
     """The singular values of ``W J`` and of ``J`` (6, n), ``W = I - (1 - w) d d^T``, each descending,
     into ``out`` (2 m,), ``m = min(6, n)``: what the singular-value monitor reports.  Where ``W = I``
-    (``w = 1`` or ``d = 0``) the two are one computation."""
-    rows, n = J.shape
+    (``w = 1`` or ``d = 0``) the two are one computation.  ``work`` is work space
+    (:func:`monitor_work_shape`)."""
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
+    rows, n = J.shape[0], J.shape[1]
     m = min(rows, n)
-    A = np.empty((max(rows, n), m))
-    work = np.empty_like(A)
+    tall = max(rows, n)
+    A: cython.double[:, :] = work[0, :tall, :m]
+    scratch: cython.double[:, :] = work[1, :tall, :m]
     _tall(J, A)
-    _jacobi_singular_values(A, work, out[m:])
-    identity = w == 1.0
+    _jacobi_singular_values(A, scratch, out[m:])
+    identity: cython.bint = w == 1.0
     if not identity:
         identity = True
         for i in range(rows):
@@ -108,10 +124,13 @@ def monitor_values(J, w, d, out):
     if identity:
         copy_into(out[:m], out[m:])
         return
-    WJ = J.copy()
-    weight_along(d, w, WJ)
+    WJ: cython.double[:, :] = work[2, :rows, :n]
+    for i in range(rows):
+        for j in range(n):
+            WJ[i, j] = J[i, j]
+    weight_columns(d, w, WJ)
     _tall(WJ, A)
-    _jacobi_singular_values(A, work, out[:m])
+    _jacobi_singular_values(A, scratch, out[:m])
 
 
 def monitor_values_of_run(model, q_rad: np.ndarray, w: np.ndarray, d: np.ndarray) -> np.ndarray:
@@ -129,18 +148,18 @@ def monitor_values_of_run(model, q_rad: np.ndarray, w: np.ndarray, d: np.ndarray
         J = np.array([model.pose_and_jacobian(x)[2] for x in q], dtype=float)
     m = layout.solve_size(q.shape[-1])
     out = np.empty((q.shape[0], 2 * m))
-    # kernel_array: the monitor's argument types, once for every row (a log's columns are strided or read-only
-    # views, which Numba types apart)
-    d = kernel_array(d)
+    d = np.asarray(d, dtype=float)
+    work = np.empty(monitor_work_shape(q.shape[-1]))
     for k in range(q.shape[0]):
-        monitor_values(J[k], float(w[k]), d[k], out[k])
+        monitor_values(J[k], float(w[k]), d[k], out[k], work)
     return out
 
 
-@njit(cache=True)
 def _tall(M, A):
     """``A = M`` (r, c) where r >= c, else ``A = M^T``: the rows >= columns shape the Jacobi SVD takes."""
-    rows, n = M.shape
+    i: cython.Py_ssize_t
+    k: cython.Py_ssize_t
+    rows, n = M.shape[0], M.shape[1]
     for i in range(rows):
         for k in range(n):
             if n <= rows:
@@ -149,10 +168,11 @@ def _tall(M, A):
                 A[k, i] = M[i, k]
 
 
-@njit(parallel=True, cache=True)
-def _monitor_batch(J, w, d, out):
-    for k in prange(J.shape[0]):
-        monitor_values(J[k], w[k], d[k], out[k])
+def _monitor_batch(J, w, d, out, work):
+    k: cython.Py_ssize_t
+    with cython.nogil:
+        for k in range(J.shape[0]):
+            monitor_values(J[k], w[k], d[k], out[k], work)
 
 
 def monitor_values_batch(J: np.ndarray, w: np.ndarray, d: np.ndarray) -> np.ndarray:
@@ -161,10 +181,10 @@ def monitor_values_batch(J: np.ndarray, w: np.ndarray, d: np.ndarray) -> np.ndar
     m = min(J.shape[-2:])
     flat = np.ascontiguousarray(J.reshape(-1, *J.shape[-2:]), dtype=float)
     out = np.empty((flat.shape[0], 2 * m))
-    _monitor_batch(
-        flat,
-        np.ascontiguousarray(np.broadcast_to(w, lead).ravel(), dtype=float),
-        np.ascontiguousarray(np.broadcast_to(d, (*lead, 6)).reshape(-1, 6), dtype=float),
-        out,
+    weights = np.ascontiguousarray(np.broadcast_to(w, lead).ravel(), dtype=float)
+    directions = np.ascontiguousarray(np.broadcast_to(d, (*lead, 6)).reshape(-1, 6), dtype=float)
+    shape = monitor_work_shape(J.shape[-1])
+    run_in_blocks(
+        len(flat), lambda a, b: _monitor_batch(flat[a:b], weights[a:b], directions[a:b], out[a:b], np.empty(shape))
     )
     return out.reshape(*lead, 2 * m)

@@ -25,7 +25,6 @@ the paper states no total).
 from __future__ import annotations
 
 import dataclasses
-import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -33,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from irb_drake.bench.flop_count import PAPER_FLOPS, PARTS, count_cycle_flops
+from irb_drake.compiled import engine_threads
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.machine import machine_description
@@ -49,13 +49,14 @@ _PART_LABELS = {"kinematics": "kinematics and Jacobian", "dls_solve": "DLS solve
                 "sigma5": "sigma5 estimate", "other": "the rest of the law"}  # fmt: skip
 #: The targets each run of the bench is held against (ratios are measured against anchors in the same run).
 TARGETS = {
-    "cycle_fraction_of_drake": 0.1,  # the cycle as the LeafSystem calls it, against DoDifferentialInverseKinematics
-    "realtime_multiple_of_drake_integrator": 2.0,  # the case Diagram with full logging, against Drake's integrator
+    "cycle_fraction_of_drake": 0.05,  # the cycle as the LeafSystem calls it, against DoDifferentialInverseKinematics
+    "realtime_multiple_of_drake_integrator": 3.0,  # the case Diagram with full logging, against Drake's integrator
     "generic_cycle_fraction_of_drake": 0.1,  # the same for any arm, with the user's plant
     "batch_cycles_per_s": 1_000_000.0,
     "batch_serial_chain_cycles_per_s": 500_000.0,  # any arm: a serial chain read from its plant
-    "cold_start_s": 20.0,  # the first `irb-drake run` after an install, compilation included
-    "warm_start_s": 2.0,  # a later one
+    # `irb-drake run traj1-wdls` in a new process, over a bare `import pydrake.systems` in a new process: the same
+    # for the first run after an install and any later one (nothing compiles at run time)
+    "start_over_pydrake_import_s": 0.8,
 }
 
 
@@ -109,14 +110,15 @@ def bench_cycle(repeats: int = 20) -> dict:
     cycle = telemetry_cycle(settings, model, CONTROL_PERIOD_S)
     plant_cycle = telemetry_cycle(settings, plant_model, CONTROL_PERIOD_S)  # any arm's, as its LeafSystem calls it
     inputs = [[np.array(x) for x in (logs["q"][k], p_d[k], R_d, v_d[k], estimates[k])] for k in range(len(logs["t"]))]
-    applied, saturated, clamped = np.empty(n), np.empty(n, bool), np.empty(n, bool)
+    applied, saturated, clamped = np.empty(n), np.empty(n, np.uint8), np.empty(n, np.uint8)
+    work, servo_state = np.empty(layout.work_shape(n)), np.empty(IDEAL_SERVO.state_size(n))
     limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
     arm = compiled_arm(model).arrays()
 
     def step(k):
         closed_loop_step(
             logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings, *arm, *limits, CONTROL_PERIOD_S,
-            est_out, out, applied, saturated, clamped, IDEAL_SERVO.settings(), np.empty(IDEAL_SERVO.state_size(n)),
+            est_out, out, applied, saturated, clamped, IDEAL_SERVO.settings(), servo_state, work,
         )  # fmt: skip
 
     methods = {
@@ -302,6 +304,7 @@ def drake_integrator_run() -> Callable[[], float]:
     from irb_drake.io.cases import step_count
     from irb_drake.model.kinematics import kinematics
     from irb_drake.model.robot import IRB2000
+
     case = BUILTIN_CASES["traj1-wdls"]
     steps = step_count(case.duration)
     plant, _, _ = _irb2000_plant()
@@ -344,20 +347,28 @@ def drake_integrator_run() -> Callable[[], float]:
     return run
 
 
-def bench_start(cold: bool) -> float:
-    """Wall time [s] of ``irb-drake run traj1-wdls`` in a new process; ``cold``: with an empty Numba cache."""
+def bench_start(repeats: int = 3) -> dict:
+    """Wall times [s] of ``irb-drake run traj1-wdls`` and of a bare ``import pydrake.systems``, each in a new
+    process, taking turns: the medians of ``repeats`` each, and their difference."""
     import subprocess
     import sys
     import tempfile
 
+    times: dict[str, list[float]] = {"run_s": [], "pydrake_import_s": []}
     with tempfile.TemporaryDirectory() as tmp:
-        env = dict(os.environ)
-        if cold:
-            env["NUMBA_CACHE_DIR"] = str(Path(tmp) / "numba-cache")
-        command = [sys.executable, "-m", "irb_drake.cli", "run", "traj1-wdls", "--out", str(Path(tmp) / "run")]
-        start = time.perf_counter()
-        subprocess.run(command, env=env, check=True, capture_output=True)
-        return time.perf_counter() - start
+        for repeat in range(repeats):
+            run = [sys.executable, "-m", "irb_drake.cli", "run", "traj1-wdls", "--out", str(Path(tmp) / f"r{repeat}")]
+            for key, command in (
+                ("run_s", run),
+                ("pydrake_import_s", [sys.executable, "-c", "import pydrake.systems"]),
+            ):
+                start = time.perf_counter()
+                subprocess.run(command, check=True, capture_output=True)
+                times[key].append(time.perf_counter() - start)
+    result = {key: float(np.median(values)) for key, values in times.items()}
+    result["over_pydrake_import_s"] = result["run_s"] - result["pydrake_import_s"]
+    result["repeats"] = repeats
+    return result
 
 
 def bench_batch(runs: int = 10_000, *, serial_chain: bool = False) -> dict:
@@ -392,11 +403,9 @@ def bench_batch(runs: int = 10_000, *, serial_chain: bool = False) -> dict:
     wall = time.perf_counter() - start
     finite = bool(np.isfinite(result.logs["qdot"]).all())
     cycles = runs * (len(result.logs["t"]))
-    import numba
-
     return {
         "runs": runs,
-        "threads": numba.get_num_threads(),
+        "threads": engine_threads(),
         "wall_s": wall,
         "runs_per_s": runs / wall,
         "cycles_per_s": cycles / wall,
@@ -421,9 +430,8 @@ def run_benchmarks(progress=print, *, start_times: bool = True) -> dict:
     results["flops"] = count_cycle_flops()
     results["kernel_vs_peak"] = kernel_vs_peak(results["flops"]["total"], batch, results["machine"]["cpu_mhz"])
     if start_times:
-        progress("benchmark: cold start (an empty Numba cache) and a later start ...")
-        results["cold_start_s"] = bench_start(cold=True)
-        results["warm_start_s"] = bench_start(cold=False)
+        progress("benchmark: a run's start in a new process, against a bare import of pydrake ...")
+        results["start"] = bench_start()
     return results
 
 
@@ -462,7 +470,8 @@ def benchmarks_markdown(r: dict) -> str:
         "Generated by `irb-drake bench`; every number is measured in one run, on this machine:",
         "",
         f"* CPU: {m['cpu']}, {m['cores']} cores; {m['os']}",
-        f"* Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, numba {m['numba']}, Drake {m['drake']}",
+        f"* Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, Drake {m['drake']}; the engine "
+        f"{m['engine']} (Cython, at install), {m['engine_threads']} threads",
         "",
         "## One control cycle",
         "",
@@ -609,11 +618,13 @@ def benchmarks_markdown(r: dict) -> str:
             f"cycles/s | {bc['cycles_per_s']:,.0f} "
             f"| {_verdict(bc['cycles_per_s'] >= TARGETS['batch_serial_chain_cycles_per_s'])} |"
         )
-    for key, label in (("cold_start_s", "first run after an install"), ("warm_start_s", "a later run")):
-        if key in r:
-            lines.append(
-                f"| {label} <= {TARGETS[key]:g} s (`irb-drake run traj1-wdls`, a new process) | {r[key]:.1f} s "
-                f"| {_verdict(r[key] <= TARGETS[key])} |"
-            )
+    if "start" in r:
+        st, limit = r["start"], TARGETS["start_over_pydrake_import_s"]
+        over = st["over_pydrake_import_s"]
+        lines.append(
+            "| `irb-drake run traj1-wdls` in a new process, the first after an install as any later one: "
+            f"<= {limit:g} s more than a bare `import pydrake.systems` | {st['run_s']:.2f} s against "
+            f"{st['pydrake_import_s']:.2f} s: {over:.2f} s more | {_verdict(over <= limit)} |"
+        )
     lines += ["", "Reproduce: `irb-drake bench --markdown docs/benchmarks.md --json runs/bench.json`.", ""]
     return "\n".join(lines)

@@ -1,7 +1,7 @@
 """Floating-point operations of one control cycle, counted by running the cycle's own code on counting numbers.
 
-How: in a fresh interpreter with ``NUMBA_DISABLE_JIT=1`` the compiled
-functions are plain Python, the same source.  The cycle of the closed loop
+How: in a fresh interpreter with ``IRB_DRAKE_UNCOMPILED=1`` (:mod:`irb_drake.compiled`) the
+compiled modules run from their ``.py`` sources, as plain Python.  The cycle of the closed loop
 (:func:`irb_drake.loop.closed_loop.compiled_cycle` of the closed-form IRb 2000: the
 kinematics, the DLS solve, the estimates, the rest of the law) runs on arrays
 of :class:`Counted` numbers, and every ``+ - * /`` and square root is counted
@@ -35,6 +35,8 @@ import subprocess
 import sys
 
 import numpy as np
+
+from irb_drake.compiled import UNCOMPILED_SWITCH, is_compiled
 
 PARTS = ("kinematics", "dls_solve", "sigma6", "sigma5", "other")
 #: The paper's counts per cycle (Section IV), in the order of PARTS without "other".
@@ -192,6 +194,20 @@ class _CountingMath:
         return self._m.isnan(float(x))
 
 
+class _CountingCython:
+    """Cython's pure-Python shadow, but the C arrays a function declares are lists, which keep
+    :class:`Counted` numbers as they are (the shadow's arrays convert them to ``float``)."""
+
+    import cython as _cython
+
+    @staticmethod
+    def declare(kind, *value):
+        return value[0] if value else [0.0] * 64
+
+    def __getattr__(self, name):
+        return getattr(self._cython, name)
+
+
 class _CountingNumpy:
     """numpy, but new arrays hold :class:`Counted` numbers."""
 
@@ -250,11 +266,15 @@ def _count_in_this_process() -> dict:
     from irb_drake.motion.blended_line import desired_motion
 
     estimates = [start_estimate(np.array(case.q0), case.ik.cycle_settings(model.wrist_joints), model)]
-    if cycle.dls_cycle.__class__.__name__ != "function":
-        raise RuntimeError("run with NUMBA_DISABLE_JIT=1: the count needs the law as plain Python")
+    if is_compiled(cycle):
+        raise RuntimeError(f"run with {UNCOMPILED_SWITCH}=1: the count needs the law as plain Python")
+    counting_math = _CountingMath()
+    kinematics.cython = _CountingCython()
     for module in (cycle, damping, estimator, faults, feedback, linalg, saturation, weighting, closed_loop, kinematics):
-        module.math = _CountingMath()
         module.np = _CountingNumpy()
+        for name in ("sqrt", "sin", "cos", "exp", "copysign", "isfinite", "isnan"):  # the C library's, cimported
+            if hasattr(module, name):
+                setattr(module, name, getattr(counting_math, name))
     kinematics_of = closed_loop.closed_form_kinematics
 
     def counted_kinematics(q, geometry, p, R, J, p_wc):
@@ -268,10 +288,10 @@ def _count_in_this_process() -> dict:
     arm = closed_loop.compiled_arm(model).arrays()
     source, first = inspect.getsourcelines(estimator.estimate_step)
     start = next(i for i, line in enumerate(source) if "if track_sigma5:" in line)
-    end = next(i for i, line in enumerate(source) if "if crossed:" in line)
+    end = next(i for i, line in enumerate(source) if "est_out[0] = " in line)
     TALLY.sigma5_lines = (first + start, first + end)
     source, first = inspect.getsourcelines(estimator._normalised)
-    TALLY.sigma_root = ("_normalised", first + next(i for i, line in enumerate(source) if "return math.sqrt(" in line))
+    TALLY.sigma_root = ("_normalised", first + next(i for i, line in enumerate(source) if "return sqrt(" in line))
 
     per_cycle = []
     steps = len(logs["t"])
@@ -284,6 +304,7 @@ def _count_in_this_process() -> dict:
             counted(logs["q"][k]), counted(p_d), counted(start_pose[1]), counted(v_d), counted(estimates[-1]),
             settings, counted(model.geometry), *arm[1:], counted(model.lower_limits_rad),
             counted(model.upper_limits_rad), counted(model.speed_limits_rad_s), CONTROL_PERIOD_S, est_out, out,
+            _CountingNumpy.empty(layout.work_shape(6)),
         )  # fmt: skip
         estimates.append(np.array([float(x) for x in est_out]))
         per_cycle.append({"flops": dict(TALLY.flops), "trig": dict(TALLY.trig), "starts": dict(TALLY.starts),
@@ -293,7 +314,7 @@ def _count_in_this_process() -> dict:
 
 def count_cycle_flops() -> dict:
     """Run the count in a fresh interpreter (the law uncompiled) and summarise it per part: median and range."""
-    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    env = dict(os.environ, **{UNCOMPILED_SWITCH: "1"})
     done = subprocess.run(
         [sys.executable, "-m", "irb_drake.bench.flop_count"], env=env, capture_output=True, text=True, check=False
     )
@@ -316,7 +337,7 @@ def count_cycle_flops() -> dict:
     summary["trig_calls"] = int(np.median([sum(c["trig"].values()) for c in cycles]))
     summary["cycles_counted"] = len(cycles)
     summary["case"] = COUNT_CASE
-    summary["method"] = "instrumented run of the same code, NUMBA_DISABLE_JIT=1, + - * / and sqrt counted"
+    summary["method"] = f"instrumented run of the same code, {UNCOMPILED_SWITCH}=1, + - * / and sqrt counted"
     return summary
 
 

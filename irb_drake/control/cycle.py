@@ -35,68 +35,88 @@ inputs give zero increments, the estimate held, zero errors and the bit mask.
 
 from __future__ import annotations
 
-import math
-
+import cython
 import numpy as np
-from numba import njit
+from cython.cimports.irb_drake.control import layout as L
+from cython.cimports.irb_drake.control.damping import damping_squared
+from cython.cimports.irb_drake.control.estimator import (
+    estimate_and_direction_from_svd,
+    estimate_from_svd,
+    estimate_step,
+)
+from cython.cimports.irb_drake.control.faults import input_fault, kinematics_point
+from cython.cimports.irb_drake.control.feedback import feedback_shaping, pose_error
+from cython.cimports.irb_drake.control.linalg import cholesky_upper, copy_into, damped_solution, damped_system
+from cython.cimports.irb_drake.control.saturation import saturate_joint
+from cython.cimports.irb_drake.control.weighting import (
+    weight_columns,
+    weight_vector,
+    weighting_direction,
+    wrist_weight,
+)
+from cython.cimports.libc.math import sqrt
 
-from irb_drake.control import layout as L
-from irb_drake.control.damping import damping_squared
-from irb_drake.control.estimator import estimate_from_svd, estimate_step
-from irb_drake.control.faults import input_fault, kinematics_point
-from irb_drake.control.feedback import feedback_shaping, pose_error
-from irb_drake.control.linalg import cholesky_upper, copy_into, damped_solution, damped_system, kernel_array
-from irb_drake.control.saturation import saturate_increments
-from irb_drake.control.weighting import weight_along, weighting_direction, wrist_weight
+from irb_drake.control import layout
 
 #: Smallest damping [Jacobian units] of a repeated cycle (the fallback).
 FALLBACK_DAMPING = 1e-3
 #: A DLS joint velocity above this multiple of a joint's speed limit makes the cycle check its damping.
 RETRY_SPEED_RATIO = 10.0
+# the same values, as C constants of the compiled cycle
+_FALLBACK_DAMPING = cython.declare(cython.double, FALLBACK_DAMPING)
+_RETRY_SPEED_RATIO = cython.declare(cython.double, RETRY_SPEED_RATIO)
 
 
-@njit(cache=True)
-def initial_estimate(J, settings, est_out):
+def initial_estimate(J, settings, est_out, work):
     """The estimate at t = 0: a full SVD of the weighted Jacobian ``W J`` (6, n) into ``est_out``.
 
     The weight depends on sigma6 of the weighted Jacobian itself; it is taken from the
     unweighted sigma6 (exact for the DLS scheme, and for WDLS whenever the start lies
-    outside the singular region).  The singular direction is that of the same SVD.
+    outside the singular region).  The singular direction is that of the same SVD.  ``work`` is the
+    cycle's work space (``layout.work_shape(n)``).
     """
-    U, sigma, _ = np.linalg.svd(J)
-    w = wrist_weight(sigma[5], settings[L.EPSILON], settings[L.W_MIN])
-    d = np.empty(6)
-    if int(settings[L.WEIGHTING]) == L.SINGULAR_DIRECTION_WEIGHTING:
-        copy_into(d, U[:, 5])
-    else:
-        weighting_direction(J, est_out, settings, d)  # the wrist normal, or none: reads no estimate
-    Jt = J.copy()
-    weight_along(d, w, Jt)
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
+    n = J.shape[1]
+    m = min(n, L.TASK_SIZE)
+    exact: cython.double[:] = work[L.WORK_VECTORS, L.ROW_EXACT_ESTIMATE, : 2 + 2 * m]
+    d: cython.double[:] = work[L.WORK_VECTORS, L.ROW_TASK_VELOCITY, :6]
+    estimate_and_direction_from_svd(J, exact, d)
+    w = wrist_weight(exact[L.SIGMA6], settings[L.EPSILON], settings[L.W_MIN])
+    if cython.cast(cython.int, settings[L.WEIGHTING]) != L.SINGULAR_DIRECTION_WEIGHTING:
+        weighting_direction(J, exact, settings, d)  # the wrist normal, or none: reads no estimate
+    Jt: cython.double[:, :] = work[L.WORK_WEIGHTED_JACOBIAN, :6, :n]
+    for i in range(6):
+        for j in range(n):
+            Jt[i, j] = J[i, j]
+    weight_columns(d, w, Jt)
     estimate_from_svd(Jt, est_out)
 
 
-@njit(cache=True)
-def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, period_s, est_out, out):
+def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, period_s, est_out, out, work):
     """One cycle: joint increments and diagnostics into ``out``, the next estimate into ``est_out``.
 
     Shapes for an arm of ``n`` joints: ``q`` (n,); ``p`` (3,), ``R`` (3, 3), ``J`` (6, n) at ``q``;
     ``p_d`` (3,), ``R_d`` (3, 3), ``v_d`` (6,); ``est``, ``est_out`` (``layout.estimate_size(n)``,); ``settings``
-    (``layout.SETTINGS_SIZE``,); limits (n,) [rad, rad/s]; ``out`` (``layout.output_size(n)``,).
+    (``layout.SETTINGS_SIZE``,); limits (n,) [rad, rad/s]; ``out`` (``layout.output_size(n)``,); ``work``
+    (``layout.work_shape(n)``), the work space, whose values in and out mean nothing.
     """
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
     n = q.shape[0]
     m = est.shape[0] // 2 - 1  # the damped system's size (layout.solve_size)
     eps, lam_max = settings[L.EPSILON], settings[L.LAMBDA_MAX]
     gain = settings[L.FEEDBACK_GAIN]
-    track5 = settings[L.TRACK_SIGMA5] > 0.5
-    shaping = settings[L.GAIN_SHAPING] > 0.5
-    constant = settings[L.CONSTANT_DAMPING] > 0.5
-    exact = settings[L.EXACT_SVD] > 0.5
-    dq = out[0:n]
-    qdot = out[n : 2 * n]
-    limited = out[2 * n : 3 * n]
-    e = out[3 * n : 3 * n + 6]
+    track5: cython.bint = settings[L.TRACK_SIGMA5] > 0.5
+    shaping: cython.bint = settings[L.GAIN_SHAPING] > 0.5
+    constant: cython.bint = settings[L.CONSTANT_DAMPING] > 0.5
+    exact: cython.bint = settings[L.EXACT_SVD] > 0.5
+    dq: cython.double[:] = out[0:n]
+    qdot: cython.double[:] = out[n : 2 * n]
+    limited: cython.double[:] = out[2 * n : 3 * n]
+    e: cython.double[:] = out[3 * n : 3 * n + 6]
     scalars = 3 * n + 6
-    d = out[scalars + L.SCALARS : scalars + L.SCALARS + 6]
+    d: cython.double[:] = out[scalars + L.SCALARS : scalars + L.SCALARS + 6]
 
     # eq. 24 at the estimate held in the state
     sigma_hat = est[L.SIGMA6]
@@ -106,12 +126,14 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
     fault = input_fault(q, p_d, R_d, v_d, lower, upper)
     out[scalars + L.FAULT] = fault
     if fault != 0:  # hold still, hold the estimate, zero errors
-        dq[:] = 0.0
-        qdot[:] = 0.0
-        limited[:] = 0.0
-        e[:] = 0.0
-        d[:] = 0.0
-        out[scalars + L.DAMPING] = math.sqrt(damping_squared(sigma_hat, eps, lam_max, constant))
+        for i in range(n):
+            dq[i] = 0.0
+            qdot[i] = 0.0
+            limited[i] = 0.0
+        for i in range(6):
+            e[i] = 0.0
+            d[i] = 0.0
+        out[scalars + L.DAMPING] = sqrt(damping_squared(sigma_hat, eps, lam_max, constant))
         out[scalars + L.FEEDBACK_SHAPING] = feedback_shaping(sigma_hat, eps, shaping)
         out[scalars + L.CROSSED] = 0.0
         out[scalars + L.FALLBACK] = 0.0
@@ -120,9 +142,12 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
 
     # the weighted task Jt = W J (eq. 23)
     weighting_direction(J, est, settings, d)
-    Jt = J.copy()
-    weight_along(d, w, Jt)
-    exact_estimate = np.empty(2 + 2 * m)
+    Jt: cython.double[:, :] = work[L.WORK_WEIGHTED_JACOBIAN, :6, :n]
+    for i in range(6):
+        for j in range(n):
+            Jt[i, j] = J[i, j]
+    weight_columns(d, w, Jt)
+    exact_estimate: cython.double[:] = work[L.WORK_VECTORS, L.ROW_EXACT_ESTIMATE, : 2 + 2 * m]
     if exact:  # baseline: the laws use the exact sigma6 of this cycle's W J
         estimate_from_svd(Jt, exact_estimate)
         sigma_hat = exact_estimate[L.SIGMA6]
@@ -134,45 +159,50 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
 
     # vt = W (v_d + rho K e) (eqs. 25-26)
     pose_error(p, R, p_d, R_d, e)
-    v = np.empty(6)
+    v: cython.double[:] = work[L.WORK_VECTORS, L.ROW_TASK_VELOCITY, :6]
     for i in range(6):
         v[i] = v_d[i] + rho * gain * e[i]
-    weight_along(d, w, v)
+    weight_vector(d, w, v)
 
     # (Jt^T Jt + lambda^2 I) qdot = Jt^T vt by Cholesky, and one inverse-iteration step sharing G
-    M = np.empty((m, m))
-    y = np.empty(m)
-    G = np.empty((m, m))
+    M: cython.double[:, :] = work[L.WORK_MATRIX, :m, :m]
+    G: cython.double[:, :] = work[L.WORK_FACTOR, :m, :m]
+    y: cython.double[:] = work[L.WORK_VECTORS, L.ROW_RIGHT_HAND_SIDE, :m]
+    x: cython.double[:] = work[L.WORK_VECTORS, L.ROW_TASK_SOLUTION, :m]
+    iteration: cython.double[:, :] = work[L.WORK_ESTIMATOR, :4, :m]
     damped_system(Jt, v, lambda2, M, y)
-    ok = cholesky_upper(M, G)
-    fresh = np.empty(2 + 2 * m)
-    crossed = False
-    too_fast = True
+    ok: cython.bint = cholesky_upper(M, G)
+    fresh: cython.double[:] = work[L.WORK_VECTORS, L.ROW_FRESH_ESTIMATE, : 2 + 2 * m]
+    crossed: cython.bint = False
+    too_fast: cython.bint = True
     if ok:
-        damped_solution(G, y, Jt, qdot)
-        crossed = estimate_step(G, est, lambda2, track5, fresh)
+        damped_solution(G, y, Jt, qdot, x)
+        crossed = estimate_step(G, est, lambda2, track5, fresh, iteration)
         too_fast = False
         for i in range(n):
-            if not abs(qdot[i]) / speed[i] <= RETRY_SPEED_RATIO:
+            if not abs(qdot[i]) / speed[i] <= _RETRY_SPEED_RATIO:
                 too_fast = True
 
     # the fallback: repeat with more damping
-    fallback = (not ok) or (too_fast and damping_squared(fresh[L.SIGMA6], eps, lam_max, constant) > lambda2)
+    fallback: cython.bint = (not ok) or (
+        too_fast and damping_squared(fresh[L.SIGMA6], eps, lam_max, constant) > lambda2
+    )
     if fallback:
-        floor = FALLBACK_DAMPING * FALLBACK_DAMPING
+        floor = _FALLBACK_DAMPING * _FALLBACK_DAMPING
         if ok:
             lambda2 = max(damping_squared(fresh[L.SIGMA6], eps, lam_max, constant), floor)
         else:
             lambda2 = max(lam_max * lam_max, floor)
         damped_system(Jt, v, lambda2, M, y)
         if cholesky_upper(M, G):
-            damped_solution(G, y, Jt, qdot)
+            damped_solution(G, y, Jt, qdot, x)
         else:  # no solution: stand still; an identity factor keeps the estimate finite
-            qdot[:] = 0.0
-            G[:, :] = 0.0
+            for i in range(n):
+                qdot[i] = 0.0
             for i in range(m):
-                G[i, i] = 1.0
-        crossed_again = estimate_step(G, fresh if ok else est, lambda2, track5, est_out)
+                for j in range(m):
+                    G[i, j] = 1.0 if i == j else 0.0
+        crossed_again: cython.bint = estimate_step(G, fresh if ok else est, lambda2, track5, est_out, iteration)
         crossed = (crossed != crossed_again) if ok else crossed_again
     else:
         copy_into(est_out, fresh)
@@ -180,15 +210,14 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
         copy_into(est_out, exact_estimate)
 
     # the increment, within the speed limits and the joint range
-    step = np.empty(n)
+    speed_saturated: cython.bint
+    range_clamped: cython.bint
     for i in range(n):
-        step[i] = qdot[i] * period_s
-    speed_saturated = np.empty(n, dtype=np.bool_)
-    range_clamped = np.empty(n, dtype=np.bool_)
-    saturate_increments(q, step, period_s, lower, upper, speed, dq, speed_saturated, range_clamped)
-    for i in range(n):
-        limited[i] = 1.0 if (speed_saturated[i] or range_clamped[i]) else 0.0
-    out[scalars + L.DAMPING] = math.sqrt(lambda2)
+        dq[i], speed_saturated, range_clamped = saturate_joint(
+            q[i], qdot[i] * period_s, speed[i] * period_s, lower[i], upper[i]
+        )
+        limited[i] = 1.0 if (speed_saturated or range_clamped) else 0.0
+    out[scalars + L.DAMPING] = sqrt(lambda2)
     out[scalars + L.CROSSED] = 1.0 if crossed else 0.0
     out[scalars + L.FALLBACK] = 1.0 if fallback else 0.0
 
@@ -222,12 +251,12 @@ class IKCycle:
         return {name: getattr(self, name) for name in self.FIELDS}
 
     def _scalar(self, name: int) -> float:
-        return float(self.outputs[L.scalar_index(self._n, name)])
+        return float(self.outputs[layout.scalar_index(self._n, name)])
 
     @property
     def joint_increments_rad(self) -> np.ndarray:
         """(n,) increments to command [rad], within the limits."""
-        return self.outputs[L.dq_slice(self._n)]
+        return self.outputs[layout.dq_slice(self._n)]
 
     @property
     def joint_velocity_rad_s(self) -> np.ndarray:
@@ -237,52 +266,52 @@ class IKCycle:
     @property
     def dls_joint_velocity_rad_s(self) -> np.ndarray:
         """(n,) the DLS solution before limiting [rad/s]."""
-        return self.outputs[L.qdot_slice(self._n)]
+        return self.outputs[layout.qdot_slice(self._n)]
 
     @property
     def command_limited(self) -> np.ndarray:
         """(n,) bool: the limits changed this joint's increment."""
-        return self.outputs[L.limited_slice(self._n)] > 0.5
+        return self.outputs[layout.limited_slice(self._n)] > 0.5
 
     @property
     def pose_error(self) -> np.ndarray:
         """(6,) e = [e_t (m); e_o (rad)]."""
-        return self.outputs[L.error_slice(self._n)]
+        return self.outputs[layout.error_slice(self._n)]
 
     @property
     def damping(self) -> float:
         """lambda actually used."""
-        return self._scalar(L.DAMPING)
+        return self._scalar(layout.DAMPING)
 
     @property
     def wrist_weight(self) -> float:
         """w of eq. 24."""
-        return self._scalar(L.WRIST_WEIGHT)
+        return self._scalar(layout.WRIST_WEIGHT)
 
     @property
     def feedback_shaping(self) -> float:
         """rho of eq. 27."""
-        return self._scalar(L.FEEDBACK_SHAPING)
+        return self._scalar(layout.FEEDBACK_SHAPING)
 
     @property
     def crossed(self) -> bool:
         """sigma5/sigma6 estimates swapped this cycle."""
-        return self._scalar(L.CROSSED) > 0.5
+        return self._scalar(layout.CROSSED) > 0.5
 
     @property
     def damping_fallback(self) -> bool:
         """The cycle was repeated with more damping."""
-        return self._scalar(L.FALLBACK) > 0.5
+        return self._scalar(layout.FALLBACK) > 0.5
 
     @property
     def fault(self) -> int:
         """Input fault bit mask (irb_drake.control.faults), 0 when the inputs are fine."""
-        return int(self._scalar(L.FAULT))
+        return int(self._scalar(layout.FAULT))
 
     @property
     def weighting_direction(self) -> np.ndarray:
         """(6,) unit d of W = I - (1 - w) d d^T, zero without weighting."""
-        return self.outputs[L.direction_slice(self._n)]
+        return self.outputs[layout.direction_slice(self._n)]
 
 
 def start_estimate(q_rad: np.ndarray, settings: np.ndarray, model) -> np.ndarray:
@@ -292,9 +321,11 @@ def start_estimate(q_rad: np.ndarray, settings: np.ndarray, model) -> np.ndarray
     fails; the first cycle then reports the fault and holds this estimate while it lasts.
     """
     q = np.array(q_rad, dtype=float)
-    _, _, J = model.pose_and_jacobian(kinematics_point(q, model.lower_limits_rad, model.upper_limits_rad))
-    est = np.empty(L.estimate_size(model.num_joints))
-    initial_estimate(np.ascontiguousarray(J), settings, est)
+    point = np.empty_like(q)
+    kinematics_point(q, model.lower_limits_rad, model.upper_limits_rad, point)
+    _, _, J = model.pose_and_jacobian(point)
+    est = np.empty(layout.estimate_size(model.num_joints))
+    initial_estimate(np.asarray(J, dtype=float), settings, est, np.empty(layout.work_shape(model.num_joints)))
     return est
 
 
@@ -331,23 +362,28 @@ def ik_cycle(
 
 
 def ik_cycle_vectors(
-    q_rad, p_d_m, R_d, v_d, estimate, settings, model, period_s, *, out=None, estimate_out=None
+    q_rad, p_d_m, R_d, v_d, estimate, settings, model, period_s, *, out=None, estimate_out=None, work=None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`ik_cycle` as :func:`dls_cycle`'s flat vectors ``(out, est_out)`` (:mod:`irb_drake.control.layout`)."""
+    """:func:`ik_cycle` as :func:`dls_cycle`'s flat vectors ``(out, est_out)`` (:mod:`irb_drake.control.layout`).
+
+    ``work`` is the cycle's work space (``layout.work_shape(n)``), allocated here when not given.
+    """
     n = model.num_joints
-    q = kernel_array(q_rad)  # Drake's state values are read-only arrays, a type of their own to Numba
-    p, R, J = model.pose_and_jacobian(kinematics_point(q, model.lower_limits_rad, model.upper_limits_rad))
-    est_out = np.empty(L.estimate_size(n)) if estimate_out is None else estimate_out
-    out = np.empty(L.output_size(n)) if out is None else out
+    q = np.asarray(q_rad, dtype=float)
+    point = np.empty(n)
+    kinematics_point(q, model.lower_limits_rad, model.upper_limits_rad, point)
+    p, R, J = model.pose_and_jacobian(point)
+    est_out = np.empty(layout.estimate_size(n)) if estimate_out is None else estimate_out
+    out = np.empty(layout.output_size(n)) if out is None else out
     dls_cycle(
         q,
-        p,
-        R,
-        kernel_array(J),
-        kernel_array(p_d_m),
-        kernel_array(R_d),
-        kernel_array(v_d),
-        kernel_array(estimate),
+        np.asarray(p, dtype=float),
+        np.asarray(R, dtype=float),
+        np.asarray(J, dtype=float),
+        np.asarray(p_d_m, dtype=float),
+        np.asarray(R_d, dtype=float),
+        np.asarray(v_d, dtype=float),
+        np.asarray(estimate, dtype=float),
         settings,
         model.lower_limits_rad,
         model.upper_limits_rad,
@@ -355,5 +391,6 @@ def ik_cycle_vectors(
         float(period_s),
         est_out,
         out,
+        np.empty(layout.work_shape(n)) if work is None else work,
     )
     return out, est_out

@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-from numba import njit
 
-
-@njit(cache=True)
 def damping_squared(sigma_hat, epsilon, lambda_max, constant):
     """``lambda^2`` of eq. 10 at the estimate ``sigma_hat`` of the smallest singular value.
 

@@ -20,47 +20,46 @@ The estimate is the vector ``[sigma5_hat, sigma6_hat, v5_hat (m), v6_hat (m)]``
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
+import cython
 import numpy as np
-from numba import njit
+from cython.cimports.irb_drake.control.linalg import cholesky_solve, copy_into
+from cython.cimports.libc.math import sqrt
 
-from irb_drake.control.linalg import cholesky_solve, copy_into
 
-
-@njit(cache=True)
 def _normalised(x, lambda2, v_out):
     """``v_out = x / ||x||``; returns ``sqrt(max(1/||x|| - lambda^2, 0))`` (eqs. 12-13, 16-17)."""
+    i: cython.Py_ssize_t
     norm = 0.0
     for i in range(x.shape[0]):
         norm += x[i] * x[i]
-    norm = math.sqrt(norm)
+    norm = sqrt(norm)
     for i in range(x.shape[0]):
         v_out[i] = x[i] / norm
-    return math.sqrt(max(1.0 / norm - lambda2, 0.0))
+    return sqrt(max(1.0 / norm - lambda2, 0.0))
 
 
-@njit(cache=True)
-def estimate_step(G, est, lambda2, track_sigma5, est_out):
+def estimate_step(G, est, lambda2, track_sigma5, est_out, work):
     """One inverse-iteration step of the estimate ``est`` into ``est_out``; True on a crossing (swap).
 
     Without ``track_sigma5`` (sigma6 only, eqs. 11-13) sigma5 and v5 stay as they were and no crossing
-    is seen: after one, sigma6_hat follows the singular value that is now sigma5.
+    is seen: after one, sigma6_hat follows the singular value that is now sigma5.  ``work`` (4, >= m) is
+    work space; ``est_out`` may be ``est``.
     """
+    i: cython.Py_ssize_t
     n = G.shape[0]
-    v5_old = est[2 : 2 + n]
-    v6_old = est[2 + n : 2 + 2 * n]
-    x = np.empty(n)
-    v6 = np.empty(n)
-    cholesky_solve(G, v6_old, x)
+    x: cython.double[:] = work[0, :n]
+    v6: cython.double[:] = work[1, :n]
+    z: cython.double[:] = work[2, :n]
+    v5: cython.double[:] = work[3, :n]
+    cholesky_solve(G, est[2 + n : 2 + 2 * n], x)
     sigma6 = _normalised(x, lambda2, v6)
     sigma5 = est[0]
-    v5 = v5_old.copy()
-    crossed = False
+    copy_into(v5, est[2 : 2 + n])
+    crossed: cython.bint = False
     if track_sigma5:
-        z = np.empty(n)
-        cholesky_solve(G, v5_old, z)
+        cholesky_solve(G, est[2 : 2 + n], z)
         dot = 0.0
         for i in range(n):
             dot += v6[i] * z[i]
@@ -68,34 +67,40 @@ def estimate_step(G, est, lambda2, track_sigma5, est_out):
             z[i] -= dot * v6[i]
         sigma5 = _normalised(z, lambda2, v5)
         crossed = sigma5 < sigma6
-    if crossed:
-        sigma5, sigma6 = sigma6, sigma5
-        v5, v6 = v6, v5
-    est_out[0] = sigma5
-    est_out[1] = sigma6
-    copy_into(est_out[2 : 2 + n], v5)
-    copy_into(est_out[2 + n : 2 + 2 * n], v6)
+    est_out[0] = sigma6 if crossed else sigma5
+    est_out[1] = sigma5 if crossed else sigma6
+    copy_into(est_out[2 : 2 + n], v6 if crossed else v5)
+    copy_into(est_out[2 + n : 2 + 2 * n], v5 if crossed else v6)
     return crossed
 
 
-@njit(cache=True)
 def estimate_from_svd(J, est_out):
-    """The exact two smallest singular values of ``J`` (6, n) and their vectors, from a full SVD.
+    """The exact two smallest singular values of ``J`` (6, n) and their vectors, from a full SVD (LAPACK's).
 
     The input vectors ``v`` for n <= 6 (the joint-space form), the output vectors ``u`` for n > 6
     (the task-space form; :func:`irb_drake.control.layout.solve_size`).
     """
-    rows, n = J.shape
-    U, sigma, Vt = np.linalg.svd(J)
+    with cython.gil:
+        _svd_estimate(J, est_out, est_out[0:0])
+
+
+def estimate_and_direction_from_svd(J, est_out, u6_out):
+    """:func:`estimate_from_svd`, and from the same SVD the output singular vector ``u6`` (6,) of the smallest
+    singular value into ``u6_out``."""
+    with cython.gil:
+        _svd_estimate(J, est_out, u6_out)
+
+
+def _svd_estimate(J, est_out, u6_out):
+    rows, n = J.shape[0], J.shape[1]
+    U, sigma, Vt = np.linalg.svd(np.asarray(J))
     m = min(rows, n)
+    vectors = Vt[m - 2 :, :] if n <= rows else U[:, m - 2 :].T
     est_out[0] = sigma[m - 2]
     est_out[1] = sigma[m - 1]
-    if n <= rows:
-        copy_into(est_out[2 : 2 + m], Vt[m - 2, :])
-        copy_into(est_out[2 + m : 2 + 2 * m], Vt[m - 1, :])
-    else:
-        copy_into(est_out[2 : 2 + m], U[:, m - 2])
-        copy_into(est_out[2 + m : 2 + 2 * m], U[:, m - 1])
+    np.asarray(est_out)[2 : 2 + 2 * m] = vectors.ravel()
+    if u6_out.shape[0] > 0:
+        np.asarray(u6_out)[:] = U[:, m - 1]
 
 
 class SingularValueEstimate(NamedTuple):

@@ -7,10 +7,9 @@ mask; the run's summary lists the faulted intervals.
 
 from __future__ import annotations
 
-import math
-
+import cython
 import numpy as np
-from numba import njit
+from cython.cimports.libc.math import isfinite, isnan, sqrt
 
 FAULT_NAMES = {
     "joint_positions_not_finite": 1,
@@ -31,12 +30,18 @@ MAX_ANGULAR_SPEED_RAD_S = 50.0
 #: A desired orientation whose R^T R differs from I by more than this is not a rotation.
 ROTATION_TOLERANCE = 1e-6
 
-_Q_NOT_FINITE = FAULT_NAMES["joint_positions_not_finite"]
-_Q_OUT_OF_RANGE = FAULT_NAMES["joint_positions_out_of_range"]
-_P_INVALID = FAULT_NAMES["desired_position_invalid"]
-_R_INVALID = FAULT_NAMES["desired_orientation_invalid"]
-_V_NOT_FINITE = FAULT_NAMES["desired_velocity_not_finite"]
-_V_ABSURD = FAULT_NAMES["desired_velocity_absurd"]
+# the same values, as C constants of the compiled gate
+_Q_NOT_FINITE = cython.declare(cython.int, FAULT_NAMES["joint_positions_not_finite"])
+_Q_OUT_OF_RANGE = cython.declare(cython.int, FAULT_NAMES["joint_positions_out_of_range"])
+_P_INVALID = cython.declare(cython.int, FAULT_NAMES["desired_position_invalid"])
+_R_INVALID = cython.declare(cython.int, FAULT_NAMES["desired_orientation_invalid"])
+_V_NOT_FINITE = cython.declare(cython.int, FAULT_NAMES["desired_velocity_not_finite"])
+_V_ABSURD = cython.declare(cython.int, FAULT_NAMES["desired_velocity_absurd"])
+_RANGE_MARGIN = cython.declare(cython.double, RANGE_MARGIN_RAD)
+_MAX_POSITION = cython.declare(cython.double, MAX_POSITION_M)
+_MAX_LINEAR = cython.declare(cython.double, MAX_LINEAR_SPEED_M_S)
+_MAX_ANGULAR = cython.declare(cython.double, MAX_ANGULAR_SPEED_RAD_S)
+_ROTATION_TOLERANCE = cython.declare(cython.double, ROTATION_TOLERANCE)
 
 
 def fault_names(code: int) -> list[str]:
@@ -44,31 +49,32 @@ def fault_names(code: int) -> list[str]:
     return [name for name, bit in FAULT_NAMES.items() if int(code) & bit]
 
 
-@njit(cache=True)
 def joint_positions_fault(q, lower, upper):
     """The joint-position bits of the mask: non-finite, or beyond a range by more than the margin."""
+    i: cython.Py_ssize_t
     finite = True
     outside = False
     for i in range(q.shape[0]):
-        if not math.isfinite(q[i]):
+        if not isfinite(q[i]):
             finite = False
-        elif q[i] < lower[i] - RANGE_MARGIN_RAD or q[i] > upper[i] + RANGE_MARGIN_RAD:
+        elif q[i] < lower[i] - _RANGE_MARGIN or q[i] > upper[i] + _RANGE_MARGIN:
             outside = True
     if not finite:
         return _Q_NOT_FINITE
     return _Q_OUT_OF_RANGE if outside else 0
 
 
-@njit(cache=True)
 def _rotation_fault(R):
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
     for i in range(3):
         for j in range(3):  # a rotation's entries lie in [-1, 1]: checked before any product can overflow
-            if not (math.isfinite(R[i, j]) and abs(R[i, j]) <= 1.0 + ROTATION_TOLERANCE):
+            if not (isfinite(R[i, j]) and abs(R[i, j]) <= 1.0 + _ROTATION_TOLERANCE):
                 return _R_INVALID
     for i in range(3):
         for j in range(3):
             t = R[0, i] * R[0, j] + R[1, i] * R[1, j] + R[2, i] * R[2, j]
-            if abs(t - (1.0 if i == j else 0.0)) > ROTATION_TOLERANCE:
+            if abs(t - (1.0 if i == j else 0.0)) > _ROTATION_TOLERANCE:
                 return _R_INVALID
     det = (
         R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
@@ -78,46 +84,47 @@ def _rotation_fault(R):
     return 0 if det > 0.0 else _R_INVALID
 
 
-@njit(cache=True)
 def input_fault(q, p_d, R_d, v_d, lower, upper):
     """The bit mask of :data:`FAULT_NAMES` for one set of controller inputs."""
+    i: cython.Py_ssize_t
     code = joint_positions_fault(q, lower, upper)
     for i in range(3):
-        if not (math.isfinite(p_d[i]) and abs(p_d[i]) <= MAX_POSITION_M):
+        if not (isfinite(p_d[i]) and abs(p_d[i]) <= _MAX_POSITION):
             code |= _P_INVALID
     code |= _rotation_fault(R_d)
     finite = True
     for i in range(6):
-        if not math.isfinite(v_d[i]):
+        if not isfinite(v_d[i]):
             finite = False
     if not finite:
         return code | _V_NOT_FINITE
     for i in range(3):  # one component beyond the limit already is: checked before squaring can overflow
-        if abs(v_d[i]) > MAX_LINEAR_SPEED_M_S or abs(v_d[3 + i]) > MAX_ANGULAR_SPEED_RAD_S:
+        if abs(v_d[i]) > _MAX_LINEAR or abs(v_d[3 + i]) > _MAX_ANGULAR:
             return code | _V_ABSURD
-    linear = math.sqrt(v_d[0] ** 2 + v_d[1] ** 2 + v_d[2] ** 2)
-    angular = math.sqrt(v_d[3] ** 2 + v_d[4] ** 2 + v_d[5] ** 2)
-    if linear > MAX_LINEAR_SPEED_M_S or angular > MAX_ANGULAR_SPEED_RAD_S:
+    linear = sqrt(v_d[0] ** 2 + v_d[1] ** 2 + v_d[2] ** 2)
+    angular = sqrt(v_d[3] ** 2 + v_d[4] ** 2 + v_d[5] ** 2)
+    if linear > _MAX_LINEAR or angular > _MAX_ANGULAR:
         code |= _V_ABSURD
     return code
 
 
-@njit(cache=True)
 def stand_in_positions(q, lower, upper, q_out):
     """Joint angles the kinematics can be evaluated at when ``q`` is faulted: NaN -> 0, clipped to the range."""
+    i: cython.Py_ssize_t
     for i in range(q.shape[0]):
-        x = 0.0 if math.isnan(q[i]) else q[i]
+        x = 0.0 if isnan(q[i]) else q[i]
         q_out[i] = min(max(x, lower[i]), upper[i])
 
 
-@njit(cache=True)
-def kinematics_point(q, lower, upper):
-    """Where the kinematics can be evaluated for ``q``: ``q`` itself, or its stand-in where the gate refuses it."""
+def kinematics_point(q, lower, upper, q_out):
+    """Where the kinematics can be evaluated for ``q``, into ``q_out``: ``q`` itself, or its stand-in where the
+    gate refuses it."""
+    i: cython.Py_ssize_t
     if joint_positions_fault(q, lower, upper) == 0:
-        return q
-    safe = np.empty_like(q)
-    stand_in_positions(q, lower, upper, safe)
-    return safe
+        for i in range(q.shape[0]):
+            q_out[i] = q[i]
+    else:
+        stand_in_positions(q, lower, upper, q_out)
 
 
 def input_fault_code(q_rad, p_d_m, R_d, v_d, lower, upper) -> np.ndarray:

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
+import cython
 import numpy as np
-from numba import njit
 
 
-@njit(cache=True)
 def orientation_error(R, R_d, e_o):
     """``e_o = 1/2 (n x n_d + s x s_d + a x a_d)`` of eq. 26 for ``R = [n s a]``, into ``e_o`` (3,) [rad].
 
@@ -25,9 +24,9 @@ def orientation_error(R, R_d, e_o):
     e_o[2] = 0.5 * (E10 - E01)
 
 
-@njit(cache=True)
 def pose_error(p, R, p_d, R_d, e):
     """``e = [p_d - p; e_o]`` of eq. 26 into ``e`` (6,): metres over radians."""
+    i: cython.Py_ssize_t
     for i in range(3):
         e[i] = p_d[i] - p[i]
     orientation_error(R, R_d, e[3:6])
@@ -44,7 +43,6 @@ def orientation_errors(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
     return out.reshape(*R.shape[:-2], 3)
 
 
-@njit(cache=True)
 def feedback_shaping(sigma_hat, epsilon, shaping):
     """``rho`` of eq. 27: 0 for ``sigma_hat <= epsilon``, ``((sigma_hat - epsilon) / (3 epsilon))^2`` up to
     ``4 epsilon``, then 1; without ``shaping`` (an ablation) 1 everywhere."""

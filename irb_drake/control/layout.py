@@ -1,7 +1,9 @@
 """Named places in the flat vectors the compiled law reads and writes.
 
-The law runs inside Numba, where a vector with named indices is the cheapest
-record.  Everything that packs or unpacks these vectors uses these names.
+The law is compiled C (:mod:`irb_drake.compiled`), where a vector with named
+indices is the cheapest record.  Everything that packs or unpacks these vectors
+uses these names; ``setup.py`` gives their integer values to the compiled code
+(``layout.pxd``, generated from this file at build time).
 """
 
 from __future__ import annotations
@@ -118,3 +120,51 @@ def direction_slice(n: int) -> slice:
     """The unit direction d of this cycle's weighting ``W = I - (1 - w) d d^T`` (zero without weighting)."""
     start = 3 * n + 6 + SCALARS
     return slice(start, start + TASK_SIZE)
+
+
+# --- the work space: (WORK_SLOTS, D, D) matrices the cycle computes in, allocated once by its caller -----
+WORK_WEIGHTED_JACOBIAN = 0
+"""Jt = W J (6, n)."""
+WORK_MATRIX = 1
+"""The damped system's matrix (m, m)."""
+WORK_FACTOR = 2
+"""Its Cholesky factor G (m, m)."""
+WORK_VECTORS = 3
+"""One vector per row, the rows below."""
+WORK_ESTIMATOR = 4
+"""The inverse iteration's four vectors (4, m)."""
+WORK_JACOBIAN = 5
+"""The kinematics' Jacobian J (6, n)."""
+WORK_ORIENTATION = 6
+"""The kinematics' orientation R (3, 3)."""
+WORK_AXES = 7
+"""A serial chain's joint axes in the base frame (n, 3)."""
+WORK_ORIGINS = 8
+"""A serial chain's joint origins in the base frame (n, 3)."""
+WORK_SLOTS = 9
+
+# --- the rows of WORK_VECTORS ----------------------------------------------------------------------------
+ROW_TASK_VELOCITY = 0
+"""vt = W (v_d + rho K e) (6,)."""
+ROW_RIGHT_HAND_SIDE = 1
+"""y = Jt^T vt (m,)."""
+ROW_FRESH_ESTIMATE = 2
+"""This cycle's inverse-iteration step (2 + 2m,)."""
+ROW_EXACT_ESTIMATE = 3
+"""The exact-SVD baseline's estimate (2 + 2m,)."""
+ROW_STEP = 4
+"""T qdot before the limits (n,)."""
+ROW_TASK_SOLUTION = 5
+"""The task-space form's y of (J J^T + lambda^2 I) y = v (6,)."""
+ROW_POSITION = 6
+"""The kinematics' position p (3,)."""
+ROW_KINEMATICS_POINT = 7
+"""Where the kinematics are evaluated: q, or its stand-in (n,)."""
+ROW_WRIST_CENTRE = 8
+"""The closed form's wrist centre (3,)."""
+
+
+def work_shape(n: int) -> tuple[int, int, int]:
+    """Shape of the cycle's work space for an arm of ``n`` joints: ``(WORK_SLOTS, D, D)``."""
+    side = max(2 + 2 * TASK_SIZE, n, ROW_WRIST_CENTRE + 1)
+    return (WORK_SLOTS, side, side)

@@ -15,70 +15,61 @@ values (:func:`damped_system`, :func:`damped_solution`).
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-from numba import njit
-
-_FLOAT = np.dtype(np.float64)
+import cython
+from cython.cimports.libc.math import sqrt
 
 
-def kernel_array(x) -> np.ndarray:
-    """``x`` as the compiled law takes its arrays: a writable, C-contiguous float64 array, ``x`` itself when it is.
-
-    Anything else (a read-only array, as Drake's state values are; a strided view; a list) is copied: Numba
-    types such arrays apart and would compile the whole law again for them.  The law only reads its inputs.
-    """
-    if type(x) is np.ndarray and x.flags.carray and x.dtype is _FLOAT:
-        return x
-    return np.array(x, dtype=float, order="C")
-
-
-@njit(cache=True)
 def copy_into(dst, src):
-    """``dst[:] = src`` for two vectors of one length, as a loop.
-
-    Numba compiles an array-to-array slice assignment with a formatted shape-mismatch error, seconds of
-    compilation per caller; the law's code copies with this instead.
-    """
+    """``dst[:] = src`` for two vectors of one length."""
+    i: cython.Py_ssize_t
     for i in range(src.shape[0]):
         dst[i] = src[i]
 
 
-@njit(cache=True)
 def normal_equations(J, v, lambda2, M, y):
     """``y = J^T v`` (eq. 28) and ``M = J^T J + lambda^2 I``, the matrix of eq. 29, written into ``y`` (n,) and
     ``M`` (n, n)."""
-    rows, n = J.shape
+    i: cython.Py_ssize_t
+    k: cython.Py_ssize_t
+    rows, n = J.shape[0], J.shape[1]
     for i in range(n):
         s = 0.0
         for k in range(rows):
             s += J[k, i] * v[k]
         y[i] = s
-    damped_gram(J, lambda2, M)
+    damped_gram(J, lambda2, False, M)
 
 
-@njit(cache=True)
-def damped_gram(A, lambda2, M):
-    """``M = A^T A + lambda^2 I`` for A (r, c), into ``M`` (c, c): the joint-space matrix with ``A = J``, the
-    task-space one with ``A = J^T``."""
-    rows, n = A.shape
+def damped_gram(A, lambda2, rows_of_A, M):
+    """``M = A^T A + lambda^2 I`` for A (r, c), into ``M`` (c, c): the joint-space matrix with ``A = J``; with
+    ``rows_of_A``, ``M = A A^T + lambda^2 I`` (r, r), the task-space one."""
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
+    k: cython.Py_ssize_t
+    n = M.shape[0]
+    inner = A.shape[1] if rows_of_A else A.shape[0]
     for i in range(n):
         for j in range(i, n):
             s = 0.0
-            for k in range(rows):
-                s += A[k, i] * A[k, j]
+            if rows_of_A:
+                for k in range(inner):
+                    s += A[i, k] * A[j, k]
+            else:
+                for k in range(inner):
+                    s += A[k, i] * A[k, j]
             M[i, j] = s
             M[j, i] = s
         M[i, i] += lambda2
 
 
-@njit(cache=True)
 def cholesky_upper(M, G):
     """Upper triangular ``G`` with ``M = G^T G`` (eq. 30; Golub and Van Loan, algorithm 4.2.2).
 
     Returns False, and leaves ``G`` incomplete, when ``M`` is not numerically positive definite.
     """
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
+    k: cython.Py_ssize_t
     n = M.shape[0]
     for j in range(n):
         s = M[j, j]
@@ -86,7 +77,7 @@ def cholesky_upper(M, G):
             s -= G[k, j] * G[k, j]
         if not s > 0.0:
             return False
-        G[j, j] = math.sqrt(s)
+        G[j, j] = sqrt(s)
         for i in range(j + 1, n):
             t = M[j, i]
             for k in range(j):
@@ -97,10 +88,11 @@ def cholesky_upper(M, G):
     return True
 
 
-@njit(cache=True)
 def cholesky_solve(G, b, x):
     """``x`` with ``G^T G x = b`` (eq. 29 through the factor of eq. 30): forward substitution with ``G^T``, back
     substitution with ``G``."""
+    i: cython.Py_ssize_t
+    k: cython.Py_ssize_t
     n = G.shape[0]
     for i in range(n):
         t = b[i]
@@ -114,25 +106,25 @@ def cholesky_solve(G, b, x):
         x[i] = t / G[i, i]
 
 
-@njit(cache=True)
 def damped_system(J, v, lambda2, M, y):
     """The damped system of J (6, n): the joint-space form (eqs. 28-29) when ``M`` is (n, n), the task-space form
     (``M = J J^T + lambda^2 I``, ``y = v``) when ``M`` is (6, 6) and n > 6."""
     if M.shape[0] == J.shape[1]:
         normal_equations(J, v, lambda2, M, y)
     else:
-        damped_gram(J.T, lambda2, M)
+        damped_gram(J, lambda2, True, M)
         copy_into(y, v)
 
 
-@njit(cache=True)
-def damped_solution(G, y, J, qdot):
-    """``qdot`` (n,) from the factor ``G`` of :func:`damped_system`'s matrix and its right-hand side ``y``."""
+def damped_solution(G, y, J, qdot, x):
+    """``qdot`` (n,) from the factor ``G`` of :func:`damped_system`'s matrix and its right-hand side ``y``;
+    ``x`` (6,) is work space for the task-space form."""
+    i: cython.Py_ssize_t
+    k: cython.Py_ssize_t
     n = J.shape[1]
     if G.shape[0] == n:
         cholesky_solve(G, y, qdot)
         return
-    x = np.empty(G.shape[0])
     cholesky_solve(G, y, x)
     for i in range(n):
         s = 0.0

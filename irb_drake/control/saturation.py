@@ -6,30 +6,44 @@ function to what it commands, so no over-limit increment ever leaves it.
 
 from __future__ import annotations
 
-from numba import njit
+import cython
 
 #: A joint counts as speed-saturated when its increment is within this relative
 #: margin of the limit, so a command the controller already limited still shows.
 SATURATION_TOLERANCE = 1e-9
 
 
-@njit(cache=True)
-def saturate_increments(q, dq, period_s, lower, upper, speed, dq_out, speed_saturated, range_clamped):
-    """Limit increments ``dq`` at joint angles ``q`` to ``|dq| <= qdot_max T`` and the range, into ``dq_out``.
+_TOLERANCE = cython.declare(cython.double, SATURATION_TOLERANCE)
 
-    ``speed_saturated`` and ``range_clamped`` (booleans per joint) say where a limit is met: at or
-    beyond it, so that an increment already cut back to a limit still shows.  A joint outside its
-    range (which only bad input can cause) may stay or move back, never further out.
+
+def saturate_joint(q, dq, max_step, lower, upper):
+    """One joint's increment ``dq`` at angle ``q``, limited to ``|dq| <= max_step`` and the range
+    ``[lower, upper]``: ``(increment, speed_saturated, range_clamped)``.
+
+    The flags say where a limit is met: at or beyond it, so that an increment already cut back to a
+    limit still shows.  A joint outside its range (which only bad input can cause) may stay or move
+    back, never further out.
     """
+    speed_saturated: cython.bint = abs(dq) >= max_step * (1.0 - _TOLERANCE)
+    step = min(max(dq, -max_step), max_step)
+    low = min(lower, q)
+    high = max(upper, q)
+    target = q + step
+    if target < low or target > high:
+        step = min(max(target, low), high) - q
+    range_clamped: cython.bint = target <= low or target >= high
+    return step, speed_saturated, range_clamped
+
+
+def saturate_increments(q, dq, period_s, lower, upper, speed, dq_out, speed_saturated, range_clamped):
+    """Limit increments ``dq`` at joint angles ``q`` to ``|dq| <= qdot_max T`` and the range, into ``dq_out``
+    (:func:`saturate_joint` for each joint).
+
+    ``speed_saturated`` and ``range_clamped`` (per joint, 1 or 0: boolean arrays viewed as ``uint8``) say
+    where a limit is met.  ``dq_out`` may be ``dq`` itself.
+    """
+    i: cython.Py_ssize_t
     for i in range(q.shape[0]):
-        max_step = speed[i] * period_s
-        step = dq[i]
-        speed_saturated[i] = abs(step) >= max_step * (1.0 - SATURATION_TOLERANCE)
-        step = min(max(step, -max_step), max_step)
-        low = min(lower[i], q[i])
-        high = max(upper[i], q[i])
-        target = q[i] + step
-        if target < low or target > high:
-            step = min(max(target, low), high) - q[i]
-        range_clamped[i] = target <= low or target >= high
-        dq_out[i] = step
+        dq_out[i], speed_saturated[i], range_clamped[i] = saturate_joint(
+            q[i], dq[i], speed[i] * period_s, lower[i], upper[i]
+        )

@@ -18,12 +18,10 @@ The servo's state beyond ``q`` is what its model needs: the setpoint ``r`` (n) o
 
 from __future__ import annotations
 
-import math
-
-from numba import njit
-
-from irb_drake.control.linalg import copy_into
-from irb_drake.control.saturation import saturate_increments
+import cython
+from cython.cimports.irb_drake.control.linalg import copy_into
+from cython.cimports.irb_drake.control.saturation import saturate_increments
+from cython.cimports.libc.math import exp
 
 # --- settings (irb_drake.io.servo_spec.ServoSpec.settings) ---
 MODEL = 0
@@ -34,6 +32,12 @@ DELAY = 2
 """D [periods] of the delay."""
 SETTINGS_SIZE = 3
 IDEAL, FIRST_ORDER, DELAYED = 0, 1, 2
+# the same values, as C constants of the compiled servo
+_MODEL = cython.declare(cython.Py_ssize_t, MODEL)
+_TIME_CONSTANT = cython.declare(cython.Py_ssize_t, TIME_CONSTANT)
+_DELAY = cython.declare(cython.Py_ssize_t, DELAY)
+_FIRST_ORDER = cython.declare(cython.int, FIRST_ORDER)
+_DELAYED = cython.declare(cython.int, DELAYED)
 
 
 def state_size(n: int, model: int, delay_periods: int) -> int:
@@ -41,32 +45,35 @@ def state_size(n: int, model: int, delay_periods: int) -> int:
     return n if model == FIRST_ORDER else n * delay_periods if model == DELAYED else 0
 
 
-@njit(cache=True)
 def initial_servo_state(q0, settings, state):
     """The servo state at the start: the lag's setpoint at ``q0``, the delay's queue empty (zero)."""
-    if int(settings[MODEL]) == FIRST_ORDER:
+    i: cython.Py_ssize_t
+    if cython.cast(cython.int, settings[_MODEL]) == _FIRST_ORDER:
         copy_into(state, q0)
     else:
-        state[:] = 0.0
+        for i in range(state.shape[0]):
+            state[i] = 0.0
 
 
-@njit(cache=True)
 def servo_step(q, dq, settings, state, period_s, lower, upper, speed, applied, saturated, clamped):
-    """The increment the servos apply this period, into ``applied`` (with the limit flags), updating ``state``."""
-    model = int(settings[MODEL])
+    """The increment the servos apply this period, into ``applied`` (with the limit flags, ``uint8`` views of
+    boolean arrays), updating ``state``."""
+    i: cython.Py_ssize_t
+    k: cython.Py_ssize_t
+    model = cython.cast(cython.int, settings[_MODEL])
     n = q.shape[0]
-    if model == FIRST_ORDER:
-        gain = 1.0 - math.exp(-period_s / settings[TIME_CONSTANT])
+    if model == _FIRST_ORDER:
+        gain = 1.0 - exp(-period_s / settings[_TIME_CONSTANT])
         for i in range(n):
             state[i] += dq[i]
             applied[i] = gain * (state[i] - q[i])
-        saturate_increments(q, applied.copy(), period_s, lower, upper, speed, applied, saturated, clamped)
-    elif model == DELAYED:
-        depth = int(settings[DELAY])
-        due = state[0:n].copy()
+        saturate_increments(q, applied, period_s, lower, upper, speed, applied, saturated, clamped)
+    elif model == _DELAYED:
+        depth = cython.cast(cython.Py_ssize_t, settings[_DELAY])
+        # the increment due now is the queue's head; then the queue moves up and takes dq at its tail
+        saturate_increments(q, state[0:n], period_s, lower, upper, speed, applied, saturated, clamped)
         for k in range(depth - 1):
             copy_into(state[k * n : (k + 1) * n], state[(k + 1) * n : (k + 2) * n])
         copy_into(state[(depth - 1) * n : depth * n], dq)
-        saturate_increments(q, due, period_s, lower, upper, speed, applied, saturated, clamped)
     else:
         saturate_increments(q, dq, period_s, lower, upper, speed, applied, saturated, clamped)

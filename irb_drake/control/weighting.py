@@ -16,16 +16,13 @@ scaling that one component by ``w`` (eq. 24); ``ik.weighting`` chooses ``d``:
 
 from __future__ import annotations
 
-import math
-
+import cython
 import numpy as np
-from numba import njit
+from cython.cimports.irb_drake.control import layout as L
+from cython.cimports.irb_drake.control.linalg import copy_into
+from cython.cimports.libc.math import isfinite, sqrt
 
-from irb_drake.control import layout as L
-from irb_drake.control.linalg import copy_into
 
-
-@njit(cache=True)
 def wrist_weight(sigma_hat, epsilon, w_min):
     """``w`` of eq. 24: 1 for ``sigma_hat >= epsilon``, else ``w_min + (1 - w_min) (sigma_hat / epsilon)^2``."""
     if sigma_hat >= epsilon:
@@ -33,7 +30,6 @@ def wrist_weight(sigma_hat, epsilon, w_min):
     return w_min + (1.0 - w_min) * (sigma_hat / epsilon) ** 2
 
 
-@njit(cache=True)
 def wrist_normal(J, joint_a, joint_b, n):
     """``n = z_a x z_b`` from the angular rows (3-5) of Jacobian columns ``joint_a``, ``joint_b``, into ``n`` (3,)."""
     ax, ay, az = J[3, joint_a], J[4, joint_a], J[5, joint_a]
@@ -43,19 +39,26 @@ def wrist_normal(J, joint_a, joint_b, n):
     n[2] = ax * by - ay * bx
 
 
-@njit(cache=True)
-def weight_along(d, w, X):
-    """``X <- W X`` for ``W = I - (1 - w) d d^T`` without forming W: d (6,), X (6,) or (6, k), in place."""
+def weight_vector(d, w, x):
+    """``x <- W x`` for ``W = I - (1 - w) d d^T`` without forming W: d (6,), x (6,), in place."""
+    i: cython.Py_ssize_t
     shrink = 1.0 - w
     if shrink == 0.0:
         return
-    if X.ndim == 1:
-        t = 0.0
-        for i in range(6):
-            t += d[i] * X[i]
-        t *= shrink
-        for i in range(6):
-            X[i] -= t * d[i]
+    t = 0.0
+    for i in range(6):
+        t += d[i] * x[i]
+    t *= shrink
+    for i in range(6):
+        x[i] -= t * d[i]
+
+
+def weight_columns(d, w, X):
+    """``X <- W X`` for ``W = I - (1 - w) d d^T`` without forming W: d (6,), X (6, k), in place."""
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
+    shrink = 1.0 - w
+    if shrink == 0.0:
         return
     for j in range(X.shape[1]):
         t = 0.0
@@ -66,35 +69,41 @@ def weight_along(d, w, X):
             X[i, j] -= t * d[i]
 
 
-@njit(cache=True)
 def weighting_direction(J, est, settings, d):
     """The direction d (6,) of this cycle's weighting (the module docstring), into ``d``; zero for none.
 
     ``est`` is the estimate held from the previous cycle (:mod:`irb_drake.control.layout`).  When
     ``J v6_hat`` vanishes to the last bit there is no direction to weight, and d is zero.
     """
-    code = int(settings[L.WEIGHTING])
-    d[:] = 0.0
+    i: cython.Py_ssize_t
+    k: cython.Py_ssize_t
+    code = cython.cast(cython.int, settings[L.WEIGHTING])
+    for i in range(6):
+        d[i] = 0.0
     if code == L.WRIST_WEIGHTING:
-        wrist_normal(J, int(settings[L.WRIST_JOINT_A]), int(settings[L.WRIST_JOINT_B]), d[3:6])
+        wrist_normal(
+            J, cython.cast(cython.int, settings[L.WRIST_JOINT_A]), cython.cast(cython.int, settings[L.WRIST_JOINT_B]),
+            d[3:6],
+        )  # fmt: skip
     elif code == L.SINGULAR_DIRECTION_WEIGHTING:
-        rows, n = J.shape
+        rows, n = J.shape[0], J.shape[1]
         m = est.shape[0] // 2 - 1
-        v6 = est[2 + m : 2 + 2 * m]
+        v6 = 2 + m  # where v6_hat starts in the estimate
         if n == m:  # joint space: u6 = J v6 / ||J v6||
             for i in range(rows):
                 s = 0.0
                 for k in range(n):
-                    s += J[i, k] * v6[k]
+                    s += J[i, k] * est[v6 + k]
                 d[i] = s
         else:  # task space: the estimate's vectors are output singular vectors already
-            copy_into(d, v6)
+            copy_into(d, est[v6 : v6 + m])
         norm = 0.0
         for i in range(6):
             norm += d[i] * d[i]
-        norm = math.sqrt(norm)
-        if not (norm > 0.0 and np.isfinite(norm)):
-            d[:] = 0.0
+        norm = sqrt(norm)
+        if not (norm > 0.0 and isfinite(norm)):
+            for i in range(6):
+                d[i] = 0.0
             return
         for i in range(6):
             d[i] /= norm
@@ -122,13 +131,13 @@ def weighted_jacobians(
     return out.reshape(J.shape)
 
 
-@njit(cache=True)
 def _wrist_directions(J, joint_a, joint_b, d):
+    k: cython.Py_ssize_t
     for k in range(J.shape[0]):
         wrist_normal(J[k], joint_a, joint_b, d[k, 3:6])
 
 
-@njit(cache=True)
 def _weighted_batch(d, w, out):
+    k: cython.Py_ssize_t
     for k in range(out.shape[0]):
-        weight_along(d[k], w[k], out[k])
+        weight_columns(d[k], w[k], out[k])

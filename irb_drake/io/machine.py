@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import os
 import platform
 from pathlib import Path
@@ -13,8 +14,9 @@ def machine_description() -> dict:
     """CPU, cores and the versions that matter for these numbers."""
     from importlib.metadata import PackageNotFoundError, version
 
-    import numba
     import scipy
+
+    from irb_drake.compiled import COMPILED_MODULES, engine_threads, is_compiled
 
     try:
         drake_version = version("drake")
@@ -37,7 +39,10 @@ def machine_description() -> dict:
         "python": platform.python_version(),
         "numpy": np.__version__,
         "scipy": scipy.__version__,
-        "numba": numba.__version__,
+        "engine": "compiled"
+        if all(is_compiled(importlib.import_module(m)) for m in COMPILED_MODULES)
+        else "uncompiled",
+        "engine_threads": engine_threads(),
         "drake": drake_version,
         "os": f"{platform.system()} {platform.release()}",
     }

@@ -3,7 +3,7 @@
 :func:`closed_loop_step` is one control period of the closed loop (the
 kinematics at the measured ``q``, the cycle of :mod:`irb_drake.control.cycle`,
 the servo's saturation); :func:`simulate_batch` runs it for every case in a
-``numba.prange`` loop over runs.  The Diagram's systems call the same compiled
+parallel loop over runs (OpenMP, without the GIL).  The Diagram's systems call the same compiled
 functions (:class:`~irb_drake.systems.CartesianTrajectorySource`,
 :class:`~irb_drake.systems.DampedLeastSquaresIK`,
 :class:`~irb_drake.systems.JointIncrementServo`) at the same sample times
@@ -18,25 +18,28 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
+import cython
 import numpy as np
-from numba import njit, prange
+from cython.cimports.irb_drake.control import layout as L
+from cython.cimports.irb_drake.control.cycle import dls_cycle, initial_estimate
+from cython.cimports.irb_drake.control.faults import kinematics_point
+from cython.cimports.irb_drake.control.linalg import copy_into
+from cython.cimports.irb_drake.control.servo import initial_servo_state, servo_step
+from cython.cimports.irb_drake.model.kinematics import closed_form_kinematics
+from cython.cimports.irb_drake.model.serial_chain import chain_pose_and_jacobian
+from cython.cimports.irb_drake.motion.blended_line import desired_motion_at
 
 from irb_drake.analysis.singular_values import monitor_values_batch
 from irb_drake.analysis.summary import RunSummary, summarize
+from irb_drake.compiled import run_in_blocks
 from irb_drake.control import layout
-from irb_drake.control.cycle import dls_cycle, ik_cycle_vectors, initial_estimate
-from irb_drake.control.faults import kinematics_point
-from irb_drake.control.linalg import copy_into
-from irb_drake.control.servo import initial_servo_state, servo_step
+from irb_drake.control.cycle import ik_cycle_vectors
 from irb_drake.io.cases import Case, step_count
 from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
-from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.loop.telemetry import cycle_columns, named_signals
-from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics, closed_form_kinematics
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
-from irb_drake.model.serial_chain import chain_pose_and_jacobian
-from irb_drake.motion.blended_line import desired_motion_at
 
 
 @dataclass(frozen=True)
@@ -67,46 +70,53 @@ def compiled_arm(model) -> CompiledArm | None:
     return CompiledArm(np.zeros(4), chain.kinds, chain.fixed, chain.axes, chain.tip)
 
 
-@njit(cache=True)
-def arm_kinematics(q, geometry, kinds, fixed, axes, tip, p, R, J):
-    """Pose ``p``, ``R`` and Jacobian ``J`` (6, n) at ``q`` of the arm a :class:`CompiledArm`'s arrays describe."""
+def arm_kinematics(q, geometry, kinds, fixed, axes, tip, p, R, J, work):
+    """Pose ``p``, ``R`` and Jacobian ``J`` (6, n) at ``q`` of the arm a :class:`CompiledArm`'s arrays describe;
+    ``work`` is the cycle's work space (``layout.work_shape(n)``)."""
+    n = q.shape[0]
     if kinds.shape[0] == 0:
-        p_wc = np.empty(3)
-        closed_form_kinematics(q, geometry, p, R, J, p_wc)
+        closed_form_kinematics(q, geometry, p, R, J, work[L.WORK_VECTORS, L.ROW_WRIST_CENTRE, :3])
     else:
-        chain_pose_and_jacobian(q, kinds, fixed, axes, tip, p, R, J)
+        chain_pose_and_jacobian(
+            q, kinds, fixed, axes, tip, p, R, J, work[L.WORK_AXES, :n, :3], work[L.WORK_ORIGINS, :n, :3]
+        )
 
 
-@njit(cache=True)
 def compiled_cycle(
-    q, p_d, R_d, v_d, est, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s, est_out, out
+    q, p_d, R_d, v_d, est, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s, est_out, out,
+    work,
 ):  # fmt: skip
     """The controller's cycle at the measured ``q`` (n,) of a compiled arm (:class:`CompiledArm`'s arrays):
     kinematics, then the law.
 
     Writes the cycle's outputs (:mod:`irb_drake.control.layout`) into ``out`` and the next estimate into
     ``est_out``.  Faulted joint angles are evaluated at the fault gate's stand-in (the cycle holds still).
+    ``work`` is the cycle's work space (``layout.work_shape(n)``).
     """
-    p = np.empty(3)
-    R = np.empty((3, 3))
-    J = np.empty((6, q.shape[0]))
-    arm_kinematics(kinematics_point(q, lower, upper), geometry, kinds, fixed, axes, tip, p, R, J)
-    dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, period_s, est_out, out)
+    n = q.shape[0]
+    point: cython.double[:] = work[L.WORK_VECTORS, L.ROW_KINEMATICS_POINT, :n]
+    p: cython.double[:] = work[L.WORK_VECTORS, L.ROW_POSITION, :3]
+    R: cython.double[:, :] = work[L.WORK_ORIENTATION, :3, :3]
+    J: cython.double[:, :] = work[L.WORK_JACOBIAN, :6, :n]
+    kinematics_point(q, lower, upper, point)
+    arm_kinematics(point, geometry, kinds, fixed, axes, tip, p, R, J, work)
+    dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, period_s, est_out, out, work)
 
 
-@njit(cache=True)
 def closed_loop_step(
     q, p_d, R_d, v_d, est, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s, est_out, out,
-    applied, saturated, clamped, servo_settings, servo_state,
+    applied, saturated, clamped, servo_settings, servo_state, work,
 ):  # fmt: skip
     """One period of the closed loop at the measured ``q`` (n,): the controller's cycle, then the servo.
 
     Writes :func:`compiled_cycle`'s results and the increment the servo applies, with its limit
-    flags, into ``applied``, ``saturated``, ``clamped``, and advances the servo's ``servo_state``
-    (:func:`irb_drake.control.servo.servo_step`); the next measured angles are ``q + applied``.
+    flags (``uint8`` views of boolean arrays), into ``applied``, ``saturated``, ``clamped``, and advances
+    the servo's ``servo_state`` (:func:`irb_drake.control.servo.servo_step`); the next measured angles are
+    ``q + applied``.
     """
     compiled_cycle(
-        q, p_d, R_d, v_d, est, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s, est_out, out
+        q, p_d, R_d, v_d, est, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s, est_out, out,
+        work,
     )  # fmt: skip
     n = q.shape[0]
     servo_step(q, out[0:n], servo_settings, servo_state, period_s, lower, upper, speed, applied, saturated, clamped)
@@ -137,12 +147,13 @@ def telemetry_cycle(settings: np.ndarray, model, period_s: float) -> TelemetryCy
     outputs, estimate_part = slice(0, size), slice(size, None)
     period_s = float(period_s)
     arm = compiled_arm(model)
+    work = np.empty(layout.work_shape(n))
     if arm is None:
 
         def generic(q, p_d, R_d, v_d, estimate, values):
             ik_cycle_vectors(
                 q, p_d, R_d, v_d, estimate, settings, model, period_s,
-                out=values[outputs], estimate_out=values[estimate_part],
+                out=values[outputs], estimate_out=values[estimate_part], work=work,
             )  # fmt: skip
 
         return generic
@@ -152,57 +163,90 @@ def telemetry_cycle(settings: np.ndarray, model, period_s: float) -> TelemetryCy
     def compiled(q, p_d, R_d, v_d, estimate, values):
         compiled_cycle(
             q, p_d, R_d, v_d, estimate, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s,
-            values[estimate_part], values[outputs],
+            values[estimate_part], values[outputs], work,
         )  # fmt: skip
 
     return compiled
 
 
-@njit(parallel=True, cache=True)
+# the rows of a run's state (see _simulate_run), one row each
+_Q = cython.declare(cython.Py_ssize_t, 0)
+_P0 = cython.declare(cython.Py_ssize_t, 1)
+_EST = cython.declare(cython.Py_ssize_t, 2)
+_EST_OUT = cython.declare(cython.Py_ssize_t, 3)
+_OUT = cython.declare(cython.Py_ssize_t, 4)
+_P_D = cython.declare(cython.Py_ssize_t, 5)
+_V_D = cython.declare(cython.Py_ssize_t, 6)
+_SERVO = cython.declare(cython.Py_ssize_t, 7)
+RUN_STATE_ROWS = 8
+
+
 def _simulate_runs(
     q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, geometry, kinds, fixed, axes, tip,
-    lower, upper, speed, estimate_size, output_size, q_log, p_d_log, out_columns, out_log, est_log, applied_log,
-    saturated_log, clamped_log,
+    lower, upper, speed, q_log, p_d_log, out_columns, out_log, est_log, applied_log, saturated_log, clamped_log,
+    state, R0, work,
 ):  # fmt: skip
-    runs, n = q0.shape
-    for r in prange(runs):
-        q = q0[r].copy()
-        p0 = np.empty(3)
-        R0 = np.empty((3, 3))
-        J = np.empty((6, n))
-        arm_kinematics(q, geometry, kinds, fixed, axes, tip, p0, R0, J)
-        est = np.empty(estimate_size)
-        initial_estimate(J, settings[r], est)
-        est_out = np.empty(estimate_size)
-        out = np.empty(output_size)
-        p_d = np.empty(3)
-        v_d = np.empty(6)
-        servo_state = np.empty(servo_size[r])
-        initial_servo_state(q, servo_settings[r], servo_state)
-        for k in range(steps + 1):
-            desired_motion_at(k * period_s, p0, dp[r], duration[r], blend[r], p_d, v_d)
-            copy_into(q_log[r, _slot(q_log, k)], q)
-            copy_into(p_d_log[r, _slot(p_d_log, k)], p_d)
-            a = _slot(applied_log, k)
-            closed_loop_step(
-                q, p_d, R0, v_d, est, settings[r], geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s,
-                est_out, out, applied_log[r, a], saturated_log[r, _slot(saturated_log, k)],
-                clamped_log[r, _slot(clamped_log, k)], servo_settings[r], servo_state,
+    """Every run of a block of the batch, without the GIL: :func:`_simulate_run` for each, in one work space."""
+    r: cython.Py_ssize_t
+    with cython.nogil:
+        for r in range(q0.shape[0]):
+            _simulate_run(
+                r, q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, geometry, kinds,
+                fixed, axes, tip, lower, upper, speed, q_log, p_d_log, out_columns, out_log, est_log, applied_log,
+                saturated_log, clamped_log, state, R0, work,
             )  # fmt: skip
-            kept = out_log[r, _slot(out_log, k)]
-            for c in range(out_columns.shape[0]):  # only the columns the recorded signals read
-                kept[c] = out[out_columns[c]]
-            copy_into(est_log[r, _slot(est_log, k)], est_out[0:2])
-            for i in range(n):
-                q[i] = q[i] + applied_log[r, a, i]
-            copy_into(est, est_out)
 
 
-@njit(cache=True)
-def _jacobians(q, geometry, kinds, fixed, axes, tip, J):
-    p, R = np.empty(3), np.empty((3, 3))
+def _simulate_run(
+    r, q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, geometry, kinds, fixed, axes,
+    tip, lower, upper, speed, q_log, p_d_log, out_columns, out_log, est_log, applied_log, saturated_log, clamped_log,
+    state, R0, work,
+):  # fmt: skip
+    """Run ``r`` of the batch: the Diagram's sample times, its cycle and its servo.  ``state`` holds the run's
+    vectors (the rows ``_Q`` ... ``_SERVO``), ``R0`` its desired orientation, ``work`` the cycle's work space."""
+    i: cython.Py_ssize_t
+    k: cython.Py_ssize_t
+    c: cython.Py_ssize_t
+    n = q0.shape[1]
+    m = min(n, L.TASK_SIZE)
+    q: cython.double[:] = state[_Q, :n]
+    p0: cython.double[:] = state[_P0, :3]
+    est: cython.double[:] = state[_EST, : 2 + 2 * m]
+    est_out: cython.double[:] = state[_EST_OUT, : 2 + 2 * m]
+    out: cython.double[:] = state[_OUT, : 3 * n + 6 + L.SCALARS + L.TASK_SIZE]
+    p_d: cython.double[:] = state[_P_D, :3]
+    v_d: cython.double[:] = state[_V_D, :6]
+    servo_state: cython.double[:] = state[_SERVO, : servo_size[r]]
+    J: cython.double[:, :] = work[L.WORK_JACOBIAN, :6, :n]
+    copy_into(q, q0[r])
+    arm_kinematics(q, geometry, kinds, fixed, axes, tip, p0, R0, J, work)
+    initial_estimate(J, settings[r], est, work)
+    initial_servo_state(q, servo_settings[r], servo_state)
+    for k in range(steps + 1):
+        desired_motion_at(k * period_s, p0, dp[r], duration[r], blend[r], p_d, v_d)
+        copy_into(q_log[r, k if q_log.shape[1] > 1 else 0], q)
+        copy_into(p_d_log[r, k if p_d_log.shape[1] > 1 else 0], p_d)
+        a = k if applied_log.shape[1] > 1 else 0
+        closed_loop_step(
+            q, p_d, R0, v_d, est, settings[r], geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s,
+            est_out, out, applied_log[r, a], saturated_log[r, k if saturated_log.shape[1] > 1 else 0],
+            clamped_log[r, k if clamped_log.shape[1] > 1 else 0], servo_settings[r], servo_state, work,
+        )  # fmt: skip
+        kept = k if out_log.shape[1] > 1 else 0
+        for c in range(out_columns.shape[0]):  # only the columns the recorded signals read
+            out_log[r, kept, c] = out[out_columns[c]]
+        copy_into(est_log[r, k if est_log.shape[1] > 1 else 0], est_out[0:2])
+        for i in range(n):
+            q[i] = q[i] + applied_log[r, a, i]
+        copy_into(est, est_out)
+
+
+def _jacobians(q, geometry, kinds, fixed, axes, tip, J, work):
+    k: cython.Py_ssize_t
+    p: cython.double[:] = work[L.WORK_VECTORS, L.ROW_POSITION, :3]
+    R: cython.double[:, :] = work[L.WORK_ORIENTATION, :3, :3]
     for k in range(q.shape[0]):
-        arm_kinematics(q[k], geometry, kinds, fixed, axes, tip, p, R, J[k])
+        arm_kinematics(q[k], geometry, kinds, fixed, axes, tip, p, R, J[k], work)
 
 
 def arm_jacobians(arm: CompiledArm, q: np.ndarray) -> np.ndarray:
@@ -210,14 +254,9 @@ def arm_jacobians(arm: CompiledArm, q: np.ndarray) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     flat = np.ascontiguousarray(q.reshape(-1, q.shape[-1]))
     J = np.empty((flat.shape[0], 6, flat.shape[1]))
-    _jacobians(flat, *arm.arrays(), J)
+    geometry, kinds, fixed, axes, tip = arm.arrays()
+    _jacobians(flat, geometry, kinds, fixed, axes, tip, J, np.empty(layout.work_shape(flat.shape[1])))
     return J.reshape(*q.shape[:-1], 6, q.shape[-1])
-
-
-@njit(cache=True)
-def _slot(log, k):
-    """Where sample ``k`` goes in ``log`` (runs, samples, ...): its own row, or row 0 of a log not kept."""
-    return k if log.shape[1] > 1 else 0
 
 
 #: The kernel's logs each signal needs (the others are kept one sample deep and overwritten).
@@ -264,7 +303,6 @@ def simulate_batch(
     monitor's singular values saves a full SVD per run and sample.  ``parameters``, when given,
     replace every case's own controller parameters.
     """
-    ensure_compiled("the batch engine")
     cases = list(cases)
     arm = compiled_arm(model)
     if arm is None:
@@ -302,31 +340,30 @@ def simulate_batch(
         return out_log[..., position[part]]
 
     applied, saturated, clamped = log("applied", n), log("saturated", n, np.bool_), log("clamped", n, np.bool_)
-    _simulate_runs(
-        np.array([c.q0 for c in cases]),
-        np.array([c.dp for c in cases]),
-        np.array([c.duration for c in cases]),
-        np.array([c.blend for c in cases]),
-        settings,
-        np.array([c.servo.settings() for c in cases]),
-        np.array([c.servo.state_size(n) for c in cases], dtype=np.int64),
-        steps,
-        float(period_s),
-        *arm.arrays(),
-        model.lower_limits_rad,
-        model.upper_limits_rad,
-        model.speed_limits_rad_s,
-        layout.estimate_size(n),
-        layout.output_size(n),
-        q_log,
-        p_d_log,
-        out_columns,
-        out_log,
-        est_log,
-        applied,
-        saturated,
-        clamped,
-    )
+    servo_sizes = np.array([c.servo.state_size(n) for c in cases], dtype=np.int64)
+    width = max(layout.output_size(n), int(servo_sizes.max(initial=0)), layout.estimate_size(n))
+    geometry, kinds, fixed, axes, tip = arm.arrays()
+    per_run = (
+        np.array([c.q0 for c in cases]), np.array([c.dp for c in cases]), np.array([c.duration for c in cases]),
+        np.array([c.blend for c in cases]), settings, np.array([c.servo.settings() for c in cases]), servo_sizes,
+    )  # fmt: skip
+    logs_of_runs = (q_log, p_d_log, np.asarray(out_columns, dtype=np.int64), out_log, est_log, applied,
+                    saturated.view(np.uint8), clamped.view(np.uint8))  # fmt: skip
+
+    def block(start: int, stop: int) -> None:  # runs start..stop-1, in views and a work space of their own
+        q0, dp, duration, blend, run_settings, servo_settings, sizes = (x[start:stop] for x in per_run)
+        q_of, p_d_of, columns, out_of, est_of, applied_of, saturated_of, clamped_of = (
+            x if x is logs_of_runs[2] else x[start:stop] for x in logs_of_runs
+        )
+        _simulate_runs(
+            q0, dp, duration, blend, run_settings, servo_settings, sizes, steps, float(period_s), geometry,
+            kinds.copy(), fixed.copy(), axes.copy(), tip.copy(), model.lower_limits_rad.copy(),
+            model.upper_limits_rad.copy(), model.speed_limits_rad_s.copy(), q_of, p_d_of, columns.copy(), out_of,
+            est_of, applied_of, saturated_of, clamped_of, np.empty((RUN_STATE_ROWS, width)), np.empty((3, 3)),
+            np.empty(layout.work_shape(n)),
+        )  # fmt: skip
+
+    run_in_blocks(runs, block)
     logs = {"t": np.arange(samples) * period_s}
     logs.update(
         named_signals(

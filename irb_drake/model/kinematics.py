@@ -27,11 +27,11 @@ configuration; :func:`kinematics` maps it over a batch, and
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple, Protocol
 
+import cython
 import numpy as np
-from numba import njit
+from cython.cimports.libc.math import cos, sin
 
 from irb_drake.model.robot import IRB2000, RobotTable
 
@@ -47,57 +47,62 @@ class Kinematics(NamedTuple):
     p_wc_m: np.ndarray  # (..., 3) wrist centre [m]
 
 
-@njit(cache=True)
 def closed_form_kinematics(q, geometry, p, R, J, p_wc):
     """Pose ``p`` (3,), ``R`` (3, 3), Jacobian ``J`` (6, 6) and wrist centre ``p_wc`` (3,) at ``q`` (6,) [rad].
 
     ``geometry`` is ``[a2, a3, d4, d6]`` [m] (:func:`geometry_of`); the formulas are those of the module
     docstring, written out component by component.
     """
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
+    m = cython.declare(cython.double[3])  # axis of joints 2 and 3
+    x3 = cython.declare(cython.double[3])
+    z4 = cython.declare(cython.double[3])  # axis of joint 4 (the forearm)
+    z5 = cython.declare(cython.double[3])  # axis of joint 5
+    elbow = cython.declare(cython.double[3])
+    d = cython.declare(cython.double[3])  # wrist centre to flange
+    w = cython.declare(cython.double[9])  # R_W, entry (i, j) at 3 i + j
+    A = cython.declare(cython.double[18])  # joint axes z_i, (i, k) at 3 i + k
+    B = cython.declare(cython.double[18])  # lever arms p - o_i, (i, k) at 3 i + k
     a2, a3, d4, d6 = geometry[0], geometry[1], geometry[2], geometry[3]
-    s1, c1 = math.sin(q[0]), math.cos(q[0])
-    s2, c2 = math.sin(q[1]), math.cos(q[1])
-    s23, c23 = math.sin(q[1] + q[2]), math.cos(q[1] + q[2])
-    s4, c4 = math.sin(q[3]), math.cos(q[3])
-    s5, c5 = math.sin(q[4]), math.cos(q[4])
-    s6, c6 = math.sin(q[5]), math.cos(q[5])
-    m = (c1, s1, 0.0)  # axis of joints 2 and 3
-    x3 = (c23 * s1, -c23 * c1, -s23)
-    z4 = (s23 * s1, -s23 * c1, c23)  # axis of joint 4 (the forearm)
-    z5 = (s4 * x3[0] - c4 * m[0], s4 * x3[1] - c4 * m[1], s4 * x3[2])  # axis of joint 5
+    s1, c1 = sin(q[0]), cos(q[0])
+    s2, c2 = sin(q[1]), cos(q[1])
+    s23, c23 = sin(q[1] + q[2]), cos(q[1] + q[2])
+    s4, c4 = sin(q[3]), cos(q[3])
+    s5, c5 = sin(q[4]), cos(q[4])
+    s6, c6 = sin(q[5]), cos(q[5])
+    m[0], m[1], m[2] = c1, s1, 0.0
+    x3[0], x3[1], x3[2] = c23 * s1, -c23 * c1, -s23
+    z4[0], z4[1], z4[2] = s23 * s1, -s23 * c1, c23
+    z5[0], z5[1], z5[2] = s4 * x3[0] - c4 * m[0], s4 * x3[1] - c4 * m[1], s4 * x3[2]
     r = a2 * s2 + a3 * c23 + d4 * s23  # signed reach of the wrist centre
     h = a2 * c2 - a3 * s23 + d4 * c23  # height of the wrist centre
     p_wc[0], p_wc[1], p_wc[2] = r * s1, -r * c1, h
-    elbow = (a2 * s2 * s1, -a2 * s2 * c1, a2 * c2)
-    # R_W = RotZ(q4) RotY(-q5) RotZ(q6), entry (i, j) as w[i][j]; R = R_A R_W with R_A = [x3, m, z4]
-    w = (
-        (c4 * c5 * c6 - s4 * s6, -c4 * c5 * s6 - s4 * c6, -c4 * s5),
-        (s4 * c5 * c6 + c4 * s6, -s4 * c5 * s6 + c4 * c6, -s4 * s5),
-        (s5 * c6, -s5 * s6, c5),
-    )
+    elbow[0], elbow[1], elbow[2] = a2 * s2 * s1, -a2 * s2 * c1, a2 * c2
+    # R_W = RotZ(q4) RotY(-q5) RotZ(q6); R = R_A R_W with R_A = [x3, m, z4]
+    w[0], w[1], w[2] = c4 * c5 * c6 - s4 * s6, -c4 * c5 * s6 - s4 * c6, -c4 * s5
+    w[3], w[4], w[5] = s4 * c5 * c6 + c4 * s6, -s4 * c5 * s6 + c4 * c6, -s4 * s5
+    w[6], w[7], w[8] = s5 * c6, -s5 * s6, c5
     for i in range(3):
         for j in range(3):
-            R[i, j] = x3[i] * w[0][j] + m[i] * w[1][j] + z4[i] * w[2][j]
-    d = (d6 * R[0, 2], d6 * R[1, 2], d6 * R[2, 2])  # wrist centre to flange
+            R[i, j] = x3[i] * w[j] + m[i] * w[3 + j] + z4[i] * w[6 + j]
     for i in range(3):
+        d[i] = d6 * R[i, 2]
         p[i] = p_wc[i] + d[i]
-    # columns [z_i x (p - o_i); z_i]: axes z_i in A, lever arms p - o_i in B (o_1 = o_2 = 0, o_3 the elbow,
-    # o_4 = o_5 = p_wc, o_6 = p)
-    A = np.empty((6, 3))
-    B = np.zeros((6, 3))
+    # columns [z_i x (p - o_i); z_i]: o_1 = o_2 = 0, o_3 the elbow, o_4 = o_5 = p_wc, o_6 = p
     for i in range(3):
-        A[0, i], A[1, i], A[2, i], A[3, i], A[4, i], A[5, i] = 0.0, m[i], m[i], z4[i], z5[i], R[i, 2]
-        B[0, i], B[1, i], B[2, i], B[3, i], B[4, i] = p[i], p[i], p[i] - elbow[i], d[i], d[i]
-    A[0, 2] = 1.0
+        A[i], A[3 + i], A[6 + i], A[9 + i], A[12 + i], A[15 + i] = 0.0, m[i], m[i], z4[i], z5[i], R[i, 2]
+        B[i], B[3 + i], B[6 + i], B[9 + i], B[12 + i], B[15 + i] = p[i], p[i], p[i] - elbow[i], d[i], d[i], 0.0
+    A[2] = 1.0
     for j in range(6):
-        J[0, j] = A[j, 1] * B[j, 2] - A[j, 2] * B[j, 1]
-        J[1, j] = A[j, 2] * B[j, 0] - A[j, 0] * B[j, 2]
-        J[2, j] = A[j, 0] * B[j, 1] - A[j, 1] * B[j, 0]
-        J[3, j], J[4, j], J[5, j] = A[j, 0], A[j, 1], A[j, 2]
+        J[0, j] = A[3 * j + 1] * B[3 * j + 2] - A[3 * j + 2] * B[3 * j + 1]
+        J[1, j] = A[3 * j + 2] * B[3 * j] - A[3 * j] * B[3 * j + 2]
+        J[2, j] = A[3 * j] * B[3 * j + 1] - A[3 * j + 1] * B[3 * j]
+        J[3, j], J[4, j], J[5, j] = A[3 * j], A[3 * j + 1], A[3 * j + 2]
 
 
-@njit(cache=True)
 def _closed_form_batch(q, geometry, p, R, J, p_wc):
+    k: cython.Py_ssize_t
     for k in range(q.shape[0]):
         closed_form_kinematics(q[k], geometry, p[k], R[k], J[k], p_wc[k])
 

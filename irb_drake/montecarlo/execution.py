@@ -90,10 +90,8 @@ class _Progress:
 
 
 def _chunk_task(spec: StudySpec, chunk: int, threads: int | None):
-    if threads is not None:
-        import numba
-
-        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    if threads is not None:  # the compiled engine's threads in this worker (irb_drake.compiled.engine_threads)
+        os.environ["OMP_NUM_THREADS"] = str(threads)
     return run_chunk(spec, chunk)
 
 

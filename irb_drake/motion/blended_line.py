@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import cython
 import numpy as np
-from numba import njit
 
 
 class PathSample(NamedTuple):
@@ -22,13 +22,15 @@ class PathSample(NamedTuple):
     s_ddot: np.ndarray  # [1/s^2]
 
 
-@njit(cache=True)
 def path_parameter(t_s, duration_s, blend_s):
     """``(s, s_dot, s_ddot)`` at time ``t_s`` of the unit move (one sample).
 
     Requires ``0 < blend_s <= duration_s / 2``; before 0 the path is at its start and after
     ``duration_s`` at its end, at rest.
     """
+    s: cython.double
+    s_dot: cython.double
+    s_ddot: cython.double
     T, tb = duration_s, blend_s
     cruise = 1.0 / (T - tb)
     accel = cruise / tb
@@ -46,12 +48,12 @@ def path_parameter(t_s, duration_s, blend_s):
     return s, s_dot, s_ddot
 
 
-@njit(cache=True)
 def desired_motion_at(t_s, p0_m, dp_m, duration_s, blend_s, p_out, v_out):
     """Desired position ``p_out`` (3,) [m] and spatial velocity ``v_out`` (6,) [m/s; rad/s] at ``t_s``.
 
     The angular part of the velocity is zero: the orientation is held constant.
     """
+    i: cython.Py_ssize_t
     s, s_dot, _ = path_parameter(t_s, duration_s, blend_s)
     for i in range(3):
         p_out[i] = p0_m[i] + s * dp_m[i]

@@ -15,7 +15,6 @@ from irb_drake.analysis.summary import RunSummary, summarize
 from irb_drake.io.cases import Case, step_count
 from irb_drake.io.robot_spec import RobotSpec
 from irb_drake.io.validation import check_joint_positions
-from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.sim.builders import CaseDiagram, build_case_diagram
@@ -99,7 +98,6 @@ def run_case(case: Case, *, period_s: float = CONTROL_PERIOD_S, progress: Progre
     """Simulate ``case`` over its duration and summarise it (see :func:`irb_drake.analysis.summary.summarize`);
     ``progress`` as :func:`simulate`'s."""
     model = case_model(case)
-    ensure_compiled()  # a first use compiles (announced): not part of the run's wall time
     start = time.perf_counter()
     built = build_case_diagram(case, period_s=period_s, model=model)
     logs = simulate(built, step_count(case.duration, period_s), progress)

@@ -27,6 +27,7 @@ PAPER = {
     "traj2-b": {"joint1_saturation": -2.0},
 }
 
+
 def expected_outcome(case: Case) -> str | None:
     """What the paper reports for a built-in case left short of its final pose, in words; None for others."""
     from irb_drake.io.cases import BUILTIN_CASES
@@ -47,9 +48,9 @@ SHAPED = {"traj1-dls-fb": "traj1-dls-fb-shaped", "traj1-wdls-fb": "traj1-wdls-fb
 FEEDBACK_READING = (
     'Section V: "The same experiments were repeated with a feedback correction term according to (25) and (26) '
     'with K = diag(12...12)". It names K, not K0, and cites (25) and (26), not the shaping of (27); and '
-    "Section III-D motivates rho = 0 inside the singular region by what this case shows: \"if a velocity is "
+    'Section III-D motivates rho = 0 inside the singular region by what this case shows: "if a velocity is '
     "assigned along a near-degenerate direction and a nonzero gain is used for the feedback correction term, "
-    'the error e will eventually approach zero; however, the resulting joint velocities may cause the '
+    "the error e will eventually approach zero; however, the resulting joint velocities may cause the "
     'manipulator to reach the joint limits".'
 )
 

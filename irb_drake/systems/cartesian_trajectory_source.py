@@ -6,7 +6,6 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from irb_drake.loop import telemetry
-from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.motion.blended_line import desired_motion_at
 
 
@@ -29,7 +28,6 @@ class CartesianTrajectorySource(LeafSystem):
 
     def __init__(self, p0_m: np.ndarray, R0: np.ndarray, dp_m: np.ndarray, duration_s: float, blend_s: float):
         super().__init__()
-        ensure_compiled()
         self.set_name("cartesian_trajectory")
         self._p0 = np.array(p0_m, dtype=float)
         self._R0 = np.array(R0, dtype=float).reshape(9)

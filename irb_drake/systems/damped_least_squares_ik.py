@@ -10,7 +10,6 @@ from irb_drake.control.estimator import SingularValueEstimate
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop import telemetry
 from irb_drake.loop.closed_loop import telemetry_cycle
-from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.systems._cycle_ports import declare_cycle_ports, declare_weight_port
@@ -64,7 +63,6 @@ class DampedLeastSquaresIK(LeafSystem):
         model: KinematicModel = IRB2000_KINEMATICS,
     ):
         super().__init__()
-        ensure_compiled()
         self.set_name("dls_ik")
         self.params = params
         self._model = model

@@ -13,7 +13,6 @@ from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle, ik_cycle_vectors, start_estimate
 from irb_drake.io.parameters import IKParameters
-from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.systems._cycle_ports import declare_cycle_ports, declare_weight_port
 
 if TYPE_CHECKING:
@@ -80,7 +79,6 @@ class DampedLeastSquaresIntegrator(LeafSystem):
             raise TypeError("expected (plant, [frame_A,] frame_E, time_step[, parameters])")
         frame_A, frame_E, time_step = frames_and_step[:3]
         parameters = frames_and_step[3] if len(frames_and_step) == 4 else DEFAULT_PARAMETERS
-        ensure_compiled()
         from irb_drake.model.plant_kinematics import PlantKinematics  # MultibodyPlant, loaded when first needed
 
         self.model = PlantKinematics.from_plant(

@@ -11,7 +11,6 @@ from irb_drake.control.servo import initial_servo_state, servo_step
 from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
 from irb_drake.io.validation import check_joint_positions
 from irb_drake.loop import telemetry
-from irb_drake.loop.compilation import ensure_compiled
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 
@@ -52,7 +51,6 @@ class JointIncrementServo(LeafSystem):
         servo: ServoSpec = IDEAL_SERVO,
     ):
         super().__init__()
-        ensure_compiled()
         self.set_name("joint_servo")
         self._period_s = float(period_s)
         self._model = model
@@ -84,14 +82,14 @@ class JointIncrementServo(LeafSystem):
 
     def _calc_telemetry(self, context: Context, output: BasicVector):
         values = output.get_mutable_value()  # the step writes into the port's own vector
-        q = self._positions.Eval(context)  # a fresh writable copy of the state (Numba types read-only arrays apart)
+        q = self._positions.Eval(context)
         next_state = values[self._at_state]
         if self._has_servo_state:
             next_state[:] = context.get_discrete_state(self._servo_state).get_value()  # advanced in place
         flags = self._flags
         servo_step(
             q,
-            self._increments.Eval(context),  # a fresh writable array of its own
+            self._increments.Eval(context),
             self._servo_settings,
             next_state,
             self._period_s,
@@ -99,8 +97,8 @@ class JointIncrementServo(LeafSystem):
             self._upper,
             self._speed,
             values[self._at_applied],
-            flags[0],
-            flags[1],
+            flags[0].view(np.uint8),
+            flags[1].view(np.uint8),
         )
         values[self._at_q] = q
         values[self._at_flags] = flags.reshape(-1)

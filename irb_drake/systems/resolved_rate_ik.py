@@ -70,7 +70,7 @@ class VelocityLawIK(LeafSystem):
             qdot = np.zeros(6)
         m, n = self._model, len(q)
         dq = np.empty(n)
-        flags = np.empty(n, bool), np.empty(n, bool)
+        flags = np.empty(n, np.uint8), np.empty(n, np.uint8)
         saturate_increments(
             np.asarray(q, dtype=float),
             qdot * self._period_s,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from irb_drake.analysis.singular_values import monitor_values
+from irb_drake.analysis.singular_values import monitor_values, monitor_work_shape
 from irb_drake.control import layout
 from irb_drake.loop import telemetry
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
@@ -33,6 +33,7 @@ class SingularValueMonitor(LeafSystem):
         self._q = self.DeclareVectorInputPort("joint_positions", n)
         self._w = self.DeclareVectorInputPort("wrist_weight", 1)
         self._d = self.DeclareVectorInputPort("weighting_direction", 6)
+        self._work = np.empty(monitor_work_shape(n))
         inputs = {self._q.ticket(), self._w.ticket(), self._d.ticket()}
         m = layout.solve_size(n)
         self.DeclareVectorOutputPort(
@@ -54,6 +55,6 @@ class SingularValueMonitor(LeafSystem):
 
     def _calc_telemetry(self, context: Context, output: BasicVector):
         """The singular values of ``W J``, then of ``J`` (:func:`monitor_values`), m each."""
-        J = np.ascontiguousarray(self._model.pose_and_jacobian(self._q.Eval(context))[2], dtype=float)
-        w = self._w.Eval(context)  # Eval: fresh arrays; the values go into the port's own vector
-        monitor_values(J, w[0], self._d.Eval(context), output.get_mutable_value())
+        J = np.asarray(self._model.pose_and_jacobian(self._q.Eval(context))[2], dtype=float)
+        w = self._w.Eval(context)  # the values go into the port's own vector
+        monitor_values(J, w[0], self._d.Eval(context), output.get_mutable_value(), self._work)

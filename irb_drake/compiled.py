@@ -1,0 +1,131 @@
+"""Which modules are compiled when the package is built, and the switch that runs them uncompiled.
+
+The law, the kinematics, the servo models, the desired path, the singular values
+and the batch engine are written once, as Python files in Cython's pure-Python
+mode: each ``.py`` holds the code, its ``.pxd`` beside it the C signatures.
+``pip install`` (``setup.py``) compiles them with Cython into extension modules
+that sit beside the sources and are imported in their place; nothing compiles at
+run time.
+
+``IRB_DRAKE_UNCOMPILED=1`` in the environment, before ``irb_drake`` is first
+imported, runs the same ``.py`` files as plain Python instead (for a debugger,
+for coverage, and for the tests that check the compiled code against its own
+source); it needs the ``cython`` package (the ``test`` extra), and is about a
+hundred times slower.
+"""
+
+from __future__ import annotations
+
+import importlib.abc
+import importlib.machinery
+import importlib.util
+import os
+import sys
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+#: The modules compiled at install, in dependency order.
+COMPILED_MODULES = (
+    "irb_drake.control.linalg",
+    "irb_drake.control.damping",
+    "irb_drake.control.saturation",
+    "irb_drake.control.feedback",
+    "irb_drake.control.estimator",
+    "irb_drake.control.weighting",
+    "irb_drake.control.faults",
+    "irb_drake.control.cycle",
+    "irb_drake.control.servo",
+    "irb_drake.model.kinematics",
+    "irb_drake.model.serial_chain",
+    "irb_drake.motion.blended_line",
+    "irb_drake.analysis.singular_values",
+    "irb_drake.loop.closed_loop",
+    "irb_drake.bench.kernel_parts",
+)
+
+#: The environment variable that selects the uncompiled sources.
+UNCOMPILED_SWITCH = "IRB_DRAKE_UNCOMPILED"
+
+_ROOT = Path(__file__).resolve().parent.parent
+_CIMPORTS = "cython.cimports."
+
+
+def uncompiled() -> bool:
+    """Whether this process runs the compiled modules from their ``.py`` sources."""
+    return os.environ.get(UNCOMPILED_SWITCH, "") == "1"
+
+
+def is_compiled(module) -> bool:
+    """Whether an imported module is the compiled extension (not its ``.py`` source)."""
+    return not str(getattr(module, "__file__", "")).endswith(".py")
+
+
+class _Alias(importlib.abc.Loader):
+    """Loads ``cython.cimports.X`` as the module ``X`` itself (what a cimport means to uncompiled code)."""
+
+    def __init__(self, target: str):
+        self.target = target
+
+    def create_module(self, spec):
+        return importlib.import_module(self.target)
+
+    def exec_module(self, module) -> None:
+        pass
+
+
+class _SourceFinder(importlib.abc.MetaPathFinder):
+    """Finds the compiled modules' ``.py`` sources ahead of their extension modules."""
+
+    def find_spec(self, fullname, path=None, target=None):
+        if fullname.startswith(_CIMPORTS + "irb_drake"):
+            return importlib.machinery.ModuleSpec(fullname, _Alias(fullname[len(_CIMPORTS) :]))
+        if fullname in COMPILED_MODULES:
+            source = _ROOT.joinpath(*fullname.split(".")).with_suffix(".py")
+            return importlib.util.spec_from_file_location(fullname, source)
+        return None
+
+
+def install_source_finder() -> None:
+    """Import the compiled modules from their sources from now on (:data:`UNCOMPILED_SWITCH`)."""
+    import cython  # noqa: F401  (the pure-Python shadow of Cython's types, which the sources read)
+
+    shadow = sys.modules["cython.cimports"]  # Cython's stand-in package; Python's import reads its __spec__
+    if "__spec__" not in vars(shadow):
+        shadow.__spec__ = importlib.machinery.ModuleSpec("cython.cimports", None, is_package=True)
+    if not any(isinstance(f, _SourceFinder) for f in sys.meta_path):
+        sys.meta_path.insert(0, _SourceFinder())
+
+
+def engine_threads() -> int:
+    """How many threads the compiled parallel loops use: ``OMP_NUM_THREADS`` when set, else the CPUs this process
+    may run on (its affinity, where the system tells it)."""
+    value = os.environ.get("OMP_NUM_THREADS", "").split(",")[0].strip()
+    if value.isdigit() and int(value) > 0:
+        return int(value)
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def run_in_blocks(count: int, task: Callable[[int, int], None]) -> None:
+    """``task(start, stop)`` for blocks of ``range(count)``, on :func:`engine_threads` threads.
+
+    The tasks are compiled loops that release the GIL, so the threads run them side by side.  Each block
+    gets its own views of the arrays it reads and writes: threads that sliced one shared array would
+    contend for its reference count (an atomic in every slice), and each would run no faster than one.
+    """
+    threads = min(engine_threads(), max(count, 1))
+    size = max(1, -(-count // (4 * threads)))  # four blocks per thread: a slow one delays the end little
+    blocks = [(start, min(start + size, count)) for start in range(0, count, size)]
+    if threads == 1:
+        for start, stop in blocks:
+            task(start, stop)
+        return
+    with ThreadPoolExecutor(threads, thread_name_prefix="irb-drake-engine") as pool:
+        futures = [pool.submit(task, start, stop) for start, stop in blocks]
+        try:
+            for future in futures:
+                future.result()
+        except BaseException:  # Ctrl-C or a failed block: the blocks not started are dropped
+            for future in futures:
+                future.cancel()
+            raise

@@ -1,0 +1,6 @@
+# The C interface of saturation.py (compiled by setup.py; see irb_drake/compiled.py).
+cpdef (double, bint, bint) saturate_joint(double q, double dq, double max_step, double lower,
+                                          double upper) noexcept nogil
+cpdef void saturate_increments(const double[:] q, const double[:] dq, double period_s, const double[:] lower,
+                               const double[:] upper, const double[:] speed, double[:] dq_out,
+                               unsigned char[:] speed_saturated, unsigned char[:] range_clamped) noexcept nogil
