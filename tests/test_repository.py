@@ -116,3 +116,25 @@ def test_the_path_check_catches_what_it_looks_for(tmp_path):
     ]
     assert all(caught)
     assert _RELATIVE.search("open ../../outside.md").group(1) == "../../outside.md"
+
+
+def _build_with(env_changes: dict[str, str], tmp_path: Path) -> subprocess.CompletedProcess:
+    """``python setup.py build_ext`` on a copy of the repository's build files, with ``env_changes``."""
+    import shutil
+
+    for name in ("setup.py", "pyproject.toml", "README.md"):
+        shutil.copy(REPO / name, tmp_path / name)
+    shutil.copytree(REPO / "irb_drake", tmp_path / "irb_drake", ignore=shutil.ignore_patterns("*.so", "*.c"))
+    env = {**os.environ, **env_changes}
+    command = [sys.executable, "setup.py", "build_ext", "--inplace"]
+    return subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+
+
+def test_a_build_without_a_c_compiler_says_so_in_one_line(tmp_path):
+    done = _build_with({"CC": str(tmp_path / "no-such-compiler")}, tmp_path)
+    assert done.returncode != 0
+    assert done.stderr.strip().splitlines()[-1] == (
+        f"error: building irb-drake needs a C compiler: '{tmp_path / 'no-such-compiler'}' is not on PATH "
+        "(on Debian: apt-get install gcc)"
+    )
+    assert not list((tmp_path / "irb_drake").rglob("*.so"))  # nothing was built

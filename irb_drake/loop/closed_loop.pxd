@@ -39,3 +39,18 @@ cdef void _simulate_run(Py_ssize_t r, const double[:, :] q0, const double[:, :] 
 cdef void _jacobians(const double[:, :] q, const double[:] geometry, const long long[:] kinds,
                      const double[:, :, :] fixed, const double[:, :] axes, const double[:, :] tip,
                      double[:, :, :] J, double[:, :, :] work) noexcept nogil
+cdef class BoundCycle:
+    cdef const double[:] settings
+    cdef const double[:] geometry
+    cdef const long long[:] kinds
+    cdef const double[:, :, :] fixed
+    cdef const double[:, :] axes
+    cdef const double[:, :] tip
+    cdef const double[:] lower
+    cdef const double[:] upper
+    cdef const double[:] speed
+    cdef double period_s
+    cdef double[:, :, ::1] work
+    cdef Py_ssize_t size
+    cpdef void step(self, const double[:] q, const double[:] p_d, const double[:, :] R_d, const double[:] v_d,
+                    const double[:] est, double[:] values)

@@ -126,6 +126,28 @@ def closed_loop_step(
 TelemetryCycle = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]
 
 
+@cython.cclass
+class BoundCycle:
+    """:func:`compiled_cycle` with its constant arguments bound once: the settings, the arm, its limits, the
+    period and a work space; :meth:`step` takes what changes from cycle to cycle."""
+
+    def __init__(self, settings, arm: CompiledArm, lower, upper, speed, period_s):
+        n = lower.shape[0]
+        self.settings = np.array(settings, dtype=float)
+        self.geometry, self.kinds, self.fixed, self.axes, self.tip = (a.copy() for a in arm.arrays())
+        self.lower, self.upper, self.speed = (np.array(x, dtype=float) for x in (lower, upper, speed))
+        self.period_s = period_s
+        self.work = np.empty(layout.work_shape(n))
+        self.size = layout.output_size(n)
+
+    def step(self, q, p_d, R_d, v_d, est, values):
+        """One cycle at ``q`` (n,): the outputs, then the updated estimate, into ``values``."""
+        compiled_cycle(
+            q, p_d, R_d, v_d, est, self.settings, self.geometry, self.kinds, self.fixed, self.axes, self.tip,
+            self.lower, self.upper, self.speed, self.period_s, values[self.size :], values[: self.size], self.work,
+        )  # fmt: skip
+
+
 def telemetry_cycle(settings: np.ndarray, model, period_s: float) -> TelemetryCycle:
     """The cycle as a controller's ``telemetry`` port computes it, its constant arguments bound once.
 
@@ -137,36 +159,26 @@ def telemetry_cycle(settings: np.ndarray, model, period_s: float) -> TelemetryCy
     (:func:`irb_drake.loop.telemetry.controller_size` long).  ``R_d`` is (3, 3).
 
     For a compiled arm (:func:`compiled_arm`: the closed-form IRb 2000, or a serial chain) this is
-    one compiled call, kinematics and law together (:func:`compiled_cycle`).  Its arrays must be
-    writable, C-contiguous float64 arrays, as Drake's ``Eval`` and ``CopyToVector`` give them
-    (:func:`~irb_drake.control.linalg.kernel_array` otherwise): Numba types other
-    arrays apart and would compile the law again for them.
+    one compiled call, kinematics and law together (:class:`BoundCycle`); its arrays are float64
+    arrays of any strides, the inputs may be read-only.  Any other model's pose and Jacobian come
+    from the model, in Python, and the law is the same compiled call.
     """
     n = model.num_joints
     size = layout.output_size(n)
-    outputs, estimate_part = slice(0, size), slice(size, None)
     period_s = float(period_s)
     arm = compiled_arm(model)
-    work = np.empty(layout.work_shape(n))
     if arm is None:
+        work = np.empty(layout.work_shape(n))
 
         def generic(q, p_d, R_d, v_d, estimate, values):
             ik_cycle_vectors(
                 q, p_d, R_d, v_d, estimate, settings, model, period_s,
-                out=values[outputs], estimate_out=values[estimate_part], work=work,
+                out=values[:size], estimate_out=values[size:], work=work,
             )  # fmt: skip
 
         return generic
-    geometry, kinds, fixed, axes, tip = arm.arrays()
-    lower, upper, speed = model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s
-
-    def compiled(q, p_d, R_d, v_d, estimate, values):
-        compiled_cycle(
-            q, p_d, R_d, v_d, estimate, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s,
-            values[estimate_part], values[outputs], work,
-        )  # fmt: skip
-
-    return compiled
+    limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
+    return BoundCycle(settings, arm, *limits, period_s).step
 
 
 # the rows of a run's state (see _simulate_run), one row each
