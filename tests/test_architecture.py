@@ -44,3 +44,46 @@ def test_the_pure_layers_type_check(tmp_path):
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert proc.stdout.startswith("Success: no issues found")
+
+
+def _layer_of(module: str, layers: list[str]) -> int:
+    """Index of the layer (of ``[tool.importlinter]``'s layers contract, top first) that holds ``module``."""
+    for index, layer in enumerate(layers):
+        if any(module == name or module.startswith(name + ".") for name in (p.strip() for p in layer.split("|"))):
+            return index
+    return -1
+
+
+def cimport_violations(root: Path, layers: list[str]) -> list[str]:
+    """The compiled modules' ``cython.cimports`` of the package that the layers contract forbids: import-linter
+    sees them as imports of the external package ``cython``, so this reads them from the sources."""
+    import re
+
+    found = []
+    for path in sorted(root.rglob("*.py")):
+        module = ".".join(path.relative_to(root.parent).with_suffix("").parts)
+        for target in re.findall(r"^from cython\.cimports\.(irb_drake[\w.]*) import", path.read_text(), re.M):
+            mine, theirs = _layer_of(module, layers), _layer_of(target, layers)
+            if mine >= 0 and theirs >= 0 and theirs < mine:
+                found.append(f"{module} cimports {target}, a layer above it")
+    return found
+
+
+def _layers() -> list[str]:
+    import tomllib
+
+    contracts = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["importlinter"]["contracts"]
+    return next(c["layers"] for c in contracts if c["type"] == "layers")
+
+
+def test_the_compiled_modules_cimports_keep_the_layers():
+    assert cimport_violations(REPO / "irb_drake", _layers()) == []
+
+
+def test_a_cimport_across_the_layers_is_reported(tmp_path):
+    package = tmp_path / "irb_drake" / "control"
+    package.mkdir(parents=True)
+    (package / "law.py").write_text("from cython.cimports.irb_drake.loop.closed_loop import compiled_cycle\n")
+    assert cimport_violations(tmp_path / "irb_drake", _layers()) == [
+        "irb_drake.control.law cimports irb_drake.loop.closed_loop, a layer above it"
+    ]
