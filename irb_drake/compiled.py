@@ -28,6 +28,7 @@ from pathlib import Path
 #: The modules compiled at install, in dependency order.
 COMPILED_MODULES = (
     "irb_drake.control.linalg",
+    "irb_drake.control.svd",
     "irb_drake.control.damping",
     "irb_drake.control.saturation",
     "irb_drake.control.feedback",

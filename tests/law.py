@@ -46,8 +46,9 @@ def dls_solve(J: np.ndarray, v: np.ndarray, lambda2: float) -> tuple[np.ndarray,
 
 
 def estimate_from_svd(J: np.ndarray) -> np.ndarray:
-    out = np.empty(2 + 2 * J.shape[1])
-    _estimate_from_svd(np.ascontiguousarray(J, dtype=float), out)
+    m = min(J.shape)
+    out, side = np.empty(2 + 2 * m), max(J.shape)
+    _estimate_from_svd(np.asarray(J, dtype=float), out, np.empty((3, side, side)))
     return out
 
 

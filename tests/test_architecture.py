@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -87,3 +89,22 @@ def test_a_cimport_across_the_layers_is_reported(tmp_path):
     assert cimport_violations(tmp_path / "irb_drake", _layers()) == [
         "irb_drake.control.law cimports irb_drake.loop.closed_loop, a layer above it"
     ]
+
+
+#: The oracle tests of the compiled modules (MultibodyPlant, Pinocchio, LAPACK, the paper's equations): run
+#: again, on the uncompiled sources, by the test below.
+UNCOMPILED_ORACLES = (
+    "tests/test_dls.py", "tests/test_estimator.py", "tests/test_weighting_feedback.py", "tests/test_kinematics.py",
+    "tests/test_any_arm_law.py", "tests/test_plant_kinematics.py", "tests/test_servo.py",
+)  # fmt: skip
+
+
+def test_the_oracle_tests_pass_on_the_uncompiled_sources(tmp_path):
+    """The same ``.py`` files, run as plain Python (``IRB_DRAKE_UNCOMPILED=1``), pass the same oracle tests."""
+    from irb_drake.compiled import UNCOMPILED_SWITCH
+
+    env = {**os.environ, UNCOMPILED_SWITCH: "1"}
+    command = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-x", *UNCOMPILED_ORACLES]
+    done = subprocess.run(command, cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    assert re.search(r"\b\d{2,} passed\b", done.stdout.splitlines()[-1]), done.stdout[-500:]

@@ -13,8 +13,10 @@ import dataclasses
 import importlib
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -317,3 +319,35 @@ def test_the_law_takes_read_only_and_strided_arrays_as_they_are():
     odd = ik_cycle(*(awkward(x) for x in inputs), awkward(settings), model, 0.012).as_dict()
     for name, value in fresh.items():
         np.testing.assert_array_equal(odd[name], value, err_msg=name)
+
+
+INTERRUPTED = """
+import dataclasses
+import sys
+from irb_drake.io.cases import BUILTIN_CASES
+from irb_drake.loop.closed_loop import simulate_batch
+base = BUILTIN_CASES["traj1-wdls"]
+case = base.replace(ik=dataclasses.replace(base.ik, estimator="svd"))  # a full SVD in every cycle
+simulate_batch([case], record=("q",))
+print("running", flush=True)
+try:
+    while True:
+        simulate_batch([case] * 16, record=("q",))
+except KeyboardInterrupt:
+    sys.exit(130)
+"""
+
+
+def test_a_ctrl_c_during_the_batch_engine_stops_it_and_prints_nothing():
+    """No Python runs inside the compiled engine (its SVD included), so an interrupt cannot land in code that
+    must not raise, be printed as ignored and be lost: it stops the caller at once.  One thread: the engine runs
+    in the caller's, as a LeafSystem's cycle does, where the interrupt lands."""
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    proc = subprocess.Popen(
+        [sys.executable, "-c", INTERRUPTED], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
+    )
+    assert proc.stdout.readline() == "running\n"
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130 and err == ""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from irb_drake.control.estimator import SingularValueEstimate
 from irb_drake.model.kinematics import jacobian
@@ -120,3 +121,26 @@ def test_vector_packing_round_trip(rng):
     back = SingularValueEstimate.from_vector(est.as_vector())
     for a, b in zip(est, back, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("n", [6, 7, 9])
+def test_the_start_s_full_svd_matches_lapack_values_and_vectors(rng, n):
+    """The law's start takes sigma5, sigma6 and their vectors (input ones for n <= 6, output ones for n > 6) and
+    u6 from the compiled Jacobi SVD: LAPACK's, to rounding, each vector up to its sign."""
+    from irb_drake.control.estimator import estimate_and_direction_from_svd
+
+    for scale in (1.0, 1e-6):  # the smallest singular value of order one, and nearly singular
+        J = rng.normal(size=(6, n))
+        U, s, Vt = np.linalg.svd(J)
+        s_set = s.copy()
+        s_set[-1] *= scale
+        J = (U[:, :6] * s_set) @ Vt[:6]
+        U, s, Vt = np.linalg.svd(J)
+        m = min(6, n)
+        est, u6 = np.empty(2 + 2 * m), np.empty(6)
+        estimate_and_direction_from_svd(J, est, u6, np.empty((3, max(6, n), max(6, n))))
+        np.testing.assert_allclose(est[:2], s[m - 2 : m], rtol=1e-9, atol=1e-15)
+        vectors = (Vt[m - 2], Vt[m - 1]) if n <= 6 else (U[:, m - 2], U[:, m - 1])
+        for got, want in zip((est[2 : 2 + m], est[2 + m :]), vectors, strict=True):
+            assert abs(abs(got @ want) - 1.0) < 1e-9
+        assert abs(abs(u6 @ U[:, 5]) - 1.0) < 1e-9

@@ -236,8 +236,12 @@ def test_a_study_stopped_by_sigint_and_resumed_writes_what_an_uninterrupted_one_
     proc = _cli(*options, "--out", str(tmp_path / "stopped"))
     deadline = time.monotonic() + 120
     while len(completed_chunks(tmp_path / "stopped")) < 2 and time.monotonic() < deadline:
-        time.sleep(0.05)
+        time.sleep(0.01)
+    # frozen at once, so that the study cannot finish while the signal is on its way; the signal is delivered
+    # when it continues, before it runs another line of its own
+    proc.send_signal(signal.SIGSTOP)
     proc.send_signal(signal.SIGINT)
+    proc.send_signal(signal.SIGCONT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and err.splitlines() == ["error: interrupted: stopped by Ctrl-C"], err
     done = completed_chunks(tmp_path / "stopped")

@@ -1,5 +1,4 @@
 # The C interface of singular_values.py (compiled by setup.py; see irb_drake/compiled.py).
-cdef void _jacobi_singular_values(const double[:, :] A, double[:, :] work, double[:] s) noexcept nogil
 cpdef void _batch(const double[:, :, :] A, double[:, :] s, double[:, ::1] work)
 cpdef void monitor_values(const double[:, :] J, double w, const double[:] d, double[:] out,
                           double[:, :, :] work) noexcept nogil

@@ -1,12 +1,10 @@
 """Singular values of small matrices, compiled: the monitor's and the study's full-SVD reference.
 
 LAPACK through numpy costs about 10 us per 6 x 6 matrix here, almost all of it
-call overhead, which would dominate a study of millions of samples.  This is
-the one-sided Jacobi (Hestenes) SVD: plane rotations orthogonalise the columns
-of ``A`` until every pair is orthogonal to within ``TOLERANCE`` (relative to
-their norms); the singular values are then the column norms.  Its singular
-values have small relative errors even for tiny values (Demmel and Veselic,
-1992), and ``tests/test_study.py`` checks them against LAPACK.
+call overhead, which would dominate a study of millions of samples.  These are
+the one-sided Jacobi (Hestenes) SVD of :mod:`irb_drake.control.svd` (the one the
+law's start uses), its singular values only; ``tests/test_study.py`` checks them
+against LAPACK.
 """
 
 from __future__ import annotations
@@ -14,74 +12,19 @@ from __future__ import annotations
 import cython
 import numpy as np
 from cython.cimports.irb_drake.control.linalg import copy_into
+from cython.cimports.irb_drake.control.svd import jacobi_svd
 from cython.cimports.irb_drake.control.weighting import weight_columns
-from cython.cimports.libc.math import copysign, sqrt
 
 from irb_drake.compiled import run_in_blocks
 from irb_drake.control import layout
 from irb_drake.model.kinematics import ClosedFormKinematics, kinematics
-
-#: Largest |cos| of the angle between two columns at convergence; the singular values' relative error is
-#: of the order of its square.
-TOLERANCE = 1e-10
-MAX_SWEEPS = 60
-_TOLERANCE = cython.declare(cython.double, TOLERANCE)  # the same values, as C constants of the compiled SVD
-_MAX_SWEEPS = cython.declare(cython.int, MAX_SWEEPS)
-
-
-def _jacobi_singular_values(A, work, s):
-    """The singular values of ``A`` (rows, n), rows >= n, descending, into ``s`` (n,); ``work`` (rows, n)."""
-    i: cython.Py_ssize_t
-    j: cython.Py_ssize_t
-    k: cython.Py_ssize_t
-    _sweep: cython.int
-    rotated: cython.bint
-    rows, n = A.shape[0], A.shape[1]
-    for i in range(rows):
-        for j in range(n):
-            work[i, j] = A[i, j]
-    for _sweep in range(_MAX_SWEEPS):
-        rotated = False
-        for i in range(n - 1):
-            for j in range(i + 1, n):
-                a = 0.0
-                b = 0.0
-                c = 0.0
-                for k in range(rows):
-                    a += work[k, i] * work[k, i]
-                    b += work[k, j] * work[k, j]
-                    c += work[k, i] * work[k, j]
-                if abs(c) <= _TOLERANCE * sqrt(a * b):
-                    continue
-                rotated = True
-                zeta = (b - a) / (2.0 * c)
-                t = copysign(1.0, zeta) / (abs(zeta) + sqrt(1.0 + zeta * zeta))
-                cs = 1.0 / sqrt(1.0 + t * t)
-                sn = cs * t
-                for k in range(rows):
-                    x = work[k, i]
-                    y = work[k, j]
-                    work[k, i] = cs * x - sn * y
-                    work[k, j] = sn * x + cs * y
-        if not rotated:
-            break
-    for i in range(n):
-        total = 0.0
-        for k in range(rows):
-            total += work[k, i] * work[k, i]
-        value = sqrt(total)
-        j = i  # insertion into the descending order
-        while j > 0 and s[j - 1] < value:
-            s[j] = s[j - 1]
-            j -= 1
-        s[j] = value
 
 
 def _batch(A, s, work):
     m: cython.Py_ssize_t
     with cython.nogil:
         for m in range(A.shape[0]):
-            _jacobi_singular_values(A[m], work, s[m])
+            jacobi_svd(A[m], work, work, s[m], False)
 
 
 def singular_values(A: np.ndarray) -> np.ndarray:
@@ -114,7 +57,7 @@ def monitor_values(J, w, d, out, work):
     A: cython.double[:, :] = work[0, :tall, :m]
     scratch: cython.double[:, :] = work[1, :tall, :m]
     _tall(J, A)
-    _jacobi_singular_values(A, scratch, out[m:])
+    jacobi_svd(A, scratch, scratch, out[m:], False)
     identity: cython.bint = w == 1.0
     if not identity:
         identity = True
@@ -130,7 +73,7 @@ def monitor_values(J, w, d, out, work):
             WJ[i, j] = J[i, j]
     weight_columns(d, w, WJ)
     _tall(WJ, A)
-    _jacobi_singular_values(A, scratch, out[:m])
+    jacobi_svd(A, scratch, scratch, out[:m], False)
 
 
 def monitor_values_of_run(model, q_rad: np.ndarray, w: np.ndarray, d: np.ndarray) -> np.ndarray:

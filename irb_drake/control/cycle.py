@@ -81,7 +81,7 @@ def initial_estimate(J, settings, est_out, work):
     m = min(n, L.TASK_SIZE)
     exact: cython.double[:] = work[L.WORK_VECTORS, L.ROW_EXACT_ESTIMATE, : 2 + 2 * m]
     d: cython.double[:] = work[L.WORK_VECTORS, L.ROW_TASK_VELOCITY, :6]
-    estimate_and_direction_from_svd(J, exact, d)
+    estimate_and_direction_from_svd(J, exact, d, work[L.WORK_SVD : L.WORK_SVD + 3])
     w = wrist_weight(exact[L.SIGMA6], settings[L.EPSILON], settings[L.W_MIN])
     if cython.cast(cython.int, settings[L.WEIGHTING]) != L.SINGULAR_DIRECTION_WEIGHTING:
         weighting_direction(J, exact, settings, d)  # the wrist normal, or none: reads no estimate
@@ -90,7 +90,7 @@ def initial_estimate(J, settings, est_out, work):
         for j in range(n):
             Jt[i, j] = J[i, j]
     weight_columns(d, w, Jt)
-    estimate_from_svd(Jt, est_out)
+    estimate_from_svd(Jt, est_out, work[L.WORK_SVD : L.WORK_SVD + 3])
 
 
 def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, period_s, est_out, out, work):
@@ -149,7 +149,7 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
     weight_columns(d, w, Jt)
     exact_estimate: cython.double[:] = work[L.WORK_VECTORS, L.ROW_EXACT_ESTIMATE, : 2 + 2 * m]
     if exact:  # baseline: the laws use the exact sigma6 of this cycle's W J
-        estimate_from_svd(Jt, exact_estimate)
+        estimate_from_svd(Jt, exact_estimate, work[L.WORK_SVD : L.WORK_SVD + 3])
         sigma_hat = exact_estimate[L.SIGMA6]
 
     # eqs. 10 and 27

@@ -25,6 +25,7 @@ from typing import NamedTuple
 import cython
 import numpy as np
 from cython.cimports.irb_drake.control.linalg import cholesky_solve, copy_into
+from cython.cimports.irb_drake.control.svd import jacobi_svd
 from cython.cimports.libc.math import sqrt
 
 
@@ -74,33 +75,52 @@ def estimate_step(G, est, lambda2, track_sigma5, est_out, work):
     return crossed
 
 
-def estimate_from_svd(J, est_out):
-    """The exact two smallest singular values of ``J`` (6, n) and their vectors, from a full SVD (LAPACK's).
+def estimate_from_svd(J, est_out, work):
+    """The exact two smallest singular values of ``J`` (6, n) and their vectors, from a full SVD
+    (:func:`irb_drake.control.svd.jacobi_svd`), into ``est_out``.
 
     The input vectors ``v`` for n <= 6 (the joint-space form), the output vectors ``u`` for n > 6
-    (the task-space form; :func:`irb_drake.control.layout.solve_size`).
+    (the task-space form; :func:`irb_drake.control.layout.solve_size`).  ``work`` (3, D, D) with
+    ``D >= max(6, n)`` is work space.
     """
-    with cython.gil:
-        _svd_estimate(J, est_out, est_out[0:0])
+    _svd_estimate(J, est_out, est_out[0:0], work)
 
 
-def estimate_and_direction_from_svd(J, est_out, u6_out):
+def estimate_and_direction_from_svd(J, est_out, u6_out, work):
     """:func:`estimate_from_svd`, and from the same SVD the output singular vector ``u6`` (6,) of the smallest
-    singular value into ``u6_out``."""
-    with cython.gil:
-        _svd_estimate(J, est_out, u6_out)
+    singular value into ``u6_out`` (zero where that singular value is zero to the last bit)."""
+    _svd_estimate(J, est_out, u6_out, work)
 
 
-def _svd_estimate(J, est_out, u6_out):
+def _svd_estimate(J, est_out, u6_out, work):
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
     rows, n = J.shape[0], J.shape[1]
-    U, sigma, Vt = np.linalg.svd(np.asarray(J))
     m = min(rows, n)
-    vectors = Vt[m - 2 :, :] if n <= rows else U[:, m - 2 :].T
-    est_out[0] = sigma[m - 2]
-    est_out[1] = sigma[m - 1]
-    np.asarray(est_out)[2 : 2 + 2 * m] = vectors.ravel()
-    if u6_out.shape[0] > 0:
-        np.asarray(u6_out)[:] = U[:, m - 1]
+    s: cython.double[:] = work[2, 0, :m]
+    V: cython.double[:, :] = work[1, :m, :m]
+    columns: cython.double[:, :]
+    if n <= rows:  # J = U S V^T: the input vectors are V's columns
+        columns = work[0, :rows, :n]
+        jacobi_svd(J, columns, V, s, True)
+    else:  # J^T = V S U^T: the Jacobi SVD of J^T gives J's output vectors as its V
+        columns = work[0, :n, :rows]
+        for i in range(rows):
+            for j in range(n):
+                columns[j, i] = J[i, j]
+        jacobi_svd(columns, columns, V, s, True)
+    est_out[0] = s[m - 2]
+    est_out[1] = s[m - 1]
+    for i in range(m):
+        est_out[2 + i] = V[i, m - 2]
+        est_out[2 + m + i] = V[i, m - 1]
+    if u6_out.shape[0] == 0:
+        return
+    if n > rows:
+        copy_into(u6_out, est_out[2 + m : 2 + 2 * m])
+        return
+    for i in range(rows):  # column m - 1 of J V is s6 u6
+        u6_out[i] = columns[i, m - 1] / s[m - 1] if s[m - 1] > 0.0 else 0.0
 
 
 class SingularValueEstimate(NamedTuple):

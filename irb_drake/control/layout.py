@@ -141,7 +141,10 @@ WORK_AXES = 7
 """A serial chain's joint axes in the base frame (n, 3)."""
 WORK_ORIGINS = 8
 """A serial chain's joint origins in the base frame (n, 3)."""
-WORK_SLOTS = 9
+WORK_SVD = 9
+"""Three slots (9, 10, 11) for a full SVD's columns, vectors and values
+(:func:`irb_drake.control.estimator.estimate_from_svd`)."""
+WORK_SLOTS = 12
 
 # --- the rows of WORK_VECTORS ----------------------------------------------------------------------------
 ROW_TASK_VELOCITY = 0
