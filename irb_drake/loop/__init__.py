@@ -1,5 +1,5 @@
-"""The closed loop without Drake: the closed-loop step, the batch engine, and compiling it once.
+"""The closed loop without Drake: the closed-loop step and the batch engine, compiled at install.
 
-Pure numpy and Numba; the Drake Diagram (:mod:`irb_drake.sim`) runs the same
-compiled functions, one per LeafSystem.
+No pydrake; the Drake Diagram (:mod:`irb_drake.sim`) runs the same compiled functions, one per
+LeafSystem.
 """
