@@ -351,3 +351,15 @@ def test_a_ctrl_c_during_the_batch_engine_stops_it_and_prints_nothing():
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 130 and err == ""
+
+
+def test_the_settings_record_names_every_field_once_and_types_its_flags():
+    from irb_drake.control import layout
+
+    params = IKParameters(scheme="wdls", estimator="one", damping="constant", weighting="singular_direction")
+    record = layout.settings_record(params.cycle_settings(wrist_joints=(2, 5)))
+    assert record.track_sigma5 is False and record.constant_damping is True and record.exact_svd is False
+    assert (record.wrist_joint_a, record.wrist_joint_b) == (2, 5)
+    assert record.weighting == layout.SINGULAR_DIRECTION_WEIGHTING and record.epsilon == params.epsilon
+    with pytest.raises(TypeError, match="exactly the fields"):
+        layout.settings_vector(epsilon=0.04)

@@ -56,10 +56,11 @@ def time_weighting(repeats, J, est, settings, work):
     n = J.shape[2]
     d: cython.double[:] = work[L.WORK_VECTORS, L.ROW_TASK_VELOCITY, :6]
     Jt: cython.double[:, :] = work[L.WORK_WEIGHTED_JACOBIAN, :6, :n]
+    record = L.settings_record(settings)
     with cython.nogil:
         for _r in range(repeats):
             for k in range(J.shape[0]):
-                weighting_direction(J[k], est[k], settings, d)
+                weighting_direction(J[k], est[k], record, d)
                 for i in range(6):
                     for j in range(n):
                         Jt[i, j] = J[k, i, j]

@@ -82,9 +82,10 @@ def initial_estimate(J, settings, est_out, work):
     exact: cython.double[:] = work[L.WORK_VECTORS, L.ROW_EXACT_ESTIMATE, : 2 + 2 * m]
     d: cython.double[:] = work[L.WORK_VECTORS, L.ROW_TASK_VELOCITY, :6]
     estimate_and_direction_from_svd(J, exact, d, work[L.WORK_SVD : L.WORK_SVD + 3])
-    w = wrist_weight(exact[L.SIGMA6], settings[L.EPSILON], settings[L.W_MIN])
-    if cython.cast(cython.int, settings[L.WEIGHTING]) != L.SINGULAR_DIRECTION_WEIGHTING:
-        weighting_direction(J, exact, settings, d)  # the wrist normal, or none: reads no estimate
+    record = L.settings_record(settings)
+    w = wrist_weight(exact[L.SIGMA6], record.epsilon, record.w_min)
+    if record.weighting != L.SINGULAR_DIRECTION_WEIGHTING:
+        weighting_direction(J, exact, record, d)  # the wrist normal, or none: reads no estimate
     Jt: cython.double[:, :] = work[L.WORK_WEIGHTED_JACOBIAN, :6, :n]
     for i in range(6):
         for j in range(n):
@@ -105,12 +106,13 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
     j: cython.Py_ssize_t
     n = q.shape[0]
     m = est.shape[0] // 2 - 1  # the damped system's size (layout.solve_size)
-    eps, lam_max = settings[L.EPSILON], settings[L.LAMBDA_MAX]
-    gain = settings[L.FEEDBACK_GAIN]
-    track5: cython.bint = settings[L.TRACK_SIGMA5] > 0.5
-    shaping: cython.bint = settings[L.GAIN_SHAPING] > 0.5
-    constant: cython.bint = settings[L.CONSTANT_DAMPING] > 0.5
-    exact: cython.bint = settings[L.EXACT_SVD] > 0.5
+    record = L.settings_record(settings)
+    eps, lam_max = record.epsilon, record.lambda_max
+    gain = record.feedback_gain
+    track5 = record.track_sigma5
+    shaping = record.gain_shaping
+    constant = record.constant_damping
+    exact = record.exact_svd
     dq: cython.double[:] = out[0:n]
     qdot: cython.double[:] = out[n : 2 * n]
     limited: cython.double[:] = out[2 * n : 3 * n]
@@ -120,7 +122,7 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
 
     # eq. 24 at the estimate held in the state
     sigma_hat = est[L.SIGMA6]
-    w = wrist_weight(sigma_hat, eps, settings[L.W_MIN])
+    w = wrist_weight(sigma_hat, eps, record.w_min)
     out[scalars + L.WRIST_WEIGHT] = w
 
     fault = input_fault(q, p_d, R_d, v_d, lower, upper)
@@ -141,7 +143,7 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
         return
 
     # the weighted task Jt = W J (eq. 23)
-    weighting_direction(J, est, settings, d)
+    weighting_direction(J, est, record, d)
     Jt: cython.double[:, :] = work[L.WORK_WEIGHTED_JACOBIAN, :6, :n]
     for i in range(6):
         for j in range(n):

@@ -1,36 +1,53 @@
-"""Named places in the flat vectors the compiled law reads and writes.
+"""The records the compiled law reads and writes, and the named places in the flat vectors that carry them.
 
-The law is compiled C (:mod:`irb_drake.compiled`), where a vector with named
-indices is the cheapest record.  Everything that packs or unpacks these vectors
-uses these names; ``setup.py`` gives their integer values to the compiled code
-(``layout.pxd``, generated from this file at build time).
+Drake's ports and states and the batch engine's arrays carry vectors; the law reads its settings as
+a typed record (:data:`CYCLE_SETTINGS`: a C struct with boolean flags and an enumerated weighting,
+built from the vector once per cycle by ``settings_record``) and names every other place in a
+vector here.  ``setup.py`` gives these definitions to the compiled code (``layout.pxd``, generated
+from this file at build time: the struct, its constructor from a vector, and the integer constants).
 """
 
 from __future__ import annotations
 
 # --- settings: the controller's parameters (irb_drake.io.parameters.IKParameters.cycle_settings) ---------
-EPSILON = 0
-"""Size of the singular region (eqs. 10, 24, 27)."""
-LAMBDA_MAX = 1
-"""Largest damping factor (eq. 10)."""
-W_MIN = 2
-"""Smallest wrist weight (eq. 24); 1 for the unweighted scheme."""
-FEEDBACK_GAIN = 3
-"""K = feedback_gain * I [1/s] (eq. 25)."""
-TRACK_SIGMA5 = 4
-"""1: estimate sigma5 too and swap on crossings (eqs. 14-17); 0: sigma6 only."""
-GAIN_SHAPING = 5
-"""1: rho of eq. 27; 0: rho = 1 everywhere (an ablation)."""
-CONSTANT_DAMPING = 6
-"""1: lambda = lambda_max everywhere (a baseline)."""
-EXACT_SVD = 7
-"""1: the laws use the exact sigma6 of a full SVD every cycle (a baseline)."""
-WRIST_JOINT_A = 8
-WRIST_JOINT_B = 9
-"""Indices (0-based) of the two joints whose axes span the wrist normal n of eq. 23."""
-WEIGHTING = 10
-"""Which direction the weighting W = I - (1 - w) d d^T acts along: one of the codes below."""
-SETTINGS_SIZE = 11
+#: The settings record: its fields, in the order of the settings vector, with their C types.  A ``bint`` field
+#: is a flag (1.0 or 0.0 in the vector), a ``Py_ssize_t`` one a joint index (0-based), the ``int`` one a
+#: weighting code (below).
+CYCLE_SETTINGS = (
+    ("epsilon", "double", "size of the singular region (eqs. 10, 24, 27)"),
+    ("lambda_max", "double", "largest damping factor (eq. 10)"),
+    ("w_min", "double", "smallest wrist weight (eq. 24); 1 for the unweighted scheme"),
+    ("feedback_gain", "double", "K = feedback_gain * I [1/s] (eq. 25)"),
+    ("track_sigma5", "bint", "estimate sigma5 too and swap on crossings (eqs. 14-17); else sigma6 only"),
+    ("gain_shaping", "bint", "rho of eq. 27; else rho = 1 everywhere (an ablation)"),
+    ("constant_damping", "bint", "lambda = lambda_max everywhere (a baseline)"),
+    ("exact_svd", "bint", "the laws use the exact sigma6 of a full SVD every cycle (a baseline)"),
+    ("wrist_joint_a", "Py_ssize_t", "the first of the two joints whose axes span the wrist normal of eq. 23"),
+    ("wrist_joint_b", "Py_ssize_t", "the second of them"),
+    ("weighting", "int", "the direction W = I - (1 - w) d d^T acts along: a weighting code"),
+)
+SETTINGS_SIZE = len(CYCLE_SETTINGS)
+
+
+def settings_vector(**fields: float) -> list[float]:
+    """The settings vector of the record with these ``fields`` (every field of :data:`CYCLE_SETTINGS`, by name)."""
+    names = [name for name, _, _ in CYCLE_SETTINGS]
+    if sorted(fields) != sorted(names):
+        raise TypeError(f"settings_vector needs exactly the fields {names}, got {sorted(fields)}")
+    return [float(fields[name]) for name in names]
+
+
+def settings_record(vector):
+    """The record of a settings vector, as the compiled law builds it (there, a C struct): flags are booleans,
+    indices and codes integers."""
+    from collections.abc import Callable
+    from types import SimpleNamespace
+
+    convert: dict[str, Callable[[float], object]] = {
+        "double": float, "bint": lambda x: bool(x > 0.5), "Py_ssize_t": int, "int": int,
+    }  # fmt: skip
+    return SimpleNamespace(**{name: convert[kind](vector[i]) for i, (name, kind, _) in enumerate(CYCLE_SETTINGS)})
+
 
 # --- the weighting codes (ik.weighting) -----------------------------------------------------------------
 NO_WEIGHTING = 0

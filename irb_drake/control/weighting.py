@@ -72,19 +72,17 @@ def weight_columns(d, w, X):
 def weighting_direction(J, est, settings, d):
     """The direction d (6,) of this cycle's weighting (the module docstring), into ``d``; zero for none.
 
-    ``est`` is the estimate held from the previous cycle (:mod:`irb_drake.control.layout`).  When
+    ``settings`` is the settings record (:data:`irb_drake.control.layout.CYCLE_SETTINGS`); ``est`` the
+    estimate held from the previous cycle (:mod:`irb_drake.control.layout`).  When
     ``J v6_hat`` vanishes to the last bit there is no direction to weight, and d is zero.
     """
     i: cython.Py_ssize_t
     k: cython.Py_ssize_t
-    code = cython.cast(cython.int, settings[L.WEIGHTING])
+    code = settings.weighting
     for i in range(6):
         d[i] = 0.0
     if code == L.WRIST_WEIGHTING:
-        wrist_normal(
-            J, cython.cast(cython.int, settings[L.WRIST_JOINT_A]), cython.cast(cython.int, settings[L.WRIST_JOINT_B]),
-            d[3:6],
-        )  # fmt: skip
+        wrist_normal(J, settings.wrist_joint_a, settings.wrist_joint_b, d[3:6])
     elif code == L.SINGULAR_DIRECTION_WEIGHTING:
         rows, n = J.shape[0], J.shape[1]
         m = est.shape[0] // 2 - 1

@@ -94,15 +94,17 @@ class IKParameters:
         ``wrist_joints`` are the 0-based indices of the joints whose axes span the wrist normal
         (joints 4 and 5 of the IRb 2000).
         """
-        s = np.zeros(layout.SETTINGS_SIZE)
-        s[layout.EPSILON] = self.epsilon
-        s[layout.LAMBDA_MAX] = self.lambda_max
-        s[layout.W_MIN] = self.w_min if self.scheme == "wdls" else 1.0
-        s[layout.FEEDBACK_GAIN] = self.feedback_gain
-        s[layout.TRACK_SIGMA5] = self.estimator == "two"
-        s[layout.GAIN_SHAPING] = self.gain_shaping
-        s[layout.CONSTANT_DAMPING] = self.damping == "constant"
-        s[layout.EXACT_SVD] = self.estimator == "svd"
-        s[layout.WRIST_JOINT_A], s[layout.WRIST_JOINT_B] = wrist_joints
-        s[layout.WEIGHTING] = WEIGHTINGS[self.weighting_direction]
-        return s
+        vector = layout.settings_vector(
+            epsilon=self.epsilon,
+            lambda_max=self.lambda_max,
+            w_min=self.w_min if self.scheme == "wdls" else 1.0,
+            feedback_gain=self.feedback_gain,
+            track_sigma5=self.estimator == "two",
+            gain_shaping=self.gain_shaping,
+            constant_damping=self.damping == "constant",
+            exact_svd=self.estimator == "svd",
+            wrist_joint_a=wrist_joints[0],
+            wrist_joint_b=wrist_joints[1],
+            weighting=WEIGHTINGS[self.weighting_direction],
+        )
+        return np.array(vector)

@@ -45,9 +45,10 @@ def declare_cycle_ports(
 def declare_weight_port(system: LeafSystem, estimate_state: int, settings: np.ndarray) -> None:
     """Declare ``wrist_weight``: w of eq. 24 at the sigma6 estimate held in the discrete state group
     ``estimate_state`` (a function of the state alone, not of the inputs)."""
+    record = layout.settings_record(settings)
 
     def calc(context: Context, out: BasicVector):
         sigma6 = context.get_discrete_state(estimate_state).get_value()[layout.SIGMA6]
-        out.SetFromVector([wrist_weight(sigma6, settings[layout.EPSILON], settings[layout.W_MIN])])
+        out.SetFromVector([wrist_weight(sigma6, record.epsilon, record.w_min)])
 
     system.DeclareVectorOutputPort("wrist_weight", 1, calc, prerequisites_of_calc={system.xd_ticket()})
