@@ -10,8 +10,8 @@ run time.
 ``IRB_DRAKE_UNCOMPILED=1`` in the environment, before ``irb_drake`` is first
 imported, runs the same ``.py`` files as plain Python instead (for a debugger,
 for coverage, and for the tests that check the compiled code against its own
-source); it needs the ``cython`` package (the ``test`` extra), and is about a
-hundred times slower.
+source), with the ``cython`` package's pure-Python shadow of its types (a
+dependency), about a hundred times slower.
 """
 
 from __future__ import annotations

@@ -59,11 +59,11 @@ def main() -> None:
         ),
         "input fault gate": lambda r: parts.time_fault_gate(r, q, p_d, start.R, v_d, *limits),
         "weighting direction and W J": lambda r: parts.time_weighting(r, k.J, est, settings, work),
-        "DLS solve (normal equations, Cholesky, two triangular solves)": lambda r: parts.time_dls_solve(
-            r, k.J, v_d, work
+        "DLS solve (normal equations, Cholesky, two triangular solves)": lambda r: parts.time_factored(
+            r, k.J, v_d, est, work, False
         ),
-        "the two estimates (factor and one inverse-iteration step)": lambda r: parts.time_estimates(
-            r, k.J, v_d, est, work
+        "the two estimates (normal equations, Cholesky, one inverse-iteration step)": lambda r: parts.time_factored(
+            r, k.J, v_d, est, work, True
         ),
         "the whole law (dls_cycle)": lambda r: parts.time_law(
             r, q, k.p_m, k.R, k.J, p_d, start.R, v_d, est, settings, *limits, speed, T, est_out, out, work

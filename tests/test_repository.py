@@ -138,3 +138,41 @@ def test_a_build_without_a_c_compiler_says_so_in_one_line(tmp_path):
         "(on Debian: apt-get install gcc)"
     )
     assert not list((tmp_path / "irb_drake").rglob("*.so"))  # nothing was built
+
+
+#: Modules the package imports that are not distributions of its own name: the distribution that provides each,
+#: or None for an optional one the package works without (it says so where it is missing).
+PROVIDED_BY = {"pydrake": "drake", "distributed": "dask", "PyKDL": None}
+
+
+def undeclared_imports(package: Path, dependencies: list[str]) -> list[str]:
+    """The third-party modules that ``package``'s files import and no runtime dependency provides."""
+    import ast
+
+    declared = {re.split(r"[\[<>=;!~ ]", d, maxsplit=1)[0].lower() for d in dependencies}
+    missing = set()
+    for path in package.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                modules = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                modules = [node.module]
+            else:
+                continue
+            for top in (m.split(".")[0] for m in modules):
+                if top in sys.stdlib_module_names or top == package.name:
+                    continue
+                distribution = PROVIDED_BY.get(top, top)
+                if distribution is not None and distribution.lower() not in declared:
+                    missing.add(f"{top} (imported by {path.relative_to(package.parent)})")
+    return sorted(missing)
+
+
+def test_every_module_the_package_imports_comes_with_its_install():
+    """An installed package (a wheel, without the test tools) has what its commands import: ``irb-drake bench``
+    once imported ``cython``, which only the test extra brought."""
+    import tomllib
+
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    assert undeclared_imports(REPO / "irb_drake", project["dependencies"]) == []
+    assert undeclared_imports(REPO / "irb_drake", [d for d in project["dependencies"] if "cython" not in d]) != []

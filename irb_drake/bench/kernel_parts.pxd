@@ -8,10 +8,8 @@ cpdef long time_fault_gate(Py_ssize_t repeats, const double[:, :] q, const doubl
                            const double[:] upper)
 cpdef void time_weighting(Py_ssize_t repeats, const double[:, :, :] J, const double[:, :] est,
                           const double[:] settings, double[:, :, :] work)
-cpdef void time_dls_solve(Py_ssize_t repeats, const double[:, :, :] J, const double[:, :] v_d,
-                          double[:, :, :] work)
-cpdef void time_estimates(Py_ssize_t repeats, const double[:, :, :] J, const double[:, :] v_d,
-                          const double[:, :] est, double[:, :, :] work)
+cpdef void time_factored(Py_ssize_t repeats, const double[:, :, :] J, const double[:, :] v_d,
+                         const double[:, :] est, double[:, :, :] work, bint estimates)
 cpdef void time_law(Py_ssize_t repeats, const double[:, :] q, const double[:, :] p, const double[:, :, :] R,
                     const double[:, :, :] J, const double[:, :] p_d, const double[:, :] R_d,
                     const double[:, :] v_d, const double[:, :] est, const double[:] settings,

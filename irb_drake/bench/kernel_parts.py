@@ -67,8 +67,9 @@ def time_weighting(repeats, J, est, settings, work):
                 weight_columns(d, 0.5, Jt)
 
 
-def time_dls_solve(repeats, J, v_d, work):
-    """The DLS solve: the normal equations, Cholesky, two triangular solves."""
+def time_factored(repeats, J, v_d, est, work, estimates):
+    """The damped system and its Cholesky factor, then the DLS solution (two triangular solves) or, with
+    ``estimates``, one inverse-iteration step of both estimates on the factor."""
     _r: cython.Py_ssize_t
     k: cython.Py_ssize_t
     n = J.shape[2]
@@ -77,22 +78,6 @@ def time_dls_solve(repeats, J, v_d, work):
     y: cython.double[:] = work[L.WORK_VECTORS, L.ROW_RIGHT_HAND_SIDE, :n]
     x: cython.double[:] = work[L.WORK_VECTORS, L.ROW_TASK_SOLUTION, :n]
     qdot: cython.double[:] = work[L.WORK_VECTORS, L.ROW_STEP, :n]
-    with cython.nogil:
-        for _r in range(repeats):
-            for k in range(J.shape[0]):
-                damped_system(J[k], v_d[k], 1e-3, M, y)
-                cholesky_upper(M, G)
-                damped_solution(G, y, J[k], qdot, x)
-
-
-def time_estimates(repeats, J, v_d, est, work):
-    """The factor and one inverse-iteration step of both estimates."""
-    _r: cython.Py_ssize_t
-    k: cython.Py_ssize_t
-    n = J.shape[2]
-    M: cython.double[:, :] = work[L.WORK_MATRIX, :n, :n]
-    G: cython.double[:, :] = work[L.WORK_FACTOR, :n, :n]
-    y: cython.double[:] = work[L.WORK_VECTORS, L.ROW_RIGHT_HAND_SIDE, :n]
     fresh: cython.double[:] = work[L.WORK_VECTORS, L.ROW_FRESH_ESTIMATE, : est.shape[1]]
     iteration: cython.double[:, :] = work[L.WORK_ESTIMATOR, :4, :n]
     with cython.nogil:
@@ -100,7 +85,10 @@ def time_estimates(repeats, J, v_d, est, work):
             for k in range(J.shape[0]):
                 damped_system(J[k], v_d[k], 1e-3, M, y)
                 cholesky_upper(M, G)
-                estimate_step(G, est[k], 1e-3, True, fresh, iteration)
+                if estimates:
+                    estimate_step(G, est[k], 1e-3, True, fresh, iteration)
+                else:
+                    damped_solution(G, y, J[k], qdot, x)
 
 
 def time_law(repeats, q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, period_s, est_out, out, work):
