@@ -3,7 +3,7 @@
 :func:`closed_loop_step` is one control period of the closed loop (the
 kinematics at the measured ``q``, the cycle of :mod:`irb_drake.control.cycle`,
 the servo's saturation); :func:`simulate_batch` runs it for every case in a
-parallel loop over runs (OpenMP, without the GIL).  The Diagram's systems call the same compiled
+parallel loop over runs (blocks of runs on threads, without the GIL).  The Diagram's systems call the same compiled
 functions (:class:`~irb_drake.systems.CartesianTrajectorySource`,
 :class:`~irb_drake.systems.DampedLeastSquaresIK`,
 :class:`~irb_drake.systems.JointIncrementServo`) at the same sample times
@@ -129,7 +129,10 @@ TelemetryCycle = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.nd
 @cython.cclass
 class BoundCycle:
     """:func:`compiled_cycle` with its constant arguments bound once: the settings, the arm, its limits, the
-    period and a work space; :meth:`step` takes what changes from cycle to cycle."""
+    period and a work space; :meth:`step` takes what changes from cycle to cycle.
+
+    :meth:`step` holds the GIL, so one work space serves every context of the system, from any thread.
+    """
 
     def __init__(self, settings, arm: CompiledArm, lower, upper, speed, period_s):
         n = lower.shape[0]
