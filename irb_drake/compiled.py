@@ -110,9 +110,10 @@ def engine_threads() -> int:
 def run_in_blocks(count: int, task: Callable[[int, int], None]) -> None:
     """``task(start, stop)`` for blocks of ``range(count)``, on :func:`engine_threads` threads.
 
-    The tasks are compiled loops that release the GIL, so the threads run them side by side.  Each block
-    gets its own views of the arrays it reads and writes: threads that sliced one shared array would
-    contend for its reference count (an atomic in every slice), and each would run no faster than one.
+    The tasks are compiled loops that release the GIL, so the threads run them side by side.  Each task
+    passes its arrays to the compiled loop itself, which makes typed views of them of its own: threads
+    that sliced one shared typed view would contend for its reference count (an atomic in every slice),
+    and each would run no faster than one.
     """
     threads = min(engine_threads(), max(count, 1))
     size = max(1, -(-count // (4 * threads)))  # four blocks per thread: a slow one delays the end little

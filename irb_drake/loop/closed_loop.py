@@ -369,11 +369,11 @@ def simulate_batch(
         q0, dp, duration, blend, run_settings, servo_settings, sizes = (x[start:stop] for x in per_run)
         q_of, p_d_of, columns, out_of, est_of, applied_of, saturated_of, clamped_of = (
             x if x is logs_of_runs[2] else x[start:stop] for x in logs_of_runs
-        )
+        )  # the columns are the same for every run
         _simulate_runs(
             q0, dp, duration, blend, run_settings, servo_settings, sizes, steps, float(period_s), geometry,
-            kinds.copy(), fixed.copy(), axes.copy(), tip.copy(), model.lower_limits_rad.copy(),
-            model.upper_limits_rad.copy(), model.speed_limits_rad_s.copy(), q_of, p_d_of, columns.copy(), out_of,
+            kinds, fixed, axes, tip, model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s, q_of,
+            p_d_of, columns, out_of,
             est_of, applied_of, saturated_of, clamped_of, np.empty((RUN_STATE_ROWS, width)), np.empty((3, 3)),
             np.empty(layout.work_shape(n)),
         )  # fmt: skip
