@@ -270,6 +270,18 @@ def _count_in_this_process() -> dict:
         raise RuntimeError(f"run with {UNCOMPILED_SWITCH}=1: the count needs the law as plain Python")
     counting_math = _CountingMath()
     kinematics.cython = _CountingCython()
+    from irb_drake.control import layout as settings_layout
+
+    record_of = settings_layout.settings_record
+
+    def counted_record(vector):  # the settings' numbers as they come, counted: the law computes with them
+        record = record_of(vector)
+        for i, (name, kind, _) in enumerate(settings_layout.CYCLE_SETTINGS):
+            if kind == "double":
+                setattr(record, name, vector[i])
+        return record
+
+    settings_layout.settings_record = counted_record
     for module in (cycle, damping, estimator, faults, feedback, linalg, saturation, weighting, closed_loop, kinematics):
         module.np = _CountingNumpy()
         for name in ("sqrt", "sin", "cos", "exp", "copysign", "isfinite", "isnan"):  # the C library's, cimported
