@@ -19,6 +19,7 @@ The servo's state beyond ``q`` is what its model needs: the setpoint ``r`` (n) o
 from __future__ import annotations
 
 import cython
+import numpy as np
 from cython.cimports.irb_drake.control.linalg import copy_into
 from cython.cimports.irb_drake.control.saturation import saturate_increments
 from cython.cimports.libc.math import exp
@@ -77,3 +78,20 @@ def servo_step(q, dq, settings, state, period_s, lower, upper, speed, applied, s
         copy_into(state[(depth - 1) * n : depth * n], dq)
     else:
         saturate_increments(q, dq, period_s, lower, upper, speed, applied, saturated, clamped)
+
+
+@cython.cclass
+class BoundServo:
+    """:func:`servo_step` with its constant arguments bound once: the servo's settings, the period and the
+    limits; :meth:`step` takes what changes from period to period (as a LeafSystem calls it)."""
+
+    def __init__(self, settings, period_s, lower, upper, speed):
+        self.settings = np.array(settings, dtype=float)
+        self.period_s = period_s
+        self.lower, self.upper, self.speed = (np.array(x, dtype=float) for x in (lower, upper, speed))
+
+    def step(self, q, dq, state, applied, saturated, clamped):
+        """:func:`servo_step` at ``q`` for the increment ``dq``."""
+        servo_step(
+            q, dq, self.settings, state, self.period_s, self.lower, self.upper, self.speed, applied, saturated, clamped
+        )

@@ -7,7 +7,7 @@ import functools
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from irb_drake.control.servo import initial_servo_state, servo_step
+from irb_drake.control.servo import BoundServo, initial_servo_state
 from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
 from irb_drake.io.validation import check_joint_positions
 from irb_drake.loop import telemetry
@@ -67,8 +67,9 @@ class JointIncrementServo(LeafSystem):
         inputs = {self.xd_ticket(), self._increments.ticket()}
         self._slices = at = telemetry.servo_slices(n)
         self._at_q, self._at_applied, self._at_flags, self._at_state = at["q"], at["applied"], at["flags"], at["state"]
-        self._flags = np.zeros((2, n), bool)  # the step's two flags, written, then copied into the telemetry
-        self._lower, self._upper, self._speed = model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s
+        self._flags = np.zeros((2, n), np.uint8)  # the step's two flags, written, then copied into the telemetry
+        limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
+        self._servo = BoundServo(self._servo_settings, self._period_s, *limits)
         for name, part in (("joint_velocities", "applied"), ("speed_saturated",) * 2, ("range_clamped",) * 2):
             self.DeclareVectorOutputPort(
                 name, n, functools.partial(self._calc_part, part), prerequisites_of_calc=inputs
@@ -87,19 +88,7 @@ class JointIncrementServo(LeafSystem):
         if self._has_servo_state:
             next_state[:] = context.get_discrete_state(self._servo_state).get_value()  # advanced in place
         flags = self._flags
-        servo_step(
-            q,
-            self._increments.Eval(context),
-            self._servo_settings,
-            next_state,
-            self._period_s,
-            self._lower,
-            self._upper,
-            self._speed,
-            values[self._at_applied],
-            flags[0].view(np.uint8),
-            flags[1].view(np.uint8),
-        )
+        self._servo.step(q, self._increments.Eval(context), next_state, values[self._at_applied], flags[0], flags[1])
         values[self._at_q] = q
         values[self._at_flags] = flags.reshape(-1)
 
