@@ -13,7 +13,7 @@ import cython
 import numpy as np
 from cython.cimports.irb_drake.control.linalg import copy_into
 from cython.cimports.irb_drake.control.svd import jacobi_svd
-from cython.cimports.irb_drake.control.weighting import weight_columns
+from cython.cimports.irb_drake.control.weighting import weighted_copy
 
 from irb_drake.compiled import run_in_blocks
 from irb_drake.control import layout
@@ -50,7 +50,6 @@ def monitor_values(J, w, d, out, work):
     (``w = 1`` or ``d = 0``) the two are one computation.  ``work`` is work space
     (:func:`monitor_work_shape`)."""
     i: cython.Py_ssize_t
-    j: cython.Py_ssize_t
     rows, n = J.shape[0], J.shape[1]
     m = min(rows, n)
     tall = max(rows, n)
@@ -68,10 +67,7 @@ def monitor_values(J, w, d, out, work):
         copy_into(out[:m], out[m:])
         return
     WJ: cython.double[:, :] = work[2, :rows, :n]
-    for i in range(rows):
-        for j in range(n):
-            WJ[i, j] = J[i, j]
-    weight_columns(d, w, WJ)
+    weighted_copy(d, w, J, WJ)
     _tall(WJ, A)
     jacobi_svd(A, scratch, scratch, out[:m], False)
 

@@ -14,7 +14,7 @@ from cython.cimports.irb_drake.control.estimator import estimate_step
 from cython.cimports.irb_drake.control.faults import input_fault, kinematics_point
 from cython.cimports.irb_drake.control.linalg import cholesky_upper, damped_solution, damped_system
 from cython.cimports.irb_drake.control.servo import servo_step
-from cython.cimports.irb_drake.control.weighting import weight_columns, weighting_direction
+from cython.cimports.irb_drake.control.weighting import weighted_copy, weighting_direction
 from cython.cimports.irb_drake.loop.closed_loop import arm_kinematics, closed_loop_step
 from cython.cimports.irb_drake.motion.blended_line import desired_motion_at
 
@@ -51,8 +51,6 @@ def time_weighting(repeats, J, est, settings, work):
     """The weighting direction and ``W J``."""
     _r: cython.Py_ssize_t
     k: cython.Py_ssize_t
-    i: cython.Py_ssize_t
-    j: cython.Py_ssize_t
     n = J.shape[2]
     d: cython.double[:] = work[L.WORK_VECTORS, L.ROW_TASK_VELOCITY, :6]
     Jt: cython.double[:, :] = work[L.WORK_WEIGHTED_JACOBIAN, :6, :n]
@@ -61,10 +59,7 @@ def time_weighting(repeats, J, est, settings, work):
         for _r in range(repeats):
             for k in range(J.shape[0]):
                 weighting_direction(J[k], est[k], record, d)
-                for i in range(6):
-                    for j in range(n):
-                        Jt[i, j] = J[k, i, j]
-                weight_columns(d, 0.5, Jt)
+                weighted_copy(d, 0.5, J[k], Jt)
 
 
 def time_factored(repeats, J, v_d, est, work, estimates):

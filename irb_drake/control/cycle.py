@@ -49,8 +49,8 @@ from cython.cimports.irb_drake.control.feedback import feedback_shaping, pose_er
 from cython.cimports.irb_drake.control.linalg import cholesky_upper, copy_into, damped_solution, damped_system
 from cython.cimports.irb_drake.control.saturation import saturate_joint
 from cython.cimports.irb_drake.control.weighting import (
-    weight_columns,
     weight_vector,
+    weighted_copy,
     weighting_direction,
     wrist_weight,
 )
@@ -75,8 +75,6 @@ def initial_estimate(J, settings, est_out, work):
     outside the singular region).  The singular direction is that of the same SVD.  ``work`` is the
     cycle's work space (``layout.work_shape(n)``).
     """
-    i: cython.Py_ssize_t
-    j: cython.Py_ssize_t
     n = J.shape[1]
     m = min(n, L.TASK_SIZE)
     exact: cython.double[:] = work[L.WORK_VECTORS, L.ROW_EXACT_ESTIMATE, : 2 + 2 * m]
@@ -87,10 +85,7 @@ def initial_estimate(J, settings, est_out, work):
     if record.weighting != L.SINGULAR_DIRECTION_WEIGHTING:
         weighting_direction(J, exact, record, d)  # the wrist normal, or none: reads no estimate
     Jt: cython.double[:, :] = work[L.WORK_WEIGHTED_JACOBIAN, :6, :n]
-    for i in range(6):
-        for j in range(n):
-            Jt[i, j] = J[i, j]
-    weight_columns(d, w, Jt)
+    weighted_copy(d, w, J, Jt)
     estimate_from_svd(Jt, est_out, work[L.WORK_SVD : L.WORK_SVD + 3])
 
 
@@ -145,10 +140,7 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
     # the weighted task Jt = W J (eq. 23)
     weighting_direction(J, est, record, d)
     Jt: cython.double[:, :] = work[L.WORK_WEIGHTED_JACOBIAN, :6, :n]
-    for i in range(6):
-        for j in range(n):
-            Jt[i, j] = J[i, j]
-    weight_columns(d, w, Jt)
+    weighted_copy(d, w, J, Jt)
     exact_estimate: cython.double[:] = work[L.WORK_VECTORS, L.ROW_EXACT_ESTIMATE, : 2 + 2 * m]
     if exact:  # baseline: the laws use the exact sigma6 of this cycle's W J
         estimate_from_svd(Jt, exact_estimate, work[L.WORK_SVD : L.WORK_SVD + 3])

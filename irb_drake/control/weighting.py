@@ -69,6 +69,16 @@ def weight_columns(d, w, X):
             X[i, j] -= t * d[i]
 
 
+def weighted_copy(d, w, X, out):
+    """``out <- W X`` for ``W = I - (1 - w) d d^T``: d (6,), X and out (6, k)."""
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
+    for i in range(6):
+        for j in range(X.shape[1]):
+            out[i, j] = X[i, j]
+    weight_columns(d, w, out)
+
+
 def weighting_direction(J, est, settings, d):
     """The direction d (6,) of this cycle's weighting (the module docstring), into ``d``; zero for none.
 
