@@ -36,6 +36,7 @@ cdef void _simulate_run(Py_ssize_t r, const double[:, :] q0, const double[:, :] 
                         double[:, :, :] est_log, double[:, :, :] applied_log,
                         unsigned char[:, :, :] saturated_log, unsigned char[:, :, :] clamped_log,
                         double[:, ::1] state, double[:, ::1] R0, double[:, :, ::1] work) noexcept nogil
+cdef Py_ssize_t _slot(Py_ssize_t kept, Py_ssize_t k) noexcept nogil
 cdef void _jacobians(const double[:, :] q, const double[:] geometry, const long long[:] kinds,
                      const double[:, :, :] fixed, const double[:, :] axes, const double[:, :] tip,
                      double[:, :, :] J, double[:, :, :] work) noexcept nogil

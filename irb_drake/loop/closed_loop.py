@@ -239,21 +239,27 @@ def _simulate_run(
     initial_servo_state(q, servo_settings[r], servo_state)
     for k in range(steps + 1):
         desired_motion_at(k * period_s, p0, dp[r], duration[r], blend[r], p_d, v_d)
-        copy_into(q_log[r, k if q_log.shape[1] > 1 else 0], q)
-        copy_into(p_d_log[r, k if p_d_log.shape[1] > 1 else 0], p_d)
-        a = k if applied_log.shape[1] > 1 else 0
+        copy_into(q_log[r, _slot(q_log.shape[1], k)], q)
+        copy_into(p_d_log[r, _slot(p_d_log.shape[1], k)], p_d)
+        a = _slot(applied_log.shape[1], k)
         closed_loop_step(
             q, p_d, R0, v_d, est, settings[r], geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s,
-            est_out, out, applied_log[r, a], saturated_log[r, k if saturated_log.shape[1] > 1 else 0],
-            clamped_log[r, k if clamped_log.shape[1] > 1 else 0], servo_settings[r], servo_state, work,
+            est_out, out, applied_log[r, a], saturated_log[r, _slot(saturated_log.shape[1], k)],
+            clamped_log[r, _slot(clamped_log.shape[1], k)], servo_settings[r], servo_state, work,
         )  # fmt: skip
-        kept = k if out_log.shape[1] > 1 else 0
+        kept = _slot(out_log.shape[1], k)
         for c in range(out_columns.shape[0]):  # only the columns the recorded signals read
             out_log[r, kept, c] = out[out_columns[c]]
-        copy_into(est_log[r, k if est_log.shape[1] > 1 else 0], est_out[0:2])
+        copy_into(est_log[r, _slot(est_log.shape[1], k)], est_out[0:2])
         for i in range(n):
             q[i] = q[i] + applied_log[r, a, i]
         copy_into(est, est_out)
+
+
+def _slot(kept, k):
+    """Where sample ``k`` goes in a log that keeps ``kept`` samples per run: its own row, or row 0 of a log
+    not kept (one sample deep, overwritten)."""
+    return k if kept > 1 else 0
 
 
 def _jacobians(q, geometry, kinds, fixed, axes, tip, J, work):
