@@ -130,15 +130,16 @@ def bench_cycle(repeats: int = 20) -> dict:
         "drake_differential_ik": lambda k: drake(logs["q"][k], v_d[k]),
     }
     times = {name: [] for name in methods}
-    for call in methods.values():  # any specialization for these argument types compiles before the clock
+    for call in methods.values():  # one call each before the clock (first-call costs: imports, allocations)
         call(0)
     order = list(methods.items())
+    shuffle = np.random.default_rng(0)
     for _ in range(repeats):
         for k in range(len(logs["t"])):
-            # the implementations take turns, each first as often as the others (whichever runs just after
-            # Drake's QP finds the caches holding the QP's data, not its own)
-            shift = k % len(order)
-            for name, call in order[shift:] + order[:shift]:
+            # the implementations take turns in a new order each time (a fixed sequence of permutations):
+            # whichever runs just after Drake's QP finds the caches holding the QP's data, not its own
+            for index in shuffle.permutation(len(order)):
+                name, call = order[index]
                 start = time.perf_counter()
                 call(k)
                 times[name].append(time.perf_counter() - start)
@@ -482,7 +483,7 @@ def benchmarks_markdown(r: dict) -> str:
         "Kinematics, Jacobian, wrist weighting, feedback term, DLS solve by Cholesky, both singular-value "
         f"estimates and the command limits (weighted DLS, two estimates), on the {c['ours']['configurations']} "
         "configurations of a Trajectory 1 run, each call timed on its own, implementations interleaved "
-        "(each one first in turn), "
+        "(in a new random order each time), "
         f"{c['ours']['calls']} calls each. The paper's controller ran one cycle per {PAPER_BUDGET_S * 1e3:g} ms "
         f"period; the parts of it the paper counts sum to {sum(PAPER_FLOPS.values())} flops (below).",
         "",
