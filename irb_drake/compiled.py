@@ -131,3 +131,40 @@ def run_in_blocks(count: int, task: Callable[[int, int], None]) -> None:
             for future in futures:
                 future.cancel()
             raise
+
+
+def sources_digest(module: str) -> str:
+    """SHA-256 of a compiled module's ``.py`` and ``.pxd`` as they are now (``setup.py`` records it at build)."""
+    import hashlib
+
+    base = _ROOT.joinpath(*module.split("."))
+    digest = hashlib.sha256()
+    for suffix in (".py", ".pxd"):
+        path = base.with_suffix(suffix)
+        digest.update(path.read_bytes() if path.exists() else b"")
+    return digest.hexdigest()
+
+
+def stale_modules() -> list[str]:
+    """The compiled modules whose sources changed since the engine was built (an edited checkout): their
+    extension modules still run the old code."""
+    try:
+        from irb_drake._engine_build import SOURCES_DIGESTS
+    except ImportError:  # built before builds were recorded, or never built: nothing to compare
+        return []
+    return [name for name in COMPILED_MODULES if SOURCES_DIGESTS.get(name) != sources_digest(name)]
+
+
+def warn_if_stale() -> None:
+    """One line on standard error when the compiled engine is older than its sources."""
+    stale = stale_modules()
+    if stale:
+        import warnings
+
+        names = ", ".join(name.removeprefix("irb_drake.") for name in stale)
+        warnings.warn(
+            f"the compiled engine is older than its sources ({names}): rebuild it with `pip install -e .`, "
+            f"or run the sources with {UNCOMPILED_SWITCH}=1",
+            RuntimeWarning,
+            stacklevel=2,
+        )

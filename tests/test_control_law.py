@@ -363,3 +363,22 @@ def test_the_settings_record_names_every_field_once_and_types_its_flags():
     assert record.weighting == layout.SINGULAR_DIRECTION_WEIGHTING and record.epsilon == params.epsilon
     with pytest.raises(TypeError, match="exactly the fields"):
         layout.settings_vector(epsilon=0.04)
+
+
+def test_an_engine_older_than_its_sources_is_named(tmp_path, monkeypatch):
+    """An edited checkout runs its old compiled code until it is rebuilt: the package says so on import (a
+    RuntimeWarning, which fails this suite), naming the modules."""
+    import shutil
+
+    from irb_drake import compiled
+
+    assert compiled.stale_modules() == []  # this build is the sources'
+    copy = tmp_path / "irb_drake"
+    shutil.copytree(compiled._ROOT / "irb_drake", copy, ignore=shutil.ignore_patterns("*.so", "*.c", "__pycache__"))
+    monkeypatch.setattr(compiled, "_ROOT", tmp_path)
+    assert compiled.stale_modules() == []
+    with (copy / "control" / "damping.py").open("a") as source:
+        source.write("# edited\n")
+    assert compiled.stale_modules() == ["irb_drake.control.damping"]
+    with pytest.warns(RuntimeWarning, match=r"older than its sources \(control\.damping\): rebuild it"):
+        compiled.warn_if_stale()
