@@ -93,7 +93,7 @@ def extensions() -> list[Extension]:
 
     _check_toolchain()
     (HERE / "irb_drake" / "control" / "layout.pxd").write_text(_layout_pxd())
-    _write_build_record(_compiled_modules())
+    _write_build_record((*_compiled_modules(), "irb_drake.control.layout"))  # layout.py: the generated layout.pxd
     exts = [
         Extension(name, [str(Path(*name.split(".")).with_suffix(".py"))], extra_compile_args=["-O3"])
         for name in _compiled_modules()

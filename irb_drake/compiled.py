@@ -146,13 +146,13 @@ def sources_digest(module: str) -> str:
 
 
 def stale_modules() -> list[str]:
-    """The compiled modules whose sources changed since the engine was built (an edited checkout): their
-    extension modules still run the old code."""
+    """The modules whose sources changed since the engine was built (an edited checkout): the compiled ones,
+    and ``layout`` (the build reads it), whose extension modules still run the old code."""
     try:
         from irb_drake._engine_build import SOURCES_DIGESTS
     except ImportError:  # built before builds were recorded, or never built: nothing to compare
         return []
-    return [name for name in COMPILED_MODULES if SOURCES_DIGESTS.get(name) != sources_digest(name)]
+    return [name for name, digest in SOURCES_DIGESTS.items() if digest != sources_digest(name)]
 
 
 def warn_if_stale() -> None:
