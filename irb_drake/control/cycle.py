@@ -335,6 +335,7 @@ def ik_cycle(
     *,
     out: np.ndarray | None = None,
     estimate_out: np.ndarray | None = None,
+    work: np.ndarray | None = None,
 ) -> IKCycle:
     """One cycle of :func:`dls_cycle` at ``q`` for a ``model`` (a :class:`~irb_drake.model.kinematics.KinematicModel`).
 
@@ -347,20 +348,8 @@ def ik_cycle(
     settings : (``layout.SETTINGS_SIZE``,) from :meth:`irb_drake.io.parameters.IKParameters.cycle_settings`.
     period_s : control period T [s].
     out, estimate_out : writable float vectors to write the outputs and the updated estimate into
-        (new arrays when not given).
-    """
-    out, estimate_out = ik_cycle_vectors(
-        q_rad, p_d_m, R_d, v_d, estimate, settings, model, period_s, out=out, estimate_out=estimate_out
-    )
-    return IKCycle(out, estimate_out, model.num_joints, period_s)
-
-
-def ik_cycle_vectors(
-    q_rad, p_d_m, R_d, v_d, estimate, settings, model, period_s, *, out=None, estimate_out=None, work=None
-) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`ik_cycle` as :func:`dls_cycle`'s flat vectors ``(out, est_out)`` (:mod:`irb_drake.control.layout`).
-
-    ``work`` is the cycle's work space (``layout.work_shape(n)``), allocated here when not given.
+        (new arrays when not given); :attr:`IKCycle.outputs` and :attr:`IKCycle.estimate` are these vectors.
+    work : the cycle's work space (``layout.work_shape(n)``), allocated here when not given.
     """
     n = model.num_joints
     q = np.asarray(q_rad, dtype=float)
@@ -387,4 +376,4 @@ def ik_cycle_vectors(
         out,
         np.empty(layout.work_shape(n)) if work is None else work,
     )
-    return out, est_out
+    return IKCycle(out, est_out, n, period_s)

@@ -33,7 +33,7 @@ from irb_drake.analysis.singular_values import monitor_values_batch
 from irb_drake.analysis.summary import RunSummary, summarize
 from irb_drake.compiled import run_in_blocks
 from irb_drake.control import layout
-from irb_drake.control.cycle import ik_cycle_vectors
+from irb_drake.control.cycle import ik_cycle
 from irb_drake.io.cases import Case, step_count
 from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
@@ -174,7 +174,7 @@ def telemetry_cycle(settings: np.ndarray, model, period_s: float) -> TelemetryCy
         work = np.empty(layout.work_shape(n))
 
         def generic(q, p_d, R_d, v_d, estimate, values):
-            ik_cycle_vectors(
+            ik_cycle(
                 q, p_d, R_d, v_d, estimate, settings, model, period_s,
                 out=values[:size], estimate_out=values[size:], work=work,
             )  # fmt: skip

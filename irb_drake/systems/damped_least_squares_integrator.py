@@ -11,7 +11,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
 from irb_drake.control import layout
-from irb_drake.control.cycle import IKCycle, ik_cycle_vectors, start_estimate
+from irb_drake.control.cycle import IKCycle, ik_cycle, start_estimate
 from irb_drake.io.parameters import IKParameters
 from irb_drake.systems._cycle_ports import declare_cycle_ports, declare_weight_port
 
@@ -154,7 +154,8 @@ class DampedLeastSquaresIntegrator(LeafSystem):
             turn = RotationMatrix(R_d @ previous[3:12].reshape(3, 3).T).ToAngleAxis()
             v_d[3:] = turn.axis() * turn.angle() / self._period_s
         estimate = context.get_discrete_state(self._estimate).get_value()
-        out, est_out = ik_cycle_vectors(q, p_d, R_d, v_d, estimate, self._settings, self.model, self._period_s)
+        cycle = ik_cycle(q, p_d, R_d, v_d, estimate, self._settings, self.model, self._period_s)
+        out, est_out = cycle.outputs, cycle.estimate
         dq = out[layout.dq_slice(self.model.num_joints)]
         discrete_state.set_value(self._positions, self.model.with_controlled(q_all, q + dq))
         discrete_state.set_value(self._estimate, est_out)
