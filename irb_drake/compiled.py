@@ -134,7 +134,7 @@ def run_in_blocks(count: int, task: Callable[[int, int], None]) -> None:
 
 
 def sources_digest(module: str) -> str:
-    """SHA-256 of a compiled module's ``.py`` and ``.pxd`` as they are now (``setup.py`` records it at build)."""
+    """SHA-256 of a module's ``.py`` and ``.pxd`` as they are now (``setup.py`` records it at build, with this)."""
     import hashlib
 
     base = _ROOT.joinpath(*module.split("."))
