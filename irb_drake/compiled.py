@@ -156,7 +156,7 @@ def stale_modules() -> list[str]:
 
 
 def warn_if_stale() -> None:
-    """One line on standard error when the compiled engine is older than its sources."""
+    """A ``RuntimeWarning`` when the compiled engine is older than its sources, naming the modules."""
     stale = stale_modules()
     if stale:
         import warnings

@@ -76,8 +76,7 @@ def initial_estimate(J, settings, est_out, work):
     cycle's work space (``layout.work_shape(n)``).
     """
     n = J.shape[1]
-    m = min(n, L.TASK_SIZE)
-    exact: cython.double[:] = work[L.WORK_VECTORS, L.ROW_EXACT_ESTIMATE, : 2 + 2 * m]
+    exact: cython.double[:] = work[L.WORK_VECTORS, L.ROW_EXACT_ESTIMATE, : est_out.shape[0]]
     d: cython.double[:] = work[L.WORK_VECTORS, L.ROW_TASK_VELOCITY, :6]
     estimate_and_direction_from_svd(J, exact, d, work[L.WORK_SVD : L.WORK_SVD + 3])
     record = L.settings_record(settings)
@@ -141,7 +140,7 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
     weighting_direction(J, est, record, d)
     Jt: cython.double[:, :] = work[L.WORK_WEIGHTED_JACOBIAN, :6, :n]
     weighted_copy(d, w, J, Jt)
-    exact_estimate: cython.double[:] = work[L.WORK_VECTORS, L.ROW_EXACT_ESTIMATE, : 2 + 2 * m]
+    exact_estimate: cython.double[:] = work[L.WORK_VECTORS, L.ROW_EXACT_ESTIMATE, : est.shape[0]]
     if exact:  # baseline: the laws use the exact sigma6 of this cycle's W J
         estimate_from_svd(Jt, exact_estimate, work[L.WORK_SVD : L.WORK_SVD + 3])
         sigma_hat = exact_estimate[L.SIGMA6]
@@ -166,7 +165,7 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
     iteration: cython.double[:, :] = work[L.WORK_ESTIMATOR, :4, :m]
     damped_system(Jt, v, lambda2, M, y)
     ok: cython.bint = cholesky_upper(M, G)
-    fresh: cython.double[:] = work[L.WORK_VECTORS, L.ROW_FRESH_ESTIMATE, : 2 + 2 * m]
+    fresh: cython.double[:] = work[L.WORK_VECTORS, L.ROW_FRESH_ESTIMATE, : est.shape[0]]
     crossed: cython.bint = False
     too_fast: cython.bint = True
     if ok:

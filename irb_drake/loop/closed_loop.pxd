@@ -25,7 +25,8 @@ cpdef void _simulate_runs(const double[:, :] q0, const double[:, :] dp, const do
                           double[:, :, :] p_d_log, const long long[:] out_columns, double[:, :, :] out_log,
                           double[:, :, :] est_log, double[:, :, :] applied_log,
                           unsigned char[:, :, :] saturated_log, unsigned char[:, :, :] clamped_log,
-                          double[:, ::1] state, double[:, ::1] R0, double[:, :, ::1] work)
+                          double[:, ::1] state, double[:, ::1] estimates, double[:, ::1] R0,
+                          double[:, :, ::1] work)
 cdef void _simulate_run(Py_ssize_t r, const double[:, :] q0, const double[:, :] dp, const double[:] duration,
                         const double[:] blend, const double[:, :] settings, const double[:, :] servo_settings,
                         const long long[:] servo_size, Py_ssize_t steps, double period_s,
@@ -35,7 +36,8 @@ cdef void _simulate_run(Py_ssize_t r, const double[:, :] q0, const double[:, :] 
                         double[:, :, :] p_d_log, const long long[:] out_columns, double[:, :, :] out_log,
                         double[:, :, :] est_log, double[:, :, :] applied_log,
                         unsigned char[:, :, :] saturated_log, unsigned char[:, :, :] clamped_log,
-                        double[:, ::1] state, double[:, ::1] R0, double[:, :, ::1] work) noexcept nogil
+                        double[:, ::1] state, double[:, ::1] estimates, double[:, ::1] R0,
+                        double[:, :, ::1] work) noexcept nogil
 cdef Py_ssize_t _slot(Py_ssize_t kept, Py_ssize_t k) noexcept nogil
 cdef void _jacobians(const double[:, :] q, const double[:] geometry, const long long[:] kinds,
                      const double[:, :, :] fixed, const double[:, :] axes, const double[:, :] tip,

@@ -187,19 +187,17 @@ def telemetry_cycle(settings: np.ndarray, model, period_s: float) -> TelemetryCy
 # the rows of a run's state (see _simulate_run), one row each
 _Q = cython.declare(cython.Py_ssize_t, 0)
 _P0 = cython.declare(cython.Py_ssize_t, 1)
-_EST = cython.declare(cython.Py_ssize_t, 2)
-_EST_OUT = cython.declare(cython.Py_ssize_t, 3)
-_OUT = cython.declare(cython.Py_ssize_t, 4)
-_P_D = cython.declare(cython.Py_ssize_t, 5)
-_V_D = cython.declare(cython.Py_ssize_t, 6)
-_SERVO = cython.declare(cython.Py_ssize_t, 7)
-RUN_STATE_ROWS = 8
+_OUT = cython.declare(cython.Py_ssize_t, 2)
+_P_D = cython.declare(cython.Py_ssize_t, 3)
+_V_D = cython.declare(cython.Py_ssize_t, 4)
+_SERVO = cython.declare(cython.Py_ssize_t, 5)
+RUN_STATE_ROWS = 6
 
 
 def _simulate_runs(
     q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, geometry, kinds, fixed, axes, tip,
     lower, upper, speed, q_log, p_d_log, out_columns, out_log, est_log, applied_log, saturated_log, clamped_log,
-    state, R0, work,
+    state, estimates, R0, work,
 ):  # fmt: skip
     """Every run of a block of the batch, without the GIL: :func:`_simulate_run` for each, in one work space."""
     r: cython.Py_ssize_t
@@ -208,27 +206,27 @@ def _simulate_runs(
             _simulate_run(
                 r, q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, geometry, kinds,
                 fixed, axes, tip, lower, upper, speed, q_log, p_d_log, out_columns, out_log, est_log, applied_log,
-                saturated_log, clamped_log, state, R0, work,
+                saturated_log, clamped_log, state, estimates, R0, work,
             )  # fmt: skip
 
 
 def _simulate_run(
     r, q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, geometry, kinds, fixed, axes,
     tip, lower, upper, speed, q_log, p_d_log, out_columns, out_log, est_log, applied_log, saturated_log, clamped_log,
-    state, R0, work,
+    state, estimates, R0, work,
 ):  # fmt: skip
     """Run ``r`` of the batch: the Diagram's sample times, its cycle and its servo.  ``state`` holds the run's
-    vectors (the rows ``_Q`` ... ``_SERVO``), ``R0`` its desired orientation, ``work`` the cycle's work space."""
+    vectors (the rows ``_Q`` ... ``_SERVO``, each a prefix of its row), ``estimates`` (2, ``layout.estimate_size(n)``)
+    the estimate and the next one, ``R0`` its desired orientation, ``work`` the cycle's work space."""
     i: cython.Py_ssize_t
     k: cython.Py_ssize_t
     c: cython.Py_ssize_t
     n = q0.shape[1]
-    m = min(n, L.TASK_SIZE)
     q: cython.double[:] = state[_Q, :n]
     p0: cython.double[:] = state[_P0, :3]
-    est: cython.double[:] = state[_EST, : 2 + 2 * m]
-    est_out: cython.double[:] = state[_EST_OUT, : 2 + 2 * m]
-    out: cython.double[:] = state[_OUT, : 3 * n + 6 + L.SCALARS + L.TASK_SIZE]
+    est: cython.double[:] = estimates[0]
+    est_out: cython.double[:] = estimates[1]
+    out: cython.double[:] = state[_OUT]  # the cycle writes its outputs at the start of the row
     p_d: cython.double[:] = state[_P_D, :3]
     v_d: cython.double[:] = state[_V_D, :6]
     servo_state: cython.double[:] = state[_SERVO, : servo_size[r]]
@@ -362,7 +360,7 @@ def simulate_batch(
 
     applied, saturated, clamped = log("applied", n), log("saturated", n, np.bool_), log("clamped", n, np.bool_)
     servo_sizes = np.array([c.servo.state_size(n) for c in cases], dtype=np.int64)
-    width = max(layout.output_size(n), int(servo_sizes.max(initial=0)), layout.estimate_size(n))
+    width = max(layout.output_size(n), int(servo_sizes.max(initial=0)))
     geometry, kinds, fixed, axes, tip = arm.arrays()
     per_run = (
         np.array([c.q0 for c in cases]), np.array([c.dp for c in cases]), np.array([c.duration for c in cases]),
@@ -380,7 +378,8 @@ def simulate_batch(
             q0, dp, duration, blend, run_settings, servo_settings, sizes, steps, float(period_s), geometry,
             kinds, fixed, axes, tip, model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s, q_of,
             p_d_of, columns, out_of,
-            est_of, applied_of, saturated_of, clamped_of, np.empty((RUN_STATE_ROWS, width)), np.empty((3, 3)),
+            est_of, applied_of, saturated_of, clamped_of, np.empty((RUN_STATE_ROWS, width)),
+            np.empty((2, layout.estimate_size(n))), np.empty((3, 3)),
             np.empty(layout.work_shape(n)),
         )  # fmt: skip
 
