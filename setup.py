@@ -29,8 +29,8 @@ def _compiled():
 
 def _layout_pxd() -> str:
     """``irb_drake/control/layout.pxd``: the definitions of ``layout.py`` for the compiled law, which reads them
-    without Python: the settings record as a C struct with its constructor from a vector, and the integer
-    constants."""
+    without Python: the settings record as a C struct with its constructor from a vector, the rule that places a
+    field of a record of vectors, and the integer constants (among them the records' field codes)."""
     namespace: dict = {}
     exec((HERE / "irb_drake" / "control" / "layout.py").read_text(), namespace)  # plain definitions, no imports
     fields = namespace["CYCLE_SETTINGS"]
@@ -43,7 +43,13 @@ def _layout_pxd() -> str:
         "    cdef CycleSettings s",
     ]
     lines += [f"    s.{name} = " + convert[kind].format(i=i) for i, (name, kind, _) in enumerate(fields)]
-    lines += ["    return s", "", "cdef enum:"]
+    lines += ["    return s", ""]
+    lines += [  # layout.field_start, the same rule
+        "cdef inline Py_ssize_t field_start(Py_ssize_t code, Py_ssize_t fixed_size, Py_ssize_t size) noexcept nogil:",
+        "    return code if code < fixed_size else fixed_size + (code - fixed_size) * size",
+        "",
+        "cdef enum:",
+    ]
     lines += [f"    {name} = {value}" for name, value in namespace.items()
               if not name.startswith("_") and type(value) is int]  # fmt: skip
     return "\n".join(lines) + "\n"

@@ -27,6 +27,7 @@ from pathlib import Path
 
 #: The modules compiled at install, in dependency order.
 COMPILED_MODULES = (
+    "irb_drake.model.joint_limits",
     "irb_drake.control.linalg",
     "irb_drake.control.svd",
     "irb_drake.control.damping",
@@ -39,6 +40,7 @@ COMPILED_MODULES = (
     "irb_drake.control.servo",
     "irb_drake.model.kinematics",
     "irb_drake.model.serial_chain",
+    "irb_drake.model.arm",
     "irb_drake.motion.blended_line",
     "irb_drake.analysis.singular_values",
     "irb_drake.loop.closed_loop",

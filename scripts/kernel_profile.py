@@ -22,7 +22,7 @@ from irb_drake.bench import kernel_parts as parts
 from irb_drake.control import layout
 from irb_drake.control.cycle import start_estimate
 from irb_drake.io.cases import BUILTIN_CASES
-from irb_drake.loop.closed_loop import compiled_arm
+from irb_drake.model.arm import compiled_arm
 from irb_drake.model.kinematics import IRB2000_KINEMATICS as MODEL
 from irb_drake.model.kinematics import kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
@@ -40,24 +40,22 @@ def main() -> None:
     q = np.ascontiguousarray(logs["q"])
     samples, n = q.shape
     settings = case.ik.cycle_settings()
-    limits = (MODEL.lower_limits_rad, MODEL.upper_limits_rad)
-    speed = MODEL.speed_limits_rad_s
     start = kinematics(np.array(case.q0))
     p_d, v_d = desired_motion(logs["t"], start.p_m, case.dp, case.duration, case.blend)
     k = kinematics(q)
     est = np.array([start_estimate(q[i], settings, MODEL) for i in range(samples)])
     dq = np.ascontiguousarray(logs["qdot_command"] * CONTROL_PERIOD_S)
     servo_settings, servo_state = case.servo.settings(), np.empty(case.servo.state_size(n))
-    arm = compiled_arm(MODEL).arrays()
+    arm = compiled_arm(MODEL)
     T = CONTROL_PERIOD_S
     work = np.empty(layout.work_shape(n))
-    est_out, out = np.empty(layout.estimate_size(n)), np.empty(layout.output_size(n))
+    est_out, out = np.empty(layout.estimate_size(n)), np.empty(layout.result_size(n))
     applied, flags = np.empty(n), (np.empty(n, np.uint8), np.empty(n, np.uint8))
     loops = {
         "kinematics and Jacobian (with the fault gate's stand-in check)": lambda r: parts.time_kinematics(
-            r, q, *arm, *limits, work
+            r, q, arm, work
         ),
-        "input fault gate": lambda r: parts.time_fault_gate(r, q, p_d, start.R, v_d, *limits),
+        "input fault gate": lambda r: parts.time_fault_gate(r, q, p_d, start.R, v_d, arm.limits),
         "weighting direction and W J": lambda r: parts.time_weighting(r, k.J, est, settings, work),
         "DLS solve (normal equations, Cholesky, two triangular solves)": lambda r: parts.time_factored(
             r, k.J, v_d, est, work, False
@@ -66,16 +64,16 @@ def main() -> None:
             r, k.J, v_d, est, work, True
         ),
         "the whole law (dls_cycle)": lambda r: parts.time_law(
-            r, q, k.p_m, k.R, k.J, p_d, start.R, v_d, est, settings, *limits, speed, T, est_out, out, work
+            r, q, k.p_m, k.R, k.J, p_d, start.R, v_d, est, settings, arm.limits, T, est_out, out, work
         ),
         "servo (ideal: the limits)": lambda r: parts.time_servo(
-            r, q, dq, servo_settings, servo_state, T, *limits, speed, applied, *flags
+            r, q, dq, servo_settings, servo_state, T, arm.limits, applied, *flags
         ),
         "desired motion": lambda r: parts.time_desired_motion(
             r, samples, start.p_m, np.array(case.dp), case.duration, case.blend, T, np.empty(3), np.empty(6)
         ),
         "the closed-loop step (closed_loop_step: kinematics, law, servo)": lambda r: parts.time_step(
-            r, q, p_d, start.R, v_d, est, settings, *arm, *limits, speed, T, est_out, out, applied, *flags,
+            r, q, p_d, start.R, v_d, est, settings, arm, T, est_out, out, applied, *flags,
             servo_settings, servo_state, work,
         ),
     }  # fmt: skip

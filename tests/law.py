@@ -7,11 +7,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from irb_drake.control.cycle import ik_cycle
+from irb_drake.control.cycle import IKCycle
 from irb_drake.control.estimator import SingularValueEstimate, estimate_step
 from irb_drake.control.estimator import estimate_from_svd as _estimate_from_svd
 from irb_drake.control.linalg import cholesky_solve, cholesky_upper, normal_equations
 from irb_drake.control.saturation import saturate_increments
+from irb_drake.loop.scheme import DampedLeastSquares, cycle_of, telemetry_size
+from irb_drake.model.joint_limits import joint_limits
 from irb_drake.model.kinematics import IRB2000_KINEMATICS
 from irb_drake.model.robot import CONTROL_PERIOD_S
 
@@ -59,6 +61,14 @@ def update_estimate(G: np.ndarray, est: np.ndarray, lambda2: float, track_sigma5
     return out, crossed
 
 
+def one_cycle(q, p_d, R_d, v_d, estimate, settings, model=IRB2000_KINEMATICS, period_s=CONTROL_PERIOD_S) -> IKCycle:
+    """One step of the paper's scheme (:class:`~irb_drake.loop.scheme.DampedLeastSquares`) for ``model``, viewed."""
+    scheme = DampedLeastSquares(settings, model, period_s)
+    telemetry = np.empty(telemetry_size(scheme))
+    scheme.step(q, p_d, R_d, v_d, estimate, telemetry)
+    return cycle_of(scheme, telemetry)
+
+
 def estimate_view(J: np.ndarray) -> SingularValueEstimate:
     """The exact estimate of ``J`` as a named view."""
     return SingularValueEstimate.from_vector(estimate_from_svd(J))
@@ -67,7 +77,7 @@ def estimate_view(J: np.ndarray) -> SingularValueEstimate:
 def run_cycle(q, p_d, R_d, v_d, estimate, settings, period_s: float = CONTROL_PERIOD_S) -> SimpleNamespace:
     """The law's cycle for the IRb 2000, its estimate as a named view."""
     est = estimate.as_vector() if isinstance(estimate, SingularValueEstimate) else estimate
-    c = ik_cycle(q, p_d, R_d, v_d, est, settings, IRB2000_KINEMATICS, period_s)
+    c = one_cycle(q, p_d, R_d, v_d, est, settings, IRB2000_KINEMATICS, period_s)
     return SimpleNamespace(**{**c.as_dict(), "estimate": SingularValueEstimate.from_vector(c.estimate)})
 
 
@@ -82,11 +92,10 @@ def saturate(q: np.ndarray, dq: np.ndarray, period_s: float = CONTROL_PERIOD_S) 
     q, dq = np.broadcast_arrays(np.asarray(q, dtype=float), np.asarray(dq, dtype=float))
     flat_q, flat_dq = q.reshape(-1, 6), dq.reshape(-1, 6)
     out = Saturated(np.empty_like(flat_q), np.empty(flat_q.shape, bool), np.empty(flat_q.shape, bool))
-    m = IRB2000_KINEMATICS
+    limits = joint_limits(IRB2000_KINEMATICS)
     for k in range(len(flat_q)):
         saturate_increments(
-            np.ascontiguousarray(flat_q[k]), np.ascontiguousarray(flat_dq[k]), float(period_s), m.lower_limits_rad,
-            m.upper_limits_rad, m.speed_limits_rad_s, out.dq_rad[k], out.speed_saturated[k].view(np.uint8),
-            out.range_clamped[k].view(np.uint8),
+            np.ascontiguousarray(flat_q[k]), np.ascontiguousarray(flat_dq[k]), float(period_s), limits,
+            out.dq_rad[k], out.speed_saturated[k].view(np.uint8), out.range_clamped[k].view(np.uint8),
         )  # fmt: skip
     return Saturated(*(a.reshape(q.shape) for a in out))

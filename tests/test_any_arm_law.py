@@ -9,13 +9,14 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from irb_drake.control import layout
-from irb_drake.control.cycle import ik_cycle, start_estimate
+from irb_drake.control.cycle import start_estimate
 from irb_drake.io.parameters import IKParameters
 from irb_drake.model.kinematics import IRB2000_KINEMATICS
 from irb_drake.model.plant_kinematics import PlantKinematics
 from irb_drake.sim.builders import add_dls_ik_loop, add_singular_value_monitor, connect_desired_motion
 from irb_drake.systems import CartesianTrajectorySource
 
+from .law import one_cycle
 from .test_plant_kinematics import PACKAGES, PANDA, UR5
 
 PANDA_JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
@@ -61,11 +62,11 @@ def test_the_task_space_cycle_is_the_damped_least_squares_solution(rng, panda):
         p, R, J = panda.pose_and_jacobian(q)
         v = rng.normal(size=6) * 0.05
         est = svd_estimate(J)
-        c = ik_cycle(q, p, R, v, est, settings, panda, 0.012)
+        c = one_cycle(q, p, R, v, est, settings, panda, 0.012)
         lambda2 = eq10_damping2(est[1], params.epsilon, params.lambda_max)
         assert c.damping == pytest.approx(np.sqrt(lambda2), rel=1e-12, abs=1e-15)
         expected = J.T @ np.linalg.solve(J @ J.T + lambda2 * np.eye(6), v)
-        np.testing.assert_allclose(c.dls_joint_velocity_rad_s, expected, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(c.solved_joint_velocity, expected, rtol=1e-9, atol=1e-12)
         # the same solution as the joint-space form, which the redundant arm cannot estimate on
         joint_space = np.linalg.solve(J.T @ J + lambda2 * np.eye(7), J.T @ v) if lambda2 > 0 else expected
         np.testing.assert_allclose(expected, joint_space, rtol=1e-7, atol=1e-10)
@@ -85,7 +86,7 @@ def test_the_task_space_estimates_converge_to_the_two_smallest_of_six_singular_v
         est[8:] /= np.linalg.norm(est[8:])
         assert layout.estimate_size(7) == len(est) == 14
         for _ in range(300):
-            est = ik_cycle(q, p, R, np.zeros(6), est, settings, panda, 0.012).estimate
+            est = one_cycle(q, p, R, np.zeros(6), est, settings, panda, 0.012).estimate
         np.testing.assert_allclose(est[:2], sigma[4:6], rtol=1e-6, atol=1e-9)
         # what the joint-space form would have estimated instead: J^T J's seventh eigenvalue, zero
         assert np.linalg.eigvalsh(J.T @ J)[0] < 1e-12 < sigma[5] ** 2
@@ -114,7 +115,7 @@ def test_the_singular_direction_weighting_is_along_u6(rng, request, arm):
         U, sigma, _ = np.linalg.svd(J)
         est = svd_estimate(J)
         v = rng.normal(size=6) * 0.05
-        c = ik_cycle(q, p, R, v, est, settings, model, 0.012)
+        c = one_cycle(q, p, R, v, est, settings, model, 0.012)
         u6 = U[:, 5]
         assert abs(c.weighting_direction @ u6) == pytest.approx(1.0, abs=1e-9)
         w = 1.0 if sigma[5] >= params.epsilon else 0.1 + 0.9 * (sigma[5] / params.epsilon) ** 2
@@ -123,7 +124,7 @@ def test_the_singular_direction_weighting_is_along_u6(rng, request, arm):
         Jt = W @ J
         lambda2 = eq10_damping2(sigma[5], params.epsilon, params.lambda_max)
         expected = Jt.T @ np.linalg.solve(Jt @ Jt.T + lambda2 * np.eye(6), W @ v)
-        np.testing.assert_allclose(c.dls_joint_velocity_rad_s, expected, rtol=1e-7, atol=1e-10)
+        np.testing.assert_allclose(c.solved_joint_velocity, expected, rtol=1e-7, atol=1e-10)
         weighted += w < 1.0
     assert weighted >= 5
 
@@ -132,9 +133,11 @@ def test_no_weighting_has_no_direction_and_the_wrist_direction_is_the_wrist_norm
     q = rng.uniform(IRB2000_KINEMATICS.lower_limits_rad, IRB2000_KINEMATICS.upper_limits_rad)
     p, R, J = IRB2000_KINEMATICS.pose_and_jacobian(q)
     est = svd_estimate(J)
-    plain = ik_cycle(q, p, R, np.zeros(6), est, IKParameters().cycle_settings(), IRB2000_KINEMATICS, 0.012)
+    plain = one_cycle(q, p, R, np.zeros(6), est, IKParameters().cycle_settings(), IRB2000_KINEMATICS, 0.012)
     np.testing.assert_array_equal(plain.weighting_direction, np.zeros(6))
-    wrist = ik_cycle(q, p, R, np.zeros(6), est, IKParameters(scheme="wdls").cycle_settings(), IRB2000_KINEMATICS, 0.012)
+    wrist = one_cycle(
+        q, p, R, np.zeros(6), est, IKParameters(scheme="wdls").cycle_settings(), IRB2000_KINEMATICS, 0.012
+    )
     np.testing.assert_allclose(wrist.weighting_direction, np.r_[np.zeros(3), np.cross(J[3:, 3], J[3:, 4])], atol=1e-15)
 
 

@@ -107,7 +107,9 @@ def test_comparison_runs_every_scheme_and_writes_its_report(tmp_path):
 
 
 def test_velocity_law_controller_calls_its_law_once_per_cycle():
-    from irb_drake.systems.resolved_rate_ik import VelocityLawIK
+    from irb_drake.loop.scheme import VelocityLaw
+    from irb_drake.model.kinematics import IRB2000_KINEMATICS
+    from irb_drake.systems import IKController
 
     calls = []
 
@@ -115,7 +117,7 @@ def test_velocity_law_controller_calls_its_law_once_per_cycle():
         calls.append(q.copy())
         return np.linalg.solve(jacobian(q), v)
 
-    controller = VelocityLawIK("test_law", law)
+    controller = IKController(VelocityLaw("test_law", law, IRB2000_KINEMATICS))
     context = controller.CreateDefaultContext()
     k = kinematics(WELL_CONDITIONED)
     for name, value in (

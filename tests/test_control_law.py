@@ -24,7 +24,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from irb_drake.compiled import COMPILED_MODULES, UNCOMPILED_SWITCH, engine_threads, is_compiled
-from irb_drake.control.cycle import ik_cycle, start_estimate
+from irb_drake.control.cycle import start_estimate
 from irb_drake.control.faults import FAULT_NAMES, RANGE_MARGIN_RAD
 from irb_drake.control.saturation import SATURATION_TOLERANCE
 from irb_drake.io.cases import BUILTIN_CASES
@@ -35,7 +35,7 @@ from irb_drake.model.robot import CONTROL_PERIOD_S as T
 from irb_drake.model.robot import IRB2000
 from irb_drake.sim.simulation import run_case
 
-from .law import estimate_view, run_cycle
+from .law import estimate_view, one_cycle, run_cycle
 
 LO, HI, SPEED = IRB2000.lower_limits, IRB2000.upper_limits, IRB2000.speed_limits
 
@@ -109,16 +109,16 @@ def test_the_cycle_is_the_papers_equations(
     assume(not c.damping_fallback)  # the fallback is this implementation's guard, tested on its own below
     dq, qdot, lam, w, rho, e, sigma5, sigma6, crossed = oracle_cycle(q, p_d, k.R, v_d, est, params)
     scale = max(1.0, np.abs(qdot).max())
-    np.testing.assert_allclose(c.dls_joint_velocity_rad_s, qdot, rtol=1e-7, atol=1e-9 * scale)
-    np.testing.assert_allclose(c.joint_increments_rad, dq, rtol=1e-7, atol=1e-9 * scale * T)
+    np.testing.assert_allclose(c.solved_joint_velocity, qdot, rtol=1e-7, atol=1e-9 * scale)
+    np.testing.assert_allclose(c.joint_increments, dq, rtol=1e-7, atol=1e-9 * scale * T)
     np.testing.assert_allclose([c.damping, c.wrist_weight, c.feedback_shaping], [lam, w, rho], rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(c.pose_error, e, atol=1e-14)
     # sigma = sqrt(1/|x| - lambda^2) turns rounding of order 1e-17 into 1e-9 near sigma = 0: compare sigma^2
     np.testing.assert_allclose(
         [c.estimate.sigma5**2, c.estimate.sigma6**2], [sigma5**2, sigma6**2], rtol=1e-7, atol=1e-12
     )
-    assert c.crossed == crossed
-    assert np.all(np.abs(c.joint_increments_rad) <= SPEED * T * (1 + 1e-12))
+    assert c.estimate_crossing == crossed
+    assert np.all(np.abs(c.joint_increments) <= SPEED * T * (1 + 1e-12))
 
 
 def test_the_fallback_damps_a_plain_inverse_at_an_exact_singularity():
@@ -130,8 +130,8 @@ def test_the_fallback_damps_a_plain_inverse_at_an_exact_singularity():
     c = run_cycle(q, k.p_m, k.R, v, stale, params.cycle_settings())
     assert c.damping_fallback and c.damping > 0
     M = k.J.T @ k.J + c.damping**2 * np.eye(6)  # the damped normal equations hold with the raised damping
-    np.testing.assert_allclose(M @ c.dls_joint_velocity_rad_s, k.J.T @ v, atol=1e-9)
-    assert np.isfinite(c.joint_increments_rad).all()
+    np.testing.assert_allclose(M @ c.solved_joint_velocity, k.J.T @ v, atol=1e-9)
+    assert np.isfinite(c.joint_increments).all()
 
 
 GOOD_Q = np.array([0.0, 0.3, -1.5, 0.0, 0.1, 0.0])
@@ -156,9 +156,9 @@ def test_faulted_inputs_hold_still_hold_the_estimate_and_limit_nothing(field, ba
     est = estimate_view(k.J)
     c = run_cycle(inputs["q"], inputs["p_d"], inputs["R_d"], inputs["v_d"], est, IKParameters().cycle_settings())
     assert c.fault == FAULT_NAMES[flag]
-    np.testing.assert_array_equal(c.joint_increments_rad, 0.0)
+    np.testing.assert_array_equal(c.joint_increments, 0.0)
     np.testing.assert_array_equal(c.pose_error, 0.0)
-    assert not c.command_limited.any() and not c.crossed and not c.damping_fallback
+    assert not c.command_limited.any() and not c.estimate_crossing and not c.damping_fallback
     np.testing.assert_array_equal(c.estimate.as_vector(), est.as_vector())
 
 
@@ -171,7 +171,7 @@ def test_a_joint_just_outside_its_range_is_not_a_fault_and_never_pushed_further_
     v[3:] = direction * 0.5 * k.J[3:, 4]  # turn about joint 5's axis, outwards (+) or back (-)
     c = run_cycle(q, k.p_m, k.R, v, estimate_view(k.J), IKParameters().cycle_settings())
     assert c.fault == 0
-    new = q[4] + c.joint_increments_rad[4]
+    new = q[4] + c.joint_increments[4]
     if direction > 0:
         assert new <= q[4] and c.command_limited[4]
     else:
@@ -182,10 +182,10 @@ def test_speed_saturation_flags_the_limited_joints():
     k = kinematics(GOOD_Q)
     v = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 40.0])  # a fast turn about z: the wrist joints saturate
     c = run_cycle(GOOD_Q, k.p_m, k.R, v, estimate_view(k.J), IKParameters().cycle_settings())
-    saturated = np.abs(c.dls_joint_velocity_rad_s) >= SPEED * (1 - SATURATION_TOLERANCE)
+    saturated = np.abs(c.solved_joint_velocity) >= SPEED * (1 - SATURATION_TOLERANCE)
     assert saturated.any()
     np.testing.assert_array_equal(c.command_limited, saturated)
-    np.testing.assert_allclose(np.abs(c.joint_velocity_rad_s[saturated]), SPEED[saturated])
+    np.testing.assert_allclose(np.abs(c.joint_velocity_command[saturated]), SPEED[saturated])
 
 
 # --- the closed loop: the Diagram and the batch engine run the same compiled functions ---------------------
@@ -309,14 +309,14 @@ def test_the_law_takes_read_only_and_strided_arrays_as_they_are():
     settings = IKParameters(scheme="wdls").cycle_settings()
     est = start_estimate(q, settings, model)
     inputs = (q, k.p_m, k.R, np.full(6, 0.01), est)
-    fresh = ik_cycle(*(np.array(x) for x in inputs), settings, model, 0.012).as_dict()
+    fresh = one_cycle(*(np.array(x) for x in inputs), settings, model, 0.012).as_dict()
 
     def awkward(x):
         strided = np.repeat(np.asarray(x, dtype=float), 2, axis=-1)[..., ::2]
         strided.flags.writeable = False
         return strided
 
-    odd = ik_cycle(*(awkward(x) for x in inputs), awkward(settings), model, 0.012).as_dict()
+    odd = one_cycle(*(awkward(x) for x in inputs), awkward(settings), model, 0.012).as_dict()
     for name, value in fresh.items():
         np.testing.assert_array_equal(odd[name], value, err_msg=name)
 

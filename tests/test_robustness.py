@@ -12,6 +12,7 @@ from irb_drake.control.faults import FAULT_NAMES
 from irb_drake.control.faults import input_fault_code as _input_fault_code
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.io.parameters import IKParameters
+from irb_drake.model.joint_limits import JointLimits
 from irb_drake.model.kinematics import jacobian, kinematics, shoulder_singular_q2
 from irb_drake.model.robot import IRB2000
 from irb_drake.sim.simulation import run_case
@@ -23,7 +24,9 @@ from .law import run_cycle
 
 
 def input_fault_code(q, p_d, R_d, v_d):
-    return _input_fault_code(q, p_d, R_d, v_d, IRB2000.lower_limits, IRB2000.upper_limits)
+    return _input_fault_code(
+        q, p_d, R_d, v_d, JointLimits(IRB2000.lower_limits, IRB2000.upper_limits, IRB2000.speed_limits)
+    )
 
 
 V = np.array([0.1, 0.2, -0.1, 0.0, 0.0, 0.0])
@@ -53,10 +56,10 @@ def test_lagging_estimate_at_the_wrist_singularity_stays_damped(cycle, q5):
     assert stale.sigma6 > 0.04  # the damping law gives lambda = 0
     c = cycle(q, k.p_m, k.R, V, stale, IKParameters().cycle_settings())
     assert bool(c.damping_fallback)
-    assert np.isfinite(c.dls_joint_velocity_rad_s).all()
+    assert np.isfinite(c.solved_joint_velocity).all()
     # damped again: the DLS bound |qdot| <= |v| / (2 lambda) holds with the raised damping
     assert float(c.damping) > 0.03
-    assert np.linalg.norm(c.dls_joint_velocity_rad_s) <= np.linalg.norm(V) / (2 * float(c.damping)) * (1 + 1e-9)
+    assert np.linalg.norm(c.solved_joint_velocity) <= np.linalg.norm(V) / (2 * float(c.damping)) * (1 + 1e-9)
     assert c.estimate.sigma6 < 0.04  # the estimate caught up
 
 
@@ -64,8 +67,8 @@ def test_lagging_estimate_at_the_wrist_singularity_stays_damped(cycle, q5):
 def test_plain_inverse_at_an_exact_singularity_does_not_fail(cycle):
     k = kinematics(WRIST)
     c = cycle(WRIST, k.p_m, k.R, V, estimate_from_svd(k.J), IKParameters(lambda_max=0.0).cycle_settings())
-    assert np.isfinite(c.joint_increments_rad).all()
-    assert (np.abs(c.joint_velocity_rad_s) <= IRB2000.speed_limits * (1 + 1e-12)).all()
+    assert np.isfinite(c.joint_increments).all()
+    assert (np.abs(c.joint_velocity_command) <= IRB2000.speed_limits * (1 + 1e-12)).all()
 
 
 @pytest.mark.parametrize(("name", "q0"), [("wrist", WRIST), ("shoulder", SHOULDER), ("both", BOTH)])
@@ -112,7 +115,7 @@ def test_bad_inputs_give_zero_increments_and_a_fault(cycle, field, bad, flag):
     estimate = estimate_from_svd(k.J)
     c = cycle(inputs["q"], inputs["p_d"], inputs["R_d"], inputs["v_d"], estimate, IKParameters().cycle_settings())
     assert int(c.fault) & FAULT_NAMES[flag]
-    np.testing.assert_array_equal(c.joint_increments_rad, 0.0)
+    np.testing.assert_array_equal(c.joint_increments, 0.0)
     for name in IKCycle.FIELDS:
         value = getattr(c, name)
         arrays = value if isinstance(value, tuple) else (value,)
@@ -219,7 +222,8 @@ def test_estimator_health_through_crossings():
     from irb_drake.control.estimator import SingularValueEstimate
     from irb_drake.control.weighting import weighted_jacobians
     from irb_drake.io.servo_spec import IDEAL_SERVO
-    from irb_drake.loop.closed_loop import closed_loop_step, compiled_arm
+    from irb_drake.loop.closed_loop import closed_loop_step
+    from irb_drake.model.arm import compiled_arm
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.motion.blended_line import desired_motion
 
@@ -228,28 +232,25 @@ def test_estimator_health_through_crossings():
     q = np.array(case.q0)
     start = kinematics(q)
     est = start_estimate(q, settings, model)
-    est_out, out = np.empty(14), np.empty(layout.output_size(6))
+    est_out, out = np.empty(14), np.empty(layout.result_size(6))
     applied, saturated, clamped = np.empty(6), np.empty(6, np.uint8), np.empty(6, np.uint8)
     work = np.empty(layout.work_shape(6))
     servo_state = np.empty(IDEAL_SERVO.state_size(6))
-    scalars = layout.scalar_index(6, 0)
+    at = layout.result_slices(6)
     crossings, errors = [], []
     for k in range(84):
         p_d, v_d = desired_motion(k * 0.012, start.p_m, case.dp, case.duration, case.blend)
         closed_loop_step(
-            q, p_d, start.R, v_d, est, settings, *compiled_arm(model).arrays(), model.lower_limits_rad,
-            model.upper_limits_rad, model.speed_limits_rad_s, 0.012, est_out, out, applied, saturated, clamped,
-            IDEAL_SERVO.settings(),
-            servo_state,
-            work,
+            q, p_d, start.R, v_d, est, settings, compiled_arm(model), 0.012, est_out, out, applied, saturated, clamped,
+            IDEAL_SERVO.settings(), servo_state, work,
         )  # fmt: skip
         e = SingularValueEstimate.from_vector(est_out)
         assert abs(np.linalg.norm(e.v5) - 1) < 1e-9 and abs(np.linalg.norm(e.v6) - 1) < 1e-9
         assert abs(e.v5 @ e.v6) < 1e-9
         assert e.sigma6 >= 0 and e.sigma5 >= e.sigma6 and np.isfinite([e.sigma5, e.sigma6]).all()
-        if out[scalars + layout.CROSSED]:
+        if out[at["estimate_crossing"]][0]:
             crossings.append(k)
-        Jt = weighted_jacobians(kinematics(q).J, out[scalars + layout.WRIST_WEIGHT])
+        Jt = weighted_jacobians(kinematics(q).J, out[at["wrist_weight"]][0])
         sigma = np.linalg.svd(Jt, compute_uv=False)
         errors.append(abs(e.sigma6 - sigma[5]))
         q = q + applied

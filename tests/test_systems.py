@@ -14,7 +14,8 @@ from irb_drake.io.cases import BUILTIN_CASES, step_count
 from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
 from irb_drake.io.servo_spec import IDEAL_SERVO
-from irb_drake.loop.closed_loop import closed_loop_step, compiled_arm
+from irb_drake.loop.closed_loop import closed_loop_step
+from irb_drake.model.arm import compiled_arm
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S as T
 from irb_drake.model.robot import IRB2000
@@ -81,7 +82,7 @@ def test_controller_outputs_equal_one_ik_cycle():
     def out(name):
         return controller.GetOutputPort(name).Eval(context)
 
-    np.testing.assert_allclose(out("joint_increments"), expected.joint_increments_rad, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(out("joint_increments"), expected.joint_increments, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(out("damping"), [expected.damping])
     np.testing.assert_allclose(out("wrist_weight"), [expected.wrist_weight])
     np.testing.assert_allclose(out("translation_error"), expected.pose_error[:3])
@@ -105,7 +106,7 @@ def reference_loop(case, steps):
     q = np.array(case.q0)
     start = kinematics(q)
     est = start_estimate(q, settings, m)
-    est_out, out = np.empty(14), np.empty(layout.output_size(6))
+    est_out, out = np.empty(14), np.empty(layout.result_size(6))
     applied, saturated, clamped = np.empty(6), np.empty(6, np.uint8), np.empty(6, np.uint8)
     work = np.empty(layout.work_shape(6))
     servo_state = np.empty(IDEAL_SERVO.state_size(6))
@@ -113,12 +114,11 @@ def reference_loop(case, steps):
     for k in range(steps + 1):
         p_d, v_d = desired_motion(k * T, start.p_m, case.dp, case.duration, case.blend)
         closed_loop_step(
-            q, p_d, start.R, v_d, est, settings, *compiled_arm(m).arrays(), m.lower_limits_rad, m.upper_limits_rad,
-            m.speed_limits_rad_s, T, est_out, out, applied, saturated, clamped, IDEAL_SERVO.settings(), servo_state,
-            work,
+            q, p_d, start.R, v_d, est, settings, compiled_arm(m), T, est_out, out, applied, saturated, clamped,
+            IDEAL_SERVO.settings(), servo_state, work,
         )  # fmt: skip
         qs.append(q)
-        dqs.append(out[layout.dq_slice(6)].copy())
+        dqs.append(out[layout.result_slices(6)["joint_increments"]].copy())
         q = q + applied
         est = est_out.copy()
     return np.array(qs), np.array(dqs)

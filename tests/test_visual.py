@@ -17,6 +17,7 @@ from irb_drake.io.parameters import IKParameters
 from irb_drake.model.kinematics import jacobian, kinematics, shoulder_singularity_function
 from irb_drake.model.robot import IRB2000
 from irb_drake.motion.twist_integration import limit_lead, rotation_from_vector, rotation_to_vector
+from irb_drake.sim.builders import controller_cut
 from irb_drake.systems.meshcat_teleop import TWIST_SLIDERS
 from irb_drake.viz.drawing import DIAGRAMS, DIAGRAMS_DIR, diagram_writers, graphviz_dot
 from irb_drake.viz.meshcat_robot import start_meshcat
@@ -44,9 +45,10 @@ def test_drawing_names_systems_ports_and_the_feedback_loop():
     for port in ("joint_positions", "joint_increments", "desired_velocity", "wrist_weight", "telemetry"):
         assert f">{port}</TD>" in dot
     # the servo's joint_positions (s3:y0) feeds back to the controller's first input (s2:u0); the controller's
-    # telemetry (its last port, s2:y12) goes to the C++ Demultiplexer (s4), whose first piece, the increments,
-    # drives the servo (s3:u0)
-    assert "s3:y0:e -> s2:u0:w" in dot and "s2:y12:e -> s4:u0:w" in dot and "s4:y0:e -> s3:u0:w" in dot
+    # telemetry (its last port, s2:y12) goes to the C++ Demultiplexer (s4), whose piece of the increments drives
+    # the servo (s3:u0)
+    piece = controller_cut(6)[1]["joint_increments"]
+    assert "s3:y0:e -> s2:u0:w" in dot and "s2:y12:e -> s4:u0:w" in dot and f"s4:y{piece}:e -> s3:u0:w" in dot
     logged = graphviz_dot(with_loggers=True)
     assert logged.count("VectorLogSink") == 1 and "name=log_telemetry" in logged
     assert "SingularValueMonitor" not in logged and "name=telemetry" in logged  # its signals: after the run

@@ -4,7 +4,7 @@ Measured in one process, on the configurations of a Trajectory 1 run:
 
 * per control cycle (kinematics + Jacobian + weighting + DLS solve + both
   estimates + limiting): the compiled cycle as the LeafSystem calls it
-  (:func:`irb_drake.loop.closed_loop.telemetry_cycle`, through its Python wrapper), the
+  (:class:`irb_drake.loop.scheme.DampedLeastSquares`' ``step``, through its Python wrapper), the
   compiled closed-loop step alone (:func:`irb_drake.loop.closed_loop.closed_loop_step`),
   the same cycle for any arm, as its LeafSystem calls it (the IRb 2000's URDF through
   :class:`~irb_drake.model.plant_kinematics.PlantKinematics`, whose compiled serial chain,
@@ -81,9 +81,11 @@ def _irb2000_plant():
 def bench_cycle(repeats: int = 20) -> dict:
     """Per-cycle cost of the cycle and of Drake's QP on the configurations of a Trajectory 1 (WDLS) run."""
     from irb_drake.control import layout
-    from irb_drake.control.cycle import ik_cycle, start_estimate
+    from irb_drake.control.cycle import start_estimate
     from irb_drake.io.servo_spec import IDEAL_SERVO
-    from irb_drake.loop.closed_loop import closed_loop_step, compiled_arm, telemetry_cycle
+    from irb_drake.loop.closed_loop import closed_loop_step
+    from irb_drake.loop.scheme import DampedLeastSquares, telemetry_size
+    from irb_drake.model.arm import compiled_arm
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.model.kinematics import kinematics
     from irb_drake.model.plant_kinematics import PlantKinematics
@@ -98,28 +100,46 @@ def bench_cycle(repeats: int = 20) -> dict:
     pose0 = kinematics(q0)
     R_d = pose0.R
     p_d, v_d = desired_motion(logs["t"], pose0.p_m, case.dp, case.duration, case.blend)  # the run's inputs
+    scheme = DampedLeastSquares(settings, model, CONTROL_PERIOD_S)
+    replay = np.empty(telemetry_size(scheme))
     estimates, est = [], start_estimate(q0, settings, model)  # the estimate of every sample: replay the run
     for k in range(len(logs["t"])):
         estimates.append(est)
-        est = ik_cycle(logs["q"][k], p_d[k], R_d, v_d[k], est, settings, model, CONTROL_PERIOD_S).estimate
+        scheme.step(logs["q"][k], p_d[k], R_d, v_d[k], est, replay)
+        est = replay[layout.result_size(model.num_joints) :].copy()
     drake = DrakeDifferentialIK()
     plant_model = PlantKinematics.from_plant(*_irb2000_plant())
     n = model.num_joints
-    est_out, out = np.empty(layout.estimate_size(n)), np.empty(layout.output_size(n))
-    telemetry = np.empty(layout.output_size(n) + layout.estimate_size(n))
-    cycle = telemetry_cycle(settings, model, CONTROL_PERIOD_S)
-    plant_cycle = telemetry_cycle(settings, plant_model, CONTROL_PERIOD_S)  # any arm's, as its LeafSystem calls it
+    est_out, out = np.empty(layout.estimate_size(n)), np.empty(layout.result_size(n))
+    telemetry = np.empty(layout.result_size(n) + layout.estimate_size(n))
+    cycle = scheme.step
+    plant_cycle = DampedLeastSquares(
+        settings, plant_model, CONTROL_PERIOD_S
+    ).step  # any arm's, as its LeafSystem calls it
     inputs = [[np.array(x) for x in (logs["q"][k], p_d[k], R_d, v_d[k], estimates[k])] for k in range(len(logs["t"]))]
     applied, saturated, clamped = np.empty(n), np.empty(n, np.uint8), np.empty(n, np.uint8)
     work, servo_state = np.empty(layout.work_shape(n)), np.empty(IDEAL_SERVO.state_size(n))
-    limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
-    arm = compiled_arm(model).arrays()
+    arm = compiled_arm(model)
 
     def step(k):
         closed_loop_step(
-            logs["q"][k], p_d[k], R_d, v_d[k], estimates[k], settings, *arm, *limits, CONTROL_PERIOD_S,
-            est_out, out, applied, saturated, clamped, IDEAL_SERVO.settings(), servo_state, work,
-        )  # fmt: skip
+            logs["q"][k],
+            p_d[k],
+            R_d,
+            v_d[k],
+            estimates[k],
+            settings,
+            arm,
+            CONTROL_PERIOD_S,
+            est_out,
+            out,
+            applied,
+            saturated,
+            clamped,
+            IDEAL_SERVO.settings(),
+            servo_state,
+            work,
+        )
 
     methods = {
         # as the LeafSystem calls it: into its telemetry vector, from fresh writable arrays (as Drake's Eval gives)
@@ -491,9 +511,9 @@ def benchmarks_markdown(r: dict) -> str:
         "|---|---|---|---|---|",
     ]
     labels = {
-        "ours": "the cycle as the LeafSystem calls it (`telemetry_cycle`: one compiled call, its Python wrapper)",
+        "ours": "the cycle as the LeafSystem calls it (`DampedLeastSquares.step`: one compiled call, wrapped)",
         "closed_loop_step": "the compiled closed-loop step alone (`closed_loop_step`: kinematics, cycle, servo)",
-        "generic_cycle": "the same for any arm (`telemetry_cycle` with the `PlantKinematics` of the IRb 2000's URDF)",
+        "generic_cycle": "the same for any arm (`step` with the `PlantKinematics` of the IRb 2000's URDF)",
         "plant_kinematics": "of which the pose and Jacobian (`PlantKinematics.pose_and_jacobian`: "
         f"{c['plant_kinematics'].get('source', 'MultibodyPlant')})",
         "drake_differential_ik": "Drake `DoDifferentialInverseKinematics` (C++ QP, from Python)",

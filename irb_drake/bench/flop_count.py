@@ -297,10 +297,14 @@ def _count_in_this_process() -> dict:
                 a[index] = Counted(a[index])
 
     closed_loop.closed_form_kinematics = counted_kinematics
-    arm = closed_loop.compiled_arm(model).arrays()
+    arm = closed_loop.compiled_arm(model)
+    arm.geometry = counted(model.geometry)  # the uncompiled records are Python objects: counted arrays in them
+    arm.limits.lower_rad, arm.limits.upper_rad, arm.limits.speed_rad_s = (
+        counted(x) for x in (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
+    )
     source, first = inspect.getsourcelines(estimator.estimate_step)
     start = next(i for i, line in enumerate(source) if "if track_sigma5:" in line)
-    end = next(i for i, line in enumerate(source) if "est_out[0] = " in line)
+    end = next(i for i, line in enumerate(source) if "est_out[L.SIGMA5] = " in line)
     TALLY.sigma5_lines = (first + start, first + end)
     source, first = inspect.getsourcelines(estimator._normalised)
     TALLY.sigma_root = ("_normalised", first + next(i for i, line in enumerate(source) if "return sqrt(" in line))
@@ -311,13 +315,20 @@ def _count_in_this_process() -> dict:
         p_d, v_d = desired_motion(k * CONTROL_PERIOD_S, start_pose[0], case.dp, case.duration, case.blend)
         for part in PARTS:
             TALLY.flops[part] = TALLY.trig[part] = TALLY.starts[part] = TALLY.roots[part] = 0
-        est_out, out = _CountingNumpy.empty(layout.estimate_size(6)), _CountingNumpy.empty(layout.output_size(6))
+        est_out, out = _CountingNumpy.empty(layout.estimate_size(6)), _CountingNumpy.empty(layout.result_size(6))
         closed_loop.compiled_cycle(
-            counted(logs["q"][k]), counted(p_d), counted(start_pose[1]), counted(v_d), counted(estimates[-1]),
-            settings, counted(model.geometry), *arm[1:], counted(model.lower_limits_rad),
-            counted(model.upper_limits_rad), counted(model.speed_limits_rad_s), CONTROL_PERIOD_S, est_out, out,
+            counted(logs["q"][k]),
+            counted(p_d),
+            counted(start_pose[1]),
+            counted(v_d),
+            counted(estimates[-1]),
+            settings,
+            arm,
+            CONTROL_PERIOD_S,
+            est_out,
+            out,
             _CountingNumpy.empty(layout.work_shape(6)),
-        )  # fmt: skip
+        )
         estimates.append(np.array([float(x) for x in est_out]))
         per_cycle.append({"flops": dict(TALLY.flops), "trig": dict(TALLY.trig), "starts": dict(TALLY.starts),
                           "roots": dict(TALLY.roots)})  # fmt: skip

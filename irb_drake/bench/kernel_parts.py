@@ -19,7 +19,7 @@ from cython.cimports.irb_drake.loop.closed_loop import arm_kinematics, closed_lo
 from cython.cimports.irb_drake.motion.blended_line import desired_motion_at
 
 
-def time_kinematics(repeats, q, geometry, kinds, fixed, axes, tip, lower, upper, work):
+def time_kinematics(repeats, q, arm, work):
     """Pose and Jacobian at each ``q`` (n,) (with the fault gate's stand-in check)."""
     _r: cython.Py_ssize_t
     k: cython.Py_ssize_t
@@ -31,11 +31,11 @@ def time_kinematics(repeats, q, geometry, kinds, fixed, axes, tip, lower, upper,
     with cython.nogil:
         for _r in range(repeats):
             for k in range(q.shape[0]):
-                kinematics_point(q[k], lower, upper, point)
-                arm_kinematics(point, geometry, kinds, fixed, axes, tip, p, R, J, work)
+                kinematics_point(q[k], arm.limits, point)
+                arm_kinematics(point, arm, p, R, J, work)
 
 
-def time_fault_gate(repeats, q, p_d, R_d, v_d, lower, upper):
+def time_fault_gate(repeats, q, p_d, R_d, v_d, limits):
     """The input fault gate; returns the sum of its codes (so that nothing is optimised away)."""
     _r: cython.Py_ssize_t
     k: cython.Py_ssize_t
@@ -43,7 +43,7 @@ def time_fault_gate(repeats, q, p_d, R_d, v_d, lower, upper):
     with cython.nogil:
         for _r in range(repeats):
             for k in range(q.shape[0]):
-                codes += input_fault(q[k], p_d[k], R_d, v_d[k], lower, upper)
+                codes += input_fault(q[k], p_d[k], R_d, v_d[k], limits)
     return codes
 
 
@@ -86,7 +86,7 @@ def time_factored(repeats, J, v_d, est, work, estimates):
                     damped_solution(G, y, J[k], qdot, x)
 
 
-def time_law(repeats, q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, period_s, est_out, out, work):
+def time_law(repeats, q, p, R, J, p_d, R_d, v_d, est, settings, limits, period_s, est_out, out, work):
     """The whole law, :func:`~irb_drake.control.cycle.dls_cycle`, at given kinematics."""
     _r: cython.Py_ssize_t
     k: cython.Py_ssize_t
@@ -94,21 +94,18 @@ def time_law(repeats, q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, sp
         for _r in range(repeats):
             for k in range(q.shape[0]):
                 dls_cycle(
-                    q[k], p[k], R[k], J[k], p_d[k], R_d, v_d[k], est[k], settings, lower, upper, speed, period_s,
-                    est_out, out, work,
-                )  # fmt: skip
+                    q[k], p[k], R[k], J[k], p_d[k], R_d, v_d[k], est[k], settings, limits, period_s, est_out, out, work
+                )
 
 
-def time_servo(repeats, q, dq, servo_settings, state, period_s, lower, upper, speed, applied, saturated, clamped):
+def time_servo(repeats, q, dq, servo_settings, state, period_s, limits, applied, saturated, clamped):
     """The servo's step (its model and the limits)."""
     _r: cython.Py_ssize_t
     k: cython.Py_ssize_t
     with cython.nogil:
         for _r in range(repeats):
             for k in range(q.shape[0]):
-                servo_step(
-                    q[k], dq[k], servo_settings, state, period_s, lower, upper, speed, applied, saturated, clamped
-                )
+                servo_step(q[k], dq[k], servo_settings, state, period_s, limits, applied, saturated, clamped)
 
 
 def time_desired_motion(repeats, samples, p0, dp, duration_s, blend_s, period_s, p_d, v_d):
@@ -122,8 +119,8 @@ def time_desired_motion(repeats, samples, p0, dp, duration_s, blend_s, period_s,
 
 
 def time_step(
-    repeats, q, p_d, R_d, v_d, est, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s,
-    est_out, out, applied, saturated, clamped, servo_settings, servo_state, work,
+    repeats, q, p_d, R_d, v_d, est, settings, arm, period_s, est_out, out, applied, saturated, clamped, servo_settings,
+    servo_state, work,
 ):  # fmt: skip
     """The whole closed-loop step: kinematics, law, servo."""
     _r: cython.Py_ssize_t
@@ -132,6 +129,6 @@ def time_step(
         for _r in range(repeats):
             for k in range(q.shape[0]):
                 closed_loop_step(
-                    q[k], p_d[k], R_d, v_d[k], est[k], settings, geometry, kinds, fixed, axes, tip, lower, upper,
-                    speed, period_s, est_out, out, applied, saturated, clamped, servo_settings, servo_state, work,
+                    q[k], p_d[k], R_d, v_d[k], est[k], settings, arm, period_s, est_out, out, applied, saturated,
+                    clamped, servo_settings, servo_state, work,
                 )  # fmt: skip

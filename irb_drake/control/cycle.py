@@ -57,6 +57,7 @@ from cython.cimports.irb_drake.control.weighting import (
 from cython.cimports.libc.math import sqrt
 
 from irb_drake.control import layout
+from irb_drake.model.joint_limits import joint_limits
 
 #: Smallest damping [Jacobian units] of a repeated cycle (the fallback).
 FALLBACK_DAMPING = 1e-3
@@ -88,18 +89,19 @@ def initial_estimate(J, settings, est_out, work):
     estimate_from_svd(Jt, est_out, work[L.WORK_SVD : L.WORK_SVD + 3])
 
 
-def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, period_s, est_out, out, work):
+def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, limits, period_s, est_out, out, work):
     """One cycle: joint increments and diagnostics into ``out``, the next estimate into ``est_out``.
 
     Shapes for an arm of ``n`` joints: ``q`` (n,); ``p`` (3,), ``R`` (3, 3), ``J`` (6, n) at ``q``;
     ``p_d`` (3,), ``R_d`` (3, 3), ``v_d`` (6,); ``est``, ``est_out`` (``layout.estimate_size(n)``,); ``settings``
-    (``layout.SETTINGS_SIZE``,); limits (n,) [rad, rad/s]; ``out`` (``layout.output_size(n)``,); ``work``
+    (``layout.SETTINGS_SIZE``,); ``limits`` a :class:`~irb_drake.model.joint_limits.JointLimits`; ``out``, the
+    cycle's result (``layout.result_size(n)``,: :data:`~irb_drake.control.layout.RESULT_FIELDS`); ``work``
     (``layout.work_shape(n)``), the work space, whose values in and out mean nothing.
     """
     i: cython.Py_ssize_t
     j: cython.Py_ssize_t
     n = q.shape[0]
-    m = est.shape[0] // 2 - 1  # the damped system's size (layout.solve_size)
+    m = (est.shape[0] - L.ESTIMATE_FIXED_SIZE) // 2  # the damped system's size: the estimate holds two vectors of m
     record = L.settings_record(settings)
     eps, lam_max = record.epsilon, record.lambda_max
     gain = record.feedback_gain
@@ -107,20 +109,22 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
     shaping = record.gain_shaping
     constant = record.constant_damping
     exact = record.exact_svd
-    dq: cython.double[:] = out[0:n]
-    qdot: cython.double[:] = out[n : 2 * n]
-    limited: cython.double[:] = out[2 * n : 3 * n]
-    e: cython.double[:] = out[3 * n : 3 * n + 6]
-    scalars = 3 * n + 6
-    d: cython.double[:] = out[scalars + L.SCALARS : scalars + L.SCALARS + 6]
+    start = L.field_start(L.JOINT_INCREMENTS, L.RESULT_FIXED_SIZE, n)
+    dq: cython.double[:] = out[start : start + n]
+    start = L.field_start(L.SOLVED_JOINT_VELOCITY, L.RESULT_FIXED_SIZE, n)
+    qdot: cython.double[:] = out[start : start + n]
+    start = L.field_start(L.COMMAND_LIMITED, L.RESULT_FIXED_SIZE, n)
+    limited: cython.double[:] = out[start : start + n]
+    e: cython.double[:] = out[L.POSE_ERROR : L.POSE_ERROR + 6]
+    d: cython.double[:] = out[L.WEIGHTING_DIRECTION : L.WEIGHTING_DIRECTION + 6]
 
     # eq. 24 at the estimate held in the state
     sigma_hat = est[L.SIGMA6]
     w = wrist_weight(sigma_hat, eps, record.w_min)
-    out[scalars + L.WRIST_WEIGHT] = w
+    out[L.WRIST_WEIGHT] = w
 
-    fault = input_fault(q, p_d, R_d, v_d, lower, upper)
-    out[scalars + L.FAULT] = fault
+    fault = input_fault(q, p_d, R_d, v_d, limits)
+    out[L.FAULT] = fault
     if fault != 0:  # hold still, hold the estimate, zero errors
         for i in range(n):
             dq[i] = 0.0
@@ -129,10 +133,10 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
         for i in range(6):
             e[i] = 0.0
             d[i] = 0.0
-        out[scalars + L.DAMPING] = sqrt(damping_squared(sigma_hat, eps, lam_max, constant))
-        out[scalars + L.FEEDBACK_SHAPING] = feedback_shaping(sigma_hat, eps, shaping)
-        out[scalars + L.CROSSED] = 0.0
-        out[scalars + L.FALLBACK] = 0.0
+        out[L.DAMPING] = sqrt(damping_squared(sigma_hat, eps, lam_max, constant))
+        out[L.FEEDBACK_SHAPING] = feedback_shaping(sigma_hat, eps, shaping)
+        out[L.ESTIMATE_CROSSING] = 0.0
+        out[L.DAMPING_FALLBACK] = 0.0
         copy_into(est_out, est)
         return
 
@@ -148,7 +152,7 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
     # eqs. 10 and 27
     lambda2 = damping_squared(sigma_hat, eps, lam_max, constant)
     rho = feedback_shaping(sigma_hat, eps, shaping)
-    out[scalars + L.FEEDBACK_SHAPING] = rho
+    out[L.FEEDBACK_SHAPING] = rho
 
     # vt = W (v_d + rho K e) (eqs. 25-26)
     pose_error(p, R, p_d, R_d, e)
@@ -173,7 +177,7 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
         crossed = estimate_step(G, est, lambda2, track5, fresh, iteration)
         too_fast = False
         for i in range(n):
-            if not abs(qdot[i]) / speed[i] <= _RETRY_SPEED_RATIO:
+            if not abs(qdot[i]) / limits.speed_rad_s[i] <= _RETRY_SPEED_RATIO:
                 too_fast = True
 
     # the fallback: repeat with more damping
@@ -207,104 +211,47 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, per
     range_clamped: cython.bint
     for i in range(n):
         dq[i], speed_saturated, range_clamped = saturate_joint(
-            q[i], qdot[i] * period_s, speed[i] * period_s, lower[i], upper[i]
+            q[i], qdot[i] * period_s, limits.speed_rad_s[i] * period_s, limits.lower_rad[i], limits.upper_rad[i]
         )
         limited[i] = 1.0 if (speed_saturated or range_clamped) else 0.0
-    out[scalars + L.DAMPING] = sqrt(lambda2)
-    out[scalars + L.CROSSED] = 1.0 if crossed else 0.0
-    out[scalars + L.FALLBACK] = 1.0 if fallback else 0.0
+    out[L.DAMPING] = sqrt(lambda2)
+    out[L.ESTIMATE_CROSSING] = 1.0 if crossed else 0.0
+    out[L.DAMPING_FALLBACK] = 1.0 if fallback else 0.0
 
 
 class IKCycle:
-    """What one cycle computed, for one arm of ``n`` joints: a view of ``dls_cycle``'s output vector.
+    """What one cycle computed, for one arm of ``n`` joints: a view of ``dls_cycle``'s result vector and the
+    updated estimate, read by field name.
 
-    The fields are read from the vector when asked for (each output port of the LeafSystem asks
-    for one), so making the view costs nothing.
+    ``cycle.damping``, ``cycle.joint_increments``, ...: every field of
+    :data:`~irb_drake.control.layout.RESULT_FIELDS` (a flag a bool, the fault mask an int, a field of one value a
+    float, else an array), read from the vector when asked for; ``joint_velocity_command`` (n,) is
+    ``joint_increments / T`` [rad/s]; ``estimate`` is the updated estimate vector
+    (:data:`~irb_drake.control.layout.ESTIMATE_FIELDS`), which belongs to ``W J(q)``.
     """
 
-    __slots__ = ("_n", "_period_s", "estimate", "outputs")
+    __slots__ = ("_n", "_period_s", "estimate", "result")
 
     #: The fields, in the order :meth:`as_dict` gives them.
-    FIELDS = (
-        "joint_increments_rad", "joint_velocity_rad_s", "dls_joint_velocity_rad_s", "command_limited", "damping",
-        "wrist_weight", "feedback_shaping", "pose_error", "estimate", "crossed", "damping_fallback", "fault",
-        "weighting_direction",
-    )  # fmt: skip
+    FIELDS = (*(name for name, _, _, _ in layout.RESULT_FIELDS), "joint_velocity_command", "estimate")
 
-    def __init__(self, out: np.ndarray, estimate: np.ndarray, n: int, period_s: float):
-        self.outputs = out
-        """(``layout.output_size(n)``,) the output vector of :func:`dls_cycle` (:mod:`irb_drake.control.layout`)."""
+    def __init__(self, result: np.ndarray, estimate: np.ndarray, n: int, period_s: float):
+        self.result = result
+        """(``layout.result_size(n)``,) the result vector of :func:`dls_cycle`."""
         self.estimate = estimate
-        """(2 + 2m,) the updated estimate, of the singular values of W J(q) (:mod:`irb_drake.control.layout`)."""
         self._n = n
         self._period_s = period_s
+
+    def __getattr__(self, name: str):
+        if name == "joint_velocity_command":
+            return self.joint_increments / self._period_s
+        if name in layout.result_slices(self._n):
+            return layout.read_field(layout.RESULT_FIELDS, name, self.result, self._n)
+        raise AttributeError(f"a cycle has no field {name!r}; its fields: {', '.join(self.FIELDS)}")
 
     def as_dict(self) -> dict:
         """Every field by name."""
         return {name: getattr(self, name) for name in self.FIELDS}
-
-    def _scalar(self, name: int) -> float:
-        return float(self.outputs[layout.scalar_index(self._n, name)])
-
-    @property
-    def joint_increments_rad(self) -> np.ndarray:
-        """(n,) increments to command [rad], within the limits."""
-        return self.outputs[layout.dq_slice(self._n)]
-
-    @property
-    def joint_velocity_rad_s(self) -> np.ndarray:
-        """(n,) joint_increments / T [rad/s]."""
-        return self.joint_increments_rad / self._period_s
-
-    @property
-    def dls_joint_velocity_rad_s(self) -> np.ndarray:
-        """(n,) the DLS solution before limiting [rad/s]."""
-        return self.outputs[layout.qdot_slice(self._n)]
-
-    @property
-    def command_limited(self) -> np.ndarray:
-        """(n,) bool: the limits changed this joint's increment."""
-        return self.outputs[layout.limited_slice(self._n)] > 0.5
-
-    @property
-    def pose_error(self) -> np.ndarray:
-        """(6,) e = [e_t (m); e_o (rad)]."""
-        return self.outputs[layout.error_slice(self._n)]
-
-    @property
-    def damping(self) -> float:
-        """lambda actually used."""
-        return self._scalar(layout.DAMPING)
-
-    @property
-    def wrist_weight(self) -> float:
-        """w of eq. 24."""
-        return self._scalar(layout.WRIST_WEIGHT)
-
-    @property
-    def feedback_shaping(self) -> float:
-        """rho of eq. 27."""
-        return self._scalar(layout.FEEDBACK_SHAPING)
-
-    @property
-    def crossed(self) -> bool:
-        """sigma5/sigma6 estimates swapped this cycle."""
-        return self._scalar(layout.CROSSED) > 0.5
-
-    @property
-    def damping_fallback(self) -> bool:
-        """The cycle was repeated with more damping."""
-        return self._scalar(layout.FALLBACK) > 0.5
-
-    @property
-    def fault(self) -> int:
-        """Input fault bit mask (irb_drake.control.faults), 0 when the inputs are fine."""
-        return int(self._scalar(layout.FAULT))
-
-    @property
-    def weighting_direction(self) -> np.ndarray:
-        """(6,) unit d of W = I - (1 - w) d d^T, zero without weighting."""
-        return self.outputs[layout.direction_slice(self._n)]
 
 
 def start_estimate(q_rad: np.ndarray, settings: np.ndarray, model) -> np.ndarray:
@@ -315,64 +262,8 @@ def start_estimate(q_rad: np.ndarray, settings: np.ndarray, model) -> np.ndarray
     """
     q = np.array(q_rad, dtype=float)
     point = np.empty_like(q)
-    kinematics_point(q, model.lower_limits_rad, model.upper_limits_rad, point)
+    kinematics_point(q, joint_limits(model), point)
     _, _, J = model.pose_and_jacobian(point)
     est = np.empty(layout.estimate_size(model.num_joints))
     initial_estimate(np.asarray(J, dtype=float), settings, est, np.empty(layout.work_shape(model.num_joints)))
     return est
-
-
-def ik_cycle(
-    q_rad: np.ndarray,
-    p_d_m: np.ndarray,
-    R_d: np.ndarray,
-    v_d: np.ndarray,
-    estimate: np.ndarray,
-    settings: np.ndarray,
-    model,
-    period_s: float,
-    *,
-    out: np.ndarray | None = None,
-    estimate_out: np.ndarray | None = None,
-    work: np.ndarray | None = None,
-) -> IKCycle:
-    """One cycle of :func:`dls_cycle` at ``q`` for a ``model`` (a :class:`~irb_drake.model.kinematics.KinematicModel`).
-
-    Parameters
-    ----------
-    q_rad : (n,) measured joint angles [rad].
-    p_d_m, R_d, v_d : desired position (3,) [m], orientation (3, 3) and spatial velocity (6,)
-        [m/s; rad/s] of the end-effector frame, base frame.
-    estimate : (2 + 2n,) the estimate of the previous cycle.
-    settings : (``layout.SETTINGS_SIZE``,) from :meth:`irb_drake.io.parameters.IKParameters.cycle_settings`.
-    period_s : control period T [s].
-    out, estimate_out : writable float vectors to write the outputs and the updated estimate into
-        (new arrays when not given); :attr:`IKCycle.outputs` and :attr:`IKCycle.estimate` are these vectors.
-    work : the cycle's work space (``layout.work_shape(n)``), allocated here when not given.
-    """
-    n = model.num_joints
-    q = np.asarray(q_rad, dtype=float)
-    point = np.empty(n)
-    kinematics_point(q, model.lower_limits_rad, model.upper_limits_rad, point)
-    p, R, J = model.pose_and_jacobian(point)
-    est_out = np.empty(layout.estimate_size(n)) if estimate_out is None else estimate_out
-    out = np.empty(layout.output_size(n)) if out is None else out
-    dls_cycle(
-        q,
-        np.asarray(p, dtype=float),
-        np.asarray(R, dtype=float),
-        np.asarray(J, dtype=float),
-        np.asarray(p_d_m, dtype=float),
-        np.asarray(R_d, dtype=float),
-        np.asarray(v_d, dtype=float),
-        np.asarray(estimate, dtype=float),
-        settings,
-        model.lower_limits_rad,
-        model.upper_limits_rad,
-        model.speed_limits_rad_s,
-        float(period_s),
-        est_out,
-        out,
-        np.empty(layout.work_shape(n)) if work is None else work,
-    )
-    return IKCycle(out, est_out, n, period_s)

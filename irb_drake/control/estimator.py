@@ -24,9 +24,12 @@ from typing import NamedTuple
 
 import cython
 import numpy as np
+from cython.cimports.irb_drake.control import layout as L
 from cython.cimports.irb_drake.control.linalg import cholesky_solve, copy_into
 from cython.cimports.irb_drake.control.svd import jacobi_svd
 from cython.cimports.libc.math import sqrt
+
+from irb_drake.control import layout
 
 
 def _normalised(x, lambda2, v_out):
@@ -50,17 +53,19 @@ def estimate_step(G, est, lambda2, track_sigma5, est_out, work):
     """
     i: cython.Py_ssize_t
     n = G.shape[0]
+    a = L.field_start(L.V5, L.ESTIMATE_FIXED_SIZE, n)
+    b = L.field_start(L.V6, L.ESTIMATE_FIXED_SIZE, n)
     x: cython.double[:] = work[0, :n]
     v6: cython.double[:] = work[1, :n]
     z: cython.double[:] = work[2, :n]
     v5: cython.double[:] = work[3, :n]
-    cholesky_solve(G, est[2 + n : 2 + 2 * n], x)
+    cholesky_solve(G, est[b : b + n], x)
     sigma6 = _normalised(x, lambda2, v6)
-    sigma5 = est[0]
-    copy_into(v5, est[2 : 2 + n])
+    sigma5 = est[L.SIGMA5]
+    copy_into(v5, est[a : a + n])
     crossed: cython.bint = False
     if track_sigma5:
-        cholesky_solve(G, est[2 : 2 + n], z)
+        cholesky_solve(G, est[a : a + n], z)
         dot = 0.0
         for i in range(n):
             dot += v6[i] * z[i]
@@ -68,10 +73,10 @@ def estimate_step(G, est, lambda2, track_sigma5, est_out, work):
             z[i] -= dot * v6[i]
         sigma5 = _normalised(z, lambda2, v5)
         crossed = sigma5 < sigma6
-    est_out[0] = sigma6 if crossed else sigma5
-    est_out[1] = sigma5 if crossed else sigma6
-    copy_into(est_out[2 : 2 + n], v6 if crossed else v5)
-    copy_into(est_out[2 + n : 2 + 2 * n], v5 if crossed else v6)
+    est_out[L.SIGMA5] = sigma6 if crossed else sigma5
+    est_out[L.SIGMA6] = sigma5 if crossed else sigma6
+    copy_into(est_out[a : a + n], v6 if crossed else v5)
+    copy_into(est_out[b : b + n], v5 if crossed else v6)
     return crossed
 
 
@@ -109,22 +114,25 @@ def _svd_estimate(J, est_out, u6_out, work):
             for j in range(n):
                 columns[j, i] = J[i, j]
         jacobi_svd(columns, columns, V, s, True)
-    est_out[0] = s[m - 2]
-    est_out[1] = s[m - 1]
+    a = L.field_start(L.V5, L.ESTIMATE_FIXED_SIZE, m)
+    b = L.field_start(L.V6, L.ESTIMATE_FIXED_SIZE, m)
+    est_out[L.SIGMA5] = s[m - 2]
+    est_out[L.SIGMA6] = s[m - 1]
     for i in range(m):
-        est_out[2 + i] = V[i, m - 2]
-        est_out[2 + m + i] = V[i, m - 1]
+        est_out[a + i] = V[i, m - 2]
+        est_out[b + i] = V[i, m - 1]
     if u6_out.shape[0] == 0:
         return
     if n > rows:
-        copy_into(u6_out, est_out[2 + m : 2 + 2 * m])
+        copy_into(u6_out, est_out[b : b + m])
         return
     for i in range(rows):  # column m - 1 of J V is s6 u6
         u6_out[i] = columns[i, m - 1] / s[m - 1] if s[m - 1] > 0.0 else 0.0
 
 
 class SingularValueEstimate(NamedTuple):
-    """A view of the estimate vector: the two smallest singular values and their input vectors."""
+    """A view of the estimate vector (:data:`irb_drake.control.layout.ESTIMATE_FIELDS`): the two smallest
+    singular values and their vectors."""
 
     sigma5: float
     sigma6: float
@@ -132,12 +140,19 @@ class SingularValueEstimate(NamedTuple):
     v6: np.ndarray  # (n,)
 
     def as_vector(self) -> np.ndarray:
-        """Pack as ``[sigma5, sigma6, v5 (n), v6 (n)]``."""
-        return np.concatenate([[self.sigma5, self.sigma6], self.v5, self.v6])
+        """The estimate vector."""
+        m = len(self.v5)
+        x = np.empty(layout.estimate_size(m))
+        for name, part in layout.estimate_slices(m).items():
+            x[part] = getattr(self, name)
+        return x
 
     @classmethod
     def from_vector(cls, x: np.ndarray) -> SingularValueEstimate:
         """Inverse of :meth:`as_vector`."""
         x = np.asarray(x, dtype=float)
-        n = (x.shape[-1] - 2) // 2
-        return cls(sigma5=float(x[0]), sigma6=float(x[1]), v5=x[2 : 2 + n].copy(), v6=x[2 + n :].copy())
+        m = (x.shape[-1] - layout.ESTIMATE_FIXED_SIZE) // 2  # two vectors of m: the size of an arm of m joints
+        fields = {name: x[part].copy() for name, part in layout.estimate_slices(m).items()}
+        return cls(
+            sigma5=float(fields["sigma5"][0]), sigma6=float(fields["sigma6"][0]), v5=fields["v5"], v6=fields["v6"]
+        )

@@ -49,15 +49,16 @@ def fault_names(code: int) -> list[str]:
     return [name for name, bit in FAULT_NAMES.items() if int(code) & bit]
 
 
-def joint_positions_fault(q, lower, upper):
-    """The joint-position bits of the mask: non-finite, or beyond a range by more than the margin."""
+def joint_positions_fault(q, limits):
+    """The joint-position bits of the mask: non-finite, or beyond a range of ``limits`` (a
+    :class:`~irb_drake.model.joint_limits.JointLimits`) by more than the margin."""
     i: cython.Py_ssize_t
     finite = True
     outside = False
     for i in range(q.shape[0]):
         if not isfinite(q[i]):
             finite = False
-        elif q[i] < lower[i] - _RANGE_MARGIN or q[i] > upper[i] + _RANGE_MARGIN:
+        elif q[i] < limits.lower_rad[i] - _RANGE_MARGIN or q[i] > limits.upper_rad[i] + _RANGE_MARGIN:
             outside = True
     if not finite:
         return _Q_NOT_FINITE
@@ -84,10 +85,10 @@ def _rotation_fault(R):
     return 0 if det > 0.0 else _R_INVALID
 
 
-def input_fault(q, p_d, R_d, v_d, lower, upper):
-    """The bit mask of :data:`FAULT_NAMES` for one set of controller inputs."""
+def input_fault(q, p_d, R_d, v_d, limits):
+    """The bit mask of :data:`FAULT_NAMES` for one set of controller inputs, for an arm of ``limits``."""
     i: cython.Py_ssize_t
-    code = joint_positions_fault(q, lower, upper)
+    code = joint_positions_fault(q, limits)
     for i in range(3):
         if not (isfinite(p_d[i]) and abs(p_d[i]) <= _MAX_POSITION):
             code |= _P_INVALID
@@ -108,33 +109,33 @@ def input_fault(q, p_d, R_d, v_d, lower, upper):
     return code
 
 
-def stand_in_positions(q, lower, upper, q_out):
+def stand_in_positions(q, limits, q_out):
     """Joint angles the kinematics can be evaluated at when ``q`` is faulted: NaN -> 0, clipped to the range."""
     i: cython.Py_ssize_t
     for i in range(q.shape[0]):
         x = 0.0 if isnan(q[i]) else q[i]
-        q_out[i] = min(max(x, lower[i]), upper[i])
+        q_out[i] = min(max(x, limits.lower_rad[i]), limits.upper_rad[i])
 
 
-def kinematics_point(q, lower, upper, q_out):
+def kinematics_point(q, limits, q_out):
     """Where the kinematics can be evaluated for ``q``, into ``q_out``: ``q`` itself, or its stand-in where the
     gate refuses it."""
     i: cython.Py_ssize_t
-    if joint_positions_fault(q, lower, upper) == 0:
+    if joint_positions_fault(q, limits) == 0:
         for i in range(q.shape[0]):
             q_out[i] = q[i]
     else:
-        stand_in_positions(q, lower, upper, q_out)
+        stand_in_positions(q, limits, q_out)
 
 
-def input_fault_code(q_rad, p_d_m, R_d, v_d, lower, upper) -> np.ndarray:
-    """:func:`input_fault` over leading (run) dimensions: ``q`` (..., n), ``p_d`` (..., 3), ``R_d`` (..., 3, 3)."""
+def input_fault_code(q_rad, p_d_m, R_d, v_d, limits) -> np.ndarray:
+    """:func:`input_fault` over leading (run) dimensions, for an arm of ``limits``: ``q`` (..., n), ``p_d``
+    (..., 3), ``R_d`` (..., 3, 3)."""
     q, p_d, R_d, v_d = (np.asarray(x, dtype=float) for x in (q_rad, p_d_m, R_d, v_d))
     shape = np.broadcast_shapes(q.shape[:-1], p_d.shape[:-1], R_d.shape[:-2], v_d.shape[:-1])
     q = np.broadcast_to(q, (*shape, q.shape[-1])).reshape(-1, q.shape[-1])
     p_d = np.broadcast_to(p_d, (*shape, 3)).reshape(-1, 3)
     R_d = np.broadcast_to(R_d, (*shape, 3, 3)).reshape(-1, 3, 3)
     v_d = np.broadcast_to(v_d, (*shape, 6)).reshape(-1, 6)
-    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
-    codes = [input_fault(q[k], p_d[k], R_d[k], v_d[k], lower, upper) for k in range(len(q))]
+    codes = [input_fault(q[k], p_d[k], R_d[k], v_d[k], limits) for k in range(len(q))]
     return np.array(codes, dtype=np.int64).reshape(shape)

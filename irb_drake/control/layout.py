@@ -57,11 +57,68 @@ WRIST_WEIGHTING = 1
 SINGULAR_DIRECTION_WEIGHTING = 2
 """d = u6, the estimated output singular direction of the smallest singular value."""
 
-# --- the estimate: [sigma5_hat, sigma6_hat, v5_hat (m), v6_hat (m)] (eqs. 11-17) --------------------
-SIGMA5 = 0
-SIGMA6 = 1
+# --- the records of vectors: the estimate and the cycle's result ----------------------------------------
+# A record of vectors is a table of fields (name, size, kind, description), in the order of its vector.  A size is
+# a number of values, or a letter: "n" (one per joint) or "m" (the damped system's size, ``solve_size(n)``).  The
+# fields of a fixed size come first, so that their places depend on nothing; each field of a lettered size follows,
+# one block each.  A kind says how to read a value: "value" a float, "flag" 1.0 or 0.0 (a boolean), "mask" an
+# integer bit mask.  Each field has an integer code, its name in capitals: for a fixed-size field its index in the
+# vector (``out[DAMPING]``), for a lettered one ``field_start(code, fixed_size, size)`` gives where it starts.
+
+#: The estimate (eqs. 11-17), the controller's state: ``[sigma5_hat, sigma6_hat, v5_hat (m), v6_hat (m)]``.
+ESTIMATE_FIELDS = (
+    ("sigma5", 1, "value", "the estimate of the second smallest singular value of W J"),
+    ("sigma6", 1, "value", "the estimate of the smallest singular value of W J"),
+    ("v5", "m", "value", "its singular vector: an input vector (m = n), or an output one (m = 6 < n)"),
+    ("v6", "m", "value", "the singular vector of sigma6"),
+)
+
+#: What one cycle computes (``irb_drake.control.cycle.dls_cycle``'s ``out``).
+RESULT_FIELDS = (
+    ("pose_error", 6, "value", "e = [e_t [m]; e_o [rad]] of eq. 26"),
+    ("damping", 1, "value", "lambda actually used"),
+    ("wrist_weight", 1, "value", "w of eq. 24"),
+    ("feedback_shaping", 1, "value", "rho of eq. 27"),
+    ("estimate_crossing", 1, "flag", "sigma5 and sigma6 were swapped this cycle"),
+    ("damping_fallback", 1, "flag", "the cycle was repeated with more damping"),
+    ("fault", 1, "mask", "the input fault bit mask (irb_drake.control.faults), 0 when the inputs are fine"),
+    ("weighting_direction", 6, "value", "the unit d of this cycle's W = I - (1 - w) d d^T (zero without weighting)"),
+    ("joint_increments", "n", "value", "the increments to command [rad], within the limits"),
+    ("solved_joint_velocity", "n", "value", "the joint velocity the law solved for, before the limits [rad/s]"),
+    ("command_limited", "n", "flag", "the limits changed this joint's increment"),
+)
+
+
+def _fixed_size(fields) -> int:
+    return sum(size for _, size, _, _ in fields if isinstance(size, int))
+
+
+def _codes(fields) -> dict[str, int]:
+    """The integer code of each field of a record (see above)."""
+    codes, fixed = {}, _fixed_size(fields)
+    offset = block = 0
+    for name, size, _, _ in fields:
+        if isinstance(size, int):
+            codes[name.upper()] = offset
+            offset += size
+        else:
+            codes[name.upper()] = fixed + block
+            block += 1
+    return codes
+
+
+ESTIMATE_FIXED_SIZE = _fixed_size(ESTIMATE_FIELDS)
+RESULT_FIXED_SIZE = _fixed_size(RESULT_FIELDS)
+globals().update(_codes(ESTIMATE_FIELDS))  # SIGMA5, SIGMA6, V5, V6
+globals().update(_codes(RESULT_FIELDS))  # POSE_ERROR, DAMPING, ..., COMMAND_LIMITED
 TASK_SIZE = 6
 """Rows of the Jacobian: the dimension of the end-effector task."""
+
+
+def field_start(code: int, fixed_size: int, size: int) -> int:
+    """Where the field of ``code`` starts in its record's vector, whose fixed-size fields take ``fixed_size``
+    values and whose lettered fields ``size`` each (``setup.py`` writes the same rule into ``layout.pxd``)."""
+    return code if code < fixed_size else fixed_size + (code - fixed_size) * size
 
 
 def solve_size(n: int) -> int:
@@ -74,69 +131,54 @@ def solve_size(n: int) -> int:
     return min(n, TASK_SIZE)
 
 
+def _sizes(fields, n: int) -> dict[str, int]:
+    letters = {"n": n, "m": solve_size(n)}
+    return {name: size if isinstance(size, int) else letters[size] for name, size, _, _ in fields}
+
+
+def _slices(fields, n: int) -> dict[str, slice]:
+    slices, start = {}, 0
+    for name, size in _sizes(fields, n).items():
+        slices[name] = slice(start, start + size)
+        start += size
+    return slices
+
+
 def estimate_size(n: int) -> int:
     """Length of the estimate vector of an arm with ``n`` joints."""
-    return 2 + 2 * solve_size(n)
+    return sum(_sizes(ESTIMATE_FIELDS, n).values())
 
 
-def v5_slice(n: int) -> slice:
-    return slice(2, 2 + solve_size(n))
+def estimate_slices(n: int) -> dict[str, slice]:
+    """Where each field of :data:`ESTIMATE_FIELDS` lies in the estimate vector of an arm of ``n`` joints."""
+    return _slices(ESTIMATE_FIELDS, n)
 
 
-def v6_slice(n: int) -> slice:
-    return slice(2 + solve_size(n), 2 + 2 * solve_size(n))
+def result_size(n: int) -> int:
+    """Length of the cycle's result vector for an arm of ``n`` joints."""
+    return sum(_sizes(RESULT_FIELDS, n).values())
 
 
-# --- the cycle's scalar results, after the three per-joint blocks dq, qdot_dls, limited ----------------
-DAMPING = 0
-"""lambda actually used."""
-WRIST_WEIGHT = 1
-"""w of eq. 24."""
-FEEDBACK_SHAPING = 2
-"""rho of eq. 27."""
-CROSSED = 3
-"""1 when sigma5 and sigma6 were swapped this cycle."""
-FALLBACK = 4
-"""1 when the cycle was repeated with more damping."""
-FAULT = 5
-"""The input fault bit mask (irb_drake.control.faults), 0 when the inputs are fine."""
-SCALARS = 6
+def result_slices(n: int) -> dict[str, slice]:
+    """Where each field of :data:`RESULT_FIELDS` lies in the result vector of an arm of ``n`` joints."""
+    return _slices(RESULT_FIELDS, n)
 
 
-def output_size(n: int) -> int:
-    """Length of the cycle's output vector: dq (n), qdot_dls (n), limited (n), e (6), the scalars, d (6)."""
-    return 3 * n + 6 + SCALARS + TASK_SIZE
-
-
-def dq_slice(n: int) -> slice:
-    """The joint increments to command [rad], within the limits."""
-    return slice(0, n)
-
-
-def qdot_slice(n: int) -> slice:
-    """The DLS joint velocity before limiting [rad/s]."""
-    return slice(n, 2 * n)
-
-
-def limited_slice(n: int) -> slice:
-    """1 where the limits changed a joint's increment."""
-    return slice(2 * n, 3 * n)
-
-
-def error_slice(n: int) -> slice:
-    """The pose error e = [e_t [m]; e_o [rad]] of eq. 26."""
-    return slice(3 * n, 3 * n + 6)
-
-
-def scalar_index(n: int, name: int) -> int:
-    """Index of one of the scalar results (``DAMPING`` ... ``FAULT``)."""
-    return 3 * n + 6 + name
-
-
-def direction_slice(n: int) -> slice:
-    """The unit direction d of this cycle's weighting ``W = I - (1 - w) d d^T`` (zero without weighting)."""
-    start = 3 * n + 6 + SCALARS
-    return slice(start, start + TASK_SIZE)
+def read_field(fields, name: str, values, n: int):
+    """The field ``name`` of a record (``ESTIMATE_FIELDS`` or ``RESULT_FIELDS``) from its vector ``values`` (its
+    last axis): an array for a field of more than one value, else a scalar, converted by its kind (a flag a
+    bool, a mask an int); over leading axes, arrays of them."""
+    kinds = {field: kind for field, _, kind, _ in fields}
+    sizes = _sizes(fields, n)
+    part = values[..., _slices(fields, n)[name]]
+    if kinds[name] == "flag":
+        part = part > 0.5
+    elif kinds[name] == "mask":
+        part = part.astype(int)
+    if sizes[name] == 1:
+        part = part[..., 0]
+        return part.item() if part.ndim == 0 else part
+    return part
 
 
 # --- the work space: (WORK_SLOTS, D, D) matrices the cycle computes in, allocated once by its caller -----

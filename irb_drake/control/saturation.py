@@ -35,8 +35,9 @@ def saturate_joint(q, dq, max_step, lower, upper):
     return step, speed_saturated, range_clamped
 
 
-def saturate_increments(q, dq, period_s, lower, upper, speed, dq_out, speed_saturated, range_clamped):
-    """Limit increments ``dq`` at joint angles ``q`` to ``|dq| <= qdot_max T`` and the range, into ``dq_out``
+def saturate_increments(q, dq, period_s, limits, dq_out, speed_saturated, range_clamped):
+    """Limit increments ``dq`` at joint angles ``q`` to ``|dq| <= qdot_max T`` and the range of ``limits`` (a
+    :class:`~irb_drake.model.joint_limits.JointLimits`), into ``dq_out``
     (:func:`saturate_joint` for each joint).
 
     ``speed_saturated`` and ``range_clamped`` (per joint, 1 or 0: boolean arrays viewed as ``uint8``) say
@@ -45,5 +46,5 @@ def saturate_increments(q, dq, period_s, lower, upper, speed, dq_out, speed_satu
     i: cython.Py_ssize_t
     for i in range(q.shape[0]):
         dq_out[i], speed_saturated[i], range_clamped[i] = saturate_joint(
-            q[i], dq[i], speed[i] * period_s, lower[i], upper[i]
+            q[i], dq[i], limits.speed_rad_s[i] * period_s, limits.lower_rad[i], limits.upper_rad[i]
         )

@@ -56,9 +56,9 @@ def initial_servo_state(q0, settings, state):
             state[i] = 0.0
 
 
-def servo_step(q, dq, settings, state, period_s, lower, upper, speed, applied, saturated, clamped):
-    """The increment the servos apply this period, into ``applied`` (with the limit flags, ``uint8`` views of
-    boolean arrays), updating ``state``."""
+def servo_step(q, dq, settings, state, period_s, limits, applied, saturated, clamped):
+    """The increment the servos apply this period, within ``limits``, into ``applied`` (with the limit flags,
+    ``uint8`` views of boolean arrays), updating ``state``."""
     i: cython.Py_ssize_t
     k: cython.Py_ssize_t
     model = cython.cast(cython.int, settings[_MODEL])
@@ -68,16 +68,16 @@ def servo_step(q, dq, settings, state, period_s, lower, upper, speed, applied, s
         for i in range(n):
             state[i] += dq[i]
             applied[i] = gain * (state[i] - q[i])
-        saturate_increments(q, applied, period_s, lower, upper, speed, applied, saturated, clamped)
+        saturate_increments(q, applied, period_s, limits, applied, saturated, clamped)
     elif model == _DELAYED:
         depth = cython.cast(cython.Py_ssize_t, settings[_DELAY])
         # the increment due now is the queue's head; then the queue moves up and takes dq at its tail
-        saturate_increments(q, state[0:n], period_s, lower, upper, speed, applied, saturated, clamped)
+        saturate_increments(q, state[0:n], period_s, limits, applied, saturated, clamped)
         for k in range(depth - 1):
             copy_into(state[k * n : (k + 1) * n], state[(k + 1) * n : (k + 2) * n])
         copy_into(state[(depth - 1) * n : depth * n], dq)
     else:
-        saturate_increments(q, dq, period_s, lower, upper, speed, applied, saturated, clamped)
+        saturate_increments(q, dq, period_s, limits, applied, saturated, clamped)
 
 
 @cython.cclass
@@ -85,13 +85,11 @@ class BoundServo:
     """:func:`servo_step` with its constant arguments bound once: the servo's settings, the period and the
     limits; :meth:`step` takes what changes from period to period (as a LeafSystem calls it)."""
 
-    def __init__(self, settings, period_s, lower, upper, speed):
+    def __init__(self, settings, period_s, limits):
         self.settings = np.array(settings, dtype=float)
         self.period_s = period_s
-        self.lower, self.upper, self.speed = (np.array(x, dtype=float) for x in (lower, upper, speed))
+        self.limits = limits
 
     def step(self, q, dq, state, applied, saturated, clamped):
         """:func:`servo_step` at ``q`` for the increment ``dq``."""
-        servo_step(
-            q, dq, self.settings, state, self.period_s, self.lower, self.upper, self.speed, applied, saturated, clamped
-        )
+        servo_step(q, dq, self.settings, state, self.period_s, self.limits, applied, saturated, clamped)

@@ -95,8 +95,8 @@ def weighting_direction(J, est, settings, d):
         wrist_normal(J, settings.wrist_joint_a, settings.wrist_joint_b, d[3:6])
     elif code == L.SINGULAR_DIRECTION_WEIGHTING:
         rows, n = J.shape[0], J.shape[1]
-        m = est.shape[0] // 2 - 1
-        v6 = 2 + m  # where v6_hat starts in the estimate
+        m = (est.shape[0] - L.ESTIMATE_FIXED_SIZE) // 2  # the estimate holds two vectors of m
+        v6 = L.field_start(L.V6, L.ESTIMATE_FIXED_SIZE, m)  # where v6_hat starts in the estimate
         if n == m:  # joint space: u6 = J v6 / ||J v6||
             for i in range(rows):
                 s = 0.0

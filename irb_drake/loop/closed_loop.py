@@ -15,7 +15,7 @@ Sample k holds ``q[k]`` and the command computed from it, and
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import cython
@@ -33,63 +33,32 @@ from irb_drake.analysis.singular_values import monitor_values_batch
 from irb_drake.analysis.summary import RunSummary, summarize
 from irb_drake.compiled import run_in_blocks
 from irb_drake.control import layout
-from irb_drake.control.cycle import ik_cycle
 from irb_drake.io.cases import Case, step_count
 from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.telemetry import cycle_columns, named_signals
+from irb_drake.model.arm import Arm, compiled_arm
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
 
 
-@dataclass(frozen=True)
-class CompiledArm:
-    """An arm's kinematics as the compiled loop takes them: the IRb 2000's closed form (``geometry``, an empty
-    chain) or a serial chain (:class:`~irb_drake.model.serial_chain.SerialChain`'s arrays, ``geometry`` unused)."""
-
-    geometry: np.ndarray
-    kinds: np.ndarray
-    fixed: np.ndarray
-    axes: np.ndarray
-    tip: np.ndarray
-
-    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``geometry, kinds, fixed, axes, tip``, in the order the compiled functions take them."""
-        return (self.geometry, self.kinds, self.fixed, self.axes, self.tip)
-
-
-def compiled_arm(model) -> CompiledArm | None:
-    """The compiled kinematics of ``model``: a :class:`~irb_drake.model.kinematics.ClosedFormKinematics`, or a
-    model with a compiled serial chain (``model.serial_chain``, as
-    :class:`~irb_drake.model.plant_kinematics.PlantKinematics` has); None for any other model."""
-    if isinstance(model, ClosedFormKinematics):
-        return CompiledArm(model.geometry, np.zeros(0, np.int64), np.zeros((0, 4, 4)), np.zeros((0, 3)), np.eye(4))
-    chain = getattr(model, "serial_chain", None)
-    if chain is None:
-        return None
-    return CompiledArm(np.zeros(4), chain.kinds, chain.fixed, chain.axes, chain.tip)
-
-
-def arm_kinematics(q, geometry, kinds, fixed, axes, tip, p, R, J, work):
-    """Pose ``p``, ``R`` and Jacobian ``J`` (6, n) at ``q`` of the arm a :class:`CompiledArm`'s arrays describe;
-    ``work`` is the cycle's work space (``layout.work_shape(n)``)."""
+def arm_kinematics(q, arm, p, R, J, work):
+    """Pose ``p``, ``R`` and Jacobian ``J`` (6, n) at ``q`` of an :class:`~irb_drake.model.arm.Arm`; ``work`` is the
+    cycle's work space (``layout.work_shape(n)``)."""
     n = q.shape[0]
-    if kinds.shape[0] == 0:
-        closed_form_kinematics(q, geometry, p, R, J, work[L.WORK_VECTORS, L.ROW_WRIST_CENTRE, :3])
+    if arm.closed_form:
+        closed_form_kinematics(q, arm.geometry, p, R, J, work[L.WORK_VECTORS, L.ROW_WRIST_CENTRE, :3])
     else:
         chain_pose_and_jacobian(
-            q, kinds, fixed, axes, tip, p, R, J, work[L.WORK_AXES, :n, :3], work[L.WORK_ORIGINS, :n, :3]
+            q, arm.kinds, arm.fixed, arm.axes, arm.tip, p, R, J, work[L.WORK_AXES, :n, :3], work[L.WORK_ORIGINS, :n, :3]
         )
 
 
-def compiled_cycle(
-    q, p_d, R_d, v_d, est, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s, est_out, out,
-    work,
-):  # fmt: skip
-    """The controller's cycle at the measured ``q`` (n,) of a compiled arm (:class:`CompiledArm`'s arrays):
-    kinematics, then the law.
+def compiled_cycle(q, p_d, R_d, v_d, est, settings, arm, period_s, est_out, out, work):
+    """The controller's cycle at the measured ``q`` (n,) of an :class:`~irb_drake.model.arm.Arm`: kinematics, then
+    the law.
 
-    Writes the cycle's outputs (:mod:`irb_drake.control.layout`) into ``out`` and the next estimate into
+    Writes the cycle's result (:data:`~irb_drake.control.layout.RESULT_FIELDS`) into ``out`` and the next estimate into
     ``est_out``.  Faulted joint angles are evaluated at the fault gate's stand-in (the cycle holds still).
     ``work`` is the cycle's work space (``layout.work_shape(n)``).
     """
@@ -98,14 +67,14 @@ def compiled_cycle(
     p: cython.double[:] = work[L.WORK_VECTORS, L.ROW_POSITION, :3]
     R: cython.double[:, :] = work[L.WORK_ORIENTATION, :3, :3]
     J: cython.double[:, :] = work[L.WORK_JACOBIAN, :6, :n]
-    kinematics_point(q, lower, upper, point)
-    arm_kinematics(point, geometry, kinds, fixed, axes, tip, p, R, J, work)
-    dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, lower, upper, speed, period_s, est_out, out, work)
+    kinematics_point(q, arm.limits, point)
+    arm_kinematics(point, arm, p, R, J, work)
+    dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, arm.limits, period_s, est_out, out, work)
 
 
 def closed_loop_step(
-    q, p_d, R_d, v_d, est, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s, est_out, out,
-    applied, saturated, clamped, servo_settings, servo_state, work,
+    q, p_d, R_d, v_d, est, settings, arm, period_s, est_out, out, applied, saturated, clamped, servo_settings,
+    servo_state, work,
 ):  # fmt: skip
     """One period of the closed loop at the measured ``q`` (n,): the controller's cycle, then the servo.
 
@@ -114,74 +83,43 @@ def closed_loop_step(
     the servo's ``servo_state`` (:func:`irb_drake.control.servo.servo_step`); the next measured angles are
     ``q + applied``.
     """
-    compiled_cycle(
-        q, p_d, R_d, v_d, est, settings, geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s, est_out, out,
-        work,
-    )  # fmt: skip
-    n = q.shape[0]
-    servo_step(q, out[0:n], servo_settings, servo_state, period_s, lower, upper, speed, applied, saturated, clamped)
-
-
-#: ``cycle(q, p_d, R_d, v_d, estimate, values)``: see :func:`telemetry_cycle`.
-TelemetryCycle = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]
+    compiled_cycle(q, p_d, R_d, v_d, est, settings, arm, period_s, est_out, out, work)
+    start = L.field_start(L.JOINT_INCREMENTS, L.RESULT_FIXED_SIZE, q.shape[0])
+    dq: cython.double[:] = out[start : start + q.shape[0]]
+    servo_step(q, dq, servo_settings, servo_state, period_s, arm.limits, applied, saturated, clamped)
 
 
 @cython.cclass
 class BoundCycle:
-    """:func:`compiled_cycle` with its constant arguments bound once: the settings, the arm, its limits, the
-    period and a work space; :meth:`step` takes what changes from cycle to cycle.
+    """:func:`compiled_cycle` with its constant arguments bound once: the settings, the arm, the period and a work
+    space; :meth:`step` takes what changes from cycle to cycle.
 
     :meth:`step` holds the GIL, so one work space serves every context of the system, from any thread.
     """
 
-    def __init__(self, settings, arm: CompiledArm, lower, upper, speed, period_s):
-        n = lower.shape[0]
+    def __init__(self, settings, arm: Arm, period_s):
+        n = arm.limits.num_joints
         self.settings = np.array(settings, dtype=float)
-        self.geometry, self.kinds, self.fixed, self.axes, self.tip = (a.copy() for a in arm.arrays())
-        self.lower, self.upper, self.speed = (np.array(x, dtype=float) for x in (lower, upper, speed))
+        self.arm = arm
         self.period_s = period_s
         self.work = np.empty(layout.work_shape(n))
-        self.size = layout.output_size(n)
+        self.size = layout.result_size(n)
 
     def step(self, q, p_d, R_d, v_d, est, values):
-        """One cycle at ``q`` (n,): the outputs, then the updated estimate, into ``values``."""
+        """One cycle at ``q`` (n,): the result, then the updated estimate, into ``values``."""
         compiled_cycle(
-            q, p_d, R_d, v_d, est, self.settings, self.geometry, self.kinds, self.fixed, self.axes, self.tip,
-            self.lower, self.upper, self.speed, self.period_s, values[self.size :], values[: self.size], self.work,
-        )  # fmt: skip
-
-
-def telemetry_cycle(settings: np.ndarray, model, period_s: float) -> TelemetryCycle:
-    """The cycle as a controller's ``telemetry`` port computes it, its constant arguments bound once.
-
-    ``cycle(q_rad, p_d_m, R_d, v_d, estimate, values)`` runs one cycle of
-    :func:`irb_drake.control.cycle.dls_cycle` for ``model`` (a
-    :class:`~irb_drake.model.kinematics.KinematicModel`) with ``settings``
-    (:meth:`irb_drake.io.parameters.IKParameters.cycle_settings`) and writes the cycle's
-    outputs, then the updated estimate, into ``values``
-    (:func:`irb_drake.loop.telemetry.controller_size` long).  ``R_d`` is (3, 3).
-
-    For a compiled arm (:func:`compiled_arm`: the closed-form IRb 2000, or a serial chain) this is
-    one compiled call, kinematics and law together (:class:`BoundCycle`); its arrays are float64
-    arrays of any strides, the inputs may be read-only.  Any other model's pose and Jacobian come
-    from the model, in Python, and the law is the same compiled call.
-    """
-    n = model.num_joints
-    size = layout.output_size(n)
-    period_s = float(period_s)
-    arm = compiled_arm(model)
-    if arm is None:
-        work = np.empty(layout.work_shape(n))
-
-        def generic(q, p_d, R_d, v_d, estimate, values):
-            ik_cycle(
-                q, p_d, R_d, v_d, estimate, settings, model, period_s,
-                out=values[:size], estimate_out=values[size:], work=work,
-            )  # fmt: skip
-
-        return generic
-    limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
-    return BoundCycle(settings, arm, *limits, period_s).step
+            q,
+            p_d,
+            R_d,
+            v_d,
+            est,
+            self.settings,
+            self.arm,
+            self.period_s,
+            values[self.size :],
+            values[: self.size],
+            self.work,
+        )
 
 
 # the rows of a run's state (see _simulate_run), one row each
@@ -195,25 +133,23 @@ RUN_STATE_ROWS = 6
 
 
 def _simulate_runs(
-    q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, geometry, kinds, fixed, axes, tip,
-    lower, upper, speed, q_log, p_d_log, out_columns, out_log, est_log, applied_log, saturated_log, clamped_log,
-    state, estimates, R0, work,
+    q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, arm, q_log, p_d_log, out_columns,
+    out_log, est_log, applied_log, saturated_log, clamped_log, state, estimates, R0, work,
 ):  # fmt: skip
     """Every run of a block of the batch, without the GIL: :func:`_simulate_run` for each, in one work space."""
     r: cython.Py_ssize_t
     with cython.nogil:
         for r in range(q0.shape[0]):
             _simulate_run(
-                r, q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, geometry, kinds,
-                fixed, axes, tip, lower, upper, speed, q_log, p_d_log, out_columns, out_log, est_log, applied_log,
-                saturated_log, clamped_log, state, estimates, R0, work,
+                r, q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, arm, q_log,
+                p_d_log, out_columns, out_log, est_log, applied_log, saturated_log, clamped_log, state, estimates, R0,
+                work,
             )  # fmt: skip
 
 
 def _simulate_run(
-    r, q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, geometry, kinds, fixed, axes,
-    tip, lower, upper, speed, q_log, p_d_log, out_columns, out_log, est_log, applied_log, saturated_log, clamped_log,
-    state, estimates, R0, work,
+    r, q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, arm, q_log, p_d_log, out_columns,
+    out_log, est_log, applied_log, saturated_log, clamped_log, state, estimates, R0, work,
 ):  # fmt: skip
     """Run ``r`` of the batch: the Diagram's sample times, its cycle and its servo.  ``state`` holds the run's
     vectors (the rows ``_Q`` ... ``_SERVO``, each a prefix of its row), ``estimates`` (2, ``layout.estimate_size(n)``)
@@ -226,13 +162,13 @@ def _simulate_run(
     p0: cython.double[:] = state[_P0, :3]
     est: cython.double[:] = estimates[0]
     est_out: cython.double[:] = estimates[1]
-    out: cython.double[:] = state[_OUT]  # the cycle writes its outputs at the start of the row
+    out: cython.double[:] = state[_OUT]  # the cycle writes its result at the start of the row
     p_d: cython.double[:] = state[_P_D, :3]
     v_d: cython.double[:] = state[_V_D, :6]
     servo_state: cython.double[:] = state[_SERVO, : servo_size[r]]
     J: cython.double[:, :] = work[L.WORK_JACOBIAN, :6, :n]
     copy_into(q, q0[r])
-    arm_kinematics(q, geometry, kinds, fixed, axes, tip, p0, R0, J, work)
+    arm_kinematics(q, arm, p0, R0, J, work)
     initial_estimate(J, settings[r], est, work)
     initial_servo_state(q, servo_settings[r], servo_state)
     for k in range(steps + 1):
@@ -241,14 +177,14 @@ def _simulate_run(
         copy_into(p_d_log[r, _slot(p_d_log.shape[1], k)], p_d)
         a = _slot(applied_log.shape[1], k)
         closed_loop_step(
-            q, p_d, R0, v_d, est, settings[r], geometry, kinds, fixed, axes, tip, lower, upper, speed, period_s,
-            est_out, out, applied_log[r, a], saturated_log[r, _slot(saturated_log.shape[1], k)],
+            q, p_d, R0, v_d, est, settings[r], arm, period_s, est_out, out, applied_log[r, a],
+            saturated_log[r, _slot(saturated_log.shape[1], k)],
             clamped_log[r, _slot(clamped_log.shape[1], k)], servo_settings[r], servo_state, work,
         )  # fmt: skip
         kept = _slot(out_log.shape[1], k)
         for c in range(out_columns.shape[0]):  # only the columns the recorded signals read
             out_log[r, kept, c] = out[out_columns[c]]
-        copy_into(est_log[r, _slot(est_log.shape[1], k)], est_out[0:2])
+        copy_into(est_log[r, _slot(est_log.shape[1], k)], est_out[L.SIGMA5 : L.SIGMA6 + 1])
         for i in range(n):
             q[i] = q[i] + applied_log[r, a, i]
         copy_into(est, est_out)
@@ -260,21 +196,20 @@ def _slot(kept, k):
     return k if kept > 1 else 0
 
 
-def _jacobians(q, geometry, kinds, fixed, axes, tip, J, work):
+def _jacobians(q, arm, J, work):
     k: cython.Py_ssize_t
     p: cython.double[:] = work[L.WORK_VECTORS, L.ROW_POSITION, :3]
     R: cython.double[:, :] = work[L.WORK_ORIENTATION, :3, :3]
     for k in range(q.shape[0]):
-        arm_kinematics(q[k], geometry, kinds, fixed, axes, tip, p, R, J[k], work)
+        arm_kinematics(q[k], arm, p, R, J[k], work)
 
 
-def arm_jacobians(arm: CompiledArm, q: np.ndarray) -> np.ndarray:
+def arm_jacobians(arm: Arm, q: np.ndarray) -> np.ndarray:
     """The Jacobians (..., 6, n) of the arm at joint angles ``q`` (..., n)."""
     q = np.asarray(q, dtype=float)
     flat = np.ascontiguousarray(q.reshape(-1, q.shape[-1]))
     J = np.empty((flat.shape[0], 6, flat.shape[1]))
-    geometry, kinds, fixed, axes, tip = arm.arrays()
-    _jacobians(flat, geometry, kinds, fixed, axes, tip, J, np.empty(layout.work_shape(flat.shape[1])))
+    _jacobians(flat, arm, J, np.empty(layout.work_shape(flat.shape[1])))
     return J.reshape(*q.shape[:-1], 6, q.shape[-1])
 
 
@@ -352,7 +287,7 @@ def simulate_batch(
     # only the columns of the cycle's output vector that the recorded signals read
     out_columns = cycle_columns(record, n)
     out_log = log("out", len(out_columns))
-    position = np.full(layout.output_size(n), -1)
+    position = np.full(layout.result_size(n), -1)
     position[out_columns] = np.arange(len(out_columns))
 
     def cycle(part: slice) -> np.ndarray:
@@ -360,8 +295,7 @@ def simulate_batch(
 
     applied, saturated, clamped = log("applied", n), log("saturated", n, np.bool_), log("clamped", n, np.bool_)
     servo_sizes = np.array([c.servo.state_size(n) for c in cases], dtype=np.int64)
-    width = max(layout.output_size(n), int(servo_sizes.max(initial=0)))
-    geometry, kinds, fixed, axes, tip = arm.arrays()
+    width = max(layout.result_size(n), int(servo_sizes.max(initial=0)))
     per_run = (
         np.array([c.q0 for c in cases]), np.array([c.dp for c in cases]), np.array([c.duration for c in cases]),
         np.array([c.blend for c in cases]), settings, np.array([c.servo.settings() for c in cases]), servo_sizes,
@@ -375,10 +309,8 @@ def simulate_batch(
             x if x is logs_of_runs[2] else x[start:stop] for x in logs_of_runs
         )  # the columns are the same for every run
         _simulate_runs(
-            q0, dp, duration, blend, run_settings, servo_settings, sizes, steps, float(period_s), geometry,
-            kinds, fixed, axes, tip, model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s, q_of,
-            p_d_of, columns, out_of,
-            est_of, applied_of, saturated_of, clamped_of, np.empty((RUN_STATE_ROWS, width)),
+            q0, dp, duration, blend, run_settings, servo_settings, sizes, steps, float(period_s), arm, q_of, p_d_of,
+            columns, out_of, est_of, applied_of, saturated_of, clamped_of, np.empty((RUN_STATE_ROWS, width)),
             np.empty((2, layout.estimate_size(n))), np.empty((3, 3)),
             np.empty(layout.work_shape(n)),
         )  # fmt: skip

@@ -10,9 +10,8 @@ with :func:`named_signals`, so a run's logs are the same whichever produced them
 The vectors, for an arm of ``n`` joints (``m = min(n, 6)``):
 
 * controller (:class:`~irb_drake.systems.DampedLeastSquaresIK`), ``controller_size(n)``:
-  the cycle's output vector (:mod:`irb_drake.control.layout`: increments, DLS joint
-  velocities, limit flags, pose error, the scalars, the weighting direction), then the
-  updated estimate ``[sigma5_hat, sigma6_hat, v5_hat, v6_hat]`` (``layout.estimate_size(n)``);
+  the cycle's result vector (:data:`irb_drake.control.layout.RESULT_FIELDS`), then the
+  updated estimate (:data:`irb_drake.control.layout.ESTIMATE_FIELDS`);
 * servo (:class:`~irb_drake.systems.JointIncrementServo`), ``servo_size(n, s)``:
   ``q[k]`` [rad], the increment applied at ``t_k`` [rad], speed-saturated flags,
   range-clamped flags, then the ``s`` values of the servo model's own state for the next
@@ -45,7 +44,7 @@ AFTER_THE_RUN = ("singular_values", "jacobian_singular_values")
 
 def controller_size(n: int) -> int:
     """Length of the controller's telemetry vector."""
-    return layout.output_size(n) + layout.estimate_size(n)
+    return layout.result_size(n) + layout.estimate_size(n)
 
 
 def servo_size(n: int, state_size: int = 0) -> int:
@@ -91,25 +90,17 @@ ArrayOrMaker = np.ndarray | Callable[[], np.ndarray]
 
 
 def cycle_slices(n: int) -> dict[str, slice]:
-    """Where each signal that comes from the cycle's output vector lies in it; the monitor's inputs
-    ``w`` and ``d`` (of ``singular_values``) under ``"wrist_weight"`` and ``"weighting_direction"``."""
-    scalar = layout.scalar_index(n, 0)
-    error = layout.error_slice(n)
-
-    def at(index: int) -> slice:
-        return slice(scalar + index, scalar + index + 1)
-
+    """Where each signal that comes from the cycle's result vector lies in it: every field of
+    :data:`~irb_drake.control.layout.RESULT_FIELDS` under its own name (the monitor's inputs ``w`` and ``d`` of
+    ``singular_values`` among them), ``qdot_command`` (the increments, divided by T when logged) and the two
+    halves of the pose error."""
+    slices = layout.result_slices(n)
+    error = slices["pose_error"]
     return {
-        "qdot_command": layout.dq_slice(n),
-        "damping": at(layout.DAMPING),
-        "wrist_weight": at(layout.WRIST_WEIGHT),
-        "feedback_shaping": at(layout.FEEDBACK_SHAPING),
+        **slices,
+        "qdot_command": slices["joint_increments"],
         "translation_error": slice(error.start, error.start + 3),
         "orientation_error": slice(error.start + 3, error.stop),
-        "estimate_crossing": at(layout.CROSSED),
-        "damping_fallback": at(layout.FALLBACK),
-        "fault": at(layout.FAULT),
-        "weighting_direction": layout.direction_slice(n),
     }
 
 
@@ -174,13 +165,14 @@ def diagram_signals(telemetry: dict[str, np.ndarray], n: int, period_s: float, m
     ``source``, ``controller``, ``servo``; those of :data:`AFTER_THE_RUN` from the Jacobians of ``model`` at
     the logged ``q``."""
     controller, servo = telemetry["controller"], telemetry["servo"]
-    size, at = layout.output_size(n), servo_slices(n)
+    size, at = layout.result_size(n), servo_slices(n)
+    estimate = layout.estimate_slices(n)
     return named_signals(
         LOGGED_SIGNALS,
         n,
         period_s,
         cycle=lambda part: controller[:, part],
-        sigma_estimates=controller[:, size : size + layout.SIGMA6 + 1],
+        sigma_estimates=controller[:, size + estimate["sigma5"].start : size + estimate["sigma6"].stop],
         q=servo[:, at["q"]],
         applied=servo[:, at["applied"]],
         speed_saturated=servo[:, at["speed_saturated"]],

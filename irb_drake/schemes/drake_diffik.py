@@ -16,9 +16,12 @@ from pydrake.multibody.inverse_kinematics import (
     DoDifferentialInverseKinematics,
 )
 from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import LeafSystem
 
+from irb_drake.io.parameters import IKParameters
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000, RobotTable
 from irb_drake.model.urdf import add_irb2000
+from irb_drake.schemes.catalog import Scheme, velocity_law_controller
 
 
 class DrakeDifferentialIK:
@@ -45,3 +48,18 @@ class DrakeDifferentialIK:
         if result.status != DifferentialInverseKinematicsStatus.kSolutionFound:
             return np.zeros(6)
         return np.asarray(result.joint_velocities).reshape(6)
+
+
+def _controller(params: IKParameters) -> LeafSystem:
+    return velocity_law_controller("drake_differential_ik", DrakeDifferentialIK(), params)
+
+
+RANK = 10
+SCHEMES = (
+    Scheme(
+        "drake-diffik",
+        "Drake DifferentialIK (QP)",
+        "DoDifferentialInverseKinematics: largest feasible scaling of v within speed and position limits",
+        _controller,
+    ),
+)

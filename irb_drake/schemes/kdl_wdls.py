@@ -20,9 +20,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from pydrake.systems.framework import LeafSystem
 
+from irb_drake.io.parameters import IKParameters
 from irb_drake.model.robot import IRB2000, RobotTable
 from irb_drake.model.urdf import dh_joint_origin
+from irb_drake.schemes.catalog import Scheme, velocity_law_controller
 
 DEBIAN_DIST_PACKAGES = Path("/usr/lib/python3/dist-packages")
 
@@ -100,3 +103,19 @@ class KDLWeightedDLS:
         fk.JntToCart(joints, frame)
         R = np.array([[frame.M[i, j] for j in range(3)] for i in range(3)])
         return np.array([frame.p[i] for i in range(3)]), R
+
+
+def _controller(params: IKParameters) -> LeafSystem:
+    law = KDLWeightedDLS(epsilon=params.epsilon, lambda_max=params.lambda_max)
+    return velocity_law_controller("kdl_wdls", law, params)
+
+
+RANK = 20
+SCHEMES = (
+    Scheme(
+        "kdl-wdls",
+        "Orocos KDL ChainIkSolverVel_wdls",
+        "KDL's weighted DLS through PyKDL, eps and lambda of the case",
+        _controller,
+    ),
+)

@@ -21,8 +21,11 @@ start.
 from __future__ import annotations
 
 import numpy as np
+from pydrake.systems.framework import LeafSystem
 
+from irb_drake.io.parameters import IKParameters
 from irb_drake.model.kinematics import jacobian
+from irb_drake.schemes.catalog import Scheme, velocity_law_controller
 
 LOWER_THRESHOLD = 17.0
 HARD_STOP_THRESHOLD = 30.0
@@ -68,3 +71,31 @@ def moveit_servo_velocity(q: np.ndarray, v: np.ndarray, **thresholds) -> np.ndar
     if scale == 0.0:
         return np.zeros(6)
     return scale * np.linalg.lstsq(jacobian(q), v, rcond=None)[0]
+
+
+def _controller(params: IKParameters) -> LeafSystem:
+    return velocity_law_controller("moveit_servo_scaling", moveit_servo_velocity, params)
+
+
+def _arm_scaled_controller(params: IKParameters) -> LeafSystem:
+    def law(q, v):
+        return moveit_servo_velocity(q, v, **ARM_SCALED_THRESHOLDS)
+
+    return velocity_law_controller("moveit_servo_scaling_arm_thresholds", law, params)
+
+
+RANK = 30
+SCHEMES = (
+    Scheme(
+        "moveit-servo",
+        "MoveIt Servo scaling (re-implemented)",
+        "J^+ v scaled down as cond(J) goes from 17 to 30 (re-implemented from the documentation)",
+        _controller,
+    ),
+    Scheme(
+        "moveit-servo-arm",
+        "MoveIt Servo scaling, thresholds for this arm",
+        "as above with thresholds 55 and 220: sigma6 = 0.04 and 0.01 at the arm's sigma1 of about 2.2",
+        _arm_scaled_controller,
+    ),
+)

@@ -21,9 +21,12 @@ speed limit times T (Buss and Kim use pi/4 per iteration of an offline solver).
 from __future__ import annotations
 
 import numpy as np
+from pydrake.systems.framework import LeafSystem
 
+from irb_drake.io.parameters import IKParameters
 from irb_drake.model.kinematics import jacobian
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
+from irb_drake.schemes.catalog import Scheme, velocity_law_controller
 
 GAMMA_MAX_RAD = float(IRB2000.speed_limits.max() * CONTROL_PERIOD_S)
 BLOCKS = (slice(0, 3), slice(3, 6))
@@ -54,3 +57,18 @@ def sdls_velocity(
         gamma = min(1.0, N / M) * gamma_max
         dq += clamp_max_abs((alpha / s[i]) * vi, gamma)
     return clamp_max_abs(dq, gamma_max) / period_s
+
+
+def _controller(params: IKParameters) -> LeafSystem:
+    return velocity_law_controller("selectively_damped_ls", sdls_velocity, params)
+
+
+RANK = 40
+SCHEMES = (
+    Scheme(
+        "sdls",
+        "selectively damped LS (Buss and Kim 2005)",
+        "per-singular-component clamping of the joint step",
+        _controller,
+    ),
+)

@@ -42,10 +42,16 @@ from irb_drake.io.log_signals import log_array
 from irb_drake.io.parameters import IKParameters
 from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
 from irb_drake.loop import telemetry
-from irb_drake.loop.telemetry import controller_size, cycle_slices, diagram_signals
+from irb_drake.loop.telemetry import controller_size, diagram_signals
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
-from irb_drake.systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo, SingularValueMonitor
+from irb_drake.systems import (
+    CartesianTrajectorySource,
+    DampedLeastSquaresIK,
+    IKController,
+    JointIncrementServo,
+    SingularValueMonitor,
+)
 
 DESIRED_MOTION_PORTS = ("desired_position", "desired_orientation", "desired_velocity")
 
@@ -71,7 +77,7 @@ CONTROLLER_PIECES = ("joint_increments", "wrist_weight", "weighting_direction")
 def controller_cut(n: int) -> tuple[list[int], dict[str, int]]:
     """Sizes that cut the controller's telemetry into consecutive pieces, and which piece is each of
     :data:`CONTROLLER_PIECES` (its output index on the ``Demultiplexer``)."""
-    slices = {**cycle_slices(n), "joint_increments": layout.dq_slice(n)}
+    slices = layout.result_slices(n)
     cut: list[int] = []
     index: dict[str, int] = {}
     at = 0
@@ -128,7 +134,7 @@ def add_ik_loop(
 def _controller_outputs(builder: DiagramBuilder, controller: LeafSystem) -> dict[str, OutputPort]:
     """The ports of :data:`~irb_drake.loop.CONTROLLER_PIECES` (see :class:`IKLoop`)."""
     names = CONTROLLER_PIECES
-    if not isinstance(controller, DampedLeastSquaresIK):
+    if not (isinstance(controller, IKController) and set(names) <= set(controller.scheme.ports)):
         return {name: controller.GetOutputPort(name) for name in names if controller.HasOutputPort(name)}
     cut, index = controller_cut(controller.GetInputPort("joint_positions").size())
     pieces = builder.AddSystem(Demultiplexer(cut))

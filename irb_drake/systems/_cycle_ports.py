@@ -1,4 +1,4 @@
-"""The output ports that show what a control cycle computed, shared by the two controller LeafSystems."""
+"""The output ports that show what a control cycle computed, shared by the controller LeafSystems."""
 
 from __future__ import annotations
 
@@ -8,47 +8,50 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from irb_drake.control import layout
-from irb_drake.control.cycle import IKCycle
-from irb_drake.control.weighting import wrist_weight
 
-#: Port name -> (size for an arm of n joints, the value from an IKCycle).
-CYCLE_PORTS: dict[str, tuple[Callable[[int], int], Callable[[IKCycle], object]]] = {
-    "joint_increments": (lambda n: n, lambda c: c.joint_increments_rad),
-    "joint_velocity_command": (lambda n: n, lambda c: c.joint_velocity_rad_s),
-    "damping": (lambda n: 1, lambda c: c.damping),
-    "feedback_shaping": (lambda n: 1, lambda c: c.feedback_shaping),
-    "singular_value_estimates": (lambda n: 2, lambda c: c.estimate[: layout.SIGMA6 + 1]),
-    "translation_error": (lambda n: 3, lambda c: c.pose_error[:3]),
-    "orientation_error": (lambda n: 3, lambda c: c.pose_error[3:]),
-    "pose_error": (lambda n: 6, lambda c: c.pose_error),
-    "estimate_crossing": (lambda n: 1, lambda c: c.crossed),
-    "damping_fallback": (lambda n: 1, lambda c: c.damping_fallback),
-    "fault": (lambda n: 1, lambda c: c.fault),
-    "weighting_direction": (lambda n: 6, lambda c: c.weighting_direction),
-}
+
+def cycle_ports(n: int) -> dict[str, slice]:
+    """The output ports that show a cycle, for an arm of ``n`` joints, and where each one's value lies in the
+    controller's telemetry vector (the cycle's result, then the updated estimate): a port for each field of
+    :data:`~irb_drake.control.layout.RESULT_FIELDS` but the wrist weight (:func:`declare_weight_port`), of the
+    field's name, and ``singular_value_estimates`` (sigma5_hat, sigma6_hat), ``translation_error`` and
+    ``orientation_error`` (the halves of ``pose_error``).  ``joint_velocity_command`` is ``joint_increments / T``."""
+    ports = {name: part for name, part in layout.result_slices(n).items() if name != "wrist_weight"}
+    estimate, start = layout.estimate_slices(n), layout.result_size(n)
+    ports["singular_value_estimates"] = slice(start + estimate["sigma5"].start, start + estimate["sigma6"].stop)
+    error = ports["pose_error"]
+    ports["translation_error"] = slice(error.start, error.start + 3)
+    ports["orientation_error"] = slice(error.start + 3, error.stop)
+    ports["joint_velocity_command"] = ports["joint_increments"]
+    return ports
 
 
 def declare_cycle_ports(
-    system: LeafSystem, names: Iterable[str], n: int, cycle_of: Callable[[Context], IKCycle], prerequisites
+    system: LeafSystem,
+    names: Iterable[str],
+    n: int,
+    period_s: float,
+    telemetry_of: Callable[[Context], np.ndarray],
+    prerequisites,
 ) -> None:
-    """Declare the output ports ``names`` of :data:`CYCLE_PORTS` on ``system``, in that order, from ``cycle_of``."""
+    """Declare the output ports ``names`` of :func:`cycle_ports` on ``system``, in that order, reading the
+    telemetry vector ``telemetry_of(context)``."""
+    ports = cycle_ports(n)
     for name in names:
-        size, extract = CYCLE_PORTS[name]
+        part = ports[name]
+        divisor = period_s if name == "joint_velocity_command" else 1.0
 
-        def calc(context: Context, out: BasicVector, extract=extract):
-            value = extract(cycle_of(context))  # a float array, or a scalar (a flag, the fault mask)
-            out.SetFromVector(value if isinstance(value, np.ndarray) else [float(value)])
+        def calc(context: Context, out: BasicVector, part=part, divisor=divisor):
+            out.SetFromVector(telemetry_of(context)[part] / divisor)
 
-        system.DeclareVectorOutputPort(name, size(n), calc, prerequisites_of_calc=set(prerequisites))
+        system.DeclareVectorOutputPort(name, part.stop - part.start, calc, prerequisites_of_calc=set(prerequisites))
 
 
-def declare_weight_port(system: LeafSystem, estimate_state: int, settings: np.ndarray) -> None:
-    """Declare ``wrist_weight``: w of eq. 24 at the sigma6 estimate held in the discrete state group
-    ``estimate_state`` (a function of the state alone, not of the inputs)."""
-    record = layout.settings_record(settings)
+def declare_weight_port(system: LeafSystem, state: int, weight_of: Callable[[np.ndarray], float]) -> None:
+    """Declare ``wrist_weight``: w of eq. 24, ``weight_of`` the value of the discrete state group ``state`` (a
+    function of the state alone, not of the inputs)."""
 
     def calc(context: Context, out: BasicVector):
-        sigma6 = context.get_discrete_state(estimate_state).get_value()[layout.SIGMA6]
-        out.SetFromVector([wrist_weight(sigma6, record.epsilon, record.w_min)])
+        out.SetFromVector([weight_of(context.get_discrete_state(state).get_value())])
 
     system.DeclareVectorOutputPort("wrist_weight", 1, calc, prerequisites_of_calc={system.xd_ticket()})

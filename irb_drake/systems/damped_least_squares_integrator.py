@@ -11,8 +11,9 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
 from irb_drake.control import layout
-from irb_drake.control.cycle import IKCycle, ik_cycle, start_estimate
+from irb_drake.control.cycle import IKCycle
 from irb_drake.io.parameters import IKParameters
+from irb_drake.loop.scheme import DampedLeastSquares, cycle_of, telemetry_size
 from irb_drake.systems._cycle_ports import declare_cycle_ports, declare_weight_port
 
 if TYPE_CHECKING:
@@ -87,7 +88,7 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         self.params = parameters
         self._frame_A = frame_A
         self._period_s = float(time_step)
-        self._settings = parameters.cycle_settings(self.model.wrist_joints)
+        self._scheme = DampedLeastSquares(parameters.cycle_settings(self.model.wrist_joints), self.model, time_step)
         n, nq = self.model.num_joints, plant.num_positions()
 
         self._X_AE = self.DeclareAbstractInputPort("X_AE_desired", AbstractValue.Make(RigidTransform()))
@@ -98,15 +99,15 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         self._positions = self.DeclareDiscreteState(self.model.default_positions)
         self._estimate = self.DeclareDiscreteState(layout.estimate_size(n))
         self._previous = self.DeclareDiscreteState(_PREVIOUS_POSE_SIZE)
-        self._last = self.DeclareDiscreteState(layout.output_size(n))
+        self._last = self.DeclareDiscreteState(layout.result_size(n))
         self.DeclareStateOutputPort("joint_positions", self._positions)
 
         state = {self.xd_ticket()}
         first = ("joint_velocity_command", "singular_value_estimates", "damping")
-        declare_cycle_ports(self, first, n, self.last_cycle, state)
-        declare_weight_port(self, self._estimate, self._settings)
+        declare_cycle_ports(self, first, n, self._period_s, self._last_values, state)
+        declare_weight_port(self, self._estimate, self._scheme.wrist_weight)
         later = ("feedback_shaping", "fault", "estimate_crossing", "pose_error", "weighting_direction")
-        declare_cycle_ports(self, later, n, self.last_cycle, state)
+        declare_cycle_ports(self, later, n, self._period_s, self._last_values, state)
 
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)
@@ -116,14 +117,17 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         q_all = np.asarray(positions, dtype=float)
         context.SetDiscreteState(self._positions, q_all)
         q = self.model.controlled_positions(q_all)
-        context.SetDiscreteState(self._estimate, start_estimate(q, self._settings, self.model))
+        context.SetDiscreteState(self._estimate, self._scheme.start(q))
         context.SetDiscreteState(self._previous, np.zeros(_PREVIOUS_POSE_SIZE))
+
+    def _last_values(self, context: Context) -> np.ndarray:
+        """The last step's result, then the estimate: as a controller's telemetry."""
+        xd = context.get_discrete_state
+        return np.concatenate([xd(self._last).get_value(), xd(self._estimate).get_value()])
 
     def last_cycle(self, context: Context) -> IKCycle:
         """The diagnostics of the step that produced the current state (all zero before the first)."""
-        xd = context.get_discrete_state
-        n = self.model.num_joints
-        return IKCycle(xd(self._last).get_value().copy(), xd(self._estimate).get_value().copy(), n, self._period_s)
+        return cycle_of(self._scheme, self._last_values(context))
 
     def _measured(self, context: Context) -> np.ndarray:
         """All the plant's positions the step starts from: measured or integrated."""
@@ -140,7 +144,7 @@ class DampedLeastSquaresIntegrator(LeafSystem):
 
     def _initialize(self, context: Context, discrete_state: DiscreteValues):
         q = self.model.controlled_positions(self._measured(context))
-        discrete_state.set_value(self._estimate, start_estimate(q, self._settings, self.model))
+        discrete_state.set_value(self._estimate, self._scheme.start(q))
 
     def _update(self, context: Context, discrete_state: DiscreteValues):
         q_all = self._measured(context)
@@ -154,10 +158,10 @@ class DampedLeastSquaresIntegrator(LeafSystem):
             turn = RotationMatrix(R_d @ previous[3:12].reshape(3, 3).T).ToAngleAxis()
             v_d[3:] = turn.axis() * turn.angle() / self._period_s
         estimate = context.get_discrete_state(self._estimate).get_value()
-        cycle = ik_cycle(q, p_d, R_d, v_d, estimate, self._settings, self.model, self._period_s)
-        out, est_out = cycle.outputs, cycle.estimate
-        dq = out[layout.dq_slice(self.model.num_joints)]
-        discrete_state.set_value(self._positions, self.model.with_controlled(q_all, q + dq))
-        discrete_state.set_value(self._estimate, est_out)
+        telemetry = np.empty(telemetry_size(self._scheme))
+        self._scheme.step(q, p_d, R_d, v_d, estimate, telemetry)
+        cycle = cycle_of(self._scheme, telemetry)
+        discrete_state.set_value(self._positions, self.model.with_controlled(q_all, q + cycle.joint_increments))
+        discrete_state.set_value(self._estimate, cycle.estimate)
         discrete_state.set_value(self._previous, np.concatenate([p_d, R_d.reshape(9), [1.0]]))
-        discrete_state.set_value(self._last, out)
+        discrete_state.set_value(self._last, cycle.result)

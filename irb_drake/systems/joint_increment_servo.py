@@ -11,6 +11,7 @@ from irb_drake.control.servo import BoundServo, initial_servo_state
 from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
 from irb_drake.io.validation import check_joint_positions
 from irb_drake.loop import telemetry
+from irb_drake.model.joint_limits import joint_limits
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 
@@ -68,8 +69,7 @@ class JointIncrementServo(LeafSystem):
         self._slices = at = telemetry.servo_slices(n)
         self._at_q, self._at_applied, self._at_flags, self._at_state = at["q"], at["applied"], at["flags"], at["state"]
         self._flags = np.zeros((2, n), np.uint8)  # the step's two flags, written, then copied into the telemetry
-        limits = (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
-        self._servo = BoundServo(self._servo_settings, self._period_s, *limits)
+        self._servo = BoundServo(self._servo_settings, self._period_s, joint_limits(model))
         for name, part in (("joint_velocities", "applied"), ("speed_saturated",) * 2, ("range_clamped",) * 2):
             self.DeclareVectorOutputPort(
                 name, n, functools.partial(self._calc_part, part), prerequisites_of_calc=inputs

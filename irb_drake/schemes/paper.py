@@ -1,0 +1,61 @@
+"""The paper's scheme and its variants and ablations, each a :class:`~irb_drake.systems.DampedLeastSquaresIK`
+with some of the case's parameters changed; the batch engine runs them all."""
+
+from __future__ import annotations
+
+from pydrake.systems.framework import LeafSystem
+
+from irb_drake.io.parameters import IKParameters
+from irb_drake.schemes.catalog import Scheme
+from irb_drake.systems.damped_least_squares_ik import DampedLeastSquaresIK
+
+RANK = 0
+
+
+def _dls(name: str, label: str, description: str, **changes) -> Scheme:
+    def make(params: IKParameters) -> LeafSystem:
+        return DampedLeastSquaresIK(scheme.parameters(params))
+
+    scheme = Scheme(name, label, description, make, changes)
+    return scheme
+
+
+SCHEMES = (
+    _dls("pinv", "plain inverse (lambda = 0)", "DLS with lambda_max = 0: J^-1 v", lambda_max=0.0),
+    _dls("dls-constant", "constant damping", "lambda = lambda_max everywhere", scheme="dls", damping="constant"),
+    _dls(
+        "dls-exact",
+        "variable damping, exact sigma6",
+        "eq. 10 with sigma6 from a full SVD every cycle",
+        scheme="dls",
+        estimator="svd",
+    ),
+    _dls(
+        "dls-one",
+        "DLS, sigma6 estimate only",
+        "eq. 10 with the sigma6 estimate alone (eqs. 11-13): no crossing detection",
+        scheme="dls",
+        estimator="one",
+    ),
+    _dls(
+        "dls",
+        "paper: DLS, on-line estimates",
+        "eq. 10 with the sigma5/sigma6 estimates (ours)",
+        scheme="dls",
+        estimator="two",
+    ),
+    _dls(
+        "wdls-one",
+        "WDLS, sigma6 estimate only",
+        "weighted DLS, eqs. 23-24, with the sigma6 estimate alone",
+        scheme="wdls",
+        estimator="one",
+    ),
+    _dls(
+        "wdls",
+        "paper: WDLS, on-line estimates",
+        "weighted DLS, eqs. 23-24, with the estimates (ours)",
+        scheme="wdls",
+        estimator="two",
+    ),
+)
