@@ -211,9 +211,9 @@ ROW_TASK_VELOCITY = 0
 ROW_RIGHT_HAND_SIDE = 1
 """y = Jt^T vt (m,)."""
 ROW_FRESH_ESTIMATE = 2
-"""This cycle's inverse-iteration step (2 + 2m,)."""
+"""This cycle's inverse-iteration step (``estimate_size(n)``,)."""
 ROW_EXACT_ESTIMATE = 3
-"""The exact-SVD baseline's estimate (2 + 2m,)."""
+"""The exact-SVD baseline's estimate (``estimate_size(n)``,)."""
 ROW_STEP = 4
 """T qdot before the limits (n,)."""
 ROW_TASK_SOLUTION = 5
@@ -228,5 +228,5 @@ ROW_WRIST_CENTRE = 8
 
 def work_shape(n: int) -> tuple[int, int, int]:
     """Shape of the cycle's work space for an arm of ``n`` joints: ``(WORK_SLOTS, D, D)``."""
-    side = max(2 + 2 * TASK_SIZE, n, ROW_WRIST_CENTRE + 1)
+    side = max(estimate_size(TASK_SIZE), n, ROW_WRIST_CENTRE + 1)
     return (WORK_SLOTS, side, side)
