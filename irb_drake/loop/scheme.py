@@ -103,9 +103,11 @@ class DampedLeastSquares:
         self._sigma6_at = layout.estimate_slices(self.num_joints)["sigma6"].start
         arm = compiled_arm(model)
         self.step: Step = self._generic_step if arm is None else BoundCycle(self.settings, arm, self.period_s).step
-        self._limits = joint_limits(model)
-        self._work = np.empty(layout.work_shape(self.num_joints))
-        self._point = np.empty(self.num_joints)
+        if arm is None:  # what the generic step needs, once: the limits, its work space, the result's length
+            self._limits = joint_limits(model)
+            self._work = np.empty(layout.work_shape(self.num_joints))
+            self._point = np.empty(self.num_joints)
+            self._result_size = layout.result_size(self.num_joints)
 
     def start(self, q_rad: np.ndarray) -> np.ndarray:
         return start_estimate(q_rad, self.settings, self.model)
@@ -117,7 +119,7 @@ class DampedLeastSquares:
         q = np.asarray(q, dtype=float)
         kinematics_point(q, self._limits, self._point)
         p, R, J = self.model.pose_and_jacobian(self._point)
-        size = layout.result_size(self.num_joints)
+        size = self._result_size
         p, R, J, p_d, R_d, v_d, state = (np.asarray(x, dtype=float) for x in (p, R, J, p_d, R_d, v_d, state))
         dls_cycle(
             q, p, R, J, p_d, R_d, v_d, state, self.settings, self._limits, self.period_s, telemetry[size:],
