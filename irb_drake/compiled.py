@@ -36,6 +36,7 @@ COMPILED_MODULES = (
     "irb_drake.control.estimator",
     "irb_drake.control.weighting",
     "irb_drake.control.faults",
+    "irb_drake.control.bounded_solve",
     "irb_drake.control.cycle",
     "irb_drake.control.servo",
     "irb_drake.model.kinematics",

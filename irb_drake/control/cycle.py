@@ -14,7 +14,12 @@ velocity ``v_d``, and the previous singular-value estimate:
    ``qdot = Jt^T y`` (:mod:`irb_drake.control.linalg`);
 4. one inverse-iteration step of the estimates on the same factor, with the
    swap on a crossing (eqs. 11-17, 31-33);
-5. the increment ``T qdot``, limited to the speed limits and the joint range.
+5. the increment ``T qdot``, limited to the speed limits and the joint range: clipped joint by joint (the
+   paper's robot), or, with ``limits_in_solve``, inside the solve (:mod:`irb_drake.control.bounded_solve`).
+
+Beyond the paper, ``shape_singular_directions`` shapes the feedback only along the near-degenerate directions
+(:func:`irb_drake.control.feedback.singular_direction_feedback`), and ``posture_task`` adds a null-space posture
+for a redundant arm (:mod:`irb_drake.control.bounded_solve`).
 
 Baselines: ``CONSTANT_DAMPING`` uses ``lambda_max`` throughout, and
 ``EXACT_SVD`` takes sigma6 and the next estimate from a full SVD of ``Jt``.
@@ -38,6 +43,12 @@ from __future__ import annotations
 import cython
 import numpy as np
 from cython.cimports.irb_drake.control import layout as L
+from cython.cimports.irb_drake.control.bounded_solve import (
+    clamped_solution,
+    posture_solution,
+    posture_velocity,
+    speed_scale,
+)
 from cython.cimports.irb_drake.control.damping import damping_squared
 from cython.cimports.irb_drake.control.estimator import (
     estimate_and_direction_from_svd,
@@ -45,8 +56,8 @@ from cython.cimports.irb_drake.control.estimator import (
     estimate_step,
 )
 from cython.cimports.irb_drake.control.faults import input_fault, kinematics_point
-from cython.cimports.irb_drake.control.feedback import feedback_shaping, pose_error
-from cython.cimports.irb_drake.control.linalg import cholesky_upper, copy_into, damped_solution, damped_system
+from cython.cimports.irb_drake.control.feedback import feedback_shaping, pose_error, singular_direction_feedback
+from cython.cimports.irb_drake.control.linalg import cholesky_upper, copy_into, damped_system
 from cython.cimports.irb_drake.control.saturation import saturate_joint
 from cython.cimports.irb_drake.control.weighting import (
     weight_vector,
@@ -154,12 +165,28 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, limits, period_s, est_ou
     rho = feedback_shaping(sigma_hat, eps, shaping)
     out[L.FEEDBACK_SHAPING] = rho
 
-    # vt = W (v_d + rho K e) (eqs. 25-26)
+    # vt = W (v_d + rho K e) (eqs. 25-26), or rho along the singular directions only
     pose_error(p, R, p_d, R_d, e)
     v: cython.double[:] = work[L.WORK_VECTORS, L.ROW_TASK_VELOCITY, :6]
-    for i in range(6):
-        v[i] = v_d[i] + rho * gain * e[i]
+    if record.shape_singular_directions:
+        u6: cython.double[:] = work[L.WORK_VECTORS, L.ROW_RESIDUAL, :6]
+        u5: cython.double[:] = work[L.WORK_VECTORS, L.ROW_SECOND_DIRECTION, :6]
+        if exact:
+            singular_direction_feedback(Jt, exact_estimate, e, gain, eps, lam_max, shaping, track5, v, u6, u5)
+        else:
+            singular_direction_feedback(Jt, est, e, gain, eps, lam_max, shaping, track5, v, u6, u5)
+        for i in range(6):
+            v[i] += v_d[i]
+    else:
+        for i in range(6):
+            v[i] = v_d[i] + rho * gain * e[i]
     weight_vector(d, w, v)
+
+    # the posture task of a redundant arm: z = K_c (q_nominal - q), moved into the null space of Jt
+    posture: cython.bint = record.posture_task and n > m
+    z: cython.double[:] = work[L.WORK_VECTORS, L.ROW_POSTURE, :n]
+    if posture:
+        posture_velocity(q, settings, z)
 
     # (Jt^T Jt + lambda^2 I) qdot = Jt^T vt by Cholesky, and one inverse-iteration step sharing G
     M: cython.double[:, :] = work[L.WORK_MATRIX, :m, :m]
@@ -173,7 +200,7 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, limits, period_s, est_ou
     crossed: cython.bint = False
     too_fast: cython.bint = True
     if ok:
-        damped_solution(G, y, Jt, qdot, x)
+        posture_solution(G, y, Jt, z, posture, qdot, x)
         crossed = estimate_step(G, est, lambda2, track5, fresh, iteration)
         too_fast = False
         for i in range(n):
@@ -192,7 +219,7 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, limits, period_s, est_ou
             lambda2 = max(lam_max * lam_max, floor)
         damped_system(Jt, v, lambda2, M, y)
         if cholesky_upper(M, G):
-            damped_solution(G, y, Jt, qdot, x)
+            posture_solution(G, y, Jt, z, posture, qdot, x)
         else:  # no solution: stand still; an identity factor keeps the estimate finite
             for i in range(n):
                 qdot[i] = 0.0
@@ -206,14 +233,29 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, limits, period_s, est_ou
     if exact:
         copy_into(est_out, exact_estimate)
 
-    # the increment, within the speed limits and the joint range
+    # the increment, within the speed limits and the joint range: clipped per joint (the paper), or limited in the
+    # solve (irb_drake.control.bounded_solve) and then clipped, which changes nothing but rounding
     speed_saturated: cython.bint
     range_clamped: cython.bint
+    solved: cython.double[:] = qdot
+    held: cython.bint = False
+    if record.limits_in_solve:
+        solved = work[L.WORK_VECTORS, L.ROW_LIMITED_VELOCITY, :n]
+        held = clamped_solution(
+            q, Jt, v, z, max(lambda2, lam_max * lam_max), _FALLBACK_DAMPING * _FALLBACK_DAMPING, posture, limits,
+            period_s, qdot, solved,
+            work,
+        )  # fmt: skip
+        scale = speed_scale(solved, limits)
+        for i in range(n):
+            solved[i] *= scale
     for i in range(n):
         dq[i], speed_saturated, range_clamped = saturate_joint(
-            q[i], qdot[i] * period_s, limits.speed_rad_s[i] * period_s, limits.lower_rad[i], limits.upper_rad[i]
+            q[i], solved[i] * period_s, limits.speed_rad_s[i] * period_s, limits.lower_rad[i], limits.upper_rad[i]
         )
         limited[i] = 1.0 if (speed_saturated or range_clamped) else 0.0
+        if held and work[L.WORK_VECTORS, L.ROW_CLAMPED, i] > 0.5:
+            limited[i] = 1.0
     out[L.DAMPING] = sqrt(lambda2)
     out[L.ESTIMATE_CROSSING] = 1.0 if crossed else 0.0
     out[L.DAMPING_FALLBACK] = 1.0 if fallback else 0.0

@@ -1,9 +1,23 @@
-"""Feedback correction with gain shaping (paper eqs. 25-27, ``docs/method.md`` section 6)."""
+"""Feedback correction with gain shaping (paper eqs. 25-27, ``docs/method.md`` section 6).
+
+The paper shapes the whole correction: ``v = v_d + rho K e`` (``ik.shaped_feedback = "all"``).  Beyond the
+paper, ``"singular_directions"`` shapes only its components along the estimated near-degenerate output
+directions (:func:`singular_direction_feedback`): a reachable target is then reached from inside the
+singular region too, and nothing winds up along the direction the arm cannot move in.
+"""
 
 from __future__ import annotations
 
 import cython
 import numpy as np
+from cython.cimports.irb_drake.control import layout as L
+from cython.cimports.irb_drake.control.weighting import output_direction
+from cython.cimports.libc.math import sqrt
+
+#: Inside the singular region, the joint speed [rad/s] the feedback along a singular direction may ask for at most
+#: (through the damped inverse's largest gain, 1 / (2 lambda_max)): see :func:`singular_direction_feedback`.
+ESCAPE_SPEED_RAD_S = 0.5
+_ESCAPE_SPEED = cython.declare(cython.double, ESCAPE_SPEED_RAD_S)
 
 
 def orientation_error(R, R_d, e_o):
@@ -53,3 +67,54 @@ def feedback_shaping(sigma_hat, epsilon, shaping):
     if sigma_hat >= 4.0 * epsilon:
         return 1.0
     return ((sigma_hat - epsilon) / (3.0 * epsilon)) ** 2
+
+
+def _shape_along(u, rho, limit, c):
+    """``c``'s component ``t = u . c`` along the unit ``u`` becomes ``rho t + (1 - rho) clip(t, -limit, limit)``."""
+    i: cython.Py_ssize_t
+    t = 0.0
+    for i in range(6):
+        t += u[i] * c[i]
+    shaped = rho * t + (1.0 - rho) * min(max(t, -limit), limit)
+    for i in range(6):
+        c[i] += (shaped - t) * u[i]
+
+
+def singular_direction_feedback(Jt, est, e, gain, epsilon, lambda_max, shaping, track_sigma5, c, u6, u5):
+    """The correction ``c = K e`` shaped by rho of eq. 27 only along the near-degenerate output directions, into
+    ``c`` (6,).
+
+    Along ``u6 = Jt v6_hat / ||Jt v6_hat||`` the component ``t = u6 . K e`` becomes
+    ``rho6 t + (1 - rho6) clip(t, +-c_max)``, with ``rho6`` of ``sigma6_hat`` and
+    ``c_max = 2 lambda_max ESCAPE_SPEED_RAD_S``; with ``track_sigma5`` the same along ``u5`` (of ``v5_hat``, made
+    orthogonal to u6) with ``rho5`` of ``sigma5_hat``.  Every other component keeps the full gain.
+
+    So outside the singular region ``c = K e``.  Inside it the paper's rho = 0 leaves the error along u6 without
+    any correction, and a reachable target is never reached; here a small error along u6 is still corrected
+    at the full gain, and a large one at the bounded rate ``c_max``, which the damped inverse (largest gain
+    ``1 / (2 lambda)``) turns into joint speeds of at most about ``ESCAPE_SPEED_RAD_S``: the correction moves the
+    arm along v6, out of the singular region, and nothing winds up.  ``est`` is the estimate of ``Jt`` (6, n);
+    ``u6``, ``u5`` (6,) are work space."""
+    i: cython.Py_ssize_t
+    for i in range(6):
+        c[i] = gain * e[i]
+    limit = 2.0 * lambda_max * _ESCAPE_SPEED
+    rho6 = feedback_shaping(est[L.SIGMA6], epsilon, shaping)
+    have6: cython.bint = output_direction(Jt, est, L.V6, u6)
+    if track_sigma5:
+        rho5 = feedback_shaping(est[L.SIGMA5], epsilon, shaping)
+        if rho5 < 1.0 and output_direction(Jt, est, L.V5, u5):
+            t = 0.0
+            for i in range(6):
+                t += u5[i] * u6[i]
+            norm = 0.0
+            for i in range(6):
+                u5[i] -= t * u6[i]
+                norm += u5[i] * u5[i]
+            norm = sqrt(norm)
+            if norm > 1e-6:
+                for i in range(6):
+                    u5[i] /= norm
+                _shape_along(u5, rho5, limit, c)
+    if have6 and rho6 < 1.0:
+        _shape_along(u6, rho6, limit, c)

@@ -25,8 +25,27 @@ CYCLE_SETTINGS = (
     ("wrist_joint_a", "Py_ssize_t", "the first of the two joints whose axes span the wrist normal of eq. 23"),
     ("wrist_joint_b", "Py_ssize_t", "the second of them"),
     ("weighting", "int", "the direction W = I - (1 - w) d d^T acts along: a weighting code"),
+    (
+        "shape_singular_directions",
+        "bint",
+        "rho shapes only the feedback along the estimated near-degenerate output "
+        "directions u6 (and u5); else all of it (eq. 27, the paper)",
+    ),
+    (
+        "limits_in_solve",
+        "bint",
+        "position limits as velocity bounds in the solve (a clamping loop) and the speed "
+        "limits by scaling the whole increment; else each joint's increment is clipped after the solve (the paper)",
+    ),
+    ("posture_task", "bint", "a null-space posture task (n > 6): the vector continues with the posture's fields"),
 )
 SETTINGS_SIZE = len(CYCLE_SETTINGS)
+#: What follows the settings record in the vector when ``posture_task`` is set (each n values): the nominal posture
+#: ``qdot = ... + (I - Jt^+ Jt) K_c (q_nominal - q)`` moves toward, and the diagonal of ``K_c`` [1/s].
+POSTURE_FIELDS = (
+    ("nominal_joint_positions", "n", "value", "q_nominal [rad]"),
+    ("joint_centering_gains", "n", "value", "the diagonal of K_c [1/s]"),
+)
 
 
 def settings_vector(**fields: float) -> list[float]:
@@ -35,6 +54,15 @@ def settings_vector(**fields: float) -> list[float]:
     if sorted(fields) != sorted(names):
         raise TypeError(f"settings_vector needs exactly the fields {names}, got {sorted(fields)}")
     return [float(fields[name]) for name in names]
+
+
+def settings_with_posture(vector, nominal_rad, gains_1_s) -> list[float]:
+    """A settings vector with the posture task of :data:`POSTURE_FIELDS` set: ``vector`` (a record without it), the
+    nominal posture (n,) [rad] and the centering gains (n,) [1/s]."""
+    names = [name for name, _, _ in CYCLE_SETTINGS]
+    out = [float(x) for x in vector[:SETTINGS_SIZE]]
+    out[names.index("posture_task")] = 1.0
+    return out + [float(x) for x in nominal_rad] + [float(x) for x in gains_1_s]
 
 
 def settings_record(vector):
@@ -111,6 +139,7 @@ ESTIMATE_FIXED_SIZE = _fixed_size(ESTIMATE_FIELDS)
 RESULT_FIXED_SIZE = _fixed_size(RESULT_FIELDS)
 globals().update(_codes(ESTIMATE_FIELDS))  # SIGMA5, SIGMA6, V5, V6
 globals().update(_codes(RESULT_FIELDS))  # POSE_ERROR, DAMPING, ..., COMMAND_LIMITED
+globals().update(_codes(POSTURE_FIELDS))  # NOMINAL_JOINT_POSITIONS, JOINT_CENTERING_GAINS: after the settings record
 TASK_SIZE = 6
 """Rows of the Jacobian: the dimension of the end-effector task."""
 
@@ -203,7 +232,9 @@ WORK_ORIGINS = 8
 WORK_SVD = 9
 """Three slots (9, 10, 11) for a full SVD's columns, vectors and values
 (:func:`irb_drake.control.estimator.estimate_from_svd`)."""
-WORK_SLOTS = 12
+WORK_FREE_JACOBIAN = 12
+"""The weighted Jacobian of the joints the clamping loop leaves free (6, n)."""
+WORK_SLOTS = 13
 
 # --- the rows of WORK_VECTORS ----------------------------------------------------------------------------
 ROW_TASK_VELOCITY = 0
@@ -224,9 +255,25 @@ ROW_KINEMATICS_POINT = 7
 """Where the kinematics are evaluated: q, or its stand-in (n,)."""
 ROW_WRIST_CENTRE = 8
 """The closed form's wrist centre (3,)."""
+ROW_LIMITED_VELOCITY = 9
+"""The joint velocity within the limits of the solve (n,)."""
+ROW_LOWER_BOUND = 10
+"""Each joint's lowest velocity over the next period (n,)."""
+ROW_UPPER_BOUND = 11
+"""Each joint's highest velocity over the next period (n,)."""
+ROW_CLAMPED = 12
+"""1 for a joint held at its bound by the clamping loop, else 0 (n,)."""
+ROW_POSTURE = 13
+"""The posture task's joint velocity K_c (q_nominal - q) (n,)."""
+ROW_RESIDUAL = 14
+"""The task velocity left to the free joints (6,)."""
+ROW_SECOND_DIRECTION = 15
+"""The second near-degenerate output direction u5 (6,); the first, u6, is in ROW_RESIDUAL until the solve."""
+ROW_FREE_VELOCITY = 16
+"""The clamping loop's solution for the free joints (n,)."""
 
 
 def work_shape(n: int) -> tuple[int, int, int]:
     """Shape of the cycle's work space for an arm of ``n`` joints: ``(WORK_SLOTS, D, D)``."""
-    side = max(estimate_size(TASK_SIZE), n, ROW_WRIST_CENTRE + 1)
+    side = max(estimate_size(TASK_SIZE), n, ROW_FREE_VELOCITY + 1)
     return (WORK_SLOTS, side, side)

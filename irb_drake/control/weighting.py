@@ -79,6 +79,37 @@ def weighted_copy(d, w, X, out):
     weight_columns(d, w, out)
 
 
+def output_direction(J, est, vector_code, u):
+    """The estimated output singular direction of the estimate's vector ``vector_code`` (``L.V6`` or ``L.V5``), into
+    ``u`` (6,): ``J v_hat / ||J v_hat||`` in the joint-space form, ``u_hat`` itself in the task-space form (n > 6),
+    where the estimate's vectors are output vectors already.  Returns False, with ``u`` zero, when ``J v_hat``
+    vanishes to the last bit: there is no direction.  ``est`` belongs to ``J`` (:mod:`irb_drake.control.layout`)."""
+    i: cython.Py_ssize_t
+    k: cython.Py_ssize_t
+    rows, n = J.shape[0], J.shape[1]
+    m = (est.shape[0] - L.ESTIMATE_FIXED_SIZE) // 2  # the estimate holds two vectors of m
+    start = L.field_start(vector_code, L.ESTIMATE_FIXED_SIZE, m)  # where the vector starts in the estimate
+    if n == m:  # joint space: u = J v / ||J v||
+        for i in range(rows):
+            s = 0.0
+            for k in range(n):
+                s += J[i, k] * est[start + k]
+            u[i] = s
+    else:
+        copy_into(u, est[start : start + m])
+    norm = 0.0
+    for i in range(6):
+        norm += u[i] * u[i]
+    norm = sqrt(norm)
+    if not (norm > 0.0 and isfinite(norm)):
+        for i in range(6):
+            u[i] = 0.0
+        return False
+    for i in range(6):
+        u[i] /= norm
+    return True
+
+
 def weighting_direction(J, est, settings, d):
     """The direction d (6,) of this cycle's weighting (the module docstring), into ``d``; zero for none.
 
@@ -87,34 +118,13 @@ def weighting_direction(J, est, settings, d):
     ``J v6_hat`` vanishes to the last bit there is no direction to weight, and d is zero.
     """
     i: cython.Py_ssize_t
-    k: cython.Py_ssize_t
     code = settings.weighting
     for i in range(6):
         d[i] = 0.0
     if code == L.WRIST_WEIGHTING:
         wrist_normal(J, settings.wrist_joint_a, settings.wrist_joint_b, d[3:6])
     elif code == L.SINGULAR_DIRECTION_WEIGHTING:
-        rows, n = J.shape[0], J.shape[1]
-        m = (est.shape[0] - L.ESTIMATE_FIXED_SIZE) // 2  # the estimate holds two vectors of m
-        v6 = L.field_start(L.V6, L.ESTIMATE_FIXED_SIZE, m)  # where v6_hat starts in the estimate
-        if n == m:  # joint space: u6 = J v6 / ||J v6||
-            for i in range(rows):
-                s = 0.0
-                for k in range(n):
-                    s += J[i, k] * est[v6 + k]
-                d[i] = s
-        else:  # task space: the estimate's vectors are output singular vectors already
-            copy_into(d, est[v6 : v6 + m])
-        norm = 0.0
-        for i in range(6):
-            norm += d[i] * d[i]
-        norm = sqrt(norm)
-        if not (norm > 0.0 and isfinite(norm)):
-            for i in range(6):
-                d[i] = 0.0
-            return
-        for i in range(6):
-            d[i] /= norm
+        output_direction(J, est, L.V6, d)
 
 
 def weighted_jacobians(

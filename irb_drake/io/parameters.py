@@ -14,6 +14,10 @@ from irb_drake.model.robot import CONTROL_PERIOD_S
 SCHEMES = ("dls", "wdls")
 ESTIMATORS = ("one", "two", "svd")
 DAMPING_LAWS = ("variable", "constant")
+#: ``ik.shaped_feedback``: what rho of eq. 27 shapes (irb_drake.control.feedback).
+SHAPED_FEEDBACK = ("all", "singular_directions")
+#: ``ik.limit_handling``: where the joint limits act (irb_drake.control.bounded_solve).
+LIMIT_HANDLINGS = ("clip", "in_solve")
 #: ``ik.weighting``: the direction of the WDLS weighting (irb_drake.control.weighting), by layout code.
 WEIGHTINGS = {
     "none": layout.NO_WEIGHTING,
@@ -64,6 +68,15 @@ class IKParameters:
     ``"singular_direction"`` (the estimated output singular direction u6, for any arm);
     ``"none"`` for ``"dls"``.  Default: ``"wrist"`` for ``"wdls"``, ``"none"`` for ``"dls"``."""
 
+    shaped_feedback: str = "all"
+    """What rho of eq. 27 shapes: ``"all"`` the whole correction (the paper: no feedback at all inside the
+    singular region); ``"singular_directions"`` only its components along the estimated near-degenerate output
+    directions u6 (and u5), so that the rest of the error is still corrected there (beyond the paper)."""
+    limit_handling: str = "clip"
+    """``"clip"``: each joint's increment is clipped to its speed limit and range after the solve (the paper's
+    robot); ``"in_solve"``: the ranges are velocity bounds inside the solve, a joint at its bound leaving it, and
+    the speed limits scale the whole increment (beyond the paper)."""
+
     def __post_init__(self):
         check_choice("ik.scheme", self.scheme, SCHEMES)
         check_number("ik.epsilon", self.epsilon, minimum=MIN_EPSILON, maximum=MAX_SINGULAR_VALUE_PARAMETER)
@@ -73,6 +86,8 @@ class IKParameters:
         check_choice("ik.estimator", self.estimator, ESTIMATORS)
         check_bool("ik.gain_shaping", self.gain_shaping)
         check_choice("ik.damping", self.damping, DAMPING_LAWS)
+        check_choice("ik.shaped_feedback", self.shaped_feedback, SHAPED_FEEDBACK)
+        check_choice("ik.limit_handling", self.limit_handling, LIMIT_HANDLINGS)
         if self.weighting is not None:
             check_choice("ik.weighting", self.weighting, tuple(WEIGHTINGS))
             if self.weighting == _default_weighting(self.scheme):  # one form for equal parameters: None
@@ -106,5 +121,8 @@ class IKParameters:
             wrist_joint_a=wrist_joints[0],
             wrist_joint_b=wrist_joints[1],
             weighting=WEIGHTINGS[self.weighting_direction],
+            shape_singular_directions=self.shaped_feedback == "singular_directions",
+            limits_in_solve=self.limit_handling == "in_solve",
+            posture_task=False,
         )
         return np.array(vector)

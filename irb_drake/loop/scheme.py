@@ -32,7 +32,7 @@ from irb_drake.control.saturation import saturate_increments
 from irb_drake.control.weighting import wrist_weight
 from irb_drake.loop.closed_loop import BoundCycle
 from irb_drake.model.arm import compiled_arm
-from irb_drake.model.joint_limits import joint_limits
+from irb_drake.model.joint_limits import JointLimits, joint_limits
 from irb_drake.model.robot import CONTROL_PERIOD_S
 
 #: ``step(q, p_d, R_d, v_d, state, telemetry)``: see the module's docstring.
@@ -92,7 +92,15 @@ class DampedLeastSquares:
         "damping_fallback", "fault", "weighting_direction",
     )  # fmt: skip
 
-    def __init__(self, settings: np.ndarray, model, period_s: float = CONTROL_PERIOD_S, *, name: str = "dls_ik"):
+    def __init__(
+        self,
+        settings: np.ndarray,
+        model,
+        period_s: float = CONTROL_PERIOD_S,
+        *,
+        name: str = "dls_ik",
+        limits: JointLimits | None = None,
+    ):
         self.name = name
         self.settings = np.array(settings, dtype=float)
         self.model = model
@@ -101,10 +109,11 @@ class DampedLeastSquares:
         self.state_size = layout.estimate_size(self.num_joints)
         self._record = layout.settings_record(self.settings)
         self._sigma6_at = layout.estimate_slices(self.num_joints)["sigma6"].start
-        arm = compiled_arm(model)
+        #: The joint limits the law keeps: the model's, or ``limits``.
+        self.limits = joint_limits(model) if limits is None else limits
+        arm = compiled_arm(model, self.limits)
         self.step: Step = self._generic_step if arm is None else BoundCycle(self.settings, arm, self.period_s).step
-        if arm is None:  # what the generic step needs, once: the limits, its work space, the result's length
-            self._limits = joint_limits(model)
+        if arm is None:  # what the generic step needs, once: its work space, the result's length
             self._work = np.empty(layout.work_shape(self.num_joints))
             self._point = np.empty(self.num_joints)
             self._result_size = layout.result_size(self.num_joints)
@@ -117,12 +126,12 @@ class DampedLeastSquares:
 
     def _generic_step(self, q, p_d, R_d, v_d, state, telemetry):
         q = np.asarray(q, dtype=float)
-        kinematics_point(q, self._limits, self._point)
+        kinematics_point(q, self.limits, self._point)
         p, R, J = self.model.pose_and_jacobian(self._point)
         size = self._result_size
         p, R, J, p_d, R_d, v_d, state = (np.asarray(x, dtype=float) for x in (p, R, J, p_d, R_d, v_d, state))
         dls_cycle(
-            q, p, R, J, p_d, R_d, v_d, state, self.settings, self._limits, self.period_s, telemetry[size:],
+            q, p, R, J, p_d, R_d, v_d, state, self.settings, self.limits, self.period_s, telemetry[size:],
             telemetry[:size], self._work,
         )  # fmt: skip
 

@@ -39,11 +39,11 @@ class Arm:
         return (Arm, (*arrays, np.asarray(self.tip), self.limits))
 
 
-def compiled_arm(model) -> Arm | None:
+def compiled_arm(model, limits: JointLimits | None = None) -> Arm | None:
     """The compiled arm of ``model``: a :class:`~irb_drake.model.kinematics.ClosedFormKinematics`, or a model with
     a compiled serial chain (``model.serial_chain``, as :class:`~irb_drake.model.plant_kinematics.PlantKinematics`
-    has); None for any other model."""
-    limits = joint_limits(model)
+    has); None for any other model.  Its limits are the model's, or ``limits``."""
+    limits = joint_limits(model) if limits is None else limits
     if isinstance(model, ClosedFormKinematics):
         return Arm(model.geometry, np.zeros(0, np.int64), np.zeros((0, 4, 4)), np.zeros((0, 3)), np.eye(4), limits)
     chain = getattr(model, "serial_chain", None)
