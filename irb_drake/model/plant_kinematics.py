@@ -153,27 +153,30 @@ class PlantKinematics:
         wrist_joints: Sequence[str] | None = None,
         speed_limits_rad_s: Sequence[float] | None = None,
         position_limits_rad: Sequence[Sequence[float]] | None = None,
+        context=None,
     ) -> PlantKinematics:
         """The kinematics of ``frame_E`` in ``frame_A`` of a user's finalized ``plant`` (used, not copied).
 
         The joints and limits are chosen as in the constructor; the plant's other positions are held
-        at their default values.
+        at their default values, or at those of the plant's ``context`` (which then holds its parameters too).
         """
         self = cls.__new__(cls)
         self.source = None
         self._select(
-            plant, frame_A, frame_E, "the plant", joints, wrist_joints, speed_limits_rad_s, position_limits_rad
-        )
+            plant, frame_A, frame_E, "the plant", joints, wrist_joints, speed_limits_rad_s, position_limits_rad,
+            context,
+        )  # fmt: skip
         self.name = frame_E.name()
         return self
 
     def _select(
-        self, plant, base, end_effector, where, joints, wrist_joints, speed_limits_rad_s, position_limits_rad=None
-    ) -> None:
+        self, plant, base, end_effector, where, joints, wrist_joints, speed_limits_rad_s, position_limits_rad=None,
+        context=None,
+    ) -> None:  # fmt: skip
         self.plant = plant
         self._base = base
         self._end_effector = end_effector
-        self._context = plant.CreateDefaultContext()
+        self._context = plant.CreateDefaultContext() if context is None else context
         if end_effector.index() == base.index():
             raise InputError("robot.end_effector_frame", f"{quote(end_effector.name())} is the base frame itself")
         names = list(joints) if joints is not None else self._actuated_joints()
@@ -212,7 +215,7 @@ class PlantKinematics:
         for joint in joints:
             if joint.type_name() not in kinds:
                 return None, f"MultibodyPlant: joint {joint.name()!r} is a {joint.type_name()} joint"
-        context = self.plant.CreateDefaultContext()  # the held joints at their defaults
+        context = self._context.Clone()  # the held joints where they are held
         fixed, axes, previous = [], [], self._base
         for joint in joints:
             fixed.append(self.plant.CalcRelativeTransform(context, previous, joint.frame_on_parent()).GetAsMatrix4())
