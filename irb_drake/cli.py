@@ -60,14 +60,15 @@ def _raise_terminated(signum, frame):
     raise _Terminated
 
 
-def _format_joint_values(values, fmt: str = "{:.2f}") -> str:
-    return "  ".join(f"{j + 1}: {fmt.format(v)}" for j, v in enumerate(values))
+def _format_joint_values(values, names, fmt: str = "{:.2f}") -> str:
+    return "  ".join(f"{name}: {fmt.format(v)}" for name, v in zip(names, values, strict=True))
 
 
-def _format_intervals(intervals) -> str:
+def _format_intervals(intervals, names) -> str:
+    """``(joint, start, end)`` intervals, the joints 1..n, by the model's joint names."""
     if not intervals:
         return "none"
-    return ", ".join(f"joint {j} {a:.3f}-{b:.3f} s" for j, a, b in intervals)
+    return ", ".join(f"{names[j - 1]} {a:.3f}-{b:.3f} s" for j, a, b in intervals)
 
 
 def print_summary(summary, wall_time_s: float, expected: str | None = None) -> None:
@@ -81,10 +82,10 @@ def print_summary(summary, wall_time_s: float, expected: str | None = None) -> N
         f"  final error: translation {s.final_translation_error_m:.4f} m, "
         f"orientation {s.final_orientation_error_rad:.4f} rad"
     )
-    print(f"  peak joint speed [rad/s]: {_format_joint_values(s.peak_joint_speed_rad_s)}")
-    print(f"  speed saturation: {_format_intervals(s.saturation_intervals_s)}")
+    print(f"  peak joint speed [rad/s]: {_format_joint_values(s.peak_joint_speed_rad_s, s.joint_names)}")
+    print(f"  speed saturation: {_format_intervals(s.saturation_intervals_s, s.joint_names)}")
     if s.range_limit_intervals_s:
-        print(f"  joint range limits: {_format_intervals(s.range_limit_intervals_s)}")
+        print(f"  joint range limits: {_format_intervals(s.range_limit_intervals_s, s.joint_names)}")
     if s.target_reached:
         print("  target: reached")
     else:
