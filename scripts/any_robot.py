@@ -13,7 +13,9 @@ PoseTrajectorySource (a Drake ``PiecewisePose``) driving, side by side:
 * ours with the weighted scheme along the estimated singular direction;
 * Drake's ``DifferentialInverseKinematicsIntegrator`` with the arm's speed and range limits.
 
-It also runs the paper's Trajectory 1 on the IRb 2000 with ``ik.weighting = "wrist"`` and
+It then runs the drop-in's defaults beside Drake's integrator from several starts (``SCENARIOS``: a
+wrist-singularity end, a start near a range limit, a posture task, targets out of reach).  It also runs the
+paper's Trajectory 1 on the IRb 2000 with ``ik.weighting = "wrist"`` and
 ``"singular_direction"``.  It writes ``docs/any_robot.md`` and ``docs/figures/any_robot.png``:
 
     pip install -e '.[test]'        # example-robot-data is a test and example dependency
@@ -29,6 +31,7 @@ from importlib.metadata import distribution
 from pathlib import Path
 
 import numpy as np
+from pydrake.math import RigidTransform
 from pydrake.multibody.inverse_kinematics import (
     DifferentialInverseKinematicsIntegrator,
     DifferentialInverseKinematicsParameters,
@@ -39,6 +42,7 @@ from pydrake.trajectories import PiecewisePose
 
 from irb_drake.control.feedback import orientation_errors
 from irb_drake.io.cases import BUILTIN_CASES
+from irb_drake.io.integrator_parameters import DampedLeastSquaresParameters
 from irb_drake.io.outputs import check_docs_dir, text_writer, write_into
 from irb_drake.io.parameters import IKParameters
 from irb_drake.model.plant_kinematics import PlantKinematics
@@ -191,6 +195,107 @@ def stuck_intervals(t: np.ndarray, stuck: np.ndarray) -> str:
     return ", ".join(f"{t[a]:.3f}-{t[b - 1]:.3f} s" for a, b in zip(edges[::2], edges[1::2], strict=True))
 
 
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    """A start and a target: a 1 s line of ``move_m`` with the orientation held, then the target held."""
+
+    name: str
+    arm: Arm
+    q0: tuple[float, ...]
+    move_m: tuple[float, float, float]
+    duration_s: float = 4.0
+    limited_joint: int | None = None
+    """0-based joint whose upper range is cut to 0.02 rad above its start, for both controllers."""
+    posture_gain: float = 0.0
+    """Centering gain [1/s] toward q0, for both controllers (Drake's ``joint_centering_gain``)."""
+
+
+SCENARIOS = (
+    Scenario("UR5, 0.02 rad from its wrist singularity, 15 cm along y", ARMS[0], (0.0, -1.2, 1.6, -1.9, 0.02, 0.0),
+             (0.0, 0.15, 0.0)),
+    Scenario("UR5, 0.02 rad from its wrist singularity, 15 cm along x", ARMS[0], (0.0, -1.2, 1.6, -1.9, 0.02, 0.0),
+             (0.15, 0.0, 0.0)),
+    Scenario("UR5, a target 1 m away: out of reach", ARMS[0], (0.0, -1.2, 1.6, -1.9, -1.2, 0.0), (1.0, 0.0, 0.0)),
+    Scenario("Panda, elbow 0.02 rad from its range limit, 10 cm outward: out of reach", ARMS[1],
+             (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785), (0.1, 0.0, 0.0), limited_joint=3),
+    Scenario("Panda, elbow 0.02 rad from its range limit, 3 cm outward", ARMS[1],
+             (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785), (0.03, 0.0, 0.0), limited_joint=3),
+    Scenario("Panda, posture task (gain 2 1/s toward the start), 10 cm along y", ARMS[1],
+             (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785), (0.0, 0.1, 0.0), posture_gain=2.0),
+)  # fmt: skip
+#: Drake's DifferentialInverseKinematicsStatus, by its value.
+DRAKE_STATUS = {0: "solution found", 1: "no solution", 2: "stuck"}
+
+
+def run_scenario(scenario: Scenario) -> dict:
+    """Ours (the drop-in's defaults) and Drake's integrator, with the same limits and posture task."""
+    arm = scenario.arm
+    model = PlantKinematics(arm.urdf, arm.frame, arm.base, joints=arm.joints, packages=PACKAGES)
+    plant = model.plant
+    E = plant.GetFrameByName(arm.frame)
+    q0 = np.array(scenario.q0)
+    lower, upper = model.lower_limits_rad.copy(), model.upper_limits_rad.copy()
+    if scenario.limited_joint is not None:
+        upper[scenario.limited_joint] = q0[scenario.limited_joint] + 0.02
+    ours_params = DampedLeastSquaresParameters(
+        joint_position_limits=(lower, upper), nominal_joint_position=q0, joint_centering_gain=scenario.posture_gain
+    )
+    drake_params = DifferentialInverseKinematicsParameters(plant.num_positions(), plant.num_velocities())
+    speed = model.with_controlled(np.ones(plant.num_velocities()), model.speed_limits_rad_s)
+    drake_params.set_joint_position_limits((model.with_controlled(plant.GetPositionLowerLimits(), lower),
+                                            model.with_controlled(plant.GetPositionUpperLimits(), upper)))  # fmt: skip
+    drake_params.set_joint_velocity_limits((-speed, speed))
+    q0_all = model.with_controlled(model.default_positions, q0)
+    drake_params.set_nominal_joint_position(q0_all)
+    drake_params.set_joint_centering_gain(scenario.posture_gain * np.eye(plant.num_velocities()))
+    controllers = {
+        "ours": DampedLeastSquaresIntegrator(plant, E, CONTROL_PERIOD_S, ours_params, joints=arm.joints),
+        DRAKE: DifferentialInverseKinematicsIntegrator(plant, E, CONTROL_PERIOD_S, drake_params),
+    }
+    X0 = model.frame_pose_in_world(q0, E)
+    X1 = RigidTransform(X0.rotation(), X0.translation() + np.array(scenario.move_m))
+    zero = np.zeros((3, 1))
+    trajectory = PiecewisePose.MakeCubicLinearWithEndLinearVelocity(
+        [0.0, 1.0, scenario.duration_s], [X0, X1, X1], zero, zero
+    )
+    builder = DiagramBuilder()
+    source = builder.AddSystem(PoseTrajectorySource(trajectory))
+    for system in controllers.values():
+        builder.AddSystem(system)
+        builder.Connect(source.GetOutputPort("X_AE_desired"), system.GetInputPort("X_AE_desired"))
+    simulator = Simulator(builder.Build())
+    context = simulator.get_mutable_context()
+    for system in controllers.values():
+        system.SetPositions(system.GetMyMutableContextFromRoot(context), q0_all)
+    steps = round(scenario.duration_s / CONTROL_PERIOD_S)
+    q = {name: np.empty((steps + 1, model.num_joints)) for name in controllers}
+    for k in range(steps + 1):
+        simulator.AdvanceTo(k * CONTROL_PERIOD_S)
+        for name, system in controllers.items():
+            q[name][k] = model.controlled_positions(
+                system.GetOutputPort("joint_positions").Eval(system.GetMyContextFromRoot(context))
+            )
+    rows = {}
+    for name, system in controllers.items():
+        p, R, _ = model.pose_and_jacobian(q[name][-1])
+        speed_fraction = np.abs(np.diff(q[name], axis=0)) / CONTROL_PERIOD_S / model.speed_limits_rad_s
+        at_range = (q[name][1:] >= upper - 1e-9) | (q[name][1:] <= lower + 1e-9)
+        at_limit = np.any((speed_fraction >= 1.0 - 1e-6) | at_range, axis=1)
+        sub_context = system.GetMyContextFromRoot(context)
+        if name == DRAKE:
+            status = DRAKE_STATUS[int(sub_context.get_discrete_state(1).get_value()[0])]
+        else:
+            status = system.status(sub_context).name.lower().replace("_", " ")
+        rows[name] = {
+            "final_translation_mm": 1e3 * float(np.linalg.norm(p - X1.translation())),
+            "final_orientation_mrad": 1e3 * float(np.linalg.norm(orientation_errors(R, X1.rotation().matrix()))),
+            "peak_speed_fraction": float(speed_fraction.max()),
+            "time_at_limit_s": float(at_limit.sum() * CONTROL_PERIOD_S),
+            "status": status,
+        }
+    return {"scenario": scenario, "rows": rows}
+
+
 def trajectory1_weightings() -> list[tuple[str, dict]]:
     rows = []
     for name in ("traj1-wdls", "traj1-wdls-fb"):
@@ -223,7 +328,7 @@ def figure(results: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
-def render(results: list[dict], weightings: list[tuple[str, dict]]) -> str:
+def render(results: list[dict], weightings: list[tuple[str, dict]], side_by_side: list[dict]) -> str:
     def fmt(x: float, digits: int = 3) -> str:
         return f"{x:.{digits}g}"
 
@@ -276,6 +381,25 @@ def render(results: list[dict], weightings: list[tuple[str, dict]]) -> str:
             f"| {s['min_sigma6']:.2e} |"
         )
     lines.append("")
+    lines += ["## Side by side: the drop-in's defaults against Drake's integrator", ""]
+    lines += [
+        "Ours runs with `DampedLeastSquaresParameters()` (the feedback shaped along the singular directions only, "
+        "the joint ranges in the solve); both get the same range and speed limits and the same posture task. Each "
+        "target is reached along a 1 s line with the orientation held and then held until the end. A sample is at "
+        "a limit when a joint runs at its speed limit or sits on its range bound.",
+        "",
+        "| scenario, controller | final translation error [mm] | final orientation error [mrad] "
+        "| peak joint speed / limit | time at a limit [s] | status at the end |",
+        "|---|---|---|---|---|---|",
+    ]
+    for result in side_by_side:
+        for name, row in result["rows"].items():
+            lines.append(
+                f"| {table_cell(result['scenario'].name + ': ' + name)} | {fmt(row['final_translation_mm'])} "
+                f"| {fmt(row['final_orientation_mrad'])} | {fmt(row['peak_speed_fraction'])} "
+                f"| {fmt(row['time_at_limit_s'])} | {table_cell(row['status'])} |"
+            )
+    lines.append("")
     return "\n".join(lines)
 
 
@@ -287,7 +411,7 @@ def main(argv: list[str] | None = None) -> int:
     docs = check_docs_dir("--docs", args.docs) if args.docs else None
     results = [run_arm(arm) for arm in ARMS]
     weightings = trajectory1_weightings()
-    text = render(results, weightings)
+    text = render(results, weightings, [run_scenario(scenario) for scenario in SCENARIOS])
     if docs is None:
         print(text)
         return 0
