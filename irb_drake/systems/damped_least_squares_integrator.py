@@ -231,7 +231,6 @@ class DampedLeastSquaresIntegrator(LeafSystem):
             self._scheme = DampedLeastSquares(
                 params.cycle_settings(self.model), self.model, self._period_s, limits=params.limits(self.model)
             )
-            self._epsilon = params.get_ik().epsilon
             self._revision = params.revision
         return self._scheme
 
@@ -260,7 +259,7 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         sigma6 = layout.read_field(
             layout.ESTIMATE_FIELDS, "sigma6", xd(self._estimate).get_value(), self.model.num_joints
         )
-        return status_of(xd(self._stall).get_value(), cycle.command_limited, sigma6, self._epsilon)
+        return status_of(xd(self._stall).get_value(), cycle.command_limited, sigma6, self._parameters.get_ik().epsilon)
 
     def _calc_status(self, context: Context, out: BasicVector):
         out.SetFromVector([float(self.status(context))])
@@ -309,10 +308,13 @@ class DampedLeastSquaresIntegrator(LeafSystem):
 
     def _log_stall(self, time_s: float, was_stalled: bool, stalled: bool, pose_error: np.ndarray) -> None:
         """One line when the controller stalls and one when it recovers, as Drake logs "stuck"."""
-        where = f"at t = {time_s:.3f} s: pose error {np.linalg.norm(pose_error[:3]) * 1e3:.1f} mm, " \
-                f"{np.linalg.norm(pose_error[3:6]):.4f} rad"  # fmt: skip
+
+        def where() -> str:  # formatted only for a line that is logged
+            return (f"at t = {time_s:.3f} s: pose error {np.linalg.norm(pose_error[:3]) * 1e3:.1f} mm, "
+                    f"{np.linalg.norm(pose_error[3:6]):.4f} rad")  # fmt: skip
+
         if stalled and (not was_stalled or self._log_every_stall):
-            _LOG.warning("%s is stalled %s (%.0f tolerances), not shrinking", self.get_name(), where,
+            _LOG.warning("%s is stalled %s (%.0f tolerances), not shrinking", self.get_name(), where(),
                          error_in_tolerances(pose_error))  # fmt: skip
         elif was_stalled and not stalled:
-            _LOG.info("%s recovered %s", self.get_name(), where)
+            _LOG.info("%s recovered %s", self.get_name(), where())
