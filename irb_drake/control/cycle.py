@@ -168,19 +168,25 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, limits, period_s, est_ou
     # vt = W (v_d + rho K e) (eqs. 25-26), or rho along the singular directions only
     pose_error(p, R, p_d, R_d, e)
     v: cython.double[:] = work[L.WORK_VECTORS, L.ROW_TASK_VELOCITY, :6]
+    for i in range(6):
+        v[i] = v_d[i] if record.shape_singular_directions else v_d[i] + rho * gain * e[i]
+    weight_vector(d, w, v)
     if record.shape_singular_directions:
+        c: cython.double[:] = work[L.WORK_VECTORS, L.ROW_CORRECTION, :6]
         u6: cython.double[:] = work[L.WORK_VECTORS, L.ROW_RESIDUAL, :6]
         u5: cython.double[:] = work[L.WORK_VECTORS, L.ROW_SECOND_DIRECTION, :6]
+        escape = limits.speed_rad_s[0]
+        for i in range(n):
+            escape = min(escape, limits.speed_rad_s[i])
+        for i in range(6):
+            c[i] = gain * e[i]
+        weight_vector(d, w, c)
         if exact:
-            singular_direction_feedback(Jt, exact_estimate, e, gain, eps, lam_max, shaping, track5, v, u6, u5)
+            singular_direction_feedback(Jt, exact_estimate, eps, lam_max, escape, shaping, track5, c, u6, u5)
         else:
-            singular_direction_feedback(Jt, est, e, gain, eps, lam_max, shaping, track5, v, u6, u5)
+            singular_direction_feedback(Jt, est, eps, lam_max, escape, shaping, track5, c, u6, u5)
         for i in range(6):
-            v[i] += v_d[i]
-    else:
-        for i in range(6):
-            v[i] = v_d[i] + rho * gain * e[i]
-    weight_vector(d, w, v)
+            v[i] += c[i]
 
     # the posture task of a redundant arm: z = K_c (q_nominal - q), moved into the null space of Jt
     posture: cython.bint = record.posture_task and n > m

@@ -4,6 +4,6 @@ cpdef void pose_error(const double[:] p, const double[:, :] R, const double[:] p
                       double[:] e) noexcept nogil
 cpdef double feedback_shaping(double sigma_hat, double epsilon, bint shaping) noexcept nogil
 cdef void _shape_along(const double[:] u, double rho, double limit, double[:] c) noexcept nogil
-cpdef void singular_direction_feedback(const double[:, :] Jt, const double[:] est, const double[:] e, double gain,
-                                      double epsilon, double lambda_max, bint shaping, bint track_sigma5,
-                                      double[:] c, double[:] u6, double[:] u5) noexcept nogil
+cpdef void singular_direction_feedback(const double[:, :] Jt, const double[:] est, double epsilon, double lambda_max,
+                                      double escape_speed_rad_s, bint shaping, bint track_sigma5, double[:] c, double[:] u6,
+                                      double[:] u5) noexcept nogil

@@ -14,11 +14,6 @@ from cython.cimports.irb_drake.control import layout as L
 from cython.cimports.irb_drake.control.weighting import output_direction
 from cython.cimports.libc.math import sqrt
 
-#: Inside the singular region, the joint speed [rad/s] the feedback along a singular direction may ask for at most
-#: (through the damped inverse's largest gain, 1 / (2 lambda_max)): see :func:`singular_direction_feedback`.
-ESCAPE_SPEED_RAD_S = 0.5
-_ESCAPE_SPEED = cython.declare(cython.double, ESCAPE_SPEED_RAD_S)
-
 
 def orientation_error(R, R_d, e_o):
     """``e_o = 1/2 (n x n_d + s x s_d + a x a_d)`` of eq. 26 for ``R = [n s a]``, into ``e_o`` (3,) [rad].
@@ -80,25 +75,25 @@ def _shape_along(u, rho, limit, c):
         c[i] += (shaped - t) * u[i]
 
 
-def singular_direction_feedback(Jt, est, e, gain, epsilon, lambda_max, shaping, track_sigma5, c, u6, u5):
-    """The correction ``c = K e`` shaped by rho of eq. 27 only along the near-degenerate output directions, into
-    ``c`` (6,).
+def singular_direction_feedback(Jt, est, epsilon, lambda_max, escape_speed_rad_s, shaping, track_sigma5, c, u6, u5):
+    """The weighted correction ``c = W K e`` (6,) shaped in place by rho of eq. 27, only along the near-degenerate
+    output directions of the weighted task ``Jt = W J``.
 
-    Along ``u6 = Jt v6_hat / ||Jt v6_hat||`` the component ``t = u6 . K e`` becomes
+    Along ``u6 = Jt v6_hat / ||Jt v6_hat||`` the component ``t = u6 . c`` becomes
     ``rho6 t + (1 - rho6) clip(t, +-c_max)``, with ``rho6`` of ``sigma6_hat`` and
-    ``c_max = 2 lambda_max ESCAPE_SPEED_RAD_S``; with ``track_sigma5`` the same along ``u5`` (of ``v5_hat``, made
-    orthogonal to u6) with ``rho5`` of ``sigma5_hat``.  Every other component keeps the full gain.
+    ``c_max = 2 lambda_max escape_speed_rad_s``; with ``track_sigma5`` the same along ``u5`` (of ``v5_hat``, made
+    orthogonal to u6) with ``rho5`` of ``sigma5_hat``.  Every other component keeps the full gain.  The shaping is
+    done where the solve damps, in the weighted task space: there u6 is the direction the damped inverse loses.
 
-    So outside the singular region ``c = K e``.  Inside it the paper's rho = 0 leaves the error along u6 without
+    So outside the singular region ``c = W K e``.  Inside it the paper's rho = 0 leaves the error along u6 without
     any correction, and a reachable target is never reached; here a small error along u6 is still corrected
     at the full gain, and a large one at the bounded rate ``c_max``, which the damped inverse (largest gain
-    ``1 / (2 lambda)``) turns into joint speeds of at most about ``ESCAPE_SPEED_RAD_S``: the correction moves the
-    arm along v6, out of the singular region, and nothing winds up.  ``est`` is the estimate of ``Jt`` (6, n);
+    ``1 / (2 lambda)``) turns into joint speeds of at most about ``escape_speed_rad_s`` (the cycle passes the
+    slowest joint's speed limit): the correction moves the arm along v6, out of the singular region, as fast as
+    the arm can, and nothing winds up.  ``est`` is the estimate of ``Jt`` (6, n);
     ``u6``, ``u5`` (6,) are work space."""
     i: cython.Py_ssize_t
-    for i in range(6):
-        c[i] = gain * e[i]
-    limit = 2.0 * lambda_max * _ESCAPE_SPEED
+    limit = 2.0 * lambda_max * escape_speed_rad_s
     rho6 = feedback_shaping(est[L.SIGMA6], epsilon, shaping)
     have6: cython.bint = output_direction(Jt, est, L.V6, u6)
     if track_sigma5:

@@ -271,9 +271,11 @@ ROW_SECOND_DIRECTION = 15
 """The second near-degenerate output direction u5 (6,); the first, u6, is in ROW_RESIDUAL until the solve."""
 ROW_FREE_VELOCITY = 16
 """The clamping loop's solution for the free joints (n,)."""
+ROW_CORRECTION = 17
+"""The weighted feedback correction W K e, shaped along the singular directions (6,)."""
 
 
 def work_shape(n: int) -> tuple[int, int, int]:
     """Shape of the cycle's work space for an arm of ``n`` joints: ``(WORK_SLOTS, D, D)``."""
-    side = max(estimate_size(TASK_SIZE), n, ROW_FREE_VELOCITY + 1)
+    side = max(estimate_size(TASK_SIZE), n, ROW_CORRECTION + 1)
     return (WORK_SLOTS, side, side)
