@@ -19,9 +19,11 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.trajectories import PiecewisePose
 
 from irb_drake.control.feedback import orientation_errors
+from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.io.integrator_parameters import DampedLeastSquaresParameters
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.tracking_status import IKStatus
+from irb_drake.model.urdf import URDF_PATH
 from irb_drake.systems import DampedLeastSquaresIntegrator, PoseTrajectorySource
 
 from .test_drop_in import T, plant_of, pose
@@ -48,8 +50,10 @@ def run_side_by_side(plant, frame, controllers: dict, q0_all, move_m, duration_s
     pose error from MultibodyPlant's kinematics and the peak joint speed (fraction of the limit) of each."""
     X0 = pose(plant, frame, q0_all)
     X1 = RigidTransform(X0.rotation(), X0.translation() + np.asarray(move_m))
-    zero = np.zeros((3, 1))
-    trajectory = PiecewisePose.MakeCubicLinearWithEndLinearVelocity([0.0, 1.0, duration_s], [X0, X1, X1], zero, zero)
+    t = np.arange(round(duration_s / T) + 1) * T
+    u = np.clip(t, 0.0, 1.0)  # a 1 s line, s = 3 u^2 - 2 u^3, then the target at rest
+    line = X0.translation() + (3.0 * u**2 - 2.0 * u**3)[:, None] * np.asarray(move_m)
+    trajectory = PiecewisePose.MakeLinear(list(t), [RigidTransform(X0.rotation(), p) for p in line])
     builder = DiagramBuilder()
     source = builder.AddSystem(PoseTrajectorySource(trajectory))
     for system in controllers.values():
@@ -104,8 +108,67 @@ def test_feedback_off_the_singular_direction_reaches_a_target_the_papers_law_sto
     assert result["ours"]["peak_speed"] <= 1.0 + 1e-12
     assert result["ours"]["peak_speed"] <= result["drake"]["peak_speed"]
     assert result["paper"]["translation_m"] > 0.05
-    assert result["paper"]["status"] == IKStatus.STALLED
+    assert result["paper"]["status"] != IKStatus.TRACKING
     assert result["ours"]["status"] != IKStatus.STALLED
+
+
+def test_through_the_papers_wrist_crossing_the_drop_in_lags_no_more_than_drakes_qp():
+    """The IRb 2000 (MultibodyPlant of ``models/irb2000.urdf``) follows the paper's Trajectory 1 through its wrist
+    singularity: the drop-in's defaults lag behind the line by no more than Drake's QP with the same limits, within
+    the speed limits, and end on the target.  The line is the paper's (eq. of the blended segment written here).
+    Fails before the fix: the feedback along u6 was bounded at 0.5 rad/s of joint speed, not at the speed limits,
+    and the drop-in lagged 99 mm behind against Drake's 59 mm."""
+    plant = plant_of(URDF_PATH, "base_link")
+    E = plant.GetFrameByName("tool0")
+    case = BUILTIN_CASES["traj1-dls"]
+    q0 = np.array(case.q0)
+    X0 = pose(plant, "tool0", q0)
+    duration_s = case.duration + 0.5
+    t = np.arange(round(duration_s / T) + 1) * T
+    a = 1.0 / (case.blend * (case.duration - case.blend))  # the path parameter's acceleration in the blends
+
+    def s_of(x: float) -> float:
+        x = min(max(x, 0.0), case.duration)
+        if x < case.blend:
+            return 0.5 * a * x**2
+        if x > case.duration - case.blend:
+            return 1.0 - 0.5 * a * (case.duration - x) ** 2
+        return 0.5 * a * case.blend**2 + a * case.blend * (x - case.blend)
+
+    line = [RigidTransform(X0.rotation(), X0.translation() + s_of(x) * np.array(case.dp)) for x in t]
+    trajectory = PiecewisePose.MakeLinear(list(t), line)
+    ours = DampedLeastSquaresIntegrator(plant, E, T)
+    model = ours.model
+    controllers = {
+        "ours": ours,
+        "drake": DifferentialInverseKinematicsIntegrator(
+            plant, E, T, drake_parameters(plant, model, model.lower_limits_rad, model.upper_limits_rad)
+        ),
+    }
+    builder = DiagramBuilder()
+    source = builder.AddSystem(PoseTrajectorySource(trajectory))
+    for system in controllers.values():
+        builder.AddSystem(system)
+        builder.Connect(source.GetOutputPort("X_AE_desired"), system.GetInputPort("X_AE_desired"))
+    simulator = Simulator(builder.Build())
+    context = simulator.get_mutable_context()
+    for system in controllers.values():
+        system.SetPositions(system.GetMyMutableContextFromRoot(context), q0)
+    lag = dict.fromkeys(controllers, 0.0)
+    peak = dict.fromkeys(controllers, 0.0)
+    previous = {name: q0 for name in controllers}
+    for k, x in enumerate(t):
+        simulator.AdvanceTo(x)
+        for name, system in controllers.items():
+            q = system.GetOutputPort("joint_positions").Eval(system.GetMyContextFromRoot(context)).copy()
+            lag[name] = max(
+                lag[name], float(np.linalg.norm(pose(plant, "tool0", q).translation() - line[k].translation()))
+            )
+            peak[name] = max(peak[name], float(np.max(np.abs(q - previous[name]) / T / model.speed_limits_rad_s)))
+            previous[name] = q
+    assert lag["ours"] <= lag["drake"]
+    assert peak["ours"] <= 1.0 + 1e-12
+    assert np.linalg.norm(pose(plant, "tool0", previous["ours"]).translation() - line[-1].translation()) <= 1e-3
 
 
 def test_joint_limits_in_the_solve_end_no_farther_than_drakes_qp_where_clipping_ends_far():
@@ -190,19 +253,40 @@ def test_a_posture_task_moves_a_redundant_arm_in_its_null_space_only():
     assert null_space_distance(result["posture"]["q"]) < 0.5 * null_space_distance(q0_all)
 
 
+#: A UR5 start from which a target 1 m away is out of reach.
+UR5_OUT_OF_REACH_START = np.array([0.0, -1.2, 1.6, -1.9, -1.2, 0.0])
+
+
 def test_a_stall_is_logged_once_and_every_step_when_asked(caplog):
+    """The drop-in asked for a target 1 m away (out of reach) stalls once the target is at rest: one line, or one
+    every stalled step when asked."""
     plant = plant_of(UR5)
     E = plant.GetFrameByName("tool0")
-    paper = IKParameters(feedback_gain=12.0)
-    once = DampedLeastSquaresIntegrator(plant, E, T, paper)
-    every = DampedLeastSquaresIntegrator(plant, E, T, paper, log_only_when_result_state_changes=False)
+    once = DampedLeastSquaresIntegrator(plant, E, T)
+    every = DampedLeastSquaresIntegrator(plant, E, T, log_only_when_result_state_changes=False)
     with caplog.at_level(logging.INFO, logger="irb_drake"):
-        run_side_by_side(plant, "tool0", {"once": once, "every": every}, UR5_NEAR_WRIST, [0.0, 0.15, 0.0], 2.5)
+        result = run_side_by_side(
+            plant, "tool0", {"once": once, "every": every}, UR5_OUT_OF_REACH_START, [1.0, 0.0, 0.0], 4.0
+        )
     once_lines = [r for r in caplog.records if once.get_name() in r.getMessage() and "stalled" in r.getMessage()]
     every_lines = [r for r in caplog.records if every.get_name() in r.getMessage() and "stalled" in r.getMessage()]
     assert len(once_lines) == 1 and "pose error" in once_lines[0].getMessage()
+    assert float(re.search(r"t = ([0-9.]+) s", once_lines[0].getMessage())[1]) >= 1.0 + 0.5  # the target rests at 1 s
     assert len(every_lines) > 10
+    assert result["once"]["status"] == IKStatus.STALLED
     assert once.GetOutputPort("status").size() == 1
+
+
+def test_lagging_behind_a_moving_target_is_not_a_stall(caplog):
+    """Near its wrist singularity the drop-in lags centimetres behind a moving target and then reaches it: no stall
+    is logged.  Fails before the fix: the stall clock ran while the target moved, and a stall was logged at 0.6 s."""
+    plant = plant_of(UR5)
+    E = plant.GetFrameByName("tool0")
+    ours = DampedLeastSquaresIntegrator(plant, E, T)
+    with caplog.at_level(logging.INFO, logger="irb_drake"):
+        result = run_side_by_side(plant, "tool0", {"ours": ours}, UR5_NEAR_WRIST, [0.0, 0.15, 0.0], 2.5)
+    assert result["ours"]["translation_m"] <= 1e-3
+    assert not [r for r in caplog.records if "stalled" in r.getMessage()]
 
 
 def _drake_forms() -> list[list[str]]:

@@ -4,8 +4,10 @@ Drake's integrator reports ``DifferentialInverseKinematicsStatus`` and logs "stu
 task velocity down; this controller never refuses a task, so what a user needs to know is whether the end
 effector still closes on its target.  The status, in order of precedence:
 
-* ``STALLED``: the pose error has stayed above the tolerance (:data:`POSITION_TOLERANCE_M`,
-  :data:`ORIENTATION_TOLERANCE_RAD`) and has not shrunk by :data:`PROGRESS_FRACTION` for :data:`STALL_TIME_S`;
+* ``STALLED``: the target has held still (it moves less than one tolerance per :data:`STALL_TIME_S`), and for
+  :data:`STALL_TIME_S` the pose error has stayed above the tolerance (:data:`POSITION_TOLERANCE_M`,
+  :data:`ORIENTATION_TOLERANCE_RAD`) and has not shrunk by :data:`PROGRESS_FRACTION`.  An arm that lags behind
+  a moving target is not stalled: the time counts from when the target comes to rest;
 * ``AT_JOINT_LIMIT``: a joint's increment was limited this cycle (its speed limit or its range);
 * ``SINGULAR_REGION``: ``sigma6_hat < epsilon``: the damping is on;
 * ``TRACKING``: none of these.
@@ -53,11 +55,18 @@ def start_stall_state() -> np.ndarray:
     return np.array([np.inf, 0.0, 0.0])
 
 
-def next_stall_state(state: np.ndarray, pose_error: np.ndarray, period_s: float) -> np.ndarray:
-    """The stall detector one period on, after a cycle with this ``pose_error`` (6,)."""
+def target_at_rest(v_d: np.ndarray) -> bool:
+    """Whether the desired spatial velocity ``v_d`` (6,) [m/s; rad/s] moves the target by less than one tolerance
+    per :data:`STALL_TIME_S`."""
+    return error_in_tolerances(np.asarray(v_d, dtype=float) * STALL_TIME_S) <= 1.0
+
+
+def next_stall_state(state: np.ndarray, pose_error: np.ndarray, v_d: np.ndarray, period_s: float) -> np.ndarray:
+    """The stall detector one period on, after a cycle with this ``pose_error`` (6,) toward a target moving at
+    ``v_d`` (6,)."""
     best, waited, _ = state
     error = error_in_tolerances(pose_error)
-    if error <= 1.0 or error < best * (1.0 - PROGRESS_FRACTION):
+    if error <= 1.0 or error < best * (1.0 - PROGRESS_FRACTION) or not target_at_rest(v_d):
         return np.array([error, 0.0, 0.0])
     waited += period_s
     return np.array([best, waited, 1.0 if waited >= STALL_TIME_S else 0.0])

@@ -302,7 +302,7 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         discrete_state.set_value(self._previous, np.concatenate([p_d, R_d.reshape(9), [1.0]]))
         discrete_state.set_value(self._last, cycle.result)
         was = context.get_discrete_state(self._stall).get_value()
-        stall = next_stall_state(was, cycle.pose_error, self._period_s)
+        stall = next_stall_state(was, cycle.pose_error, v_d, self._period_s)
         discrete_state.set_value(self._stall, stall)
         self._log_stall(context.get_time(), was[2] > 0.5, stall[2] > 0.5, cycle.pose_error)
 
