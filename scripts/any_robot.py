@@ -42,11 +42,13 @@ from pydrake.trajectories import PiecewisePose
 
 from irb_drake.control.feedback import orientation_errors
 from irb_drake.io.cases import BUILTIN_CASES
-from irb_drake.io.integrator_parameters import DampedLeastSquaresParameters
+from irb_drake.io.integrator_parameters import DROP_IN_IK, DampedLeastSquaresParameters
 from irb_drake.io.outputs import check_docs_dir, text_writer, write_into
 from irb_drake.io.parameters import IKParameters
 from irb_drake.model.plant_kinematics import PlantKinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
+from irb_drake.model.urdf import URDF_PATH
+from irb_drake.motion.blended_line import desired_motion_at
 from irb_drake.sim.simulation import run_case
 from irb_drake.studies.paper_report import table_cell
 from irb_drake.systems import DampedLeastSquaresIntegrator, PoseTrajectorySource
@@ -85,6 +87,7 @@ ARMS = (
 SCHEMES = {
     "ours, DLS": IKParameters(feedback_gain=FEEDBACK_GAIN),
     "ours, WDLS along u6": IKParameters(scheme="wdls", weighting="singular_direction", feedback_gain=FEEDBACK_GAIN),
+    "ours, the drop-in's defaults": DROP_IN_IK,
 }
 DRAKE = "Drake's integrator"
 
@@ -104,6 +107,49 @@ def singular_configuration(arm: Arm, model: PlantKinematics) -> np.ndarray:
     return q
 
 
+def simulate_side_by_side(
+    model: PlantKinematics, trajectory, controllers: dict, q0_all: np.ndarray, duration_s: float, on_sample=None
+) -> tuple[np.ndarray, dict[str, np.ndarray], object]:
+    """One Diagram: a ``PoseTrajectorySource`` of ``trajectory`` into every controller (ours and Drake's), all
+    started at ``q0_all``; the sample times, each controller's joint positions at every period and the root
+    context at the end.
+    ``on_sample(k, context)``, if given, is called at each sample."""
+    builder = DiagramBuilder()
+    source = builder.AddSystem(PoseTrajectorySource(trajectory))
+    for system in controllers.values():
+        builder.AddSystem(system)
+        builder.Connect(source.GetOutputPort("X_AE_desired"), system.GetInputPort("X_AE_desired"))
+    simulator = Simulator(builder.Build())
+    context = simulator.get_mutable_context()
+    for system in controllers.values():
+        system.SetPositions(system.GetMyMutableContextFromRoot(context), q0_all)
+    steps = round(duration_s / CONTROL_PERIOD_S)
+    t = np.arange(steps + 1) * CONTROL_PERIOD_S
+    q_log = {name: np.empty((steps + 1, model.num_joints)) for name in controllers}
+    for k in range(steps + 1):
+        simulator.AdvanceTo(t[k])
+        for name, system in controllers.items():
+            q_log[name][k] = model.controlled_positions(
+                system.GetOutputPort("joint_positions").Eval(system.GetMyContextFromRoot(context))
+            )
+        if on_sample is not None:
+            on_sample(k, context)
+    return t, q_log, context
+
+
+def tracking_errors(model: PlantKinematics, trajectory, t: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Translation [m] and orientation [rad] errors against ``trajectory`` at ``t``, and sigma6 of J, from
+    MultibodyPlant's kinematics of the joint positions ``q``."""
+    desired = [trajectory.GetPose(x) for x in t]
+    p_d = np.array([X.translation() for X in desired])
+    R_d = np.array([X.rotation().matrix() for X in desired])
+    poses = [model.pose_and_jacobian(x) for x in q]
+    translation = np.linalg.norm(np.array([x[0] for x in poses]) - p_d, axis=1)
+    orientation = np.linalg.norm(orientation_errors(np.array([x[1] for x in poses]), R_d), axis=1)
+    sigma = np.array([np.linalg.svd(x[2], compute_uv=False)[-1] for x in poses])
+    return translation, orientation, sigma
+
+
 def run_arm(arm: Arm) -> dict:
     model = PlantKinematics(arm.urdf, arm.frame, arm.base, joints=arm.joints, packages=PACKAGES)
     plant = model.plant
@@ -116,13 +162,9 @@ def run_arm(arm: Arm) -> dict:
     zero = np.zeros((3, 1))
     trajectory = PiecewisePose.MakeCubicLinearWithEndLinearVelocity([0.0, DURATION_S], [X_a, X_b], zero, zero)
 
-    builder = DiagramBuilder()
-    source = builder.AddSystem(PoseTrajectorySource(trajectory))
     frame_A, frame_E = plant.world_frame(), plant.GetFrameByName(arm.frame)
     controllers = {
-        name: builder.AddSystem(
-            DampedLeastSquaresIntegrator(plant, frame_A, frame_E, CONTROL_PERIOD_S, params, joints=arm.joints)
-        )
+        name: DampedLeastSquaresIntegrator(plant, frame_A, frame_E, CONTROL_PERIOD_S, params, joints=arm.joints)
         for name, params in SCHEMES.items()
     }
     parameters = DifferentialInverseKinematicsParameters(plant.num_positions(), plant.num_velocities())
@@ -131,38 +173,17 @@ def run_arm(arm: Arm) -> dict:
     all_speed = model.with_controlled(np.zeros(plant.num_velocities()), model.speed_limits_rad_s)
     parameters.set_joint_position_limits((all_lower, all_upper))
     parameters.set_joint_velocity_limits((-all_speed, all_speed))
-    controllers[DRAKE] = builder.AddSystem(
-        DifferentialInverseKinematicsIntegrator(plant, frame_A, frame_E, CONTROL_PERIOD_S, parameters)
-    )
-    for system in controllers.values():
-        builder.Connect(source.GetOutputPort("X_AE_desired"), system.GetInputPort("X_AE_desired"))
-    simulator = Simulator(builder.Build())
-    context = simulator.get_mutable_context()
-    for system in controllers.values():
-        system.SetPositions(system.GetMyMutableContextFromRoot(context), q0_all)
+    controllers[DRAKE] = DifferentialInverseKinematicsIntegrator(plant, frame_A, frame_E, CONTROL_PERIOD_S, parameters)
+    stuck = np.zeros(round(DURATION_S / CONTROL_PERIOD_S) + 1, dtype=bool)
 
-    steps = round(DURATION_S / CONTROL_PERIOD_S)
-    q_log = {name: np.empty((steps + 1, model.num_joints)) for name in controllers}
-    stuck = np.zeros(steps + 1, dtype=bool)
-    t = np.arange(steps + 1) * CONTROL_PERIOD_S
-    for k in range(steps + 1):
-        simulator.AdvanceTo(t[k])
-        for name, system in controllers.items():
-            q_log[name][k] = model.controlled_positions(
-                system.GetOutputPort("joint_positions").Eval(system.GetMyContextFromRoot(context))
-            )
+    def record_stuck(k, context):
         status = controllers[DRAKE].GetMyContextFromRoot(context).get_discrete_state(1).get_value()[0]
         stuck[k] = status == 2  # DifferentialInverseKinematicsStatus.kStuck
-    desired = [trajectory.GetPose(x) for x in t]
-    p_d = np.array([X.translation() for X in desired])
-    R_d = np.array([X.rotation().matrix() for X in desired])
+
+    t, q_log, _ = simulate_side_by_side(model, trajectory, controllers, q0_all, DURATION_S, record_stuck)
     rows = {}
     for name, q in q_log.items():
-        poses = [model.pose_and_jacobian(x) for x in q]
-        p = np.array([x[0] for x in poses])
-        translation = np.linalg.norm(p - p_d, axis=1)
-        orientation = np.linalg.norm(orientation_errors(np.array([x[1] for x in poses]), R_d), axis=1)
-        sigma = np.array([np.linalg.svd(x[2], compute_uv=False)[-1] for x in poses])
+        translation, orientation, sigma = tracking_errors(model, trajectory, t, q)
         speed = np.abs(np.diff(q, axis=0)) / CONTROL_PERIOD_S / model.speed_limits_rad_s
         rows[name] = {
             "final_translation_mm": 1e3 * translation[-1],
@@ -197,7 +218,8 @@ def stuck_intervals(t: np.ndarray, stuck: np.ndarray) -> str:
 
 @dataclasses.dataclass(frozen=True)
 class Scenario:
-    """A start and a target: a 1 s line of ``move_m`` with the orientation held, then the target held."""
+    """A start and a target: a line of ``move_m`` in :data:`MOVE_S` with the orientation held, then the target held
+    (:func:`held_line`)."""
 
     name: str
     arm: Arm
@@ -223,6 +245,26 @@ SCENARIOS = (
     Scenario("Panda, posture task (gain 2 1/s toward the start), 10 cm along y", ARMS[1],
              (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785), (0.0, 0.1, 0.0), posture_gain=2.0),
 )  # fmt: skip
+#: The scenarios' line takes this long [s]; the target is then at rest.
+MOVE_S = 1.0
+
+
+def through_samples(rotation, t: np.ndarray, positions: np.ndarray) -> PiecewisePose:
+    """A ``PiecewisePose`` through ``positions`` (k, 3) [m] at the times ``t`` (k,) [s], at a fixed ``rotation``."""
+    return PiecewisePose.MakeLinear(list(t), [RigidTransform(rotation, p) for p in positions])
+
+
+def held_line(X0: RigidTransform, X1: RigidTransform, duration_s: float) -> PiecewisePose:
+    """From ``X0`` to ``X1`` along a straight line in :data:`MOVE_S` (``s = 3 u^2 - 2 u^3``, at rest at both
+    ends), the orientation held, then ``X1`` until ``duration_s``: a ``PiecewisePose`` through its samples at
+    every control period."""
+    t = np.arange(round(duration_s / CONTROL_PERIOD_S) + 1) * CONTROL_PERIOD_S
+    u = np.clip(t / MOVE_S, 0.0, 1.0)
+    s = 3.0 * u**2 - 2.0 * u**3
+    p0, p1 = X0.translation(), X1.translation()
+    return through_samples(X0.rotation(), t, p0 + s[:, None] * (p1 - p0))
+
+
 #: Drake's DifferentialInverseKinematicsStatus, by its value.
 DRAKE_STATUS = {0: "solution found", 1: "no solution", 2: "stuck"}
 
@@ -254,30 +296,11 @@ def run_scenario(scenario: Scenario) -> dict:
     }
     X0 = model.frame_pose_in_world(q0, E)
     X1 = RigidTransform(X0.rotation(), X0.translation() + np.array(scenario.move_m))
-    zero = np.zeros((3, 1))
-    trajectory = PiecewisePose.MakeCubicLinearWithEndLinearVelocity(
-        [0.0, 1.0, scenario.duration_s], [X0, X1, X1], zero, zero
-    )
-    builder = DiagramBuilder()
-    source = builder.AddSystem(PoseTrajectorySource(trajectory))
-    for system in controllers.values():
-        builder.AddSystem(system)
-        builder.Connect(source.GetOutputPort("X_AE_desired"), system.GetInputPort("X_AE_desired"))
-    simulator = Simulator(builder.Build())
-    context = simulator.get_mutable_context()
-    for system in controllers.values():
-        system.SetPositions(system.GetMyMutableContextFromRoot(context), q0_all)
-    steps = round(scenario.duration_s / CONTROL_PERIOD_S)
-    q = {name: np.empty((steps + 1, model.num_joints)) for name in controllers}
-    for k in range(steps + 1):
-        simulator.AdvanceTo(k * CONTROL_PERIOD_S)
-        for name, system in controllers.items():
-            q[name][k] = model.controlled_positions(
-                system.GetOutputPort("joint_positions").Eval(system.GetMyContextFromRoot(context))
-            )
+    trajectory = held_line(X0, X1, scenario.duration_s)
+    t, q, context = simulate_side_by_side(model, trajectory, controllers, q0_all, scenario.duration_s)
     rows = {}
     for name, system in controllers.items():
-        p, R, _ = model.pose_and_jacobian(q[name][-1])
+        translation, orientation, _ = tracking_errors(model, trajectory, t, q[name])
         speed_fraction = np.abs(np.diff(q[name], axis=0)) / CONTROL_PERIOD_S / model.speed_limits_rad_s
         at_range = (q[name][1:] >= upper - 1e-9) | (q[name][1:] <= lower + 1e-9)
         at_limit = np.any((speed_fraction >= 1.0 - 1e-6) | at_range, axis=1)
@@ -287,13 +310,61 @@ def run_scenario(scenario: Scenario) -> dict:
         else:
             status = system.status(sub_context).name.lower().replace("_", " ")
         rows[name] = {
-            "final_translation_mm": 1e3 * float(np.linalg.norm(p - X1.translation())),
-            "final_orientation_mrad": 1e3 * float(np.linalg.norm(orientation_errors(R, X1.rotation().matrix()))),
+            "final_translation_mm": 1e3 * float(translation[-1]),
+            "largest_translation_mm": 1e3 * float(translation.max()),
+            "final_orientation_mrad": 1e3 * float(orientation[-1]),
             "peak_speed_fraction": float(speed_fraction.max()),
             "time_at_limit_s": float(at_limit.sum() * CONTROL_PERIOD_S),
             "status": status,
         }
     return {"scenario": scenario, "rows": rows}
+
+
+#: The paper's trajectories run on the IRb 2000 through MultibodyPlant (``models/irb2000.urdf``).
+PAPER_TRAJECTORIES = ("traj1-dls", "traj1-wdls", "traj2-a")
+#: After the paper's motion, the end pose is held for this long [s].
+HOLD_S = 0.5
+
+
+def run_paper_trajectory(case_name: str) -> dict:
+    """The case's line (a ``PiecewisePose`` through its samples at every period) on the IRb 2000: ours with the
+    case's law and K = 12, ours with the drop-in's defaults, and Drake's integrator with the same limits."""
+    case = BUILTIN_CASES[case_name]
+    model = PlantKinematics(URDF_PATH, "tool0", "base_link")
+    plant = model.plant
+    E = plant.GetFrameByName("tool0")
+    q0 = np.array(case.q0)
+    X0 = model.frame_pose_in_world(q0, E)
+    duration_s = case.duration + HOLD_S
+    t = np.arange(round(duration_s / CONTROL_PERIOD_S) + 1) * CONTROL_PERIOD_S
+    positions = np.empty((t.size, 3))
+    for k, x in enumerate(t):
+        desired_motion_at(x, X0.translation(), np.array(case.dp), case.duration, case.blend, positions[k], np.empty(6))
+    trajectory = through_samples(X0.rotation(), t, positions)
+    drake_params = DifferentialInverseKinematicsParameters(6, 6)
+    drake_params.set_joint_position_limits((model.lower_limits_rad, model.upper_limits_rad))
+    drake_params.set_joint_velocity_limits((-model.speed_limits_rad_s, model.speed_limits_rad_s))
+    paper_law = dataclasses.replace(case.ik, feedback_gain=FEEDBACK_GAIN)
+    controllers = {
+        f"ours, the paper's law ({case.ik.scheme.upper()}, K = {FEEDBACK_GAIN:g})": DampedLeastSquaresIntegrator(
+            plant, E, CONTROL_PERIOD_S, DampedLeastSquaresParameters(ik=paper_law)
+        ),
+        "ours, the drop-in's defaults": DampedLeastSquaresIntegrator(plant, E, CONTROL_PERIOD_S),
+        DRAKE: DifferentialInverseKinematicsIntegrator(plant, E, CONTROL_PERIOD_S, drake_params),
+    }
+    t, q_log, _ = simulate_side_by_side(model, trajectory, controllers, q0, duration_s)
+    rows = {}
+    for name, q in q_log.items():
+        translation, orientation, _ = tracking_errors(model, trajectory, t, q)
+        speed = np.abs(np.diff(q, axis=0)) / CONTROL_PERIOD_S / model.speed_limits_rad_s
+        rows[name] = {
+            "largest_translation_mm": 1e3 * float(translation.max()),
+            "largest_orientation_mrad": 1e3 * float(orientation.max()),
+            "final_translation_mm": 1e3 * float(translation[-1]),
+            "final_orientation_mrad": 1e3 * float(orientation[-1]),
+            "peak_speed_fraction": float(speed.max()),
+        }
+    return {"case": case, "rows": rows}
 
 
 def trajectory1_weightings() -> list[tuple[str, dict]]:
@@ -328,7 +399,7 @@ def figure(results: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
-def render(results: list[dict], weightings: list[tuple[str, dict]], side_by_side: list[dict]) -> str:
+def render(results: list[dict], weightings: list[tuple[str, dict]], side_by_side: list[dict], paper: list[dict]) -> str:
     def fmt(x: float, digits: int = 3) -> str:
         return f"{x:.{digits}g}"
 
@@ -385,19 +456,38 @@ def render(results: list[dict], weightings: list[tuple[str, dict]], side_by_side
     lines += [
         "Ours runs with `DampedLeastSquaresParameters()` (the feedback shaped along the singular directions only, "
         "the joint ranges in the solve); both get the same range and speed limits and the same posture task. Each "
-        "target is reached along a 1 s line with the orientation held and then held until the end. A sample is at "
+        f"target is reached along a {fmt(MOVE_S)} s line (at rest at both ends) with the orientation held, and then "
+        "held still until the end. A sample is at "
         "a limit when a joint runs at its speed limit or sits on its range bound.",
         "",
         "| scenario, controller | final translation error [mm] | final orientation error [mrad] "
-        "| peak joint speed / limit | time at a limit [s] | status at the end |",
-        "|---|---|---|---|---|---|",
+        "| largest translation error [mm] | peak joint speed / limit | time at a limit [s] | status at the end |",
+        "|---|---|---|---|---|---|---|",
     ]
     for result in side_by_side:
         for name, row in result["rows"].items():
             lines.append(
                 f"| {table_cell(result['scenario'].name + ': ' + name)} | {fmt(row['final_translation_mm'])} "
-                f"| {fmt(row['final_orientation_mrad'])} | {fmt(row['peak_speed_fraction'])} "
-                f"| {fmt(row['time_at_limit_s'])} | {table_cell(row['status'])} |"
+                f"| {fmt(row['final_orientation_mrad'])} | {fmt(row['largest_translation_mm'])} "
+                f"| {fmt(row['peak_speed_fraction'])} | {fmt(row['time_at_limit_s'])} | {table_cell(row['status'])} |"
+            )
+    lines.append("")
+    lines += ["## The paper's trajectories on the IRb 2000: its law, the drop-in's defaults and Drake's integrator", ""]
+    lines += [
+        "The IRb 2000 from `models/irb2000.urdf` through MultibodyPlant follows each case's line (a `PiecewisePose` "
+        f"through its samples at every period), and then holds its end for {fmt(HOLD_S)} s. Errors are against "
+        "the line at every sample; all three controllers get the URDF's range and speed limits.",
+        "",
+        "| case, controller | largest translation error [mm] | largest orientation error [mrad] "
+        "| final translation error [mm] | final orientation error [mrad] | peak joint speed / limit |",
+        "|---|---|---|---|---|---|",
+    ]
+    for result in paper:
+        for name, row in result["rows"].items():
+            lines.append(
+                f"| {table_cell(result['case'].name + ': ' + name)} | {fmt(row['largest_translation_mm'])} "
+                f"| {fmt(row['largest_orientation_mrad'])} | {fmt(row['final_translation_mm'])} "
+                f"| {fmt(row['final_orientation_mrad'])} | {fmt(row['peak_speed_fraction'])} |"
             )
     lines.append("")
     return "\n".join(lines)
@@ -411,7 +501,8 @@ def main(argv: list[str] | None = None) -> int:
     docs = check_docs_dir("--docs", args.docs) if args.docs else None
     results = [run_arm(arm) for arm in ARMS]
     weightings = trajectory1_weightings()
-    text = render(results, weightings, [run_scenario(scenario) for scenario in SCENARIOS])
+    side_by_side = [run_scenario(scenario) for scenario in SCENARIOS]
+    text = render(results, weightings, side_by_side, [run_paper_trajectory(name) for name in PAPER_TRAJECTORIES])
     if docs is None:
         print(text)
         return 0

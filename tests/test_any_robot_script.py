@@ -29,7 +29,7 @@ def test_the_script_writes_the_page_the_repository_commits(tmp_path):
         section = page.split(f"## {arm}")[1].split("## ")[0]
         assert "Drake's integrator reports `stuck`:" in section
         rows = [line for line in section.splitlines() if line.startswith("| ours") or line.startswith("| Drake")]
-        assert len(rows) == 3
+        assert len(rows) == 4
         for row in rows:  # every measured cell is a number, the peak speed within the limit
             cells = [c.strip() for c in row.split("|")[2:-1]]
             assert all(re.fullmatch(r"[0-9.e+-]+", c) for c in cells), row
