@@ -8,8 +8,8 @@ line passes through ``q_s`` halfway.  The run starts at the inverse
 kinematics of the line's start, on the branch of ``q_s``.  Its duration is
 drawn among those that keep the mean joint speeds under half their limits.
 
-The draws of a chunk use ``numpy.random.default_rng([seed, chunk])`` only,
-so a chunk's trajectories are a function of (seed, chunk index, parameters).
+Run ``r`` draws from its own generator, ``numpy.random.default_rng([seed, r])``, so a run is a function of
+(seed, run index, parameters), whatever the chunk size and the number of workers.
 """
 
 from __future__ import annotations
@@ -110,14 +110,16 @@ def draw_trajectory(rng: np.random.Generator, run: int, kind: str, params: IKPar
     raise RuntimeError(f"no feasible {kind} trajectory in {MAX_ATTEMPTS} draws")
 
 
+def draw_run(seed: int, run: int, params: IKParameters) -> StudyTrajectory:
+    """Run ``run`` of the study of ``seed``: its kind in turn, drawn from ``default_rng([seed, run])``."""
+    return draw_trajectory(np.random.default_rng([seed, run]), run, SINGULARITY_KINDS[run % len(SINGULARITY_KINDS)],
+                           params)  # fmt: skip
+
+
 def draw_chunk(
     seed: int, chunk: int, chunk_size: int, params: IKParameters, count: int | None = None
 ) -> list[StudyTrajectory]:
     """The trajectories of one chunk: ``count`` runs (default ``chunk_size``; fewer in a study's last chunk)
-    from run ``chunk * chunk_size`` on, kinds in turn."""
-    rng = np.random.default_rng([seed, chunk])
+    from run ``chunk * chunk_size`` on (:func:`draw_run`)."""
     first = chunk * chunk_size
-    return [
-        draw_trajectory(rng, run, SINGULARITY_KINDS[run % len(SINGULARITY_KINDS)], params)
-        for run in range(first, first + (chunk_size if count is None else count))
-    ]
+    return [draw_run(seed, run, params) for run in range(first, first + (chunk_size if count is None else count))]
