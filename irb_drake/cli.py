@@ -329,7 +329,7 @@ def _cmd_study(args) -> int:
     try:
         result = run_study(
             spec, place, machine=machine_description(), workers=workers, scheduler=scheduler,
-            connect_timeout_s=timeout, docs=docs, progress=not args.no_progress,
+            connect_timeout_s=timeout, docs=docs, progress=not args.no_progress, command=args.command_line,
         )  # fmt: skip
     except SchedulerLost as err:
         print(f"error: --scheduler: {err}", file=sys.stderr)
@@ -351,15 +351,20 @@ def _cmd_study_scale(args) -> int:
     spec = study_spec(args)
     nodes = check_integer("--cluster-nodes", args.cluster_nodes, minimum=1, maximum=1_000_000)
     markdown = check_output_file("--markdown", args.markdown, suffixes=(".md",)) if args.markdown else None
-    r = measure_scale(spec, cluster_nodes=nodes)
+    repeats = check_integer("--repeats", args.repeats, minimum=1, maximum=100)
+    report_runs = check_integer("--report-runs", args.report_runs, minimum=1, maximum=10**9)
+    r = measure_scale(spec, cluster_nodes=nodes, repeats=repeats, report_runs=report_runs)
     for name, m in r["measured"].items():
         print(f"  {name}: {m['runs']} runs in {m['wall_s']:.1f} s after {m['startup_s']:.1f} s of start, "
-              f"{m['runs_per_s']:.1f} runs/s")  # fmt: skip
+              f"{m['runs_per_s']:.1f} runs/s (median of {repeats}; {m['runs_per_s_least']:.1f} to "
+              f"{m['runs_per_s_most']:.1f})")  # fmt: skip
+    memory = r["report_memory"]
+    print(f"  report of {memory['runs']} runs: peak memory {memory['peak_rss_bytes'] / 1e9:.2f} GB")
     for runs, p in r["projections"].items():
         print(f"  {int(runs):.0e} runs: {p['hours_on_this_machine']:.1f} h here, "
               f"{p['hours_on_cluster']:.2f} h on {nodes} such machines, {p['dataset_gb']:.2f} GB")  # fmt: skip
     if markdown is not None:
-        write_file(markdown, text_writer(scale_markdown(r, machine_description())))
+        write_file(markdown, text_writer(scale_markdown(r, machine_description(), args.command_line)))
         print(f"wrote {markdown}")
     if not r["identical_datasets"]:
         print("error: study-scale: the three datasets differ", file=sys.stderr)
@@ -592,6 +597,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--cluster-nodes", type=int, default=DEFAULT_CLUSTER_NODES,
         help="machines like this one in the projected cluster (default: %(default)s)",
     )  # fmt: skip
+    scl.add_argument("--repeats", type=int, default=3, help="times each place runs the study (default: %(default)s)")
+    scl.add_argument(
+        "--report-runs",
+        type=int,
+        default=10**6,
+        help="runs of the replicated dataset whose report's memory is measured (default: %(default)s)",
+    )
     scl.add_argument("--markdown", metavar="FILE", help="write the report, e.g. docs/study_scale.md")
     scl.set_defaults(func=_cmd_study_scale)
     fit = sub.add_parser("fit", help="search the reconstructed table and the servo against the paper's quantities")

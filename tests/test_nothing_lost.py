@@ -247,30 +247,36 @@ def study_folder(tmp_path, finished_study) -> Path:
     return Path(shutil.copytree(finished_study, tmp_path / "s"))
 
 
-@pytest.mark.parametrize("name", ["chunk-000099.parquet", "chunk-abc.parquet", "notes.txt"])
+@pytest.mark.parametrize(
+    "name",
+    ["chunk-000099.parquet", "scheme=dls/000000/chunk-000099.parquet", "scheme=dls/000000/chunk-abc.parquet",
+     "scheme=other/000000/chunk-000000.parquet", "scheme=dls/notes.txt", "notes.txt"],
+)  # fmt: skip
 def test_resume_refuses_files_that_are_not_the_studys_chunks(study_folder, capsys, name):
     out = study_folder
-    (out / "results.parquet" / name).write_bytes(chunk_path(out, 0).read_bytes())
+    (out / "results.parquet" / name).parent.mkdir(parents=True, exist_ok=True)
+    (out / "results.parquet" / name).write_bytes(chunk_path(out, 0, "dls").read_bytes())
     capsys.readouterr()
     assert main([*STUDY, "--out", str(out), "--resume"]) == 2
     err = capsys.readouterr().err.splitlines()
-    assert len(err) == 1 and err[0].startswith("error: --resume: ") and "which is not a chunk of this study" in err[0]
+    assert len(err) == 1 and err[0].startswith("error: --resume: ") and "which is not a file of this study" in err[0]
     assert "remove it" in err[0]
 
 
 def test_resume_runs_a_corrupt_or_wrong_chunk_again_and_removes_temporary_files(study_folder, capsys):
     out = study_folder
     whole = read_results(out)
-    chunk_path(out, 0).write_bytes(b"PAR1 not a parquet file")
-    table = pq.read_table(chunk_path(out, 1))
-    pq.write_table(table.slice(0, 3), chunk_path(out, 1))  # a readable chunk with rows missing
-    temporary = out / "results.parquet" / ".chunk-000002.k3x9a1b2.tmp.parquet"
+    chunk_path(out, 0, "dls").write_bytes(b"PAR1 not a parquet file")
+    table = pq.read_table(chunk_path(out, 1, "dls"))
+    pq.write_table(table.slice(0, 1), chunk_path(out, 1, "dls"))  # a readable chunk with rows missing
+    temporary = chunk_path(out, 2, "dls").parent / ".chunk-000002.k3x9a1b2.tmp.parquet"
     temporary.write_bytes(b"half")
     capsys.readouterr()
     assert main([*STUDY, "--out", str(out), "--resume"]) == 0
     err = capsys.readouterr().err.splitlines()
-    assert err[0].startswith("note: chunk-000000.parquet cannot be read") and err[0].endswith("it is run again")
-    assert err[1] == f"note: chunk-000001.parquet has 3 rows, not {table.num_rows}: it is run again"
+    assert err[0].startswith("note: scheme=dls/000000/chunk-000000.parquet cannot be read")
+    assert err[0].endswith("it is run again")
+    assert err[1] == f"note: scheme=dls/000000/chunk-000001.parquet has 1 rows, not {table.num_rows}: it is run again"
     assert err[2] == "note: removed 1 unfinished chunk file of an interrupted run"
     assert not temporary.exists() and read_results(out).equals(whole)
 
@@ -335,15 +341,15 @@ def test_two_studies_with_one_seed_on_one_scheduler_keep_their_own_results(tmp_p
     options = ["study", "--runs", "4", "--chunk-size", "2", "--diagram-every", "0", "--no-progress",
                "--scheduler", address, "--seed", "3"]  # fmt: skip
     ran = []
-    real = irb_drake.montecarlo.execution.write_chunk
+    real = irb_drake.montecarlo.execution.record_chunk
 
-    def second_study_while_the_first_holds_its_results(out_dir, chunk, table):
+    def second_study_while_the_first_holds_its_results(out_dir, chunk, files):
         if not ran:  # the first study's first chunk: its futures are still held on the scheduler
             ran.append(None)
             ran[0] = main([*options, "--epsilon", "0.08", "--out", str(tmp_path / "b")])
-        return real(out_dir, chunk, table)
+        return real(out_dir, chunk, files)
 
-    monkeypatch.setattr(irb_drake.montecarlo.execution, "write_chunk",
+    monkeypatch.setattr(irb_drake.montecarlo.execution, "record_chunk",
                         second_study_while_the_first_holds_its_results)  # fmt: skip
     assert main([*options, "--epsilon", "0.04", "--out", str(tmp_path / "a")]) == 0
     assert ran == [0]
@@ -357,15 +363,14 @@ def test_a_scheduler_lost_mid_study_is_one_line_with_its_exit_code_and_resume_co
     cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://", host="127.0.0.1",
                            dashboard_address="127.0.0.1:0")  # fmt: skip
     out = tmp_path / "s"
-    real = irb_drake.montecarlo.execution.write_chunk
+    real = irb_drake.montecarlo.execution.record_chunk
 
-    def lose_the_scheduler_after_the_first_chunk(out_dir, chunk, table):
-        path = real(out_dir, chunk, table)
+    def lose_the_scheduler_after_the_first_chunk(out_dir, chunk, files):
+        real(out_dir, chunk, files)
         if len(completed_chunks(out_dir)) == 1:
             cluster.close()
-        return path
 
-    monkeypatch.setattr(irb_drake.montecarlo.execution, "write_chunk",
+    monkeypatch.setattr(irb_drake.montecarlo.execution, "record_chunk",
                         lose_the_scheduler_after_the_first_chunk)  # fmt: skip
     options = ["study", "--runs", "40", "--chunk-size", "2", "--diagram-every", "0", "--no-progress"]
     # the client gives up on the closed scheduler after --connect-timeout: a short one keeps the test short

@@ -13,6 +13,7 @@ import subprocess
 import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,7 +28,7 @@ from irb_drake.model.kinematics import jacobian, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
 from irb_drake.montecarlo.chunk import run_chunk
 from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
-from irb_drake.montecarlo.dataset import SCHEMA, StudySpec, chunk_path, completed_chunks, read_results
+from irb_drake.montecarlo.dataset import SCHEMA, StudySpec, completed_chunks, read_results
 from irb_drake.montecarlo.execution import run_chunks
 from irb_drake.montecarlo.metrics import run_metrics
 from irb_drake.montecarlo.report import quantile_interval, rate_interval
@@ -102,8 +103,11 @@ def test_each_trajectory_passes_its_singular_configuration_halfway_within_the_ra
             assert sigma[-1] < 1e-9, (t.kind, sigma)
         if "reach" in parts:
             assert q_s[2] == IRB2000.upper_limits[2]
-        if "reach" not in parts:
-            assert t.target_reachable
+        end = middle.p_m + np.array(t.case.dp) / 2
+        if t.target_reachable:  # the end pose has a solution: the closed form puts the arm there
+            np.testing.assert_allclose(kinematics(inverse_kinematics(end, middle.R, q_s).q_rad).p_m, end, atol=1e-9)
+    others = [t for t in trajectories if "reach" not in t.kind]
+    assert any(t.target_reachable for t in others)
 
 
 def test_the_diagram_subsample_holds_every_kind_equally():
@@ -216,8 +220,13 @@ def test_a_study_on_a_local_cluster_that_loses_a_worker_gives_the_in_process_res
 
     report = run_chunks(SMALL, tmp_path / "cluster", workers=2, progress=False, on_chunk=kill_one_worker)
     assert killed and report.chunks_run == SMALL.chunks
-    assert completed_chunks(tmp_path / "cluster") == set(range(SMALL.chunks))
+    assert completed_chunks(tmp_path / "cluster", SMALL) == set(range(SMALL.chunks))
     assert read_results(tmp_path / "cluster").equals(read_results(tmp_path / "in_process"))
+
+
+def chunk_files(out: Path, chunk: int) -> list[Path]:
+    """The files of one chunk, one per scheme."""
+    return sorted((out / "results.parquet").glob(f"scheme=*/*/chunk-{chunk:06d}.parquet"))
 
 
 def _cli(*args: str) -> subprocess.Popen:
@@ -245,12 +254,11 @@ def test_a_study_stopped_by_sigint_and_resumed_writes_what_an_uninterrupted_one_
     assert proc.returncode == 130 and err.splitlines() == ["error: interrupted: stopped by Ctrl-C"], err
     done = completed_chunks(tmp_path / "stopped")
     assert 2 <= len(done) < 30 and not (tmp_path / "stopped" / "study.md").exists()
-    assert not [p for p in (tmp_path / "stopped" / "results.parquet").iterdir() if p.name.startswith(".")]
+    assert not [p for p in (tmp_path / "stopped" / "results.parquet").rglob(".*")]
+    kept = {p: p.stat().st_mtime_ns for c in done for p in chunk_files(tmp_path / "stopped", c)}
     assert main(["study", *options, "--out", str(tmp_path / "stopped"), "--resume"]) == 0
     assert read_results(tmp_path / "stopped").equals(read_results(tmp_path / "whole"))
-    assert {chunk_path(tmp_path / "stopped", c).stat().st_mtime for c in done} == {
-        chunk_path(tmp_path / "stopped", c).stat().st_mtime for c in done
-    }  # the finished chunks were kept, not rewritten
+    assert {p: p.stat().st_mtime_ns for p in kept} == kept  # the finished chunks were kept, not rewritten
 
 
 def test_ctrl_c_to_the_whole_process_group_of_a_local_cluster_study_is_one_line(tmp_path):

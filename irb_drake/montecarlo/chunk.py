@@ -1,7 +1,7 @@
 """One chunk of the study: draw its trajectories, run every scheme on them, measure, tabulate.
 
-:func:`run_chunk` is a pure function of (spec, chunk index): the draws come
-from ``default_rng([seed, chunk])`` (:mod:`.trajectories`), the batch engine's
+:func:`run_chunk` is a pure function of (spec, chunk index): run r draws
+from ``default_rng([seed, r])`` (:mod:`.trajectories`), the batch engine's
 runs are bitwise independent of the other runs and of the thread count, and
 the Diagram runs are deterministic, so a chunk's table is the same on any
 worker, in any order, and when recomputed after a worker is lost.
@@ -10,6 +10,7 @@ worker, in any order, and when recomputed after a worker is lost.
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Callable
 
 import numpy as np
 import pyarrow as pa
@@ -17,8 +18,8 @@ import pyarrow as pa
 from irb_drake.io.cases import step_count
 from irb_drake.loop.closed_loop import simulate_batch
 from irb_drake.model.robot import CONTROL_PERIOD_S
-from irb_drake.montecarlo.dataset import ROW_ORDER, SCHEMA, StudySpec
-from irb_drake.montecarlo.metrics import run_metrics
+from irb_drake.montecarlo.dataset import PLAIN_SCHEMA, SCHEMA, StudySpec, sorted_rows
+from irb_drake.montecarlo.metrics import COUNT_METRICS, FLAG_METRICS, run_metrics
 from irb_drake.montecarlo.trajectories import StudyTrajectory, draw_chunk
 from irb_drake.schemes.catalog import SCHEMES
 from irb_drake.studies.compare import simulate_scheme
@@ -32,8 +33,15 @@ def _stack(logs: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
     return {name: np.stack([one[name] for one in logs]) for name in logs[0] if name != "t"}
 
 
+#: The dataset's columns of the case's parameters, by ``IKParameters`` field.
+_PARAMETER_COLUMNS = {"epsilon": "epsilon", "lambda_max": "lambda_max", "w_min": "w_min",
+                      "feedback_gain": "feedback_gain_1_s"}  # fmt: skip
+
+
 def _rows(spec: StudySpec, chunk: int, scheme: str, engine: str, runs: list[StudyTrajectory], metrics: dict) -> dict:
-    params = SCHEMES[scheme].parameters(spec.parameters) if SCHEMES[scheme].batchable else spec.parameters
+    entry = SCHEMES[scheme]
+    params = entry.parameters(spec.parameters) if entry.batchable else spec.parameters
+    read = entry.parameters_read(spec.parameters)
     count = len(runs)
     rows = {
         "study_seed": [spec.seed] * count,
@@ -48,12 +56,16 @@ def _rows(spec: StudySpec, chunk: int, scheme: str, engine: str, runs: list[Stud
         "q0_rad": [list(t.case.q0) for t in runs],
         "dp_m": [list(t.case.dp) for t in runs],
         "q_singular_rad": [t.q_singular_rad.tolist() for t in runs],
-        "epsilon": [params.epsilon] * count,
-        "lambda_max": [params.lambda_max] * count,
-        "w_min": [params.w_min] * count,
-        "feedback_gain_1_s": [params.feedback_gain] * count,
     }
-    rows.update({name: np.asarray(values, dtype=float) for name, values in metrics.items()})
+    for name, column in _PARAMETER_COLUMNS.items():
+        rows[column] = [getattr(params, name) if name in read else None] * count
+    for name, values in metrics.items():
+        values = np.asarray(values, dtype=float)
+        if name in COUNT_METRICS or name in FLAG_METRICS:  # NaN: not our controller; stored as null
+            kind = bool if name in FLAG_METRICS else int
+            rows[name] = [None if np.isnan(v) else kind(v) for v in values]
+        else:
+            rows[name] = values
     return rows
 
 
@@ -73,27 +85,38 @@ def _diagram_rows(spec: StudySpec, chunk: int, scheme: str, runs: list[StudyTraj
     return _rows(spec, chunk, scheme, "diagram", runs, metrics)
 
 
-def run_chunk(spec: StudySpec, chunk: int, *, period_s: float = CONTROL_PERIOD_S) -> pa.Table:
-    """The rows of chunk ``chunk`` (every run of the chunk with every scheme), in the dataset's schema."""
+def run_chunk(
+    spec: StudySpec, chunk: int, *, period_s: float = CONTROL_PERIOD_S, progress: Callable[[float], None] | None = None
+) -> pa.Table:
+    """The rows of chunk ``chunk`` (every run of the chunk with every scheme), in the dataset's schema.
+    ``progress(runs)``, if given, is called as parts of the chunk finish, with the runs' share they stand for."""
     trajectories = draw_chunk(spec.seed, chunk, spec.chunk_size, spec.parameters, spec.chunk_runs(chunk))
     by_length: dict[int, list[StudyTrajectory]] = defaultdict(list)
     for t in trajectories:
         by_length[step_count(t.case.duration, period_s)].append(t)
     parts = []
+    share = 1.0 / max(1, len(spec.batch_schemes) + len(spec.diagram_schemes))
     for scheme in spec.batch_schemes:
         for length in sorted(by_length):
             parts.append(_batch_rows(spec, chunk, scheme, by_length[length], period_s))
+            if progress is not None:
+                progress(share * len(by_length[length]))
     for scheme in spec.diagram_schemes:
         for length in sorted(by_length):
             sampled = [t for t in by_length[length] if spec.through_diagram(t.run)]
             if sampled:
                 parts.append(_diagram_rows(spec, chunk, scheme, sampled, period_s))
-    columns = {name: [] for name in SCHEMA.names}
+            if progress is not None:
+                progress(share * len(by_length[length]))
+    columns: dict[str, list] = {name: [] for name in SCHEMA.names}
     for part in parts:
         for name in columns:
             columns[name].extend(list(part[name]))
     # NaN marks the estimate metrics of schemes that have no estimates: stored as null (from_pandas=True)
     table = pa.table(
-        {name: pa.array(values, type=SCHEMA.field(name).type, from_pandas=True) for name, values in columns.items()}
+        {
+            name: pa.array(values, type=PLAIN_SCHEMA.field(name).type, from_pandas=True)
+            for name, values in columns.items()
+        }
     )
-    return table.cast(SCHEMA).sort_by(ROW_ORDER)
+    return sorted_rows(table)

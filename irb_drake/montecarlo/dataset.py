@@ -1,21 +1,31 @@
-"""The study's Parquet dataset: its schema, its chunk files and the manifest that names the study.
+"""The study's Parquet dataset: its schema, its files, its provenance and the manifest that names the study.
 
-``DIR/results.parquet`` is a dataset folder holding one file per chunk,
-``chunk-NNNNNN.parquet``, each written beside its place and renamed into it,
-so a file present is a complete chunk.  ``DIR/study.json`` (the manifest)
-holds the :class:`StudySpec`; a study is resumed only into a folder whose
-manifest is the same study, so chunks of different studies never mix.
+``DIR/results.parquet`` is a Hive-partitioned dataset, one folder per scheme:
+``scheme=NAME/GGGGGG/chunk-NNNNNN.parquet``, a file per chunk and scheme, at most
+:data:`CHUNKS_PER_FOLDER` files per folder (``GGGGGG`` is the chunk's index over it).  Each file is
+written by whoever ran the chunk (a Dask worker, or this process), beside its place and renamed into it, so a
+file present is complete; a chunk is complete when all its schemes' files are there
+(:meth:`StudySpec.chunk_files`).  ``_common_metadata`` holds the whole schema and the provenance;
+``DIR/chunks.jsonl`` records, a line per chunk, the files each task reported (path, rows, SHA-256).
+``DIR/study.json`` (the manifest) holds the :class:`StudySpec` and the provenance; a study is resumed only into
+a folder whose manifest is the same study, so chunks of different studies never mix.
 """
 
 from __future__ import annotations
 
+import datetime
+import functools
 import hashlib
 import json
 import math
+import os
 import re
+import socket
+import subprocess
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field, fields
 from fnmatch import fnmatchcase
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import pyarrow as pa
@@ -25,48 +35,109 @@ import pyarrow.parquet as pq
 from irb_drake.errors import InputError, quote
 from irb_drake.io.outputs import Writer, temporary_pattern, text_writer, tool_version, write_file
 from irb_drake.io.parameters import IKParameters
-from irb_drake.montecarlo.metrics import ESTIMATE_METRICS, RUN_METRICS
+from irb_drake.montecarlo.metrics import COUNT_METRICS, ESTIMATE_METRICS, FLAG_METRICS, RUN_METRICS
 from irb_drake.montecarlo.trajectories import SINGULARITY_KINDS
 
 #: Raised when the dataset's layout or meaning changes; a folder of another version is not resumed.
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 DATASET_DIR = "results.parquet"
+#: The Hive partition key of the dataset's folders.
+PARTITION = "scheme"
+#: Chunk files in one folder at most.
+CHUNKS_PER_FOLDER = 1000
+COMMON_METADATA = "_common_metadata"
+CHUNK_RECORDS = "chunks.jsonl"
 #: The order of a chunk's rows, and of the whole dataset when read.
 ROW_ORDER = [("run", "ascending"), ("engine", "ascending"), ("scheme", "ascending")]
 MANIFEST = "study.json"
 EXECUTIONS = "executions.json"
+#: The key of the provenance in the Parquet files' key-value metadata.
+METADATA_KEY = "irb_drake.study"
+#: Libraries whose versions the provenance records.
+LIBRARIES = ("numpy", "scipy", "pyarrow", "drake", "dask", "distributed", "duckdb", "cython")
+
+_STRING = pa.dictionary(pa.int32(), pa.string())
 
 
 def _field(name: str, kind: pa.DataType, description: str, nullable: bool = False) -> pa.Field:
     return pa.field(name, kind, nullable=nullable, metadata={"description": description})
 
 
-#: One row per run and scheme.
-SCHEMA = pa.schema(
+_METRIC_TYPES = {**dict.fromkeys(COUNT_METRICS, pa.int32()), **dict.fromkeys(FLAG_METRICS, pa.bool_())}
+
+#: The columns of each chunk file: everything but the partition key.
+FILE_SCHEMA = pa.schema(
     [
         _field("study_seed", pa.int64(), "the study's --seed"),
-        _field("chunk", pa.int32(), "the chunk the run was drawn in"),
-        _field("run", pa.int64(), "global run index, chunk * chunk_size + position in the chunk"),
-        _field("scheme", pa.string(), "the scheme (the names of irb-drake compare)"),
-        _field("engine", pa.string(), '"batch" (the compiled batch engine) or "diagram" (a Drake Diagram)'),
-        _field("kind", pa.string(), "the singular configuration the line passes through"),
+        _field("chunk", pa.int32(), "the chunk the run was computed in"),
+        _field("run", pa.int64(), "global run index: the run draws from default_rng([seed, run])"),
+        _field("engine", _STRING, '"batch" (the compiled batch engine) or "diagram" (a Drake Diagram)'),
+        _field("kind", _STRING, "the singular configuration the line passes through"),
         _field("target_reachable", pa.bool_(), "the line's end pose is reachable within the joint ranges"),
         _field("duration_s", pa.float64(), "duration of the move [s]"),
         _field("blend_s", pa.float64(), "blend time of the move [s]"),
-        _field("q0_rad", pa.list_(pa.float64(), 6), "start joint angles, joints 1..6 [rad]"),
+        _field("q0_rad", pa.list_(pa.float64()), "start joint angles, joints 1..n [rad]"),
         _field("dp_m", pa.list_(pa.float64(), 3), "end-effector displacement of the line, base frame [m]"),
-        _field("q_singular_rad", pa.list_(pa.float64(), 6), "the singular configuration passed halfway [rad]"),
-        _field("epsilon", pa.float64(), "ik.epsilon"),
-        _field("lambda_max", pa.float64(), "ik.lambda_max of the case (the scheme may change it)"),
-        _field("w_min", pa.float64(), "ik.w_min"),
+        _field("q_singular_rad", pa.list_(pa.float64()), "the singular configuration passed halfway [rad]"),
+        _field("epsilon", pa.float64(), "ik.epsilon (null: the scheme has none)", True),
+        _field("lambda_max", pa.float64(), "ik.lambda_max as the scheme runs it (null: the scheme has none)", True),
+        _field("w_min", pa.float64(), "ik.w_min (null: the scheme does not weight)", True),
         _field("feedback_gain_1_s", pa.float64(), "ik.feedback_gain [1/s]"),
-        *(_field(name, pa.float64(), text) for name, text in RUN_METRICS.items()),
+        *(_field(name, _METRIC_TYPES.get(name, pa.float64()), text) for name, text in RUN_METRICS.items()),
         *(
-            _field(name, pa.float64(), text + " (null: not our controller)", True)
+            _field(name, _METRIC_TYPES.get(name, pa.float64()), text + " (null: not our controller)", True)
             for name, text in ESTIMATE_METRICS.items()
         ),
     ]
 )
+#: The dataset as read: the files' columns and the scheme, from the folders' names.
+SCHEMA = pa.schema([*FILE_SCHEMA, _field(PARTITION, _STRING, "the scheme (the names of irb-drake compare)")])
+#: The same with plain strings for the dictionary-typed ones (what Arrow sorts and builds from Python lists).
+PLAIN_SCHEMA = pa.schema([f.with_type(f.type.value_type) if pa.types.is_dictionary(f.type) else f for f in SCHEMA])
+
+
+def sorted_rows(table: pa.Table) -> pa.Table:
+    """``table`` (of :data:`SCHEMA`'s columns) in :data:`ROW_ORDER`, in :data:`SCHEMA`."""
+    return table.select(SCHEMA.names).cast(PLAIN_SCHEMA).sort_by(ROW_ORDER).cast(SCHEMA)
+
+
+def _library_version(name: str) -> str | None:
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return None
+
+
+def _commit() -> str | None:
+    """The git commit of this package's source tree, where it is a checkout (``+dirty`` with local changes)."""
+    root = Path(__file__).resolve().parents[2]
+    if not (root / ".git").exists():
+        return None
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=10, check=True).stdout.strip()  # fmt: skip
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10, check=True).stdout.strip()  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return head + ("+dirty" if dirty else "")
+
+
+@functools.cache
+def _installed() -> tuple[str, str | None, tuple[tuple[str, str | None], ...]]:
+    return tool_version(), _commit(), tuple((name, _library_version(name)) for name in LIBRARIES)
+
+
+def provenance() -> dict:
+    """What made a file, here and now: this package's version and commit (when known), its libraries' versions
+    and the time."""
+    package, commit, libraries = _installed()
+    return {
+        "package_version": package,
+        "commit": commit,
+        "libraries": dict(libraries),
+        "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
 
 
 @dataclass(frozen=True)
@@ -95,12 +166,19 @@ class StudySpec:
         """How many runs chunk ``chunk`` holds (the last may be short)."""
         return min(self.chunk_size, self.runs - chunk * self.chunk_size)
 
-    def chunk_rows(self, chunk: int) -> int:
-        """How many rows chunk ``chunk``'s table holds: each run with each batch scheme, the Diagram subsample's
-        runs with each Diagram scheme."""
+    def chunk_files(self, chunk: int) -> dict[str, int]:
+        """The files of chunk ``chunk``: its row count by scheme.  Each batch scheme runs every run of the chunk;
+        each Diagram scheme the chunk's runs of the Diagram subsample, and has no file where there are none."""
         first = chunk * self.chunk_size
         sampled = sum(self.through_diagram(run) for run in range(first, first + self.chunk_runs(chunk)))
-        return self.chunk_runs(chunk) * len(self.batch_schemes) + sampled * len(self.diagram_schemes)
+        files = dict.fromkeys(self.batch_schemes, self.chunk_runs(chunk))
+        if sampled:
+            files.update(dict.fromkeys(self.diagram_schemes, sampled))
+        return files
+
+    def chunk_rows(self, chunk: int) -> int:
+        """How many rows chunk ``chunk`` holds, over its files."""
+        return sum(self.chunk_files(chunk).values())
 
     def to_json(self) -> dict:
         return {"schema_version": SCHEMA_VERSION, **asdict(self)}
@@ -135,18 +213,49 @@ class StudySpec:
 #: A chunk's file name, and the names :func:`irb_drake.io.outputs.write_file` writes it under first.
 _CHUNK_FILE = re.compile(r"^chunk-(\d{6,})\.parquet$")
 _CHUNK_TEMPORARY = temporary_pattern("chunk-*.parquet")
+_SCHEME_FOLDER = re.compile(rf"^{PARTITION}=([A-Za-z0-9_.-]+)$")
+_GROUP_FOLDER = re.compile(r"^\d{6}$")
+#: The dataset's files, as patterns under the study folder (what a study folder may hold).
+DATASET_FILES = (f"{DATASET_DIR}/{COMMON_METADATA}", f"{DATASET_DIR}/{PARTITION}=*/[0-9]*/chunk-*.parquet")
 
 
-def chunk_path(out_dir: Path, chunk: int) -> Path:
-    return Path(out_dir) / DATASET_DIR / f"chunk-{chunk:06d}.parquet"
+def chunk_path(out_dir: Path, chunk: int, scheme: str) -> Path:
+    """Where chunk ``chunk``'s rows of ``scheme`` are."""
+    return (
+        Path(out_dir)
+        / DATASET_DIR
+        / f"{PARTITION}={scheme}"
+        / f"{chunk // CHUNKS_PER_FOLDER:06d}"
+        / (f"chunk-{chunk:06d}.parquet")
+    )
 
 
-def completed_chunks(out_dir: Path) -> set[int]:
-    """The chunks whose files are in the dataset (each file is complete: it was renamed in whole)."""
-    folder = Path(out_dir) / DATASET_DIR
-    if not folder.is_dir():
+def _chunk_files_present(out_dir: Path) -> Iterator[tuple[str, int, Path]]:
+    """(scheme, chunk, path) of every chunk file in the dataset."""
+    root = Path(out_dir) / DATASET_DIR
+    if not root.is_dir():
+        return
+    for scheme_dir in root.iterdir():
+        match = _SCHEME_FOLDER.match(scheme_dir.name)
+        if match is None or not scheme_dir.is_dir():
+            continue
+        for group in scheme_dir.iterdir():
+            if _GROUP_FOLDER.match(group.name) and group.is_dir():
+                for path in group.iterdir():
+                    if (m := _CHUNK_FILE.match(path.name)) and path.is_file():
+                        yield match.group(1), int(m.group(1)), path
+
+
+def completed_chunks(out_dir: Path, spec: StudySpec | None = None) -> set[int]:
+    """The chunks whose every file is in the dataset (each file is complete: it was renamed in whole).  Without
+    ``spec``, the study of ``out_dir``'s manifest."""
+    if not (Path(out_dir) / DATASET_DIR).is_dir():
         return set()
-    return {int(m.group(1)) for p in folder.iterdir() if (m := _CHUNK_FILE.match(p.name))}
+    spec = read_manifest(out_dir) if spec is None else spec
+    present: dict[int, set[str]] = {}
+    for scheme, chunk, _ in _chunk_files_present(out_dir):
+        present.setdefault(chunk, set()).add(scheme)
+    return {c for c, schemes in present.items() if c < spec.chunks and schemes >= set(spec.chunk_files(c))}
 
 
 def pending_chunks(spec: StudySpec, done: set[int]) -> Iterator[int]:
@@ -154,17 +263,17 @@ def pending_chunks(spec: StudySpec, done: set[int]) -> Iterator[int]:
     return (chunk for chunk in range(spec.chunks) if chunk not in done)
 
 
-def _chunk_problem(spec: StudySpec, path: Path, chunk: int) -> str | None:
-    """What is wrong with a chunk's file, or None where it is the chunk's table."""
+def _chunk_problem(path: Path, rows: int) -> str | None:
+    """What is wrong with a chunk's file, or None where it is a chunk file with ``rows`` rows."""
     try:
         metadata = pq.read_metadata(path)
         schema = metadata.schema.to_arrow_schema()
     except (OSError, pa.ArrowException) as err:
         return f"cannot be read ({str(err).splitlines()[0] if str(err) else type(err).__name__})"
-    if not schema.equals(SCHEMA):
+    if not schema.remove_metadata().equals(FILE_SCHEMA.remove_metadata()):
         return "has another schema"
-    if metadata.num_rows != spec.chunk_rows(chunk):
-        return f"has {metadata.num_rows} rows, not {spec.chunk_rows(chunk)}"
+    if metadata.num_rows != rows:
+        return f"has {metadata.num_rows} rows, not {rows}"
     return None
 
 
@@ -176,48 +285,111 @@ def check_dataset(out_dir: Path, spec: StudySpec) -> list[str]:
     it is computed again.  Any other file is refused (an :class:`InputError`):
     the dataset is the study, and nothing else.
     """
-    folder = Path(out_dir) / DATASET_DIR
-    if not folder.is_dir():
+    root = Path(out_dir) / DATASET_DIR
+    if not root.is_dir():
         return []
     notes, temporaries = [], 0
-    for path in sorted(folder.iterdir()):
-        match = _CHUNK_FILE.match(path.name)
-        if fnmatchcase(path.name, _CHUNK_TEMPORARY) and path.is_file() and not path.is_symlink():
+
+    def refuse(relative: str) -> InputError:
+        return InputError(
+            "--resume", f"{quote(str(root))} holds {quote(relative)}, which is not a file of this study: remove it"
+        )
+
+    for path in sorted(root.rglob("*")):
+        relative = path.relative_to(root).as_posix()
+        parts = relative.split("/")
+        if path.is_symlink():
+            raise refuse(relative)
+        if path.is_dir():
+            if not (
+                _SCHEME_FOLDER.match(parts[0])
+                and (len(parts) == 1 or (len(parts) == 2 and _GROUP_FOLDER.match(parts[1])))
+            ):
+                raise refuse(relative + "/")
+            continue
+        if relative == COMMON_METADATA:
+            continue
+        scheme = _SCHEME_FOLDER.match(parts[0]).group(1) if len(parts) == 3 and _SCHEME_FOLDER.match(parts[0]) else None
+        match = _CHUNK_FILE.match(parts[-1])
+        if scheme is not None and fnmatchcase(parts[-1], _CHUNK_TEMPORARY):
             path.unlink()
             temporaries += 1
-        elif match and int(match.group(1)) < spec.chunks and path.is_file() and not path.is_symlink():
-            problem = _chunk_problem(spec, path, int(match.group(1)))
+        elif (
+            scheme is not None and match and int(match.group(1)) < spec.chunks
+            and scheme in spec.chunk_files(int(match.group(1)))
+            and path == chunk_path(out_dir, int(match.group(1)), scheme)
+        ):  # fmt: skip
+            problem = _chunk_problem(path, spec.chunk_files(int(match.group(1)))[scheme])
             if problem is not None:
                 path.unlink()
-                notes.append(f"note: {path.name} {problem}: it is run again")
+                notes.append(f"note: {relative} {problem}: it is run again")
         else:
-            raise InputError(
-                "--resume", f"{quote(str(folder))} holds {quote(path.name)}, which is not a chunk of this study "
-                f"(chunk-000000.parquet to chunk-{spec.chunks - 1:06d}.parquet): remove it",
-            )  # fmt: skip
+            raise refuse(relative)
     if temporaries:
         plural = "s" * (temporaries > 1)
         notes.append(f"note: removed {temporaries} unfinished chunk file{plural} of an interrupted run")
     return notes
 
 
-def write_chunk(out_dir: Path, chunk: int, table: pa.Table) -> Path:
-    """Write one chunk's table into the dataset, beside its place first."""
-    path = chunk_path(out_dir, chunk)
+def file_metadata(spec: StudySpec, made_by: dict, chunk: int | None = None) -> dict[bytes, bytes]:
+    """The Parquet key-value metadata of the dataset's files: the study, its provenance (and the chunk)."""
+    record = {"schema_version": SCHEMA_VERSION, "study": spec.to_json(), "provenance": made_by}
+    if chunk is not None:
+        record["chunk"] = chunk
+    return {METADATA_KEY.encode(): json.dumps(record, sort_keys=True).encode()}
+
+
+def write_common_metadata(out_dir: Path, spec: StudySpec, made_by: dict) -> Path:
+    """``_common_metadata``: the dataset's whole schema (the partition key too) and its provenance."""
+    path = Path(out_dir) / DATASET_DIR / COMMON_METADATA
     path.parent.mkdir(parents=True, exist_ok=True)
-    return write_file(path, lambda target: pq.write_table(table, target))
+    schema = SCHEMA.with_metadata(file_metadata(spec, made_by))
+    return write_file(path, lambda target: pq.write_metadata(schema, target))
 
 
-def manifest_writer(spec: StudySpec) -> Writer:
-    """The writer of ``study.json``."""
-    return text_writer(json.dumps(spec.to_json(), indent=2) + "\n")
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def write_chunk(out_dir: Path, spec: StudySpec, chunk: int, table: pa.Table) -> list[dict]:
+    """Write one chunk's table into the dataset, a file per scheme, each beside its place first, with the
+    provenance of this process (and its host and process id, ``written_by``); what was written: a
+    ``{"path", "rows", "sha256"}`` per file, the path relative to ``out_dir``."""
+    metadata = file_metadata(spec, {**provenance(), "written_by": f"{socket.gethostname()}:{os.getpid()}"}, chunk)
+    schemes = table[PARTITION].to_pylist()
+    written = []
+    for scheme in spec.chunk_files(chunk):
+        rows = table.filter(pa.array([s == scheme for s in schemes])).drop_columns([PARTITION])
+        path = chunk_path(out_dir, chunk, scheme)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        contents = rows.cast(FILE_SCHEMA).replace_schema_metadata(metadata)
+        write_file(path, lambda target, contents=contents: pq.write_table(contents, target))
+        written.append({"path": path.relative_to(out_dir).as_posix(), "rows": rows.num_rows, "sha256": _sha256(path)})
+    return written
+
+
+def record_chunk(out_dir: Path, chunk: int, files: list[dict]) -> None:
+    """Append one chunk's files, as its task reported them, to ``DIR/chunks.jsonl``."""
+    with open(Path(out_dir) / CHUNK_RECORDS, "a", encoding="utf-8") as f:
+        f.write(json.dumps({"chunk": chunk, "files": files}, sort_keys=True) + "\n")
+
+
+def manifest_writer(spec: StudySpec, made_by: dict | None = None) -> Writer:
+    """The writer of ``study.json``: the study, and its provenance."""
+    record = {**spec.to_json(), "provenance": provenance() if made_by is None else made_by}
+    return text_writer(json.dumps(record, indent=2) + "\n")
 
 
 def write_manifest(out_dir: Path, spec: StudySpec) -> Path:
     return write_file(Path(out_dir) / MANIFEST, manifest_writer(spec))
 
 
-def read_manifest(out_dir: Path) -> StudySpec:
+def read_manifest_record(out_dir: Path) -> dict:
+    """``study.json`` as written (the study and its provenance); an input error where it is not a manifest."""
     path = Path(out_dir) / MANIFEST
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
@@ -226,21 +398,43 @@ def read_manifest(out_dir: Path) -> StudySpec:
     version = data.get("schema_version") if isinstance(data, dict) else None
     if version != SCHEMA_VERSION:
         raise InputError("--resume", f"{quote(str(path))} is of dataset version {quote(version)}, not {SCHEMA_VERSION}")
+    return data
+
+
+def read_manifest(out_dir: Path) -> StudySpec:
+    path = Path(out_dir) / MANIFEST
+    data = dict(read_manifest_record(out_dir))
+    data.pop("provenance", None)
     try:
         return StudySpec.from_json(data)
     except (TypeError, KeyError, ValueError, InputError) as err:
         raise InputError("--resume", f"{quote(str(path))} is not a study manifest: {err}") from None
 
 
+def dataset_files(out_dir: Path, spec: StudySpec | None = None) -> list[Path]:
+    """The chunk files of the dataset: with ``spec``, exactly its chunks' (a missing one is a FileNotFoundError)."""
+    if spec is None:
+        return sorted(path for _, _, path in _chunk_files_present(out_dir))
+    files = [chunk_path(out_dir, c, scheme) for c in range(spec.chunks) for scheme in spec.chunk_files(c)]
+    for path in files:
+        if not path.is_file():
+            raise FileNotFoundError(f"the study's file {path} is missing")
+    return files
+
+
 def read_results(out_dir: Path, spec: StudySpec | None = None) -> pa.Table:
-    """The dataset, sorted by run and scheme (the same table whatever order the chunks were written in).
+    """The dataset in memory, sorted by run, engine and scheme (the same table whatever order the chunks were
+    written in): for tests and small studies; the report reads the files with duckdb instead.
 
     With ``spec``, exactly its chunks are read (a missing one is an error); without, the chunk files present.
     """
-    chunks = range(spec.chunks) if spec is not None else sorted(completed_chunks(out_dir))
-    files = [str(chunk_path(out_dir, chunk)) for chunk in chunks]
-    table = ds.dataset(files, format="parquet", schema=SCHEMA).to_table() if files else SCHEMA.empty_table()
-    return table.sort_by(ROW_ORDER)
+    files = [str(p) for p in dataset_files(out_dir, spec)]
+    if not files:
+        return SCHEMA.empty_table()
+    partitioning = ds.partitioning(pa.schema([(PARTITION, pa.string())]), flavor="hive")
+    root = str(Path(out_dir) / DATASET_DIR)
+    table = ds.dataset(files, format="parquet", partitioning=partitioning, partition_base_dir=root).to_table()
+    return sorted_rows(table)
 
 
 def read_executions(out_dir: Path) -> list[dict]:

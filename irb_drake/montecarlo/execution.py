@@ -7,11 +7,14 @@
 * ``scheduler="tcp://HOST:PORT"`` sends the chunks to a running Dask
   scheduler, whose workers must have this package installed.
 
-Whatever the place, each chunk is :func:`.chunk.run_chunk` of (spec, index);
-the main process writes each finished chunk into the dataset as it arrives,
-so an interrupted study keeps every finished chunk and ``--resume`` runs only
-the others.  A worker lost mid-chunk is replaced by Dask and its chunk run
-again elsewhere, with the same result.
+Whatever the place, each chunk is :func:`.chunk.run_chunk` of (spec, index),
+and whoever runs it writes it into the dataset (:func:`.dataset.write_chunk`:
+the study folder must be a path every worker sees, a shared file system) and
+returns only the files' paths, row counts and checksums, which the client
+records; so an interrupted study keeps every finished chunk and ``--resume``
+runs only the others, and no chunk's rows travel.  A worker lost mid-chunk is
+replaced by Dask and its chunk run again elsewhere, with the same result.
+Workers of another version of this package are refused, in one line.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import math
 import os
 import re
 import signal
@@ -33,9 +37,18 @@ from pathlib import Path
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from irb_drake.errors import InputError, quote
+from irb_drake.io.outputs import tool_version
 from irb_drake.io.servers import DEFAULT_CONNECT_TIMEOUT_S
 from irb_drake.montecarlo.chunk import run_chunk
-from irb_drake.montecarlo.dataset import StudySpec, completed_chunks, pending_chunks, write_chunk
+from irb_drake.montecarlo.dataset import (
+    StudySpec,
+    completed_chunks,
+    pending_chunks,
+    provenance,
+    record_chunk,
+    write_chunk,
+    write_common_metadata,
+)
 
 _ADDRESS = re.compile(r"^tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.-]+):(\d{1,5})$")
 
@@ -58,6 +71,8 @@ class ExecutionReport:
     """From the first chunk sent to the last one written [s]."""
     startup_s: float = 0.0
     """Starting the local cluster or connecting to the scheduler, before that [s]."""
+    first_chunk_start_s: float = 0.0
+    """From the end of the start to the moment the first chunk began, where it ran [s] (nan: no chunk ran)."""
 
     @property
     def runs_per_s(self) -> float:
@@ -65,34 +80,63 @@ class ExecutionReport:
 
 
 class _Progress:
-    """A one-line progress bar on standard error: runs done and runs/s (a line per 10% when not a terminal)."""
+    """A one-line progress bar on standard error: runs done and runs/s (a line per 10% when not a terminal).
+    Within a chunk run here, the runs advance as its parts finish (a scheme's share of the runs each)."""
 
     def __init__(self, total_runs: int, enabled: bool):
-        self.total, self.done, self.enabled = total_runs, 0, enabled
+        self.total, self.done, self.enabled = total_runs, 0.0, enabled
         self.start = time.perf_counter()
         self.tty = sys.stderr.isatty()
         self._next_decile = 1
 
-    def advance(self, runs: int) -> None:
-        self.done += runs
+    def advance(self, runs: float) -> None:
+        self.done = min(self.total, self.done + runs)
         if not self.enabled:
             return
         elapsed = time.perf_counter() - self.start
         rate = self.done / elapsed if elapsed > 0 else 0.0
         width = 30
         filled = int(width * self.done / self.total) if self.total else width
-        line = f"study [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} runs, {rate:.0f} runs/s"
+        done = round(self.done)
+        line = f"study [{'#' * filled}{'.' * (width - filled)}] {done}/{self.total} runs, {rate:.0f} runs/s"
         if self.tty:
-            print("\r" + line, end="" if self.done < self.total else "\n", file=sys.stderr, flush=True)
+            print("\r" + line, end="" if done < self.total else "\n", file=sys.stderr, flush=True)
         elif self.done * 10 >= self._next_decile * self.total:
             print(line, file=sys.stderr, flush=True)
-            self._next_decile = self.done * 10 // self.total + 1
+            self._next_decile = int(self.done * 10 // self.total) + 1
 
 
-def _chunk_task(spec: StudySpec, chunk: int, threads: int | None):
+class VersionMismatch(RuntimeError):
+    """A worker runs another version of this package than the client."""
+
+
+def _chunk_task(spec: StudySpec, chunk: int, threads: int | None, out_dir: str, client_version: str):
+    """Run one chunk and write it into the study at ``out_dir``; when it began (the epoch [s]) and its files'
+    records."""
+    if _worker_version() != client_version:
+        raise VersionMismatch(f"a worker runs irb-drake {_worker_version()}, the client {client_version}")
     if threads is not None:  # the compiled engine's threads in this worker (irb_drake.compiled.engine_threads)
         os.environ["OMP_NUM_THREADS"] = str(threads)
-    return run_chunk(spec, chunk)
+    started = time.time()
+    return started, write_chunk(Path(out_dir), spec, chunk, run_chunk(spec, chunk))
+
+
+def _worker_version() -> str:
+    """This package's version where it runs (on a worker, the worker's)."""
+    from irb_drake.io.outputs import tool_version as installed
+
+    return installed()
+
+
+def _check_worker_versions(client, where: str) -> None:
+    """One line naming a worker of another package version, if there is one."""
+    mine = tool_version()
+    for address, theirs in sorted(client.run(_worker_version).items()):
+        if theirs != mine:
+            raise InputError(
+                "--scheduler", f"the worker {quote(address)} at {quote(where)} runs irb-drake {quote(theirs)}, "
+                f"this client {quote(mine)}: install the same version everywhere",
+            )  # fmt: skip
 
 
 _DASK_LOGGERS = ("distributed", "tornado", "bokeh")
@@ -203,25 +247,30 @@ def run_chunks(
 
     ``on_chunk(chunk, client)`` is called after each chunk is written (``client`` is None in process).
     """
-    done = {c for c in completed_chunks(out_dir) if c < spec.chunks}
+    done = completed_chunks(out_dir, spec)
     total_runs = spec.runs - sum(spec.chunk_runs(c) for c in done)
     total_chunks = spec.chunks - len(done)
     start = time.perf_counter()
 
     written: list[int] = []
+    write_common_metadata(out_dir, spec, provenance())
 
-    def finished(chunk: int, table, client) -> None:
-        write_chunk(out_dir, chunk, table)
+    def finished(chunk: int, files: list[dict], client) -> None:
+        record_chunk(out_dir, chunk, files)
         written.append(chunk)
-        bar.advance(spec.chunk_runs(chunk))
         if on_chunk is not None:
             on_chunk(chunk, client)
 
     if workers is None and scheduler is None:
         bar = _Progress(total_runs, progress)
+        first = math.nan
         for chunk in pending_chunks(spec, done):
-            finished(chunk, run_chunk(spec, chunk), None)
-        return ExecutionReport("in process", len(written), bar.done, time.perf_counter() - start)
+            if math.isnan(first):
+                first = time.perf_counter() - start
+            table = run_chunk(spec, chunk, progress=bar.advance)
+            finished(chunk, write_chunk(out_dir, spec, chunk, table), None)
+        runs_run = sum(spec.chunk_runs(c) for c in written)
+        return ExecutionReport("in process", len(written), runs_run, time.perf_counter() - start, 0.0, first)
 
     from distributed import Client, as_completed
 
@@ -231,14 +280,26 @@ def run_chunks(
         cluster = _start_local_cluster(workers)
         client = Client(cluster, set_as_default=False)
         client.register_plugin(_QuietWorker())
+        try:
+            _check_worker_versions(client, "the local cluster")
+        except BaseException:
+            client.close()
+            cluster.close()
+            raise
         threads = max(1, (os.cpu_count() or 1) // max(1, workers or 1))
         where = f"LocalCluster of {workers} worker{'s' * (workers != 1)}"
     else:
         client = _connect(scheduler, connect_timeout_s)
         threads, where = None, scheduler
+        try:
+            _check_worker_versions(client, where)
+        except BaseException:
+            client.close()
+            raise
     startup_s = time.perf_counter() - start
     bar = _Progress(total_runs, progress)
     start = time.perf_counter()
+    started_epoch, first_started = time.time(), math.inf
     identity = spec.identity()  # task keys: two studies on one scheduler never share a result
     pending = pending_chunks(spec, done)
     futures: dict = {}
@@ -260,7 +321,8 @@ def run_chunks(
         window = _IN_FLIGHT_PER_THREAD * max(1, sum(client.nthreads().values()))  # workers may join later
         submitted = []
         while len(futures) < window and (chunk := next(pending, None)) is not None:
-            future = client.submit(_chunk_task, spec, chunk, threads, key=f"irb-drake-study-{identity}-{chunk}")
+            future = client.submit(_chunk_task, spec, chunk, threads, str(Path(out_dir).resolve()), tool_version(),
+                                   key=f"irb-drake-study-{identity}-{chunk}")  # fmt: skip
             futures[future] = chunk
             submitted.append(future)
         return submitted
@@ -270,13 +332,23 @@ def run_chunks(
             queue = as_completed(top_up(), loop=client.loop)
         for future in queue:
             with scheduler_calls():
-                table = future.result()
+                try:
+                    began, files = future.result()
+                except VersionMismatch as err:
+                    raise InputError(
+                        "--scheduler", f"{err} at {quote(where)}: install the same version everywhere"
+                    ) from None
                 future.release()
-            finished(futures.pop(future), table, client)
+            chunk = futures.pop(future)
+            first_started = min(first_started, began)
+            finished(chunk, files, client)
+            bar.advance(spec.chunk_runs(chunk))
             with scheduler_calls():
                 queue.update(top_up())
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
-    return ExecutionReport(where, len(written), bar.done, time.perf_counter() - start, startup_s)
+    runs_run = sum(spec.chunk_runs(c) for c in written)
+    first = first_started - started_epoch if written else math.nan
+    return ExecutionReport(where, len(written), runs_run, time.perf_counter() - start, startup_s, first)

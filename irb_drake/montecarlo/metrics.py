@@ -42,8 +42,11 @@ ESTIMATE_METRICS = {
         "the matrix the estimator tracks, W J, by a full SVD): the estimate follows the other singular value"
     ),
     "time_estimate_missed_s": "time within such episodes [s]",
-    "faulted": "1 if the fault gate tripped in the run",
+    "faulted": "whether the fault gate tripped in the run",
 }
+#: The metrics that are counts, and flags: stored as integers and booleans.
+COUNT_METRICS = ("crossings_detected", "estimate_misses")
+FLAG_METRICS = ("faulted",)
 
 
 def run_metrics(

@@ -1,25 +1,30 @@
-"""``study.md`` and its figures, computed from the study's dataset.
+"""``study.md`` and its figures, computed from the study's dataset with duckdb, in bounded memory.
 
-Medians and tails come with distribution-free confidence intervals from order
-statistics (the binomial count of samples below a quantile, in its normal
-approximation); rates come with Wilson score intervals.  Every number and
-every threshold in the text is read from the dataset, the manifest or the
-code's constants.
+The report never holds the dataset: duckdb reads the Parquet files (a scheme's folder at a time where it can)
+under :data:`MEMORY_LIMIT`, spilling to a temporary folder beside it, and returns only counts and the order
+statistics the report prints.  Quantiles are exact order statistics: the ``p`` quantile of n values is the one
+of rank ``ceil(n p)`` (the inverted empirical distribution function; for the median of an even n, the lower of
+the middle two, where pandas and duckdb's ``median`` average them).  Their confidence intervals are
+distribution-free, from exact binomial ranks (:func:`quantile_ranks`); where n is too small for the level, the
+side that no order statistic bounds reads "n/a".  Rates come with Wilson score intervals.  Every cell states its
+n.  Every number and every threshold in the text is read from the dataset, the manifest or the code's constants.
 """
 
 from __future__ import annotations
 
 import math
+import tempfile
+from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.compute as pc
+from scipy import stats
 
 from irb_drake.io.outputs import Writer
 from irb_drake.model.kinematics import elbow_singular_q3
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
-from irb_drake.montecarlo.dataset import DATASET_DIR, SCHEMA, StudySpec
+from irb_drake.montecarlo.dataset import DATASET_DIR, PARTITION, SCHEMA, StudySpec, dataset_files
 from irb_drake.montecarlo.trajectories import (
     BLEND_FRACTION,
     DURATION_GRID_S,
@@ -31,7 +36,7 @@ from irb_drake.montecarlo.trajectories import (
 from irb_drake.schemes.catalog import SCHEMES
 from irb_drake.studies.paper_report import table_cell
 
-#: Confidence level of every interval in the report, and its normal quantile.
+#: Confidence level of every interval in the report, and its normal quantile (for Wilson's intervals).
 CONFIDENCE = 0.95
 _Z = 1.959963984540054
 #: Tail quantile reported beside the median.
@@ -39,22 +44,47 @@ TAIL = 0.99
 REPORT = "study.md"
 FIGURE_ECDF = "figures/study_ecdf.png"
 FIGURE_KINDS = "figures/study_kinds.png"
+#: What duckdb may hold in memory while it reads the dataset.
+MEMORY_LIMIT = "512MB"
+#: Points of a scheme's empirical distribution function in the figure: below this many runs, every run.
+ECDF_POINTS = 400
+
+
+def quantile_ranks(n: int, p: float, confidence: float = CONFIDENCE) -> tuple[int, int | None, int | None]:
+    """1-based ranks of the ``p`` quantile of n values and of its confidence interval's bounds.
+
+    The estimate is rank ``ceil(n p)``.  With B the binomial distribution of n trials of probability p (the count
+    of values below the quantile), the lower bound is the order statistic of the largest rank l with
+    ``P(B < l) <= (1 - confidence) / 2`` and the upper one of the smallest rank u with
+    ``P(B >= u) <= (1 - confidence) / 2``: ``P(X_(l) <= x_p <= X_(u)) >= confidence`` for any continuous
+    distribution.  None where no rank qualifies (n too small for the level on that side).
+    """
+    if n <= 0:
+        raise ValueError("no values")
+    alpha = (1.0 - confidence) / 2.0
+    estimate = min(n, max(1, math.ceil(n * p - 1e-12)))
+    # P(B < l) = cdf(l - 1): the largest l in 1..n with cdf(l - 1) <= alpha
+    l_rank = int(stats.binom.ppf(alpha, n, p))  # the smallest k with cdf(k) >= alpha
+    while l_rank >= 1 and stats.binom.cdf(l_rank - 1, n, p) > alpha:
+        l_rank -= 1
+    while l_rank + 1 <= n and stats.binom.cdf(l_rank, n, p) <= alpha:
+        l_rank += 1
+    # P(B >= u) = sf(u - 1): the smallest u in 1..n with sf(u - 1) <= alpha
+    u_rank = int(stats.binom.isf(alpha, n, p)) + 1
+    while u_rank - 1 >= 1 and stats.binom.sf(u_rank - 2, n, p) <= alpha:
+        u_rank -= 1
+    while u_rank <= n and stats.binom.sf(u_rank - 1, n, p) > alpha:
+        u_rank += 1
+    return estimate, (l_rank if l_rank >= 1 else None), (u_rank if u_rank <= n else None)
 
 
 def quantile_interval(values: np.ndarray, p: float) -> tuple[float, float, float]:
-    """The ``p`` quantile of ``values`` and a distribution-free confidence interval for it.
-
-    The estimate is an order statistic (the inverted empirical distribution function); the interval is
-    bounded by the order statistics of ranks ``n p -+ z sqrt(n p (1 - p))``.
-    """
+    """The ``p`` quantile of ``values`` and its confidence interval (:func:`quantile_ranks`), NaN where none."""
     x = np.sort(np.asarray(values, dtype=float))
-    n = len(x)
-    if n == 0:
+    if len(x) == 0:
         return math.nan, math.nan, math.nan
-    half = _Z * math.sqrt(n * p * (1 - p))
-    lo = min(n - 1, max(0, math.floor(n * p - half)))
-    hi = min(n - 1, max(0, math.ceil(n * p + half)))
-    return float(np.quantile(x, p, method="inverted_cdf")), float(x[lo]), float(x[hi])
+    estimate, lo, hi = quantile_ranks(len(x), p)
+    return float(x[estimate - 1]), (float(x[lo - 1]) if lo else math.nan), (float(x[hi - 1]) if hi else math.nan)
 
 
 def rate_interval(successes: int, n: int) -> tuple[float, float, float]:
@@ -67,19 +97,76 @@ def rate_interval(successes: int, n: int) -> tuple[float, float, float]:
     return p, max(0.0, centre - half), min(1.0, centre + half)
 
 
-def _column(table: pa.Table, name: str) -> np.ndarray:
-    return table[name].to_numpy(zero_copy_only=False)
+class StudyQuery:
+    """duckdb over the study's Parquet files, in bounded memory: counts and exact order statistics per group."""
 
+    def __init__(self, files: Iterable[Path], scratch: Path):
+        import duckdb
 
-def _select(table: pa.Table, **equal) -> pa.Table:
-    for name, value in equal.items():
-        table = table.filter(pc.equal(table[name], value))
-    return table
+        self.files = [str(p) for p in files]
+        self.db = duckdb.connect(config={"memory_limit": MEMORY_LIMIT, "temp_directory": str(scratch),
+                                         "preserve_insertion_order": False})  # fmt: skip
+        if self.files:
+            listing = "[" + ", ".join("'" + f.replace("'", "''") + "'" for f in self.files) + "]"
+            self.db.execute(
+                f"CREATE VIEW rows AS SELECT * FROM read_parquet({listing}, hive_partitioning = true, "
+                f"hive_types = {{'{PARTITION}': VARCHAR}})"
+            )
+        else:
+            columns = ", ".join(f"CAST(NULL AS VARCHAR) AS {f.name}" for f in SCHEMA)
+            self.db.execute(f"CREATE VIEW rows AS SELECT {columns} WHERE false")
 
+    def rows(self, sql: str, *params) -> list[tuple]:
+        return self.db.execute(sql, list(params)).fetchall()
 
-def _schemes(table: pa.Table) -> list[str]:
-    present = set(table["scheme"].to_pylist())
-    return [name for name in SCHEMES if name in present]
+    def count(self, where: str = "true") -> int:
+        return self.rows(f"SELECT count(*) FROM rows WHERE {where}")[0][0]
+
+    def distinct(self, column: str, where: str = "true") -> list:
+        return [r[0] for r in self.rows(f"SELECT DISTINCT {column} FROM rows WHERE {where} ORDER BY 1")]
+
+    def order_statistics(self, column: str, groups: tuple[str, ...], wanted: dict[tuple, list[int]],
+                         where: str = "true") -> dict[tuple, dict[int, float]]:  # fmt: skip
+        """The values of 1-based ranks ``wanted[group]`` of ``column`` (nulls left out) within each group (a tuple
+        of the ``groups`` columns' values), in one pass: ``{group: {rank: value}}``."""
+        table = pa.table({
+            **{g: [key[i] for key, ranks in wanted.items() for _ in ranks] for i, g in enumerate(groups)},
+            "r": [r for ranks in wanted.values() for r in ranks],
+        })  # fmt: skip
+        if table.num_rows == 0:
+            return {}
+        self.db.register("wanted", table)
+        keys = ", ".join(groups)
+        partition = f"PARTITION BY {keys}" if groups else ""
+        result = self.rows(
+            f"SELECT {keys + ',' if keys else ''} s.r, s.x FROM (SELECT {keys + ',' if keys else ''} {column} AS x, "
+            f"row_number() OVER ({partition} ORDER BY {column}) AS r FROM rows WHERE {column} IS NOT NULL AND "
+            f"({where})) s JOIN wanted USING ({keys + ',' if keys else ''} r)"
+        )
+        self.db.unregister("wanted")
+        out: dict[tuple, dict[int, float]] = {}
+        for row in result:
+            out.setdefault(tuple(row[: len(groups)]), {})[row[-2]] = float(row[-1])
+        return out
+
+    def quantiles(self, column: str, groups: tuple[str, ...], ps: tuple[float, ...], where: str = "true"):
+        """Per group: n and, for each p of ``ps``, the quantile and its interval bounds (NaN where none)."""
+        keys = ", ".join(groups)
+        counts = self.rows(
+            f"SELECT {keys + ',' if keys else ''} count({column}) FROM rows WHERE ({where}) "
+            f"{'GROUP BY ' + keys if keys else ''}"
+        )
+        ranks = {tuple(r[:-1]): [quantile_ranks(r[-1], p) for p in ps] for r in counts if r[-1] > 0}
+        wanted = {key: sorted({x for triple in rs for x in triple if x}) for key, rs in ranks.items()}
+        values = self.order_statistics(column, groups, wanted, where)
+        out = {tuple(r[:-1]): (r[-1], [(math.nan,) * 3] * len(ps)) for r in counts}
+        for key, rs in ranks.items():
+            got = values.get(key, {})
+            out[key] = (
+                out[key][0],
+                [tuple(got[x] if x else math.nan for x in triple) for triple in rs],
+            )
+        return out
 
 
 def _fmt(x: float, digits: int = 3) -> str:
@@ -88,155 +175,203 @@ def _fmt(x: float, digits: int = 3) -> str:
     return f"{x:.{digits}g}" if abs(x) < 1e4 else f"{x:.3e}"
 
 
-def _median_tail(values: np.ndarray, digits: int = 3) -> str:
-    m, m_lo, m_hi = quantile_interval(values, 0.5)
-    t, t_lo, t_hi = quantile_interval(values, TAIL)
-    median = f"{_fmt(m, digits)} [{_fmt(m_lo, digits)}, {_fmt(m_hi, digits)}]"
-    return median + f" | {_fmt(t, digits)} [{_fmt(t_lo, digits)}, {_fmt(t_hi, digits)}]"
+def _interval(triple: tuple[float, float, float]) -> str:
+    return f"{_fmt(triple[0])} [{_fmt(triple[1])}, {_fmt(triple[2])}]"
 
 
-def _rate(flags: np.ndarray) -> str:
-    p, lo, hi = rate_interval(int(np.sum(flags)), len(flags))
-    return f"{100 * p:.2f}% [{100 * lo:.2f}, {100 * hi:.2f}]"
+def _rate(successes: int, n: int) -> str:
+    p, lo, hi = rate_interval(successes, n)
+    if n == 0:
+        return "n/a"
+    return f"{100 * p:.2f}% [{100 * lo:.2f}, {100 * hi:.2f}], n = {n}"
 
 
-def _scheme_table(table: pa.Table) -> list[str]:
+def _schemes(query: StudyQuery) -> list[str]:
+    present = set(query.distinct(PARTITION))
+    return [name for name in SCHEMES if name in present]
+
+
+def _quote(value: str) -> str:
+    return "'" + str(value).replace("'", "''") + "'"
+
+
+def _scheme_table(query: StudyQuery, schemes: list[str]) -> list[str]:
     tail = f"p{round(100 * TAIL)}"
+    error = query.quantiles("final_translation_error_m", (PARTITION,), (0.5, TAIL), "target_reachable")
+    speed = query.quantiles("peak_speed_fraction", (PARTITION,), (0.5, TAIL))
+    singular = query.quantiles("time_singular_s", (PARTITION,), (0.5,))
+    counts = {
+        r[0]: r[1:]
+        for r in query.rows(
+            f"SELECT {PARTITION}, count(*), count_if(time_saturated_s > 0), count(estimate_misses), "
+            f"count_if(estimate_misses > 0) FROM rows GROUP BY {PARTITION}"
+        )
+    }
     lines = [
-        f"| scheme | runs | final translation error, reachable targets [m]: median | {tail} | "
-        f"peak speed / limit: median | {tail} | runs saturating | time singular [s]: median "
+        f"| scheme | runs | final translation error, reachable targets [m]: median | {tail} "
+        f"| peak speed / limit: median | {tail} | runs saturating | time singular [s]: median "
         "| runs with an estimate miss |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for name in _schemes(table):
-        rows = _select(table, scheme=name)
-        reachable = _select(rows, target_reachable=True)
-        misses = _column(rows, "estimate_misses")
-        miss = "n/a" if np.all(np.isnan(misses.astype(float))) else _rate(misses > 0)
+    for name in schemes:
+        n, saturating, with_estimates, missing = counts[name]
+        e_n, (e_median, e_tail) = error.get((name,), (0, [(math.nan,) * 3] * 2))
+        s_n, (s_median, s_tail) = speed[(name,)]
+        miss = _rate(missing, with_estimates) if with_estimates else "n/a (no estimate)"
         lines.append(
-            f"| {SCHEMES[name].label} (`{name}`) | {rows.num_rows} | "
-            f"{_median_tail(_column(reachable, 'final_translation_error_m'))} | "
-            f"{_median_tail(_column(rows, 'peak_speed_fraction'))} | "
-            f"{_rate(_column(rows, 'time_saturated_s') > 0)} | "
-            f"{_median_of('time_singular_s')(rows)} | {miss} |"
+            f"| {SCHEMES[name].label} (`{name}`) | {n} | {_interval(e_median)}, n = {e_n} | {_interval(e_tail)} "
+            f"| {_interval(s_median)}, n = {s_n} | {_interval(s_tail)} | {_rate(saturating, n)} "
+            f"| {_fmt(singular[(name,)][1][0][0])}, n = {n} | {miss} |"
         )
     return lines
 
 
-def _per_kind(table: pa.Table, title: str, schemes: list[str], cell) -> list[str]:
-    """A table of one statistic, ``cell(values of a scheme and kind)``, per singularity kind and scheme."""
+def _per_kind(title: str, schemes: list[str], cells: dict[tuple, str]) -> list[str]:
+    """A table of one statistic per singularity kind (rows) and scheme (columns)."""
     out = [title, "", "| kind | " + " | ".join(f"`{s}`" for s in schemes) + " |", "|---|" + "---|" * len(schemes)]
     for kind in SINGULARITY_KINDS:
-        cells = [cell(_select(table, scheme=s, kind=kind)) for s in schemes]
-        out.append(f"| {kind} | " + " | ".join(cells) + " |")
+        out.append(f"| {kind} | " + " | ".join(cells.get((s, kind), "n/a") for s in schemes) + " |")
     return [*out, ""]
 
 
-def _median_of(name: str):
-    return lambda rows: _fmt(quantile_interval(_column(rows, name), 0.5)[0])
+def _median_cells(query: StudyQuery, column: str) -> dict[tuple, str]:
+    medians = query.quantiles(column, (PARTITION, "kind"), (0.5,))
+    return {key: f"{_fmt(q[0][0])} (n {n})" for key, (n, q) in medians.items()}
 
 
-def _share_of(name: str, digits: int):
-    def cell(rows: pa.Table) -> str:
-        values = _column(rows, name)
-        return f"{100 * np.mean(values > 0):.{digits}f}%" if len(values) else "n/a"
-
-    return cell
+def _share_cells(query: StudyQuery, column: str, digits: int) -> dict[tuple, str]:
+    rows = query.rows(f"SELECT {PARTITION}, kind, count({column}), count_if({column} > 0) FROM rows GROUP BY ALL")
+    return {(s, k): f"{100 * hit / n:.{digits}f}% (n {n})" for s, k, n, hit in rows if n}
 
 
-def _kind_tables(table: pa.Table) -> list[str]:
-    schemes = _schemes(table)
+def _kind_tables(query: StudyQuery, schemes: list[str]) -> list[str]:
     ours = [s for s in schemes if SCHEMES[s].batchable]
     return [
-        *_per_kind(table, "Median final translation error [m], all targets (reachable or not):", schemes,
-                   _median_of("final_translation_error_m")),
-        *_per_kind(table, "Median peak joint speed / its limit:", schemes, _median_of("peak_speed_fraction")),
-        *_per_kind(table, "Share of runs that saturate a joint:", schemes, _share_of("time_saturated_s", 1)),
-        *_per_kind(table, "Median time with sigma6 < epsilon [s]:", schemes, _median_of("time_singular_s")),
-        *_per_kind(table, "Share of runs with an estimate miss (our controller):", ours,
-                   _share_of("estimate_misses", 2)),
+        *_per_kind("Median final translation error [m], all targets (reachable or not):", schemes,
+                   _median_cells(query, "final_translation_error_m")),
+        *_per_kind("Median peak joint speed / its limit:", schemes, _median_cells(query, "peak_speed_fraction")),
+        *_per_kind("Share of runs that saturate a joint:", schemes, _share_cells(query, "time_saturated_s", 1)),
+        *_per_kind("Median time with sigma6 < epsilon [s]:", schemes, _median_cells(query, "time_singular_s")),
+        *_per_kind("Share of runs with an estimate miss (our controller):", ours,
+                   _share_cells(query, "estimate_misses", 2)),
     ]  # fmt: skip
 
 
-def _trajectory_table(table: pa.Table) -> list[str]:
-    reference = _select(table, scheme="dls-exact") if "dls-exact" in _schemes(table) else table
+def _trajectory_table(query: StudyQuery, schemes: list[str]) -> list[str]:
+    reference = "dls-exact" if "dls-exact" in schemes else schemes[0]
+    where = f"{PARTITION} = {_quote(reference)}"
+    duration = query.quantiles("duration_s", ("kind",), (0.5,), where)
+    sigma = query.quantiles("min_sigma6", ("kind",), (0.5,), where)
+    extra = {r[0]: r[1:] for r in query.rows(
+        f"SELECT kind, count(*), avg(target_reachable::INT), max(min_sigma6) FROM rows WHERE {where} GROUP BY kind"
+    )}  # fmt: skip
     lines = [
-        "| kind | runs | target reachable | duration [s]: median "
-        "| min sigma6 along the run (`dls-exact`): median | max |",
+        f"| kind | runs | target reachable | duration [s]: median | min sigma6 along the run (`{reference}`): median "
+        "| max |",
         "|---|---|---|---|---|---|",
     ]
     for kind in SINGULARITY_KINDS:
-        rows = _select(reference, kind=kind)
-        if rows.num_rows == 0:
+        if kind not in extra:
             continue
-        sigma = _column(rows, "min_sigma6")
+        n, reachable, largest = extra[kind]
         lines.append(
-            f"| {kind} | {rows.num_rows} | {100 * _column(rows, 'target_reachable').mean():.0f}% | "
-            f"{np.median(_column(rows, 'duration_s')):.2f} | {_fmt(np.median(sigma))} | {_fmt(sigma.max())} |"
+            f"| {kind} | {n} | {100 * reachable:.0f}% | {_fmt(duration[(kind,)][1][0][0])} "
+            f"| {_fmt(sigma[(kind,)][1][0][0])} | {_fmt(largest)} |"
         )
     return lines
 
 
-def _plot_ecdf(table: pa.Table, path: Path) -> None:
+#: Each scheme's line in the figures: a dash pattern and width of its own, so that where two lie on each other
+#: both show.
+_DASHES = [(None, None), (6, 2), (2, 2), (8, 2, 2, 2), (4, 4), (1, 1), (10, 3), (3, 1, 1, 1), (5, 1), (2, 4)]
+
+
+def _line_style(i: int) -> dict:
+    dashes = _DASHES[i % len(_DASHES)]
+    style: dict = {"lw": 2.6 - 0.18 * (i % 10)}
+    if dashes != (None, None):
+        style["dashes"] = dashes
+    return style
+
+
+def _ecdf_points(query: StudyQuery, column: str, where: str, positive: bool) -> tuple[np.ndarray, np.ndarray]:
+    """A scheme's empirical distribution function: every value below :data:`ECDF_POINTS` runs, else the order
+    statistics at :data:`ECDF_POINTS` evenly spaced shares."""
+    if positive:
+        where = f"({where}) AND {column} > 0"
+    n = query.count(f"({where}) AND {column} IS NOT NULL")
+    if n == 0:
+        return np.empty(0), np.empty(0)
+    ranks = list(range(1, n + 1)) if n <= ECDF_POINTS else sorted({math.ceil(n * k / ECDF_POINTS) for k in
+                                                                    range(1, ECDF_POINTS + 1)})  # fmt: skip
+    values = query.order_statistics(column, (), {(): ranks}, where).get((), {})
+    return np.array([values[r] for r in ranks]), np.array(ranks) / n
+
+
+def _plot_ecdf(query: StudyQuery, schemes: list[str], path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     panels = [
-        ("final_translation_error_m", "final translation error [m], reachable targets", True, True),
-        ("peak_speed_fraction", "peak joint speed / its limit", False, False),
-        ("time_saturated_s", "time at a speed limit [s], runs that saturate", False, False),
-        ("time_singular_s", "time with sigma6 < epsilon [s]", False, False),
+        ("final_translation_error_m", "final translation error [m], reachable targets", "target_reachable", True),
+        ("peak_speed_fraction", "peak joint speed / its limit", "true", False),
+        ("time_saturated_s", "time at a speed limit [s], runs that saturate", "true", False),
+        ("time_singular_s", "time with sigma6 < epsilon [s]", "true", False),
     ]
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    fig, axes = plt.subplots(2, 2, figsize=(12, 9))
     colours = plt.get_cmap("tab10")
-    for ax, (name, label, reachable_only, log) in zip(axes.ravel(), panels, strict=True):
-        for i, scheme in enumerate(_schemes(table)):
-            rows = _select(table, scheme=scheme)
-            if reachable_only:
-                rows = _select(rows, target_reachable=True)
-            x = np.sort(_column(rows, name))
-            if name == "time_saturated_s":
-                x = x[x > 0]
+    for ax, (name, label, where, log) in zip(axes.ravel(), panels, strict=True):
+        for i, scheme in enumerate(schemes):
+            x, share = _ecdf_points(query, name, f"{PARTITION} = {_quote(scheme)} AND {where}",
+                                    name == "time_saturated_s")  # fmt: skip
             if len(x) == 0:
                 continue
-            style = "-" if SCHEMES[scheme].batchable else "--"
-            ax.step(x, np.arange(1, len(x) + 1) / len(x), where="post", ls=style, color=colours(i % 10), label=scheme)
+            if log:
+                x = np.maximum(x, 1e-9)
+            tag = f"{scheme} (n {len(x) if len(x) < ECDF_POINTS else 'many'})"
+            if len(x) < 20:  # a few runs (the Diagram subsample): points, not a curve
+                ax.plot(x, share, ls="none", marker="os^vD<>ph*"[i % 10], ms=6, color=colours(i % 10), label=tag)
+            else:
+                ax.step(x, share, where="post", color=colours(i % 10), label=scheme, **_line_style(i))
         ax.set_xlabel(label)
         ax.set_ylabel("share of runs")
         if log:
             ax.set_xscale("log")
         ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=8)
-    fig.suptitle("Empirical distribution functions, all kinds (dashed: Diagram subsample)", fontsize=11)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, ncol=2)
+    fig.suptitle("Empirical distribution functions, all kinds (each scheme its own dash pattern; few runs: points)",
+                 fontsize=11)  # fmt: skip
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
-def _plot_kinds(table: pa.Table, path: Path) -> None:
+def _plot_kinds(query: StudyQuery, schemes: list[str], path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    ours = [s for s in schemes if SCHEMES[s].batchable]
+    spread = query.quantiles("final_translation_error_m", (PARTITION, "kind"), (0.05, 0.5, 0.95))
     fig, axes = plt.subplots(2, 3, figsize=(13, 7), sharey=True)
-    schemes = [s for s in _schemes(table) if SCHEMES[s].batchable]
     for ax, kind in zip(axes.ravel(), SINGULARITY_KINDS, strict=True):
-        data = [
-            np.log10(np.maximum(_column(_select(table, scheme=s, kind=kind), "final_translation_error_m"), 1e-6))
-            for s in schemes
-        ]
-        keep = [i for i, d in enumerate(data) if len(d)]
-        if keep:
-            ax.violinplot([data[i] for i in keep], positions=keep, showmedians=True)
-        ax.set_xticks(range(len(schemes)), schemes, rotation=45, fontsize=8)
+        for i, scheme in enumerate(ours):
+            n, q = spread.get((scheme, kind), (0, []))
+            if not n:
+                continue
+            low, mid, high = (np.log10(max(t[0], 1e-6)) for t in q)
+            ax.errorbar([i], [mid], yerr=[[mid - low], [high - mid]], fmt="o", capsize=4)
+        ax.set_xticks(range(len(ours)), ours, rotation=45, fontsize=8)
         ax.set_title(kind, fontsize=10)
         ax.grid(alpha=0.3)
     for ax in axes[:, 0]:
         ax.set_ylabel("log10 final translation error [m]")
-    fig.suptitle("Final translation error by singularity kind (all targets)", fontsize=11)
+    fig.suptitle("Final translation error by singularity kind (all targets): median, 5th and 95th percentiles",
+                 fontsize=11)  # fmt: skip
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -249,34 +384,28 @@ def _schema_lines() -> list[str]:
     return lines
 
 
-def _command(spec: StudySpec) -> str:
+def study_markdown(query: StudyQuery, spec: StudySpec, executions: list[dict], command: str) -> str:
+    """The report of a finished study; ``command`` is the command line that ran it."""
     p = spec.parameters
-    return (
-        f"irb-drake study --runs {spec.runs} --seed {spec.seed} --chunk-size {spec.chunk_size} "
-        f"--diagram-every {spec.diagram_every} --epsilon {p.epsilon:g} --lambda-max {p.lambda_max:g} "
-        f"--w-min {p.w_min:g} --feedback-gain {p.feedback_gain:g} --docs docs"
-    )
-
-
-def study_markdown(table: pa.Table, spec: StudySpec, executions: list[dict]) -> str:
-    """The report of a finished study."""
-    p = spec.parameters
-    runs = len(set(table["run"].to_pylist()))
-    sampled = _select(table, engine="diagram")
-    sampled_runs = len(set(sampled["run"].to_pylist()))
+    schemes = _schemes(query)
+    rows = query.count()
+    runs = query.rows("SELECT count(DISTINCT run) FROM rows")[0][0]
+    sampled_rows = query.count("engine = 'diagram'")
+    sampled_runs = query.rows("SELECT count(DISTINCT run) FROM rows WHERE engine = 'diagram'")[0][0]
     lines = [
         "# Monte Carlo singularity study",
         "",
-        f"Generated by `{_command(spec)}`.",
+        f"Generated by `{command}`.",
         "",
         f"* {runs} runs of the IRb 2000 with the batch engine, each with {len(spec.batch_schemes)} schemes "
-        f"({', '.join(f'`{s}`' for s in spec.batch_schemes)}): {table.num_rows - sampled.num_rows} simulations.",
+        f"({', '.join(f'`{s}`' for s in spec.batch_schemes)}): {rows - sampled_rows} simulations.",
         f"* Through the Drake Diagram, one run in {spec.diagram_every} ({sampled_runs} runs: every "
         f"{spec.diagram_every}th block of {len(SINGULARITY_KINDS)} runs, one of each kind) also with "
-        f"{', '.join(f'`{s}`' for s in spec.diagram_schemes) or 'no scheme'}: {sampled.num_rows} simulations.",
+        f"{', '.join(f'`{s}`' for s in spec.diagram_schemes) or 'no scheme'}: {sampled_rows} simulations.",
         f"* Parameters: epsilon {p.epsilon:g}, lambda_max {p.lambda_max:g}, w_min {p.w_min:g}, "
         f"feedback gain {p.feedback_gain:g} 1/s, gain shaping {p.gain_shaping}, control period "
-        f"{CONTROL_PERIOD_S * 1e3:g} ms; seed {spec.seed}, {spec.chunks} chunks of {spec.chunk_size} runs.",
+        f"{CONTROL_PERIOD_S * 1e3:g} ms; seed {spec.seed}, {spec.chunks} chunks of {spec.chunk_size} runs; run r "
+        "draws from its own generator, `default_rng([seed, r])`, whatever the chunk size.",
     ]
     for e in executions:
         if e["chunks_run"]:
@@ -299,26 +428,32 @@ def study_markdown(table: pa.Table, spec: StudySpec, executions: list[dict]) -> 
         f"({IRB2000.q_max_rad[2]:g} rad); the elbow's kinematic singularities, q3 = "
         f"{', '.join(f'{x:.3f}' for x in elbow)} rad, lie outside its range.",
         "",
-        *_trajectory_table(table),
+        *_trajectory_table(query, schemes),
         "",
         "## By scheme",
         "",
-        f"Medians and {round(100 * TAIL)}th percentiles with {round(100 * CONFIDENCE)}% confidence intervals in "
-        "brackets (order statistics); shares with Wilson intervals.",
+        f"Medians and {round(100 * TAIL)}th percentiles, each with its {round(100 * CONFIDENCE)}% confidence "
+        "interval in brackets and its n. A quantile is an order statistic: the p quantile of n values is the one "
+        "of rank ceil(n p), so the median of an even n is the lower of the middle two (pandas and duckdb's "
+        "`median` average them). The intervals are distribution-free, bounded by the order statistics of exact "
+        "binomial ranks; a bound reads n/a where n is too small for the level (the 99th percentile's upper bound "
+        f"needs n >= {_smallest_n(TAIL)}). Shares come with Wilson intervals.",
         "",
-        *_scheme_table(table),
+        *_scheme_table(query, schemes),
         "",
         f"![ECDFs]({FIGURE_ECDF})",
         "",
         "## By singularity kind",
         "",
-        *_kind_tables(table),
+        *_kind_tables(query, schemes),
         "",
         f"![by kind]({FIGURE_KINDS})",
         "",
         f"## The dataset: `{DATASET_DIR}`",
         "",
-        f"One Parquet file per chunk, one row per run and scheme ({table.num_rows} rows here):",
+        f"A Hive-partitioned Parquet dataset, a folder per scheme (`{PARTITION}=NAME`), a file per chunk and "
+        f"scheme, one row per run and scheme ({rows} rows here); its `_common_metadata` and every file hold the "
+        "study and the provenance (package and library versions, commit, time) in their key-value metadata:",
         "",
         *_schema_lines(),
         "",
@@ -326,11 +461,34 @@ def study_markdown(table: pa.Table, spec: StudySpec, executions: list[dict]) -> 
     return "\n".join(lines)
 
 
-def study_writers(table: pa.Table, spec: StudySpec, executions: list[dict]) -> dict[str, Writer]:
-    """Writers of ``study.md`` and its figures, by path relative to the output (or documents) folder."""
-    text = study_markdown(table, spec, executions)
+def _smallest_n(p: float) -> int:
+    """The smallest n for which the ``p`` quantile's interval has an upper bound."""
+    n = 1
+    while quantile_ranks(n, p)[2] is None:
+        n += 1
+    return n
+
+
+def study_writers(out_dir: Path, spec: StudySpec, executions: list[dict], command: str) -> dict[str, Writer]:
+    """Writers of ``study.md`` and its figures, by path relative to the output (or documents) folder, computed
+    from the dataset of ``spec`` in ``out_dir`` when they are first called."""
+    files = dataset_files(out_dir, spec)
+    computed: dict = {}
+
+    def query() -> StudyQuery:
+        if "query" not in computed:
+            scratch = tempfile.TemporaryDirectory(prefix="irb-drake-report-")
+            computed["scratch"] = scratch
+            computed["query"] = StudyQuery(files, Path(scratch.name))
+        return computed["query"]
+
+    def text() -> str:
+        if "text" not in computed:
+            computed["text"] = study_markdown(query(), spec, executions, command)
+        return computed["text"]
+
     return {
-        REPORT: lambda path: Path(path).write_text(text, encoding="utf-8"),
-        FIGURE_ECDF: lambda path: _plot_ecdf(table, Path(path)),
-        FIGURE_KINDS: lambda path: _plot_kinds(table, Path(path)),
+        REPORT: lambda path: Path(path).write_text(text(), encoding="utf-8"),
+        FIGURE_ECDF: lambda path: _plot_ecdf(query(), _schemes(query()), Path(path)),
+        FIGURE_KINDS: lambda path: _plot_kinds(query(), _schemes(query()), Path(path)),
     }

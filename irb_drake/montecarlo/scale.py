@@ -1,53 +1,194 @@
-"""``irb-drake study-scale``: the study's throughput in process and on 1 and 2 Dask workers, and what it implies.
+"""``irb-drake study-scale``: the study's throughput in process and on 1 and 2 Dask workers, its ceilings, the
+report's memory, and what they imply for a cluster.
 
-The same study runs three times, into three temporary folders; the three
-datasets must be identical.  The projection for a cluster assumes that its
-nodes are machines like this one, each running the measured best local
-configuration, and that the throughput adds up over nodes: chunks share
-nothing, and only their Parquet tables travel, whose measured size per run
-is stated beside it.
+* **Throughput.** The same study runs ``repeats`` times in each place, each into a temporary folder of its own
+  and on a fresh cluster each time, so its cold start is measured too: the cluster's start, and the time until
+  the first chunk starts on a worker.  The datasets must all be identical.  The median and the spread (least and
+  most) of the repeats are reported.
+* **Ceilings.** What bounds a cluster's rate beside the chunks themselves, measured here: the scheduler's round
+  trip for a task that does nothing (a submission and its result), and the client's bookkeeping for one chunk
+  (its record in ``chunks.jsonl``).  Each is a ceiling in runs/s: ``chunk_size`` runs per task.
+* **The report's memory.** A dataset of ``report_runs`` runs, made by replicating the rows of the measured study
+  (the runs' numbers changed, their values not), is reported on in a new process whose peak resident memory is
+  measured.
+* **The projection** assumes the nodes are machines like this one, each at the measured best local rate, adding
+  up over nodes while below both ceilings; it states the cold start it adds.
 """
 
 from __future__ import annotations
 
+import json
+import statistics
+import subprocess
+import sys
 import tempfile
+import time
 from pathlib import Path
 
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
 from irb_drake.montecarlo.cli_options import DEFAULT_CLUSTER_NODES
-from irb_drake.montecarlo.dataset import DATASET_DIR, StudySpec, read_results, write_manifest
+from irb_drake.montecarlo.dataset import (
+    DATASET_DIR,
+    FILE_SCHEMA,
+    StudySpec,
+    chunk_path,
+    read_results,
+    record_chunk,
+    write_manifest,
+)
 from irb_drake.montecarlo.execution import run_chunks
 
 #: Studies whose duration on a cluster is projected [runs].
 PROJECTED_RUNS = (10**6, 10**8)
+#: The size of the replicated dataset whose report's memory is measured [runs].
+REPORT_RUNS = 10**6
+#: Runs per chunk of the replicated dataset (fewer, larger files; the report reads them all the same).
+REPORT_CHUNK_SIZE = 20_000
+#: Tasks timed for the scheduler's round trip.
+ROUND_TRIP_TASKS = 200
 
 
-def measure_scale(spec: StudySpec, *, cluster_nodes: int = DEFAULT_CLUSTER_NODES) -> dict:
-    """Run ``spec`` in process, on 1 worker and on 2 workers; their runs/s, bytes per run, projections."""
+def _noop(i: int) -> int:
+    return i
+
+
+def scheduler_round_trip_s(tasks: int = ROUND_TRIP_TASKS) -> float:
+    """Median per-task time of submitting a task that does nothing to a one-worker local cluster and getting its
+    result, over ``tasks`` tasks in flight together [s]."""
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address="127.0.0.1:0")  # fmt: skip
+    with cluster, Client(cluster, set_as_default=False) as client:
+        client.submit(_noop, -1, key="warm-up").result()
+        start = time.perf_counter()
+        futures = [client.submit(_noop, i, key=f"noop-{i}") for i in range(tasks)]
+        client.gather(futures)
+        return (time.perf_counter() - start) / tasks
+
+
+def bookkeeping_s(chunks: int = 2000) -> float:
+    """The client's time to record one chunk's files (``chunks.jsonl``) [s], over ``chunks`` records."""
+    files = [{"path": f"results.parquet/scheme=dls/000000/chunk-{i:06d}.parquet", "rows": 250, "sha256": "0" * 64}
+             for i in range(7)]  # fmt: skip
+    with tempfile.TemporaryDirectory(prefix="irb-drake-bookkeeping-") as tmp:
+        start = time.perf_counter()
+        for chunk in range(chunks):
+            record_chunk(Path(tmp), chunk, files)
+        return (time.perf_counter() - start) / chunks
+
+
+def replicate_dataset(source: Path, spec: StudySpec, out: Path, runs: int) -> StudySpec:
+    """A study folder at ``out`` whose dataset holds ``runs`` runs: the rows of ``source``'s study (of ``spec``)
+    repeated, with new run and chunk numbers.  Returns its spec."""
+    big = StudySpec(spec.seed, runs, REPORT_CHUNK_SIZE, spec.parameters, spec.batch_schemes, spec.diagram_schemes,
+                    spec.diagram_every)  # fmt: skip
+    write_manifest(out, big)
+    rows = read_results(source, spec)
+    for chunk in range(big.chunks):
+        count = big.chunk_runs(chunk)
+        for scheme, expected in big.chunk_files(chunk).items():
+            part = rows.filter(pc.equal(rows["scheme"].cast(pa.string()), scheme))
+            reps = -(-expected // part.num_rows)
+            table = pa.concat_tables([part] * reps).slice(0, expected)
+            first = chunk * big.chunk_size
+            runs_of = pa.array(range(first, first + count), pa.int64())
+            if expected != count:  # the Diagram subsample: its runs, in order
+                runs_of = pa.array([r for r in range(first, first + count) if big.through_diagram(r)], pa.int64())
+            table = table.set_column(table.schema.get_field_index("run"), "run", runs_of)
+            table = table.set_column(table.schema.get_field_index("chunk"), "chunk",
+                                     pa.array([chunk] * expected, pa.int32()))  # fmt: skip
+            path = chunk_path(out, chunk, scheme)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            pq.write_table(table.select(FILE_SCHEMA.names).cast(FILE_SCHEMA), path)
+    return big
+
+
+_REPORT_IN_A_NEW_PROCESS = """
+import json, resource, sys
+from pathlib import Path
+from irb_drake.montecarlo.dataset import read_manifest
+from irb_drake.montecarlo.report import study_writers
+out, target = Path(sys.argv[1]), Path(sys.argv[2])
+spec = read_manifest(out)
+target.mkdir(parents=True, exist_ok=True)
+(target / "figures").mkdir(exist_ok=True)
+for name, write in study_writers(out, spec, [], "irb-drake study-scale").items():
+    write(target / name)
+print(json.dumps({"peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}))
+"""
+
+
+def report_peak_memory(out: Path) -> dict:
+    """The report of the study at ``out``, made in a new process: its peak resident memory and wall time."""
+    with tempfile.TemporaryDirectory(prefix="irb-drake-report-") as tmp:
+        start = time.perf_counter()
+        done = subprocess.run([sys.executable, "-c", _REPORT_IN_A_NEW_PROCESS, str(out), tmp], capture_output=True,
+                              text=True, check=True, timeout=3600)  # fmt: skip
+        wall = time.perf_counter() - start
+    return {**json.loads(done.stdout.strip().splitlines()[-1]), "wall_s": wall}
+
+
+def measure_scale(
+    spec: StudySpec, *, cluster_nodes: int = DEFAULT_CLUSTER_NODES, repeats: int = 3, report_runs: int = REPORT_RUNS
+) -> dict:
+    """Run ``spec`` ``repeats`` times in process, on 1 worker and on 2 workers; their rates and cold starts, the
+    ceilings, the report's memory on ``report_runs`` runs, and the projections."""
     modes = {"in process": None, "1 worker": 1, "2 workers": 2}
-    measured, tables = {}, {}
+    measured: dict = {}
+    tables = []
     with tempfile.TemporaryDirectory(prefix="irb-drake-scale-") as tmp:
         for name, workers in modes.items():
-            out = Path(tmp) / name.replace(" ", "_")
-            write_manifest(out, spec)
-            report = run_chunks(spec, out, workers=workers, progress=False)
+            trials = []
+            for repeat in range(repeats):
+                out = Path(tmp) / f"{name.replace(' ', '_')}-{repeat}"
+                write_manifest(out, spec)
+                report = run_chunks(spec, out, workers=workers, progress=False)
+                trials.append(report)
+                tables.append(read_results(out, spec))
+            rates = [t.runs_per_s for t in trials]
+            size = sum(
+                p.stat().st_size for p in (Path(tmp) / f"{name.replace(' ', '_')}-0" / DATASET_DIR).rglob("*.parquet")
+            )
             measured[name] = {
-                "runs": report.runs_run,
-                "startup_s": report.startup_s,
-                "wall_s": report.wall_s,
-                "runs_per_s": report.runs_per_s,
+                "runs": spec.runs,
+                "repeats": repeats,
+                "runs_per_s": statistics.median(rates),
+                "runs_per_s_least": min(rates),
+                "runs_per_s_most": max(rates),
+                "startup_s": statistics.median(t.startup_s for t in trials),
+                "first_chunk_start_s": statistics.median(t.first_chunk_start_s for t in trials),
+                "wall_s": statistics.median(t.wall_s for t in trials),
+                "parquet_bytes_per_run": size / spec.runs,
             }
-            tables[name] = read_results(out)
-            size = sum(p.stat().st_size for p in (out / DATASET_DIR).glob("*.parquet"))
-            measured[name]["parquet_bytes_per_run"] = size / spec.runs
-    first = tables["in process"]
-    identical = all(t.equals(first) for t in tables.values())
+        identical = all(t.equals(tables[0]) for t in tables)
+        source = Path(tmp) / "in_process-0"
+        replicated = replicate_dataset(source, spec, Path(tmp) / "replicated", report_runs)
+        memory = report_peak_memory(Path(tmp) / "replicated")
+        memory["runs"] = replicated.runs
+        memory["rows"] = sum(replicated.chunk_rows(c) for c in range(replicated.chunks))
+    round_trip = scheduler_round_trip_s()
+    record = bookkeeping_s()
+    ceilings = {
+        "scheduler_round_trip_s": round_trip,
+        "bookkeeping_s": record,
+        "runs_per_s_by_scheduler": spec.chunk_size / round_trip,
+        "runs_per_s_by_bookkeeping": spec.chunk_size / record,
+    }
     best = max(measured, key=lambda name: measured[name]["runs_per_s"])
     node_rate = measured[best]["runs_per_s"]
+    cluster_rate = min(node_rate * cluster_nodes, ceilings["runs_per_s_by_scheduler"],
+                       ceilings["runs_per_s_by_bookkeeping"])  # fmt: skip
+    cold_s = measured["2 workers"]["startup_s"] + measured["2 workers"]["first_chunk_start_s"]
     bytes_per_run = measured["in process"]["parquet_bytes_per_run"]
     projections = {
         str(runs): {
             "hours_on_this_machine": runs / node_rate / 3600,
-            "hours_on_cluster": runs / (node_rate * cluster_nodes) / 3600,
+            "hours_on_cluster": (runs / cluster_rate + cold_s) / 3600,
+            "bound_by": "the nodes" if cluster_rate == node_rate * cluster_nodes else "a ceiling",
             "dataset_gb": runs * bytes_per_run / 1e9,
         }
         for runs in PROJECTED_RUNS
@@ -63,40 +204,74 @@ def measure_scale(spec: StudySpec, *, cluster_nodes: int = DEFAULT_CLUSTER_NODES
         "identical_datasets": identical,
         "best_local": best,
         "cluster_nodes": cluster_nodes,
+        "cluster_rate": cluster_rate,
+        "cold_start_s": cold_s,
+        "ceilings": ceilings,
+        "report_memory": memory,
         "projections": projections,
     }
 
 
-def scale_markdown(r: dict, machine: dict) -> str:
+def scale_markdown(r: dict, machine: dict, command: str) -> str:
+    c, m = r["ceilings"], r["report_memory"]
+    two, one = r["measured"]["2 workers"], r["measured"]["1 worker"]
     lines = [
         "# Study throughput",
         "",
-        f"Generated by `irb-drake study-scale --runs {r['runs']} --seed {r['seed']} --chunk-size {r['chunk_size']} "
-        f"--diagram-every {r['diagram_every']} "
-        f"--cluster-nodes {r['cluster_nodes']} --markdown docs/study_scale.md` on {machine['cpu']}, "
-        f"{machine['cores']} cores.  Each run is one trajectory with {r['batch_schemes']} schemes on the batch "
-        f"engine, and one in {r['diagram_every']} also with {r['diagram_schemes']} through the Diagram.",
+        f"Generated by `{command}` on {machine['cpu']}, {machine['cores']} cores.  Each run is one trajectory "
+        "with "
+        f"{r['batch_schemes']} schemes on the batch engine, and one in {r['diagram_every']} also with "
+        f"{r['diagram_schemes']} through the Diagram; chunks of {r['chunk_size']} runs.  Each place ran the study "
+        f"{two['repeats']} times, each time on a fresh cluster: the median, and the least and the most.",
         "",
-        "| where | runs | cluster start [s] | wall after it [s] | runs/s | Parquet bytes per run |",
-        "|---|---|---|---|---|---|",
+        "| where | runs | cluster start [s] | first chunk started after [s] | wall after the start [s] "
+        "| runs/s: median | least | most | Parquet bytes per run |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for name, m in r["measured"].items():
+    for name, x in r["measured"].items():
         lines.append(
-            f"| {name} | {m['runs']} | {m['startup_s']:.1f} | {m['wall_s']:.1f} | {m['runs_per_s']:.1f} "
-            f"| {m['parquet_bytes_per_run']:.0f} |"
+            f"| {name} | {x['runs']} | {x['startup_s']:.2f} | {x['first_chunk_start_s']:.2f} | {x['wall_s']:.1f} "
+            f"| {x['runs_per_s']:.1f} | {x['runs_per_s_least']:.1f} | {x['runs_per_s_most']:.1f} "
+            f"| {x['parquet_bytes_per_run']:.0f} |"
         )
     lines += [
         "",
-        f"The three datasets are {'identical' if r['identical_datasets'] else 'NOT identical'}.",
+        f"All {3 * two['repeats']} datasets are {'identical' if r['identical_datasets'] else 'NOT identical'}. "
+        f"Two workers against one: {two['runs_per_s'] / one['runs_per_s']:.2f}x (medians).",
         "",
-        f"Projected from the best local figure ({r['best_local']}), for a cluster of {r['cluster_nodes']} "
-        "machines like this one:",
+        "## Ceilings",
         "",
-        "| runs | hours on this machine | hours on the cluster | dataset [GB] |",
-        "|---|---|---|---|",
+        "| what | measured | ceiling [runs/s] |",
+        "|---|---|---|",
+        f"| the scheduler's round trip for a task that does nothing ({ROUND_TRIP_TASKS} in flight, one worker) "
+        f"| {c['scheduler_round_trip_s'] * 1e3:.2f} ms per task | {c['runs_per_s_by_scheduler']:.0f} |",
+        f"| the client's record of one chunk's files (`chunks.jsonl`) | {c['bookkeeping_s'] * 1e6:.0f} us per chunk "
+        f"| {c['runs_per_s_by_bookkeeping']:.0f} |",
+        "",
+        "Each worker writes its chunks into the dataset itself: no chunk's rows travel to the client, which only "
+        "records each chunk's files.",
+        "",
+        "## The report's memory",
+        "",
+        f"A dataset of {m['runs']:.0e} runs ({m['rows']} rows: the rows of the in-process study above repeated, with "
+        f"new run numbers) reported on in a new process: peak resident memory **{m['peak_rss_bytes'] / 1e9:.2f} GB**, "
+        f"in {m['wall_s']:.0f} s (duckdb over the Parquet files, its memory limited, exact order statistics).",
+        "",
+        "## Projection",
+        "",
+        f"Assumptions: the cluster's {r['cluster_nodes']} nodes are machines like this one, each running the best "
+        f"local configuration ({r['best_local']}, {r['measured'][r['best_local']]['runs_per_s']:.1f} runs/s); their "
+        "rates add up while below both ceilings above (the scheduler's round trip and the client's bookkeeping); "
+        f"a cold start of {r['cold_start_s']:.1f} s (two workers' cluster start and first chunk) is added once; the "
+        "dataset's size scales with the runs.",
+        "",
+        "| runs | hours on this machine | hours on the cluster | bound by | dataset [GB] |",
+        "|---|---|---|---|---|",
     ]
     for runs, p in r["projections"].items():
-        hours = f"{p['hours_on_this_machine']:.1f} | {p['hours_on_cluster']:.2f}"
-        lines.append(f"| {int(runs):.0e} | {hours} | {p['dataset_gb']:.2f} |")
+        lines.append(
+            f"| {int(runs):.0e} | {p['hours_on_this_machine']:.1f} | {p['hours_on_cluster']:.2f} | {p['bound_by']} "
+            f"| {p['dataset_gb']:.2f} |"
+        )
     lines.append("")
     return "\n".join(lines)

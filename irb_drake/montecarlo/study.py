@@ -3,7 +3,8 @@
 A study folder holds the study and nothing else (:data:`STUDY_CONTENTS`):
 its marker (:data:`irb_drake.io.outputs.MARKER`), ``DIR/study.json``, which
 names the study (:class:`.dataset.StudySpec`) and is written first,
-``DIR/results.parquet``, which fills chunk by chunk,
+``DIR/results.parquet``, which fills chunk by chunk (:mod:`.dataset`), ``DIR/chunks.jsonl``, a record of each
+chunk's files,
 ``DIR/executions.json``, which lists each invocation's place, chunks and time,
 and ``DIR/study.md`` and ``DIR/figures/study_*.png``, written when every chunk
 is in.
@@ -36,7 +37,8 @@ from irb_drake.io.outputs import (
     write_tree,
 )
 from irb_drake.montecarlo.dataset import (
-    DATASET_DIR,
+    CHUNK_RECORDS,
+    DATASET_FILES,
     EXECUTIONS,
     MANIFEST,
     StudySpec,
@@ -45,13 +47,12 @@ from irb_drake.montecarlo.dataset import (
     manifest_writer,
     read_executions,
     read_manifest,
-    read_results,
     record_execution,
 )
 from irb_drake.montecarlo.execution import ExecutionReport, run_chunks
 from irb_drake.montecarlo.report import FIGURE_ECDF, FIGURE_KINDS, REPORT, study_writers
 
-_STUDY_FILES = (MANIFEST, EXECUTIONS, f"{DATASET_DIR}/chunk-*.parquet", REPORT, FIGURE_ECDF, FIGURE_KINDS)
+_STUDY_FILES = (MANIFEST, EXECUTIONS, CHUNK_RECORDS, *DATASET_FILES, REPORT, FIGURE_ECDF, FIGURE_KINDS)
 #: What a study folder may hold beside its marker (the patterns its marker lists): its files, and the temporary
 #: files they are written as first, which a killed run leaves behind.
 STUDY_CONTENTS = _STUDY_FILES + tuple(temporary_pattern(name) for name in _STUDY_FILES)
@@ -121,8 +122,10 @@ def run_study(
     docs: Path | None = None,
     progress: bool = True,
     on_chunk=None,
+    command: str = "irb-drake study",
 ) -> StudyResult:
-    """Run the chunks still missing from the study at ``place`` (from :func:`prepare_out_dir`), then the report."""
+    """Run the chunks still missing from the study at ``place`` (from :func:`prepare_out_dir`), then the report,
+    which names ``command`` as the command that made it."""
     options = {} if connect_timeout_s is None else {"connect_timeout_s": connect_timeout_s}
     work = place.work_dir
     try:
@@ -130,8 +133,7 @@ def run_study(
             spec, work, workers=workers, scheduler=scheduler, progress=progress, on_chunk=on_chunk, **options
         )
         executions = record_execution(work, execution, machine)
-        table = read_results(work, spec)
-        writers = study_writers(table, spec, executions)
+        writers = study_writers(work, spec, executions, command)
         write_into(work, writers)
         if work != place.out_dir:
             publish_tree(work, place.out_dir, replace=True)
@@ -141,4 +143,4 @@ def run_study(
     files = [place.out_dir / name for name in writers]
     if docs is not None:
         files += write_into(docs, writers)
-    return StudyResult(place.out_dir, execution, table.num_rows, files)
+    return StudyResult(place.out_dir, execution, sum(spec.chunk_rows(c) for c in range(spec.chunks)), files)

@@ -29,11 +29,20 @@ class Scheme:
     make: Callable[[IKParameters], LeafSystem]
     changes: dict | None = None
     """For a scheme of our controller, the changes to the case's parameters that make it; None otherwise."""
+    reads: tuple[str, ...] = ("feedback_gain",)
+    """The case's parameters (``IKParameters`` fields) a baseline reads; for ours, :meth:`parameters_read`."""
 
     @property
     def batchable(self) -> bool:
         """True when the batch engine (:func:`irb_drake.loop.closed_loop.simulate_batch`) can run it."""
         return self.changes is not None
+
+    def parameters_read(self, params: IKParameters) -> tuple[str, ...]:
+        """The fields of ``params`` this scheme's controller reads: a study stores the others as null."""
+        if self.changes is None:
+            return self.reads
+        weighted = self.parameters(params).scheme == "wdls"
+        return ("epsilon", "lambda_max", *(("w_min",) if weighted else ()), "feedback_gain")
 
     def parameters(self, params: IKParameters) -> IKParameters:
         """The case's parameters as this scheme of our controller runs them."""

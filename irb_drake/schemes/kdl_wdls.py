@@ -117,5 +117,6 @@ SCHEMES = (
         "Orocos KDL ChainIkSolverVel_wdls",
         "KDL's weighted DLS through PyKDL, eps and lambda of the case",
         _controller,
+        reads=("epsilon", "lambda_max", "feedback_gain"),
     ),
 )

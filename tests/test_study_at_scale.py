@@ -1,0 +1,200 @@
+"""The study at cluster scale: runs that do not depend on the chunking, workers that write their own chunks, the
+dataset's types and provenance, the report's exact intervals and the command it names.
+
+Oracles: the same study computed with other chunk sizes and in process; the workers' own process ids; the
+installed packages' versions (importlib.metadata); the binomial probabilities summed term by term with
+``math.comb``; SHA-256 of the files as they lie on disk.
+"""
+
+from __future__ import annotations
+
+import datetime
+import hashlib
+import json
+import math
+import os
+from dataclasses import replace
+from importlib.metadata import version
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+import irb_drake.montecarlo.execution
+from irb_drake.cli import main
+from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
+from irb_drake.montecarlo.dataset import (
+    METADATA_KEY,
+    SCHEMA,
+    StudySpec,
+    chunk_path,
+    completed_chunks,
+    read_results,
+    write_manifest,
+)
+from irb_drake.montecarlo.execution import run_chunks
+from irb_drake.montecarlo.report import CONFIDENCE, quantile_interval, quantile_ranks
+from irb_drake.schemes.catalog import SCHEMES
+
+BATCH = ("dls", "wdls", "pinv")
+
+
+def spec_of(chunk_size: int, runs: int = 12, **changes) -> StudySpec:
+    return StudySpec(seed=5, runs=runs, chunk_size=chunk_size, parameters=DEFAULT_PARAMETERS, batch_schemes=BATCH,
+                     diagram_every=0, **changes)  # fmt: skip
+
+
+def test_a_run_is_the_same_whatever_the_chunk_size(tmp_path):
+    """Run r draws from default_rng([seed, r]): chunks of 3 and of 4 give the same rows, but for the chunk index."""
+    tables = {}
+    for size in (3, 4):
+        spec = spec_of(size)
+        write_manifest(tmp_path / str(size), spec)
+        run_chunks(spec, tmp_path / str(size), progress=False)
+        tables[size] = read_results(tmp_path / str(size), spec)
+    assert tables[3].num_rows == 12 * len(BATCH)
+    assert tables[3].drop_columns(["chunk"]).equals(tables[4].drop_columns(["chunk"]))
+    assert tables[3]["chunk"].to_pylist() != tables[4]["chunk"].to_pylist()
+
+
+def test_two_workers_write_their_own_chunks_and_the_client_records_them(tmp_path):
+    """A local cluster of two worker processes: every chunk file was written by a worker (its process id in the
+    file's metadata), both workers wrote, and the client's record of each file matches it on disk."""
+    spec = spec_of(2, runs=16)
+    out = tmp_path / "cluster"
+    write_manifest(out, spec)
+    pids: dict = {}
+
+    def workers_pids(chunk, client):
+        pids.update(client.run(os.getpid))
+
+    run_chunks(spec, out, workers=2, progress=False, on_chunk=workers_pids)
+    writers = set()
+    for chunk in range(spec.chunks):
+        for scheme in BATCH:
+            record = json.loads(pq.read_metadata(chunk_path(out, chunk, scheme)).metadata[METADATA_KEY.encode()])
+            writers.add(int(record["provenance"]["written_by"].rsplit(":", 1)[1]))
+            assert record["chunk"] == chunk
+    assert writers <= set(pids.values()) and len(writers) == 2 and os.getpid() not in writers
+    records = [json.loads(line) for line in (out / "chunks.jsonl").read_text().splitlines()]
+    assert sorted(r["chunk"] for r in records) == list(range(spec.chunks))
+    for r in records:
+        for f in r["files"]:
+            data = (out / f["path"]).read_bytes()
+            assert hashlib.sha256(data).hexdigest() == f["sha256"]
+            assert pq.read_metadata(out / f["path"]).num_rows == f["rows"] == spec.chunk_runs(r["chunk"])
+    in_process = tmp_path / "here"
+    write_manifest(in_process, spec)
+    run_chunks(spec, in_process, progress=False)
+    assert read_results(out, spec).equals(read_results(in_process, spec))
+
+
+def test_workers_of_another_version_are_refused_in_one_line(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(irb_drake.montecarlo.execution, "tool_version", lambda: "0.0.0-other")
+    out = tmp_path / "s"
+    code = main(["study", "--runs", "4", "--chunk-size", "2", "--diagram-every", "0", "--workers", "1",
+                 "--no-progress", "--out", str(out)])  # fmt: skip
+    err = capsys.readouterr().err.splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith("error: --scheduler: the worker "), err
+    assert "runs irb-drake" in err[0] and "'0.0.0-other'" in err[0]
+    assert not out.exists()
+
+
+def test_the_dataset_is_typed_partitioned_and_carries_its_provenance(tmp_path):
+    out = tmp_path / "s"
+    assert main(["study", "--runs", "6", "--chunk-size", "3", "--diagram-every", "1", "--no-progress",
+                 "--out", str(out)]) == 0  # fmt: skip
+    root = out / "results.parquet"
+    assert {p.name for p in root.iterdir()} >= {"_common_metadata", "scheme=dls", "scheme=wdls"}
+    common = pq.read_schema(root / "_common_metadata")
+    assert common.remove_metadata().equals(SCHEMA.remove_metadata())
+    record = json.loads(common.metadata[METADATA_KEY.encode()])
+    made = record["provenance"]
+    assert made["package_version"] == version("irb-drake")
+    for name in ("numpy", "pyarrow", "dask", "duckdb"):
+        assert made["libraries"][name] == version(name)
+    assert datetime.datetime.fromisoformat(made["created_utc"]).tzinfo is not None
+    assert record["study"]["runs"] == 6 and record["study"]["parameters"]["epsilon"] == DEFAULT_PARAMETERS.epsilon
+    manifest = json.loads((out / "study.json").read_text())
+    assert manifest["provenance"]["package_version"] == made["package_version"]
+    table = read_results(out)
+    assert pa.types.is_dictionary(table.schema.field("kind").type)
+    assert pa.types.is_dictionary(table.schema.field("scheme").type)
+    assert table.schema.field("estimate_misses").type == pa.int32()
+    assert table.schema.field("faulted").type == pa.bool_()
+    by_scheme = {}
+    for row in table.select(["scheme", "lambda_max", "w_min", "epsilon", "faulted"]).to_pylist():
+        by_scheme.setdefault(row["scheme"], []).append(row)
+    for row in by_scheme["drake-diffik"]:  # Drake's QP has no damping, no weighting and no estimate
+        assert row["lambda_max"] is None and row["w_min"] is None and row["epsilon"] is None
+        assert row["faulted"] is None
+    assert {r["w_min"] for r in by_scheme["dls"]} == {None}
+    assert {r["w_min"] for r in by_scheme["wdls"]} == {DEFAULT_PARAMETERS.w_min}
+    assert {r["lambda_max"] for r in by_scheme["pinv"]} == {0.0}
+    assert set(SCHEMES) >= set(by_scheme)
+
+
+def _binomial_below(n: int, p: float, k: int) -> float:
+    """P(B < k) for B ~ Binomial(n, p), term by term."""
+    return math.fsum(math.comb(n, j) * p**j * (1 - p) ** (n - j) for j in range(0, min(k, n + 1)))
+
+
+@pytest.mark.parametrize("p", [0.5, 0.9, 0.99])
+def test_the_quantile_intervals_cover_at_their_level_exactly_and_say_na_where_they_cannot(p):
+    """For every n up to 400: the coverage P(X_(l) <= x_p <= X_(u)) = P(l <= B < u), summed exactly, is at least
+    the level; each bound is the tightest that keeps its side's error within (1 - level) / 2; a side is n/a
+    exactly where no order statistic can bound it."""
+    alpha = (1 - CONFIDENCE) / 2
+    for n in range(1, 401):
+        estimate, lo, hi = quantile_ranks(n, p)
+        assert estimate == max(1, math.ceil(n * p - 1e-12))
+        if lo is None:
+            assert _binomial_below(n, p, 1) > alpha  # even X_(1) is above x_p too often
+        else:
+            assert _binomial_below(n, p, lo) <= alpha
+            assert lo == n or _binomial_below(n, p, lo + 1) > alpha
+        if hi is None:
+            assert 1 - _binomial_below(n, p, n) > alpha  # even X_(n) is below x_p too often
+        else:
+            assert 1 - _binomial_below(n, p, hi) <= alpha
+            assert hi == 1 or 1 - _binomial_below(n, p, hi - 1) > alpha
+        if lo is not None and hi is not None:
+            assert _binomial_below(n, p, hi) - _binomial_below(n, p, lo) >= CONFIDENCE - 1e-12
+
+
+def test_small_samples_print_na_not_a_point_interval():
+    """The 99th percentile of 6 values has no upper bound at 95%: it is n/a, not the sample maximum."""
+    estimate, lo, hi = quantile_interval([3.0, 1.0, 2.0, 6.0, 5.0, 4.0], 0.99)
+    assert estimate == 6.0 and lo == 5.0 and math.isnan(hi)
+    assert quantile_interval([1.0, 2.0], 0.5)[0] == 1.0  # the lower median, as the report states
+
+
+def test_the_report_names_the_command_that_ran_and_n_in_its_cells(tmp_path):
+    out = tmp_path / "s"
+    args = ["study", "--runs", "12", "--chunk-size", "6", "--diagram-every", "0", "--no-progress", "--out", str(out)]
+    assert main(args) == 0
+    text = (out / "study.md").read_text()
+    assert f"Generated by `irb-drake {' '.join(args)}`." in text
+    assert "--docs" not in text.splitlines()[2]
+    table_rows = [line for line in text.splitlines() if line.startswith("| paper: DLS")]
+    assert table_rows and ", n = 12" in table_rows[0]
+
+
+def test_progress_advances_within_a_chunk(tmp_path, capsys):
+    """A one-chunk study in process reports progress as its schemes finish, not only at its end."""
+    spec = replace(spec_of(12), batch_schemes=BATCH)
+    write_manifest(tmp_path / "s", spec)
+    run_chunks(spec, tmp_path / "s", progress=True)
+    lines = capsys.readouterr().err.splitlines()
+    counts = [int(line.split("] ")[1].split("/")[0]) for line in lines if line.startswith("study [")]
+    assert len(counts) >= 3 and counts[-1] == 12 and counts[0] < 12
+
+
+def test_completed_chunks_need_every_schemes_file(tmp_path):
+    spec = spec_of(3)
+    write_manifest(tmp_path / "s", spec)
+    run_chunks(spec, tmp_path / "s", progress=False)
+    chunk_path(tmp_path / "s", 1, "wdls").unlink()
+    assert completed_chunks(tmp_path / "s", spec) == {0, 2, 3}
+    assert Path(chunk_path(tmp_path / "s", 1, "dls")).is_file()
