@@ -45,6 +45,7 @@ COMPILED_MODULES = (
     "irb_drake.motion.blended_line",
     "irb_drake.analysis.singular_values",
     "irb_drake.loop.closed_loop",
+    "irb_drake.loop.trajectory_measures",
     "irb_drake.bench.kernel_parts",
 )
 

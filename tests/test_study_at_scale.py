@@ -198,3 +198,28 @@ def test_completed_chunks_need_every_schemes_file(tmp_path):
     chunk_path(tmp_path / "s", 1, "wdls").unlink()
     assert completed_chunks(tmp_path / "s", spec) == {0, 2, 3}
     assert Path(chunk_path(tmp_path / "s", 1, "dls")).is_file()
+
+
+def test_positions_and_warm_started_singular_values_along_runs_match_lapack():
+    """Along batch runs through the wrist singularity: the positions are the closed form's, the singular values of J
+    and of W J (each SVD started from the previous sample's vectors) are LAPACK's of the same matrices."""
+    import numpy as np
+
+    from irb_drake.control.weighting import weighted_jacobians
+    from irb_drake.io.cases import BUILTIN_CASES
+    from irb_drake.loop.closed_loop import simulate_batch
+    from irb_drake.loop.trajectory_measures import trajectory_measures
+    from irb_drake.model.kinematics import IRB2000_KINEMATICS, kinematics
+
+    cases = [BUILTIN_CASES["traj1-wdls"], BUILTIN_CASES["traj1-dls"]]
+    logs = simulate_batch([cases[0]] * 2, record=("q", "wrist_weight")).logs
+    q, w = logs["q"], logs["wrist_weight"]
+    positions, sigma, tracked = trajectory_measures(IRB2000_KINEMATICS, q, w)
+    k = kinematics(q)
+    np.testing.assert_allclose(positions, k.p_m, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(sigma, np.linalg.svd(k.J, compute_uv=False), rtol=0, atol=1e-11)
+    lapack_w = np.linalg.svd(weighted_jacobians(k.J, w), compute_uv=False)
+    np.testing.assert_allclose(tracked, lapack_w, rtol=0, atol=1e-11)
+    assert sigma[..., 5].min() < 1e-3  # the runs do pass close to the singularity
+    _, plain, none = trajectory_measures(IRB2000_KINEMATICS, q)
+    assert none is None and np.array_equal(plain, sigma)

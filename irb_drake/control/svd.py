@@ -32,9 +32,6 @@ def jacobi_svd(A, columns, V, s, with_vectors):
     """
     i: cython.Py_ssize_t
     j: cython.Py_ssize_t
-    k: cython.Py_ssize_t
-    _sweep: cython.int
-    rotated: cython.bint
     rows, n = A.shape[0], A.shape[1]
     for i in range(rows):
         for j in range(n):
@@ -43,6 +40,38 @@ def jacobi_svd(A, columns, V, s, with_vectors):
         for i in range(n):
             for j in range(n):
                 V[i, j] = 1.0 if i == j else 0.0
+    _orthogonalise(columns, V, s, with_vectors)
+
+
+def jacobi_svd_from(A, V0, columns, V, s):
+    """:func:`jacobi_svd` with vectors, started from the right singular vectors ``V0`` (n, n) of a nearby matrix
+    (the previous sample's): the rotations start from ``A V0``, nearly orthogonal already, and converge to the
+    same tolerance in fewer sweeps.  ``V`` may be ``V0``."""
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
+    k: cython.Py_ssize_t
+    rows, n = A.shape[0], A.shape[1]
+    for i in range(rows):
+        for j in range(n):
+            total = 0.0
+            for k in range(n):
+                total += A[i, k] * V0[k, j]
+            columns[i, j] = total
+    for i in range(n):
+        for j in range(n):
+            V[i, j] = V0[i, j]
+    _orthogonalise(columns, V, s, True)
+
+
+def _orthogonalise(columns, V, s, with_vectors):
+    """The rotations of :func:`jacobi_svd` on ``columns`` (rows, n), accumulated in ``V`` when ``with_vectors``,
+    then the singular values into ``s``, descending, the columns (and vectors) in their order."""
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
+    k: cython.Py_ssize_t
+    _sweep: cython.int
+    rotated: cython.bint
+    rows, n = columns.shape[0], columns.shape[1]
     for _sweep in range(_MAX_SWEEPS):
         rotated = False
         for i in range(n - 1):

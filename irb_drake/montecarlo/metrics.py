@@ -2,9 +2,9 @@
 
 Every scheme's runs are measured the same way, from the logged joint angles
 and the desired positions (the batch engine's logs and the Diagram's have the
-same names, :mod:`irb_drake.io.log_signals`).  Singular values come from a
-full SVD of the Jacobian at the logged angles
-(:func:`irb_drake.analysis.singular_values.singular_values`).  The estimate
+same names, :mod:`irb_drake.io.log_signals`).  Positions and singular values come from the arm's kinematics
+and a full SVD of the Jacobian at the logged angles, each started from the previous sample's
+(:func:`irb_drake.loop.trajectory_measures.trajectory_measures`).  The estimate
 columns exist for the schemes of our controller only (NaN otherwise, null in the dataset).
 """
 
@@ -12,15 +12,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from irb_drake.analysis.singular_values import singular_values
 from irb_drake.analysis.summary import (
     applied_joint_velocities,
     peak_joint_speeds,
     time_flagged_s,
     tracking_error_norms,
 )
-from irb_drake.control.weighting import weighted_jacobians
-from irb_drake.model.kinematics import kinematics
+from irb_drake.loop.trajectory_measures import trajectory_measures
+from irb_drake.model.kinematics import IRB2000_KINEMATICS
 from irb_drake.model.robot import IRB2000
 
 #: Columns every run has, with their meaning (documented in docs/study.md from here).
@@ -64,9 +63,10 @@ def run_metrics(
     q, p_d = logs["q"], logs["p_desired"]
     runs = q.shape[0]
     e_t, e_o = tracking_error_norms(q0_rad, q[:, -1], p_d[:, -1])
-    k = kinematics(q)
-    position_errors = np.linalg.norm(p_d - k.p_m, axis=-1)
-    sigma = singular_values(k.J)
+    with_estimates = "sigma_estimates" in logs
+    weights = logs["wrist_weight"] if with_estimates and weighted else None
+    positions, sigma, weighted_sigma = trajectory_measures(IRB2000_KINEMATICS, q, weights)
+    position_errors = np.linalg.norm(p_d - positions, axis=-1)
     moving = slice(0, q.shape[1] - 1)  # the last sample's command acts after the run
     peaks = peak_joint_speeds(applied_joint_velocities(logs)) / IRB2000.speed_limits
     out = {
@@ -79,10 +79,10 @@ def run_metrics(
         "min_sigma6": sigma[..., 5].min(axis=-1),
         "time_singular_s": (sigma[:, moving, 5] < epsilon).sum(axis=-1) * period_s,
     }
-    if "sigma_estimates" not in logs:
+    if not with_estimates:
         out.update({name: np.full(runs, np.nan) for name in ESTIMATE_METRICS})
         return out
-    tracked = singular_values(weighted_jacobians(k.J, logs["wrist_weight"])) if weighted else sigma
+    tracked = weighted_sigma if weighted_sigma is not None else sigma
     sigma5, sigma6, estimate = tracked[..., 4], tracked[..., 5], logs["sigma_estimates"][..., 1]
     missed = (np.abs(estimate - sigma5) < np.abs(estimate - sigma6)) & (sigma6 < epsilon)
     episodes = missed[:, 0].astype(int) + (missed[:, 1:] & ~missed[:, :-1]).sum(axis=-1)
