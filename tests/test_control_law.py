@@ -259,6 +259,9 @@ from irb_drake.loop.closed_loop import simulate_batch
 from irb_drake.io.cases import BUILTIN_CASES
 case = BUILTIN_CASES["traj2-a"].replace(duration=0.12, blend=0.03)
 logs = simulate_batch([case], record=("q", "sigma_estimates")).run_logs(0)
+from irb_drake.loop.trajectory_measures import trajectory_measures
+from irb_drake.model.kinematics import IRB2000_KINEMATICS
+np.save("measured.npy", trajectory_measures(IRB2000_KINEMATICS, logs["q"][None])[2])
 np.save("q.npy", logs["q"])
 np.save("sigma.npy", logs["sigma_estimates"])
 used = [name for name in COMPILED_MODULES if name in sys.modules]
@@ -278,6 +281,11 @@ def test_the_same_code_runs_uncompiled_from_its_sources(tmp_path):
     ).run_logs(0)
     assert all(is_compiled(importlib.import_module(name)) for name in COMPILED_MODULES)
     np.testing.assert_allclose(np.load(tmp_path / "q.npy"), compiled["q"], rtol=0, atol=1e-12)
+    from irb_drake.loop.trajectory_measures import trajectory_measures
+    from irb_drake.model.kinematics import IRB2000_KINEMATICS
+
+    measured = trajectory_measures(IRB2000_KINEMATICS, compiled["q"][None])[2]
+    np.testing.assert_allclose(np.load(tmp_path / "measured.npy"), measured, rtol=0, atol=1e-12)
     np.testing.assert_allclose(np.load(tmp_path / "sigma.npy"), compiled["sigma_estimates"], rtol=0, atol=1e-10)
 
 

@@ -147,7 +147,7 @@ def test_metrics_agree_with_the_diagram_run_and_its_summary(name):
     logs, s = result.logs, result.summary
     batch = simulate_batch([case])
     m = {k: float(v[0]) for k, v in run_metrics(
-        np.array([case.q0]), batch.logs, case.ik.epsilon, CONTROL_PERIOD_S, case.ik.scheme == "wdls"
+        batch.logs, case.ik.epsilon, CONTROL_PERIOD_S, case.ik.scheme == "wdls"
     ).items()}  # fmt: skip
     assert m["final_translation_error_m"] == pytest.approx(s.final_translation_error_m, rel=1e-9, abs=1e-12)
     assert m["final_orientation_error_rad"] == pytest.approx(s.final_orientation_error_rad, rel=1e-9, abs=1e-12)
@@ -167,7 +167,7 @@ def test_the_single_estimate_misses_trajectory_2s_wrist_singularity_and_two_esti
     cases = [BUILTIN_CASES["traj2-a"], BUILTIN_CASES["traj2-b"]]
     assert [c.ik.estimator for c in cases] == ["two", "one"]
     batch = simulate_batch(cases)
-    m = run_metrics(np.array([c.q0 for c in cases]), batch.logs, 0.04, CONTROL_PERIOD_S)
+    m = run_metrics(batch.logs, 0.04, CONTROL_PERIOD_S)
     assert m["estimate_misses"][0] == 0 and m["crossings_detected"][0] == 2
     assert m["estimate_misses"][1] >= 1 and m["crossings_detected"][1] == 0
 
@@ -337,7 +337,7 @@ def test_the_report_states_the_datasets_counts(tmp_path, capsys):
     table = read_results(out)
     text = (out / "study.md").read_text()
     diagram_rows = int(np.sum(table["engine"].to_numpy(zero_copy_only=False) == "diagram"))
-    assert f"12 runs of the IRb 2000 with the batch engine, each with {len(BATCH)} schemes" in text
+    assert f"12 runs of the {IRB2000.name} with the batch engine, each with {len(BATCH)} schemes" in text
     assert f"{table.num_rows - diagram_rows} simulations" in text
     assert f"({table.num_rows} rows here)" in text
     for name in SCHEMA.names:

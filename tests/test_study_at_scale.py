@@ -214,12 +214,66 @@ def test_positions_and_warm_started_singular_values_along_runs_match_lapack():
     cases = [BUILTIN_CASES["traj1-wdls"], BUILTIN_CASES["traj1-dls"]]
     logs = simulate_batch([cases[0]] * 2, record=("q", "wrist_weight")).logs
     q, w = logs["q"], logs["wrist_weight"]
-    positions, sigma, tracked = trajectory_measures(IRB2000_KINEMATICS, q, w)
+    positions, ends, sigma, tracked = trajectory_measures(IRB2000_KINEMATICS, q, w)
     k = kinematics(q)
     np.testing.assert_allclose(positions, k.p_m, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ends, k.R[:, [0, -1]], rtol=0, atol=1e-12)
     np.testing.assert_allclose(sigma, np.linalg.svd(k.J, compute_uv=False), rtol=0, atol=1e-11)
     lapack_w = np.linalg.svd(weighted_jacobians(k.J, w), compute_uv=False)
     np.testing.assert_allclose(tracked, lapack_w, rtol=0, atol=1e-11)
     assert sigma[..., 5].min() < 1e-3  # the runs do pass close to the singularity
-    _, plain, none = trajectory_measures(IRB2000_KINEMATICS, q)
+    _, _, plain, none = trajectory_measures(IRB2000_KINEMATICS, q)
     assert none is None and np.array_equal(plain, sigma)
+
+
+def _ur5_robot_file(tmp_path: Path) -> Path:
+    from .test_plant_kinematics import UR5
+
+    path = tmp_path / "ur5.toml"
+    path.write_text(f'[robot]\nmodel = "{UR5}"\nend_effector_frame = "tool0"\nbase_frame = "base_link"\n')
+    return path
+
+
+def test_a_study_of_another_arm_finds_its_singular_configurations_numerically(tmp_path):
+    """A UR5 (example-robot-data) study: every kind in turn; each singular run's q_s has sigma6 below the threshold
+    by Drake's own Jacobian; each run starts on its line, at the orientation of q_s, the line's middle at q_s."""
+    import numpy as np
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    from irb_drake.montecarlo.arm_trajectories import ARM_KINDS, SINGULAR_SIGMA
+
+    from .test_drop_in import plant_of, pose
+    from .test_plant_kinematics import UR5
+
+    out = tmp_path / "s"
+    assert main(["study", "--robot", str(_ur5_robot_file(tmp_path)), "--runs", "6", "--chunk-size", "3",
+                 "--no-progress", "--out", str(out)]) == 0  # fmt: skip
+    table = read_results(out)
+    rows = [r for r in table.to_pylist() if r["scheme"] == "dls"]
+    assert [r["kind"] for r in rows] == [ARM_KINDS[i % 3] for i in range(6)]
+    assert set(table["engine"].to_pylist()) == {"batch"}
+    plant = plant_of(UR5)
+    context = plant.CreateDefaultContext()
+    for r in rows:
+        q_s, q0, dp = np.array(r["q_singular_rad"]), np.array(r["q0_rad"]), np.array(r["dp_m"])
+        plant.SetPositions(context, q_s)
+        J = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, plant.GetFrameByName("tool0"),
+                                              np.zeros(3), plant.world_frame(), plant.world_frame())  # fmt: skip
+        sigma6 = np.linalg.svd(J, compute_uv=False)[-1]
+        if r["kind"] == "singular":
+            assert sigma6 < SINGULAR_SIGMA
+        X_s, X_0 = pose(plant, "tool0", q_s), pose(plant, "tool0", q0)
+        np.testing.assert_allclose(X_0.translation() + dp / 2, X_s.translation(), atol=1e-8)
+        np.testing.assert_allclose(X_0.rotation().matrix(), X_s.rotation().matrix(), atol=1e-8)
+        assert r["min_sigma6"] > 0 and r["peak_speed_fraction"] <= 1 + 1e-9
+    text = (out / "study.md").read_text()
+    assert "runs of the ur5_robot" in text and "| singular |" in text and "| range limit |" in text
+
+
+def test_a_bad_robot_file_is_one_line(tmp_path, capsys):
+    path = tmp_path / "arm.toml"
+    path.write_text('[robot]\nmodel = "nowhere.urdf"\nend_effector_frame = "tool0"\n')
+    code = main(["study", "--robot", str(path), "--runs", "3", "--out", str(tmp_path / "s"), "--no-progress"])
+    err = capsys.readouterr().err.splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith("error: --robot: robot.base_frame: "), err
+    assert not (tmp_path / "s").exists()

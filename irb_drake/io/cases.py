@@ -32,7 +32,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -43,14 +42,10 @@ from irb_drake.errors import InputError, field_name, quote
 from irb_drake.io.parameters import IKParameters
 from irb_drake.io.robot_spec import RobotSpec
 from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
+from irb_drake.io.toml_file import MAX_TOML_FILE_BYTES, read_toml_file
 from irb_drake.io.validation import check_joint_positions, check_number, check_vector
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.motion.blended_line import cruise_speed_m_s
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 #: Longest case a file may ask for [s] (50,000 control periods).
 MAX_DURATION_S = 600.0
@@ -59,7 +54,7 @@ MIN_BLEND_S = 1e-3
 #: Largest Cartesian increment per axis [m]; the arm reaches about 1.7 m.
 MAX_INCREMENT_M = 10.0
 #: Largest case file read [bytes]; a larger one is refused before it is parsed.
-MAX_CASE_FILE_BYTES = 1 << 20
+MAX_CASE_FILE_BYTES = MAX_TOML_FILE_BYTES
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
 
@@ -131,22 +126,9 @@ class Case:
             "duration": self.duration,
             "blend": self.blend,
             "ik": {k: v for k, v in dataclasses.asdict(self.ik).items() if v is not None},  # None: the default
-            **({"robot": _robot_table(self.robot)} if self.robot is not None else {}),
+            **({"robot": self.robot.to_table()} if self.robot is not None else {}),
             **({"servo": self.servo.to_table()} if self.servo != IDEAL_SERVO else {}),
         }
-
-
-def _robot_table(robot: RobotSpec) -> dict:
-    table: dict = {"model": str(robot.model), "end_effector_frame": robot.end_effector_frame}
-    table["base_frame"] = robot.base_frame
-    for name in ("joints", "wrist_joints", "speed_limits_rad_s"):
-        if getattr(robot, name) is not None:
-            table[name] = list(getattr(robot, name))
-    if robot.position_limits_rad is not None:
-        table["position_limits_rad"] = [list(pair) for pair in robot.position_limits_rad]
-    if robot.packages:
-        table["packages"] = dict(robot.packages)
-    return table
 
 
 _Q0_T1 = (0.0, math.pi / 12, -math.pi / 2, 0.0, 0.15, 0.0)
@@ -217,25 +199,8 @@ def case_from_dict(data: dict, relative_to: Path | None = None) -> Case:
 
 
 def load_case_file(path: Path) -> Case:
-    """Read and validate a TOML case file (UTF-8, a byte-order mark allowed, at most 1 MiB)."""
-    shown = quote(str(path))
-    try:
-        with Path(path).open("rb") as f:
-            raw = f.read(MAX_CASE_FILE_BYTES + 1)
-    except OSError as err:
-        raise InputError("case", f"cannot read {shown}: {err.strerror or err}") from None
-    if len(raw) > MAX_CASE_FILE_BYTES:
-        raise InputError("case", f"{shown} is larger than the limit of {MAX_CASE_FILE_BYTES} bytes")
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise InputError("case", f"{shown} is not UTF-8 text") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise InputError("case", f"{shown} is not valid TOML: {str(err).splitlines()[0]}") from None
-    except RecursionError:
-        raise InputError("case", f"{shown} is not valid TOML: nested too deeply") from None
+    """Read and validate a TOML case file (:func:`irb_drake.io.toml_file.read_toml_file`)."""
+    data = read_toml_file("case", path)
     return case_from_dict(data, Path(path).resolve().parent)
 
 

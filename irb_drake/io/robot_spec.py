@@ -61,6 +61,19 @@ class RobotSpec:
     packages: tuple[tuple[str, str], ...] = ()
     """``package://`` names and their folders."""
 
+    def to_table(self) -> dict:
+        """The ``[robot]`` table of this arm (what :meth:`from_table` reads)."""
+        table: dict = {"model": str(self.model), "end_effector_frame": self.end_effector_frame}
+        table["base_frame"] = self.base_frame
+        for name in ("joints", "wrist_joints", "speed_limits_rad_s"):
+            if getattr(self, name) is not None:
+                table[name] = list(getattr(self, name))
+        if self.position_limits_rad is not None:
+            table["position_limits_rad"] = [list(pair) for pair in self.position_limits_rad]
+        if self.packages:
+            table["packages"] = dict(self.packages)
+        return table
+
     @classmethod
     def from_table(cls, table, relative_to: Path) -> RobotSpec:
         """The ``[robot]`` table of a case file in folder ``relative_to``."""

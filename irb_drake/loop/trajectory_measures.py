@@ -41,12 +41,14 @@ def _singular_values_along(M, tall, A, columns, V, s, started):
         jacobi_svd(A, columns, V, s, True)
 
 
-def _measure_runs(q, arm, w, weighted, wrist_a, wrist_b, positions, sigma, tracked, work, A, columns, V, V_w, d):
+def _measure_runs(q, arm, w, weighted, wrist_a, wrist_b, positions, ends, sigma, tracked, work, A, columns, V, V_w, d):
     """Every run of a block, without the GIL (:func:`trajectory_measures`)."""
     r: cython.Py_ssize_t
     k: cython.Py_ssize_t
     i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
     n = q.shape[2]
+    last = q.shape[1] - 1
     tall: cython.bint = n > 6
     p: cython.double[:] = work[L.WORK_VECTORS, L.ROW_POSITION, :3]
     R: cython.double[:, :] = work[L.WORK_ORIENTATION, :3, :3]
@@ -58,6 +60,10 @@ def _measure_runs(q, arm, w, weighted, wrist_a, wrist_b, positions, sigma, track
                 arm_kinematics(q[r, k], arm, p, R, J, work)
                 for i in range(3):
                     positions[r, k, i] = p[i]
+                if k == 0 or k == last:
+                    for i in range(3):
+                        for j in range(3):
+                            ends[r, 0 if k == 0 else 1, i, j] = R[i, j]
                 _singular_values_along(J, tall, A, columns, V, sigma[r, k], k > 0)
                 if weighted:
                     for i in range(6):
@@ -68,14 +74,16 @@ def _measure_runs(q, arm, w, weighted, wrist_a, wrist_b, positions, sigma, track
 
 
 def trajectory_measures(model, q, wrist_weight=None, wrist_joints: tuple[int, int] = (3, 4)):
-    """Positions (runs, samples, 3) [m] and singular values of ``J`` (runs, samples, m) at the logged joint
-    angles ``q`` (runs, samples, n) of ``model`` (a compiled arm), and with ``wrist_weight`` (runs, samples) those
-    of ``W J`` along the wrist normal of ``wrist_joints`` (else None)."""
+    """Positions (runs, samples, 3) [m], the orientations at the first and the last sample (runs, 2, 3, 3) and
+    singular values of ``J`` (runs, samples, m) at the logged joint angles ``q`` (runs, samples, n) of ``model``
+    (a compiled arm), and with ``wrist_weight`` (runs, samples) those of ``W J`` along the wrist normal of
+    ``wrist_joints`` (else None)."""
     arm = compiled_arm(model)
     q = np.ascontiguousarray(q, dtype=float)
     runs, samples, n = q.shape
     m = min(6, n)
     positions = np.empty((runs, samples, 3))
+    ends = np.empty((runs, 2, 3, 3))
     sigma = np.empty((runs, samples, m))
     weighted = wrist_weight is not None
     w = np.ascontiguousarray(wrist_weight, dtype=float) if weighted else np.empty((runs, samples))
@@ -85,9 +93,9 @@ def trajectory_measures(model, q, wrist_weight=None, wrist_joints: tuple[int, in
     def block(start: int, stop: int) -> None:
         _measure_runs(
             q[start:stop], arm, w[start:stop], weighted, wrist_joints[0], wrist_joints[1], positions[start:stop],
-            sigma[start:stop], tracked[start:stop], np.empty(layout.work_shape(n)), np.empty((side, m)),
-            np.empty((side, m)), np.empty((m, m)), np.empty((m, m)), np.empty(6),
+            ends[start:stop], sigma[start:stop], tracked[start:stop], np.empty(layout.work_shape(n)),
+            np.empty((side, m)), np.empty((side, m)), np.empty((m, m)), np.empty((m, m)), np.empty(6),
         )  # fmt: skip
 
     run_in_blocks(runs, block)
-    return positions, sigma, (tracked if weighted else None)
+    return positions, ends, sigma, (tracked if weighted else None)

@@ -17,11 +17,13 @@ import pyarrow as pa
 
 from irb_drake.io.cases import step_count
 from irb_drake.loop.closed_loop import simulate_batch
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.montecarlo.dataset import PLAIN_SCHEMA, SCHEMA, StudySpec, sorted_rows
 from irb_drake.montecarlo.metrics import COUNT_METRICS, FLAG_METRICS, run_metrics
 from irb_drake.montecarlo.trajectories import StudyTrajectory, draw_chunk
 from irb_drake.schemes.catalog import SCHEMES
+from irb_drake.sim.simulation import robot_model
 from irb_drake.studies.compare import simulate_scheme
 
 #: What the batch engine records for the metrics (and the wrist weight for the weighted schemes).
@@ -69,19 +71,25 @@ def _rows(spec: StudySpec, chunk: int, scheme: str, engine: str, runs: list[Stud
     return rows
 
 
+def study_model(spec: StudySpec) -> KinematicModel:
+    """The arm of the study: the IRb 2000's closed form, or its ``[robot]`` table's through MultibodyPlant."""
+    robot = spec.robot_spec()
+    return IRB2000_KINEMATICS if robot is None else robot_model(robot)
+
+
 def _batch_rows(spec: StudySpec, chunk: int, scheme: str, runs: list[StudyTrajectory], period_s: float) -> dict:
     params = SCHEMES[scheme].parameters(spec.parameters)
     weighted = params.scheme == "wdls"
     record = _BATCH_RECORD + (("wrist_weight",) if weighted else ())
-    result = simulate_batch([t.case for t in runs], record=record, period_s=period_s, parameters=params)
-    q0 = np.array([t.case.q0 for t in runs])
-    metrics = run_metrics(q0, result.logs, params.epsilon, period_s, weighted)
+    model = study_model(spec)
+    result = simulate_batch([t.case for t in runs], record=record, period_s=period_s, model=model, parameters=params)
+    metrics = run_metrics(result.logs, params.epsilon, period_s, weighted, model)
     return _rows(spec, chunk, scheme, "batch", runs, metrics)
 
 
 def _diagram_rows(spec: StudySpec, chunk: int, scheme: str, runs: list[StudyTrajectory], period_s: float) -> dict:
     logs = _stack([simulate_scheme(t.case, SCHEMES[scheme], period_s=period_s) for t in runs])
-    metrics = run_metrics(np.array([t.case.q0 for t in runs]), logs, spec.parameters.epsilon, period_s)
+    metrics = run_metrics(logs, spec.parameters.epsilon, period_s)
     return _rows(spec, chunk, scheme, "diagram", runs, metrics)
 
 
@@ -90,7 +98,9 @@ def run_chunk(
 ) -> pa.Table:
     """The rows of chunk ``chunk`` (every run of the chunk with every scheme), in the dataset's schema.
     ``progress(runs)``, if given, is called as parts of the chunk finish, with the runs' share they stand for."""
-    trajectories = draw_chunk(spec.seed, chunk, spec.chunk_size, spec.parameters, spec.chunk_runs(chunk))
+    robot = spec.robot_spec()
+    arm = None if robot is None else (study_model(spec), robot)
+    trajectories = draw_chunk(spec.seed, chunk, spec.chunk_size, spec.parameters, spec.chunk_runs(chunk), arm)
     by_length: dict[int, list[StudyTrajectory]] = defaultdict(list)
     for t in trajectories:
         by_length[step_count(t.case.duration, period_s)].append(t)

@@ -41,6 +41,11 @@ def add_study_spec_options(parser) -> None:
     parser.add_argument(
         "--feedback-gain", type=float, default=d.feedback_gain, help="feedback gain K [1/s] (default: %(default)s)"
     )
+    parser.add_argument(
+        "--robot", metavar="FILE",
+        help="another arm than the IRb 2000: a TOML file with a [robot] table, as in case files (its singular "
+        "configurations are found numerically; the Diagram schemes are IRb-only and do not run)",
+    )  # fmt: skip
 
 
 def available_diagram_schemes() -> tuple[str, ...]:
@@ -69,12 +74,38 @@ def study_spec(args) -> StudySpec:
     except InputError as err:
         raise InputError("--" + err.field.removeprefix("ik.").replace("_", "-"), err.message) from None
     every = check_integer("--diagram-every", args.diagram_every, minimum=0, maximum=MAX_RUNS)
+    robot = study_robot(args.robot) if getattr(args, "robot", None) else None
     return StudySpec(
         seed=check_integer("--seed", args.seed, minimum=0, maximum=2**63 - 1),
         runs=check_integer("--runs", args.runs, minimum=1, maximum=MAX_RUNS),
         chunk_size=check_integer("--chunk-size", args.chunk_size, minimum=1, maximum=100_000),
         parameters=params,
         batch_schemes=tuple(name for name, s in SCHEMES.items() if s.batchable),
-        diagram_schemes=available_diagram_schemes() if every else (),
+        diagram_schemes=available_diagram_schemes() if every and robot is None else (),
         diagram_every=every,
+        robot=robot,
     )
+
+
+def study_robot(path: str) -> dict:
+    """The ``[robot]`` table of ``--robot FILE``, its paths made absolute, checked by loading the arm (one line
+    naming ``--robot`` for anything wrong)."""
+    from pathlib import Path
+
+    from irb_drake.io.robot_spec import RobotSpec
+    from irb_drake.io.toml_file import read_toml_file
+    from irb_drake.sim.simulation import robot_model
+
+    data = read_toml_file("--robot", Path(path))
+    try:
+        if "robot" not in data:
+            raise InputError("robot", "missing: the file must hold a [robot] table")
+        robot = RobotSpec.from_table(data["robot"], Path(path).resolve().parent)
+        model = robot_model(robot)
+    except InputError as err:
+        raise InputError(f"--robot: {err.field}", err.message) from None
+    if model.num_joints < 6:
+        raise InputError("--robot", f"the arm has {model.num_joints} joints; the study needs at least 6")
+    table = robot.to_table()
+    table["model"] = str(Path(table["model"]).resolve())
+    return table

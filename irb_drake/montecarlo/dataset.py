@@ -35,6 +35,8 @@ import pyarrow.parquet as pq
 from irb_drake.errors import InputError, quote
 from irb_drake.io.outputs import Writer, temporary_pattern, text_writer, tool_version, write_file
 from irb_drake.io.parameters import IKParameters
+from irb_drake.io.robot_spec import RobotSpec
+from irb_drake.montecarlo.arm_trajectories import ARM_KINDS
 from irb_drake.montecarlo.metrics import COUNT_METRICS, ESTIMATE_METRICS, FLAG_METRICS, RUN_METRICS
 from irb_drake.montecarlo.trajectories import SINGULARITY_KINDS
 
@@ -153,10 +155,20 @@ class StudySpec:
     diagram_every: int = 100
     """One run in this many also runs through the Diagram with ``diagram_schemes``: every ``diagram_every``th
     block of consecutive runs, one of each kind (:meth:`through_diagram`); 0: none."""
+    robot: dict | None = None
+    """The arm's ``[robot]`` table (its paths absolute); None: the IRb 2000."""
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        """What the runs pass through, in turn: the IRb 2000's singular sets, or :data:`.arm_trajectories.ARM_KINDS`."""
+        return SINGULARITY_KINDS if self.robot is None else ARM_KINDS
+
+    def robot_spec(self) -> RobotSpec | None:
+        return None if self.robot is None else RobotSpec.from_table(self.robot, Path("/"))
 
     def through_diagram(self, run: int) -> bool:
         """Whether run ``run`` belongs to the Diagram subsample (which holds every kind equally)."""
-        return bool(self.diagram_every) and (run // len(SINGULARITY_KINDS)) % self.diagram_every == 0
+        return bool(self.diagram_every) and (run // len(self.kinds)) % self.diagram_every == 0
 
     @property
     def chunks(self) -> int:
@@ -204,6 +216,8 @@ class StudySpec:
         data["parameters"] = IKParameters(**data["parameters"])
         for name in ("batch_schemes", "diagram_schemes"):
             data[name] = tuple(data[name])
+        if data.get("robot") is not None and not isinstance(data["robot"], dict):
+            raise TypeError("robot must be a JSON object or null")
         for name in ("seed", "runs", "chunk_size", "diagram_every"):
             if type(data[name]) is not int or data[name] < (1 if name in ("runs", "chunk_size") else 0):
                 raise ValueError(f"{name} must be a whole number, got {data[name]!r}")

@@ -16,11 +16,10 @@ from irb_drake.analysis.summary import (
     applied_joint_velocities,
     peak_joint_speeds,
     time_flagged_s,
-    tracking_error_norms,
 )
+from irb_drake.control.feedback import orientation_errors
 from irb_drake.loop.trajectory_measures import trajectory_measures
-from irb_drake.model.kinematics import IRB2000_KINEMATICS
-from irb_drake.model.robot import IRB2000
+from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 
 #: Columns every run has, with their meaning (documented in docs/study.md from here).
 RUN_METRICS = {
@@ -49,26 +48,28 @@ FLAG_METRICS = ("faulted",)
 
 
 def run_metrics(
-    q0_rad: np.ndarray,
     logs: dict[str, np.ndarray],
     epsilon: float,
     period_s: float,
     weighted: bool = False,
+    model: KinematicModel = IRB2000_KINEMATICS,
 ) -> dict[str, np.ndarray]:
-    """The metrics of runs whose logs have a leading run axis: ``q0_rad`` (runs, 6), ``logs[...]`` (runs, samples, ...).
+    """The metrics of runs of ``model``'s arm whose logs have a leading run axis: ``logs[...]`` (runs, samples, ...),
+    the first sample of ``q`` the start, whose orientation the line holds.
 
     With ``logs["sigma_estimates"]`` present, the estimate metrics too, against the singular values of
     the matrix the estimator tracks: ``W J`` with the logged ``wrist_weight`` when ``weighted``, else ``J``.
     """
     q, p_d = logs["q"], logs["p_desired"]
     runs = q.shape[0]
-    e_t, e_o = tracking_error_norms(q0_rad, q[:, -1], p_d[:, -1])
     with_estimates = "sigma_estimates" in logs
     weights = logs["wrist_weight"] if with_estimates and weighted else None
-    positions, sigma, weighted_sigma = trajectory_measures(IRB2000_KINEMATICS, q, weights)
+    positions, ends, sigma, weighted_sigma = trajectory_measures(model, q, weights, model.wrist_joints)
     position_errors = np.linalg.norm(p_d - positions, axis=-1)
+    e_t = position_errors[:, -1]
+    e_o = np.linalg.norm(orientation_errors(ends[:, 1], ends[:, 0]), axis=-1)
     moving = slice(0, q.shape[1] - 1)  # the last sample's command acts after the run
-    peaks = peak_joint_speeds(applied_joint_velocities(logs)) / IRB2000.speed_limits
+    peaks = peak_joint_speeds(applied_joint_velocities(logs)) / model.speed_limits_rad_s
     out = {
         "final_translation_error_m": e_t,
         "final_orientation_error_rad": e_o,

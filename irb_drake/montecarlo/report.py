@@ -24,6 +24,14 @@ from scipy import stats
 from irb_drake.io.outputs import Writer
 from irb_drake.model.kinematics import elbow_singular_q3
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
+from irb_drake.montecarlo.arm_trajectories import (
+    IK_SUBSTEPS,
+    SEARCH_POINTS,
+    SEARCH_SPAN_RAD,
+    SEARCH_SWEEPS,
+    SINGULAR_SIGMA,
+)
+from irb_drake.montecarlo.chunk import study_model
 from irb_drake.montecarlo.dataset import DATASET_DIR, PARTITION, SCHEMA, StudySpec, dataset_files
 from irb_drake.montecarlo.trajectories import (
     BLEND_FRACTION,
@@ -31,7 +39,6 @@ from irb_drake.montecarlo.trajectories import (
     HALF_LENGTH_M,
     MEAN_SPEED_FRACTION,
     RANGE_MARGIN_RAD,
-    SINGULARITY_KINDS,
 )
 from irb_drake.schemes.catalog import SCHEMES
 from irb_drake.studies.paper_report import table_cell
@@ -226,10 +233,10 @@ def _scheme_table(query: StudyQuery, schemes: list[str]) -> list[str]:
     return lines
 
 
-def _per_kind(title: str, schemes: list[str], cells: dict[tuple, str]) -> list[str]:
-    """A table of one statistic per singularity kind (rows) and scheme (columns)."""
+def _per_kind(title: str, kinds: tuple[str, ...], schemes: list[str], cells: dict[tuple, str]) -> list[str]:
+    """A table of one statistic per kind (rows) and scheme (columns)."""
     out = [title, "", "| kind | " + " | ".join(f"`{s}`" for s in schemes) + " |", "|---|" + "---|" * len(schemes)]
-    for kind in SINGULARITY_KINDS:
+    for kind in kinds:
         out.append(f"| {kind} | " + " | ".join(cells.get((s, kind), "n/a") for s in schemes) + " |")
     return [*out, ""]
 
@@ -244,20 +251,22 @@ def _share_cells(query: StudyQuery, column: str, digits: int) -> dict[tuple, str
     return {(s, k): f"{100 * hit / n:.{digits}f}% (n {n})" for s, k, n, hit in rows if n}
 
 
-def _kind_tables(query: StudyQuery, schemes: list[str]) -> list[str]:
+def _kind_tables(query: StudyQuery, kinds: tuple[str, ...], schemes: list[str]) -> list[str]:
     ours = [s for s in schemes if SCHEMES[s].batchable]
     return [
-        *_per_kind("Median final translation error [m], all targets (reachable or not):", schemes,
+        *_per_kind("Median final translation error [m], all targets (reachable or not):", kinds, schemes,
                    _median_cells(query, "final_translation_error_m")),
-        *_per_kind("Median peak joint speed / its limit:", schemes, _median_cells(query, "peak_speed_fraction")),
-        *_per_kind("Share of runs that saturate a joint:", schemes, _share_cells(query, "time_saturated_s", 1)),
-        *_per_kind("Median time with sigma6 < epsilon [s]:", schemes, _median_cells(query, "time_singular_s")),
-        *_per_kind("Share of runs with an estimate miss (our controller):", ours,
+        *_per_kind("Median peak joint speed / its limit:", kinds, schemes,
+                   _median_cells(query, "peak_speed_fraction")),
+        *_per_kind("Share of runs that saturate a joint:", kinds, schemes,
+                   _share_cells(query, "time_saturated_s", 1)),
+        *_per_kind("Median time with sigma6 < epsilon [s]:", kinds, schemes, _median_cells(query, "time_singular_s")),
+        *_per_kind("Share of runs with an estimate miss (our controller):", kinds, ours,
                    _share_cells(query, "estimate_misses", 2)),
     ]  # fmt: skip
 
 
-def _trajectory_table(query: StudyQuery, schemes: list[str]) -> list[str]:
+def _trajectory_table(query: StudyQuery, kinds: tuple[str, ...], schemes: list[str]) -> list[str]:
     reference = "dls-exact" if "dls-exact" in schemes else schemes[0]
     where = f"{PARTITION} = {_quote(reference)}"
     duration = query.quantiles("duration_s", ("kind",), (0.5,), where)
@@ -270,7 +279,7 @@ def _trajectory_table(query: StudyQuery, schemes: list[str]) -> list[str]:
         "| max |",
         "|---|---|---|---|---|---|",
     ]
-    for kind in SINGULARITY_KINDS:
+    for kind in kinds:
         if kind not in extra:
             continue
         n, reachable, largest = extra[kind]
@@ -349,7 +358,7 @@ def _plot_ecdf(query: StudyQuery, schemes: list[str], path: Path) -> None:
     plt.close(fig)
 
 
-def _plot_kinds(query: StudyQuery, schemes: list[str], path: Path) -> None:
+def _plot_kinds(query: StudyQuery, kinds: tuple[str, ...], schemes: list[str], path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -357,8 +366,9 @@ def _plot_kinds(query: StudyQuery, schemes: list[str], path: Path) -> None:
 
     ours = [s for s in schemes if SCHEMES[s].batchable]
     spread = query.quantiles("final_translation_error_m", (PARTITION, "kind"), (0.05, 0.5, 0.95))
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7), sharey=True)
-    for ax, kind in zip(axes.ravel(), SINGULARITY_KINDS, strict=True):
+    fig, axes = plt.subplots(2 if len(kinds) > 3 else 1, 3, figsize=(13, 7 if len(kinds) > 3 else 4), sharey=True,
+                             squeeze=False)  # fmt: skip
+    for ax, kind in zip(axes.ravel(), kinds, strict=True):
         for i, scheme in enumerate(ours):
             n, q = spread.get((scheme, kind), (0, []))
             if not n:
@@ -370,7 +380,7 @@ def _plot_kinds(query: StudyQuery, schemes: list[str], path: Path) -> None:
         ax.grid(alpha=0.3)
     for ax in axes[:, 0]:
         ax.set_ylabel("log10 final translation error [m]")
-    fig.suptitle("Final translation error by singularity kind (all targets): median, 5th and 95th percentiles",
+    fig.suptitle("Final translation error by kind (all targets): median, 5th and 95th percentiles",
                  fontsize=11)  # fmt: skip
     fig.tight_layout()
     fig.savefig(path, dpi=100)
@@ -397,10 +407,11 @@ def study_markdown(query: StudyQuery, spec: StudySpec, executions: list[dict], c
         "",
         f"Generated by `{command}`.",
         "",
-        f"* {runs} runs of the IRb 2000 with the batch engine, each with {len(spec.batch_schemes)} schemes "
+        f"* {runs} runs of the {study_model(spec).name} with the batch engine, each with {len(spec.batch_schemes)} "
+        "schemes "
         f"({', '.join(f'`{s}`' for s in spec.batch_schemes)}): {rows - sampled_rows} simulations.",
         f"* Through the Drake Diagram, one run in {spec.diagram_every} ({sampled_runs} runs: every "
-        f"{spec.diagram_every}th block of {len(SINGULARITY_KINDS)} runs, one of each kind) also with "
+        f"{spec.diagram_every}th block of {len(spec.kinds)} runs, one of each kind) also with "
         f"{', '.join(f'`{s}`' for s in spec.diagram_schemes) or 'no scheme'}: {sampled_rows} simulations.",
         f"* Parameters: epsilon {p.epsilon:g}, lambda_max {p.lambda_max:g}, w_min {p.w_min:g}, "
         f"feedback gain {p.feedback_gain:g} 1/s, gain shaping {p.gain_shaping}, control period "
@@ -414,21 +425,13 @@ def study_markdown(query: StudyQuery, spec: StudySpec, executions: list[dict], c
                 f"* Computed: {e['chunks_run']} chunks ({e['runs_run']} runs) {e['where']} on {e['cpu']}, "
                 f"{e['cores']} cores, in {e['wall_s']:.1f} s after {e['startup_s']:.1f} s of start: {rate:.1f} runs/s."
             )
-    elbow = elbow_singular_q3()
     lines += [
         "",
         "## Trajectories",
         "",
-        f"Each run is a straight line of half-length {HALF_LENGTH_M[0]:g} to {HALF_LENGTH_M[1]:g} m through the "
-        f"end-effector position of a singular configuration q_s of its kind, at the orientation of q_s, starting "
-        f"from the inverse kinematics on the branch of q_s; q_s and the start keep {RANGE_MARGIN_RAD:g} rad from "
-        f"the joint ranges; the duration is drawn from {', '.join(f'{d:g}' for d in DURATION_GRID_S)} s among "
-        f"those that keep the exact solution's mean joint speeds under {MEAN_SPEED_FRACTION:g} of the limits, "
-        f"with blends of {BLEND_FRACTION:g} of the duration.  `reach` holds joint 3 at its upper limit "
-        f"({IRB2000.q_max_rad[2]:g} rad); the elbow's kinematic singularities, q3 = "
-        f"{', '.join(f'{x:.3f}' for x in elbow)} rad, lie outside its range.",
+        *_trajectory_text(spec),
         "",
-        *_trajectory_table(query, schemes),
+        *_trajectory_table(query, spec.kinds, schemes),
         "",
         "## By scheme",
         "",
@@ -445,7 +448,7 @@ def study_markdown(query: StudyQuery, spec: StudySpec, executions: list[dict], c
         "",
         "## By singularity kind",
         "",
-        *_kind_tables(query, schemes),
+        *_kind_tables(query, spec.kinds, schemes),
         "",
         f"![by kind]({FIGURE_KINDS})",
         "",
@@ -459,6 +462,40 @@ def study_markdown(query: StudyQuery, spec: StudySpec, executions: list[dict], c
         "",
     ]
     return "\n".join(lines)
+
+
+def _trajectory_text(spec: StudySpec) -> list[str]:
+    """How the runs were drawn, with the constants of the code that drew them."""
+    common = (
+        f"the duration is drawn from {', '.join(f'{d:g}' for d in DURATION_GRID_S)} s among those that keep the "
+        f"exact solution's mean joint speeds under {MEAN_SPEED_FRACTION:g} of the limits, with blends of "
+        f"{BLEND_FRACTION:g} of the duration."
+    )
+    line = (
+        f"Each run is a straight line of half-length {HALF_LENGTH_M[0]:g} to {HALF_LENGTH_M[1]:g} m through the "
+        "end-effector position of a configuration q_s of its kind, at the orientation of q_s"
+    )
+    if spec.robot is None:
+        elbow = elbow_singular_q3()
+        return [
+            f"{line}, starting from the inverse kinematics on the branch of q_s; q_s and the start keep "
+            f"{RANGE_MARGIN_RAD:g} rad from the joint ranges; {common}  `reach` holds joint 3 at its upper limit "
+            f"({IRB2000.q_max_rad[2]:g} rad); the elbow's kinematic singularities, q3 = "
+            f"{', '.join(f'{x:.3f}' for x in elbow)} rad, lie outside its range."
+        ]
+    return [
+        f"The arm: `{spec.robot['model']}`, from `{spec.robot['base_frame']}` to `{spec.robot['end_effector_frame']}`, "
+        "through MultibodyPlant.",
+        "",
+        f"{line}; the start and the end are followed from q_s along the line ({IK_SUBSTEPS} steps of damped Newton "
+        f"iterations), so they lie on its branch; q_s and the start keep {RANGE_MARGIN_RAD:g} rad from the joint "
+        f"ranges; {common}  `singular`: sigma6 of J below {SINGULAR_SIGMA:g}, found by {SEARCH_SWEEPS} sweeps of a "
+        f"search over each joint in turn ({SEARCH_POINTS} values within +-{SEARCH_SPAN_RAD:g} rad, the span halved "
+        "each sweep), the line orthogonal to the translation part of J's lost output direction; `range limit`: one "
+        "joint at a range limit, the line where that joint alone would move the end effector past it; `free`: a "
+        "uniform configuration and direction. The target is reachable when the line could be followed to its end "
+        "within the ranges.",
+    ]
 
 
 def _smallest_n(p: float) -> int:
@@ -490,5 +527,5 @@ def study_writers(out_dir: Path, spec: StudySpec, executions: list[dict], comman
     return {
         REPORT: lambda path: Path(path).write_text(text(), encoding="utf-8"),
         FIGURE_ECDF: lambda path: _plot_ecdf(query(), _schemes(query()), Path(path)),
-        FIGURE_KINDS: lambda path: _plot_kinds(query(), _schemes(query()), Path(path)),
+        FIGURE_KINDS: lambda path: _plot_kinds(query(), spec.kinds, _schemes(query()), Path(path)),
     }

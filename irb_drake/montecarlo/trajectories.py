@@ -110,16 +110,23 @@ def draw_trajectory(rng: np.random.Generator, run: int, kind: str, params: IKPar
     raise RuntimeError(f"no feasible {kind} trajectory in {MAX_ATTEMPTS} draws")
 
 
-def draw_run(seed: int, run: int, params: IKParameters) -> StudyTrajectory:
-    """Run ``run`` of the study of ``seed``: its kind in turn, drawn from ``default_rng([seed, run])``."""
-    return draw_trajectory(np.random.default_rng([seed, run]), run, SINGULARITY_KINDS[run % len(SINGULARITY_KINDS)],
-                           params)  # fmt: skip
+def draw_run(seed: int, run: int, params: IKParameters, arm=None) -> StudyTrajectory:
+    """Run ``run`` of the study of ``seed``: its kind in turn, drawn from ``default_rng([seed, run])``; on the IRb
+    2000, or on ``arm``, a ``(model, robot spec)`` pair (:mod:`.arm_trajectories`)."""
+    rng = np.random.default_rng([seed, run])
+    if arm is None:
+        return draw_trajectory(rng, run, SINGULARITY_KINDS[run % len(SINGULARITY_KINDS)], params)
+    from irb_drake.montecarlo.arm_trajectories import ARM_KINDS, draw_arm_trajectory
+
+    model, robot = arm
+    return draw_arm_trajectory(rng, run, ARM_KINDS[run % len(ARM_KINDS)], params, model, robot)
 
 
 def draw_chunk(
-    seed: int, chunk: int, chunk_size: int, params: IKParameters, count: int | None = None
+    seed: int, chunk: int, chunk_size: int, params: IKParameters, count: int | None = None, arm=None
 ) -> list[StudyTrajectory]:
     """The trajectories of one chunk: ``count`` runs (default ``chunk_size``; fewer in a study's last chunk)
     from run ``chunk * chunk_size`` on (:func:`draw_run`)."""
     first = chunk * chunk_size
-    return [draw_run(seed, run, params) for run in range(first, first + (chunk_size if count is None else count))]
+    last = first + (chunk_size if count is None else count)
+    return [draw_run(seed, run, params, arm) for run in range(first, last)]

@@ -66,7 +66,8 @@ def simulate(built: CaseDiagram, steps: int, progress: Progress | None = None) -
 
 
 @functools.cache
-def _plant_model(robot: RobotSpec) -> PlantKinematics:
+def robot_model(robot: RobotSpec) -> PlantKinematics:
+    """The kinematic model of the arm of a ``[robot]`` table, through MultibodyPlant (read once per process)."""
     from irb_drake.model.plant_kinematics import PlantKinematics  # MultibodyPlant: only a [robot] case needs it
 
     return PlantKinematics(
@@ -89,7 +90,7 @@ def case_model(case: Case) -> KinematicModel:
     """
     if case.robot is None:
         return IRB2000_KINEMATICS
-    model = _plant_model(case.robot)
+    model = robot_model(case.robot)
     check_joint_positions("q0", list(case.q0), model)
     return model
 

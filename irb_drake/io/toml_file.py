@@ -1,0 +1,40 @@
+"""Reading a TOML input file (a case file, a study's ``--robot`` file): size, encoding and syntax checked, each
+problem one line."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from irb_drake.errors import InputError, quote
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+#: Largest input file read [bytes]; a larger one is refused before it is parsed.
+MAX_TOML_FILE_BYTES = 1 << 20
+
+
+def read_toml_file(field: str, path: Path) -> dict:
+    """The tables of the TOML file at ``path`` (UTF-8, a byte-order mark allowed, at most
+    :data:`MAX_TOML_FILE_BYTES`); an :class:`InputError` naming ``field`` for anything else."""
+    shown = quote(str(path))
+    try:
+        with Path(path).open("rb") as f:
+            raw = f.read(MAX_TOML_FILE_BYTES + 1)
+    except OSError as err:
+        raise InputError(field, f"cannot read {shown}: {err.strerror or err}") from None
+    if len(raw) > MAX_TOML_FILE_BYTES:
+        raise InputError(field, f"{shown} is larger than the limit of {MAX_TOML_FILE_BYTES} bytes")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise InputError(field, f"{shown} is not UTF-8 text") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise InputError(field, f"{shown} is not valid TOML: {str(err).splitlines()[0]}") from None
+    except RecursionError:
+        raise InputError(field, f"{shown} is not valid TOML: nested too deeply") from None

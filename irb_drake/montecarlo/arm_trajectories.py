@@ -1,0 +1,165 @@
+"""Random Cartesian line trajectories for any arm (a ``[robot]`` table): its singular configurations found
+numerically.
+
+An arm from a URDF or SDF has no closed-form singular sets or inverse kinematics, so each run is drawn from its
+kinematics (:class:`~irb_drake.model.plant_kinematics.PlantKinematics`) alone, with kinds that make sense for any
+arm (:data:`ARM_KINDS`):
+
+* ``singular``: a configuration ``q_s`` where sigma6 of J is below :data:`SINGULAR_SIGMA`, inside the joint ranges
+  (kept :data:`~irb_drake.montecarlo.trajectories.RANGE_MARGIN_RAD` from them), and a line direction orthogonal to
+  the translation part of J's lost output direction u6 (with the orientation held, the line stays in J's range, so
+  the exact solution can pass through q_s).  The search: from a uniform random
+  configuration, :data:`SEARCH_SWEEPS` sweeps over the joints in a random order; each joint takes the best of
+  :data:`SEARCH_POINTS` values evenly spaced within +-``SEARCH_SPAN_RAD`` of where it is (halved at every sweep,
+  clipped to its range), the others held, by the smallest singular value of a full SVD; it stops as soon as sigma6
+  is below the threshold, and starts again from a new configuration when the sweeps end above it.
+* ``range limit``: one joint at a range limit, the others uniform; the line goes where that joint alone would move
+  the end effector beyond its limit (its Jacobian column, outward).
+* ``free``: a uniform random configuration and a random direction.
+
+The line is held at the orientation of ``q_s`` and passes through its end-effector position halfway, as for the
+IRb 2000 (:mod:`.trajectories`); the start (and the end, whose reach sets ``target_reachable``) is followed from
+``q_s`` along the line in :data:`IK_SUBSTEPS` steps of damped Newton iterations, so it lies on the branch of
+``q_s``; ``target_reachable`` says that the end was reached that way, within the ranges (another branch is not
+sought).  Durations, blends and the speed rule are those of :mod:`.trajectories`.  Run r draws from
+``default_rng([seed, r])`` only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from irb_drake.control.faults import MAX_LINEAR_SPEED_M_S
+from irb_drake.control.feedback import orientation_errors
+from irb_drake.io.cases import Case
+from irb_drake.io.parameters import IKParameters
+from irb_drake.io.robot_spec import RobotSpec
+from irb_drake.montecarlo.trajectories import (
+    BLEND_FRACTION,
+    DURATION_GRID_S,
+    HALF_LENGTH_M,
+    MAX_ATTEMPTS,
+    MAX_BRANCH_DISTANCE_RAD,
+    MEAN_SPEED_FRACTION,
+    RANGE_MARGIN_RAD,
+    StudyTrajectory,
+)
+from irb_drake.motion.blended_line import cruise_speed_m_s
+
+ARM_KINDS = ("singular", "range limit", "free")
+#: A configuration is singular where sigma6 of J (6, n) is below this.
+SINGULAR_SIGMA = 1e-3
+SEARCH_SWEEPS = 8
+SEARCH_POINTS = 9
+SEARCH_SPAN_RAD = 0.8
+#: The line from q_s to the start (or the end) is followed in this many steps.
+IK_SUBSTEPS = 10
+#: Damped Newton iterations per step at most, their damping, and the pose error that ends them [m; rad].
+IK_ITERATIONS = 30
+IK_DAMPING = 1e-4
+IK_TOLERANCE = 1e-10
+
+
+def smallest_singular_value(model, q: np.ndarray) -> float:
+    return float(np.linalg.svd(model.pose_and_jacobian(q)[2], compute_uv=False)[-1])
+
+
+def _inside(model, q: np.ndarray, margin: float) -> bool:
+    return bool(np.all(q >= model.lower_limits_rad + margin) and np.all(q <= model.upper_limits_rad - margin))
+
+
+def find_singular_configuration(rng: np.random.Generator, model) -> np.ndarray | None:
+    """A configuration with sigma6 below :data:`SINGULAR_SIGMA` by the module's search, or None."""
+    lower, upper = model.lower_limits_rad + RANGE_MARGIN_RAD, model.upper_limits_rad - RANGE_MARGIN_RAD
+    q = rng.uniform(lower, upper)
+    sigma = smallest_singular_value(model, q)
+    for sweep in range(SEARCH_SWEEPS):
+        span = SEARCH_SPAN_RAD * 0.5**sweep
+        for j in rng.permutation(model.num_joints):
+            for value in np.clip(q[j] + np.linspace(-span, span, SEARCH_POINTS), lower[j], upper[j]):
+                trial = q.copy()
+                trial[j] = value
+                s = smallest_singular_value(model, trial)
+                if s < sigma:
+                    q, sigma = trial, s
+            if sigma < SINGULAR_SIGMA:
+                return q
+    return None
+
+
+def _pose_error(model, q: np.ndarray, p: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    p_q, R_q, J = model.pose_and_jacobian(q)
+    return np.r_[p - p_q, orientation_errors(R_q, R)], J
+
+
+def follow_line(model, q_s: np.ndarray, R: np.ndarray, p_from: np.ndarray, p_to: np.ndarray) -> np.ndarray | None:
+    """Joint angles at ``p_to`` with orientation ``R``, followed from ``q_s`` (at ``p_from``) along the line in
+    :data:`IK_SUBSTEPS` steps of damped Newton iterations; None where a step does not converge."""
+    q = np.array(q_s, dtype=float)
+    for k in range(1, IK_SUBSTEPS + 1):
+        p = p_from + (p_to - p_from) * k / IK_SUBSTEPS
+        for _ in range(IK_ITERATIONS):
+            e, J = _pose_error(model, q, p, R)
+            if np.linalg.norm(e) < IK_TOLERANCE:
+                break
+            q = q + J.T @ np.linalg.solve(J @ J.T + IK_DAMPING * np.eye(6), e)
+        else:
+            return None
+    return q
+
+
+def _draw_middle(rng: np.random.Generator, model, kind: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """``q_s`` and the line's direction (3,) for ``kind``, or None where the draw failed."""
+    lower, upper = model.lower_limits_rad + RANGE_MARGIN_RAD, model.upper_limits_rad - RANGE_MARGIN_RAD
+    direction = rng.normal(size=3)
+    if kind == "singular":
+        q_s = find_singular_configuration(rng, model)
+        if q_s is None:
+            return None
+        u6 = np.linalg.svd(model.pose_and_jacobian(q_s)[2])[0][:3, 5]  # the lost output direction, translation part
+        if np.linalg.norm(u6) > 1e-9:  # the line keeps to J's range: the arm can move along it both ways
+            direction -= (direction @ u6) / (u6 @ u6) * u6
+        return q_s, direction
+    q_s = rng.uniform(lower, upper)
+    if kind == "free":
+        return q_s, direction
+    j = int(rng.integers(model.num_joints))
+    upward = bool(rng.integers(2))
+    q_s[j] = model.upper_limits_rad[j] if upward else model.lower_limits_rad[j]
+    column = model.pose_and_jacobian(q_s)[2][:3, j]
+    if np.linalg.norm(column) < 1e-6:  # the joint does not move the end effector here
+        return None
+    return q_s, column * (1.0 if upward else -1.0)
+
+
+def draw_arm_trajectory(
+    rng: np.random.Generator, run: int, kind: str, params: IKParameters, model, robot: RobotSpec
+) -> StudyTrajectory:
+    """One trajectory of ``kind`` (:data:`ARM_KINDS`) for the arm of ``model``, drawn from ``rng``."""
+    for _ in range(MAX_ATTEMPTS):
+        middle = _draw_middle(rng, model, kind)
+        half_length = rng.uniform(*HALF_LENGTH_M)
+        order = rng.permutation(len(DURATION_GRID_S))
+        if middle is None:
+            continue
+        q_s, direction = middle
+        p_s, R_s, _ = model.pose_and_jacobian(q_s)
+        step = half_length * direction / np.linalg.norm(direction)
+        start = follow_line(model, q_s, R_s, p_s, p_s - step)
+        if start is None or not _inside(model, start, RANGE_MARGIN_RAD):
+            continue
+        if np.abs(start - q_s).max() > MAX_BRANCH_DISTANCE_RAD:
+            continue
+        end = follow_line(model, q_s, R_s, p_s, p_s + step)
+        reachable = end is not None and _inside(model, end, 0.0)
+        travel = np.abs(end - start) if reachable else 2 * np.abs(q_s - start)
+        for i in order:
+            duration = DURATION_GRID_S[i]
+            blend = BLEND_FRACTION * duration
+            if np.any(travel / duration > MEAN_SPEED_FRACTION * model.speed_limits_rad_s):
+                continue
+            if cruise_speed_m_s(2 * step, duration, blend) > MAX_LINEAR_SPEED_M_S:
+                continue
+            case = Case(f"run{run}", tuple(start), tuple(2 * step), duration, blend, params, robot=robot)
+            return StudyTrajectory(run, kind, case, q_s, reachable)
+    raise RuntimeError(f"no feasible {kind} trajectory of {model.name} in {MAX_ATTEMPTS} draws")
