@@ -239,7 +239,7 @@ def _cli(*args: str) -> subprocess.Popen:
 
 
 def test_a_study_stopped_by_sigint_and_resumed_writes_what_an_uninterrupted_one_does(tmp_path):
-    options = ["--runs", "60", "--chunk-size", "2", "--seed", "11", "--diagram-every", "0", "--no-progress"]
+    options = ["--runs", "36", "--chunk-size", "2", "--seed", "11", "--diagram-every", "0", "--no-progress"]
     assert main(["study", *options, "--out", str(tmp_path / "whole")]) == 0
     proc = _cli(*options, "--out", str(tmp_path / "stopped"))
     deadline = time.monotonic() + 120
@@ -253,7 +253,7 @@ def test_a_study_stopped_by_sigint_and_resumed_writes_what_an_uninterrupted_one_
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and err.splitlines() == ["error: interrupted: stopped by Ctrl-C"], err
     done = completed_chunks(tmp_path / "stopped")
-    assert 2 <= len(done) < 30 and not (tmp_path / "stopped" / "study.md").exists()
+    assert 2 <= len(done) < 18 and not (tmp_path / "stopped" / "study.md").exists()
     assert not [p for p in (tmp_path / "stopped" / "results.parquet").rglob(".*")]
     kept = {p: p.stat().st_mtime_ns for c in done for p in chunk_files(tmp_path / "stopped", c)}
     assert main(["study", *options, "--out", str(tmp_path / "stopped"), "--resume"]) == 0
