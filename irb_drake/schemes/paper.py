@@ -5,11 +5,14 @@ from __future__ import annotations
 
 from pydrake.systems.framework import LeafSystem
 
+from irb_drake.io.integrator_parameters import DROP_IN_IK
 from irb_drake.io.parameters import IKParameters
 from irb_drake.schemes.catalog import Scheme
 from irb_drake.systems.damped_least_squares_ik import DampedLeastSquaresIK
 
 RANK = 0
+#: What makes the drop-in's law, as its defaults (``DROP_IN_IK``) set it; the case keeps its own gains and sizes.
+_DROP_IN_LAW = ("scheme", "estimator", "shaped_feedback", "limit_handling")
 
 
 def _dls(name: str, label: str, description: str, **changes) -> Scheme:
@@ -57,5 +60,12 @@ SCHEMES = (
         "weighted DLS, eqs. 23-24, with the estimates (ours)",
         scheme="wdls",
         estimator="two",
+    ),
+    _dls(
+        "dls-drop-in",
+        "DLS, the drop-in's law",
+        "DLS with the estimates, the feedback shaped along the singular directions only and the joint ranges in the "
+        "solve (DampedLeastSquaresIntegrator's defaults)",
+        **{name: getattr(DROP_IN_IK, name) for name in _DROP_IN_LAW},
     ),
 )
