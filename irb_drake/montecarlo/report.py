@@ -330,7 +330,11 @@ def _plot_ecdf(query: StudyQuery, schemes: list[str], path: Path) -> None:
         ("time_singular_s", "time with sigma6 < epsilon [s]", "true", False),
     ]
     fig, axes = plt.subplots(2, 2, figsize=(12, 9))
-    colours = plt.get_cmap("tab10")
+    palette = plt.get_cmap("tab20")
+
+    def colours(i: int):  # the dark tones first, then the light ones: no two schemes alike up to 20
+        return palette((2 * i) % 20 + (2 * i) // 20 % 2)
+
     for ax, (name, label, where, log) in zip(axes.ravel(), panels, strict=True):
         for i, scheme in enumerate(schemes):
             x, share = _ecdf_points(query, name, f"{PARTITION} = {_quote(scheme)} AND {where}",
@@ -341,9 +345,9 @@ def _plot_ecdf(query: StudyQuery, schemes: list[str], path: Path) -> None:
                 x = np.maximum(x, 1e-9)
             tag = f"{scheme} (n {len(x) if len(x) < ECDF_POINTS else 'many'})"
             if len(x) < 20:  # a few runs (the Diagram subsample): points, not a curve
-                ax.plot(x, share, ls="none", marker="os^vD<>ph*"[i % 10], ms=6, color=colours(i % 10), label=tag)
+                ax.plot(x, share, ls="none", marker="os^vD<>ph*"[i % 10], ms=6, color=colours(i), label=tag)
             else:
-                ax.step(x, share, where="post", color=colours(i % 10), label=scheme, **_line_style(i))
+                ax.step(x, share, where="post", color=colours(i), label=scheme, **_line_style(i))
         ax.set_xlabel(label)
         ax.set_ylabel("share of runs")
         if log:
