@@ -277,3 +277,27 @@ def test_a_bad_robot_file_is_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.splitlines()
     assert code == 2 and len(err) == 1 and err[0].startswith("error: --robot: robot.base_frame: "), err
     assert not (tmp_path / "s").exists()
+
+
+def test_the_reports_order_statistics_are_numpys_of_the_same_rows(tmp_path):
+    """duckdb's quantile_disc at the fractions the report asks for gives exactly the order statistics of the
+    rank it wants: the same as sorting the rows with numpy, for every scheme and kind, at the median and the tail."""
+    import numpy as np
+
+    from irb_drake.montecarlo.dataset import dataset_files
+    from irb_drake.montecarlo.report import StudyQuery
+
+    spec = spec_of(5, runs=40)
+    write_manifest(tmp_path / "s", spec)
+    run_chunks(spec, tmp_path / "s", progress=False)
+    table = read_results(tmp_path / "s", spec)
+    query = StudyQuery(dataset_files(tmp_path / "s", spec), tmp_path)
+    got = query.quantiles("peak_speed_fraction", ("scheme", "kind"), (0.5, 0.9))
+    schemes = table["scheme"].to_pylist()
+    kinds = table["kind"].to_pylist()
+    values = table["peak_speed_fraction"].to_numpy()
+    for (scheme, kind), (n, triples) in got.items():
+        mine = values[[s == scheme and k == kind for s, k in zip(schemes, kinds, strict=True)]]
+        assert n == len(mine) > 0
+        for p, triple in zip((0.5, 0.9), triples, strict=True):
+            np.testing.assert_array_equal(np.array(triple), np.array(quantile_interval(mine, p)))

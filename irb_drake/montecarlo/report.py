@@ -18,7 +18,6 @@ from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
 from scipy import stats
 
 from irb_drake.io.outputs import Writer
@@ -132,28 +131,26 @@ class StudyQuery:
     def distinct(self, column: str, where: str = "true") -> list:
         return [r[0] for r in self.rows(f"SELECT DISTINCT {column} FROM rows WHERE {where} ORDER BY 1")]
 
-    def order_statistics(self, column: str, groups: tuple[str, ...], wanted: dict[tuple, list[int]],
+    def order_statistics(self, column: str, groups: tuple[str, ...], wanted: dict[tuple, tuple[int, list[int]]],
                          where: str = "true") -> dict[tuple, dict[int, float]]:  # fmt: skip
-        """The values of 1-based ranks ``wanted[group]`` of ``column`` (nulls left out) within each group (a tuple
-        of the ``groups`` columns' values), in one pass: ``{group: {rank: value}}``."""
-        table = pa.table({
-            **{g: [key[i] for key, ranks in wanted.items() for _ in ranks] for i, g in enumerate(groups)},
-            "r": [r for ranks in wanted.values() for r in ranks],
-        })  # fmt: skip
-        if table.num_rows == 0:
-            return {}
-        self.db.register("wanted", table)
-        keys = ", ".join(groups)
-        partition = f"PARTITION BY {keys}" if groups else ""
-        result = self.rows(
-            f"SELECT {keys + ',' if keys else ''} s.r, s.x FROM (SELECT {keys + ',' if keys else ''} {column} AS x, "
-            f"row_number() OVER ({partition} ORDER BY {column}) AS r FROM rows WHERE {column} IS NOT NULL AND "
-            f"({where})) s JOIN wanted USING ({keys + ',' if keys else ''} r)"
-        )
-        self.db.unregister("wanted")
+        """The values of 1-based ranks of ``column`` (nulls left out) within each group (a tuple of the ``groups``
+        columns' values): ``wanted[group] = (n, ranks)``, n the group's count; ``{group: {rank: value}}``.
+
+        Each group is one query of duckdb's ``quantile_disc``, which is the inverted empirical distribution
+        function (rank ``ceil(n f)``, tested): the fraction ``(r - 1/2) / n`` is rank r exactly.  It holds one
+        group's values at a time, never the dataset.
+        """
         out: dict[tuple, dict[int, float]] = {}
-        for row in result:
-            out.setdefault(tuple(row[: len(groups)]), {})[row[-2]] = float(row[-1])
+        for key, (n, ranks) in wanted.items():
+            if not ranks:
+                continue
+            condition = "".join(f" AND {g} = ?" for g in groups)
+            fractions = [(r - 0.5) / n for r in ranks]
+            (values,) = self.rows(
+                f"SELECT quantile_disc({column}, ?::DOUBLE[]) FROM rows WHERE {column} IS NOT NULL AND ({where})"
+                f"{condition}", fractions, *key,
+            )[0]  # fmt: skip
+            out[key] = {r: float(v) for r, v in zip(ranks, values, strict=True)}
         return out
 
     def quantiles(self, column: str, groups: tuple[str, ...], ps: tuple[float, ...], where: str = "true"):
@@ -164,7 +161,8 @@ class StudyQuery:
             f"{'GROUP BY ' + keys if keys else ''}"
         )
         ranks = {tuple(r[:-1]): [quantile_ranks(r[-1], p) for p in ps] for r in counts if r[-1] > 0}
-        wanted = {key: sorted({x for triple in rs for x in triple if x}) for key, rs in ranks.items()}
+        sizes = {tuple(r[:-1]): r[-1] for r in counts}
+        wanted = {key: (sizes[key], sorted({x for triple in rs for x in triple if x})) for key, rs in ranks.items()}
         values = self.order_statistics(column, groups, wanted, where)
         out = {tuple(r[:-1]): (r[-1], [(math.nan,) * 3] * len(ps)) for r in counts}
         for key, rs in ranks.items():
@@ -313,7 +311,7 @@ def _ecdf_points(query: StudyQuery, column: str, where: str, positive: bool) -> 
         return np.empty(0), np.empty(0)
     ranks = list(range(1, n + 1)) if n <= ECDF_POINTS else sorted({math.ceil(n * k / ECDF_POINTS) for k in
                                                                     range(1, ECDF_POINTS + 1)})  # fmt: skip
-    values = query.order_statistics(column, (), {(): ranks}, where).get((), {})
+    values = query.order_statistics(column, (), {(): (n, ranks)}, where).get((), {})
     return np.array([values[r] for r in ranks]), np.array(ranks) / n
 
 
