@@ -52,6 +52,11 @@ FIGURE_ECDF = "figures/study_ecdf.png"
 FIGURE_KINDS = "figures/study_kinds.png"
 #: What duckdb may hold in memory while it reads the dataset.
 MEMORY_LIMIT = "512MB"
+#: The dataset's columns the report reads.
+REPORT_COLUMNS = (
+    PARTITION, "engine", "kind", "run", "target_reachable", "duration_s", "final_translation_error_m",
+    "peak_speed_fraction", "time_saturated_s", "time_singular_s", "min_sigma6", "estimate_misses",
+)  # fmt: skip
 #: Points of a scheme's empirical distribution function in the figure: below this many runs, every run.
 ECDF_POINTS = 400
 
@@ -110,17 +115,21 @@ class StudyQuery:
         import duckdb
 
         self.files = [str(p) for p in files]
-        self.db = duckdb.connect(config={"memory_limit": MEMORY_LIMIT, "temp_directory": str(scratch),
+        # a database file in the scratch folder: the columns the report reads are copied in once, in duckdb's own
+        # format, and every query after that reads them from there (its buffer manager spills to the folder)
+        self.db = duckdb.connect(str(Path(scratch) / "report.duckdb"),
+                                 config={"memory_limit": MEMORY_LIMIT, "temp_directory": str(scratch),
                                          "preserve_insertion_order": False})  # fmt: skip
+        columns = ", ".join(REPORT_COLUMNS)
         if self.files:
             listing = "[" + ", ".join("'" + f.replace("'", "''") + "'" for f in self.files) + "]"
             self.db.execute(
-                f"CREATE VIEW rows AS SELECT * FROM read_parquet({listing}, hive_partitioning = true, "
+                f"CREATE TABLE rows AS SELECT {columns} FROM read_parquet({listing}, hive_partitioning = true, "
                 f"hive_types = {{'{PARTITION}': VARCHAR}})"
             )
         else:
-            columns = ", ".join(f"CAST(NULL AS VARCHAR) AS {f.name}" for f in SCHEMA)
-            self.db.execute(f"CREATE VIEW rows AS SELECT {columns} WHERE false")
+            empty = ", ".join(f"CAST(NULL AS VARCHAR) AS {name}" for name in REPORT_COLUMNS)
+            self.db.execute(f"CREATE TABLE rows AS SELECT {empty} WHERE false")
 
     def rows(self, sql: str, *params) -> list[tuple]:
         return self.db.execute(sql, list(params)).fetchall()
