@@ -92,6 +92,8 @@ FILE_SCHEMA = pa.schema(
         ),
     ]
 )
+#: The chunk files' schema as written: the columns' descriptions are in ``_common_metadata`` only, once.
+_BARE_FILE_SCHEMA = pa.schema([f.remove_metadata() for f in FILE_SCHEMA])
 #: The dataset as read: the files' columns and the scheme, from the folders' names.
 SCHEMA = pa.schema([*FILE_SCHEMA, _field(PARTITION, _STRING, "the scheme (the names of irb-drake compare)")])
 #: The same with plain strings for the dictionary-typed ones (what Arrow sorts and builds from Python lists).
@@ -380,7 +382,7 @@ def write_chunk(out_dir: Path, spec: StudySpec, chunk: int, table: pa.Table) -> 
         rows = table.filter(pa.array([s == scheme for s in schemes])).drop_columns([PARTITION])
         path = chunk_path(out_dir, chunk, scheme)
         path.parent.mkdir(parents=True, exist_ok=True)
-        contents = rows.cast(FILE_SCHEMA).replace_schema_metadata(metadata)
+        contents = rows.cast(_BARE_FILE_SCHEMA).replace_schema_metadata(metadata)
         write_file(path, lambda target, contents=contents: pq.write_table(contents, target))
         written.append({"path": path.relative_to(out_dir).as_posix(), "rows": rows.num_rows, "sha256": _sha256(path)})
     return written
