@@ -45,15 +45,9 @@ def drake_parameters(plant, model, lower, upper) -> DifferentialInverseKinematic
     return params
 
 
-def run_side_by_side(plant, frame, controllers: dict, q0_all, move_m, duration_s: float) -> dict:
-    """Each controller follows a 1 s line of ``move_m`` with the orientation held, then holds the end; the final
-    pose error from MultibodyPlant's kinematics and the peak joint speed (fraction of the limit) of each."""
-    X0 = pose(plant, frame, q0_all)
-    X1 = RigidTransform(X0.rotation(), X0.translation() + np.asarray(move_m))
-    t = np.arange(round(duration_s / T) + 1) * T
-    u = np.clip(t, 0.0, 1.0)  # a 1 s line, s = 3 u^2 - 2 u^3, then the target at rest
-    line = X0.translation() + (3.0 * u**2 - 2.0 * u**3)[:, None] * np.asarray(move_m)
-    trajectory = PiecewisePose.MakeLinear(list(t), [RigidTransform(X0.rotation(), p) for p in line])
+def joint_positions_along(controllers: dict, trajectory, q0_all, samples: int):
+    """One Diagram: a ``PoseTrajectorySource`` of ``trajectory`` into every controller, all started at ``q0_all``;
+    each controller's joint positions (samples + 1, nq) at every period, and the root context at the end."""
     builder = DiagramBuilder()
     source = builder.AddSystem(PoseTrajectorySource(trajectory))
     for system in controllers.values():
@@ -63,16 +57,28 @@ def run_side_by_side(plant, frame, controllers: dict, q0_all, move_m, duration_s
     context = simulator.get_mutable_context()
     for system in controllers.values():
         system.SetPositions(system.GetMyMutableContextFromRoot(context), q0_all)
-    previous = {name: np.array(q0_all) for name in controllers}
-    peak = dict.fromkeys(controllers, 0.0)
-    ours = next(s for s in controllers.values() if isinstance(s, DampedLeastSquaresIntegrator))
-    limits = ours.model.with_controlled(np.full(plant.num_positions(), np.inf), ours.model.speed_limits_rad_s)
-    for k in range(1, round(duration_s / T) + 1):
+    q = {name: [np.array(q0_all, dtype=float)] for name in controllers}
+    for k in range(1, samples + 1):
         simulator.AdvanceTo(k * T)
         for name, system in controllers.items():
-            q = system.GetOutputPort("joint_positions").Eval(system.GetMyContextFromRoot(context)).copy()
-            peak[name] = max(peak[name], float(np.max(np.abs(q - previous[name]) / T / limits)))
-            previous[name] = q
+            q[name].append(system.GetOutputPort("joint_positions").Eval(system.GetMyContextFromRoot(context)).copy())
+    return {name: np.array(x) for name, x in q.items()}, context
+
+
+def run_side_by_side(plant, frame, controllers: dict, q0_all, move_m, duration_s: float) -> dict:
+    """Each controller follows a 1 s line of ``move_m`` with the orientation held, then holds the end; the final
+    pose error from MultibodyPlant's kinematics and the peak joint speed (fraction of the limit) of each."""
+    X0 = pose(plant, frame, q0_all)
+    X1 = RigidTransform(X0.rotation(), X0.translation() + np.asarray(move_m))
+    t = np.arange(round(duration_s / T) + 1) * T
+    u = np.clip(t, 0.0, 1.0)  # a 1 s line, s = 3 u^2 - 2 u^3, then the target at rest
+    line = X0.translation() + (3.0 * u**2 - 2.0 * u**3)[:, None] * np.asarray(move_m)
+    trajectory = PiecewisePose.MakeLinear(list(t), [RigidTransform(X0.rotation(), p) for p in line])
+    q, context = joint_positions_along(controllers, trajectory, q0_all, len(t) - 1)
+    ours = next(s for s in controllers.values() if isinstance(s, DampedLeastSquaresIntegrator))
+    limits = ours.model.with_controlled(np.full(plant.num_positions(), np.inf), ours.model.speed_limits_rad_s)
+    peak = {name: float(np.max(np.abs(np.diff(x, axis=0)) / T / limits)) for name, x in q.items()}
+    previous = {name: x[-1] for name, x in q.items()}
     out = {}
     for name, system in controllers.items():
         X = pose(plant, frame, previous[name])
@@ -145,27 +151,14 @@ def test_through_the_papers_wrist_crossing_the_drop_in_lags_no_more_than_drakes_
             plant, E, T, drake_parameters(plant, model, model.lower_limits_rad, model.upper_limits_rad)
         ),
     }
-    builder = DiagramBuilder()
-    source = builder.AddSystem(PoseTrajectorySource(trajectory))
-    for system in controllers.values():
-        builder.AddSystem(system)
-        builder.Connect(source.GetOutputPort("X_AE_desired"), system.GetInputPort("X_AE_desired"))
-    simulator = Simulator(builder.Build())
-    context = simulator.get_mutable_context()
-    for system in controllers.values():
-        system.SetPositions(system.GetMyMutableContextFromRoot(context), q0)
-    lag = dict.fromkeys(controllers, 0.0)
-    peak = dict.fromkeys(controllers, 0.0)
-    previous = {name: q0 for name in controllers}
-    for k, x in enumerate(t):
-        simulator.AdvanceTo(x)
-        for name, system in controllers.items():
-            q = system.GetOutputPort("joint_positions").Eval(system.GetMyContextFromRoot(context)).copy()
-            lag[name] = max(
-                lag[name], float(np.linalg.norm(pose(plant, "tool0", q).translation() - line[k].translation()))
-            )
-            peak[name] = max(peak[name], float(np.max(np.abs(q - previous[name]) / T / model.speed_limits_rad_s)))
-            previous[name] = q
+    q, _ = joint_positions_along(controllers, trajectory, q0, len(t) - 1)
+    lag = {
+        name: max(float(np.linalg.norm(pose(plant, "tool0", x).translation() - X.translation()))
+                  for x, X in zip(qs, line, strict=True))
+        for name, qs in q.items()
+    }  # fmt: skip
+    peak = {name: float(np.max(np.abs(np.diff(qs, axis=0)) / T / model.speed_limits_rad_s)) for name, qs in q.items()}
+    previous = {name: qs[-1] for name, qs in q.items()}
     assert lag["ours"] <= lag["drake"]
     assert peak["ours"] <= 1.0 + 1e-12
     assert np.linalg.norm(pose(plant, "tool0", previous["ours"]).translation() - line[-1].translation()) <= 1e-3

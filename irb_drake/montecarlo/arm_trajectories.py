@@ -29,22 +29,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from irb_drake.control.faults import MAX_LINEAR_SPEED_M_S
 from irb_drake.control.feedback import orientation_errors
 from irb_drake.io.cases import Case
 from irb_drake.io.parameters import IKParameters
 from irb_drake.io.robot_spec import RobotSpec
 from irb_drake.montecarlo.trajectories import (
-    BLEND_FRACTION,
     DURATION_GRID_S,
     HALF_LENGTH_M,
     MAX_ATTEMPTS,
     MAX_BRANCH_DISTANCE_RAD,
-    MEAN_SPEED_FRACTION,
     RANGE_MARGIN_RAD,
     StudyTrajectory,
+    line_timing,
 )
-from irb_drake.motion.blended_line import cruise_speed_m_s
 
 ARM_KINDS = ("singular", "range limit", "free")
 #: A configuration is singular where sigma6 of J (6, n) is below this.
@@ -153,13 +150,8 @@ def draw_arm_trajectory(
         end = follow_line(model, q_s, R_s, p_s, p_s + step)
         reachable = end is not None and _inside(model, end, 0.0)
         travel = np.abs(end - start) if reachable else 2 * np.abs(q_s - start)
-        for i in order:
-            duration = DURATION_GRID_S[i]
-            blend = BLEND_FRACTION * duration
-            if np.any(travel / duration > MEAN_SPEED_FRACTION * model.speed_limits_rad_s):
-                continue
-            if cruise_speed_m_s(2 * step, duration, blend) > MAX_LINEAR_SPEED_M_S:
-                continue
-            case = Case(f"run{run}", tuple(start), tuple(2 * step), duration, blend, params, robot=robot)
+        timing = line_timing(order, travel, 2 * step, model.speed_limits_rad_s)
+        if timing is not None:
+            case = Case(f"run{run}", tuple(start), tuple(2 * step), *timing, params, robot=robot)
             return StudyTrajectory(run, kind, case, q_s, reachable)
     raise RuntimeError(f"no feasible {kind} trajectory of {model.name} in {MAX_ATTEMPTS} draws")

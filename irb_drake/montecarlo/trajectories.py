@@ -80,6 +80,23 @@ def _within_ranges(q: np.ndarray, margin: float) -> bool:
     return bool(np.all(q >= IRB2000.lower_limits + margin) and np.all(q <= IRB2000.upper_limits - margin))
 
 
+def line_timing(
+    order: np.ndarray, travel_rad: np.ndarray, dp_m: np.ndarray, speed_limits_rad_s: np.ndarray
+) -> tuple[float, float] | None:
+    """The first duration of :data:`DURATION_GRID_S`, in the drawn ``order``, that keeps the mean joint speeds of
+    ``travel_rad`` under :data:`MEAN_SPEED_FRACTION` of the limits and the line ``dp_m``'s cruise speed under the
+    fault gate's; with its blend: ``(duration_s, blend_s)``, or None where none does."""
+    for i in order:
+        duration = DURATION_GRID_S[i]
+        blend = BLEND_FRACTION * duration
+        if np.any(travel_rad / duration > MEAN_SPEED_FRACTION * speed_limits_rad_s):
+            continue
+        if cruise_speed_m_s(dp_m, duration, blend) > MAX_LINEAR_SPEED_M_S:
+            continue
+        return duration, blend
+    return None
+
+
 def draw_trajectory(rng: np.random.Generator, run: int, kind: str, params: IKParameters) -> StudyTrajectory:
     """One trajectory through a singular configuration of ``kind``, drawn from ``rng``."""
     for _ in range(MAX_ATTEMPTS):
@@ -98,14 +115,9 @@ def draw_trajectory(rng: np.random.Generator, run: int, kind: str, params: IKPar
             continue
         end = inverse_kinematics(pose.p_m + step, pose.R, q_s)
         travel = np.abs(end.q_rad - start.q_rad) if end.reachable else 2 * np.abs(q_s - start.q_rad)
-        for i in order:
-            duration = DURATION_GRID_S[i]
-            blend = BLEND_FRACTION * duration
-            if np.any(travel / duration > MEAN_SPEED_FRACTION * IRB2000.speed_limits):
-                continue
-            if cruise_speed_m_s(2 * step, duration, blend) > MAX_LINEAR_SPEED_M_S:
-                continue
-            case = Case(f"run{run}", tuple(start.q_rad), tuple(2 * step), duration, blend, params)
+        timing = line_timing(order, travel, 2 * step, IRB2000.speed_limits)
+        if timing is not None:
+            case = Case(f"run{run}", tuple(start.q_rad), tuple(2 * step), *timing, params)
             return StudyTrajectory(run, kind, case, q_s, bool(end.reachable))
     raise RuntimeError(f"no feasible {kind} trajectory in {MAX_ATTEMPTS} draws")
 
