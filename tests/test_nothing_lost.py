@@ -281,6 +281,17 @@ def test_resume_runs_a_corrupt_or_wrong_chunk_again_and_removes_temporary_files(
     assert not temporary.exists() and read_results(out).equals(whole)
 
 
+def test_resume_removes_an_unfinished_common_metadata_file(study_folder, capsys):
+    """Fails before the fix: the temporary of ``_common_metadata`` was refused as a file of the user's."""
+    out = study_folder
+    temporary = out / "results.parquet" / "._common_metadata.k3x9a1b2.tmp"
+    temporary.write_bytes(b"half")
+    capsys.readouterr()
+    assert main([*STUDY, "--out", str(out), "--resume"]) == 0
+    assert "note: removed an unfinished _common_metadata of an interrupted run" in capsys.readouterr().err
+    assert not temporary.exists() and (out / "results.parquet" / "_common_metadata").is_file()
+
+
 @pytest.mark.parametrize(
     ("file", "text"),
     [("study.json", "[]"), ("study.json", '{"schema_version": 2}'), ("executions.json", "{")],

@@ -229,6 +229,7 @@ class StudySpec:
 #: A chunk's file name, and the names :func:`irb_drake.io.outputs.write_file` writes it under first.
 _CHUNK_FILE = re.compile(r"^chunk-(\d{6,})\.parquet$")
 _CHUNK_TEMPORARY = temporary_pattern("chunk-*.parquet")
+_COMMON_METADATA_TEMPORARY = temporary_pattern(COMMON_METADATA)
 _SCHEME_FOLDER = re.compile(rf"^{PARTITION}=([A-Za-z0-9_.-]+)$")
 _GROUP_FOLDER = re.compile(r"^\d{6}$")
 #: The dataset's files, as patterns under the study folder (what a study folder may hold).
@@ -325,17 +326,18 @@ def check_dataset(out_dir: Path, spec: StudySpec) -> list[str]:
             continue
         if relative == COMMON_METADATA:
             continue
-        scheme = _SCHEME_FOLDER.match(parts[0]).group(1) if len(parts) == 3 and _SCHEME_FOLDER.match(parts[0]) else None
+        folder = _SCHEME_FOLDER.match(parts[0]) if len(parts) == 3 else None
         match = _CHUNK_FILE.match(parts[-1])
-        if scheme is not None and fnmatchcase(parts[-1], _CHUNK_TEMPORARY):
+        chunk = int(match.group(1)) if match else None
+        files = spec.chunk_files(chunk) if chunk is not None and chunk < spec.chunks else {}
+        if fnmatchcase(relative, _COMMON_METADATA_TEMPORARY):  # rewritten when the study runs on
+            path.unlink()
+            notes.append(f"note: removed an unfinished {COMMON_METADATA} of an interrupted run")
+        elif folder is not None and fnmatchcase(parts[-1], _CHUNK_TEMPORARY):
             path.unlink()
             temporaries += 1
-        elif (
-            scheme is not None and match and int(match.group(1)) < spec.chunks
-            and scheme in spec.chunk_files(int(match.group(1)))
-            and path == chunk_path(out_dir, int(match.group(1)), scheme)
-        ):  # fmt: skip
-            problem = _chunk_problem(path, spec.chunk_files(int(match.group(1)))[scheme])
+        elif folder is not None and folder.group(1) in files and path == chunk_path(out_dir, chunk, folder.group(1)):
+            problem = _chunk_problem(path, files[folder.group(1)])
             if problem is not None:
                 path.unlink()
                 notes.append(f"note: {relative} {problem}: it is run again")
