@@ -280,22 +280,18 @@ def run_chunks(
         cluster = _start_local_cluster(workers)
         client = Client(cluster, set_as_default=False)
         client.register_plugin(_QuietWorker())
-        try:
-            _check_worker_versions(client, "the local cluster")
-        except BaseException:
-            client.close()
-            cluster.close()
-            raise
         threads = max(1, (os.cpu_count() or 1) // max(1, workers or 1))
         where = f"LocalCluster of {workers} worker{'s' * (workers != 1)}"
     else:
         client = _connect(scheduler, connect_timeout_s)
         threads, where = None, scheduler
-        try:
-            _check_worker_versions(client, where)
-        except BaseException:
-            client.close()
-            raise
+    try:
+        _check_worker_versions(client, where)
+    except BaseException:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+        raise
     startup_s = time.perf_counter() - start
     bar = _Progress(total_runs, progress)
     start = time.perf_counter()
