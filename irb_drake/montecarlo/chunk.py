@@ -77,11 +77,12 @@ def study_model(spec: StudySpec) -> KinematicModel:
     return IRB2000_KINEMATICS if robot is None else robot_model(robot)
 
 
-def _batch_rows(spec: StudySpec, chunk: int, scheme: str, runs: list[StudyTrajectory], period_s: float) -> dict:
+def _batch_rows(
+    spec: StudySpec, chunk: int, scheme: str, runs: list[StudyTrajectory], period_s: float, model: KinematicModel
+) -> dict:
     params = SCHEMES[scheme].parameters(spec.parameters)
     weighted = params.scheme == "wdls"
     record = _BATCH_RECORD + (("wrist_weight",) if weighted else ())
-    model = study_model(spec)
     result = simulate_batch([t.case for t in runs], record=record, period_s=period_s, model=model, parameters=params)
     metrics = run_metrics(result.logs, params.epsilon, period_s, weighted, model)
     return _rows(spec, chunk, scheme, "batch", runs, metrics)
@@ -99,7 +100,8 @@ def run_chunk(
     """The rows of chunk ``chunk`` (every run of the chunk with every scheme), in the dataset's schema.
     ``progress(runs)``, if given, is called as parts of the chunk finish, with the runs' share they stand for."""
     robot = spec.robot_spec()
-    arm = None if robot is None else (study_model(spec), robot)
+    model = study_model(spec)
+    arm = None if robot is None else (model, robot)
     trajectories = draw_chunk(spec.seed, chunk, spec.chunk_size, spec.parameters, spec.chunk_runs(chunk), arm)
     by_length: dict[int, list[StudyTrajectory]] = defaultdict(list)
     for t in trajectories:
@@ -108,7 +110,7 @@ def run_chunk(
     share = 1.0 / max(1, len(spec.batch_schemes) + len(spec.diagram_schemes))
     for scheme in spec.batch_schemes:
         for length in sorted(by_length):
-            parts.append(_batch_rows(spec, chunk, scheme, by_length[length], period_s))
+            parts.append(_batch_rows(spec, chunk, scheme, by_length[length], period_s, model))
             if progress is not None:
                 progress(share * len(by_length[length]))
     for scheme in spec.diagram_schemes:
