@@ -1,7 +1,8 @@
 """Which modules are compiled when the package is built, and the switch that runs them uncompiled.
 
-The law, the kinematics, the servo models, the desired path, the singular values
-and the batch engine are written once, as Python files in Cython's pure-Python
+The law, the kinematics and the IRb 2000's inverse kinematics, the servo models,
+the desired path, the singular values, the batch engine and the study's search
+for its lines are written once, as Python files in Cython's pure-Python
 mode: each ``.py`` holds the code, its ``.pxd`` beside it the C signatures.
 ``pip install`` (``setup.py``) compiles them with Cython into extension modules
 that sit beside the sources and are imported in their place; nothing compiles at
@@ -40,12 +41,14 @@ COMPILED_MODULES = (
     "irb_drake.control.cycle",
     "irb_drake.control.servo",
     "irb_drake.model.kinematics",
+    "irb_drake.model.inverse_kinematics",
     "irb_drake.model.serial_chain",
     "irb_drake.model.arm",
     "irb_drake.motion.blended_line",
     "irb_drake.analysis.singular_values",
     "irb_drake.loop.closed_loop",
     "irb_drake.loop.trajectory_measures",
+    "irb_drake.montecarlo.singular_lines",
     "irb_drake.bench.kernel_parts",
 )
 

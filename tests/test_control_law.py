@@ -264,6 +264,9 @@ from irb_drake.model.kinematics import IRB2000_KINEMATICS
 np.save("measured.npy", trajectory_measures(IRB2000_KINEMATICS, logs["q"][None])[2])
 np.save("q.npy", logs["q"])
 np.save("sigma.npy", logs["sigma_estimates"])
+from irb_drake.io.parameters import IKParameters
+from irb_drake.montecarlo.trajectories import draw_chunk
+np.save("starts.npy", np.array([t.case.q0 for t in draw_chunk(1, 0, 12, IKParameters())]))
 used = [name for name in COMPILED_MODULES if name in sys.modules]
 print(json.dumps({"used": len(used), "compiled": sorted(name for name in used if is_compiled(sys.modules[name]))}))
 """
@@ -287,6 +290,11 @@ def test_the_same_code_runs_uncompiled_from_its_sources(tmp_path):
     measured = trajectory_measures(IRB2000_KINEMATICS, compiled["q"][None])[2]
     np.testing.assert_allclose(np.load(tmp_path / "measured.npy"), measured, rtol=0, atol=1e-12)
     np.testing.assert_allclose(np.load(tmp_path / "sigma.npy"), compiled["sigma_estimates"], rtol=0, atol=1e-10)
+    from irb_drake.io.parameters import IKParameters
+    from irb_drake.montecarlo.trajectories import draw_chunk
+
+    starts = np.array([t.case.q0 for t in draw_chunk(1, 0, 12, IKParameters())])  # the study's compiled line search
+    np.testing.assert_allclose(np.load(tmp_path / "starts.npy"), starts, rtol=0, atol=1e-9)
 
 
 NO_COMPILER = """

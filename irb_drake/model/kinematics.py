@@ -31,9 +31,12 @@ from typing import NamedTuple, Protocol
 
 import cython
 import numpy as np
-from cython.cimports.libc.math import cos, sin
+from cython.cimports.libc.math import atan2, cos, hypot, sin
 
 from irb_drake.model.robot import IRB2000, RobotTable
+
+_PI = cython.declare(cython.double, np.pi)
+_NAN = cython.declare(cython.double, np.nan)
 
 
 class Kinematics(NamedTuple):
@@ -205,20 +208,32 @@ def shoulder_singularity_function(q: np.ndarray, robot: RobotTable = IRB2000) ->
     return robot.a2_m * np.sin(q[..., 1]) + robot.a3_m * np.cos(q23) + robot.d4_m * np.sin(q23)
 
 
+def shoulder_singular_angle(q3_rad, geometry, q2_min_rad, q2_max_rad):
+    """q2 in ``[q2_min_rad, q2_max_rad]`` that puts the wrist centre on the joint 1 axis for this q3 [rad], or NaN
+    where neither root lies in it; ``geometry`` as :func:`closed_form_kinematics` reads it
+    (:func:`shoulder_singular_q2`)."""
+    a2, a3, d4 = geometry[0], geometry[1], geometry[2]
+    L, phi = hypot(a3, d4), atan2(a3, d4)
+    root = atan2(-L * sin(q3_rad + phi), a2 + L * cos(q3_rad + phi))
+    if q2_min_rad <= root <= q2_max_rad:
+        return root
+    other = root - _PI if root > 0 else root + _PI
+    if q2_min_rad <= other <= q2_max_rad:
+        return other
+    return _NAN
+
+
 def shoulder_singular_q2(q3_rad: float, robot: RobotTable = IRB2000) -> float | None:
     """q2 within its range that puts the wrist centre on the joint 1 axis for this q3 [rad], or None.
 
     The root of :func:`shoulder_singularity_function` in q2, in closed form: with
     ``a3 c23 + d4 s23 = L sin(q2 + q3 + phi)``, ``L = hypot(a3, d4)``, ``phi = atan2(a3, d4)``,
     the function is ``s2 (a2 + L cos(q3 + phi)) + c2 L sin(q3 + phi)``, zero at
-    ``q2 = atan2(-L sin(q3 + phi), a2 + L cos(q3 + phi))`` and that angle plus pi.
+    ``q2 = atan2(-L sin(q3 + phi), a2 + L cos(q3 + phi))`` and that angle plus pi
+    (:func:`shoulder_singular_angle`, compiled).
     """
-    L, phi = np.hypot(robot.a3_m, robot.d4_m), np.arctan2(robot.a3_m, robot.d4_m)
-    root = float(np.arctan2(-L * np.sin(q3_rad + phi), robot.a2_m + L * np.cos(q3_rad + phi)))
-    for q2 in (root, root - np.pi if root > 0 else root + np.pi):
-        if robot.q_min_rad[1] <= q2 <= robot.q_max_rad[1]:
-            return q2
-    return None
+    q2 = shoulder_singular_angle(float(q3_rad), geometry_of(robot), robot.q_min_rad[1], robot.q_max_rad[1])
+    return None if np.isnan(q2) else q2
 
 
 def elbow_singularity_function(q3_rad: np.ndarray, robot: RobotTable = IRB2000) -> np.ndarray:

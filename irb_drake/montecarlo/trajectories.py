@@ -21,10 +21,20 @@ import numpy as np
 from irb_drake.control.faults import MAX_LINEAR_SPEED_M_S
 from irb_drake.io.cases import Case
 from irb_drake.io.parameters import IKParameters
-from irb_drake.model.inverse_kinematics import inverse_kinematics
-from irb_drake.model.kinematics import kinematics, shoulder_singular_q2
+from irb_drake.model.kinematics import geometry_of
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
-from irb_drake.motion.blended_line import cruise_speed_m_s
+from irb_drake.montecarlo.singular_lines import (
+    KIND_BITS,
+    LINE_BLEND,
+    LINE_DP,
+    LINE_DURATION,
+    LINE_END_REACHABLE,
+    LINE_Q_SINGULAR,
+    LINE_SIZE,
+    LINE_START,
+    first_feasible_line,
+    line_timing_index,
+)
 
 #: What each trajectory passes through.  ``reach``: joint 3 at its upper range limit, the arm as
 #: stretched as its range allows (the elbow's kinematic singularity lies outside the range,
@@ -44,6 +54,11 @@ MEAN_SPEED_FRACTION = 0.5
 MAX_BRANCH_DISTANCE_RAD = 1.5
 #: Draws tried for one trajectory before the kind is declared infeasible.
 MAX_ATTEMPTS = 1000
+#: Draws made at once, and tried in turn by the compiled search.
+ATTEMPTS_PER_BLOCK = 8
+
+_GRID_S = np.array(DURATION_GRID_S)
+_GEOMETRY = geometry_of(IRB2000)
 
 
 @dataclass(frozen=True)
@@ -60,65 +75,49 @@ class StudyTrajectory:
     """The line's end pose has an inverse-kinematics solution within the joint ranges."""
 
 
-def _singular_configuration(rng: np.random.Generator, kind: str) -> np.ndarray | None:
-    lower, upper = IRB2000.lower_limits + RANGE_MARGIN_RAD, IRB2000.upper_limits - RANGE_MARGIN_RAD
-    q = rng.uniform(lower, upper)
-    parts = kind.split("+")
-    if "wrist" in parts:
-        q[4] = 0.0
-    if "reach" in parts:
-        q[2] = IRB2000.upper_limits[2]
-    if "shoulder" in parts:
-        q2 = shoulder_singular_q2(q[2])
-        if q2 is None or not lower[1] <= q2 <= upper[1]:
-            return None
-        q[1] = q2
-    return q
-
-
-def _within_ranges(q: np.ndarray, margin: float) -> bool:
-    return bool(np.all(q >= IRB2000.lower_limits + margin) and np.all(q <= IRB2000.upper_limits - margin))
-
-
 def line_timing(
     order: np.ndarray, travel_rad: np.ndarray, dp_m: np.ndarray, speed_limits_rad_s: np.ndarray
 ) -> tuple[float, float] | None:
     """The first duration of :data:`DURATION_GRID_S`, in the drawn ``order``, that keeps the mean joint speeds of
     ``travel_rad`` under :data:`MEAN_SPEED_FRACTION` of the limits and the line ``dp_m``'s cruise speed under the
-    fault gate's; with its blend: ``(duration_s, blend_s)``, or None where none does."""
-    for i in order:
-        duration = DURATION_GRID_S[i]
-        blend = BLEND_FRACTION * duration
-        if np.any(travel_rad / duration > MEAN_SPEED_FRACTION * speed_limits_rad_s):
-            continue
-        if cruise_speed_m_s(dp_m, duration, blend) > MAX_LINEAR_SPEED_M_S:
-            continue
-        return duration, blend
-    return None
+    fault gate's; with its blend: ``(duration_s, blend_s)``, or None where none does
+    (:func:`~irb_drake.montecarlo.singular_lines.line_timing_index`)."""
+    i = line_timing_index(
+        np.asarray(order, dtype=np.int64), np.ascontiguousarray(travel_rad, dtype=float),
+        np.ascontiguousarray(dp_m, dtype=float), np.ascontiguousarray(speed_limits_rad_s, dtype=float), _GRID_S,
+        BLEND_FRACTION, MEAN_SPEED_FRACTION, MAX_LINEAR_SPEED_M_S,
+    )  # fmt: skip
+    return None if i < 0 else (DURATION_GRID_S[i], BLEND_FRACTION * DURATION_GRID_S[i])
 
 
 def draw_trajectory(rng: np.random.Generator, run: int, kind: str, params: IKParameters) -> StudyTrajectory:
-    """One trajectory through a singular configuration of ``kind``, drawn from ``rng``."""
-    for _ in range(MAX_ATTEMPTS):
-        q_s = _singular_configuration(rng, kind)
-        direction = rng.normal(size=3)
-        half_length = rng.uniform(*HALF_LENGTH_M)
-        order = rng.permutation(len(DURATION_GRID_S))
-        if q_s is None:
-            continue
-        pose = kinematics(q_s)
-        step = half_length * direction / np.linalg.norm(direction)
-        start = inverse_kinematics(pose.p_m - step, pose.R, q_s)
-        if not start.reachable or not _within_ranges(start.q_rad, RANGE_MARGIN_RAD):
-            continue
-        if np.abs(start.q_rad - q_s).max() > MAX_BRANCH_DISTANCE_RAD:
-            continue
-        end = inverse_kinematics(pose.p_m + step, pose.R, q_s)
-        travel = np.abs(end.q_rad - start.q_rad) if end.reachable else 2 * np.abs(q_s - start.q_rad)
-        timing = line_timing(order, travel, 2 * step, IRB2000.speed_limits)
-        if timing is not None:
-            case = Case(f"run{run}", tuple(start.q_rad), tuple(2 * step), *timing, params)
-            return StudyTrajectory(run, kind, case, q_s, bool(end.reachable))
+    """One trajectory through a singular configuration of ``kind``, drawn from ``rng``.
+
+    The attempts are drawn :data:`ATTEMPTS_PER_BLOCK` at a time: configurations uniform within the ranges less
+    :data:`RANGE_MARGIN_RAD`, directions from the standard normal (uniform on the sphere once normalised), half
+    lengths uniform in :data:`HALF_LENGTH_M`, and for each a uniform order of the durations (the ranks of
+    uniform keys); the first feasible one is the run's
+    (:func:`~irb_drake.montecarlo.singular_lines.first_feasible_line`, compiled).
+    """
+    bits = sum(KIND_BITS[part] for part in kind.split("+"))
+    lower, upper = IRB2000.lower_limits, IRB2000.upper_limits
+    line = np.empty(LINE_SIZE)
+    for _ in range(MAX_ATTEMPTS // ATTEMPTS_PER_BLOCK):
+        q_draws = rng.uniform(lower + RANGE_MARGIN_RAD, upper - RANGE_MARGIN_RAD, size=(ATTEMPTS_PER_BLOCK, 6))
+        directions = rng.normal(size=(ATTEMPTS_PER_BLOCK, 3))
+        half_lengths = rng.uniform(*HALF_LENGTH_M, size=ATTEMPTS_PER_BLOCK)
+        orders = rng.random((ATTEMPTS_PER_BLOCK, len(DURATION_GRID_S))).argsort(axis=1).astype(np.int64)
+        found = first_feasible_line(
+            bits, q_draws, directions, half_lengths, orders, _GEOMETRY, lower, upper, IRB2000.speed_limits, _GRID_S,
+            RANGE_MARGIN_RAD, MAX_BRANCH_DISTANCE_RAD, BLEND_FRACTION, MEAN_SPEED_FRACTION, MAX_LINEAR_SPEED_M_S,
+            line,
+        )  # fmt: skip
+        if found >= 0:
+            start = tuple(float(x) for x in line[LINE_START : LINE_START + 6])
+            dp = tuple(float(x) for x in line[LINE_DP : LINE_DP + 3])
+            case = Case(f"run{run}", start, dp, float(line[LINE_DURATION]), float(line[LINE_BLEND]), params)
+            q_s = line[LINE_Q_SINGULAR : LINE_Q_SINGULAR + 6].copy()
+            return StudyTrajectory(run, kind, case, q_s, bool(line[LINE_END_REACHABLE]))
     raise RuntimeError(f"no feasible {kind} trajectory in {MAX_ATTEMPTS} draws")
 
 

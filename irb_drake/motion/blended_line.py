@@ -14,6 +14,7 @@ from typing import NamedTuple
 
 import cython
 import numpy as np
+from cython.cimports.libc.math import sqrt
 
 
 class PathSample(NamedTuple):
@@ -69,9 +70,9 @@ def blend_profile(t_s, duration_s: float, blend_s: float) -> PathSample:
     return PathSample(values[..., 0], values[..., 1], values[..., 2])
 
 
-def cruise_speed_m_s(dp_m: np.ndarray, duration_s: float, blend_s: float) -> float:
-    """End-effector speed on the linear segment, ``|dp| / (T - tb)`` [m/s]."""
-    return float(np.linalg.norm(dp_m)) / (duration_s - blend_s)
+def cruise_speed_m_s(dp_m, duration_s, blend_s):
+    """End-effector speed on the linear segment, ``|dp| / (T - tb)`` [m/s], of the line ``dp_m`` (3,) [m]."""
+    return sqrt(dp_m[0] * dp_m[0] + dp_m[1] * dp_m[1] + dp_m[2] * dp_m[2]) / (duration_s - blend_s)
 
 
 def desired_motion(t_s, p0_m: np.ndarray, dp_m: np.ndarray, duration_s: float, blend_s: float):
