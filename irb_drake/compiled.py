@@ -17,13 +17,15 @@ dependency), about a hundred times slower.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.abc
 import importlib.machinery
 import importlib.util
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
+from contextvars import ContextVar
 from pathlib import Path
 
 #: The modules compiled at install, in dependency order.
@@ -105,13 +107,32 @@ def install_source_finder() -> None:
         sys.meta_path.insert(0, _SourceFinder())
 
 
+#: The engine's threads in this thread's context, where :func:`engine_threads_here` set them.
+_THREADS_HERE: ContextVar[int | None] = ContextVar("irb_drake_engine_threads", default=None)
+
+
 def engine_threads() -> int:
-    """How many threads the compiled parallel loops use: ``OMP_NUM_THREADS`` when set, else the CPUs this process
-    may run on (its affinity, where the system tells it)."""
+    """How many threads the compiled parallel loops use: those :func:`engine_threads_here` set in this thread,
+    else ``OMP_NUM_THREADS`` when set, else the CPUs this process may run on (its affinity, where the system tells
+    it)."""
+    here = _THREADS_HERE.get()
+    if here is not None:
+        return here
     value = os.environ.get("OMP_NUM_THREADS", "").split(",")[0].strip()
     if value.isdigit() and int(value) > 0:
         return int(value)
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+@contextlib.contextmanager
+def engine_threads_here(threads: int) -> Iterator[None]:
+    """Within the block, the compiled loops called from this thread use ``threads`` threads (a thread that runs one
+    of several chunks side by side uses one); other threads are not affected."""
+    token = _THREADS_HERE.set(max(1, int(threads)))
+    try:
+        yield
+    finally:
+        _THREADS_HERE.reset(token)
 
 
 def run_in_blocks(count: int, task: Callable[[int, int], None]) -> None:

@@ -7,6 +7,7 @@ interval for the statistics, and an in-process run for every distributed one.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -236,6 +237,21 @@ def _cli(*args: str) -> subprocess.Popen:
         stderr=subprocess.PIPE,
         text=True,
     )
+
+
+def test_chunks_run_side_by_side_in_process_write_what_one_at_a_time_does_and_each_is_recorded(
+    tmp_path, monkeypatch
+):  # fmt: skip
+    tables = []
+    for threads in ("1", "2"):  # one chunk at a time; two side by side, each on one engine thread
+        monkeypatch.setenv("OMP_NUM_THREADS", threads)
+        out = tmp_path / f"threads-{threads}"
+        report = run_chunks(SMALL, out, progress=False)
+        assert report.chunks_run == SMALL.chunks
+        records = [json.loads(line) for line in (out / "chunks.jsonl").read_text().splitlines()]
+        assert sorted(r["chunk"] for r in records) == list(range(SMALL.chunks))
+        tables.append(read_results(out))
+    assert tables[1].equals(tables[0])
 
 
 def test_a_study_stopped_by_sigint_and_resumed_writes_what_an_uninterrupted_one_does(tmp_path):

@@ -1,9 +1,10 @@
 """Running a study's chunks: in this process, on a local Dask cluster, or on an existing one.
 
-* In process (the default) the chunks run one after another here.
+* In process (the default) the chunks run here, one per core side by side.
 * ``workers=N`` starts a ``distributed.LocalCluster`` of N worker processes
-  on 127.0.0.1 (its HTTP server too, on a free port), one thread each; they
-  ignore Ctrl-C, which the client handles by closing the cluster.
+  on 127.0.0.1 (its HTTP server too, on a free port), the cores shared among
+  them, a chunk per core; they ignore Ctrl-C, which the client handles by
+  closing the cluster.
 * ``scheduler="tcp://HOST:PORT"`` sends the chunks to a running Dask
   scheduler, whose workers must have this package installed.
 
@@ -23,19 +24,19 @@ import asyncio
 import contextlib
 import logging
 import math
-import os
 import re
 import signal
 import sys
 import threading
 import time
-from collections.abc import Callable
-from concurrent.futures import CancelledError, ThreadPoolExecutor
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, CancelledError, Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
+from irb_drake.compiled import engine_threads, engine_threads_here
 from irb_drake.errors import InputError, quote
 from irb_drake.io.outputs import tool_version
 from irb_drake.io.servers import DEFAULT_CONNECT_TIMEOUT_S
@@ -64,7 +65,7 @@ def check_scheduler_address(text: str) -> str:
 @dataclass
 class ExecutionReport:
     where: str
-    """``"in process"``, ``"LocalCluster of N workers"`` or the scheduler's address."""
+    """``"in process"``, ``"LocalCluster of N workers of M threads"`` or the scheduler's address."""
     chunks_run: int
     runs_run: int
     wall_s: float
@@ -115,10 +116,13 @@ def _chunk_task(spec: StudySpec, chunk: int, threads: int | None, out_dir: str, 
     records."""
     if _worker_version() != client_version:
         raise VersionMismatch(f"a worker runs irb-drake {_worker_version()}, the client {client_version}")
-    if threads is not None:  # the compiled engine's threads in this worker (irb_drake.compiled.engine_threads)
-        os.environ["OMP_NUM_THREADS"] = str(threads)
-    started = time.time()
-    return started, write_chunk(Path(out_dir), spec, chunk, run_chunk(spec, chunk))
+    if threads is None:  # a worker of a scheduler's: its cores shared among the worker's task threads
+        from distributed import get_worker
+
+        threads = max(1, engine_threads() // max(1, get_worker().state.nthreads))
+    with engine_threads_here(threads):  # the compiled engine's threads for this chunk
+        started = time.time()
+        return started, write_chunk(Path(out_dir), spec, chunk, run_chunk(spec, chunk))
 
 
 def _worker_version() -> str:
@@ -171,7 +175,7 @@ class _QuietWorker(WorkerPlugin):
         _quiet_dask()
 
 
-def _start_local_cluster(workers: int):
+def _start_local_cluster(workers: int, threads_per_worker: int):
     """A LocalCluster on 127.0.0.1 whose worker processes ignore SIGINT from the start: they inherit the ignored
     signal while they are spawned."""
     from distributed import LocalCluster
@@ -180,7 +184,7 @@ def _start_local_cluster(workers: int):
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main else None
     try:
         return LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+            n_workers=workers, threads_per_worker=threads_per_worker, processes=True, host="127.0.0.1",
             dashboard_address="127.0.0.1:0",
         )  # fmt: skip
     finally:
@@ -228,6 +232,52 @@ def _connect(scheduler: str, timeout_s: float):
                          f"({quote(reason)})") from None  # fmt: skip
 
 
+def _run_here(
+    spec: StudySpec, out_dir: Path, pending: Iterator[int], count: int, advance: Callable[[float], None],
+    finished: Callable[[int, list[dict], object], None],
+) -> None:  # fmt: skip
+    """Run ``count`` chunks of ``pending`` in this process and write each: as many side by side as the engine has
+    threads (:func:`~irb_drake.compiled.engine_threads`), each chunk's compiled loops on its share of them.
+
+    A chunk's Python parts (drawing its runs, tabulating its rows) hold the GIL, while the compiled loops release
+    it: two chunks side by side keep two cores busy where one chunk's parallel loops would leave one idle
+    between them.  When one chunk fails, or on Ctrl-C, the chunks under way finish and are recorded before the
+    error goes on, so no file written goes unrecorded.
+    """
+    lanes = max(1, min(engine_threads(), count))
+    share = max(1, engine_threads() // lanes)
+    lock = threading.Lock()
+
+    def advance_safely(runs: float) -> None:
+        with lock:
+            advance(runs)
+
+    def one(chunk: int) -> list[dict]:
+        with engine_threads_here(share):
+            return write_chunk(out_dir, spec, chunk, run_chunk(spec, chunk, progress=advance_safely))
+
+    if lanes == 1:
+        for chunk in pending:
+            finished(chunk, one(chunk), None)
+        return
+    running: dict[Future, int] = {}
+    with ThreadPoolExecutor(lanes, thread_name_prefix="irb-drake-chunk") as pool:
+        try:
+            while True:
+                while len(running) < lanes and (chunk := next(pending, None)) is not None:
+                    running[pool.submit(one, chunk)] = chunk
+                if not running:
+                    return
+                ready, _ = wait(running, return_when=FIRST_COMPLETED)
+                for future in sorted(ready, key=running.__getitem__):
+                    finished(running.pop(future), future.result(), None)
+        except BaseException:
+            for future, chunk in sorted(running.items(), key=lambda item: item[1]):
+                with contextlib.suppress(Exception):
+                    finished(chunk, future.result(), None)
+            raise
+
+
 #: Chunks submitted ahead of those finished, per worker thread: enough to keep every worker busy, while the
 #: client's memory does not grow with the number of chunks.
 _IN_FLIGHT_PER_THREAD = 4
@@ -242,10 +292,13 @@ def run_chunks(
     connect_timeout_s: float = DEFAULT_CONNECT_TIMEOUT_S,
     progress: bool = True,
     on_chunk: Callable[[int, object], None] | None = None,
+    worker_threads: int | None = None,
 ) -> ExecutionReport:
     """Run the chunks of ``spec`` not yet in ``out_dir``'s dataset and write each one as it finishes.
 
-    ``on_chunk(chunk, client)`` is called after each chunk is written (``client`` is None in process).
+    ``on_chunk(chunk, client)`` is called after each chunk is written (``client`` is None in process).  A local
+    cluster's ``workers`` run ``worker_threads`` chunks side by side each (default: this machine's cores shared
+    among them), each chunk on one core.
     """
     done = completed_chunks(out_dir, spec)
     total_runs = spec.runs - sum(spec.chunk_runs(c) for c in done)
@@ -263,12 +316,8 @@ def run_chunks(
 
     if workers is None and scheduler is None:
         bar = _Progress(total_runs, progress)
-        first = math.nan
-        for chunk in pending_chunks(spec, done):
-            if math.isnan(first):
-                first = time.perf_counter() - start
-            table = run_chunk(spec, chunk, progress=bar.advance)
-            finished(chunk, write_chunk(out_dir, spec, chunk, table), None)
+        first = time.perf_counter() - start if total_chunks else math.nan
+        _run_here(spec, out_dir, pending_chunks(spec, done), total_chunks, bar.advance, finished)
         runs_run = sum(spec.chunk_runs(c) for c in written)
         return ExecutionReport("in process", len(written), runs_run, time.perf_counter() - start, 0.0, first)
 
@@ -277,11 +326,13 @@ def run_chunks(
     _quiet_dask()
     cluster = None
     if scheduler is None:
-        cluster = _start_local_cluster(workers)
+        per_worker = worker_threads or max(1, engine_threads() // max(1, workers or 1))
+        cluster = _start_local_cluster(workers, per_worker)
         client = Client(cluster, set_as_default=False)
         client.register_plugin(_QuietWorker())
-        threads = max(1, (os.cpu_count() or 1) // max(1, workers or 1))
-        where = f"LocalCluster of {workers} worker{'s' * (workers != 1)}"
+        threads = 1
+        plural = "s" * (workers != 1), "s" * (per_worker != 1)
+        where = f"LocalCluster of {workers} worker{plural[0]} of {per_worker} thread{plural[1]}"
     else:
         client = _connect(scheduler, connect_timeout_s)
         threads, where = None, scheduler
