@@ -28,7 +28,7 @@ from irb_drake.cli import main
 from irb_drake.errors import InputError
 from irb_drake.io.outputs import MARKER, check_output_dir, write_tree
 from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
-from irb_drake.montecarlo.dataset import StudySpec, chunk_path, completed_chunks, read_results
+from irb_drake.montecarlo.dataset import StudySpec, chunk_path, completed_chunks, read_results, read_runs, runs_path
 from irb_drake.montecarlo.execution import run_chunks
 from irb_drake.montecarlo.study import prepare_out_dir, run_study
 
@@ -271,14 +271,18 @@ def test_resume_runs_a_corrupt_or_wrong_chunk_again_and_removes_temporary_files(
     pq.write_table(table.slice(0, 1), chunk_path(out, 1, "dls"))  # a readable chunk with rows missing
     temporary = chunk_path(out, 2, "dls").parent / ".chunk-000002.k3x9a1b2.tmp.parquet"
     temporary.write_bytes(b"half")
+    runs = read_runs(out)
+    runs_path(out, 2).write_bytes(b"PAR1 not a parquet file")  # the runs' own table
     capsys.readouterr()
     assert main([*STUDY, "--out", str(out), "--resume"]) == 0
     err = capsys.readouterr().err.splitlines()
-    assert err[0].startswith("note: scheme=dls/000000/chunk-000000.parquet cannot be read")
+    assert err[0].startswith("note: results.parquet/scheme=dls/000000/chunk-000000.parquet cannot be read")
     assert err[0].endswith("it is run again")
-    assert err[1] == f"note: scheme=dls/000000/chunk-000001.parquet has 1 rows, not {table.num_rows}: it is run again"
-    assert err[2] == "note: removed 1 unfinished chunk file of an interrupted run"
-    assert not temporary.exists() and read_results(out).equals(whole)
+    second = "results.parquet/scheme=dls/000000/chunk-000001.parquet"
+    assert err[1] == f"note: {second} has 1 rows, not {table.num_rows}: it is run again"
+    assert err[2].startswith("note: runs.parquet/000000/chunk-000002.parquet cannot be read")
+    assert err[3] == "note: removed 1 unfinished chunk file of an interrupted run"
+    assert not temporary.exists() and read_results(out).equals(whole) and read_runs(out).equals(runs)
 
 
 def test_resume_removes_an_unfinished_common_metadata_file(study_folder, capsys):

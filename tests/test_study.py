@@ -29,7 +29,7 @@ from irb_drake.model.kinematics import jacobian, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
 from irb_drake.montecarlo.chunk import run_chunk
 from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
-from irb_drake.montecarlo.dataset import SCHEMA, StudySpec, completed_chunks, read_results
+from irb_drake.montecarlo.dataset import RUNS_SCHEMA, SCHEMA, StudySpec, completed_chunks, read_results
 from irb_drake.montecarlo.execution import run_chunks
 from irb_drake.montecarlo.metrics import run_metrics
 from irb_drake.montecarlo.report import quantile_interval, rate_interval
@@ -122,7 +122,7 @@ def test_the_diagram_subsample_holds_every_kind_equally():
 
 def test_a_study_with_a_short_last_chunk_runs_each_run_once():
     spec = replace(SMALL, runs=7, chunk_size=3, batch_schemes=("dls",))
-    runs = [run for c in range(spec.chunks) for run in run_chunk(spec, c)["run"].to_pylist()]
+    runs = [run for c in range(spec.chunks) for run in run_chunk(spec, c).results["run"].to_pylist()]
     assert runs == list(range(7))
 
 
@@ -175,14 +175,21 @@ def test_the_single_estimate_misses_trajectory_2s_wrist_singularity_and_two_esti
 
 def test_a_chunks_table_has_the_schema_and_one_row_per_run_and_scheme():
     spec = replace(SMALL, chunk_size=8, diagram_schemes=("sdls",), diagram_every=2)
-    table = run_chunk(spec, 1)  # runs 8-15: of the blocks of six runs 1 (6-11) and 2 (12-17), block 2 is sampled
+    tables = run_chunk(spec, 1)
+    table = tables.results  # runs 8-15: of the blocks of six runs 1 (6-11) and 2 (12-17), block 2 is sampled
     assert table.schema.equals(SCHEMA, check_metadata=True)
+    assert tables.runs.schema.equals(RUNS_SCHEMA, check_metadata=True)
+    drawn = draw_chunk(spec.seed, 1, spec.chunk_size, spec.parameters)  # the runs' own table: one row each, as drawn
+    assert tables.runs["run"].to_pylist() == [t.run for t in drawn] == list(range(8, 16))
+    assert tables.runs["q0_rad"].to_pylist() == [list(t.case.q0) for t in drawn]
+    assert tables.runs["dp_m"].to_pylist() == [list(t.case.dp) for t in drawn]
+    assert tables.runs["q_singular_rad"].to_pylist() == [t.q_singular_rad.tolist() for t in drawn]
     assert table.num_rows == 8 * len(BATCH) + 4
     diagram = table.filter(table["engine"].to_numpy(zero_copy_only=False) == "diagram")
     assert diagram["run"].to_pylist() == [12, 13, 14, 15] and diagram["crossings_detected"].null_count == 4
     pinv = table.filter(table["scheme"].to_numpy(zero_copy_only=False) == "pinv")
     assert set(pinv["lambda_max"].to_pylist()) == {0.0}  # the scheme's parameters, not the study's
-    assert table.equals(run_chunk(spec, 1))
+    assert table.equals(run_chunk(spec, 1).results)
 
 
 # --- statistics ----------------------------------------------------------------------------------------

@@ -31,6 +31,7 @@ from irb_drake.montecarlo.dataset import (
     chunk_path,
     completed_chunks,
     read_results,
+    read_runs,
     write_manifest,
 )
 from irb_drake.montecarlo.execution import run_chunks
@@ -254,8 +255,10 @@ def test_a_study_of_another_arm_finds_its_singular_configurations_numerically(tm
     assert set(table["engine"].to_pylist()) == {"batch"}
     plant = plant_of(UR5)
     context = plant.CreateDefaultContext()
+    drawn = {r["run"]: r for r in read_runs(out).to_pylist()}
     for r in rows:
-        q_s, q0, dp = np.array(r["q_singular_rad"]), np.array(r["q0_rad"]), np.array(r["dp_m"])
+        run = drawn[r["run"]]
+        q_s, q0, dp = np.array(run["q_singular_rad"]), np.array(run["q0_rad"]), np.array(run["dp_m"])
         plant.SetPositions(context, q_s)
         J = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, plant.GetFrameByName("tool0"),
                                               np.zeros(3), plant.world_frame(), plant.world_frame())  # fmt: skip

@@ -19,7 +19,7 @@ from irb_drake.io.cases import step_count
 from irb_drake.loop.closed_loop import simulate_batch
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
-from irb_drake.montecarlo.dataset import PLAIN_SCHEMA, SCHEMA, StudySpec, sorted_rows
+from irb_drake.montecarlo.dataset import PLAIN_SCHEMA, RUNS_SCHEMA, SCHEMA, ChunkTables, StudySpec, sorted_rows
 from irb_drake.montecarlo.metrics import COUNT_METRICS, FLAG_METRICS, run_metrics
 from irb_drake.montecarlo.trajectories import StudyTrajectory, draw_chunk
 from irb_drake.schemes.catalog import SCHEMES
@@ -55,9 +55,6 @@ def _rows(spec: StudySpec, chunk: int, scheme: str, engine: str, runs: list[Stud
         "target_reachable": [t.target_reachable for t in runs],
         "duration_s": [t.case.duration for t in runs],
         "blend_s": [t.case.blend for t in runs],
-        "q0_rad": [list(t.case.q0) for t in runs],
-        "dp_m": [list(t.case.dp) for t in runs],
-        "q_singular_rad": [t.q_singular_rad.tolist() for t in runs],
     }
     for name, column in _PARAMETER_COLUMNS.items():
         rows[column] = [getattr(params, name) if name in read else None] * count
@@ -94,11 +91,25 @@ def _diagram_rows(spec: StudySpec, chunk: int, scheme: str, runs: list[StudyTraj
     return _rows(spec, chunk, scheme, "diagram", runs, metrics)
 
 
+def _runs_table(spec: StudySpec, chunk: int, runs: list[StudyTrajectory]) -> pa.Table:
+    """What the runs of a chunk are, a row each, in :data:`RUNS_SCHEMA`."""
+    columns = {
+        "study_seed": [spec.seed] * len(runs),
+        "chunk": [chunk] * len(runs),
+        "run": [t.run for t in runs],
+        "q0_rad": [list(t.case.q0) for t in runs],
+        "dp_m": [list(t.case.dp) for t in runs],
+        "q_singular_rad": [t.q_singular_rad.tolist() for t in runs],
+    }
+    return pa.table(columns, schema=RUNS_SCHEMA)
+
+
 def run_chunk(
     spec: StudySpec, chunk: int, *, period_s: float = CONTROL_PERIOD_S, progress: Callable[[float], None] | None = None
-) -> pa.Table:
-    """The rows of chunk ``chunk`` (every run of the chunk with every scheme), in the dataset's schema.
-    ``progress(runs)``, if given, is called as parts of the chunk finish, with the runs' share they stand for."""
+) -> ChunkTables:
+    """The tables of chunk ``chunk``: its results (every run of the chunk with every scheme) and its runs, in the
+    dataset's schemas.  ``progress(runs)``, if given, is called as parts of the chunk finish, with the runs' share
+    they stand for."""
     robot = spec.robot_spec()
     model = study_model(spec)
     arm = None if robot is None else (model, robot)
@@ -131,4 +142,4 @@ def run_chunk(
             for name, values in columns.items()
         }
     )
-    return sorted_rows(table)
+    return ChunkTables(sorted_rows(table), _runs_table(spec, chunk, trajectories))

@@ -2,10 +2,13 @@
 
 ``DIR/results.parquet`` is a Hive-partitioned dataset, one folder per scheme:
 ``scheme=NAME/GGGGGG/chunk-NNNNNN.parquet``, a file per chunk and scheme, at most
-:data:`CHUNKS_PER_FOLDER` files per folder (``GGGGGG`` is the chunk's index over it).  Each file is
+:data:`CHUNKS_PER_FOLDER` files per folder (``GGGGGG`` is the chunk's index over it): a row per run and
+scheme.  ``DIR/runs.parquet/GGGGGG/chunk-NNNNNN.parquet`` holds what each run is, once whatever the schemes
+(its start, its line and its singular configuration: :data:`RUNS_SCHEMA`), joined to the results by
+``run``.  Each file is
 written by whoever ran the chunk (a Dask worker, or this process), beside its place and renamed into it, so a
-file present is complete; a chunk is complete when all its schemes' files are there
-(:meth:`StudySpec.chunk_files`).  ``_common_metadata`` holds the whole schema and the provenance;
+file present is complete; a chunk is complete when its runs file and all its schemes' files are there
+(:meth:`StudySpec.chunk_files`).  Each dataset's ``_common_metadata`` holds its whole schema and the provenance;
 ``DIR/chunks.jsonl`` records, a line per chunk, the files each task reported (path, rows, SHA-256).
 ``DIR/study.json`` (the manifest) holds the :class:`StudySpec` and the provenance; a study is resumed only into
 a folder whose manifest is the same study, so chunks of different studies never mix.
@@ -27,6 +30,7 @@ from dataclasses import asdict, dataclass, field, fields
 from fnmatch import fnmatchcase
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
+from typing import NamedTuple
 
 import pyarrow as pa
 import pyarrow.dataset as ds
@@ -41,8 +45,10 @@ from irb_drake.montecarlo.metrics import COUNT_METRICS, ESTIMATE_METRICS, FLAG_M
 from irb_drake.montecarlo.trajectories import SINGULARITY_KINDS
 
 #: Raised when the dataset's layout or meaning changes; a folder of another version is not resumed.
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 DATASET_DIR = "results.parquet"
+#: The runs' own table: a file per chunk.
+RUNS_DIR = "runs.parquet"
 #: The Hive partition key of the dataset's folders.
 PARTITION = "scheme"
 #: Chunk files in one folder at most.
@@ -67,20 +73,30 @@ def _field(name: str, kind: pa.DataType, description: str, nullable: bool = Fals
 
 _METRIC_TYPES = {**dict.fromkeys(COUNT_METRICS, pa.int32()), **dict.fromkeys(FLAG_METRICS, pa.bool_())}
 
-#: The columns of each chunk file: everything but the partition key.
+#: The columns that name a run, in both tables.
+_RUN_KEYS = [
+    _field("study_seed", pa.int64(), "the study's --seed"),
+    _field("chunk", pa.int32(), "the chunk the run was computed in"),
+    _field("run", pa.int64(), "global run index: the run draws from default_rng([seed, run])"),
+]
+#: The columns of the runs table's files: what each run is.
+RUNS_SCHEMA = pa.schema(
+    [
+        *_RUN_KEYS,
+        _field("q0_rad", pa.list_(pa.float64()), "start joint angles, joints 1..n [rad]"),
+        _field("dp_m", pa.list_(pa.float64(), 3), "end-effector displacement of the line, base frame [m]"),
+        _field("q_singular_rad", pa.list_(pa.float64()), "the singular configuration passed halfway [rad]"),
+    ]
+)
+#: The columns of each results file: everything but the partition key.
 FILE_SCHEMA = pa.schema(
     [
-        _field("study_seed", pa.int64(), "the study's --seed"),
-        _field("chunk", pa.int32(), "the chunk the run was computed in"),
-        _field("run", pa.int64(), "global run index: the run draws from default_rng([seed, run])"),
+        *_RUN_KEYS,
         _field("engine", _STRING, '"batch" (the compiled batch engine) or "diagram" (a Drake Diagram)'),
         _field("kind", _STRING, "the singular configuration the line passes through"),
         _field("target_reachable", pa.bool_(), "the line's end pose is reachable within the joint ranges"),
         _field("duration_s", pa.float64(), "duration of the move [s]"),
         _field("blend_s", pa.float64(), "blend time of the move [s]"),
-        _field("q0_rad", pa.list_(pa.float64()), "start joint angles, joints 1..n [rad]"),
-        _field("dp_m", pa.list_(pa.float64(), 3), "end-effector displacement of the line, base frame [m]"),
-        _field("q_singular_rad", pa.list_(pa.float64()), "the singular configuration passed halfway [rad]"),
         _field("epsilon", pa.float64(), "ik.epsilon (null: the scheme has none)", True),
         _field("lambda_max", pa.float64(), "ik.lambda_max as the scheme runs it (null: the scheme has none)", True),
         _field("w_min", pa.float64(), "ik.w_min (null: the scheme does not weight)", True),
@@ -92,8 +108,9 @@ FILE_SCHEMA = pa.schema(
         ),
     ]
 )
-#: The chunk files' schema as written: the columns' descriptions are in ``_common_metadata`` only, once.
+#: The chunk files' schemas as written: the columns' descriptions are in ``_common_metadata`` only, once.
 _BARE_FILE_SCHEMA = pa.schema([f.remove_metadata() for f in FILE_SCHEMA])
+_BARE_RUNS_SCHEMA = pa.schema([f.remove_metadata() for f in RUNS_SCHEMA])
 #: The dataset as read: the files' columns and the scheme, from the folders' names.
 SCHEMA = pa.schema([*FILE_SCHEMA, _field(PARTITION, _STRING, "the scheme (the names of irb-drake compare)")])
 #: The same with plain strings for the dictionary-typed ones (what Arrow sorts and builds from Python lists).
@@ -103,6 +120,14 @@ PLAIN_SCHEMA = pa.schema([f.with_type(f.type.value_type) if pa.types.is_dictiona
 def sorted_rows(table: pa.Table) -> pa.Table:
     """``table`` (of :data:`SCHEMA`'s columns) in :data:`ROW_ORDER`, in :data:`SCHEMA`."""
     return table.select(SCHEMA.names).cast(PLAIN_SCHEMA).sort_by(ROW_ORDER).cast(SCHEMA)
+
+
+class ChunkTables(NamedTuple):
+    """A chunk's two tables: its ``results`` (:data:`SCHEMA`, a row per run and scheme) and its ``runs``
+    (:data:`RUNS_SCHEMA`, a row per run)."""
+
+    results: pa.Table
+    runs: pa.Table
 
 
 def _library_version(name: str) -> str | None:
@@ -233,18 +258,36 @@ _COMMON_METADATA_TEMPORARY = temporary_pattern(COMMON_METADATA)
 _SCHEME_FOLDER = re.compile(rf"^{PARTITION}=([A-Za-z0-9_.-]+)$")
 _GROUP_FOLDER = re.compile(r"^\d{6}$")
 #: The dataset's files, as patterns under the study folder (what a study folder may hold).
-DATASET_FILES = (f"{DATASET_DIR}/{COMMON_METADATA}", f"{DATASET_DIR}/{PARTITION}=*/[0-9]*/chunk-*.parquet")
+DATASET_FILES = (
+    f"{DATASET_DIR}/{COMMON_METADATA}", f"{DATASET_DIR}/{PARTITION}=*/[0-9]*/chunk-*.parquet",
+    f"{RUNS_DIR}/{COMMON_METADATA}", f"{RUNS_DIR}/[0-9]*/chunk-*.parquet",
+)  # fmt: skip
+
+
+def _in_group(folder: Path, chunk: int) -> Path:
+    return folder / f"{chunk // CHUNKS_PER_FOLDER:06d}" / f"chunk-{chunk:06d}.parquet"
 
 
 def chunk_path(out_dir: Path, chunk: int, scheme: str) -> Path:
     """Where chunk ``chunk``'s rows of ``scheme`` are."""
-    return (
-        Path(out_dir)
-        / DATASET_DIR
-        / f"{PARTITION}={scheme}"
-        / f"{chunk // CHUNKS_PER_FOLDER:06d}"
-        / (f"chunk-{chunk:06d}.parquet")
-    )
+    return _in_group(Path(out_dir) / DATASET_DIR / f"{PARTITION}={scheme}", chunk)
+
+
+def runs_path(out_dir: Path, chunk: int) -> Path:
+    """Where chunk ``chunk``'s runs are."""
+    return _in_group(Path(out_dir) / RUNS_DIR, chunk)
+
+
+def _runs_files_present(out_dir: Path) -> Iterator[tuple[int, Path]]:
+    """(chunk, path) of every file of the runs table."""
+    root = Path(out_dir) / RUNS_DIR
+    if not root.is_dir():
+        return
+    for group in root.iterdir():
+        if _GROUP_FOLDER.match(group.name) and group.is_dir():
+            for path in group.iterdir():
+                if (m := _CHUNK_FILE.match(path.name)) and path.is_file():
+                    yield int(m.group(1)), path
 
 
 def _chunk_files_present(out_dir: Path) -> Iterator[tuple[str, int, Path]]:
@@ -272,7 +315,11 @@ def completed_chunks(out_dir: Path, spec: StudySpec | None = None) -> set[int]:
     present: dict[int, set[str]] = {}
     for scheme, chunk, _ in _chunk_files_present(out_dir):
         present.setdefault(chunk, set()).add(scheme)
-    return {c for c, schemes in present.items() if c < spec.chunks and schemes >= set(spec.chunk_files(c))}
+    with_runs = {chunk for chunk, _ in _runs_files_present(out_dir)}
+    return {
+        c for c, schemes in present.items()
+        if c < spec.chunks and c in with_runs and schemes >= set(spec.chunk_files(c))
+    }  # fmt: skip
 
 
 def pending_chunks(spec: StudySpec, done: set[int]) -> Iterator[int]:
@@ -280,14 +327,15 @@ def pending_chunks(spec: StudySpec, done: set[int]) -> Iterator[int]:
     return (chunk for chunk in range(spec.chunks) if chunk not in done)
 
 
-def _chunk_problem(path: Path, rows: int) -> str | None:
-    """What is wrong with a chunk's file, or None where it is a chunk file with ``rows`` rows."""
+def _chunk_problem(path: Path, rows: int, expected: pa.Schema = FILE_SCHEMA) -> str | None:
+    """What is wrong with a chunk's file, or None where it is a chunk file of ``expected``'s columns with ``rows``
+    rows."""
     try:
         metadata = pq.read_metadata(path)
         schema = metadata.schema.to_arrow_schema()
     except (OSError, pa.ArrowException) as err:
         return f"cannot be read ({str(err).splitlines()[0] if str(err) else type(err).__name__})"
-    if not schema.remove_metadata().equals(FILE_SCHEMA.remove_metadata()):
+    if not schema.remove_metadata().equals(pa.schema([f.remove_metadata() for f in expected])):
         return "has another schema"
     if metadata.num_rows != rows:
         return f"has {metadata.num_rows} rows, not {rows}"
@@ -302,47 +350,55 @@ def check_dataset(out_dir: Path, spec: StudySpec) -> list[str]:
     it is computed again.  Any other file is refused (an :class:`InputError`):
     the dataset is the study, and nothing else.
     """
-    root = Path(out_dir) / DATASET_DIR
-    if not root.is_dir():
-        return []
     notes, temporaries = [], 0
-
-    def refuse(relative: str) -> InputError:
-        return InputError(
-            "--resume", f"{quote(str(root))} holds {quote(relative)}, which is not a file of this study: remove it"
-        )
-
-    for path in sorted(root.rglob("*")):
-        relative = path.relative_to(root).as_posix()
-        parts = relative.split("/")
-        if path.is_symlink():
-            raise refuse(relative)
-        if path.is_dir():
-            if not (
-                _SCHEME_FOLDER.match(parts[0])
-                and (len(parts) == 1 or (len(parts) == 2 and _GROUP_FOLDER.match(parts[1])))
-            ):
-                raise refuse(relative + "/")
+    for root, scheme_folders in ((Path(out_dir) / DATASET_DIR, True), (Path(out_dir) / RUNS_DIR, False)):
+        if not root.is_dir():
             continue
-        if relative == COMMON_METADATA:
-            continue
-        folder = _SCHEME_FOLDER.match(parts[0]) if len(parts) == 3 else None
-        match = _CHUNK_FILE.match(parts[-1])
-        chunk = int(match.group(1)) if match else None
-        files = spec.chunk_files(chunk) if chunk is not None and chunk < spec.chunks else {}
-        if fnmatchcase(relative, _COMMON_METADATA_TEMPORARY):  # rewritten when the study runs on
-            path.unlink()
-            notes.append(f"note: removed an unfinished {COMMON_METADATA} of an interrupted run")
-        elif folder is not None and fnmatchcase(parts[-1], _CHUNK_TEMPORARY):
-            path.unlink()
-            temporaries += 1
-        elif folder is not None and folder.group(1) in files and path == chunk_path(out_dir, chunk, folder.group(1)):
-            problem = _chunk_problem(path, files[folder.group(1)])
+
+        def refuse(relative: str, root: Path = root) -> InputError:
+            return InputError(
+                "--resume", f"{quote(str(root))} holds {quote(relative)}, which is not a file of this study: remove it"
+            )
+
+        depth = 3 if scheme_folders else 2  # [scheme=NAME/]GGGGGG/chunk-NNNNNN.parquet
+        for path in sorted(root.rglob("*")):
+            relative = path.relative_to(root).as_posix()
+            parts = relative.split("/")
+            if path.is_symlink():
+                raise refuse(relative)
+            if path.is_dir():
+                groups = parts[1:] if scheme_folders else parts
+                if not (
+                    (not scheme_folders or _SCHEME_FOLDER.match(parts[0]))
+                    and len(groups) <= 1
+                    and all(_GROUP_FOLDER.match(g) for g in groups)
+                ):
+                    raise refuse(relative + "/")
+                continue
+            if relative == COMMON_METADATA:
+                continue
+            folder = _SCHEME_FOLDER.match(parts[0]) if scheme_folders and len(parts) == 3 else None
+            in_place = len(parts) == depth and (folder is not None or not scheme_folders)
+            match = _CHUNK_FILE.match(parts[-1])
+            chunk = int(match.group(1)) if match else None
+            files = spec.chunk_files(chunk) if chunk is not None and chunk < spec.chunks else {}
+            if fnmatchcase(relative, _COMMON_METADATA_TEMPORARY):  # rewritten when the study runs on
+                path.unlink()
+                notes.append(f"note: removed an unfinished {COMMON_METADATA} of an interrupted run")
+                continue
+            if in_place and fnmatchcase(parts[-1], _CHUNK_TEMPORARY):
+                path.unlink()
+                temporaries += 1
+                continue
+            if folder is not None and folder.group(1) in files and path == chunk_path(out_dir, chunk, folder.group(1)):
+                problem = _chunk_problem(path, files[folder.group(1)])
+            elif not scheme_folders and files and path == runs_path(out_dir, chunk):
+                problem = _chunk_problem(path, spec.chunk_runs(chunk), RUNS_SCHEMA)
+            else:
+                raise refuse(relative)
             if problem is not None:
                 path.unlink()
-                notes.append(f"note: {relative} {problem}: it is run again")
-        else:
-            raise refuse(relative)
+                notes.append(f"note: {root.name}/{relative} {problem}: it is run again")
     if temporaries:
         plural = "s" * (temporaries > 1)
         notes.append(f"note: removed {temporaries} unfinished chunk file{plural} of an interrupted run")
@@ -357,12 +413,16 @@ def file_metadata(spec: StudySpec, made_by: dict, chunk: int | None = None) -> d
     return {METADATA_KEY.encode(): json.dumps(record, sort_keys=True).encode()}
 
 
-def write_common_metadata(out_dir: Path, spec: StudySpec, made_by: dict) -> Path:
-    """``_common_metadata``: the dataset's whole schema (the partition key too) and its provenance."""
-    path = Path(out_dir) / DATASET_DIR / COMMON_METADATA
-    path.parent.mkdir(parents=True, exist_ok=True)
-    schema = SCHEMA.with_metadata(file_metadata(spec, made_by))
-    return write_file(path, lambda target: pq.write_metadata(schema, target))
+def write_common_metadata(out_dir: Path, spec: StudySpec, made_by: dict) -> list[Path]:
+    """Each table's ``_common_metadata``: its whole schema (the results' with the partition key) and the
+    provenance."""
+    written = []
+    for folder, whole in ((DATASET_DIR, SCHEMA), (RUNS_DIR, RUNS_SCHEMA)):
+        path = Path(out_dir) / folder / COMMON_METADATA
+        path.parent.mkdir(parents=True, exist_ok=True)
+        schema = whole.with_metadata(file_metadata(spec, made_by))
+        written.append(write_file(path, lambda target, schema=schema: pq.write_metadata(schema, target)))
+    return written
 
 
 def _sha256(path: Path) -> str:
@@ -373,20 +433,22 @@ def _sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
-def write_chunk(out_dir: Path, spec: StudySpec, chunk: int, table: pa.Table) -> list[dict]:
-    """Write one chunk's table into the dataset, a file per scheme, each beside its place first, with the
-    provenance of this process (and its host and process id, ``written_by``); what was written: a
+def write_chunk(out_dir: Path, spec: StudySpec, chunk: int, tables: ChunkTables) -> list[dict]:
+    """Write one chunk's tables into the dataset, its runs and a file per scheme, each beside its place first, with
+    the provenance of this process (and its host and process id, ``written_by``); what was written: a
     ``{"path", "rows", "sha256"}`` per file, the path relative to ``out_dir``."""
     metadata = file_metadata(spec, {**provenance(), "written_by": f"{socket.gethostname()}:{os.getpid()}"}, chunk)
-    schemes = table[PARTITION].to_pylist()
-    written = []
+    schemes = tables.results[PARTITION].to_pylist()
+    parts = [(runs_path(out_dir, chunk), tables.runs.select(RUNS_SCHEMA.names).cast(_BARE_RUNS_SCHEMA))]
     for scheme in spec.chunk_files(chunk):
-        rows = table.filter(pa.array([s == scheme for s in schemes])).drop_columns([PARTITION])
-        path = chunk_path(out_dir, chunk, scheme)
+        rows = tables.results.filter(pa.array([s == scheme for s in schemes])).drop_columns([PARTITION])
+        parts.append((chunk_path(out_dir, chunk, scheme), rows.cast(_BARE_FILE_SCHEMA)))
+    written = []
+    for path, table in parts:
         path.parent.mkdir(parents=True, exist_ok=True)
-        contents = rows.cast(_BARE_FILE_SCHEMA).replace_schema_metadata(metadata)
+        contents = table.replace_schema_metadata(metadata)
         write_file(path, lambda target, contents=contents: pq.write_table(contents, target))
-        written.append({"path": path.relative_to(out_dir).as_posix(), "rows": rows.num_rows, "sha256": _sha256(path)})
+        written.append({"path": path.relative_to(out_dir).as_posix(), "rows": table.num_rows, "sha256": _sha256(path)})
     return written
 
 
@@ -453,6 +515,22 @@ def read_results(out_dir: Path, spec: StudySpec | None = None) -> pa.Table:
     root = str(Path(out_dir) / DATASET_DIR)
     table = ds.dataset(files, format="parquet", partitioning=partitioning, partition_base_dir=root).to_table()
     return sorted_rows(table)
+
+
+def read_runs(out_dir: Path, spec: StudySpec | None = None) -> pa.Table:
+    """The runs table in memory, sorted by run (:data:`RUNS_SCHEMA`): with ``spec``, exactly its chunks' (a missing
+    file is a FileNotFoundError); without, the files present."""
+    if spec is None:
+        files = [path for _, path in sorted(_runs_files_present(out_dir))]
+    else:
+        files = [runs_path(out_dir, c) for c in range(spec.chunks)]
+        for path in files:
+            if not path.is_file():
+                raise FileNotFoundError(f"the study's file {path} is missing")
+    if not files:
+        return RUNS_SCHEMA.empty_table()
+    table = pa.concat_tables([pq.read_table(path) for path in files])
+    return table.cast(RUNS_SCHEMA).sort_by([("run", "ascending")])
 
 
 def read_executions(out_dir: Path) -> list[dict]:

@@ -18,6 +18,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 from scipy import stats
 
 from irb_drake.io.outputs import Writer
@@ -31,7 +32,15 @@ from irb_drake.montecarlo.arm_trajectories import (
     SINGULAR_SIGMA,
 )
 from irb_drake.montecarlo.chunk import study_model
-from irb_drake.montecarlo.dataset import DATASET_DIR, PARTITION, SCHEMA, StudySpec, dataset_files
+from irb_drake.montecarlo.dataset import (
+    DATASET_DIR,
+    PARTITION,
+    RUNS_DIR,
+    RUNS_SCHEMA,
+    SCHEMA,
+    StudySpec,
+    dataset_files,
+)
 from irb_drake.montecarlo.trajectories import (
     BLEND_FRACTION,
     DURATION_GRID_S,
@@ -398,9 +407,9 @@ def _plot_kinds(query: StudyQuery, kinds: tuple[str, ...], schemes: list[str], p
     plt.close(fig)
 
 
-def _schema_lines() -> list[str]:
+def _schema_lines(schema: pa.Schema) -> list[str]:
     lines = ["| column | type | meaning |", "|---|---|---|"]
-    for f in SCHEMA:
+    for f in schema:
         lines.append(f"| `{f.name}` | {f.type} | {table_cell(f.metadata[b'description'].decode())} |")
     return lines
 
@@ -469,7 +478,14 @@ def study_markdown(query: StudyQuery, spec: StudySpec, executions: list[dict], c
         f"scheme, one row per run and scheme ({rows} rows here); its `_common_metadata` and every file hold the "
         "study and the provenance (package and library versions, commit, time) in their key-value metadata:",
         "",
-        *_schema_lines(),
+        *_schema_lines(SCHEMA),
+        "",
+        f"## The runs: `{RUNS_DIR}`",
+        "",
+        f"What each run is, once whatever the schemes: a file per chunk (`{RUNS_DIR}/000000/chunk-000000.parquet`), "
+        f"one row per run ({runs} rows here), joined to the results by `run`:",
+        "",
+        *_schema_lines(RUNS_SCHEMA),
         "",
     ]
     return "\n".join(lines)

@@ -33,6 +33,7 @@ from irb_drake.montecarlo.cli_options import DEFAULT_CLUSTER_NODES
 from irb_drake.montecarlo.dataset import (
     DATASET_DIR,
     FILE_SCHEMA,
+    RUNS_DIR,
     StudySpec,
     chunk_path,
     read_results,
@@ -150,8 +151,9 @@ def measure_scale(
                 trials.append(report)
                 tables.append(read_results(out, spec))
             rates = [t.runs_per_s for t in trials]
+            first = Path(tmp) / f"{name.replace(' ', '_')}-0"
             size = sum(
-                p.stat().st_size for p in (Path(tmp) / f"{name.replace(' ', '_')}-0" / DATASET_DIR).rglob("*.parquet")
+                p.stat().st_size for folder in (DATASET_DIR, RUNS_DIR) for p in (first / folder).rglob("*.parquet")
             )
             measured[name] = {
                 "runs": spec.runs,
