@@ -589,7 +589,7 @@ def build_parser() -> argparse.ArgumentParser:
     sty = sub.add_parser("study", help="Monte Carlo study through the singularities, on Dask; Parquet and study.md")
     _add_study_options(sty)
     sty.set_defaults(func=_cmd_study)
-    scl = sub.add_parser("study-scale", help="the study's runs/s in process and on 1 and 2 Dask workers")
+    scl = sub.add_parser("study-scale", help="the study's runs/s in process and on local Dask workers")
     from irb_drake.montecarlo.cli_options import DEFAULT_CLUSTER_NODES, add_study_spec_options
 
     add_study_spec_options(scl)

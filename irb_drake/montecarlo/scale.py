@@ -1,4 +1,4 @@
-"""``irb-drake study-scale``: the study's throughput in process and on 1 and 2 Dask workers, its ceilings, the
+"""``irb-drake study-scale``: the study's throughput in process and on local Dask workers, its ceilings, the
 report's memory, and what they imply for a cluster.
 
 * **Throughput.** The same study runs ``repeats`` times in each place, each into a temporary folder of its own
@@ -29,6 +29,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from irb_drake.compiled import engine_threads
 from irb_drake.montecarlo.cli_options import DEFAULT_CLUSTER_NODES
 from irb_drake.montecarlo.dataset import (
     DATASET_DIR,
@@ -48,6 +49,8 @@ PROJECTED_RUNS = (10**6, 10**8)
 REPORT_RUNS = 10**6
 #: Runs per chunk of the replicated dataset (fewer, larger files; the report reads them all the same).
 REPORT_CHUNK_SIZE = 20_000
+#: The places whose rates are compared: one core, and two workers of one thread each.
+ONE_CORE, TWO_WORKERS = "1 worker of 1 thread", "2 workers of 1 thread"
 #: Tasks timed for the scheduler's round trip.
 ROUND_TRIP_TASKS = 200
 
@@ -133,21 +136,32 @@ def report_peak_memory(out: Path) -> dict:
     return {**json.loads(done.stdout.strip().splitlines()[-1]), "wall_s": wall}
 
 
+def places() -> dict[str, tuple[int | None, int | None]]:
+    """Where the study runs, by name: ``(workers, threads per worker)`` of a local cluster (None: in process).
+    One worker of one thread is one core, the unit that two workers of one thread each are measured against."""
+    cores = engine_threads()
+    found: dict[str, tuple[int | None, int | None]] = {"in process": (None, None), ONE_CORE: (1, 1)}
+    if cores > 1:
+        found[f"1 worker of {cores} threads"] = (1, cores)
+    found[TWO_WORKERS] = (2, 1)
+    return found
+
+
 def measure_scale(
     spec: StudySpec, *, cluster_nodes: int = DEFAULT_CLUSTER_NODES, repeats: int = 3, report_runs: int = REPORT_RUNS
 ) -> dict:
-    """Run ``spec`` ``repeats`` times in process, on 1 worker and on 2 workers; their rates and cold starts, the
-    ceilings, the report's memory on ``report_runs`` runs, and the projections."""
-    modes = {"in process": None, "1 worker": 1, "2 workers": 2}
+    """Run ``spec`` ``repeats`` times in each of :func:`places`; their rates and cold starts, the ceilings, the
+    report's memory on ``report_runs`` runs, and the projections."""
+    modes = places()
     measured: dict = {}
     tables = []
     with tempfile.TemporaryDirectory(prefix="irb-drake-scale-") as tmp:
-        for name, workers in modes.items():
+        for name, (workers, threads) in modes.items():
             trials = []
             for repeat in range(repeats):
                 out = Path(tmp) / f"{name.replace(' ', '_')}-{repeat}"
                 write_manifest(out, spec)
-                report = run_chunks(spec, out, workers=workers, progress=False)
+                report = run_chunks(spec, out, workers=workers, worker_threads=threads, progress=False)
                 trials.append(report)
                 tables.append(read_results(out, spec))
             rates = [t.runs_per_s for t in trials]
@@ -184,7 +198,7 @@ def measure_scale(
     node_rate = measured[best]["runs_per_s"]
     cluster_rate = min(node_rate * cluster_nodes, ceilings["runs_per_s_by_scheduler"],
                        ceilings["runs_per_s_by_bookkeeping"])  # fmt: skip
-    cold_s = measured["2 workers"]["startup_s"] + measured["2 workers"]["first_chunk_start_s"]
+    cold_s = measured[TWO_WORKERS]["startup_s"] + measured[TWO_WORKERS]["first_chunk_start_s"]
     bytes_per_run = measured["in process"]["parquet_bytes_per_run"]
     projections = {
         str(runs): {
@@ -216,7 +230,7 @@ def measure_scale(
 
 def scale_markdown(r: dict, machine: dict, command: str) -> str:
     c, m = r["ceilings"], r["report_memory"]
-    two, one = r["measured"]["2 workers"], r["measured"]["1 worker"]
+    two, one = r["measured"][TWO_WORKERS], r["measured"][ONE_CORE]
     lines = [
         "# Study throughput",
         "",
@@ -238,8 +252,10 @@ def scale_markdown(r: dict, machine: dict, command: str) -> str:
         )
     lines += [
         "",
-        f"All {3 * two['repeats']} datasets are {'identical' if r['identical_datasets'] else 'NOT identical'}. "
-        f"Two workers against one: {two['runs_per_s'] / one['runs_per_s']:.2f}x (medians).",
+        f"All {len(r['measured']) * two['repeats']} datasets are "
+        f"{'identical' if r['identical_datasets'] else 'NOT identical'}.  A local cluster's workers run a chunk per "
+        "thread, each chunk's engine on one thread; in process, as many chunks run side by side as there are "
+        f"cores.  Two workers of one thread against one: {two['runs_per_s'] / one['runs_per_s']:.2f}x (medians).",
         "",
         "## Ceilings",
         "",
