@@ -1,7 +1,7 @@
 """Which modules are compiled when the package is built, and the switch that runs them uncompiled.
 
 The law, the kinematics and the IRb 2000's inverse kinematics, the servo models,
-the desired path, the singular values, the batch engine and the study's search
+the desired path, the singular values, the batch engine and the study's searches
 for its lines are written once, as Python files in Cython's pure-Python
 mode: each ``.py`` holds the code, its ``.pxd`` beside it the C signatures.
 ``pip install`` (``setup.py``) compiles them with Cython into extension modules
@@ -51,6 +51,7 @@ COMPILED_MODULES = (
     "irb_drake.loop.closed_loop",
     "irb_drake.loop.trajectory_measures",
     "irb_drake.montecarlo.singular_lines",
+    "irb_drake.montecarlo.arm_lines",
     "irb_drake.bench.kernel_parts",
 )
 

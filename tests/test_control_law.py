@@ -267,6 +267,12 @@ np.save("sigma.npy", logs["sigma_estimates"])
 from irb_drake.io.parameters import IKParameters
 from irb_drake.montecarlo.trajectories import draw_chunk
 np.save("starts.npy", np.array([t.case.q0 for t in draw_chunk(1, 0, 12, IKParameters())]))
+from irb_drake.model.arm import compiled_arm
+from irb_drake.montecarlo.arm_lines import singular_search
+q = np.array([0.1, 0.3, -1.2, 0.4, 0.5, 0.2])
+lower, upper = IRB2000_KINEMATICS.lower_limits_rad + 0.05, IRB2000_KINEMATICS.upper_limits_rad - 0.05
+singular_search(q, np.tile(np.arange(6), (2, 1)), lower, upper, compiled_arm(IRB2000_KINEMATICS), 0.8, 9, 1e-3)
+np.save("searched.npy", q)
 used = [name for name in COMPILED_MODULES if name in sys.modules]
 print(json.dumps({"used": len(used), "compiled": sorted(name for name in used if is_compiled(sys.modules[name]))}))
 """
@@ -295,6 +301,13 @@ def test_the_same_code_runs_uncompiled_from_its_sources(tmp_path):
 
     starts = np.array([t.case.q0 for t in draw_chunk(1, 0, 12, IKParameters())])  # the study's compiled line search
     np.testing.assert_allclose(np.load(tmp_path / "starts.npy"), starts, rtol=0, atol=1e-9)
+    from irb_drake.model.arm import compiled_arm
+    from irb_drake.montecarlo.arm_lines import singular_search
+
+    q = np.array([0.1, 0.3, -1.2, 0.4, 0.5, 0.2])  # the any-arm search, on the IRb 2000's compiled arm
+    lower, upper = IRB2000_KINEMATICS.lower_limits_rad + 0.05, IRB2000_KINEMATICS.upper_limits_rad - 0.05
+    singular_search(q, np.tile(np.arange(6), (2, 1)), lower, upper, compiled_arm(IRB2000_KINEMATICS), 0.8, 9, 1e-3)
+    np.testing.assert_allclose(np.load(tmp_path / "searched.npy"), q, rtol=0, atol=1e-12)
 
 
 NO_COMPILER = """

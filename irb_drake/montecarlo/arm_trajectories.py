@@ -29,10 +29,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from irb_drake.control.feedback import orientation_errors
 from irb_drake.io.cases import Case
 from irb_drake.io.parameters import IKParameters
 from irb_drake.io.robot_spec import RobotSpec
+from irb_drake.model.arm import compiled_arm
+from irb_drake.montecarlo.arm_lines import follow_line, singular_search
 from irb_drake.montecarlo.trajectories import (
     DURATION_GRID_S,
     HALF_LENGTH_M,
@@ -57,52 +58,30 @@ IK_DAMPING = 1e-4
 IK_TOLERANCE = 1e-10
 
 
-def smallest_singular_value(model, q: np.ndarray) -> float:
-    return float(np.linalg.svd(model.pose_and_jacobian(q)[2], compute_uv=False)[-1])
-
-
 def _inside(model, q: np.ndarray, margin: float) -> bool:
     return bool(np.all(q >= model.lower_limits_rad + margin) and np.all(q <= model.upper_limits_rad - margin))
 
 
 def find_singular_configuration(rng: np.random.Generator, model) -> np.ndarray | None:
-    """A configuration with sigma6 below :data:`SINGULAR_SIGMA` by the module's search, or None."""
+    """A configuration with sigma6 below :data:`SINGULAR_SIGMA` by the module's search, or None: from a uniform
+    configuration, the joints of each sweep in an order of their own (the ranks of uniform keys)
+    (:func:`~irb_drake.montecarlo.arm_lines.singular_search`, compiled)."""
     lower, upper = model.lower_limits_rad + RANGE_MARGIN_RAD, model.upper_limits_rad - RANGE_MARGIN_RAD
     q = rng.uniform(lower, upper)
-    sigma = smallest_singular_value(model, q)
-    for sweep in range(SEARCH_SWEEPS):
-        span = SEARCH_SPAN_RAD * 0.5**sweep
-        for j in rng.permutation(model.num_joints):
-            for value in np.clip(q[j] + np.linspace(-span, span, SEARCH_POINTS), lower[j], upper[j]):
-                trial = q.copy()
-                trial[j] = value
-                s = smallest_singular_value(model, trial)
-                if s < sigma:
-                    q, sigma = trial, s
-            if sigma < SINGULAR_SIGMA:
-                return q
-    return None
+    orders = rng.random((SEARCH_SWEEPS, model.num_joints)).argsort(axis=1).astype(np.int64)
+    sigma = singular_search(q, orders, lower, upper, compiled_arm(model), SEARCH_SPAN_RAD, SEARCH_POINTS,
+                            SINGULAR_SIGMA)  # fmt: skip
+    return q if sigma < SINGULAR_SIGMA else None
 
 
-def _pose_error(model, q: np.ndarray, p: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    p_q, R_q, J = model.pose_and_jacobian(q)
-    return np.r_[p - p_q, orientation_errors(R_q, R)], J
-
-
-def follow_line(model, q_s: np.ndarray, R: np.ndarray, p_from: np.ndarray, p_to: np.ndarray) -> np.ndarray | None:
+def _line_end(arm, q_s: np.ndarray, R: np.ndarray, p_from: np.ndarray, p_to: np.ndarray) -> np.ndarray | None:
     """Joint angles at ``p_to`` with orientation ``R``, followed from ``q_s`` (at ``p_from``) along the line in
-    :data:`IK_SUBSTEPS` steps of damped Newton iterations; None where a step does not converge."""
+    :data:`IK_SUBSTEPS` steps of damped Newton iterations; None where a step does not converge
+    (:func:`~irb_drake.montecarlo.arm_lines.follow_line`, compiled)."""
     q = np.array(q_s, dtype=float)
-    for k in range(1, IK_SUBSTEPS + 1):
-        p = p_from + (p_to - p_from) * k / IK_SUBSTEPS
-        for _ in range(IK_ITERATIONS):
-            e, J = _pose_error(model, q, p, R)
-            if np.linalg.norm(e) < IK_TOLERANCE:
-                break
-            q = q + J.T @ np.linalg.solve(J @ J.T + IK_DAMPING * np.eye(6), e)
-        else:
-            return None
-    return q
+    reached = follow_line(q, np.ascontiguousarray(R, dtype=float), p_from, p_to, arm, IK_SUBSTEPS, IK_ITERATIONS,
+                          IK_DAMPING, IK_TOLERANCE)  # fmt: skip
+    return q if reached else None
 
 
 def _draw_middle(rng: np.random.Generator, model, kind: str) -> tuple[np.ndarray, np.ndarray] | None:
@@ -133,6 +112,7 @@ def draw_arm_trajectory(
     rng: np.random.Generator, run: int, kind: str, params: IKParameters, model, robot: RobotSpec
 ) -> StudyTrajectory:
     """One trajectory of ``kind`` (:data:`ARM_KINDS`) for the arm of ``model``, drawn from ``rng``."""
+    arm = compiled_arm(model)
     for _ in range(MAX_ATTEMPTS):
         middle = _draw_middle(rng, model, kind)
         half_length = rng.uniform(*HALF_LENGTH_M)
@@ -142,12 +122,12 @@ def draw_arm_trajectory(
         q_s, direction = middle
         p_s, R_s, _ = model.pose_and_jacobian(q_s)
         step = half_length * direction / np.linalg.norm(direction)
-        start = follow_line(model, q_s, R_s, p_s, p_s - step)
+        start = _line_end(arm, q_s, R_s, p_s, p_s - step)
         if start is None or not _inside(model, start, RANGE_MARGIN_RAD):
             continue
         if np.abs(start - q_s).max() > MAX_BRANCH_DISTANCE_RAD:
             continue
-        end = follow_line(model, q_s, R_s, p_s, p_s + step)
+        end = _line_end(arm, q_s, R_s, p_s, p_s + step)
         reachable = end is not None and _inside(model, end, 0.0)
         travel = np.abs(end - start) if reachable else 2 * np.abs(q_s - start)
         timing = line_timing(order, travel, 2 * step, model.speed_limits_rad_s)

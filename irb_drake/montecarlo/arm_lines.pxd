@@ -1,0 +1,13 @@
+# The C interface of arm_lines.py (compiled by setup.py; see irb_drake/compiled.py).
+from irb_drake.model.arm cimport Arm
+
+cdef double _smallest_singular_value(const double[:] q, Arm arm, double[:, :, :] work, double[:, :] A,
+                                     double[:, :] columns, double[:, :] V, double[:] s) noexcept nogil
+cdef double _search(double[:] q, const long long[:, :] orders, const double[:] lower, const double[:] upper,
+                    Arm arm, double span_rad, Py_ssize_t points, double threshold, double[:] trial,
+                    double[:, :, :] work, double[:, :] A, double[:, :] columns, double[:, :] V,
+                    double[:] s) noexcept nogil
+cdef bint _follow(double[:] q, const double[:, :] R_d, const double[:] p_from, const double[:] p_to, Arm arm,
+                  Py_ssize_t substeps, Py_ssize_t iterations, double damping, double tolerance,
+                  double[:, :, :] work, double[:] target, double[:] e, double[:, :] M, double[:, :] G,
+                  double[:] y) noexcept nogil
