@@ -22,7 +22,7 @@ from irb_drake.control import layout
 from irb_drake.model.arm import compiled_arm
 
 
-def _singular_values_along(M, tall, A, columns, V, s, started):
+def singular_values_along(M, tall, A, columns, V, s, started):
     """The singular values of ``M`` (6, n) into ``s``, from the right vectors ``V`` when ``started``; ``A`` is ``M``
     itself or its transpose (``tall``), whichever has at least as many rows as columns."""
     i: cython.Py_ssize_t
@@ -64,13 +64,13 @@ def _measure_runs(q, arm, w, weighted, wrist_a, wrist_b, positions, ends, sigma,
                     for i in range(3):
                         for j in range(3):
                             ends[r, 0 if k == 0 else 1, i, j] = R[i, j]
-                _singular_values_along(J, tall, A, columns, V, sigma[r, k], k > 0)
+                singular_values_along(J, tall, A, columns, V, sigma[r, k], k > 0)
                 if weighted:
                     for i in range(6):
                         d[i] = 0.0
                     wrist_normal(J, wrist_a, wrist_b, d[3:6])
                     weighted_copy(d, w[r, k], J, WJ)
-                    _singular_values_along(WJ, tall, A, columns, V_w, tracked[r, k], k > 0)
+                    singular_values_along(WJ, tall, A, columns, V_w, tracked[r, k], k > 0)
 
 
 def trajectory_measures(model, q, wrist_weight=None, wrist_joints: tuple[int, int] = (3, 4)):

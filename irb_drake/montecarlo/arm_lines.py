@@ -3,7 +3,7 @@ damped Newton steps that follow a line from it (:mod:`irb_drake.montecarlo.arm_t
 draws the random numbers they take).
 
 Both evaluate the arm's own kinematics (:func:`irb_drake.loop.closed_loop.arm_kinematics`, the batch engine's),
-the smallest singular value by the one-sided Jacobi SVD (:func:`irb_drake.control.svd.jacobi_svd`), and the
+the smallest singular value by the one-sided Jacobi SVD (:mod:`irb_drake.control.svd`), and the
 damped Newton step ``dq = J^T (J J^T + damping I)^-1 e`` by a Cholesky factor
 (:mod:`irb_drake.control.linalg`), without Python.
 """
@@ -15,31 +15,22 @@ import numpy as np
 from cython.cimports.irb_drake.control import layout as L
 from cython.cimports.irb_drake.control.feedback import orientation_error
 from cython.cimports.irb_drake.control.linalg import cholesky_solve, cholesky_upper, damped_gram
-from cython.cimports.irb_drake.control.svd import jacobi_svd
 from cython.cimports.irb_drake.loop.closed_loop import arm_kinematics
+from cython.cimports.irb_drake.loop.trajectory_measures import singular_values_along
 from cython.cimports.libc.math import sqrt
 
 from irb_drake.control import layout
 
 
 def _smallest_singular_value(q, arm, work, A, columns, V, s):
-    """sigma_m of J (6, n) at ``q`` (n,), m = min(6, n): by the SVD of J, or of its transpose where n > 6."""
-    i: cython.Py_ssize_t
-    j: cython.Py_ssize_t
+    """sigma_m of J (6, n) at ``q`` (n,), m = min(6, n)
+    (:func:`~irb_drake.loop.trajectory_measures.singular_values_along`)."""
     n = q.shape[0]
     p: cython.double[:] = work[L.WORK_VECTORS, L.ROW_POSITION, :3]
     R: cython.double[:, :] = work[L.WORK_ORIENTATION, :3, :3]
     J: cython.double[:, :] = work[L.WORK_JACOBIAN, :6, :n]
     arm_kinematics(q, arm, p, R, J, work)
-    if n > 6:
-        for i in range(n):
-            for j in range(6):
-                A[i, j] = J[j, i]
-    else:
-        for i in range(6):
-            for j in range(n):
-                A[i, j] = J[i, j]
-    jacobi_svd(A, columns, V, s, False)
+    singular_values_along(J, n > 6, A, columns, V, s, False)
     return s[s.shape[0] - 1]
 
 
