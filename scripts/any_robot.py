@@ -36,8 +36,6 @@ from pydrake.multibody.inverse_kinematics import (
     DifferentialInverseKinematicsIntegrator,
     DifferentialInverseKinematicsParameters,
 )
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
 from pydrake.trajectories import PiecewisePose
 
 from irb_drake.control.feedback import orientation_errors
@@ -51,7 +49,8 @@ from irb_drake.model.urdf import URDF_PATH
 from irb_drake.motion.blended_line import desired_motion_at
 from irb_drake.sim.simulation import run_case
 from irb_drake.studies.paper_report import table_cell
-from irb_drake.systems import DampedLeastSquaresIntegrator, PoseTrajectorySource
+from irb_drake.studies.side_by_side import simulate_side_by_side
+from irb_drake.systems import DampedLeastSquaresIntegrator
 
 ROBOTS = Path(str(distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data")))
 PACKAGES = {"example-robot-data": ROBOTS}
@@ -107,36 +106,6 @@ def singular_configuration(arm: Arm, model: PlantKinematics) -> np.ndarray:
     return q
 
 
-def simulate_side_by_side(
-    model: PlantKinematics, trajectory, controllers: dict, q0_all: np.ndarray, duration_s: float, on_sample=None
-) -> tuple[np.ndarray, dict[str, np.ndarray], object]:
-    """One Diagram: a ``PoseTrajectorySource`` of ``trajectory`` into every controller (ours and Drake's), all
-    started at ``q0_all``; the sample times, each controller's joint positions at every period and the root
-    context at the end.
-    ``on_sample(k, context)``, if given, is called at each sample."""
-    builder = DiagramBuilder()
-    source = builder.AddSystem(PoseTrajectorySource(trajectory))
-    for system in controllers.values():
-        builder.AddSystem(system)
-        builder.Connect(source.GetOutputPort("X_AE_desired"), system.GetInputPort("X_AE_desired"))
-    simulator = Simulator(builder.Build())
-    context = simulator.get_mutable_context()
-    for system in controllers.values():
-        system.SetPositions(system.GetMyMutableContextFromRoot(context), q0_all)
-    steps = round(duration_s / CONTROL_PERIOD_S)
-    t = np.arange(steps + 1) * CONTROL_PERIOD_S
-    q_log = {name: np.empty((steps + 1, model.num_joints)) for name in controllers}
-    for k in range(steps + 1):
-        simulator.AdvanceTo(t[k])
-        for name, system in controllers.items():
-            q_log[name][k] = model.controlled_positions(
-                system.GetOutputPort("joint_positions").Eval(system.GetMyContextFromRoot(context))
-            )
-        if on_sample is not None:
-            on_sample(k, context)
-    return t, q_log, context
-
-
 def tracking_errors(model: PlantKinematics, trajectory, t: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, ...]:
     """Translation [m] and orientation [rad] errors against ``trajectory`` at ``t``, and sigma6 of J, from
     MultibodyPlant's kinematics of the joint positions ``q``."""
@@ -180,7 +149,9 @@ def run_arm(arm: Arm) -> dict:
         status = controllers[DRAKE].GetMyContextFromRoot(context).get_discrete_state(1).get_value()[0]
         stuck[k] = status == 2  # DifferentialInverseKinematicsStatus.kStuck
 
-    t, q_log, _ = simulate_side_by_side(model, trajectory, controllers, q0_all, DURATION_S, record_stuck)
+    t, q_log, _ = simulate_side_by_side(
+        trajectory, controllers, q0_all, DURATION_S, model.controlled_positions, record_stuck
+    )
     rows = {}
     for name, q in q_log.items():
         translation, orientation, sigma = tracking_errors(model, trajectory, t, q)
@@ -297,7 +268,9 @@ def run_scenario(scenario: Scenario) -> dict:
     X0 = model.frame_pose_in_world(q0, E)
     X1 = RigidTransform(X0.rotation(), X0.translation() + np.array(scenario.move_m))
     trajectory = held_line(X0, X1, scenario.duration_s)
-    t, q, context = simulate_side_by_side(model, trajectory, controllers, q0_all, scenario.duration_s)
+    t, q, context = simulate_side_by_side(
+        trajectory, controllers, q0_all, scenario.duration_s, model.controlled_positions
+    )
     rows = {}
     for name, system in controllers.items():
         translation, orientation, _ = tracking_errors(model, trajectory, t, q[name])
@@ -352,7 +325,7 @@ def run_paper_trajectory(case_name: str) -> dict:
         "ours, the drop-in's defaults": DampedLeastSquaresIntegrator(plant, E, CONTROL_PERIOD_S),
         DRAKE: DifferentialInverseKinematicsIntegrator(plant, E, CONTROL_PERIOD_S, drake_params),
     }
-    t, q_log, _ = simulate_side_by_side(model, trajectory, controllers, q0, duration_s)
+    t, q_log, _ = simulate_side_by_side(trajectory, controllers, q0, duration_s, model.controlled_positions)
     rows = {}
     for name, q in q_log.items():
         translation, orientation, _ = tracking_errors(model, trajectory, t, q)

@@ -14,8 +14,6 @@ from pydrake.multibody.inverse_kinematics import (
     DifferentialInverseKinematicsIntegrator,
     DifferentialInverseKinematicsParameters,
 )
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
 from pydrake.trajectories import PiecewisePose
 
 from irb_drake.control.feedback import orientation_errors
@@ -24,7 +22,8 @@ from irb_drake.io.integrator_parameters import DampedLeastSquaresParameters
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.tracking_status import IKStatus
 from irb_drake.model.urdf import URDF_PATH
-from irb_drake.systems import DampedLeastSquaresIntegrator, PoseTrajectorySource
+from irb_drake.studies.side_by_side import simulate_side_by_side
+from irb_drake.systems import DampedLeastSquaresIntegrator
 
 from .test_drop_in import T, plant_of, pose
 from .test_plant_kinematics import PANDA, UR5
@@ -45,26 +44,6 @@ def drake_parameters(plant, model, lower, upper) -> DifferentialInverseKinematic
     return params
 
 
-def joint_positions_along(controllers: dict, trajectory, q0_all, samples: int):
-    """One Diagram: a ``PoseTrajectorySource`` of ``trajectory`` into every controller, all started at ``q0_all``;
-    each controller's joint positions (samples + 1, nq) at every period, and the root context at the end."""
-    builder = DiagramBuilder()
-    source = builder.AddSystem(PoseTrajectorySource(trajectory))
-    for system in controllers.values():
-        builder.AddSystem(system)
-        builder.Connect(source.GetOutputPort("X_AE_desired"), system.GetInputPort("X_AE_desired"))
-    simulator = Simulator(builder.Build())
-    context = simulator.get_mutable_context()
-    for system in controllers.values():
-        system.SetPositions(system.GetMyMutableContextFromRoot(context), q0_all)
-    q = {name: [np.array(q0_all, dtype=float)] for name in controllers}
-    for k in range(1, samples + 1):
-        simulator.AdvanceTo(k * T)
-        for name, system in controllers.items():
-            q[name].append(system.GetOutputPort("joint_positions").Eval(system.GetMyContextFromRoot(context)).copy())
-    return {name: np.array(x) for name, x in q.items()}, context
-
-
 def run_side_by_side(plant, frame, controllers: dict, q0_all, move_m, duration_s: float) -> dict:
     """Each controller follows a 1 s line of ``move_m`` with the orientation held, then holds the end; the final
     pose error from MultibodyPlant's kinematics and the peak joint speed (fraction of the limit) of each."""
@@ -74,7 +53,7 @@ def run_side_by_side(plant, frame, controllers: dict, q0_all, move_m, duration_s
     u = np.clip(t, 0.0, 1.0)  # a 1 s line, s = 3 u^2 - 2 u^3, then the target at rest
     line = X0.translation() + (3.0 * u**2 - 2.0 * u**3)[:, None] * np.asarray(move_m)
     trajectory = PiecewisePose.MakeLinear(list(t), [RigidTransform(X0.rotation(), p) for p in line])
-    q, context = joint_positions_along(controllers, trajectory, q0_all, len(t) - 1)
+    _, q, context = simulate_side_by_side(trajectory, controllers, q0_all, t[-1])
     ours = next(s for s in controllers.values() if isinstance(s, DampedLeastSquaresIntegrator))
     limits = ours.model.with_controlled(np.full(plant.num_positions(), np.inf), ours.model.speed_limits_rad_s)
     peak = {name: float(np.max(np.abs(np.diff(x, axis=0)) / T / limits)) for name, x in q.items()}
@@ -151,7 +130,7 @@ def test_through_the_papers_wrist_crossing_the_drop_in_lags_no_more_than_drakes_
             plant, E, T, drake_parameters(plant, model, model.lower_limits_rad, model.upper_limits_rad)
         ),
     }
-    q, _ = joint_positions_along(controllers, trajectory, q0, len(t) - 1)
+    _, q, _ = simulate_side_by_side(trajectory, controllers, q0, t[-1])
     lag = {
         name: max(float(np.linalg.norm(pose(plant, "tool0", x).translation() - X.translation()))
                   for x, X in zip(qs, line, strict=True))
