@@ -282,25 +282,37 @@ def test_a_bad_robot_file_is_one_line(tmp_path, capsys):
     assert not (tmp_path / "s").exists()
 
 
-def test_the_reports_order_statistics_are_numpys_of_the_same_rows(tmp_path):
+@pytest.mark.parametrize("selection", ["quantile_disc", "bucket counts"])
+def test_the_reports_order_statistics_are_numpys_of_the_same_rows(tmp_path, monkeypatch, selection):
     """duckdb's quantile_disc at the fractions the report asks for gives exactly the order statistics of the
-    rank it wants: the same as sorting the rows with numpy, for every scheme and kind, at the median and the tail."""
+    rank it wants: the same as sorting the rows with numpy, for every scheme and kind, at the median and the tail.
+    So does the bucket-counting selection of groups too large to hold (forced here on groups of more than 3 values,
+    in 4 buckets a pass, so that it narrows several times and meets ties: many runs peak at exactly 1)."""
     import numpy as np
 
+    from irb_drake.montecarlo import report
     from irb_drake.montecarlo.dataset import dataset_files
     from irb_drake.montecarlo.report import StudyQuery
 
+    if selection == "bucket counts":
+        monkeypatch.setattr(report, "EXACT_GROUP_VALUES", 3)
+        monkeypatch.setattr(report, "SELECTION_BUCKETS", 4)
     spec = spec_of(5, runs=40)
     write_manifest(tmp_path / "s", spec)
     run_chunks(spec, tmp_path / "s", progress=False)
     table = read_results(tmp_path / "s", spec)
     query = StudyQuery(dataset_files(tmp_path / "s", spec), tmp_path)
-    got = query.quantiles("peak_speed_fraction", ("scheme", "kind"), (0.5, 0.9))
     schemes = table["scheme"].to_pylist()
     kinds = table["kind"].to_pylist()
-    values = table["peak_speed_fraction"].to_numpy()
-    for (scheme, kind), (n, triples) in got.items():
-        mine = values[[s == scheme and k == kind for s, k in zip(schemes, kinds, strict=True)]]
-        assert n == len(mine) > 0
-        for p, triple in zip((0.5, 0.9), triples, strict=True):
-            np.testing.assert_array_equal(np.array(triple), np.array(quantile_interval(mine, p)))
+    for column in ("peak_speed_fraction", "time_singular_s", "min_sigma6"):
+        got = query.quantiles(column, ("scheme", "kind"), (0.5, 0.9))
+        values = table[column].to_numpy()
+        for (scheme, kind), (n, triples) in got.items():
+            mine = values[[s == scheme and k == kind for s, k in zip(schemes, kinds, strict=True)]]
+            assert n == len(mine) > 0
+            for p, triple in zip((0.5, 0.9), triples, strict=True):
+                np.testing.assert_array_equal(np.array(triple), np.array(quantile_interval(mine, p)))
+        everything = np.sort(values)  # one group of all the rows, every rank
+        ranks = list(range(1, len(everything) + 1))
+        chosen = query.order_statistics(column, (), {(): (len(everything), ranks)})[()]
+        np.testing.assert_array_equal(np.array([chosen[r] for r in ranks]), everything)

@@ -61,6 +61,11 @@ FIGURE_ECDF = "figures/study_ecdf.png"
 FIGURE_KINDS = "figures/study_kinds.png"
 #: What duckdb may hold in memory while it reads the dataset.
 MEMORY_LIMIT = "512MB"
+#: A group of at most this many values is ranked by duckdb's ``quantile_disc``, which holds them all (8 bytes
+#: each); a larger one by counting its values in buckets (:meth:`StudyQuery.select`), which holds at most this many.
+EXACT_GROUP_VALUES = 1 << 24
+#: Buckets of one counting pass of :meth:`StudyQuery.select`.
+SELECTION_BUCKETS = 4096
 #: The dataset's columns the report reads.
 REPORT_COLUMNS = (
     PARTITION, "engine", "kind", "run", "target_reachable", "duration_s", "final_translation_error_m",
@@ -154,15 +159,19 @@ class StudyQuery:
         """The values of 1-based ranks of ``column`` (nulls left out) within each group (a tuple of the ``groups``
         columns' values): ``wanted[group] = (n, ranks)``, n the group's count; ``{group: {rank: value}}``.
 
-        Each group is one query of duckdb's ``quantile_disc``, which is the inverted empirical distribution
-        function (rank ``ceil(n f)``, tested): the fraction ``(r - 1/2) / n`` is rank r exactly.  It holds one
-        group's values at a time, never the dataset.
+        A group of at most :data:`EXACT_GROUP_VALUES` values is one query of duckdb's ``quantile_disc``, which is
+        the inverted empirical distribution function (rank ``ceil(n f)``, tested): the fraction ``(r - 1/2) / n`` is
+        rank r exactly.  It holds one group's values at a time, never the dataset; a larger group goes through
+        :meth:`select`, rank by rank, which holds at most that many.
         """
         out: dict[tuple, dict[int, float]] = {}
         for key, (n, ranks) in wanted.items():
             if not ranks:
                 continue
             condition = "".join(f" AND {g} = ?" for g in groups)
+            if n > EXACT_GROUP_VALUES:
+                out[key] = {r: self.select(column, f"({where}){condition}", key, r) for r in ranks}
+                continue
             fractions = [(r - 0.5) / n for r in ranks]
             (values,) = self.rows(
                 f"SELECT quantile_disc({column}, ?::DOUBLE[]) FROM rows WHERE {column} IS NOT NULL AND ({where})"
@@ -170,6 +179,35 @@ class StudyQuery:
             )[0]  # fmt: skip
             out[key] = {r: float(v) for r, v in zip(ranks, values, strict=True)}
         return out
+
+    def select(self, column: str, where: str, params, rank: int) -> float:
+        """The ``rank``-th smallest (1-based) value of ``column`` (nulls left out) in the rows of ``where`` (with
+        ``params`` for its placeholders), exactly, holding at most :data:`EXACT_GROUP_VALUES` values.
+
+        One streaming aggregate counts the values in :data:`SELECTION_BUCKETS` equal buckets of their range; the
+        bucket that holds the rank is kept (by the same expression, so no value changes bucket) and counted again,
+        until it holds few enough values to be sorted, or one value only.
+        """
+        where, params = f"{column} IS NOT NULL AND ({where})", list(params)
+        bucket = f"least(floor(({column} - ?) * ?), {SELECTION_BUCKETS - 1})"
+        while True:
+            n, lo, hi = self.rows(f"SELECT count(*), min({column}), max({column}) FROM rows WHERE {where}", *params)[0]
+            if lo == hi:
+                return float(lo)
+            if n <= EXACT_GROUP_VALUES or not math.isfinite(hi - lo):
+                sql = f"SELECT {column} FROM rows WHERE {where} ORDER BY {column} LIMIT 1 OFFSET ?"
+                return float(self.rows(sql, *params, rank - 1)[0][0])
+            scale = SELECTION_BUCKETS / (hi - lo)
+            counts = self.rows(
+                f"SELECT {bucket} AS b, count(*) FROM rows WHERE {where} GROUP BY b ORDER BY b", lo, scale, *params
+            )
+            kept = None
+            for b, count in counts:
+                if rank <= count:
+                    kept = b
+                    break
+                rank -= count
+            where, params = f"{where} AND {bucket} = ?", [*params, lo, scale, kept]
 
     def quantiles(self, column: str, groups: tuple[str, ...], ps: tuple[float, ...], where: str = "true"):
         """Per group: n and, for each p of ``ps``, the quantile and its interval bounds (NaN where none)."""
