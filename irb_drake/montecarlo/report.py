@@ -159,10 +159,9 @@ class StudyQuery:
         """The values of 1-based ranks of ``column`` (nulls left out) within each group (a tuple of the ``groups``
         columns' values): ``wanted[group] = (n, ranks)``, n the group's count; ``{group: {rank: value}}``.
 
-        A group of at most :data:`EXACT_GROUP_VALUES` values is one query of duckdb's ``quantile_disc``, which is
-        the inverted empirical distribution function (rank ``ceil(n f)``, tested): the fraction ``(r - 1/2) / n`` is
-        rank r exactly.  It holds one group's values at a time, never the dataset; a larger group goes through
-        :meth:`select`, rank by rank, which holds at most that many.
+        A group of at most :data:`EXACT_GROUP_VALUES` values is one query of :meth:`ranked`, which holds one
+        group's values at a time, never the dataset; a larger group goes through :meth:`select`, which holds at
+        most that many.
         """
         out: dict[tuple, dict[int, float]] = {}
         for key, (n, ranks) in wanted.items():
@@ -170,44 +169,72 @@ class StudyQuery:
                 continue
             condition = "".join(f" AND {g} = ?" for g in groups)
             if n > EXACT_GROUP_VALUES:
-                out[key] = {r: self.select(column, f"({where}){condition}", key, r) for r in ranks}
-                continue
-            fractions = [(r - 0.5) / n for r in ranks]
-            (values,) = self.rows(
-                f"SELECT quantile_disc({column}, ?::DOUBLE[]) FROM rows WHERE {column} IS NOT NULL AND ({where})"
-                f"{condition}", fractions, *key,
-            )[0]  # fmt: skip
-            out[key] = {r: float(v) for r, v in zip(ranks, values, strict=True)}
+                out[key] = self.select(column, f"({where}){condition}", key, ranks)
+            else:
+                out[key] = self.ranked(column, f"({where}){condition}", key, n, ranks)
         return out
 
-    def select(self, column: str, where: str, params, rank: int) -> float:
-        """The ``rank``-th smallest (1-based) value of ``column`` (nulls left out) in the rows of ``where`` (with
-        ``params`` for its placeholders), exactly, holding at most :data:`EXACT_GROUP_VALUES` values.
+    def ranked(self, column: str, where: str, params, n: int, ranks: list[int]) -> dict[int, float]:
+        """The values of the 1-based ``ranks`` of ``column`` among the ``n`` non-null values of the rows of
+        ``where`` (``params`` for its placeholders), in one query of duckdb's ``quantile_disc``, which holds them
+        all: the inverted empirical distribution function (rank ``ceil(n f)``, tested), so the fraction
+        ``(r - 1/2) / n`` is rank r exactly."""
+        (values,) = self.rows(
+            f"SELECT quantile_disc({column}, ?::DOUBLE[]) FROM rows WHERE {column} IS NOT NULL AND ({where})",
+            [(r - 0.5) / n for r in ranks], *params,
+        )[0]  # fmt: skip
+        return {r: float(v) for r, v in zip(ranks, values, strict=True)}
 
-        One streaming aggregate counts the values in :data:`SELECTION_BUCKETS` equal buckets of their range; the
-        bucket that holds the rank is kept (by the same expression, so no value changes bucket) and counted again,
-        until it holds few enough values to be sorted, or one value only.
+    def select(self, column: str, where: str, params, ranks: list[int]) -> dict[int, float]:
+        """The values of the 1-based ``ranks`` of ``column`` (nulls left out) in the rows of ``where`` (``params``
+        for its placeholders), exactly, holding at most :data:`EXACT_GROUP_VALUES` values.
+
+        One streaming aggregate counts the values in :data:`SELECTION_BUCKETS` equal buckets of their range.  A run
+        of consecutive buckets that holds ranks and at most that many values in all is ranked at once
+        (:meth:`ranked`); a bucket that holds ranks and more values is counted again the same way, within it.  The
+        buckets are kept by the same expression that counted them, so no value changes bucket; a range of one
+        value is that value.
         """
-        where, params = f"{column} IS NOT NULL AND ({where})", list(params)
+        where = f"{column} IS NOT NULL AND ({where})"
+        n, lo, hi = self.rows(f"SELECT count(*), min({column}), max({column}) FROM rows WHERE {where}", *params)[0]
+        if lo == hi:
+            return dict.fromkeys(ranks, float(lo))
+        if n <= EXACT_GROUP_VALUES or not math.isfinite(hi - lo):
+            return self.ranked(column, where, params, n, ranks)
+        scale = SELECTION_BUCKETS / (hi - lo)
         bucket = f"least(floor(({column} - ?) * ?), {SELECTION_BUCKETS - 1})"
-        while True:
-            n, lo, hi = self.rows(f"SELECT count(*), min({column}), max({column}) FROM rows WHERE {where}", *params)[0]
-            if lo == hi:
-                return float(lo)
-            if n <= EXACT_GROUP_VALUES or not math.isfinite(hi - lo):
-                sql = f"SELECT {column} FROM rows WHERE {where} ORDER BY {column} LIMIT 1 OFFSET ?"
-                return float(self.rows(sql, *params, rank - 1)[0][0])
-            scale = SELECTION_BUCKETS / (hi - lo)
-            counts = self.rows(
-                f"SELECT {bucket} AS b, count(*) FROM rows WHERE {where} GROUP BY b ORDER BY b", lo, scale, *params
-            )
-            kept = None
-            for b, count in counts:
-                if rank <= count:
-                    kept = b
-                    break
-                rank -= count
-            where, params = f"{where} AND {bucket} = ?", [*params, lo, scale, kept]
+        counts = self.rows(
+            f"SELECT {bucket} AS b, count(*) FROM rows WHERE {where} GROUP BY b ORDER BY b", lo, scale, *params
+        )
+        out: dict[int, float] = {}
+        run: list = []  # [first bucket, last bucket, values below it, values in it, its ranks]
+
+        def rank_run() -> None:
+            if run and run[4]:
+                first, last, below, count, wanted = run
+                values = self.ranked(column, f"{where} AND {bucket} BETWEEN ? AND ?",
+                                     [*params, lo, scale, first, last], count, [r - below for r in wanted])  # fmt: skip
+                out.update({r + below: v for r, v in values.items()})
+            run.clear()
+
+        pending, below = sorted(ranks), 0
+        for b, count in counts:
+            mine = [r for r in pending if below < r <= below + count]
+            if mine and count > EXACT_GROUP_VALUES:
+                rank_run()
+                inner = self.select(column, f"{where} AND {bucket} = ?", [*params, lo, scale, b],
+                                    [r - below for r in mine])  # fmt: skip
+                out.update({r + below: v for r, v in inner.items()})
+            elif run and run[3] + count <= EXACT_GROUP_VALUES:
+                run[1], run[3] = b, run[3] + count
+                run[4].extend(mine)
+            else:
+                rank_run()
+                if mine:
+                    run.extend([b, b, below, count, mine])
+            below += count
+        rank_run()
+        return out
 
     def quantiles(self, column: str, groups: tuple[str, ...], ps: tuple[float, ...], where: str = "true"):
         """Per group: n and, for each p of ``ps``, the quantile and its interval bounds (NaN where none)."""
