@@ -3,7 +3,7 @@
 :func:`run_chunk` is a pure function of (spec, chunk index): run r draws
 from ``default_rng([seed, r])`` (:mod:`.trajectories`), the batch engine's
 runs are bitwise independent of the other runs and of the thread count, and
-the Diagram runs are deterministic, so a chunk's table is the same on any
+the Diagram runs are deterministic, so a chunk's tables are the same on any
 worker, in any order, and when recomputed after a worker is lost.
 """
 
