@@ -278,12 +278,11 @@ def runs_path(out_dir: Path, chunk: int) -> Path:
     return _in_group(Path(out_dir) / RUNS_DIR, chunk)
 
 
-def _runs_files_present(out_dir: Path) -> Iterator[tuple[int, Path]]:
-    """(chunk, path) of every file of the runs table."""
-    root = Path(out_dir) / RUNS_DIR
-    if not root.is_dir():
+def _chunks_in_groups(folder: Path) -> Iterator[tuple[int, Path]]:
+    """(chunk, path) of every chunk file in the group folders (``GGGGGG``) of ``folder``."""
+    if not folder.is_dir():
         return
-    for group in root.iterdir():
+    for group in folder.iterdir():
         if _GROUP_FOLDER.match(group.name) and group.is_dir():
             for path in group.iterdir():
                 if (m := _CHUNK_FILE.match(path.name)) and path.is_file():
@@ -297,13 +296,9 @@ def _chunk_files_present(out_dir: Path) -> Iterator[tuple[str, int, Path]]:
         return
     for scheme_dir in root.iterdir():
         match = _SCHEME_FOLDER.match(scheme_dir.name)
-        if match is None or not scheme_dir.is_dir():
-            continue
-        for group in scheme_dir.iterdir():
-            if _GROUP_FOLDER.match(group.name) and group.is_dir():
-                for path in group.iterdir():
-                    if (m := _CHUNK_FILE.match(path.name)) and path.is_file():
-                        yield match.group(1), int(m.group(1)), path
+        if match is not None and scheme_dir.is_dir():
+            for chunk, path in _chunks_in_groups(scheme_dir):
+                yield match.group(1), chunk, path
 
 
 def completed_chunks(out_dir: Path, spec: StudySpec | None = None) -> set[int]:
@@ -315,7 +310,7 @@ def completed_chunks(out_dir: Path, spec: StudySpec | None = None) -> set[int]:
     present: dict[int, set[str]] = {}
     for scheme, chunk, _ in _chunk_files_present(out_dir):
         present.setdefault(chunk, set()).add(scheme)
-    with_runs = {chunk for chunk, _ in _runs_files_present(out_dir)}
+    with_runs = {chunk for chunk, _ in _chunks_in_groups(Path(out_dir) / RUNS_DIR)}
     return {
         c for c, schemes in present.items()
         if c < spec.chunks and c in with_runs and schemes >= set(spec.chunk_files(c))
@@ -327,15 +322,15 @@ def pending_chunks(spec: StudySpec, done: set[int]) -> Iterator[int]:
     return (chunk for chunk in range(spec.chunks) if chunk not in done)
 
 
-def _chunk_problem(path: Path, rows: int, expected: pa.Schema = FILE_SCHEMA) -> str | None:
-    """What is wrong with a chunk's file, or None where it is a chunk file of ``expected``'s columns with ``rows``
-    rows."""
+def _chunk_problem(path: Path, rows: int, expected: pa.Schema) -> str | None:
+    """What is wrong with a chunk's file, or None where it is a chunk file of ``expected``'s columns (as written,
+    :data:`_BARE_FILE_SCHEMA` or :data:`_BARE_RUNS_SCHEMA`) with ``rows`` rows."""
     try:
         metadata = pq.read_metadata(path)
         schema = metadata.schema.to_arrow_schema()
     except (OSError, pa.ArrowException) as err:
         return f"cannot be read ({str(err).splitlines()[0] if str(err) else type(err).__name__})"
-    if not schema.remove_metadata().equals(pa.schema([f.remove_metadata() for f in expected])):
+    if not schema.remove_metadata().equals(expected):
         return "has another schema"
     if metadata.num_rows != rows:
         return f"has {metadata.num_rows} rows, not {rows}"
@@ -391,9 +386,9 @@ def check_dataset(out_dir: Path, spec: StudySpec) -> list[str]:
                 temporaries += 1
                 continue
             if folder is not None and folder.group(1) in files and path == chunk_path(out_dir, chunk, folder.group(1)):
-                problem = _chunk_problem(path, files[folder.group(1)])
+                problem = _chunk_problem(path, files[folder.group(1)], _BARE_FILE_SCHEMA)
             elif not scheme_folders and files and path == runs_path(out_dir, chunk):
-                problem = _chunk_problem(path, spec.chunk_runs(chunk), RUNS_SCHEMA)
+                problem = _chunk_problem(path, spec.chunk_runs(chunk), _BARE_RUNS_SCHEMA)
             else:
                 raise refuse(relative)
             if problem is not None:
@@ -439,7 +434,7 @@ def write_chunk(out_dir: Path, spec: StudySpec, chunk: int, tables: ChunkTables)
     ``{"path", "rows", "sha256"}`` per file, the path relative to ``out_dir``."""
     metadata = file_metadata(spec, {**provenance(), "written_by": f"{socket.gethostname()}:{os.getpid()}"}, chunk)
     schemes = tables.results[PARTITION].to_pylist()
-    parts = [(runs_path(out_dir, chunk), tables.runs.select(RUNS_SCHEMA.names).cast(_BARE_RUNS_SCHEMA))]
+    parts = [(runs_path(out_dir, chunk), tables.runs.cast(_BARE_RUNS_SCHEMA))]
     for scheme in spec.chunk_files(chunk):
         rows = tables.results.filter(pa.array([s == scheme for s in schemes])).drop_columns([PARTITION])
         parts.append((chunk_path(out_dir, chunk, scheme), rows.cast(_BARE_FILE_SCHEMA)))
@@ -495,7 +490,11 @@ def dataset_files(out_dir: Path, spec: StudySpec | None = None) -> list[Path]:
     """The chunk files of the dataset: with ``spec``, exactly its chunks' (a missing one is a FileNotFoundError)."""
     if spec is None:
         return sorted(path for _, _, path in _chunk_files_present(out_dir))
-    files = [chunk_path(out_dir, c, scheme) for c in range(spec.chunks) for scheme in spec.chunk_files(c)]
+    return _all_present([chunk_path(out_dir, c, scheme) for c in range(spec.chunks) for scheme in spec.chunk_files(c)])
+
+
+def _all_present(files: list[Path]) -> list[Path]:
+    """``files``, each of which must be there (a missing one is a FileNotFoundError)."""
     for path in files:
         if not path.is_file():
             raise FileNotFoundError(f"the study's file {path} is missing")
@@ -521,12 +520,9 @@ def read_runs(out_dir: Path, spec: StudySpec | None = None) -> pa.Table:
     """The runs table in memory, sorted by run (:data:`RUNS_SCHEMA`): with ``spec``, exactly its chunks' (a missing
     file is a FileNotFoundError); without, the files present."""
     if spec is None:
-        files = [path for _, path in sorted(_runs_files_present(out_dir))]
+        files = [path for _, path in sorted(_chunks_in_groups(Path(out_dir) / RUNS_DIR))]
     else:
-        files = [runs_path(out_dir, c) for c in range(spec.chunks)]
-        for path in files:
-            if not path.is_file():
-                raise FileNotFoundError(f"the study's file {path} is missing")
+        files = _all_present([runs_path(out_dir, c) for c in range(spec.chunks)])
     if not files:
         return RUNS_SCHEMA.empty_table()
     table = pa.concat_tables([pq.read_table(path) for path in files])
