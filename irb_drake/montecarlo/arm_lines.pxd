@@ -9,5 +9,4 @@ cdef double _search(double[:] q, const long long[:, :] orders, const double[:] l
                     double[:] s) noexcept nogil
 cdef bint _follow(double[:] q, const double[:, :] R_d, const double[:] p_from, const double[:] p_to, Arm arm,
                   Py_ssize_t substeps, Py_ssize_t iterations, double damping, double tolerance,
-                  double[:, :, :] work, double[:] target, double[:] e, double[:, :] M, double[:, :] G,
-                  double[:] y) noexcept nogil
+                  double[:, :, :] work, double[:] target, double[:] e, double[:] dq) noexcept nogil

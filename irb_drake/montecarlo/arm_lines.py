@@ -4,8 +4,8 @@ draws the random numbers they take).
 
 Both evaluate the arm's own kinematics (:func:`irb_drake.loop.closed_loop.arm_kinematics`, the batch engine's),
 the smallest singular value by the one-sided Jacobi SVD (:mod:`irb_drake.control.svd`), and the
-damped Newton step ``dq = J^T (J J^T + damping I)^-1 e`` by a Cholesky factor
-(:mod:`irb_drake.control.linalg`), without Python.
+damped Newton step ``dq = J^T (J J^T + damping I)^-1 e`` by the law's own damped least-squares solve
+(:func:`irb_drake.control.linalg.damped_system`), without Python.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import cython
 import numpy as np
 from cython.cimports.irb_drake.control import layout as L
 from cython.cimports.irb_drake.control.feedback import orientation_error
-from cython.cimports.irb_drake.control.linalg import cholesky_solve, cholesky_upper, damped_gram
+from cython.cimports.irb_drake.control.linalg import cholesky_upper, damped_solution, damped_system
 from cython.cimports.irb_drake.loop.closed_loop import arm_kinematics
 from cython.cimports.irb_drake.loop.trajectory_measures import singular_values_along
 from cython.cimports.libc.math import sqrt
@@ -75,17 +75,21 @@ def singular_search(q, orders, lower, upper, arm, span_rad: float, points: int, 
     )  # fmt: skip
 
 
-def _follow(q, R_d, p_from, p_to, arm, substeps, iterations, damping, tolerance, work, target, e, M, G, y):
-    """:func:`follow_line`, in the work arrays ``work`` ... ``y``."""
+def _follow(q, R_d, p_from, p_to, arm, substeps, iterations, damping, tolerance, work, target, e, dq):
+    """:func:`follow_line`, in the work arrays ``work`` ... ``dq``."""
     k: cython.Py_ssize_t
     _it: cython.Py_ssize_t
     i: cython.Py_ssize_t
-    c: cython.Py_ssize_t
     converged: cython.bint
     n = q.shape[0]
+    m = min(6, n)  # the damped system's size: joint space up to six joints, task space beyond
     p: cython.double[:] = work[L.WORK_VECTORS, L.ROW_POSITION, :3]
     R: cython.double[:, :] = work[L.WORK_ORIENTATION, :3, :3]
     J: cython.double[:, :] = work[L.WORK_JACOBIAN, :6, :n]
+    M: cython.double[:, :] = work[L.WORK_MATRIX, :m, :m]
+    G: cython.double[:, :] = work[L.WORK_FACTOR, :m, :m]
+    y: cython.double[:] = work[L.WORK_VECTORS, L.ROW_RIGHT_HAND_SIDE, :m]
+    x: cython.double[:] = work[L.WORK_VECTORS, L.ROW_TASK_SOLUTION, :m]
     for k in range(1, substeps + 1):
         for i in range(3):
             target[i] = p_from[i] + (p_to[i] - p_from[i]) * k / substeps
@@ -101,15 +105,12 @@ def _follow(q, R_d, p_from, p_to, arm, substeps, iterations, damping, tolerance,
             if sqrt(norm) < tolerance:
                 converged = True
                 break
-            damped_gram(J, damping, True, M)
+            damped_system(J, e, damping, M, y)  # the damped least-squares solve of the law (control.linalg)
             if not cholesky_upper(M, G):
                 return False
-            cholesky_solve(G, e, y)
-            for c in range(n):
-                step = 0.0
-                for i in range(6):
-                    step += J[i, c] * y[i]
-                q[c] += step
+            damped_solution(G, y, J, dq, x)
+            for i in range(n):
+                q[i] += dq[i]
         if not converged:
             return False
     return True
@@ -125,5 +126,5 @@ def follow_line(
     n = q.shape[0]
     return _follow(
         q, R_d, p_from, p_to, arm, substeps, iterations, damping, tolerance, np.empty(layout.work_shape(n)),
-        np.empty(3), np.empty(6), np.empty((6, 6)), np.empty((6, 6)), np.empty(6),
+        np.empty(3), np.empty(6), np.empty(n),
     )  # fmt: skip

@@ -62,15 +62,14 @@ def _inside(model, q: np.ndarray, margin: float) -> bool:
     return bool(np.all(q >= model.lower_limits_rad + margin) and np.all(q <= model.upper_limits_rad - margin))
 
 
-def find_singular_configuration(rng: np.random.Generator, model) -> np.ndarray | None:
+def find_singular_configuration(rng: np.random.Generator, model, arm) -> np.ndarray | None:
     """A configuration with sigma6 below :data:`SINGULAR_SIGMA` by the module's search, or None: from a uniform
     configuration, the joints of each sweep in an order of their own (the ranks of uniform keys)
-    (:func:`~irb_drake.montecarlo.arm_lines.singular_search`, compiled)."""
+    (:func:`~irb_drake.montecarlo.arm_lines.singular_search`, compiled, on ``arm``, the model's compiled arm)."""
     lower, upper = model.lower_limits_rad + RANGE_MARGIN_RAD, model.upper_limits_rad - RANGE_MARGIN_RAD
     q = rng.uniform(lower, upper)
     orders = rng.random((SEARCH_SWEEPS, model.num_joints)).argsort(axis=1).astype(np.int64)
-    sigma = singular_search(q, orders, lower, upper, compiled_arm(model), SEARCH_SPAN_RAD, SEARCH_POINTS,
-                            SINGULAR_SIGMA)  # fmt: skip
+    sigma = singular_search(q, orders, lower, upper, arm, SEARCH_SPAN_RAD, SEARCH_POINTS, SINGULAR_SIGMA)
     return q if sigma < SINGULAR_SIGMA else None
 
 
@@ -84,12 +83,12 @@ def _line_end(arm, q_s: np.ndarray, R: np.ndarray, p_from: np.ndarray, p_to: np.
     return q if reached else None
 
 
-def _draw_middle(rng: np.random.Generator, model, kind: str) -> tuple[np.ndarray, np.ndarray] | None:
+def _draw_middle(rng: np.random.Generator, model, arm, kind: str) -> tuple[np.ndarray, np.ndarray] | None:
     """``q_s`` and the line's direction (3,) for ``kind``, or None where the draw failed."""
     lower, upper = model.lower_limits_rad + RANGE_MARGIN_RAD, model.upper_limits_rad - RANGE_MARGIN_RAD
     direction = rng.normal(size=3)
     if kind == "singular":
-        q_s = find_singular_configuration(rng, model)
+        q_s = find_singular_configuration(rng, model, arm)
         if q_s is None:
             return None
         u6 = np.linalg.svd(model.pose_and_jacobian(q_s)[2])[0][:3, 5]  # the lost output direction, translation part
@@ -114,7 +113,7 @@ def draw_arm_trajectory(
     """One trajectory of ``kind`` (:data:`ARM_KINDS`) for the arm of ``model``, drawn from ``rng``."""
     arm = compiled_arm(model)
     for _ in range(MAX_ATTEMPTS):
-        middle = _draw_middle(rng, model, kind)
+        middle = _draw_middle(rng, model, arm, kind)
         half_length = rng.uniform(*HALF_LENGTH_M)
         order = rng.permutation(len(DURATION_GRID_S))
         if middle is None:
