@@ -282,6 +282,34 @@ def test_a_bad_robot_file_is_one_line(tmp_path, capsys):
     assert not (tmp_path / "s").exists()
 
 
+def test_an_arm_that_is_not_one_serial_chain_is_one_line(tmp_path, capsys):
+    """Fails before the fix: the Panda with its fingers (9 joints, not one chain to the hand) reached the compiled
+    drawing, which read the missing compiled arm (a segmentation fault)."""
+    from .test_plant_kinematics import PANDA
+
+    path = tmp_path / "panda.toml"
+    path.write_text(f'[robot]\nmodel = "{PANDA}"\nend_effector_frame = "panda_hand"\nbase_frame = "panda_link0"\n')
+    code = main(["study", "--robot", str(path), "--runs", "3", "--out", str(tmp_path / "s"), "--no-progress"])
+    err = capsys.readouterr().err.splitlines()
+    assert code == 2 and err == [
+        "error: --robot: the study runs serial chains only: MultibodyPlant: the controlled joints are not one serial "
+        "chain to the end effector"
+    ], err
+    assert not (tmp_path / "s").exists()
+
+
+def test_the_compiled_searches_refuse_a_missing_arm():
+    import numpy as np
+
+    from irb_drake.montecarlo.arm_lines import follow_line, singular_search
+
+    q = np.zeros(6)
+    with pytest.raises(ValueError, match="a compiled arm is needed"):
+        singular_search(q, np.zeros((1, 6), np.int64), q - 1, q + 1, None, 0.8, 9, 1e-3)
+    with pytest.raises(ValueError, match="a compiled arm is needed"):
+        follow_line(q, np.eye(3), np.zeros(3), np.ones(3), None, 10, 30, 1e-4, 1e-10)
+
+
 @pytest.mark.parametrize("selection", ["quantile_disc", "bucket counts"])
 def test_the_reports_order_statistics_are_numpys_of_the_same_rows(tmp_path, monkeypatch, selection):
     """duckdb's quantile_disc at the fractions the report asks for gives exactly the order statistics of the

@@ -22,6 +22,13 @@ from cython.cimports.libc.math import sqrt
 from irb_drake.control import layout
 
 
+def _check_arm(arm) -> None:
+    """A ValueError where ``arm`` is not a compiled arm (``compiled_arm`` gives None for a model that is neither the
+    closed form nor a serial chain), before the compiled loops would read it."""
+    if arm is None:
+        raise ValueError("a compiled arm is needed (irb_drake.model.arm.compiled_arm): None given")
+
+
 def _smallest_singular_value(q, arm, work, A, columns, V, s):
     """sigma_m of J (6, n) at ``q`` (n,), m = min(6, n)
     (:func:`~irb_drake.loop.trajectory_measures.singular_values_along`)."""
@@ -66,6 +73,7 @@ def singular_search(q, orders, lower, upper, arm, span_rad: float, points: int, 
     the order ``orders[k]``, each to the best of ``points`` values evenly spaced within +-``span_rad * 2**-k`` of
     where it is (clipped to ``[lower, upper]``), the others held, by sigma_m of J; it stops where sigma_m is below
     ``threshold``.  Returns sigma_m at the final ``q``."""
+    _check_arm(arm)
     n = q.shape[0]
     side = max(6, n)
     m = min(6, n)
@@ -123,6 +131,7 @@ def follow_line(
     along the line in ``substeps`` steps, each of at most ``iterations`` damped Newton iterations ``q += J^T
     (J J^T + damping I)^-1 e`` until the pose error ``e`` = (position; eq. 26 orientation) is below ``tolerance``
     [m; rad].  False, with ``q`` where it stopped, where a step does not converge."""
+    _check_arm(arm)
     n = q.shape[0]
     return _follow(
         q, R_d, p_from, p_to, arm, substeps, iterations, damping, tolerance, np.empty(layout.work_shape(n)),

@@ -94,6 +94,7 @@ def study_robot(path: str) -> dict:
 
     from irb_drake.io.robot_spec import RobotSpec
     from irb_drake.io.toml_file import read_toml_file
+    from irb_drake.model.arm import compiled_arm
     from irb_drake.sim.simulation import robot_model
 
     data = read_toml_file("--robot", Path(path))
@@ -106,6 +107,9 @@ def study_robot(path: str) -> dict:
         raise InputError(f"--robot: {err.field}", err.message) from None
     if model.num_joints < 6:
         raise InputError("--robot", f"the arm has {model.num_joints} joints; the study needs at least 6")
+    if compiled_arm(model) is None:  # the batch engine, the measures and the drawing run compiled arms only
+        reason = getattr(model, "kinematics_source", "it is neither the closed form nor a serial chain")
+        raise InputError("--robot", f"the study runs serial chains only: {reason}")
     table = robot.to_table()
     table["model"] = str(Path(table["model"]).resolve())
     return table
