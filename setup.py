@@ -55,6 +55,13 @@ def _layout_pxd() -> str:
     return "\n".join(lines) + "\n"
 
 
+def _write_if_changed(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` unless it holds it already: a rewritten ``.pxd`` is newer than every module that
+    cimports it, and Cython would compile them all again."""
+    if not path.is_file() or path.read_text() != text:
+        path.write_text(text)
+
+
 def _write_build_record(modules: tuple[str, ...]) -> None:
     """``irb_drake/_engine_build.py``: the digests of the sources this build compiled, which the package
     compares with its sources when it is imported (a stale build says so)."""
@@ -63,7 +70,7 @@ def _write_build_record(modules: tuple[str, ...]) -> None:
     lines.append("SOURCES_DIGESTS = {")
     lines += [f"    {name!r}: {digest!r}," for name, digest in digests.items()]
     lines.append("}")
-    (HERE / "irb_drake" / "_engine_build.py").write_text("\n".join(lines) + "\n")
+    _write_if_changed(HERE / "irb_drake" / "_engine_build.py", "\n".join(lines) + "\n")
 
 
 def _check_toolchain() -> None:
@@ -82,7 +89,7 @@ def extensions() -> list[Extension]:
     from Cython.Build import cythonize
 
     _check_toolchain()
-    (HERE / "irb_drake" / "control" / "layout.pxd").write_text(_layout_pxd())
+    _write_if_changed(HERE / "irb_drake" / "control" / "layout.pxd", _layout_pxd())
     modules = _compiled().COMPILED_MODULES
     _write_build_record((*modules, "irb_drake.control.layout"))  # layout.py: the generated layout.pxd
     exts = [
