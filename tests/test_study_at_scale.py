@@ -248,17 +248,17 @@ def test_a_study_of_another_arm_finds_its_singular_configurations_numerically(tm
     import numpy as np
     from pydrake.multibody.tree import JacobianWrtVariable
 
-    from irb_drake.montecarlo.arm_trajectories import ARM_KINDS, SINGULAR_SIGMA
+    from irb_drake.montecarlo.arm_trajectories import ARM_KINDS, SINGULAR_KINDS, SINGULAR_SIGMA
 
     from .test_drop_in import plant_of, pose
     from .test_plant_kinematics import UR5
 
     out = tmp_path / "s"
-    assert main(["study", "--robot", str(_ur5_robot_file(tmp_path)), "--runs", "6", "--chunk-size", "3",
+    assert main(["study", "--robot", str(_ur5_robot_file(tmp_path)), "--runs", "5", "--chunk-size", "3",
                  "--no-progress", "--out", str(out)]) == 0  # fmt: skip
     table = read_results(out)
     rows = [r for r in table.to_pylist() if r["scheme"] == "dls"]
-    assert [r["kind"] for r in rows] == [ARM_KINDS[i % 3] for i in range(6)]
+    assert [r["kind"] for r in rows] == list(ARM_KINDS)  # the UR5 has every kind
     assert set(table["engine"].to_pylist()) == {"batch"}
     plant = plant_of(UR5)
     context = plant.CreateDefaultContext()
@@ -270,14 +270,15 @@ def test_a_study_of_another_arm_finds_its_singular_configurations_numerically(tm
         J = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, plant.GetFrameByName("tool0"),
                                               np.zeros(3), plant.world_frame(), plant.world_frame())  # fmt: skip
         sigma6 = np.linalg.svd(J, compute_uv=False)[-1]
-        if r["kind"] == "singular":
+        if r["kind"] in SINGULAR_KINDS:
             assert sigma6 < SINGULAR_SIGMA
         X_s, X_0 = pose(plant, "tool0", q_s), pose(plant, "tool0", q0)
         np.testing.assert_allclose(X_0.translation() + dp / 2, X_s.translation(), atol=1e-8)
         np.testing.assert_allclose(X_0.rotation().matrix(), X_s.rotation().matrix(), atol=1e-8)
         assert r["min_sigma6"] > 0 and r["peak_speed_fraction"] <= 1 + 1e-9
     text = (out / "study.md").read_text()
-    assert "runs of the ur5_robot" in text and "| singular |" in text and "| range limit |" in text
+    assert "runs of the ur5_robot" in text and "The arm has every kind" in text
+    assert all(f"| {kind} |" in text for kind in ARM_KINDS)
 
 
 def test_a_bad_robot_file_is_one_line(tmp_path, capsys):

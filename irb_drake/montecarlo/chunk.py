@@ -19,6 +19,7 @@ from irb_drake.io.cases import step_count
 from irb_drake.loop.closed_loop import simulate_batch
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
+from irb_drake.montecarlo.arm_trajectories import StudyArm
 from irb_drake.montecarlo.dataset import PLAIN_SCHEMA, RUNS_SCHEMA, SCHEMA, ChunkTables, StudySpec, sorted_rows
 from irb_drake.montecarlo.metrics import COUNT_METRICS, FLAG_METRICS, run_metrics
 from irb_drake.montecarlo.trajectories import StudyTrajectory, draw_chunk
@@ -112,7 +113,7 @@ def run_chunk(
     they stand for."""
     robot = spec.robot_spec()
     model = study_model(spec)
-    arm = None if robot is None else (model, robot)
+    arm = None if robot is None else StudyArm(model, robot, spec.kinds)
     trajectories = draw_chunk(spec.seed, chunk, spec.chunk_size, spec.parameters, spec.chunk_runs(chunk), arm)
     by_length: dict[int, list[StudyTrajectory]] = defaultdict(list)
     for t in trajectories:

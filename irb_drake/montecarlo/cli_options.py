@@ -91,7 +91,7 @@ def make_study_spec(
     from irb_drake.schemes.catalog import SCHEMES
 
     every = check_integer("--diagram-every", diagram_every, minimum=0, maximum=MAX_RUNS)
-    table = study_robot(robot) if robot else None
+    table, kinds = study_robot(robot) if robot else (None, ())
     return StudySpec(
         seed=check_integer("--seed", seed, minimum=0, maximum=2**63 - 1),
         runs=check_integer("--runs", runs, minimum=1, maximum=MAX_RUNS),
@@ -101,20 +101,20 @@ def make_study_spec(
         diagram_schemes=available_diagram_schemes() if every and table is None else (),
         diagram_every=every,
         robot=table,
+        arm_kinds=kinds,
     )
 
 
-def study_robot(path: str) -> dict:
+def study_robot(path: str) -> tuple[dict, tuple[str, ...]]:
     """The ``[robot]`` table of ``--robot FILE``, its paths made absolute, checked by loading the arm (one line
-    naming ``--robot`` for anything wrong)."""
+    naming ``--robot`` for anything wrong), and the kinds its runs take
+    (:func:`~irb_drake.montecarlo.arm_trajectories.arm_kinds`)."""
     from pathlib import Path
-
-    import numpy as np
 
     from irb_drake.io.robot_spec import RobotSpec
     from irb_drake.io.toml_file import read_toml_file
     from irb_drake.model.arm import compiled_arm
-    from irb_drake.montecarlo.arm_trajectories import ARM_KINDS, draw_arm_trajectory
+    from irb_drake.montecarlo.arm_trajectories import arm_kinds
     from irb_drake.sim.simulation import robot_model
 
     data = read_toml_file("--robot", Path(path))
@@ -130,8 +130,7 @@ def study_robot(path: str) -> dict:
     if compiled_arm(model) is None:  # the batch engine, the measures and the drawing run compiled arms only
         reason = getattr(model, "kinematics_source", "it is neither the closed form nor a serial chain")
         raise InputError("--robot", f"the study runs serial chains only: {reason}")
-    for kind in ARM_KINDS:  # an arm whose runs of a kind cannot be drawn is refused now, not mid-study
-        draw_arm_trajectory(np.random.default_rng(0), 0, kind, IKParameters(), model, robot)
+    kinds = arm_kinds(model, robot)  # an arm whose runs of a kind cannot be drawn is refused now, not mid-study
     table = robot.to_table()
     table["model"] = str(Path(table["model"]).resolve())
-    return table
+    return table, kinds

@@ -46,7 +46,7 @@ from irb_drake.montecarlo.metrics import COUNT_METRICS, ESTIMATE_METRICS, FLAG_M
 from irb_drake.montecarlo.trajectories import SINGULARITY_KINDS
 
 #: Raised when the dataset's layout or meaning changes; a folder of another version is not resumed.
-SCHEMA_VERSION = 5
+SCHEMA_VERSION = 6
 DATASET_DIR = "results.parquet"
 #: The runs' own table: a file per chunk.
 RUNS_DIR = "runs.parquet"
@@ -175,11 +175,14 @@ class StudySpec:
     block of consecutive runs, one of each kind (:meth:`through_diagram`); 0: none."""
     robot: dict | None = None
     """The arm's ``[robot]`` table (its paths absolute); None: the IRb 2000."""
+    arm_kinds: tuple[str, ...] = ()
+    """The arm's kinds, those of :data:`.arm_trajectories.ARM_KINDS` it has, found when the study was made
+    (:func:`.arm_trajectories.arm_kinds`); empty for the IRb 2000."""
 
     @property
     def kinds(self) -> tuple[str, ...]:
-        """What the runs pass through, in turn: the IRb 2000's singular sets, or :data:`.arm_trajectories.ARM_KINDS`."""
-        return SINGULARITY_KINDS if self.robot is None else ARM_KINDS
+        """What the runs pass through, in turn: the IRb 2000's singular sets, or the arm's kinds."""
+        return SINGULARITY_KINDS if self.robot is None else self.arm_kinds
 
     def robot_spec(self) -> RobotSpec | None:
         return None if self.robot is None else RobotSpec.from_table(self.robot, Path("/"))
@@ -232,10 +235,13 @@ class StudySpec:
         if not isinstance(data.get("parameters"), dict):
             raise TypeError("parameters must be a JSON object")
         data["parameters"] = IKParameters(**data["parameters"])
-        for name in ("batch_schemes", "diagram_schemes"):
-            data[name] = tuple(data[name])
+        for name in ("batch_schemes", "diagram_schemes", "arm_kinds"):
+            data[name] = tuple(data.get(name, ()))
         if data.get("robot") is not None and not isinstance(data["robot"], dict):
             raise TypeError("robot must be a JSON object or null")
+        kinds = data["arm_kinds"]
+        if any(kind not in ARM_KINDS for kind in kinds) or bool(kinds) != (data.get("robot") is not None):
+            raise ValueError(f"arm_kinds must name kinds of {list(ARM_KINDS)} for an arm, none for the IRb 2000")
         for name in ("seed", "runs", "chunk_size", "diagram_every"):
             if type(data[name]) is not int or data[name] < (1 if name in ("runs", "chunk_size") else 0):
                 raise ValueError(f"{name} must be a whole number, got {data[name]!r}")

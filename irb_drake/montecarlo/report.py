@@ -30,9 +30,12 @@ from irb_drake.model.kinematics import elbow_singular_q3
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
 from irb_drake.montecarlo.arm_trajectories import (
     IK_SUBSTEPS,
+    KIND_PROBE_DRAWS,
+    KIND_SEPARATION,
     SEARCH_POINTS,
     SEARCH_SPAN_RAD,
     SEARCH_SWEEPS,
+    SINGULAR_KINDS,
     SINGULAR_SIGMA,
 )
 from irb_drake.montecarlo.chunk import study_model
@@ -475,9 +478,11 @@ def _plot_kinds(query: StudyQuery, kinds: tuple[str, ...], schemes: list[str], p
 
     ours = [s for s in schemes if SCHEMES[s].batchable]
     spread = query.quantiles("final_translation_error_m", (PARTITION, "kind"), (0.05, 0.5, 0.95))
-    fig, axes = plt.subplots(2 if len(kinds) > 3 else 1, 3, figsize=(13, 7 if len(kinds) > 3 else 4), sharey=True,
-                             squeeze=False)  # fmt: skip
-    for ax, kind in zip(axes.ravel(), kinds, strict=True):
+    rows = math.ceil(len(kinds) / 3)
+    fig, axes = plt.subplots(rows, 3, figsize=(13, 3.5 * rows), sharey=True, squeeze=False)
+    for ax in axes.ravel()[len(kinds) :]:  # a last row with fewer kinds
+        ax.set_visible(False)
+    for ax, kind in zip(axes.ravel(), kinds, strict=False):
         for i, scheme in enumerate(ours):
             n, q = spread.get((scheme, kind), (0, []))
             if not n:
@@ -617,13 +622,31 @@ def _trajectory_text(spec: StudySpec) -> list[str]:
         "",
         f"{line}; the start and the end are followed from q_s along the line ({IK_SUBSTEPS} steps of damped Newton "
         f"iterations), so they lie on its branch; q_s and the start keep {RANGE_MARGIN_RAD:g} rad from the joint "
-        f"ranges; {common}  `singular`: sigma6 of J below {SINGULAR_SIGMA:g}, found by {SEARCH_SWEEPS} sweeps of a "
-        f"search over each joint in turn ({SEARCH_POINTS} values within +-{SEARCH_SPAN_RAD:g} rad, the span halved "
-        "each sweep), the line orthogonal to the translation part of J's lost output direction; `range limit`: one "
-        "joint at a range limit, the line where that joint alone would move the end effector past it; `free`: a "
-        "uniform configuration and direction. The target is reachable when the line could be followed to its end "
+        f"ranges; {common}  `wrist`, `elbow`, `shoulder`: a configuration of that kind of singularity alone, where "
+        f"sigma6 of J plus the kind's measure is below {SINGULAR_SIGMA:g} and the other kinds' measures are at least "
+        f"{KIND_SEPARATION:g} (wrist: the smallest singular value of the last three joints' axes; elbow: of the "
+        "velocities of the first wrist axis by the two joints before it; shoulder: the third singular value of the "
+        "velocities of the wrist point by every joint before the last two; the last two over their largest "
+        f"column), found by {SEARCH_SWEEPS} sweeps of a search over each joint in turn ({SEARCH_POINTS} values "
+        f"within +-{SEARCH_SPAN_RAD:g} rad, the span halved each sweep), the line orthogonal to the translation "
+        "part of J's lost output direction; `range limit`: one joint at a range limit, the line where that joint "
+        "alone would move the end effector past it; `free`: a uniform configuration and direction; neither of the "
+        f"last two comes within epsilon of sigma6 = 0 at q_s, the start or the end. {_kinds_sentence(spec)} "
+        "The target is reachable when the line could be followed to its end "
         "within the ranges.",
     ]
+
+
+def _kinds_sentence(spec: StudySpec) -> str:
+    """Which singular kinds the arm's runs pass through, and which it was found not to have."""
+    lacking = [kind for kind in SINGULAR_KINDS if kind not in spec.kinds]
+    if not lacking:
+        return "The arm has every kind; the runs take them in turn."
+    return (
+        f"No {' or '.join(f'`{kind}`' for kind in lacking)} configuration was found within the joint ranges in "
+        f"{KIND_PROBE_DRAWS} draws when the study started, so the runs take "
+        f"{', '.join(f'`{kind}`' for kind in spec.kinds)} in turn."
+    )
 
 
 def _smallest_n(p: float) -> int:

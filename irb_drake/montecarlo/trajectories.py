@@ -123,14 +123,13 @@ def draw_trajectory(rng: np.random.Generator, run: int, kind: str, params: IKPar
 
 def draw_run(seed: int, run: int, params: IKParameters, arm=None) -> StudyTrajectory:
     """Run ``run`` of the study of ``seed``: its kind in turn, drawn from ``default_rng([seed, run])``; on the IRb
-    2000, or on ``arm``, a ``(model, robot spec)`` pair (:mod:`.arm_trajectories`)."""
+    2000, or on ``arm``, a :class:`~irb_drake.montecarlo.arm_trajectories.StudyArm` (:mod:`.arm_trajectories`)."""
     rng = np.random.default_rng([seed, run])
     if arm is None:
         return draw_trajectory(rng, run, SINGULARITY_KINDS[run % len(SINGULARITY_KINDS)], params)
-    from irb_drake.montecarlo.arm_trajectories import ARM_KINDS, draw_arm_trajectory
+    from irb_drake.montecarlo.arm_trajectories import draw_arm_trajectory
 
-    model, robot = arm
-    return draw_arm_trajectory(rng, run, ARM_KINDS[run % len(ARM_KINDS)], params, model, robot)
+    return draw_arm_trajectory(rng, run, arm.kinds[run % len(arm.kinds)], params, arm.model, arm.robot)
 
 
 def draw_chunk(

@@ -24,7 +24,7 @@ def _continuous_first_joint(tmp_path):
     return tmp_path / "arm.urdf"
 
 
-@pytest.mark.parametrize("kind", ARM_KINDS)
+@pytest.mark.parametrize("kind", [kind for kind in ARM_KINDS if kind != "elbow"])  # the small arm has no elbow
 def test_an_arm_with_a_joint_without_limits_draws_every_kind(tmp_path, kind):
     path = _continuous_first_joint(tmp_path)
     model = PlantKinematics(path, "l6", "l0")
@@ -42,7 +42,8 @@ def test_an_arm_with_a_joint_without_limits_draws_every_kind(tmp_path, kind):
 def test_an_arm_whose_runs_cannot_be_drawn_is_refused_in_one_line_before_the_study(tmp_path):
     (tmp_path / "arm.urdf").write_text(urdf_text().replace('lower="-3" upper="3"', 'lower="-0.01" upper="0.01"'))
     (tmp_path / "robot.toml").write_text('[robot]\nmodel = "arm.urdf"\nend_effector_frame = "l6"\nbase_frame = "l0"\n')
-    with pytest.raises(InputError, match=r"^--robot: no feasible \w+ trajectory of 'arm' in \d+ draws$"):
+    with pytest.raises(InputError, match=r"^--robot: no singular configuration of 'arm' within its joint ranges in \d+ "
+                       r"draws of each kind$"):  # fmt: skip
         study_robot(str(tmp_path / "robot.toml"))
 
 
