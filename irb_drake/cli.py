@@ -339,6 +339,13 @@ def _cmd_study(args) -> int:
             if name not in spec.diagram_schemes:
                 print(f"note: {name} is left out of the Diagram subsample: its library cannot be loaded ({why})",
                       file=sys.stderr)  # fmt: skip
+    if spec.robot is not None:
+        from irb_drake.montecarlo.arm_trajectories import KIND_PROBE_DRAWS, SINGULAR_KINDS
+
+        for kind in SINGULAR_KINDS:
+            if kind not in spec.kinds:
+                print(f"note: no {kind} singularity of the arm was found within its joint ranges in "
+                      f"{KIND_PROBE_DRAWS} draws: its runs are left out", file=sys.stderr)  # fmt: skip
     e = result.execution
     print(
         f"study: {spec.runs} runs, {result.rows} rows; this invocation ran {e.chunks_run} chunks ({e.runs_run} runs) "
