@@ -16,6 +16,8 @@ from pathlib import Path
 from setuptools import Extension, setup
 
 HERE = Path(__file__).resolve().parent
+#: The extension module that holds Cython's utility code for all the others.
+SHARED_UTILITY_MODULE = "irb_drake._cython_shared"
 
 
 def _compiled():
@@ -107,7 +109,11 @@ def extensions() -> list[Extension]:
         "infer_types": True,  # C types for the locals of C expressions
         "embedsignature": True,
     }
-    return cythonize(exts, compiler_directives=directives, nthreads=os.cpu_count() or 1, quiet=True)
+    # Cython's utility code (the memoryview type above all) compiled once, in a module of its own that the others
+    # import, instead of into each of them
+    shared = Extension(SHARED_UTILITY_MODULE, sources=[], extra_compile_args=["-O3"])
+    return cythonize([*exts, shared], compiler_directives=directives, nthreads=os.cpu_count() or 1, quiet=True,
+                     shared_utility_qualified_name=SHARED_UTILITY_MODULE)  # fmt: skip
 
 
 setup(ext_modules=extensions(), options={"build_ext": {"parallel": os.cpu_count() or 1}})
