@@ -137,9 +137,25 @@ def _codes(fields) -> dict[str, int]:
 
 ESTIMATE_FIXED_SIZE = _fixed_size(ESTIMATE_FIELDS)
 RESULT_FIXED_SIZE = _fixed_size(RESULT_FIELDS)
-globals().update(_codes(ESTIMATE_FIELDS))  # SIGMA5, SIGMA6, V5, V6
-globals().update(_codes(RESULT_FIELDS))  # POSE_ERROR, DAMPING, ..., COMMAND_LIMITED
-globals().update(_codes(POSTURE_FIELDS))  # NOMINAL_JOINT_POSITIONS, JOINT_CENTERING_GAINS: after the settings record
+# The fields' codes, by the rule above (``tests/control/test_layout.py`` holds them to it).
+SIGMA5 = 0
+SIGMA6 = 1
+V5 = 2
+V6 = 3
+POSE_ERROR = 0
+DAMPING = 6
+WRIST_WEIGHT = 7
+FEEDBACK_SHAPING = 8
+ESTIMATE_CROSSING = 9
+DAMPING_FALLBACK = 10
+FAULT = 11
+WEIGHTING_DIRECTION = 12
+JOINT_INCREMENTS = 18
+SOLVED_JOINT_VELOCITY = 19
+COMMAND_LIMITED = 20
+#: The posture's fields, after the settings record.
+NOMINAL_JOINT_POSITIONS = 0
+JOINT_CENTERING_GAINS = 1
 TASK_SIZE = 6
 """Rows of the Jacobian: the dimension of the end-effector task."""
 
