@@ -14,6 +14,7 @@ import sysconfig
 from pathlib import Path
 
 from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
 
 HERE = Path(__file__).resolve().parent
 #: The extension module that holds Cython's utility code for all the others.
@@ -87,17 +88,22 @@ def _check_toolchain() -> None:
                  "(on Debian: apt-get install gcc)")  # fmt: skip
 
 
+def _sources() -> list[Extension]:
+    """The extension modules, from their ``.py`` sources, not yet translated to C."""
+    return [
+        Extension(name, [str(Path(*name.split(".")).with_suffix(".py"))], extra_compile_args=["-O3"])
+        for name in _compiled().COMPILED_MODULES
+    ]
+
+
 def extensions() -> list[Extension]:
+    """The extension modules translated to C by Cython (which skips a module whose C is newer than its sources)."""
     from Cython.Build import cythonize
 
     _check_toolchain()
     _write_if_changed(HERE / "irb_drake" / "control" / "layout.pxd", _layout_pxd())
-    modules = _compiled().COMPILED_MODULES
-    _write_build_record((*modules, "irb_drake.control.layout"))  # layout.py: the generated layout.pxd
-    exts = [
-        Extension(name, [str(Path(*name.split(".")).with_suffix(".py"))], extra_compile_args=["-O3"])
-        for name in modules
-    ]
+    exts = _sources()
+    _write_build_record((*(e.name for e in exts), "irb_drake.control.layout"))  # layout.py: the generated layout.pxd
     directives = {
         "language_level": 3,
         # no bounds checks (IRB_DRAKE_BOUNDSCHECK=1 at build time puts them back, for debugging); negative
@@ -116,4 +122,17 @@ def extensions() -> list[Extension]:
                      shared_utility_qualified_name=SHARED_UTILITY_MODULE)  # fmt: skip
 
 
-setup(ext_modules=extensions(), options={"build_ext": {"parallel": os.cpu_count() or 1}})
+class BuildCompiledEngine(build_ext):
+    """``build_ext`` that runs Cython first, when the extensions are built: not each time a build step loads this
+    file (pip's metadata step needs neither Cython's work nor a compiler)."""
+
+    def finalize_options(self) -> None:
+        self.distribution.ext_modules = extensions()
+        super().finalize_options()
+
+
+setup(
+    ext_modules=_sources(),
+    cmdclass={"build_ext": BuildCompiledEngine},
+    options={"build_ext": {"parallel": os.cpu_count() or 1}},
+)
