@@ -130,6 +130,19 @@ class BuildCompiledEngine(build_ext):
         self.distribution.ext_modules = extensions()
         super().finalize_options()
 
+    def build_extension(self, ext) -> None:
+        """Copy the module built beside its sources where it is newer than its C and what that depends on (an
+        install after an install, as the README's two commands: pip builds each in a new folder); else compile."""
+        target = Path(self.get_ext_fullpath(ext.name))
+        built = HERE / self.get_ext_filename(ext.name)
+        inputs = [HERE / name for name in (*ext.sources, *(ext.depends or []))]
+        fresh = built.is_file() and all(f.is_file() and f.stat().st_mtime <= built.stat().st_mtime for f in inputs)
+        if fresh and target.resolve() != built.resolve():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(built, target)
+            return
+        super().build_extension(ext)
+
 
 setup(
     ext_modules=_sources(),

@@ -65,7 +65,7 @@ from cython.cimports.irb_drake.control.weighting import (
     weighting_direction,
     wrist_weight,
 )
-from cython.cimports.libc.math import sqrt
+from cython.cimports.irb_drake.libm import sqrt
 
 from irb_drake.control import layout
 from irb_drake.model.joint_limits import joint_limits

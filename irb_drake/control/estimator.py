@@ -27,7 +27,7 @@ import numpy as np
 from cython.cimports.irb_drake.control import layout as L
 from cython.cimports.irb_drake.control.linalg import cholesky_solve, copy_into
 from cython.cimports.irb_drake.control.svd import jacobi_svd
-from cython.cimports.libc.math import sqrt
+from cython.cimports.irb_drake.libm import sqrt
 
 from irb_drake.control import layout
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import cython
 import numpy as np
-from cython.cimports.libc.math import isfinite, isnan, sqrt
+from cython.cimports.irb_drake.libm import isfinite, isnan, sqrt
 
 FAULT_NAMES = {
     "joint_positions_not_finite": 1,

@@ -12,7 +12,7 @@ import cython
 import numpy as np
 from cython.cimports.irb_drake.control import layout as L
 from cython.cimports.irb_drake.control.weighting import output_direction
-from cython.cimports.libc.math import sqrt
+from cython.cimports.irb_drake.libm import sqrt
 
 
 def orientation_error(R, R_d, e_o):

@@ -16,7 +16,7 @@ values (:func:`damped_system`, :func:`damped_solution`).
 from __future__ import annotations
 
 import cython
-from cython.cimports.libc.math import sqrt
+from cython.cimports.irb_drake.libm import sqrt
 
 
 def copy_into(dst, src):

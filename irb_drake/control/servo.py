@@ -22,7 +22,7 @@ import cython
 import numpy as np
 from cython.cimports.irb_drake.control.linalg import copy_into
 from cython.cimports.irb_drake.control.saturation import saturate_increments
-from cython.cimports.libc.math import exp
+from cython.cimports.irb_drake.libm import exp
 
 # --- settings (irb_drake.io.servo_spec.ServoSpec.settings) ---
 MODEL = 0

@@ -13,7 +13,7 @@ against LAPACK.  The law's start and its exact-SVD baseline take the estimates f
 from __future__ import annotations
 
 import cython
-from cython.cimports.libc.math import copysign, sqrt
+from cython.cimports.irb_drake.libm import copysign, sqrt
 
 #: Largest |cos| of the angle between two columns at convergence; the singular values' relative error is
 #: of the order of its square.

@@ -20,7 +20,7 @@ import cython
 import numpy as np
 from cython.cimports.irb_drake.control import layout as L
 from cython.cimports.irb_drake.control.linalg import copy_into
-from cython.cimports.libc.math import isfinite, sqrt
+from cython.cimports.irb_drake.libm import isfinite, sqrt
 
 
 def wrist_weight(sigma_hat, epsilon, w_min):

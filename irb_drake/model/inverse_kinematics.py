@@ -27,7 +27,7 @@ from typing import NamedTuple
 
 import cython
 import numpy as np
-from cython.cimports.libc.math import acos, atan2, cos, fmod, hypot, sin
+from cython.cimports.irb_drake.libm import acos, atan2, cos, fmod, hypot, sin
 
 from irb_drake.model.kinematics import geometry_of
 from irb_drake.model.robot import IRB2000, RobotTable

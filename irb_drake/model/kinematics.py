@@ -31,7 +31,7 @@ from typing import NamedTuple, Protocol
 
 import cython
 import numpy as np
-from cython.cimports.libc.math import atan2, cos, hypot, sin
+from cython.cimports.irb_drake.libm import atan2, cos, hypot, sin
 
 from irb_drake.model.robot import IRB2000, RobotTable
 

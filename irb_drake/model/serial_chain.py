@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import cython
 import numpy as np
-from cython.cimports.libc.math import cos, sin
+from cython.cimports.irb_drake.libm import cos, sin
 
 #: Joint kinds, as stored in :attr:`SerialChain.kinds`.
 REVOLUTE = 0

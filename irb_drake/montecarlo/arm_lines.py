@@ -16,9 +16,9 @@ from cython.cimports.irb_drake.control import layout as L
 from cython.cimports.irb_drake.control.feedback import orientation_error
 from cython.cimports.irb_drake.control.linalg import cholesky_upper, damped_solution, damped_system
 from cython.cimports.irb_drake.control.svd import jacobi_svd
+from cython.cimports.irb_drake.libm import sqrt
 from cython.cimports.irb_drake.loop.closed_loop import arm_kinematics
 from cython.cimports.irb_drake.loop.trajectory_measures import singular_values_along
-from cython.cimports.libc.math import sqrt
 
 from irb_drake.control import layout
 

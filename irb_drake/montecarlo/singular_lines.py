@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import cython
 import numpy as np
+from cython.cimports.irb_drake.libm import fabs, isnan, sqrt
 from cython.cimports.irb_drake.model.inverse_kinematics import closed_form_inverse
 from cython.cimports.irb_drake.model.kinematics import closed_form_kinematics, shoulder_singular_angle
 from cython.cimports.irb_drake.motion.blended_line import cruise_speed_m_s
-from cython.cimports.libc.math import fabs, isnan, sqrt
 
 #: The singular sets a kind's configuration lies on, as bits (a kind of ``"wrist+shoulder"`` has both).
 KIND_BITS = {"wrist": 1, "shoulder": 2, "reach": 4}

@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import cython
 import numpy as np
-from cython.cimports.libc.math import sqrt
+from cython.cimports.irb_drake.libm import sqrt
 
 
 class PathSample(NamedTuple):
