@@ -128,6 +128,8 @@ class BuildCompiledEngine(build_ext):
 
     def finalize_options(self) -> None:
         self.distribution.ext_modules = extensions()
+        if not self.parallel:  # pip's editable build runs this command afresh, without setup()'s options
+            self.parallel = os.cpu_count() or 1
         super().finalize_options()
 
     def build_extension(self, ext) -> None:
@@ -144,8 +146,4 @@ class BuildCompiledEngine(build_ext):
         super().build_extension(ext)
 
 
-setup(
-    ext_modules=_sources(),
-    cmdclass={"build_ext": BuildCompiledEngine},
-    options={"build_ext": {"parallel": os.cpu_count() or 1}},
-)
+setup(ext_modules=_sources(), cmdclass={"build_ext": BuildCompiledEngine})
