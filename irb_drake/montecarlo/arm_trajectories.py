@@ -156,6 +156,10 @@ class StudyArm:
     kinds: tuple[str, ...]
     """What the runs pass through, in turn (:func:`arm_kinds`)."""
 
+    def draw(self, rng: np.random.Generator, run: int, params: IKParameters) -> StudyTrajectory:
+        """Run ``run``: its kind in turn, drawn from ``rng`` (:func:`draw_arm_trajectory`)."""
+        return draw_arm_trajectory(rng, run, self.kinds[run % len(self.kinds)], params, self.model, self.robot)
+
 
 def arm_kinds(model, robot: RobotSpec) -> tuple[str, ...]:
     """The kinds of :data:`ARM_KINDS` this arm's runs can be drawn for: each singular kind found within its ranges in

@@ -127,9 +127,7 @@ def draw_run(seed: int, run: int, params: IKParameters, arm=None) -> StudyTrajec
     rng = np.random.default_rng([seed, run])
     if arm is None:
         return draw_trajectory(rng, run, SINGULARITY_KINDS[run % len(SINGULARITY_KINDS)], params)
-    from irb_drake.montecarlo.arm_trajectories import draw_arm_trajectory
-
-    return draw_arm_trajectory(rng, run, arm.kinds[run % len(arm.kinds)], params, arm.model, arm.robot)
+    return arm.draw(rng, run, params)
 
 
 def draw_chunk(
