@@ -19,6 +19,7 @@ says which, and why.
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 from collections.abc import Sequence
 from pathlib import Path
@@ -328,3 +329,19 @@ class PlantKinematics:
         p = np.array(X_BE.translation(), dtype=float)
         R = np.array(X_BE.rotation().matrix(), dtype=float)
         return p, R, np.ascontiguousarray(J)
+
+
+@functools.cache
+def robot_model(robot) -> PlantKinematics:
+    """The kinematic model of the arm of a ``[robot]`` table (an :class:`irb_drake.io.robot_spec.RobotSpec`), through
+    MultibodyPlant, read once per process."""
+    return PlantKinematics(
+        robot.model,
+        robot.end_effector_frame,
+        robot.base_frame,
+        joints=robot.joints,
+        wrist_joints=robot.wrist_joints,
+        speed_limits_rad_s=robot.speed_limits_rad_s,
+        position_limits_rad=robot.position_limits_rad,
+        packages=dict(robot.packages),
+    )

@@ -24,7 +24,6 @@ from irb_drake.montecarlo.dataset import PLAIN_SCHEMA, RUNS_SCHEMA, SCHEMA, Chun
 from irb_drake.montecarlo.metrics import COUNT_METRICS, FLAG_METRICS, run_metrics
 from irb_drake.montecarlo.trajectories import StudyTrajectory, draw_chunk
 from irb_drake.schemes.catalog import SCHEMES
-from irb_drake.sim.simulation import robot_model
 from irb_drake.studies.compare import simulate_scheme
 
 #: What the batch engine records for the metrics (and the wrist weight for the weighted schemes).
@@ -72,7 +71,11 @@ def _rows(spec: StudySpec, chunk: int, scheme: str, engine: str, runs: list[Stud
 def study_model(spec: StudySpec) -> KinematicModel:
     """The arm of the study: the IRb 2000's closed form, or its ``[robot]`` table's through MultibodyPlant."""
     robot = spec.robot_spec()
-    return IRB2000_KINEMATICS if robot is None else robot_model(robot)
+    if robot is None:
+        return IRB2000_KINEMATICS
+    from irb_drake.model.plant_kinematics import robot_model  # MultibodyPlant: only an arm's study needs it
+
+    return robot_model(robot)
 
 
 def _batch_rows(

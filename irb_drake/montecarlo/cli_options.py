@@ -114,8 +114,8 @@ def study_robot(path: str) -> tuple[dict, tuple[str, ...]]:
     from irb_drake.io.robot_spec import RobotSpec
     from irb_drake.io.toml_file import read_toml_file
     from irb_drake.model.arm import compiled_arm
+    from irb_drake.model.plant_kinematics import robot_model
     from irb_drake.montecarlo.arm_trajectories import arm_kinds
-    from irb_drake.sim.simulation import robot_model
 
     data = read_toml_file("--robot", Path(path))
     try:

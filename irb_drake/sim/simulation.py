@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -13,14 +12,13 @@ from pydrake.systems.analysis import Simulator
 
 from irb_drake.analysis.summary import RunSummary, summarize
 from irb_drake.io.cases import Case, step_count
-from irb_drake.io.robot_spec import RobotSpec
 from irb_drake.io.validation import check_joint_positions
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.sim.builders import CaseDiagram, build_case_diagram
 
 if TYPE_CHECKING:
-    from irb_drake.model.plant_kinematics import PlantKinematics
+    pass
 
 
 @dataclass
@@ -65,23 +63,6 @@ def simulate(built: CaseDiagram, steps: int, progress: Progress | None = None) -
     return logs
 
 
-@functools.cache
-def robot_model(robot: RobotSpec) -> PlantKinematics:
-    """The kinematic model of the arm of a ``[robot]`` table, through MultibodyPlant (read once per process)."""
-    from irb_drake.model.plant_kinematics import PlantKinematics  # MultibodyPlant: only a [robot] case needs it
-
-    return PlantKinematics(
-        robot.model,
-        robot.end_effector_frame,
-        robot.base_frame,
-        joints=robot.joints,
-        wrist_joints=robot.wrist_joints,
-        speed_limits_rad_s=robot.speed_limits_rad_s,
-        position_limits_rad=robot.position_limits_rad,
-        packages=dict(robot.packages),
-    )
-
-
 def case_model(case: Case) -> KinematicModel:
     """The kinematic model of the case's arm, with ``q0`` checked against its joints and ranges.
 
@@ -90,6 +71,8 @@ def case_model(case: Case) -> KinematicModel:
     """
     if case.robot is None:
         return IRB2000_KINEMATICS
+    from irb_drake.model.plant_kinematics import robot_model  # MultibodyPlant: only a [robot] case needs it
+
     model = robot_model(case.robot)
     check_joint_positions("q0", list(case.q0), model)
     return model
