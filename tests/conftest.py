@@ -15,7 +15,7 @@ from irb_drake.model.urdf import URDF_PATH, add_irb2000
 
 # Property tests draw the same examples on every run: tests stay deterministic (with the Hypothesis
 # version pinned in pyproject.toml). IRB_DRAKE_HYPOTHESIS_PROFILE=fuzz draws fresh random examples
-# on each run instead, to hunt for new bugs (see the README, "Development").
+# on each run instead, to hunt for new bugs (see docs/architecture.md, "Development").
 settings.register_profile("deterministic", derandomize=True, deadline=None, print_blob=True)
 settings.register_profile("fuzz", derandomize=False, deadline=None, print_blob=True, database=None)
 settings.load_profile(os.environ.get("IRB_DRAKE_HYPOTHESIS_PROFILE", "deterministic"))

@@ -120,8 +120,8 @@ def test_bench_command_writes_its_json_and_markdown(tmp_path, capsys, monkeypatc
     assert {"machine", "cycle", "realtime", "batch"} <= set(results)
     assert (tmp_path / "b.md").read_text().startswith("# Benchmarks")
     assert "x Drake's QP); batch " in capsys.readouterr().out
-    # the layout the README documents
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    # the layout the command-line guide documents
+    readme = (Path(__file__).resolve().parent.parent / "docs" / "cli.md").read_text()
     documented = json.loads(readme.split("`irb-drake bench --json FILE` writes")[1].split("```json")[1].split("```")[0])
     assert set(documented) == set(results) | {"start"}
     for key in ("machine", "batch", "kernel_vs_peak"):

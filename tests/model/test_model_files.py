@@ -227,10 +227,10 @@ def test_the_staged_model_has_the_kinematics_of_the_original(tmp_path):
     np.testing.assert_allclose(R, X.rotation().matrix(), atol=1e-12)
 
 
-def test_the_readme_states_the_limits_the_code_applies():
+def test_the_command_line_guide_states_the_limits_the_code_applies():
     from irb_drake.model import model_files as m
 
-    text = " ".join((Path(__file__).parents[2] / "README.md").read_text().split())
+    text = " ".join((Path(__file__).parents[2] / "docs" / "cli.md").read_text().split())
     for phrase in (
         f"at most {m.MAX_INCLUDE_DEPTH} levels deep",
         f"at most {m.MAX_MODEL_BYTES >> 20} MiB for a model file and {m.MAX_MESH_BYTES >> 20} MiB for a mesh",
