@@ -53,8 +53,9 @@ def _layout_pxd() -> str:
         "",
         "cdef enum:",
     ]
-    lines += [f"    {name} = {value}" for name, value in namespace.items()
-              if not name.startswith("_") and type(value) is int]  # fmt: skip
+    lines += [
+        f"    {name} = {value}" for name, value in namespace.items() if not name.startswith("_") and type(value) is int
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -80,12 +81,16 @@ def _check_toolchain() -> None:
     """Stop with one line when the C compiler or Python's headers are missing."""
     include = sysconfig.get_paths()["include"]
     if not (Path(include) / "Python.h").is_file():
-        sys.exit(f"error: building irb-drake needs Python's headers: no Python.h in {include} "
-                 f"(on Debian: apt-get install python{sys.version_info[0]}.{sys.version_info[1]}-dev)")  # fmt: skip
+        sys.exit(
+            f"error: building irb-drake needs Python's headers: no Python.h in {include} "
+            f"(on Debian: apt-get install python{sys.version_info[0]}.{sys.version_info[1]}-dev)"
+        )
     compiler = (os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc").split()[0]
     if shutil.which(compiler) is None:
-        sys.exit(f"error: building irb-drake needs a C compiler: {compiler!r} is not on PATH "
-                 "(on Debian: apt-get install gcc)")  # fmt: skip
+        sys.exit(
+            f"error: building irb-drake needs a C compiler: {compiler!r} is not on PATH "
+            "(on Debian: apt-get install gcc)"
+        )
 
 
 def _sources() -> list[Extension]:
@@ -118,8 +123,13 @@ def extensions() -> list[Extension]:
     # Cython's utility code (the memoryview type above all) compiled once, in a module of its own that the others
     # import, instead of into each of them
     shared = Extension(SHARED_UTILITY_MODULE, sources=[], extra_compile_args=["-O3"])
-    return cythonize([*exts, shared], compiler_directives=directives, nthreads=os.cpu_count() or 1, quiet=True,
-                     shared_utility_qualified_name=SHARED_UTILITY_MODULE)  # fmt: skip
+    return cythonize(
+        [*exts, shared],
+        compiler_directives=directives,
+        nthreads=os.cpu_count() or 1,
+        quiet=True,
+        shared_utility_qualified_name=SHARED_UTILITY_MODULE,
+    )
 
 
 class BuildCompiledEngine(build_ext):

@@ -37,10 +37,16 @@ def source_commit() -> str | None:
     if not (root / ".git").exists():
         return None
     try:
-        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
-                              timeout=10, check=True).stdout.strip()  # fmt: skip
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10, check=True).stdout.strip()  # fmt: skip
+        head = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return None
     return head + ("+dirty" if dirty else "")
@@ -68,8 +74,12 @@ def sources_sha256() -> str:
 def build_identity() -> dict[str, str | bool | None]:
     """This process's build: ``version``, ``commit`` (or None), ``sources_sha256`` and ``compiled`` (whether the
     compiled modules run from their extension modules)."""
-    return {"version": package_version(), "commit": source_commit(), "sources_sha256": sources_sha256(),
-            "compiled": not uncompiled()}  # fmt: skip
+    return {
+        "version": package_version(),
+        "commit": source_commit(),
+        "sources_sha256": sources_sha256(),
+        "compiled": not uncompiled(),
+    }
 
 
 def describe(identity: dict) -> str:

@@ -76,12 +76,26 @@ class Arm:
 
 
 ARMS = (
-    Arm("UR5", ROBOTS / "robots/ur_description/urdf/ur5_robot.urdf", "base_link", "tool0", None,
-        (0.0, -1.2, 1.6, -1.9, 0.0, 0.0), singular_joint=4),
-    Arm("Panda", ROBOTS / "robots/panda_description/urdf/panda.urdf", "panda_link0", "panda_hand",
-        tuple(f"panda_joint{i}" for i in range(1, 8)), (0.47, 0.0, np.pi / 2, -1.37, 0.03, 2.55, -1.76),
-        singular_joint=1, scan=True),
-)  # fmt: skip
+    Arm(
+        "UR5",
+        ROBOTS / "robots/ur_description/urdf/ur5_robot.urdf",
+        "base_link",
+        "tool0",
+        None,
+        (0.0, -1.2, 1.6, -1.9, 0.0, 0.0),
+        singular_joint=4,
+    ),
+    Arm(
+        "Panda",
+        ROBOTS / "robots/panda_description/urdf/panda.urdf",
+        "panda_link0",
+        "panda_hand",
+        tuple(f"panda_joint{i}" for i in range(1, 8)),
+        (0.47, 0.0, np.pi / 2, -1.37, 0.03, 2.55, -1.76),
+        singular_joint=1,
+        scan=True,
+    ),
+)
 
 SCHEMES = {
     "ours, DLS": IKParameters(feedback_gain=FEEDBACK_GAIN),
@@ -99,8 +113,9 @@ def singular_configuration(arm: Arm, model: PlantKinematics) -> np.ndarray:
     q = np.array(arm.q_singular)
     if arm.scan:
         j = arm.singular_joint
-        values = np.linspace(max(model.lower_limits_rad[j], q[j] - 0.5), min(model.upper_limits_rad[j], q[j] + 0.5),
-                             2001)  # fmt: skip
+        values = np.linspace(
+            max(model.lower_limits_rad[j], q[j] - 0.5), min(model.upper_limits_rad[j], q[j] + 0.5), 2001
+        )
         sigmas = [smallest_singular_value(model, np.r_[q[:j], v, q[j + 1 :]]) for v in values]
         q[j] = values[int(np.argmin(sigmas))]
     return q
@@ -204,18 +219,41 @@ class Scenario:
 
 
 SCENARIOS = (
-    Scenario("UR5, 0.02 rad from its wrist singularity, 15 cm along y", ARMS[0], (0.0, -1.2, 1.6, -1.9, 0.02, 0.0),
-             (0.0, 0.15, 0.0)),
-    Scenario("UR5, 0.02 rad from its wrist singularity, 15 cm along x", ARMS[0], (0.0, -1.2, 1.6, -1.9, 0.02, 0.0),
-             (0.15, 0.0, 0.0)),
+    Scenario(
+        "UR5, 0.02 rad from its wrist singularity, 15 cm along y",
+        ARMS[0],
+        (0.0, -1.2, 1.6, -1.9, 0.02, 0.0),
+        (0.0, 0.15, 0.0),
+    ),
+    Scenario(
+        "UR5, 0.02 rad from its wrist singularity, 15 cm along x",
+        ARMS[0],
+        (0.0, -1.2, 1.6, -1.9, 0.02, 0.0),
+        (0.15, 0.0, 0.0),
+    ),
     Scenario("UR5, a target 1 m away: out of reach", ARMS[0], (0.0, -1.2, 1.6, -1.9, -1.2, 0.0), (1.0, 0.0, 0.0)),
-    Scenario("Panda, elbow 0.02 rad from its range limit, 10 cm outward: out of reach", ARMS[1],
-             (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785), (0.1, 0.0, 0.0), limited_joint=3),
-    Scenario("Panda, elbow 0.02 rad from its range limit, 3 cm outward", ARMS[1],
-             (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785), (0.03, 0.0, 0.0), limited_joint=3),
-    Scenario("Panda, posture task (gain 2 1/s toward the start), 10 cm along y", ARMS[1],
-             (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785), (0.0, 0.1, 0.0), posture_gain=2.0),
-)  # fmt: skip
+    Scenario(
+        "Panda, elbow 0.02 rad from its range limit, 10 cm outward: out of reach",
+        ARMS[1],
+        (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785),
+        (0.1, 0.0, 0.0),
+        limited_joint=3,
+    ),
+    Scenario(
+        "Panda, elbow 0.02 rad from its range limit, 3 cm outward",
+        ARMS[1],
+        (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785),
+        (0.03, 0.0, 0.0),
+        limited_joint=3,
+    ),
+    Scenario(
+        "Panda, posture task (gain 2 1/s toward the start), 10 cm along y",
+        ARMS[1],
+        (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785),
+        (0.0, 0.1, 0.0),
+        posture_gain=2.0,
+    ),
+)
 #: The scenarios' line takes this long [s]; the target is then at rest.
 MOVE_S = 1.0
 
@@ -255,8 +293,12 @@ def run_scenario(scenario: Scenario) -> dict:
     )
     drake_params = DifferentialInverseKinematicsParameters(plant.num_positions(), plant.num_velocities())
     speed = model.with_controlled(np.ones(plant.num_velocities()), model.speed_limits_rad_s)
-    drake_params.set_joint_position_limits((model.with_controlled(plant.GetPositionLowerLimits(), lower),
-                                            model.with_controlled(plant.GetPositionUpperLimits(), upper)))  # fmt: skip
+    drake_params.set_joint_position_limits(
+        (
+            model.with_controlled(plant.GetPositionLowerLimits(), lower),
+            model.with_controlled(plant.GetPositionUpperLimits(), upper),
+        )
+    )
     drake_params.set_joint_velocity_limits((-speed, speed))
     q0_all = model.with_controlled(model.default_positions, q0)
     drake_params.set_nominal_joint_position(q0_all)

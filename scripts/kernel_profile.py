@@ -73,10 +73,24 @@ def main() -> None:
             r, samples, start.p_m, np.array(case.dp), case.duration, case.blend, T, np.empty(3), np.empty(6)
         ),
         "the closed-loop step (closed_loop_step: kinematics, law, servo)": lambda r: parts.time_step(
-            r, q, p_d, start.R, v_d, est, settings, arm, T, est_out, out, applied, *flags,
-            servo_settings, servo_state, work,
+            r,
+            q,
+            p_d,
+            start.R,
+            v_d,
+            est,
+            settings,
+            arm,
+            T,
+            est_out,
+            out,
+            applied,
+            *flags,
+            servo_settings,
+            servo_state,
+            work,
         ),
-    }  # fmt: skip
+    }
     print(f"| part | us per period (single thread, {repeats} x {samples} periods) |\n|---|---|")
     for label, loop in loops.items():
         loop(1)

@@ -95,7 +95,12 @@ def saturate(q: np.ndarray, dq: np.ndarray, period_s: float = CONTROL_PERIOD_S) 
     limits = joint_limits(IRB2000_KINEMATICS)
     for k in range(len(flat_q)):
         saturate_increments(
-            np.ascontiguousarray(flat_q[k]), np.ascontiguousarray(flat_dq[k]), float(period_s), limits,
-            out.dq_rad[k], out.speed_saturated[k].view(np.uint8), out.range_clamped[k].view(np.uint8),
-        )  # fmt: skip
+            np.ascontiguousarray(flat_q[k]),
+            np.ascontiguousarray(flat_dq[k]),
+            float(period_s),
+            limits,
+            out.dq_rad[k],
+            out.speed_saturated[k].view(np.uint8),
+            out.range_clamped[k].view(np.uint8),
+        )
     return Saturated(*(a.reshape(q.shape) for a in out))

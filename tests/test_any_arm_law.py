@@ -218,8 +218,12 @@ def _robot_case(kind: str, servo):
         head = {"name": "ur5-line", "q0": [0.0, -1.2, 1.6, -1.9, -1.57, 0.0], "dp": [0.1, -0.1, 0.05]}
         ik = {"scheme": "dls", "feedback_gain": 12.0}
     else:
-        robot = {"model": str(PANDA), "end_effector_frame": "panda_hand", "base_frame": "panda_link0",
-                 "joints": PANDA_JOINTS}  # fmt: skip
+        robot = {
+            "model": str(PANDA),
+            "end_effector_frame": "panda_hand",
+            "base_frame": "panda_link0",
+            "joints": PANDA_JOINTS,
+        }
         head = {"name": "panda-line", "q0": list(PANDA_Q0), "dp": [0.1, -0.1, 0.05]}
         ik = {"scheme": "wdls", "weighting": "singular_direction", "feedback_gain": 12.0}
     robot["packages"] = {"example-robot-data": str(ROBOTS)}
@@ -228,10 +232,13 @@ def _robot_case(kind: str, servo):
 
 @pytest.mark.parametrize(
     ("kind", "servo"),
-    [("ur5", {"model": "ideal"}), ("ur5", {"model": "delay", "delay_periods": 2}),
-     ("panda", {"model": "first_order", "time_constant_s": 0.024})],
+    [
+        ("ur5", {"model": "ideal"}),
+        ("ur5", {"model": "delay", "delay_periods": 2}),
+        ("panda", {"model": "first_order", "time_constant_s": 0.024}),
+    ],
     ids=["ur5-ideal", "ur5-delay", "panda-lag"],
-)  # fmt: skip
+)
 def test_the_batch_engine_runs_any_serial_arm_and_is_its_diagram_bitwise(kind, servo):
     """A [robot] case on the batch engine (the arm's compiled serial chain) against the same case's Drake
     Diagram (the LeafSystems on the same PlantKinematics): every logged signal bit for bit, six and seven joints."""
@@ -257,8 +264,14 @@ def test_the_batch_engine_refuses_an_arm_it_cannot_compile_and_robot_cases_witho
     case = _robot_case("ur5", {"model": "ideal"})
     with pytest.raises(ValueError, match=r"\[robot\] cases need model="):
         simulate_batch([case])
-    joints = ["shoulder_lift_joint", "shoulder_pan_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
-              "wrist_3_joint"]  # fmt: skip
+    joints = [
+        "shoulder_lift_joint",
+        "shoulder_pan_joint",
+        "elbow_joint",
+        "wrist_1_joint",
+        "wrist_2_joint",
+        "wrist_3_joint",
+    ]
     shuffled = PlantKinematics(UR5, "tool0", "base_link", joints=joints, packages=PACKAGES)
     with pytest.raises(ValueError, match="not one serial chain"):
         simulate_batch([case], model=shuffled)

@@ -12,15 +12,21 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def table_labels(text: str) -> list[str]:
     """Headings and the first cell of every table row: what the page is made of, without its numbers."""
-    return [line.split("|")[1].strip() if line.startswith("|") else line for line in text.splitlines()
-            if line.startswith(("#", "| "))]  # fmt: skip
+    return [
+        line.split("|")[1].strip() if line.startswith("|") else line
+        for line in text.splitlines()
+        if line.startswith(("#", "| "))
+    ]
 
 
 def test_the_script_writes_the_page_the_repository_commits(tmp_path):
     done = subprocess.run(
         [sys.executable, str(ROOT / "scripts" / "any_robot.py"), "--docs", str(tmp_path)],
-        capture_output=True, text=True, check=False, timeout=600,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr
     page = (tmp_path / "any_robot.md").read_text()
     assert (tmp_path / "figures" / "any_robot.png").read_bytes().startswith(b"\x89PNG")

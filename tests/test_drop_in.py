@@ -66,11 +66,16 @@ def test_the_ports_are_drakes():
     ("urdf", "base", "frame", "joints", "q0"),
     [
         (UR5, None, "tool0", None, [0.0, -1.2, 1.6, -1.9, -1.2, 0.0]),
-        (PANDA, "panda_link0", "panda_hand", [f"panda_joint{i}" for i in range(1, 8)],
-         [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785]),
+        (
+            PANDA,
+            "panda_link0",
+            "panda_hand",
+            [f"panda_joint{i}" for i in range(1, 8)],
+            [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785],
+        ),
     ],
     ids=["ur5", "panda"],
-)  # fmt: skip
+)
 def test_a_piecewise_pose_is_followed_within_the_limits_by_swapping_one_line(urdf, base, frame, joints, q0):
     """The same Diagram with Drake's integrator or ours: ours ends on the target, at rest, within the limits."""
     plant = plant_of(urdf, base)
@@ -102,8 +107,9 @@ def test_a_piecewise_pose_is_followed_within_the_limits_by_swapping_one_line(urd
     np.testing.assert_allclose(X.translation(), X1.translation(), atol=1e-4)
     assert np.linalg.norm(orientation_errors(X.rotation().matrix(), X1.rotation().matrix())) < 1e-4
     assert 0.0 < peak <= 1.0 + 1e-12
-    held = np.setdiff1d(np.arange(plant.num_positions()), [plant.GetJointByName(n).position_start()
-                                                           for n in ik.model.joint_names])  # fmt: skip
+    held = np.setdiff1d(
+        np.arange(plant.num_positions()), [plant.GetJointByName(n).position_start() for n in ik.model.joint_names]
+    )
     np.testing.assert_array_equal(q_previous[held], q0_all[held])  # the Panda's fingers
     c = ik.GetMyContextFromRoot(context)
     sigma = np.linalg.svd(ik.model.pose_and_jacobian(ik.model.controlled_positions(q_previous))[2], compute_uv=False)
@@ -142,8 +148,9 @@ def test_the_source_gives_a_pose_trajectorys_pose_and_velocity():
     X = source.GetOutputPort("X_AE_desired").Eval(context)
     np.testing.assert_allclose(X.GetAsMatrix4(), poses.GetPose(1.0).GetAsMatrix4(), atol=1e-15)
     np.testing.assert_allclose(source.GetOutputPort("desired_velocity").Eval(context), [0.05, 0.1, 0, 0.2, 0, 0])
-    np.testing.assert_allclose(source.GetOutputPort("desired_orientation").Eval(context),
-                               X.rotation().matrix().reshape(9))  # fmt: skip
+    np.testing.assert_allclose(
+        source.GetOutputPort("desired_orientation").Eval(context), X.rotation().matrix().reshape(9)
+    )
     context.SetTime(3.0)  # after the end: held, at rest
     np.testing.assert_allclose(source.GetOutputPort("desired_position").Eval(context), [0.5, 0.2, 0.3])
     np.testing.assert_array_equal(source.GetOutputPort("desired_velocity").Eval(context), np.zeros(6))

@@ -132,10 +132,12 @@ def test_through_the_papers_wrist_crossing_the_drop_in_lags_no_more_than_drakes_
     }
     _, q, _ = simulate_side_by_side(trajectory, controllers, q0, t[-1])
     lag = {
-        name: max(float(np.linalg.norm(pose(plant, "tool0", x).translation() - X.translation()))
-                  for x, X in zip(qs, line, strict=True))
+        name: max(
+            float(np.linalg.norm(pose(plant, "tool0", x).translation() - X.translation()))
+            for x, X in zip(qs, line, strict=True)
+        )
         for name, qs in q.items()
-    }  # fmt: skip
+    }
     peak = {name: float(np.max(np.abs(np.diff(qs, axis=0)) / T / model.speed_limits_rad_s)) for name, qs in q.items()}
     previous = {name: qs[-1] for name, qs in q.items()}
     assert lag["ours"] <= lag["drake"]
@@ -156,13 +158,14 @@ def test_joint_limits_in_the_solve_end_no_farther_than_drakes_qp_where_clipping_
     limits = {"joint_position_limits": (lower, upper)}
     clip = IKParameters(feedback_gain=12.0, shaped_feedback="singular_directions")
     controllers = {
-        "clip": DampedLeastSquaresIntegrator(plant, E, T, DampedLeastSquaresParameters(clip, **limits),
-                                             joints=PANDA_JOINTS),
+        "clip": DampedLeastSquaresIntegrator(
+            plant, E, T, DampedLeastSquaresParameters(clip, **limits), joints=PANDA_JOINTS
+        ),
         "ours": DampedLeastSquaresIntegrator(plant, E, T, DampedLeastSquaresParameters(**limits), joints=PANDA_JOINTS),
         "drake": DifferentialInverseKinematicsIntegrator(
             plant, E, T, drake_parameters(plant, probe.model, lower, upper)
         ),
-    }  # fmt: skip
+    }
     q0_all = probe.model.with_controlled(probe.model.default_positions, PANDA_START)
     result = run_side_by_side(plant, frame, controllers, q0_all, [0.1, 0.0, 0.0], 3.0)
     assert result["ours"]["translation_m"] <= result["drake"]["translation_m"]
@@ -277,10 +280,14 @@ def test_every_constructor_form_of_drakes_is_accepted(form, keywords):
     plant = plant_of(UR5)
     names = _drake_forms()[form]
     values = {
-        "robot": plant, "frame_A": plant.world_frame(), "frame_E": plant.GetFrameByName("tool0"), "time_step": T,
-        "parameters": DifferentialInverseKinematicsParameters(6, 6), "robot_context": plant.CreateDefaultContext(),
+        "robot": plant,
+        "frame_A": plant.world_frame(),
+        "frame_E": plant.GetFrameByName("tool0"),
+        "time_step": T,
+        "parameters": DifferentialInverseKinematicsParameters(6, 6),
+        "robot_context": plant.CreateDefaultContext(),
         "log_only_when_result_state_changes": False,
-    }  # fmt: skip
+    }
     positional = [values[n] for n in names[: len(names) - keywords]]
     by_name = {n: values[n] for n in names[len(names) - keywords :]}
     DifferentialInverseKinematicsIntegrator(*positional, **by_name)
@@ -343,8 +350,9 @@ def test_forward_kinematics_is_drakes():
     c_ours, c_drake = ours.CreateDefaultContext(), drake.CreateDefaultContext()
     ours.SetPositions(c_ours, q)
     drake.SetPositions(c_drake, q)
-    np.testing.assert_allclose(ours.ForwardKinematics(c_ours).GetAsMatrix4(),
-                               drake.ForwardKinematics(c_drake).GetAsMatrix4(), atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(
+        ours.ForwardKinematics(c_ours).GetAsMatrix4(), drake.ForwardKinematics(c_drake).GetAsMatrix4(), atol=1e-12
+    )
 
 
 def test_preconditions_raise_with_what_is_wrong():

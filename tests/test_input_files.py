@@ -14,8 +14,9 @@ from irb_drake.input_files import read_input_file
 
 def _run(*args: str) -> subprocess.CompletedProcess:
     try:
-        return subprocess.run([sys.executable, "-m", "irb_drake.cli", *args], capture_output=True, text=True,
-                              timeout=90)  # fmt: skip
+        return subprocess.run(
+            [sys.executable, "-m", "irb_drake.cli", *args], capture_output=True, text=True, timeout=90
+        )
     except subprocess.TimeoutExpired:
         pytest.fail(f"irb-drake {' '.join(args)} waited on its input")
 

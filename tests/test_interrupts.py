@@ -34,8 +34,10 @@ def test_a_signal_inside_a_drake_log_call_stops_the_command_and_publishes_nothin
     out = tmp_path / "a.html"
     proc = subprocess.run(
         [sys.executable, "-c", _SIGNAL_WHILE_DRAKE_LOGS, str(int(sig)), str(out)],
-        capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == code, proc.stderr
     own = [line for line in proc.stderr.splitlines() if not line.startswith("INFO:drake:")]  # the test's logging
     word, name = ("terminated", "SIGTERM") if sig == signal.SIGTERM else ("interrupted", "Ctrl-C")

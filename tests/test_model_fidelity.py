@@ -24,17 +24,25 @@ from .test_kinematics import drake_pose_and_jacobian
 
 @pytest.mark.parametrize(
     ("ours", "verdict"),
-    [(1.0, "agrees"), (1.2, "agrees"), (1 / 1.2, "agrees"), (1.21, "same magnitude"), (0.51, "same magnitude"),
-     (2.0, "same magnitude"), (2.01, "differs"), (0.49, "differs")],
-)  # fmt: skip
+    [
+        (1.0, "agrees"),
+        (1.2, "agrees"),
+        (1 / 1.2, "agrees"),
+        (1.21, "same magnitude"),
+        (0.51, "same magnitude"),
+        (2.0, "same magnitude"),
+        (2.01, "differs"),
+        (0.49, "differs"),
+    ],
+)
 def test_values_agree_within_20_percent_and_have_the_same_magnitude_within_2x(ours, verdict):
     assert _ratio_verdict(ours, 1.0)[0] == verdict
 
 
 @pytest.mark.parametrize(
-    ("gap_s", "verdict"), [(0.0, "agrees"), (0.049, "agrees"), (0.051, "same magnitude"), (0.149, "same magnitude"),
-                           (0.151, "differs")]
-)  # fmt: skip
+    ("gap_s", "verdict"),
+    [(0.0, "agrees"), (0.049, "agrees"), (0.051, "same magnitude"), (0.149, "same magnitude"), (0.151, "differs")],
+)
 def test_times_agree_within_50_ms_and_have_the_same_magnitude_within_150_ms(gap_s, verdict):
     assert _time_verdict(0.6 - gap_s, 0.6) == verdict
     assert _time_verdict(0.6 + gap_s, 0.6) == verdict

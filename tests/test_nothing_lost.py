@@ -91,8 +91,16 @@ def decoy(tmp_path: Path, kind: str) -> Path:
     raise AssertionError(kind)
 
 
-DECOYS = ["checkout .git", "docs", "etc-like", "nested checkout", "user files", "an output with a user's file added",
-          "an output with a link in it", "a forged marker"]  # fmt: skip
+DECOYS = [
+    "checkout .git",
+    "docs",
+    "etc-like",
+    "nested checkout",
+    "user files",
+    "an output with a user's file added",
+    "an output with a link in it",
+    "a forged marker",
+]
 COMMANDS = {
     "run": ["run", "traj2-a"],
     "reproduce": ["reproduce"],
@@ -215,8 +223,9 @@ def test_outputs_honour_the_umask(tmp_path, capsys):
 def test_study_force_keeps_the_old_study_until_the_new_one_is_complete(tmp_path, study_folder, capsys):
     out = study_folder
     old = snapshot(out)
-    spec = StudySpec(seed=1, runs=6, chunk_size=2, parameters=DEFAULT_PARAMETERS, batch_schemes=("dls",),
-                     diagram_every=0)  # fmt: skip
+    spec = StudySpec(
+        seed=1, runs=6, chunk_size=2, parameters=DEFAULT_PARAMETERS, batch_schemes=("dls",), diagram_every=0
+    )
     place = prepare_out_dir(out, spec, resume=False, force=True, owned=False)
 
     def interrupt(chunk, client):
@@ -249,9 +258,15 @@ def study_folder(tmp_path, finished_study) -> Path:
 
 @pytest.mark.parametrize(
     "name",
-    ["chunk-000099.parquet", "scheme=dls/000000/chunk-000099.parquet", "scheme=dls/000000/chunk-abc.parquet",
-     "scheme=other/000000/chunk-000000.parquet", "scheme=dls/notes.txt", "notes.txt"],
-)  # fmt: skip
+    [
+        "chunk-000099.parquet",
+        "scheme=dls/000000/chunk-000099.parquet",
+        "scheme=dls/000000/chunk-abc.parquet",
+        "scheme=other/000000/chunk-000000.parquet",
+        "scheme=dls/notes.txt",
+        "notes.txt",
+    ],
+)
 def test_resume_refuses_files_that_are_not_the_studys_chunks(study_folder, capsys, name):
     out = study_folder
     (out / "results.parquet" / name).parent.mkdir(parents=True, exist_ok=True)
@@ -322,8 +337,9 @@ def test_a_manifest_with_an_unknown_parameter_is_one_line(study_folder, capsys):
 
 
 def test_a_study_of_ten_billion_chunks_starts_without_listing_them(tmp_path):
-    spec = StudySpec(seed=0, runs=10**10, chunk_size=1, parameters=DEFAULT_PARAMETERS, batch_schemes=("dls",),
-                     diagram_every=0)  # fmt: skip
+    spec = StudySpec(
+        seed=0, runs=10**10, chunk_size=1, parameters=DEFAULT_PARAMETERS, batch_schemes=("dls",), diagram_every=0
+    )
     seen = []
 
     def stop_after_two(chunk, client):
@@ -349,16 +365,34 @@ def scheduler():
     """A Dask scheduler on the loopback address with one worker thread, in this process."""
     from distributed import LocalCluster
 
-    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://", host="127.0.0.1",
-                           dashboard_address="127.0.0.1:0")  # fmt: skip
+    cluster = LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=False,
+        protocol="tcp://",
+        host="127.0.0.1",
+        dashboard_address="127.0.0.1:0",
+    )
     yield cluster
     cluster.close()
 
 
 def test_two_studies_with_one_seed_on_one_scheduler_keep_their_own_results(tmp_path, capsys, scheduler, monkeypatch):
     address = scheduler.scheduler_address
-    options = ["study", "--runs", "4", "--chunk-size", "2", "--diagram-every", "0", "--no-progress",
-               "--scheduler", address, "--seed", "3"]  # fmt: skip
+    options = [
+        "study",
+        "--runs",
+        "4",
+        "--chunk-size",
+        "2",
+        "--diagram-every",
+        "0",
+        "--no-progress",
+        "--scheduler",
+        address,
+        "--seed",
+        "3",
+    ]
     ran = []
     real = irb_drake.montecarlo.execution.record_chunk
 
@@ -368,8 +402,7 @@ def test_two_studies_with_one_seed_on_one_scheduler_keep_their_own_results(tmp_p
             ran[0] = main([*options, "--epsilon", "0.08", "--out", str(tmp_path / "b")])
         return real(out_dir, chunk, files)
 
-    monkeypatch.setattr(irb_drake.montecarlo.execution, "record_chunk",
-                        second_study_while_the_first_holds_its_results)  # fmt: skip
+    monkeypatch.setattr(irb_drake.montecarlo.execution, "record_chunk", second_study_while_the_first_holds_its_results)
     assert main([*options, "--epsilon", "0.04", "--out", str(tmp_path / "a")]) == 0
     assert ran == [0]
     assert set(read_results(tmp_path / "a")["epsilon"].to_pylist()) == {0.04}
@@ -379,8 +412,14 @@ def test_two_studies_with_one_seed_on_one_scheduler_keep_their_own_results(tmp_p
 def test_a_scheduler_lost_mid_study_is_one_line_with_its_exit_code_and_resume_continues(tmp_path, capsys, monkeypatch):
     from distributed import LocalCluster
 
-    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://", host="127.0.0.1",
-                           dashboard_address="127.0.0.1:0")  # fmt: skip
+    cluster = LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=False,
+        protocol="tcp://",
+        host="127.0.0.1",
+        dashboard_address="127.0.0.1:0",
+    )
     out = tmp_path / "s"
     real = irb_drake.montecarlo.execution.record_chunk
 
@@ -389,8 +428,7 @@ def test_a_scheduler_lost_mid_study_is_one_line_with_its_exit_code_and_resume_co
         if len(completed_chunks(out_dir)) == 1:
             cluster.close()
 
-    monkeypatch.setattr(irb_drake.montecarlo.execution, "record_chunk",
-                        lose_the_scheduler_after_the_first_chunk)  # fmt: skip
+    monkeypatch.setattr(irb_drake.montecarlo.execution, "record_chunk", lose_the_scheduler_after_the_first_chunk)
     options = ["study", "--runs", "40", "--chunk-size", "2", "--diagram-every", "0", "--no-progress"]
     # the client gives up on the closed scheduler after --connect-timeout: a short one keeps the test short
     code = main([*options, "--scheduler", cluster.scheduler_address, "--connect-timeout", "1", "--out", str(out)])
@@ -534,8 +572,9 @@ def _local_mesh_model(tmp_path: Path, mesh: str) -> Path:
 def test_animate_reads_the_mesh_paths_that_run_reads(tmp_path, capsys, form):
     share, _ = _ur5()
     (tmp_path / "meshes").mkdir()
-    (tmp_path / "meshes" / "base.dae").write_bytes((share / "robots/ur_description/meshes/ur5/visual/base.dae")
-                                                   .read_bytes())  # fmt: skip
+    (tmp_path / "meshes" / "base.dae").write_bytes(
+        (share / "robots/ur_description/meshes/ur5/visual/base.dae").read_bytes()
+    )
     mesh = "meshes/base.dae" if form == "relative" else str(tmp_path / "meshes" / "base.dae")
     case = _case(tmp_path, _local_mesh_model(tmp_path, mesh), share=share)
     assert main(["run", str(case), "--out", str(tmp_path / "o")]) == 0
@@ -546,8 +585,10 @@ def test_a_mesh_that_is_a_link_to_a_device_is_refused_before_loading(tmp_path, c
     share, _ = _ur5()
     (tmp_path / "zero.dae").symlink_to("/dev/zero")
     case = _case(tmp_path, _local_mesh_model(tmp_path, "zero.dae"), share=share)
-    for command in (["run", str(case), "--out", str(tmp_path / "o")], ["animate", str(case), "--out",
-                                                                       str(tmp_path / "a.html")]):  # fmt: skip
+    for command in (
+        ["run", str(case), "--out", str(tmp_path / "o")],
+        ["animate", str(case), "--out", str(tmp_path / "a.html")],
+    ):
         assert main(command) == 2
         err = capsys.readouterr().err.splitlines()
         assert len(err) == 1 and err[0].startswith("error: robot.model: mesh ") and "not a regular file" in err[0]
@@ -560,10 +601,22 @@ def _teleop(host: str) -> subprocess.Popen:
     from .conftest import free_port
 
     return subprocess.Popen(
-        [sys.executable, "-m", "irb_drake.cli", "teleop", "--duration", "30", "--host", host, "--port",
-         str(free_port())],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "irb_drake.cli",
+            "teleop",
+            "--duration",
+            "30",
+            "--host",
+            host,
+            "--port",
+            str(free_port()),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def test_an_empty_host_is_refused(capsys):
@@ -600,8 +653,12 @@ def test_integer_parameters_are_stored_as_floats():
 
 def test_mypy_with_the_projects_settings_reports_code_after_a_return(tmp_path):
     (tmp_path / "dead.py").write_text("def f(x: int) -> int:\n    return x\n    print(x)\n")
-    checked = subprocess.run([sys.executable, "-m", "mypy", "--config-file", str(REPO / "pyproject.toml"),
-                              str(tmp_path / "dead.py")], capture_output=True, text=True, cwd=tmp_path)  # fmt: skip
+    checked = subprocess.run(
+        [sys.executable, "-m", "mypy", "--config-file", str(REPO / "pyproject.toml"), str(tmp_path / "dead.py")],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
     assert "dead.py:3: error: Statement is unreachable" in checked.stdout, checked.stdout
 
 

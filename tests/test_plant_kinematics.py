@@ -109,8 +109,14 @@ def test_the_compiled_serial_chain_is_multibody_plants_kinematics(rng, urdf, fra
 
 
 def test_joints_that_are_not_one_chain_in_order_fall_back_to_the_plant_and_say_why(rng):
-    joints = ["shoulder_lift_joint", "shoulder_pan_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
-              "wrist_3_joint"]  # fmt: skip
+    joints = [
+        "shoulder_lift_joint",
+        "shoulder_pan_joint",
+        "elbow_joint",
+        "wrist_1_joint",
+        "wrist_2_joint",
+        "wrist_3_joint",
+    ]
     model = PlantKinematics(UR5, "tool0", "base_link", joints=joints, packages=PACKAGES)
     assert model.kinematics_source == (
         "MultibodyPlant: the controlled joints are not one serial chain to the end effector"
@@ -231,8 +237,9 @@ def test_teleop_drives_another_arm_along_the_commanded_twist():
     model = PlantKinematics(UR5, "tool0", "base_link", packages=PACKAGES)
     q0 = np.array([0.0, -1.2, 1.6, -1.9, -1.2, 0.0])
     twist = np.array([0.0, 0.1, 0.0, 0.0, 0.0, 0.0])  # 0.1 m/s along y of the base
-    built = build_teleop_diagram(IKParameters(feedback_gain=12.0), q0, command=ConstantVectorSource(twist), log=True,
-                                 model=model)  # fmt: skip
+    built = build_teleop_diagram(
+        IKParameters(feedback_gain=12.0), q0, command=ConstantVectorSource(twist), log=True, model=model
+    )
     simulator = Simulator(built.diagram)
     simulator.Initialize()
     simulator.AdvanceTo(1.0 + 0.006)
@@ -255,12 +262,16 @@ def test_teleop_drives_another_arm_along_the_commanded_twist():
         (["--model", "arm.urdf"], "error: --frame: --model and --frame go together"),
         (["--model", "missing.urdf", "--frame", "tool0"], "error: --model: no such file: 'missing.urdf'"),
         (["--model", str(UR5), "--frame", "tool0", "--package", "nonsense"], "error: --package: must be NAME=FOLDER"),
-        (["--model", str(UR5), "--frame", "nope", "--package", f"example-robot-data={ROBOTS}"],
-         "error: --frame: no frame 'nope'"),
-        (["--model", str(UR5), "--frame", "tool0", "--package", f"example-robot-data={ROBOTS}", "--q0", "0", "0"],
-         "error: --q0: must have 6 elements, got 2"),
+        (
+            ["--model", str(UR5), "--frame", "nope", "--package", f"example-robot-data={ROBOTS}"],
+            "error: --frame: no frame 'nope'",
+        ),
+        (
+            ["--model", str(UR5), "--frame", "tool0", "--package", f"example-robot-data={ROBOTS}", "--q0", "0", "0"],
+            "error: --q0: must have 6 elements, got 2",
+        ),
     ],
-)  # fmt: skip
+)
 def test_bad_teleop_arms_are_one_line(capsys, arguments, message):
     from irb_drake.cli import main
 

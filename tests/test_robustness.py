@@ -241,9 +241,23 @@ def test_estimator_health_through_crossings():
     for k in range(84):
         p_d, v_d = desired_motion(k * 0.012, start.p_m, case.dp, case.duration, case.blend)
         closed_loop_step(
-            q, p_d, start.R, v_d, est, settings, compiled_arm(model), 0.012, est_out, out, applied, saturated, clamped,
-            IDEAL_SERVO.settings(), servo_state, work,
-        )  # fmt: skip
+            q,
+            p_d,
+            start.R,
+            v_d,
+            est,
+            settings,
+            compiled_arm(model),
+            0.012,
+            est_out,
+            out,
+            applied,
+            saturated,
+            clamped,
+            IDEAL_SERVO.settings(),
+            servo_state,
+            work,
+        )
         e = SingularValueEstimate.from_vector(est_out)
         assert abs(np.linalg.norm(e.v5) - 1) < 1e-9 and abs(np.linalg.norm(e.v6) - 1) < 1e-9
         assert abs(e.v5 @ e.v6) < 1e-9

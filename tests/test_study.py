@@ -147,9 +147,10 @@ def test_metrics_agree_with_the_diagram_run_and_its_summary(name):
     result = run_case(case)  # the Diagram, with the monitor's LAPACK SVD and the controller's own errors
     logs, s = result.logs, result.summary
     batch = simulate_batch([case])
-    m = {k: float(v[0]) for k, v in run_metrics(
-        batch.logs, case.ik.epsilon, CONTROL_PERIOD_S, case.ik.scheme == "wdls"
-    ).items()}  # fmt: skip
+    m = {
+        k: float(v[0])
+        for k, v in run_metrics(batch.logs, case.ik.epsilon, CONTROL_PERIOD_S, case.ik.scheme == "wdls").items()
+    }
     assert m["final_translation_error_m"] == pytest.approx(s.final_translation_error_m, rel=1e-9, abs=1e-12)
     assert m["final_orientation_error_rad"] == pytest.approx(s.final_orientation_error_rad, rel=1e-9, abs=1e-12)
     assert m["peak_speed_fraction"] == pytest.approx(max(s.peak_speed_fraction_of_limit), rel=1e-12)
@@ -246,9 +247,7 @@ def _cli(*args: str) -> subprocess.Popen:
     )
 
 
-def test_chunks_run_side_by_side_in_process_write_what_one_at_a_time_does_and_each_is_recorded(
-    tmp_path, monkeypatch
-):  # fmt: skip
+def test_chunks_run_side_by_side_in_process_write_what_one_at_a_time_does_and_each_is_recorded(tmp_path, monkeypatch):
     tables = []
     for threads in ("1", "2"):  # one chunk at a time; two side by side, each on one engine thread
         monkeypatch.setenv("OMP_NUM_THREADS", threads)
@@ -288,10 +287,28 @@ def test_ctrl_c_to_the_whole_process_group_of_a_local_cluster_study_is_one_line(
     # A terminal's Ctrl-C reaches the workers too: they ignore it and the client closes the cluster.
     out = tmp_path / "s"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "irb_drake.cli", "study", "--runs", "400", "--chunk-size", "20", "--diagram-every",
-         "0", "--workers", "2", "--out", str(out), "--no-progress"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "irb_drake.cli",
+            "study",
+            "--runs",
+            "400",
+            "--chunk-size",
+            "20",
+            "--diagram-every",
+            "0",
+            "--workers",
+            "2",
+            "--out",
+            str(out),
+            "--no-progress",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     deadline = time.monotonic() + 120
     while len(completed_chunks(out)) < 1 and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -311,8 +328,9 @@ def test_every_logger_dask_configures_is_silenced_children_with_their_own_level_
         "_quiet_dask()\n"
         "print([logging.getLogger(n).isEnabledFor(logging.ERROR) for n in names])\n"
     )
-    before, after = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
-                                   check=True).stdout.splitlines()  # fmt: skip
+    before, after = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True
+    ).stdout.splitlines()
     assert before == "[True, True, True, True]" and after == "[False, False, False, False]"
 
 

@@ -46,8 +46,15 @@ BATCH = ("dls", "wdls", "pinv")
 
 
 def spec_of(chunk_size: int, runs: int = 12, **changes) -> StudySpec:
-    return StudySpec(seed=5, runs=runs, chunk_size=chunk_size, parameters=DEFAULT_PARAMETERS, batch_schemes=BATCH,
-                     diagram_every=0, **changes)  # fmt: skip
+    return StudySpec(
+        seed=5,
+        runs=runs,
+        chunk_size=chunk_size,
+        parameters=DEFAULT_PARAMETERS,
+        batch_schemes=BATCH,
+        diagram_every=0,
+        **changes,
+    )
 
 
 def test_a_run_is_the_same_whatever_the_chunk_size(tmp_path):
@@ -99,8 +106,22 @@ def test_workers_of_another_version_are_refused_in_one_line(tmp_path, capsys, mo
     other = {**irb_drake.montecarlo.execution.build_identity(), "version": "0.0.0-other"}
     monkeypatch.setattr(irb_drake.montecarlo.execution, "build_identity", lambda: other)
     out = tmp_path / "s"
-    code = main(["study", "--runs", "4", "--chunk-size", "2", "--diagram-every", "0", "--workers", "1",
-                 "--no-progress", "--out", str(out)])  # fmt: skip
+    code = main(
+        [
+            "study",
+            "--runs",
+            "4",
+            "--chunk-size",
+            "2",
+            "--diagram-every",
+            "0",
+            "--workers",
+            "1",
+            "--no-progress",
+            "--out",
+            str(out),
+        ]
+    )
     err = capsys.readouterr().err.splitlines()
     assert code == 2 and len(err) == 1 and err[0].startswith("error: --scheduler: the worker "), err
     assert "runs irb-drake" in err[0] and "0.0.0-other" in err[0]
@@ -109,8 +130,10 @@ def test_workers_of_another_version_are_refused_in_one_line(tmp_path, capsys, mo
 
 def test_the_dataset_is_typed_partitioned_and_carries_its_provenance(tmp_path):
     out = tmp_path / "s"
-    assert main(["study", "--runs", "6", "--chunk-size", "3", "--diagram-every", "1", "--no-progress",
-                 "--out", str(out)]) == 0  # fmt: skip
+    assert (
+        main(["study", "--runs", "6", "--chunk-size", "3", "--diagram-every", "1", "--no-progress", "--out", str(out)])
+        == 0
+    )
     root = out / "results.parquet"
     assert {p.name for p in root.iterdir()} >= {"_common_metadata", "scheme=dls", "scheme=wdls"}
     common = pq.read_schema(root / "_common_metadata")
@@ -254,8 +277,23 @@ def test_a_study_of_another_arm_finds_its_singular_configurations_numerically(tm
     from .test_plant_kinematics import UR5
 
     out = tmp_path / "s"
-    assert main(["study", "--robot", str(_ur5_robot_file(tmp_path)), "--runs", "5", "--chunk-size", "3",
-                 "--no-progress", "--out", str(out)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "study",
+                "--robot",
+                str(_ur5_robot_file(tmp_path)),
+                "--runs",
+                "5",
+                "--chunk-size",
+                "3",
+                "--no-progress",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     table = read_results(out)
     rows = [r for r in table.to_pylist() if r["scheme"] == "dls"]
     assert [r["kind"] for r in rows] == list(ARM_KINDS)  # the UR5 has every kind
@@ -267,8 +305,14 @@ def test_a_study_of_another_arm_finds_its_singular_configurations_numerically(tm
         run = drawn[r["run"]]
         q_s, q0, dp = np.array(run["q_singular_rad"]), np.array(run["q0_rad"]), np.array(run["dp_m"])
         plant.SetPositions(context, q_s)
-        J = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, plant.GetFrameByName("tool0"),
-                                              np.zeros(3), plant.world_frame(), plant.world_frame())  # fmt: skip
+        J = plant.CalcJacobianSpatialVelocity(
+            context,
+            JacobianWrtVariable.kV,
+            plant.GetFrameByName("tool0"),
+            np.zeros(3),
+            plant.world_frame(),
+            plant.world_frame(),
+        )
         sigma6 = np.linalg.svd(J, compute_uv=False)[-1]
         if r["kind"] in SINGULAR_KINDS:
             assert sigma6 < SINGULAR_SIGMA

@@ -114,9 +114,23 @@ def reference_loop(case, steps):
     for k in range(steps + 1):
         p_d, v_d = desired_motion(k * T, start.p_m, case.dp, case.duration, case.blend)
         closed_loop_step(
-            q, p_d, start.R, v_d, est, settings, compiled_arm(m), T, est_out, out, applied, saturated, clamped,
-            IDEAL_SERVO.settings(), servo_state, work,
-        )  # fmt: skip
+            q,
+            p_d,
+            start.R,
+            v_d,
+            est,
+            settings,
+            compiled_arm(m),
+            T,
+            est_out,
+            out,
+            applied,
+            saturated,
+            clamped,
+            IDEAL_SERVO.settings(),
+            servo_state,
+            work,
+        )
         qs.append(q)
         dqs.append(out[layout.result_slices(6)["joint_increments"]].copy())
         q = q + applied
@@ -190,9 +204,11 @@ def test_each_logged_signal_is_the_port_of_its_name(case_name):
     # the monitor's signals, computed after the run: what a SingularValueMonitor fed the same q, w, d gives
     monitor = SingularValueMonitor()
     monitor_context = monitor.CreateDefaultContext()
-    for name, value in (("joint_positions", port(built.servo, "joint_positions")),
-                        ("wrist_weight", port(built.controller, "wrist_weight")),
-                        ("weighting_direction", port(built.controller, "weighting_direction"))):  # fmt: skip
+    for name, value in (
+        ("joint_positions", port(built.servo, "joint_positions")),
+        ("wrist_weight", port(built.controller, "wrist_weight")),
+        ("weighting_direction", port(built.controller, "weighting_direction")),
+    ):
         monitor.GetInputPort(name).FixValue(monitor_context, value)
     systems = {**systems, "monitor": monitor}
     for name, (key, port_name) in LOGGED_SIGNALS.items():

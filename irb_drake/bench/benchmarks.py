@@ -45,8 +45,13 @@ PAPER_BUDGET_S = CONTROL_PERIOD_S
 #: 2 flops each (x86-64 since Haswell and Zen).  The physical limit of a cycle's time is its flop count over
 #: this times the clock rate.
 SCALAR_FLOPS_PER_CYCLE = 4
-_PART_LABELS = {"kinematics": "kinematics and Jacobian", "dls_solve": "DLS solve", "sigma6": "sigma6 estimate",
-                "sigma5": "sigma5 estimate", "other": "the rest of the law"}  # fmt: skip
+_PART_LABELS = {
+    "kinematics": "kinematics and Jacobian",
+    "dls_solve": "DLS solve",
+    "sigma6": "sigma6 estimate",
+    "sigma5": "sigma5 estimate",
+    "other": "the rest of the law",
+}
 #: The targets each run of the bench is held against (ratios are measured against anchors in the same run).
 TARGETS = {
     "cycle_fraction_of_drake": 0.05,  # the cycle as the LeafSystem calls it, against DoDifferentialInverseKinematics
@@ -449,8 +454,13 @@ def run_benchmarks(progress=print, *, start_times: bool = True) -> dict:
     batch = bench_batch()
     batch_chain = bench_batch(serial_chain=True)
     progress("benchmark: flops of one cycle, counted on the uncompiled law ...")
-    results = {"machine": machine_description(), "cycle": cycle, "realtime": realtime, "batch": batch,
-               "batch_serial_chain": batch_chain}  # fmt: skip
+    results = {
+        "machine": machine_description(),
+        "cycle": cycle,
+        "realtime": realtime,
+        "batch": batch,
+        "batch_serial_chain": batch_chain,
+    }
     results["python_crossing"] = crossing  # before the flops: the README's key order
     results["flops"] = count_cycle_flops()
     results["kernel_vs_peak"] = kernel_vs_peak(results["flops"]["total"], batch, results["machine"]["cpu_mhz"])

@@ -330,8 +330,14 @@ def _count_in_this_process() -> dict:
             _CountingNumpy.empty(layout.work_shape(6)),
         )
         estimates.append(np.array([float(x) for x in est_out]))
-        per_cycle.append({"flops": dict(TALLY.flops), "trig": dict(TALLY.trig), "starts": dict(TALLY.starts),
-                          "roots": dict(TALLY.roots)})  # fmt: skip
+        per_cycle.append(
+            {
+                "flops": dict(TALLY.flops),
+                "trig": dict(TALLY.trig),
+                "starts": dict(TALLY.starts),
+                "roots": dict(TALLY.roots),
+            }
+        )
     return {"case": COUNT_CASE, "cycles": per_cycle}
 
 

@@ -119,9 +119,24 @@ def time_desired_motion(repeats, samples, p0, dp, duration_s, blend_s, period_s,
 
 
 def time_step(
-    repeats, q, p_d, R_d, v_d, est, settings, arm, period_s, est_out, out, applied, saturated, clamped, servo_settings,
-    servo_state, work,
-):  # fmt: skip
+    repeats,
+    q,
+    p_d,
+    R_d,
+    v_d,
+    est,
+    settings,
+    arm,
+    period_s,
+    est_out,
+    out,
+    applied,
+    saturated,
+    clamped,
+    servo_settings,
+    servo_state,
+    work,
+):
     """The whole closed-loop step: kinematics, law, servo."""
     _r: cython.Py_ssize_t
     k: cython.Py_ssize_t
@@ -129,6 +144,20 @@ def time_step(
         for _r in range(repeats):
             for k in range(q.shape[0]):
                 closed_loop_step(
-                    q[k], p_d[k], R_d, v_d[k], est[k], settings, arm, period_s, est_out, out, applied, saturated,
-                    clamped, servo_settings, servo_state, work,
-                )  # fmt: skip
+                    q[k],
+                    p_d[k],
+                    R_d,
+                    v_d[k],
+                    est[k],
+                    settings,
+                    arm,
+                    period_s,
+                    est_out,
+                    out,
+                    applied,
+                    saturated,
+                    clamped,
+                    servo_settings,
+                    servo_state,
+                    work,
+                )

@@ -92,13 +92,19 @@ def add_study_options(parser) -> None:
     parser.add_argument("--workers", type=int, help="start a local Dask cluster of this many worker processes")
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="use an existing Dask scheduler")
     parser.add_argument(
-        "--connect-timeout", type=float, default=DEFAULT_CONNECT_TIMEOUT_S, metavar="S",
+        "--connect-timeout",
+        type=float,
+        default=DEFAULT_CONNECT_TIMEOUT_S,
+        metavar="S",
         help="give up on --scheduler after this long (default: %(default)s s)",
-    )  # fmt: skip
+    )
     parser.add_argument(
-        "--wait-for-workers", type=float, default=DEFAULT_WAIT_FOR_WORKERS_S, metavar="S",
+        "--wait-for-workers",
+        type=float,
+        default=DEFAULT_WAIT_FOR_WORKERS_S,
+        metavar="S",
         help="give up on a --scheduler that has no worker after this long (default: %(default)s s)",
-    )  # fmt: skip
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on standard error")
 
 

@@ -85,9 +85,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_study_spec_options(scl)
     scl.add_argument(
-        "--cluster-nodes", type=int, default=DEFAULT_CLUSTER_NODES,
+        "--cluster-nodes",
+        type=int,
+        default=DEFAULT_CLUSTER_NODES,
         help="machines like this one in the projected cluster (default: %(default)s)",
-    )  # fmt: skip
+    )
     scl.add_argument("--repeats", type=int, default=3, help="times each place runs the study (default: %(default)s)")
     scl.add_argument(
         "--report-runs",

@@ -38,25 +38,37 @@ def cmd_study(args) -> int:
         print(note, file=sys.stderr)
     try:
         result = run_study(
-            spec, place, machine=machine_description(), workers=workers, scheduler=scheduler,
-            connect_timeout_s=timeout, wait_for_workers_s=wait, docs=docs, progress=not args.no_progress,
+            spec,
+            place,
+            machine=machine_description(),
+            workers=workers,
+            scheduler=scheduler,
+            connect_timeout_s=timeout,
+            wait_for_workers_s=wait,
+            docs=docs,
+            progress=not args.no_progress,
             command=args.command_line,
-        )  # fmt: skip
+        )
     except SchedulerLost as err:
         print(f"error: --scheduler: {err}", file=sys.stderr)
         return EXIT_SCHEDULER_LOST
     if spec.diagram_every and spec.robot is None:
         for name, why in unavailable_diagram_schemes().items():
             if name not in spec.diagram_schemes:
-                print(f"note: {name} is left out of the Diagram subsample: its library cannot be loaded ({why})",
-                      file=sys.stderr)  # fmt: skip
+                print(
+                    f"note: {name} is left out of the Diagram subsample: its library cannot be loaded ({why})",
+                    file=sys.stderr,
+                )
     if spec.robot is not None:
         from irb_drake.montecarlo.arm_trajectories import KIND_PROBE_DRAWS, SINGULAR_KINDS
 
         for kind in SINGULAR_KINDS:
             if kind not in spec.kinds:
-                print(f"note: no {kind} singularity of the arm was found within its joint ranges in "
-                      f"{KIND_PROBE_DRAWS} draws: its runs are left out", file=sys.stderr)  # fmt: skip
+                print(
+                    f"note: no {kind} singularity of the arm was found within its joint ranges in "
+                    f"{KIND_PROBE_DRAWS} draws: its runs are left out",
+                    file=sys.stderr,
+                )
     e = result.execution
     print(
         f"study: {spec.runs} runs, {result.rows} rows; this invocation ran {e.chunks_run} chunks ({e.runs_run} runs) "
@@ -100,14 +112,18 @@ def cmd_study_scale(args) -> int:
     report_runs = check_integer("--report-runs", args.report_runs, minimum=1, maximum=10**9)
     r = measure_scale(spec, cluster_nodes=nodes, repeats=repeats, report_runs=report_runs)
     for name, m in r["measured"].items():
-        print(f"  {name}: {m['runs']} runs in {m['wall_s']:.1f} s after {m['startup_s']:.1f} s of start, "
-              f"{m['runs_per_s']:.1f} runs/s (median of {repeats}; {m['runs_per_s_least']:.1f} to "
-              f"{m['runs_per_s_most']:.1f})")  # fmt: skip
+        print(
+            f"  {name}: {m['runs']} runs in {m['wall_s']:.1f} s after {m['startup_s']:.1f} s of start, "
+            f"{m['runs_per_s']:.1f} runs/s (median of {repeats}; {m['runs_per_s_least']:.1f} to "
+            f"{m['runs_per_s_most']:.1f})"
+        )
     memory = r["report_memory"]
     print(f"  report of {memory['runs']} runs: peak memory {memory['peak_rss_bytes'] / 1e9:.2f} GB")
     for runs, p in r["projections"].items():
-        print(f"  {int(runs):.0e} runs: {p['hours_on_this_machine']:.1f} h here, "
-              f"{p['hours_on_cluster']:.2f} h on {nodes} such machines, {p['dataset_gb']:.2f} GB")  # fmt: skip
+        print(
+            f"  {int(runs):.0e} runs: {p['hours_on_this_machine']:.1f} h here, "
+            f"{p['hours_on_cluster']:.2f} h on {nodes} such machines, {p['dataset_gb']:.2f} GB"
+        )
     if markdown is not None:
         write_file(markdown, text_writer(scale_markdown(r, machine_description(), args.command_line)))
         print(f"wrote {markdown}")

@@ -248,10 +248,19 @@ def dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, limits, period_s, est_ou
     if record.limits_in_solve:
         solved = work[L.WORK_VECTORS, L.ROW_LIMITED_VELOCITY, :n]
         held = clamped_solution(
-            q, Jt, v, z, max(lambda2, lam_max * lam_max), _FALLBACK_DAMPING * _FALLBACK_DAMPING, posture, limits,
-            period_s, qdot, solved,
+            q,
+            Jt,
+            v,
+            z,
+            max(lambda2, lam_max * lam_max),
+            _FALLBACK_DAMPING * _FALLBACK_DAMPING,
+            posture,
+            limits,
+            period_s,
+            qdot,
+            solved,
             work,
-        )  # fmt: skip
+        )
         scale = speed_scale(solved, limits)
         for i in range(n):
             solved[i] *= scale

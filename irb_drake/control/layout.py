@@ -72,8 +72,11 @@ def settings_record(vector):
     from types import SimpleNamespace
 
     convert: dict[str, Callable[[float], object]] = {
-        "double": float, "bint": lambda x: bool(x > 0.5), "Py_ssize_t": int, "int": int,
-    }  # fmt: skip
+        "double": float,
+        "bint": lambda x: bool(x > 0.5),
+        "Py_ssize_t": int,
+        "int": int,
+    }
     return SimpleNamespace(**{name: convert[kind](vector[i]) for i, (name, kind, _) in enumerate(CYCLE_SETTINGS)})
 
 

@@ -176,10 +176,13 @@ class DampedLeastSquaresParameters:
 
     def __repr__(self) -> str:
         fields = {
-            "ik": self._ik, "time_step": self._time_step, "joint_position_limits": self._position_limits,
-            "joint_velocity_limits": self._velocity_limits, "nominal_joint_position": self._nominal,
+            "ik": self._ik,
+            "time_step": self._time_step,
+            "joint_position_limits": self._position_limits,
+            "joint_velocity_limits": self._velocity_limits,
+            "nominal_joint_position": self._nominal,
             "joint_centering_gain": self._centering,
-        }  # fmt: skip
+        }
         return f"DampedLeastSquaresParameters({', '.join(f'{k}={v!r}' for k, v in fields.items())})"
 
     def replace_ik(self, **changes) -> None:

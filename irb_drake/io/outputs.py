@@ -147,8 +147,10 @@ _URL = re.compile(r"[A-Za-z][A-Za-z0-9+.-]+:/")
 def check_not_url(field: str, path: Path | str) -> None:
     """A URL (``s3://...``, ``file:///...``) is refused: taken as a path it would be a local folder ``s3:``."""
     if _URL.match(str(path)):
-        raise InputError(field, f"{_path(path)} is a URL: outputs go to folders (a mounted bucket or a shared file "
-                         "system: give its path)")  # fmt: skip
+        raise InputError(
+            field,
+            f"{_path(path)} is a URL: outputs go to folders (a mounted bucket or a shared file system: give its path)",
+        )
 
 
 def _resolved(field: str, path: Path | str) -> str:
@@ -219,8 +221,9 @@ def check_output_dir(
         raise InputError(field, f"{given} exists and is not a directory")
     if path.is_dir():
         if os.path.ismount(path):
-            raise InputError(field, f"{given} is a mount point, which an output cannot be renamed onto: "
-                             "give a folder inside it")  # fmt: skip
+            raise InputError(
+                field, f"{given} is a mount point, which an output cannot be renamed onto: give a folder inside it"
+            )
         if _is_precious(path):
             raise InputError(field, f"{given} is not a place for outputs (it would be replaced whole)")
         reason = replaceable_reason(path)
@@ -344,18 +347,20 @@ def publish_tree(staging: Path, out_dir: Path, *, replace: bool, field: str = "-
             if reason is not None:
                 rename_noreplace(old, out_dir)
                 raise InputError(
-                    field, f"{_path(out_dir)} changed while this command ran ({reason}): it is left as it is, "
+                    field,
+                    f"{_path(out_dir)} changed while this command ran ({reason}): it is left as it is, "
                     "and this command's output is not written",
-                )  # fmt: skip
+                )
         try:
             rename_noreplace(staging, out_dir)
         except FileExistsError:
             kept = f" (the old output is kept at {_path(aside / 'tree')})" if aside is not None else ""
             aside = None
             raise InputError(
-                field, f"{_path(out_dir)} appeared while this command wrote it: it is left as it is, "
+                field,
+                f"{_path(out_dir)} appeared while this command wrote it: it is left as it is, "
                 f"and this command's output is not written{kept}",
-            ) from None  # fmt: skip
+            ) from None
     finally:
         shutil.rmtree(staging, ignore_errors=True)
         if aside is not None:

@@ -42,9 +42,13 @@ class ServoSpec:
             if lag is None:
                 raise InputError("servo.time_constant_s", 'missing: model = "first_order" needs it')
             lag = check_number(
-                "servo.time_constant_s", lag, minimum=0.0, exclusive_minimum=True, maximum=MAX_TIME_CONSTANT_S,
+                "servo.time_constant_s",
+                lag,
+                minimum=0.0,
+                exclusive_minimum=True,
+                maximum=MAX_TIME_CONSTANT_S,
                 unit="s",
-            )  # fmt: skip
+            )
             object.__setattr__(self, "time_constant_s", float(lag))
         elif lag is not None:
             raise InputError("servo.time_constant_s", f'only for model = "first_order", not {quote(self.model)}')

@@ -73,9 +73,23 @@ def compiled_cycle(q, p_d, R_d, v_d, est, settings, arm, period_s, est_out, out,
 
 
 def closed_loop_step(
-    q, p_d, R_d, v_d, est, settings, arm, period_s, est_out, out, applied, saturated, clamped, servo_settings,
-    servo_state, work,
-):  # fmt: skip
+    q,
+    p_d,
+    R_d,
+    v_d,
+    est,
+    settings,
+    arm,
+    period_s,
+    est_out,
+    out,
+    applied,
+    saturated,
+    clamped,
+    servo_settings,
+    servo_state,
+    work,
+):
     """One period of the closed loop at the measured ``q`` (n,): the controller's cycle, then the servo.
 
     Writes :func:`compiled_cycle`'s results and the increment the servo applies, with its limit
@@ -133,24 +147,85 @@ RUN_STATE_ROWS = 6
 
 
 def _simulate_runs(
-    q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, arm, q_log, p_d_log, out_columns,
-    out_log, est_log, applied_log, saturated_log, clamped_log, state, estimates, R0, work,
-):  # fmt: skip
+    q0,
+    dp,
+    duration,
+    blend,
+    settings,
+    servo_settings,
+    servo_size,
+    steps,
+    period_s,
+    arm,
+    q_log,
+    p_d_log,
+    out_columns,
+    out_log,
+    est_log,
+    applied_log,
+    saturated_log,
+    clamped_log,
+    state,
+    estimates,
+    R0,
+    work,
+):
     """Every run of a block of the batch, without the GIL: :func:`_simulate_run` for each, in one work space."""
     r: cython.Py_ssize_t
     with cython.nogil:
         for r in range(q0.shape[0]):
             _simulate_run(
-                r, q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, arm, q_log,
-                p_d_log, out_columns, out_log, est_log, applied_log, saturated_log, clamped_log, state, estimates, R0,
+                r,
+                q0,
+                dp,
+                duration,
+                blend,
+                settings,
+                servo_settings,
+                servo_size,
+                steps,
+                period_s,
+                arm,
+                q_log,
+                p_d_log,
+                out_columns,
+                out_log,
+                est_log,
+                applied_log,
+                saturated_log,
+                clamped_log,
+                state,
+                estimates,
+                R0,
                 work,
-            )  # fmt: skip
+            )
 
 
 def _simulate_run(
-    r, q0, dp, duration, blend, settings, servo_settings, servo_size, steps, period_s, arm, q_log, p_d_log, out_columns,
-    out_log, est_log, applied_log, saturated_log, clamped_log, state, estimates, R0, work,
-):  # fmt: skip
+    r,
+    q0,
+    dp,
+    duration,
+    blend,
+    settings,
+    servo_settings,
+    servo_size,
+    steps,
+    period_s,
+    arm,
+    q_log,
+    p_d_log,
+    out_columns,
+    out_log,
+    est_log,
+    applied_log,
+    saturated_log,
+    clamped_log,
+    state,
+    estimates,
+    R0,
+    work,
+):
     """Run ``r`` of the batch: the Diagram's sample times, its cycle and its servo.  ``state`` holds the run's
     vectors (the rows ``_Q`` ... ``_SERVO``, each a prefix of its row), ``estimates`` (2, ``layout.estimate_size(n)``)
     the estimate and the next one, ``R0`` its desired orientation, ``work`` the cycle's work space."""
@@ -177,10 +252,23 @@ def _simulate_run(
         copy_into(p_d_log[r, _slot(p_d_log.shape[1], k)], p_d)
         a = _slot(applied_log.shape[1], k)
         closed_loop_step(
-            q, p_d, R0, v_d, est, settings[r], arm, period_s, est_out, out, applied_log[r, a],
+            q,
+            p_d,
+            R0,
+            v_d,
+            est,
+            settings[r],
+            arm,
+            period_s,
+            est_out,
+            out,
+            applied_log[r, a],
             saturated_log[r, _slot(saturated_log.shape[1], k)],
-            clamped_log[r, _slot(clamped_log.shape[1], k)], servo_settings[r], servo_state, work,
-        )  # fmt: skip
+            clamped_log[r, _slot(clamped_log.shape[1], k)],
+            servo_settings[r],
+            servo_state,
+            work,
+        )
         kept = _slot(out_log.shape[1], k)
         for c in range(out_columns.shape[0]):  # only the columns the recorded signals read
             out_log[r, kept, c] = out[out_columns[c]]
@@ -297,11 +385,24 @@ def simulate_batch(
     servo_sizes = np.array([c.servo.state_size(n) for c in cases], dtype=np.int64)
     width = max(layout.result_size(n), int(servo_sizes.max(initial=0)))
     per_run = (
-        np.array([c.q0 for c in cases]), np.array([c.dp for c in cases]), np.array([c.duration for c in cases]),
-        np.array([c.blend for c in cases]), settings, np.array([c.servo.settings() for c in cases]), servo_sizes,
-    )  # fmt: skip
-    logs_of_runs = (q_log, p_d_log, np.asarray(out_columns, dtype=np.int64), out_log, est_log, applied,
-                    saturated.view(np.uint8), clamped.view(np.uint8))  # fmt: skip
+        np.array([c.q0 for c in cases]),
+        np.array([c.dp for c in cases]),
+        np.array([c.duration for c in cases]),
+        np.array([c.blend for c in cases]),
+        settings,
+        np.array([c.servo.settings() for c in cases]),
+        servo_sizes,
+    )
+    logs_of_runs = (
+        q_log,
+        p_d_log,
+        np.asarray(out_columns, dtype=np.int64),
+        out_log,
+        est_log,
+        applied,
+        saturated.view(np.uint8),
+        clamped.view(np.uint8),
+    )
 
     def block(start: int, stop: int) -> None:  # runs start..stop-1, in views and a work space of their own
         q0, dp, duration, blend, run_settings, servo_settings, sizes = (x[start:stop] for x in per_run)
@@ -309,11 +410,29 @@ def simulate_batch(
             x if x is logs_of_runs[2] else x[start:stop] for x in logs_of_runs
         )  # the columns are the same for every run
         _simulate_runs(
-            q0, dp, duration, blend, run_settings, servo_settings, sizes, steps, float(period_s), arm, q_of, p_d_of,
-            columns, out_of, est_of, applied_of, saturated_of, clamped_of, np.empty((RUN_STATE_ROWS, width)),
-            np.empty((2, layout.estimate_size(n))), np.empty((3, 3)),
+            q0,
+            dp,
+            duration,
+            blend,
+            run_settings,
+            servo_settings,
+            sizes,
+            steps,
+            float(period_s),
+            arm,
+            q_of,
+            p_d_of,
+            columns,
+            out_of,
+            est_of,
+            applied_of,
+            saturated_of,
+            clamped_of,
+            np.empty((RUN_STATE_ROWS, width)),
+            np.empty((2, layout.estimate_size(n))),
+            np.empty((3, 3)),
             np.empty(layout.work_shape(n)),
-        )  # fmt: skip
+        )
 
     run_in_blocks(runs, block)
     logs = {"t": np.arange(samples) * period_s}

@@ -87,10 +87,19 @@ class DampedLeastSquares:
     """
 
     ports = (
-        "joint_increments", "joint_velocity_command", "damping", "wrist_weight", "feedback_shaping",
-        "singular_value_estimates", "translation_error", "orientation_error", "estimate_crossing",
-        "damping_fallback", "fault", "weighting_direction",
-    )  # fmt: skip
+        "joint_increments",
+        "joint_velocity_command",
+        "damping",
+        "wrist_weight",
+        "feedback_shaping",
+        "singular_value_estimates",
+        "translation_error",
+        "orientation_error",
+        "estimate_crossing",
+        "damping_fallback",
+        "fault",
+        "weighting_direction",
+    )
 
     def __init__(
         self,
@@ -131,9 +140,21 @@ class DampedLeastSquares:
         size = self._result_size
         p, R, J, p_d, R_d, v_d, state = (np.asarray(x, dtype=float) for x in (p, R, J, p_d, R_d, v_d, state))
         dls_cycle(
-            q, p, R, J, p_d, R_d, v_d, state, self.settings, self.limits, self.period_s, telemetry[size:],
-            telemetry[:size], self._work,
-        )  # fmt: skip
+            q,
+            p,
+            R,
+            J,
+            p_d,
+            R_d,
+            v_d,
+            state,
+            self.settings,
+            self.limits,
+            self.period_s,
+            telemetry[size:],
+            telemetry[:size],
+            self._work,
+        )
 
 
 #: ``qdot = law(q, v)``: a resolved-rate law, joint velocity [rad/s] for the task velocity ``v`` at ``q``.

@@ -92,10 +92,23 @@ def trajectory_measures(model, q, wrist_weight=None, wrist_joints: tuple[int, in
 
     def block(start: int, stop: int) -> None:
         _measure_runs(
-            q[start:stop], arm, w[start:stop], weighted, wrist_joints[0], wrist_joints[1], positions[start:stop],
-            ends[start:stop], sigma[start:stop], tracked[start:stop], np.empty(layout.work_shape(n)),
-            np.empty((side, m)), np.empty((side, m)), np.empty((m, m)), np.empty((m, m)), np.empty(6),
-        )  # fmt: skip
+            q[start:stop],
+            arm,
+            w[start:stop],
+            weighted,
+            wrist_joints[0],
+            wrist_joints[1],
+            positions[start:stop],
+            ends[start:stop],
+            sigma[start:stop],
+            tracked[start:stop],
+            np.empty(layout.work_shape(n)),
+            np.empty((side, m)),
+            np.empty((side, m)),
+            np.empty((m, m)),
+            np.empty((m, m)),
+            np.empty(6),
+        )
 
     run_in_blocks(runs, block)
     return positions, ends, sigma, (tracked if weighted else None)

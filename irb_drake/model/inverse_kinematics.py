@@ -176,9 +176,14 @@ def inverse_kinematics(
     R = np.ascontiguousarray(R, dtype=float)
     q = np.empty(6)
     status = closed_form_inverse(
-        p, R, np.ascontiguousarray(q_reference, dtype=float), geometry_of(robot), robot.lower_limits,
-        robot.upper_limits, q,
-    )  # fmt: skip
+        p,
+        R,
+        np.ascontiguousarray(q_reference, dtype=float),
+        geometry_of(robot),
+        robot.lower_limits,
+        robot.upper_limits,
+        q,
+    )
     reasons = []
     if status & OUT_OF_REACH:
         centre = p - robot.d6_m * R[:, 2]

@@ -59,8 +59,17 @@ MAX_JOINTS = 1000
 MODEL_SUFFIXES = (".urdf", ".sdf")
 
 _FIELD = "robot.model"
-_SDF_TEXTURES = {"albedo_map", "normal_map", "roughness_map", "metalness_map", "emissive_map", "light_map",
-                 "ambient_occlusion_map", "environment_map", "diffuse_map"}  # fmt: skip
+_SDF_TEXTURES = {
+    "albedo_map",
+    "normal_map",
+    "roughness_map",
+    "metalness_map",
+    "emissive_map",
+    "light_map",
+    "ambient_occlusion_map",
+    "environment_map",
+    "diffuse_map",
+}
 _MTL_MAPS = re.compile(rb"^(\s*(?:map_\w+|bump|disp|decal|refl|norm)\s+)(.*?)\s*$", re.IGNORECASE)
 _OBJ_MTLLIB = re.compile(rb"^(\s*mtllib\s+)(.*?)\s*$")
 _SAFE = re.compile(r"[^A-Za-z0-9._-]")
@@ -250,8 +259,9 @@ class _Stager:
         for prefix, uri in namespaces.items():
             if prefix:  # Drake reads a tag's prefix as written (``drake:``): the same prefixes written back
                 ElementTree.register_namespace(prefix, uri)
-        target.write_bytes(ElementTree.tostring(root, encoding="utf-8", xml_declaration=True,
-                                                default_namespace=namespaces.get("")))  # fmt: skip
+        target.write_bytes(
+            ElementTree.tostring(root, encoding="utf-8", xml_declaration=True, default_namespace=namespaces.get(""))
+        )
         return target
 
     def _stage_uri(self, reference: str, path: Path, depth: int, including: tuple[str, ...], included: bool) -> str:

@@ -96,8 +96,16 @@ class PlantKinematics:
             plant.Finalize()
         except (RuntimeError, ValueError, SystemExit) as err:  # a kinematic loop, say
             raise InputError("robot.model", f"{quote(path.name)}: {first_line(err)}") from None
-        self._select(plant, base, plant.GetFrameByName(end_effector_frame), path.name, joints, wrist_joints,
-                     speed_limits_rad_s, position_limits_rad)  # fmt: skip
+        self._select(
+            plant,
+            base,
+            plant.GetFrameByName(end_effector_frame),
+            path.name,
+            joints,
+            wrist_joints,
+            speed_limits_rad_s,
+            position_limits_rad,
+        )
         self.name = path.stem
 
     def add_to_plant(
@@ -137,8 +145,9 @@ class PlantKinematics:
                 if not plant.HasFrameNamed(name):
                     raise InputError(field, f"no frame {quote(name)} in {quote(path.name)}")
             except RuntimeError:  # a name that frames of two models share
-                raise InputError(field, f"frames of more than one model of {quote(path.name)} are named "
-                                 f"{quote(name)}") from None  # fmt: skip
+                raise InputError(
+                    field, f"frames of more than one model of {quote(path.name)} are named {quote(name)}"
+                ) from None
         base = plant.GetFrameByName(base_frame)
         world = base.body().index() == plant.world_body().index()
         if not world and not _attached_to_world(plant, base.body()):  # some URDFs have a world joint of their own
@@ -177,16 +186,31 @@ class PlantKinematics:
         self.source = None
         self._staged = None
         self._select(
-            plant, frame_A, frame_E, "the plant", joints, wrist_joints, speed_limits_rad_s, position_limits_rad,
+            plant,
+            frame_A,
+            frame_E,
+            "the plant",
+            joints,
+            wrist_joints,
+            speed_limits_rad_s,
+            position_limits_rad,
             context,
-        )  # fmt: skip
+        )
         self.name = frame_E.name()
         return self
 
     def _select(
-        self, plant, base, end_effector, where, joints, wrist_joints, speed_limits_rad_s, position_limits_rad=None,
+        self,
+        plant,
+        base,
+        end_effector,
+        where,
+        joints,
+        wrist_joints,
+        speed_limits_rad_s,
+        position_limits_rad=None,
         context=None,
-    ) -> None:  # fmt: skip
+    ) -> None:
         self.plant = plant
         self._base = base
         self._end_effector = end_effector
@@ -237,8 +261,9 @@ class PlantKinematics:
             axes.append(np.asarray(axis, dtype=float) / np.linalg.norm(axis))
             previous = joint.frame_on_child()
         tip = self.plant.CalcRelativeTransform(context, previous, self._end_effector).GetAsMatrix4()
-        chain = SerialChain(np.array([kinds[j.type_name()] for j in joints], dtype=np.int64), np.array(fixed),
-                            np.array(axes), tip)  # fmt: skip
+        chain = SerialChain(
+            np.array([kinds[j.type_name()] for j in joints], dtype=np.int64), np.array(fixed), np.array(axes), tip
+        )
         lower = np.clip(self.lower_limits_rad, -np.pi, np.pi)  # a continuous joint's, or 1e308: one turn
         upper = np.clip(self.upper_limits_rad, lower, np.pi)
         for q in np.random.default_rng(0).uniform(lower, upper, size=(4, self.num_joints)):

@@ -140,8 +140,9 @@ def _objective(q, arm, kind, work, A, columns, V, s, S, C, V3, s3, x):
     return total
 
 
-def _search(q, orders, lower, upper, arm, kind, span_rad, points, threshold, trial, work, A, columns, V, s, S, C,
-            V3, s3, x):  # fmt: skip
+def _search(
+    q, orders, lower, upper, arm, kind, span_rad, points, threshold, trial, work, A, columns, V, s, S, C, V3, s3, x
+):
     """:func:`singular_search`, in the work arrays ``trial`` ... ``x``."""
     sweep: cython.Py_ssize_t
     o: cython.Py_ssize_t
@@ -170,7 +171,7 @@ def _search(q, orders, lower, upper, arm, kind, span_rad, points, threshold, tri
 
 def singular_search(
     q, orders, lower, upper, arm, span_rad: float, points: int, threshold: float, kind: str = "any"
-) -> float:  # fmt: skip
+) -> float:
     """The coordinate search of :mod:`.arm_trajectories` from ``q`` (n,), which it moves: sweep k takes the joints in
     the order ``orders[k]``, each to the best of ``points`` values evenly spaced within +-``span_rad * 2**-k`` of
     where it is (clipped to ``[lower, upper]``), the others held, by sigma_m of J plus, for a ``kind`` of
@@ -184,9 +185,27 @@ def singular_search(
     m = min(6, n)
     S, C, V3, s3, x = _measure_work(n)
     return _search(
-        q, orders, lower, upper, arm, code, span_rad, points, threshold, np.empty(n), np.empty(layout.work_shape(n)),
-        np.empty((side, m)), np.empty((side, m)), np.empty((m, m)), np.empty(m), S, C, V3, s3, x,
-    )  # fmt: skip
+        q,
+        orders,
+        lower,
+        upper,
+        arm,
+        code,
+        span_rad,
+        points,
+        threshold,
+        np.empty(n),
+        np.empty(layout.work_shape(n)),
+        np.empty((side, m)),
+        np.empty((side, m)),
+        np.empty((m, m)),
+        np.empty(m),
+        S,
+        C,
+        V3,
+        s3,
+        x,
+    )
 
 
 def _measure_work(n: int) -> tuple:
@@ -267,9 +286,7 @@ def _follow(q, R_d, p_from, p_to, arm, substeps, iterations, damping, tolerance,
     return True
 
 
-def follow_line(
-    q, R_d, p_from, p_to, arm, substeps: int, iterations: int, damping: float, tolerance: float
-) -> bool:  # fmt: skip
+def follow_line(q, R_d, p_from, p_to, arm, substeps: int, iterations: int, damping: float, tolerance: float) -> bool:
     """Move ``q`` (n,), at ``p_from`` (3,) [m] with orientation ``R_d`` (3, 3), to ``p_to`` with the same orientation,
     along the line in ``substeps`` steps, each of at most ``iterations`` damped Newton iterations ``q += J^T
     (J J^T + mu I)^-1 e``, ``mu = min(damping, |e|^2)`` (Levenberg-Marquardt's rule of Yamashita and Fukushima,
@@ -278,6 +295,17 @@ def follow_line(
     _check_arm(arm)
     n = q.shape[0]
     return _follow(
-        q, R_d, p_from, p_to, arm, substeps, iterations, damping, tolerance, np.empty(layout.work_shape(n)),
-        np.empty(3), np.empty(6), np.empty(n),
-    )  # fmt: skip
+        q,
+        R_d,
+        p_from,
+        p_to,
+        arm,
+        substeps,
+        iterations,
+        damping,
+        tolerance,
+        np.empty(layout.work_shape(n)),
+        np.empty(3),
+        np.empty(6),
+        np.empty(n),
+    )

@@ -107,8 +107,9 @@ def _line_end(arm, q_s: np.ndarray, R: np.ndarray, p_from: np.ndarray, p_to: np.
     :data:`IK_SUBSTEPS` steps of damped Newton iterations; None where a step does not converge
     (:func:`~irb_drake.montecarlo.arm_lines.follow_line`, compiled)."""
     q = np.array(q_s, dtype=float)
-    reached = follow_line(q, np.ascontiguousarray(R, dtype=float), p_from, p_to, arm, IK_SUBSTEPS, IK_ITERATIONS,
-                          IK_DAMPING, IK_TOLERANCE)  # fmt: skip
+    reached = follow_line(
+        q, np.ascontiguousarray(R, dtype=float), p_from, p_to, arm, IK_SUBSTEPS, IK_ITERATIONS, IK_DAMPING, IK_TOLERANCE
+    )
     return q if reached else None
 
 
@@ -169,12 +170,16 @@ def arm_kinds(model, robot: RobotSpec) -> tuple[str, ...]:
     arm = compiled_arm(model)
     rng = np.random.default_rng(0)
     found = tuple(
-        kind for kind in SINGULAR_KINDS
+        kind
+        for kind in SINGULAR_KINDS
         if any(find_singular_configuration(rng, model, arm, kind) is not None for _ in range(KIND_PROBE_DRAWS))
-    )  # fmt: skip
+    )
     if not found:  # a study of singularities needs one
-        raise InputError("--robot", f"no singular configuration of {quote(model.name)} within its joint ranges in "
-                         f"{KIND_PROBE_DRAWS} draws of each kind")  # fmt: skip
+        raise InputError(
+            "--robot",
+            f"no singular configuration of {quote(model.name)} within its joint ranges in "
+            f"{KIND_PROBE_DRAWS} draws of each kind",
+        )
     for kind in ARM_KINDS[len(SINGULAR_KINDS) :]:
         draw_arm_trajectory(rng, 0, kind, IKParameters(), model, robot)
     return (*found, *ARM_KINDS[len(SINGULAR_KINDS) :])

@@ -27,8 +27,16 @@ from irb_drake.schemes.catalog import SCHEMES
 from irb_drake.studies.compare import simulate_scheme
 
 #: What the batch engine records for the metrics (and the wrist weight for the weighted schemes).
-_BATCH_RECORD = ("q", "qdot", "speed_saturated", "range_clamped", "p_desired", "sigma_estimates",
-                 "estimate_crossing", "fault")  # fmt: skip
+_BATCH_RECORD = (
+    "q",
+    "qdot",
+    "speed_saturated",
+    "range_clamped",
+    "p_desired",
+    "sigma_estimates",
+    "estimate_crossing",
+    "fault",
+)
 
 
 def _stack(logs: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
@@ -36,8 +44,12 @@ def _stack(logs: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
 
 
 #: The dataset's columns of the case's parameters, by ``IKParameters`` field.
-_PARAMETER_COLUMNS = {"epsilon": "epsilon", "lambda_max": "lambda_max", "w_min": "w_min",
-                      "feedback_gain": "feedback_gain_1_s"}  # fmt: skip
+_PARAMETER_COLUMNS = {
+    "epsilon": "epsilon",
+    "lambda_max": "lambda_max",
+    "w_min": "w_min",
+    "feedback_gain": "feedback_gain_1_s",
+}
 
 
 def _rows(spec: StudySpec, chunk: int, scheme: str, engine: str, runs: list[StudyTrajectory], metrics: dict) -> dict:

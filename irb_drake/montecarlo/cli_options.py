@@ -31,10 +31,12 @@ def add_study_spec_options(parser) -> None:
         "--chunk-size", type=int, default=DEFAULT_CHUNK_SIZE, help="runs per chunk (default: %(default)s)"
     )
     parser.add_argument(
-        "--diagram-every", type=int, default=DEFAULT_DIAGRAM_EVERY,
+        "--diagram-every",
+        type=int,
+        default=DEFAULT_DIAGRAM_EVERY,
         help="also run one run in N (every Nth block of one run per kind) through the Diagram with Drake's QP, "
         "KDL and SDLS; 0: never (default: %(default)s)",
-    )  # fmt: skip
+    )
     parser.add_argument("--epsilon", type=float, default=d.epsilon, help="singular region size (default: %(default)s)")
     parser.add_argument("--lambda-max", type=float, default=d.lambda_max, help="largest damping (default: %(default)s)")
     parser.add_argument("--w-min", type=float, default=d.w_min, help="smallest wrist weight (default: %(default)s)")
@@ -42,10 +44,11 @@ def add_study_spec_options(parser) -> None:
         "--feedback-gain", type=float, default=d.feedback_gain, help="feedback gain K [1/s] (default: %(default)s)"
     )
     parser.add_argument(
-        "--robot", metavar="FILE",
+        "--robot",
+        metavar="FILE",
         help="another arm than the IRb 2000: a TOML file with a [robot] table, as in case files (its singular "
         "configurations are found numerically; the Diagram schemes are IRb-only and do not run)",
-    )  # fmt: skip
+    )
 
 
 def unavailable_diagram_schemes() -> dict[str, str]:
@@ -75,15 +78,25 @@ def study_spec(args) -> StudySpec:
         )
     except InputError as err:
         raise InputError("--" + err.field.removeprefix("ik.").replace("_", "-"), err.message) from None
-    return make_study_spec(runs=args.runs, seed=args.seed, chunk_size=args.chunk_size, parameters=params,
-                           diagram_every=args.diagram_every, robot=getattr(args, "robot", None))  # fmt: skip
+    return make_study_spec(
+        runs=args.runs,
+        seed=args.seed,
+        chunk_size=args.chunk_size,
+        parameters=params,
+        diagram_every=args.diagram_every,
+        robot=getattr(args, "robot", None),
+    )
 
 
 def make_study_spec(
-    *, runs: int = DEFAULT_RUNS, seed: int = 0, chunk_size: int = DEFAULT_CHUNK_SIZE,
-    parameters: IKParameters = DEFAULT_PARAMETERS, diagram_every: int = DEFAULT_DIAGRAM_EVERY,
+    *,
+    runs: int = DEFAULT_RUNS,
+    seed: int = 0,
+    chunk_size: int = DEFAULT_CHUNK_SIZE,
+    parameters: IKParameters = DEFAULT_PARAMETERS,
+    diagram_every: int = DEFAULT_DIAGRAM_EVERY,
     robot: str | None = None,
-) -> StudySpec:  # fmt: skip
+) -> StudySpec:
     """A study of every batch scheme (and, on the IRb 2000, the Diagram schemes whose libraries load here on the
     subsample), checked as the command line checks its options (``robot``: a TOML file with a ``[robot]``
     table)."""

@@ -256,9 +256,11 @@ _SCHEME_FOLDER = re.compile(rf"^{PARTITION}=([A-Za-z0-9_.-]+)$")
 _GROUP_FOLDER = re.compile(r"^\d{6}$")
 #: The dataset's files, as patterns under the study folder (what a study folder may hold).
 DATASET_FILES = (
-    f"{DATASET_DIR}/{COMMON_METADATA}", f"{DATASET_DIR}/{PARTITION}=*/[0-9]*/chunk-*.parquet",
-    f"{RUNS_DIR}/{COMMON_METADATA}", f"{RUNS_DIR}/[0-9]*/chunk-*.parquet",
-)  # fmt: skip
+    f"{DATASET_DIR}/{COMMON_METADATA}",
+    f"{DATASET_DIR}/{PARTITION}=*/[0-9]*/chunk-*.parquet",
+    f"{RUNS_DIR}/{COMMON_METADATA}",
+    f"{RUNS_DIR}/[0-9]*/chunk-*.parquet",
+)
 
 
 def _in_group(folder: Path, chunk: int) -> Path:
@@ -316,9 +318,10 @@ def completed_chunks(out_dir: Path, spec: StudySpec | None = None) -> set[int]:
         present.setdefault(chunk, set()).add(scheme)
     with_runs = {chunk for chunk, _ in _chunks_in_groups(Path(out_dir) / RUNS_DIR)}
     return {
-        c for c, schemes in present.items()
+        c
+        for c, schemes in present.items()
         if c < spec.chunks and c in with_runs and schemes >= set(spec.chunk_files(c))
-    }  # fmt: skip
+    }
 
 
 def pending_chunks(spec: StudySpec, done: set[int]) -> Iterator[int]:
@@ -492,8 +495,9 @@ def write_chunk(out_dir: Path, spec: StudySpec, chunk: int, tables: ChunkTables,
     for path, table in parts:
         _make_folders_below(Path(out_dir), path.parent)
         contents = table.replace_schema_metadata(metadata)
-        write_file(path, lambda target, contents=contents: pq.write_table(contents, target),
-                   before_rename=still_this_study)  # fmt: skip
+        write_file(
+            path, lambda target, contents=contents: pq.write_table(contents, target), before_rename=still_this_study
+        )
         written.append(_file_record(out_dir, path, table.num_rows))
     return written
 
@@ -507,8 +511,11 @@ def record_chunk(out_dir: Path, chunk: int, files: list[dict]) -> None:
 def manifest_writer(spec: StudySpec, made_by: dict | None = None, study_id: str | None = None) -> Writer:
     """The writer of ``study.json``: the study, the token of this study folder's study (new where not given:
     :func:`read_study_id`) and its provenance."""
-    record = {**spec.to_json(), "study_id": study_id or secrets.token_hex(8),
-              "provenance": provenance() if made_by is None else made_by}  # fmt: skip
+    record = {
+        **spec.to_json(),
+        "study_id": study_id or secrets.token_hex(8),
+        "provenance": provenance() if made_by is None else made_by,
+    }
     return text_writer(json.dumps(record, indent=2) + "\n")
 
 
@@ -609,17 +616,28 @@ def _finite_or_none(record: dict) -> dict:
 def start_execution(out_dir: Path, command: str, machine: dict) -> int:
     """Record in ``DIR/executions.json`` an invocation that starts now (``status`` "running"); its index there."""
     records = read_executions(out_dir)
-    records.append({
-        "command": command, "status": "running", "started_utc": _now_utc(), "where": None, "chunks_run": 0,
-        "runs_run": 0, "wall_s": None, "startup_s": None, "first_chunk_start_s": None, "cpu": machine["cpu"],
-        "cores": machine["cores"],
-    })  # fmt: skip
+    records.append(
+        {
+            "command": command,
+            "status": "running",
+            "started_utc": _now_utc(),
+            "where": None,
+            "chunks_run": 0,
+            "runs_run": 0,
+            "wall_s": None,
+            "startup_s": None,
+            "first_chunk_start_s": None,
+            "cpu": machine["cpu"],
+            "cores": machine["cores"],
+        }
+    )
     _write_executions(out_dir, records)
     return len(records) - 1
 
 
-def finish_execution(out_dir: Path, index: int, status: str, execution=None, chunks_run: int = 0,
-                     runs_run: int = 0) -> list[dict]:  # fmt: skip
+def finish_execution(
+    out_dir: Path, index: int, status: str, execution=None, chunks_run: int = 0, runs_run: int = 0
+) -> list[dict]:
     """Complete invocation ``index`` of ``DIR/executions.json``: its ``status`` ("complete", "interrupted",
     "failed") and what it ran (its :class:`.execution.ExecutionReport`, or the chunks it recorded); all of them."""
     records = read_executions(out_dir)
@@ -679,11 +697,15 @@ def reconcile_ledger(out_dir: Path, spec: StudySpec) -> list[str]:
     dropped = len(records) - (len(kept) - len(missing))
     notes = []
     if missing:
-        notes.append(f"note: recorded {len(missing)} chunk{'s' * (len(missing) > 1)} that finished after their "
-                     "invocation stopped")  # fmt: skip
+        notes.append(
+            f"note: recorded {len(missing)} chunk{'s' * (len(missing) > 1)} that finished after their "
+            "invocation stopped"
+        )
     if dropped:
-        notes.append(f"note: dropped {dropped} record{'s' * (dropped > 1)} of {CHUNK_RECORDS} that named no complete "
-                     "chunk, or one already named")  # fmt: skip
+        notes.append(
+            f"note: dropped {dropped} record{'s' * (dropped > 1)} of {CHUNK_RECORDS} that named no complete "
+            "chunk, or one already named"
+        )
     if missing or dropped or len(records) != len(kept):
         text = "".join(json.dumps(kept[c], sort_keys=True) + "\n" for c in sorted(kept))
         write_file(out_dir / CHUNK_RECORDS, text_writer(text))

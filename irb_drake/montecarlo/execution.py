@@ -179,8 +179,11 @@ def _wait_for_workers(client, where: str, wait_s: float) -> None:
     try:
         client.wait_for_workers(1, timeout=wait_s)
     except TimeoutError:
-        raise InputError("--wait-for-workers", f"no worker joined {quote(where)} within {wait_s:g} s: start "
-                         "`dask worker` on the machines, or give a longer wait") from None  # fmt: skip
+        raise InputError(
+            "--wait-for-workers",
+            f"no worker joined {quote(where)} within {wait_s:g} s: start "
+            "`dask worker` on the machines, or give a longer wait",
+        ) from None
 
 
 def _check_workers(client, where: str) -> None:
@@ -189,14 +192,18 @@ def _check_workers(client, where: str) -> None:
     try:
         builds = client.run(_worker_build)
     except Exception as err:  # the function could not be unpickled there: the package is missing
-        raise InputError("--scheduler", f"a worker at {quote(where)} cannot run irb-drake ({quote(first_line(err))}): "
-                         "install this package, the same build, on every worker") from None  # fmt: skip
+        raise InputError(
+            "--scheduler",
+            f"a worker at {quote(where)} cannot run irb-drake ({quote(first_line(err))}): "
+            "install this package, the same build, on every worker",
+        ) from None
     for address, theirs in sorted(builds.items()):
         if theirs != mine:
             raise InputError(
-                "--scheduler", f"the worker {quote(address)} at {quote(where)} runs irb-drake {describe(theirs)}, "
+                "--scheduler",
+                f"the worker {quote(address)} at {quote(where)} runs irb-drake {describe(theirs)}, "
                 f"this client {describe(mine)}: install the same build everywhere",
-            )  # fmt: skip
+            )
 
 
 #: The names of the files by which the client and its workers prove that they see one study folder.
@@ -230,9 +237,12 @@ def _check_shared_folder(client, where: str, out_dir: Path) -> None:
             theirs = Path(out_dir) / answer if answer and not answer.startswith("!") else None
             if theirs is None or not theirs.is_file() or not theirs.read_text().startswith(token):
                 why = answer[1:] if answer.startswith("!") else "what it wrote is not there"
-                raise InputError("--out", f"the worker {quote(address)} at {quote(where)} does not share the study "
-                                 f"folder {quote(str(out_dir))} ({quote(why)}): give --out a folder every worker "
-                                 "sees at the same path")  # fmt: skip
+                raise InputError(
+                    "--out",
+                    f"the worker {quote(address)} at {quote(where)} does not share the study "
+                    f"folder {quote(str(out_dir))} ({quote(why)}): give --out a folder every worker "
+                    "sees at the same path",
+                )
     finally:
         for path in Path(out_dir).glob(f".irb-drake-probe-{token}*"):
             path.unlink(missing_ok=True)
@@ -279,9 +289,12 @@ def _start_local_cluster(workers: int, threads_per_worker: int):
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main else None
     try:
         return LocalCluster(
-            n_workers=workers, threads_per_worker=threads_per_worker, processes=True, host="127.0.0.1",
+            n_workers=workers,
+            threads_per_worker=threads_per_worker,
+            processes=True,
+            host="127.0.0.1",
             dashboard_address="127.0.0.1:0",
-        )  # fmt: skip
+        )
     finally:
         if in_main:
             signal.signal(signal.SIGINT, previous)
@@ -323,14 +336,20 @@ def _connect(scheduler: str, timeout_s: float):
         return Client(scheduler, timeout=f"{timeout_s}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as err:
         reason = first_line(err)
-        raise InputError("--scheduler", f"no Dask scheduler answered at {quote(scheduler)} within {timeout_s:g} s "
-                         f"({quote(reason)})") from None  # fmt: skip
+        raise InputError(
+            "--scheduler", f"no Dask scheduler answered at {quote(scheduler)} within {timeout_s:g} s ({quote(reason)})"
+        ) from None
 
 
 def _run_here(
-    spec: StudySpec, out_dir: Path, pending: Iterator[int], count: int, advance: Callable[[float], None],
-    finished: Callable[[int, list[dict], object], None], study_id: str,
-) -> None:  # fmt: skip
+    spec: StudySpec,
+    out_dir: Path,
+    pending: Iterator[int],
+    count: int,
+    advance: Callable[[float], None],
+    finished: Callable[[int, list[dict], object], None],
+    study_id: str,
+) -> None:
     """Run ``count`` chunks of ``pending`` in this process and write each: as many side by side as the engine has
     threads (:func:`~irb_drake.compiled.engine_threads`), each chunk's compiled loops on its share of them.
 
@@ -475,8 +494,16 @@ def run_chunks(
         window = _IN_FLIGHT_PER_THREAD * max(1, sum(client.nthreads().values()))  # workers may join later
         submitted = []
         while len(futures) < window and (chunk := next(pending, None)) is not None:
-            future = client.submit(_chunk_task, spec, chunk, threads, str(Path(out_dir).resolve()), build_identity(),
-                                   study_id, key=f"irb-drake-study-{identity}-{chunk}")  # fmt: skip
+            future = client.submit(
+                _chunk_task,
+                spec,
+                chunk,
+                threads,
+                str(Path(out_dir).resolve()),
+                build_identity(),
+                study_id,
+                key=f"irb-drake-study-{identity}-{chunk}",
+            )
             futures[future] = chunk
             submitted.append(future)
         return submitted
@@ -500,8 +527,9 @@ def run_chunks(
                 raise failed
             chunk = futures.pop(future)
             if result is None:  # the worker found another study in the folder: only this client's would be
-                raise InputError("--out", f"{quote(str(out_dir))} no longer holds this study: it changed while "
-                                 "the study ran")  # fmt: skip
+                raise InputError(
+                    "--out", f"{quote(str(out_dir))} no longer holds this study: it changed while the study ran"
+                )
             began, files = result
             first_started = min(first_started, began)
             finished(chunk, files, client)

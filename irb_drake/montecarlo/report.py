@@ -76,9 +76,20 @@ EXACT_GROUP_VALUES = 1 << 24
 SELECTION_BUCKETS = 4096
 #: The dataset's columns the report reads.
 REPORT_COLUMNS = (
-    PARTITION, "engine", "kind", "run", "target_reachable", "duration_s", "final_translation_error_m",
-    "peak_speed_fraction", "time_saturated_s", "time_singular_s", "min_sigma6", "estimate_misses", "faulted",
-)  # fmt: skip
+    PARTITION,
+    "engine",
+    "kind",
+    "run",
+    "target_reachable",
+    "duration_s",
+    "final_translation_error_m",
+    "peak_speed_fraction",
+    "time_saturated_s",
+    "time_singular_s",
+    "min_sigma6",
+    "estimate_misses",
+    "faulted",
+)
 #: Points of a scheme's empirical distribution function in the figure: below this many runs, every run.
 ECDF_POINTS = 400
 
@@ -141,9 +152,14 @@ class StudyQuery:
         # a database file in the scratch folder: the columns the report reads are copied in once, in duckdb's own
         # format, and every query after that reads them from there (its buffer manager spills to the folder)
         with self._io_errors():
-            self.db = duckdb.connect(str(self.scratch / "report.duckdb"),
-                                     config={"memory_limit": MEMORY_LIMIT, "temp_directory": str(scratch),
-                                             "preserve_insertion_order": False})  # fmt: skip
+            self.db = duckdb.connect(
+                str(self.scratch / "report.duckdb"),
+                config={
+                    "memory_limit": MEMORY_LIMIT,
+                    "temp_directory": str(scratch),
+                    "preserve_insertion_order": False,
+                },
+            )
         columns = ", ".join(REPORT_COLUMNS)
         if self.files:
             listing = "[" + ", ".join("'" + f.replace("'", "''") + "'" for f in self.files) + "]"
@@ -179,8 +195,9 @@ class StudyQuery:
     def distinct(self, column: str, where: str = "true") -> list:
         return [r[0] for r in self.rows(f"SELECT DISTINCT {column} FROM rows WHERE {where} ORDER BY 1")]
 
-    def order_statistics(self, column: str, groups: tuple[str, ...], wanted: dict[tuple, tuple[int, list[int]]],
-                         where: str = "true") -> dict[tuple, dict[int, float]]:  # fmt: skip
+    def order_statistics(
+        self, column: str, groups: tuple[str, ...], wanted: dict[tuple, tuple[int, list[int]]], where: str = "true"
+    ) -> dict[tuple, dict[int, float]]:
         """The values of 1-based ranks of ``column`` (nulls left out) within each group (a tuple of the ``groups``
         columns' values): ``wanted[group] = (n, ranks)``, n the group's count; ``{group: {rank: value}}``.
 
@@ -206,8 +223,9 @@ class StudyQuery:
         ``(r - 1/2) / n`` is rank r exactly."""
         (values,) = self.rows(
             f"SELECT quantile_disc({column}, ?::DOUBLE[]) FROM rows WHERE {column} IS NOT NULL AND ({where})",
-            [(r - 0.5) / n for r in ranks], *params,
-        )[0]  # fmt: skip
+            [(r - 0.5) / n for r in ranks],
+            *params,
+        )[0]
         return {r: float(v) for r, v in zip(ranks, values, strict=True)}
 
     def select(self, column: str, where: str, params, ranks: list[int]) -> dict[int, float]:
@@ -237,8 +255,13 @@ class StudyQuery:
         def rank_run() -> None:
             if run and run[4]:
                 first, last, below, count, wanted = run
-                values = self.ranked(column, f"{where} AND {bucket} BETWEEN ? AND ?",
-                                     [*params, lo, scale, first, last], count, [r - below for r in wanted])  # fmt: skip
+                values = self.ranked(
+                    column,
+                    f"{where} AND {bucket} BETWEEN ? AND ?",
+                    [*params, lo, scale, first, last],
+                    count,
+                    [r - below for r in wanted],
+                )
                 out.update({r + below: v for r, v in values.items()})
             run.clear()
 
@@ -247,8 +270,9 @@ class StudyQuery:
             mine = [r for r in pending if below < r <= below + count]
             if mine and count > EXACT_GROUP_VALUES:
                 rank_run()
-                inner = self.select(column, f"{where} AND {bucket} = ?", [*params, lo, scale, b],
-                                    [r - below for r in mine])  # fmt: skip
+                inner = self.select(
+                    column, f"{where} AND {bucket} = ?", [*params, lo, scale, b], [r - below for r in mine]
+                )
                 out.update({r + below: v for r, v in inner.items()})
             elif run and run[3] + count <= EXACT_GROUP_VALUES:
                 run[1], run[3] = b, run[3] + count
@@ -360,18 +384,28 @@ def _share_cells(query: StudyQuery, column: str, digits: int) -> dict[tuple, str
 def _kind_tables(query: StudyQuery, kinds: tuple[str, ...], schemes: list[str]) -> list[str]:
     ours = [s for s in schemes if SCHEMES[s].batchable]
     return [
-        *_per_kind("Median final translation error [m], all targets (reachable or not):", kinds, schemes,
-                   _median_cells(query, "final_translation_error_m")),
-        *_per_kind("Median peak joint speed / its limit:", kinds, schemes,
-                   _median_cells(query, "peak_speed_fraction")),
-        *_per_kind("Share of runs that saturate a joint:", kinds, schemes,
-                   _share_cells(query, "time_saturated_s", 1)),
+        *_per_kind(
+            "Median final translation error [m], all targets (reachable or not):",
+            kinds,
+            schemes,
+            _median_cells(query, "final_translation_error_m"),
+        ),
+        *_per_kind("Median peak joint speed / its limit:", kinds, schemes, _median_cells(query, "peak_speed_fraction")),
+        *_per_kind("Share of runs that saturate a joint:", kinds, schemes, _share_cells(query, "time_saturated_s", 1)),
         *_per_kind("Median time with sigma6 < epsilon [s]:", kinds, schemes, _median_cells(query, "time_singular_s")),
-        *_per_kind("Share of runs with an estimate miss (our controller):", kinds, ours,
-                   _share_cells(query, "estimate_misses", 2)),
-        *_per_kind("Share of runs in which the fault gate tripped (zero increments commanded):", kinds, schemes,
-                   _share_cells(query, "faulted::INT", 2)),
-    ]  # fmt: skip
+        *_per_kind(
+            "Share of runs with an estimate miss (our controller):",
+            kinds,
+            ours,
+            _share_cells(query, "estimate_misses", 2),
+        ),
+        *_per_kind(
+            "Share of runs in which the fault gate tripped (zero increments commanded):",
+            kinds,
+            schemes,
+            _share_cells(query, "faulted::INT", 2),
+        ),
+    ]
 
 
 def _trajectory_table(query: StudyQuery, kinds: tuple[str, ...], schemes: list[str]) -> list[str]:
@@ -379,9 +413,12 @@ def _trajectory_table(query: StudyQuery, kinds: tuple[str, ...], schemes: list[s
     where = f"{PARTITION} = {_quote(reference)}"
     duration = query.quantiles("duration_s", ("kind",), (0.5,), where)
     sigma = query.quantiles("min_sigma6", ("kind",), (0.5,), where)
-    extra = {r[0]: r[1:] for r in query.rows(
-        f"SELECT kind, count(*), avg(target_reachable::INT), max(min_sigma6) FROM rows WHERE {where} GROUP BY kind"
-    )}  # fmt: skip
+    extra = {
+        r[0]: r[1:]
+        for r in query.rows(
+            f"SELECT kind, count(*), avg(target_reachable::INT), max(min_sigma6) FROM rows WHERE {where} GROUP BY kind"
+        )
+    }
     lines = [
         f"| kind | runs | target reachable | duration [s]: median | min sigma6 along the run (`{reference}`): median "
         "| max |",
@@ -419,8 +456,11 @@ def _ecdf_points(query: StudyQuery, column: str, where: str, positive: bool) -> 
     n = query.count(f"({where}) AND {column} IS NOT NULL")
     if n == 0:
         return np.empty(0), np.empty(0)
-    ranks = list(range(1, n + 1)) if n <= ECDF_POINTS else sorted({math.ceil(n * k / ECDF_POINTS) for k in
-                                                                    range(1, ECDF_POINTS + 1)})  # fmt: skip
+    ranks = (
+        list(range(1, n + 1))
+        if n <= ECDF_POINTS
+        else sorted({math.ceil(n * k / ECDF_POINTS) for k in range(1, ECDF_POINTS + 1)})
+    )
     values = query.order_statistics(column, (), {(): (n, ranks)}, where).get((), {})
     return np.array([values[r] for r in ranks]), np.array(ranks) / n
 
@@ -445,8 +485,9 @@ def _plot_ecdf(query: StudyQuery, schemes: list[str], path: Path) -> None:
 
     for ax, (name, label, where, log) in zip(axes.ravel(), panels, strict=True):
         for i, scheme in enumerate(schemes):
-            x, share = _ecdf_points(query, name, f"{PARTITION} = {_quote(scheme)} AND {where}",
-                                    name == "time_saturated_s")  # fmt: skip
+            x, share = _ecdf_points(
+                query, name, f"{PARTITION} = {_quote(scheme)} AND {where}", name == "time_saturated_s"
+            )
             if len(x) == 0:
                 continue
             if log:
@@ -463,8 +504,9 @@ def _plot_ecdf(query: StudyQuery, schemes: list[str], path: Path) -> None:
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7, ncol=2)
-    fig.suptitle("Empirical distribution functions, all kinds (each scheme its own dash pattern; few runs: points)",
-                 fontsize=11)  # fmt: skip
+    fig.suptitle(
+        "Empirical distribution functions, all kinds (each scheme its own dash pattern; few runs: points)", fontsize=11
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -494,8 +536,7 @@ def _plot_kinds(query: StudyQuery, kinds: tuple[str, ...], schemes: list[str], p
         ax.grid(alpha=0.3)
     for ax in axes[:, 0]:
         ax.set_ylabel("log10 final translation error [m]")
-    fig.suptitle("Final translation error by kind (all targets): median, 5th and 95th percentiles",
-                 fontsize=11)  # fmt: skip
+    fig.suptitle("Final translation error by kind (all targets): median, 5th and 95th percentiles", fontsize=11)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -534,8 +575,10 @@ def study_markdown(query: StudyQuery, spec: StudySpec, executions: list[dict], c
     ]
     left_out = [name for name in DIAGRAM_SCHEMES if name not in spec.diagram_schemes]
     if spec.diagram_every and spec.robot is None and left_out:
-        lines.append(f"* Left out of the Diagram subsample, their libraries not loadable where the study started: "
-                     f"{', '.join(f'`{name}`' for name in left_out)}.")  # fmt: skip
+        lines.append(
+            f"* Left out of the Diagram subsample, their libraries not loadable where the study started: "
+            f"{', '.join(f'`{name}`' for name in left_out)}."
+        )
     lines.append(f"* Invocations: {len(executions)}; the study's {spec.chunks} chunks were computed by these:")
     for e in executions:
         lines.append(f"  * {_invocation_line(e)}")
@@ -593,8 +636,10 @@ def _invocation_line(e: dict) -> str:
     if status != "complete" or e.get("wall_s") is None:
         return f"{command}, {status}: {done} recorded."
     rate = e["runs_run"] / e["wall_s"] if e["wall_s"] > 0 else 0.0
-    return (f"{command}: {done} {e['where']} on {e['cpu']}, {e['cores']} cores, in {e['wall_s']:.1f} s after "
-            f"{e['startup_s']:.1f} s of start: {rate:.1f} runs/s.")  # fmt: skip
+    return (
+        f"{command}: {done} {e['where']} on {e['cpu']}, {e['cores']} cores, in {e['wall_s']:.1f} s after "
+        f"{e['startup_s']:.1f} s of start: {rate:.1f} runs/s."
+    )
 
 
 def _trajectory_text(spec: StudySpec) -> list[str]:

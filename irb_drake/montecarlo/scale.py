@@ -64,8 +64,9 @@ def scheduler_round_trip_s(tasks: int = ROUND_TRIP_TASKS) -> float:
     result, over ``tasks`` tasks in flight together [s]."""
     from distributed import Client, LocalCluster
 
-    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address="127.0.0.1:0")  # fmt: skip
+    cluster = LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0"
+    )
     with cluster, Client(cluster, set_as_default=False) as client:
         client.submit(_noop, -1, key="warm-up").result()
         start = time.perf_counter()
@@ -76,8 +77,10 @@ def scheduler_round_trip_s(tasks: int = ROUND_TRIP_TASKS) -> float:
 
 def bookkeeping_s(chunks: int = 2000) -> float:
     """The client's time to record one chunk's files (``chunks.jsonl``) [s], over ``chunks`` records."""
-    files = [{"path": f"results.parquet/scheme=dls/000000/chunk-{i:06d}.parquet", "rows": 250, "sha256": "0" * 64}
-             for i in range(7)]  # fmt: skip
+    files = [
+        {"path": f"results.parquet/scheme=dls/000000/chunk-{i:06d}.parquet", "rows": 250, "sha256": "0" * 64}
+        for i in range(7)
+    ]
     with tempfile.TemporaryDirectory(prefix="irb-drake-bookkeeping-") as tmp:
         start = time.perf_counter()
         for chunk in range(chunks):
@@ -88,8 +91,15 @@ def bookkeeping_s(chunks: int = 2000) -> float:
 def replicate_dataset(source: Path, spec: StudySpec, out: Path, runs: int) -> StudySpec:
     """A study folder at ``out`` whose dataset holds ``runs`` runs: the rows of ``source``'s study (of ``spec``)
     repeated, with new run and chunk numbers.  Returns its spec."""
-    big = StudySpec(spec.seed, runs, REPORT_CHUNK_SIZE, spec.parameters, spec.batch_schemes, spec.diagram_schemes,
-                    spec.diagram_every)  # fmt: skip
+    big = StudySpec(
+        spec.seed,
+        runs,
+        REPORT_CHUNK_SIZE,
+        spec.parameters,
+        spec.batch_schemes,
+        spec.diagram_schemes,
+        spec.diagram_every,
+    )
     write_manifest(out, big)
     rows = read_results(source, spec)
     for chunk in range(big.chunks):
@@ -103,8 +113,9 @@ def replicate_dataset(source: Path, spec: StudySpec, out: Path, runs: int) -> St
             if expected != count:  # the Diagram subsample: its runs, in order
                 runs_of = pa.array([r for r in range(first, first + count) if big.through_diagram(r)], pa.int64())
             table = table.set_column(table.schema.get_field_index("run"), "run", runs_of)
-            table = table.set_column(table.schema.get_field_index("chunk"), "chunk",
-                                     pa.array([chunk] * expected, pa.int32()))  # fmt: skip
+            table = table.set_column(
+                table.schema.get_field_index("chunk"), "chunk", pa.array([chunk] * expected, pa.int32())
+            )
             path = chunk_path(out, chunk, scheme)
             path.parent.mkdir(parents=True, exist_ok=True)
             pq.write_table(table.select(FILE_SCHEMA.names).cast(FILE_SCHEMA), path)
@@ -130,8 +141,13 @@ def report_peak_memory(out: Path) -> dict:
     """The report of the study at ``out``, made in a new process: its peak resident memory and wall time."""
     with tempfile.TemporaryDirectory(prefix="irb-drake-report-") as tmp:
         start = time.perf_counter()
-        done = subprocess.run([sys.executable, "-c", _REPORT_IN_A_NEW_PROCESS, str(out), tmp], capture_output=True,
-                              text=True, check=True, timeout=3600)  # fmt: skip
+        done = subprocess.run(
+            [sys.executable, "-c", _REPORT_IN_A_NEW_PROCESS, str(out), tmp],
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=3600,
+        )
         wall = time.perf_counter() - start
     return {**json.loads(done.stdout.strip().splitlines()[-1]), "wall_s": wall}
 
@@ -196,8 +212,9 @@ def measure_scale(
     }
     best = max(measured, key=lambda name: measured[name]["runs_per_s"])
     node_rate = measured[best]["runs_per_s"]
-    cluster_rate = min(node_rate * cluster_nodes, ceilings["runs_per_s_by_scheduler"],
-                       ceilings["runs_per_s_by_bookkeeping"])  # fmt: skip
+    cluster_rate = min(
+        node_rate * cluster_nodes, ceilings["runs_per_s_by_scheduler"], ceilings["runs_per_s_by_bookkeeping"]
+    )
     cold_s = measured[TWO_WORKERS]["startup_s"] + measured[TWO_WORKERS]["first_chunk_start_s"]
     bytes_per_run = measured["in process"]["parquet_bytes_per_run"]
     projections = {

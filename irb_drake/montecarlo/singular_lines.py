@@ -38,7 +38,7 @@ _END_REACHABLE = cython.declare(cython.Py_ssize_t, LINE_END_REACHABLE)
 
 def line_timing_index(
     order, travel_rad, dp_m, speed_limits_rad_s, grid_s, blend_fraction, mean_speed_fraction, max_speed_m_s
-):  # fmt: skip
+):
     """The first index ``i`` of ``order`` whose duration ``grid_s[i]``, with the blend ``blend_fraction`` of it,
     keeps every mean joint speed ``travel_rad / duration`` under ``mean_speed_fraction`` of its limit and the line
     ``dp_m``'s cruise speed under ``max_speed_m_s``; -1 where none does."""
@@ -68,10 +68,32 @@ def _within(q, lower, upper, margin):
 
 
 def _search(
-    kind, q_draws, directions, half_lengths, orders, geometry, lower, upper, speed_limits, grid_s, margin_rad,
-    max_branch_rad, blend_fraction, mean_speed_fraction, max_speed_m_s, line, q_s, p, R, J, p_wc, target, end,
-    travel, dp,
-):  # fmt: skip
+    kind,
+    q_draws,
+    directions,
+    half_lengths,
+    orders,
+    geometry,
+    lower,
+    upper,
+    speed_limits,
+    grid_s,
+    margin_rad,
+    max_branch_rad,
+    blend_fraction,
+    mean_speed_fraction,
+    max_speed_m_s,
+    line,
+    q_s,
+    p,
+    R,
+    J,
+    p_wc,
+    target,
+    end,
+    travel,
+    dp,
+):
     """:func:`first_feasible_line`, in the work arrays ``q_s`` ... ``dp``."""
     a: cython.Py_ssize_t
     j: cython.Py_ssize_t
@@ -126,10 +148,23 @@ def _search(
 
 
 def first_feasible_line(
-    kind: int, q_draws, directions, half_lengths, orders, geometry, lower, upper, speed_limits, grid_s,
-    margin_rad: float, max_branch_rad: float, blend_fraction: float, mean_speed_fraction: float, max_speed_m_s: float,
+    kind: int,
+    q_draws,
+    directions,
+    half_lengths,
+    orders,
+    geometry,
+    lower,
+    upper,
+    speed_limits,
+    grid_s,
+    margin_rad: float,
+    max_branch_rad: float,
+    blend_fraction: float,
+    mean_speed_fraction: float,
+    max_speed_m_s: float,
     line,
-) -> int:  # fmt: skip
+) -> int:
     """The first of a block of attempts that makes a feasible line; -1 where none does.
 
     Attempt ``a`` has the configuration ``q_draws[a]`` (6,) [rad], put on the singular sets of ``kind``
@@ -144,7 +179,29 @@ def first_feasible_line(
     q_s, p, R, J, p_wc = np.empty(6), np.empty(3), np.empty((3, 3)), np.empty((6, 6)), np.empty(3)
     target, end, travel, dp = np.empty(3), np.empty(6), np.empty(6), np.empty(3)
     return _search(
-        kind, q_draws, directions, half_lengths, orders, geometry, lower, upper, speed_limits, grid_s, margin_rad,
-        max_branch_rad, blend_fraction, mean_speed_fraction, max_speed_m_s, line, q_s, p, R, J, p_wc, target, end,
-        travel, dp,
-    )  # fmt: skip
+        kind,
+        q_draws,
+        directions,
+        half_lengths,
+        orders,
+        geometry,
+        lower,
+        upper,
+        speed_limits,
+        grid_s,
+        margin_rad,
+        max_branch_rad,
+        blend_fraction,
+        mean_speed_fraction,
+        max_speed_m_s,
+        line,
+        q_s,
+        p,
+        R,
+        J,
+        p_wc,
+        target,
+        end,
+        travel,
+        dp,
+    )

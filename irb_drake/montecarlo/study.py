@@ -90,8 +90,9 @@ class StudyLock:
         except OSError:
             holder = os.pread(self._fd, 400, 0).decode("utf-8", "replace").strip() or "another process"
             os.close(self._fd)
-            raise InputError(field, f"{quote(str(folder))} is in use by {quote(holder)}: wait for it to end, or "
-                             "stop it") from None  # fmt: skip
+            raise InputError(
+                field, f"{quote(str(folder))} is in use by {quote(holder)}: wait for it to end, or stop it"
+            ) from None
         if not claim:
             return
         started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
@@ -157,8 +158,9 @@ def prepare_out_dir(
         if not (out_dir / MANIFEST).is_file():
             raise InputError("--resume", f"{quote(str(out_dir))} holds no study to resume (no {MANIFEST})")
         if marker_contents(out_dir) is None:
-            raise InputError("--resume", f"{quote(str(out_dir))} is not an irb-drake output (no {MARKER} marker): "
-                             f"{NOT_OURS}")  # fmt: skip
+            raise InputError(
+                "--resume", f"{quote(str(out_dir))} is not an irb-drake output (no {MARKER} marker): {NOT_OURS}"
+            )
         held = read_manifest(out_dir)
         if held != spec:
             changed = [name for name in spec.to_json() if spec.to_json()[name] != held.to_json()[name]]
@@ -262,8 +264,11 @@ def rebuild_report(out_dir: Path, command: str) -> list[Path]:
     try:
         missing = spec.chunks - len(completed_chunks(out_dir, spec))
         if missing:
-            raise InputError("DIR", f"{quote(str(out_dir))} lacks {missing} of its {spec.chunks} chunks: finish it "
-                             "with `irb-drake study ... --resume` first")  # fmt: skip
+            raise InputError(
+                "DIR",
+                f"{quote(str(out_dir))} lacks {missing} of its {spec.chunks} chunks: finish it "
+                "with `irb-drake study ... --resume` first",
+            )
         writers = study_writers(out_dir, spec, read_executions(out_dir), command)
         return write_into(out_dir, writers)
     finally:
@@ -294,5 +299,12 @@ def study(
     spec = make_study_spec(runs=runs, seed=seed, chunk_size=chunk_size, diagram_every=diagram_every, robot=robot)
     command = f"irb_drake.montecarlo.study.study({str(out_dir)!r}, {runs})"
     place = prepare_out_dir(Path(out_dir), spec, resume=resume, force=force, owned=False, command=command)
-    return run_study(spec, place, machine=machine_description(), workers=workers, scheduler=scheduler,
-                     progress=progress, command=command)  # fmt: skip
+    return run_study(
+        spec,
+        place,
+        machine=machine_description(),
+        workers=workers,
+        scheduler=scheduler,
+        progress=progress,
+        command=command,
+    )

@@ -83,10 +83,15 @@ def line_timing(
     fault gate's; with its blend: ``(duration_s, blend_s)``, or None where none does
     (:func:`~irb_drake.montecarlo.singular_lines.line_timing_index`)."""
     i = line_timing_index(
-        np.asarray(order, dtype=np.int64), np.ascontiguousarray(travel_rad, dtype=float),
-        np.ascontiguousarray(dp_m, dtype=float), np.ascontiguousarray(speed_limits_rad_s, dtype=float), _GRID_S,
-        BLEND_FRACTION, MEAN_SPEED_FRACTION, MAX_LINEAR_SPEED_M_S,
-    )  # fmt: skip
+        np.asarray(order, dtype=np.int64),
+        np.ascontiguousarray(travel_rad, dtype=float),
+        np.ascontiguousarray(dp_m, dtype=float),
+        np.ascontiguousarray(speed_limits_rad_s, dtype=float),
+        _GRID_S,
+        BLEND_FRACTION,
+        MEAN_SPEED_FRACTION,
+        MAX_LINEAR_SPEED_M_S,
+    )
     return None if i < 0 else (DURATION_GRID_S[i], BLEND_FRACTION * DURATION_GRID_S[i])
 
 
@@ -108,10 +113,23 @@ def draw_trajectory(rng: np.random.Generator, run: int, kind: str, params: IKPar
         half_lengths = rng.uniform(*HALF_LENGTH_M, size=ATTEMPTS_PER_BLOCK)
         orders = rng.random((ATTEMPTS_PER_BLOCK, len(DURATION_GRID_S))).argsort(axis=1).astype(np.int64)
         found = first_feasible_line(
-            bits, q_draws, directions, half_lengths, orders, _GEOMETRY, lower, upper, IRB2000.speed_limits, _GRID_S,
-            RANGE_MARGIN_RAD, MAX_BRANCH_DISTANCE_RAD, BLEND_FRACTION, MEAN_SPEED_FRACTION, MAX_LINEAR_SPEED_M_S,
+            bits,
+            q_draws,
+            directions,
+            half_lengths,
+            orders,
+            _GEOMETRY,
+            lower,
+            upper,
+            IRB2000.speed_limits,
+            _GRID_S,
+            RANGE_MARGIN_RAD,
+            MAX_BRANCH_DISTANCE_RAD,
+            BLEND_FRACTION,
+            MEAN_SPEED_FRACTION,
+            MAX_LINEAR_SPEED_M_S,
             line,
-        )  # fmt: skip
+        )
         if found >= 0:
             start = tuple(float(x) for x in line[LINE_START : LINE_START + 6])
             dp = tuple(float(x) for x in line[LINE_DP : LINE_DP + 3])

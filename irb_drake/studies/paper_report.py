@@ -188,8 +188,13 @@ def _time_verdict(ours_s: float, paper_s: float) -> str:
 
 
 def _lower_verdict(times_lower: float) -> str:
-    return "agrees" if times_lower >= SAME_MAGNITUDE_FACTOR else "same magnitude" if times_lower >= AGREE_FACTOR else (
-        "differs")  # fmt: skip
+    return (
+        "agrees"
+        if times_lower >= SAME_MAGNITUDE_FACTOR
+        else "same magnitude"
+        if times_lower >= AGREE_FACTOR
+        else ("differs")
+    )
 
 
 def _event(happens: bool) -> str:
@@ -675,8 +680,10 @@ def table_cell(text: str) -> str:
 
 def _table(rows: list[Row], with_verdict: bool = True) -> list[str]:
     if with_verdict:
-        out = ["| case | quantity | paper (robot) | simulation | verdict (criteria) | difference |",
-               "|---|---|---|---|---|---|"]  # fmt: skip
+        out = [
+            "| case | quantity | paper (robot) | simulation | verdict (criteria) | difference |",
+            "|---|---|---|---|---|---|",
+        ]
         cells = [(r.case, r.quantity, r.paper, r.ours, f"{r.verdict} ({r.criteria})", r.note) for r in rows]
     else:
         out = ["| case | quantity | paper | simulation |", "|---|---|---|---|"]

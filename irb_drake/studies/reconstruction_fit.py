@@ -159,16 +159,23 @@ def fit_lines(evaluations: list[Evaluation]) -> list[str]:
         "",
         f"* Today's table ({TODAY.label()}): loss {today.loss:g}, {today.report.tally_text()}.",
         f"* Best candidate ({best.candidate.label()}): loss {best.loss:g}, {best.report.tally_text()}; "
-        + ("adopted." if adoptable(best, today) else "not adopted: "
-           + ("a row matches worse than today." if best.tally()["agrees"] > today.tally()["agrees"]
-              else "it agrees on no more rows than today's table.")),
+        + (
+            "adopted."
+            if adoptable(best, today)
+            else "not adopted: "
+            + (
+                "a row matches worse than today."
+                if best.tally()["agrees"] > today.tally()["agrees"]
+                else "it agrees on no more rows than today's table."
+            )
+        ),
         most_agreeing_line(evaluations, today),
         f"* Candidates that could be adopted: {sum(adoptable(e, today) for e in evaluations)} of {len(evaluations)}.",
         "",
         "| case | quantity | today | best candidate "
         "| values that change the verdict: a2, a3, joints 1-3 speed, servo |",
         "|---|---|---|---|---|",
-    ]  # fmt: skip
+    ]
     sens = sensitivity(evaluations)
     for i, row in enumerate(rows):
         counts = ", ".join(
@@ -258,9 +265,16 @@ FIGURE = "figures/reconstruction_fit_loss.png"
 
 
 def fit_markdown(evaluations: list[Evaluation], variants: list[VariantRun], epsilon: float) -> str:
-    return "\n".join([
-        *fit_lines(evaluations), "", f"![loss over a2 and a3]({FIGURE})", "", *sign_variant_lines(variants, epsilon), ""
-    ])  # fmt: skip
+    return "\n".join(
+        [
+            *fit_lines(evaluations),
+            "",
+            f"![loss over a2 and a3]({FIGURE})",
+            "",
+            *sign_variant_lines(variants, epsilon),
+            "",
+        ]
+    )
 
 
 def plot_loss(evaluations: list[Evaluation], path) -> None:

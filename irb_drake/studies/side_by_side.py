@@ -15,9 +15,13 @@ from irb_drake.systems import PoseTrajectorySource
 
 
 def simulate_side_by_side(
-    trajectory, controllers: dict, q0_all: np.ndarray, duration_s: float,
-    positions: Callable[[np.ndarray], np.ndarray] | None = None, on_sample: Callable | None = None,
-) -> tuple[np.ndarray, dict[str, np.ndarray], object]:  # fmt: skip
+    trajectory,
+    controllers: dict,
+    q0_all: np.ndarray,
+    duration_s: float,
+    positions: Callable[[np.ndarray], np.ndarray] | None = None,
+    on_sample: Callable | None = None,
+) -> tuple[np.ndarray, dict[str, np.ndarray], object]:
     """One Diagram: a ``PoseTrajectorySource`` of ``trajectory`` into the ``X_AE_desired`` port of every controller,
     all started at ``q0_all``; the sample times ``k T`` up to ``duration_s``, each controller's ``joint_positions``
     at every sample (through ``positions``, e.g. a model's ``controlled_positions``, where given) and the root

@@ -45,8 +45,9 @@ _LATER = (
     _P("log_only_when_result_state_changes", _P.POSITIONAL_OR_KEYWORD, default=True),
 )
 #: Drake's two constructor forms, after ``robot``.
-_WITH_FRAME_A = inspect.Signature([_P("frame_A", _P.POSITIONAL_OR_KEYWORD), _P("frame_E", _P.POSITIONAL_OR_KEYWORD),
-                                   *_LATER])  # fmt: skip
+_WITH_FRAME_A = inspect.Signature(
+    [_P("frame_A", _P.POSITIONAL_OR_KEYWORD), _P("frame_E", _P.POSITIONAL_OR_KEYWORD), *_LATER]
+)
 _IN_WORLD = inspect.Signature([_P("frame_E", _P.POSITIONAL_OR_KEYWORD), *_LATER])
 
 
@@ -149,9 +150,14 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         from irb_drake.model.plant_kinematics import PlantKinematics  # MultibodyPlant, loaded when first needed
 
         self.model = PlantKinematics.from_plant(
-            robot, frame_A, frame_E, joints=joints, wrist_joints=wrist_joints,
-            speed_limits_rad_s=speed_limits_rad_s, context=bound["robot_context"],
-        )  # fmt: skip
+            robot,
+            frame_A,
+            frame_E,
+            joints=joints,
+            wrist_joints=wrist_joints,
+            speed_limits_rad_s=speed_limits_rad_s,
+            context=bound["robot_context"],
+        )
         self._parameters, notes = _parameters(bound["parameters"])
         if notes:
             _LOG.warning("DampedLeastSquaresIntegrator: from Drake's parameters, not mapped: %s", "; ".join(notes))
@@ -218,16 +224,20 @@ class DampedLeastSquaresIntegrator(LeafSystem):
             self._warned_deprecated = True
             _LOG.warning(
                 "InputPort[%d] (X_WE_desired) of System %s (DampedLeastSquaresIntegrator) is deprecated: Use the "
-                "`X_AE_desired` input port instead.", port.get_index(), self.GetSystemPathname(),
-            )  # fmt: skip
+                "`X_AE_desired` input port instead.",
+                port.get_index(),
+                self.GetSystemPathname(),
+            )
 
     def _scheme_now(self) -> DampedLeastSquares:
         """The scheme of the current parameters, rebuilt when they changed."""
         params = self._parameters
         if params.revision != self._revision:
             if params.get_time_step() != self._period_s:
-                raise ValueError(f"the time step is fixed at construction ({self._period_s} s); "
-                                 f"the parameters now say {params.get_time_step()} s")  # fmt: skip
+                raise ValueError(
+                    f"the time step is fixed at construction ({self._period_s} s); "
+                    f"the parameters now say {params.get_time_step()} s"
+                )
             self._scheme = DampedLeastSquares(
                 params.cycle_settings(self.model), self.model, self._period_s, limits=params.limits(self.model)
             )
@@ -310,11 +320,17 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         """One line when the controller stalls and one when it recovers, as Drake logs "stuck"."""
 
         def where() -> str:  # formatted only for a line that is logged
-            return (f"at t = {time_s:.3f} s: pose error {np.linalg.norm(pose_error[:3]) * 1e3:.1f} mm, "
-                    f"{np.linalg.norm(pose_error[3:6]):.4f} rad")  # fmt: skip
+            return (
+                f"at t = {time_s:.3f} s: pose error {np.linalg.norm(pose_error[:3]) * 1e3:.1f} mm, "
+                f"{np.linalg.norm(pose_error[3:6]):.4f} rad"
+            )
 
         if stalled and (not was_stalled or self._log_every_stall):
-            _LOG.warning("%s is stalled %s (%.0f tolerances), not shrinking", self.get_name(), where(),
-                         error_in_tolerances(pose_error))  # fmt: skip
+            _LOG.warning(
+                "%s is stalled %s (%.0f tolerances), not shrinking",
+                self.get_name(),
+                where(),
+                error_in_tolerances(pose_error),
+            )
         elif was_stalled and not stalled:
             _LOG.info("%s recovered %s", self.get_name(), where())

@@ -28,8 +28,11 @@ def _animate(tmp_path: Path, case: Path) -> subprocess.CompletedProcess:
     try:
         return subprocess.run(
             [sys.executable, "-m", "irb_drake.cli", "animate", str(case), "--out", str(tmp_path / "a.html")],
-            capture_output=True, text=True, timeout=90, preexec_fn=limit,
-        )  # fmt: skip
+            capture_output=True,
+            text=True,
+            timeout=90,
+            preexec_fn=limit,
+        )
     except subprocess.TimeoutExpired:
         pytest.fail("animate hung on the model")
 
@@ -175,8 +178,10 @@ def test_a_model_of_more_links_than_the_limit_is_refused_before_drake_parses_it(
 
 
 def test_a_kinematic_loop_is_one_line(tmp_path):
-    loop = ('<joint name="loop" type="revolute"><parent link="l2"/><child link="l6"/><axis xyz="0 0 1"/>'
-            '<limit lower="-1" upper="1" velocity="1" effort="1"/></joint>')  # fmt: skip
+    loop = (
+        '<joint name="loop" type="revolute"><parent link="l2"/><child link="l6"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" velocity="1" effort="1"/></joint>'
+    )
     (tmp_path / "arm.urdf").write_text(urdf_text(joints_extra=loop))
     with pytest.raises(InputError, match=r"^robot\.model: "):
         PlantKinematics(tmp_path / "arm.urdf", "l6", "l0")

@@ -72,9 +72,17 @@ def _ur5_geometry(plant, q):
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, q)
     axes = []
-    joints = [plant.GetJointByName(name) for name in (
-        "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint",
-    )]  # fmt: skip
+    joints = [
+        plant.GetJointByName(name)
+        for name in (
+            "shoulder_pan_joint",
+            "shoulder_lift_joint",
+            "elbow_joint",
+            "wrist_1_joint",
+            "wrist_2_joint",
+            "wrist_3_joint",
+        )
+    ]
     for joint in joints:
         X = joint.frame_on_child().CalcPoseInWorld(context)
         axes.append((X.translation(), X.rotation().matrix() @ joint.revolute_axis()))
@@ -99,11 +107,18 @@ def test_the_ur5s_singular_runs_pass_through_its_wrist_elbow_and_shoulder_singul
     assert arm_kinds(model, robot) == (*SINGULAR_KINDS, "range limit", "free")
     for k, kind in enumerate(SINGULAR_KINDS):
         for run in range(6):
-            q_s = draw_arm_trajectory(np.random.default_rng([0, run]), run, kind, DEFAULT_PARAMETERS, model,
-                                      robot).q_singular_rad  # fmt: skip
+            q_s = draw_arm_trajectory(
+                np.random.default_rng([0, run]), run, kind, DEFAULT_PARAMETERS, model, robot
+            ).q_singular_rad
             plant.SetPositions(context, q_s)
-            J = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kQDot, plant.GetFrameByName("tool0"),
-                                                  np.zeros(3), plant.world_frame(), plant.world_frame())  # fmt: skip
+            J = plant.CalcJacobianSpatialVelocity(
+                context,
+                JacobianWrtVariable.kQDot,
+                plant.GetFrameByName("tool0"),
+                np.zeros(3),
+                plant.world_frame(),
+                plant.world_frame(),
+            )
             assert np.linalg.svd(J, compute_uv=False)[5] < SINGULAR_SIGMA
             distances = np.array(_ur5_geometry(plant, q_s))
             assert distances[k] < 2e-3, (kind, run, distances)  # its own kind
@@ -114,8 +129,9 @@ def test_an_arm_without_a_kind_within_its_ranges_takes_the_others():
     """The Panda's elbow (joint 4) is stretched at q4 = 0, beyond its range: its runs take wrist and shoulder."""
     model = PlantKinematics(PANDA, "panda_link8", "panda_link0", packages=PACKAGES, joints=PANDA_ARM)
     assert model.upper_limits_rad[3] < 0
-    robot = RobotSpec(PANDA, "panda_link8", "panda_link0", joints=PANDA_ARM,
-                      packages=tuple((k, str(v)) for k, v in PACKAGES.items()))  # fmt: skip
+    robot = RobotSpec(
+        PANDA, "panda_link8", "panda_link0", joints=PANDA_ARM, packages=tuple((k, str(v)) for k, v in PACKAGES.items())
+    )
     kinds = arm_kinds(model, robot)
     assert kinds == ("wrist", "shoulder", "range limit", "free")
     spec = StudySpec(seed=0, runs=8, chunk_size=4, robot=robot.to_table(), arm_kinds=kinds)

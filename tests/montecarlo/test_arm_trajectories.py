@@ -42,8 +42,11 @@ def test_an_arm_with_a_joint_without_limits_draws_every_kind(tmp_path, kind):
 def test_an_arm_whose_runs_cannot_be_drawn_is_refused_in_one_line_before_the_study(tmp_path):
     (tmp_path / "arm.urdf").write_text(urdf_text().replace('lower="-3" upper="3"', 'lower="-0.01" upper="0.01"'))
     (tmp_path / "robot.toml").write_text('[robot]\nmodel = "arm.urdf"\nend_effector_frame = "l6"\nbase_frame = "l0"\n')
-    with pytest.raises(InputError, match=r"^--robot: no singular configuration of 'arm' within its joint ranges in \d+ "
-                       r"draws of each kind$"):  # fmt: skip
+    with pytest.raises(
+        InputError,
+        match=r"^--robot: no singular configuration of 'arm' within its joint ranges in \d+ "
+        r"draws of each kind$",
+    ):
         study_robot(str(tmp_path / "robot.toml"))
 
 

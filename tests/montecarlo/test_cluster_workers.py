@@ -23,8 +23,11 @@ _DASK = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
 @contextlib.contextmanager
 def _scheduler():
     port = free_port()
-    proc = subprocess.Popen([*_DASK, "--host", "127.0.0.1", "--port", str(port), "--dashboard-address", "127.0.0.1:0"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    proc = subprocess.Popen(
+        [*_DASK, "--host", "127.0.0.1", "--port", str(port), "--dashboard-address", "127.0.0.1:0"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         yield f"tcp://127.0.0.1:{port}"
     finally:
@@ -32,12 +35,27 @@ def _scheduler():
         proc.wait()
 
 
-def _worker_command(address: str, *, prefix: tuple[str, ...] = (), python: tuple[str, ...] = ("-m",
-                    "distributed.cli.dask_worker"), nanny: bool = False) -> list[str]:  # fmt: skip
+def _worker_command(
+    address: str,
+    *,
+    prefix: tuple[str, ...] = (),
+    python: tuple[str, ...] = ("-m", "distributed.cli.dask_worker"),
+    nanny: bool = False,
+) -> list[str]:
     """A ``dask worker`` of one process and one thread on loopback, started by ``prefix`` (a command that wraps
     it) with ``python``'s arguments."""
-    return [*prefix, sys.executable, *python, address, *(("--nworkers", "1") if nanny else ("--no-nanny",)),
-            "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1"]  # fmt: skip
+    return [
+        *prefix,
+        sys.executable,
+        *python,
+        address,
+        *(("--nworkers", "1") if nanny else ("--no-nanny",)),
+        "--nthreads",
+        "1",
+        "--no-dashboard",
+        "--host",
+        "127.0.0.1",
+    ]
 
 
 def _study_with_one_worker(out: Path, command, **popen) -> subprocess.CompletedProcess:
@@ -57,10 +75,28 @@ def _study_with_one_worker(out: Path, command, **popen) -> subprocess.CompletedP
 
 def _study(address: str, out: Path, *extra: str) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "irb_drake.cli", "study", "--runs", "8", "--chunk-size", "4", "--diagram-every", "0",
-         "--no-progress", "--scheduler", address, "--out", str(out), *extra],
-        capture_output=True, text=True, timeout=180,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "irb_drake.cli",
+            "study",
+            "--runs",
+            "8",
+            "--chunk-size",
+            "4",
+            "--diagram-every",
+            "0",
+            "--no-progress",
+            "--scheduler",
+            address,
+            "--out",
+            str(out),
+            *extra,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
 
 
 def _one_line(proc: subprocess.CompletedProcess, code: int, start: str) -> str:
@@ -83,8 +119,11 @@ def test_a_worker_that_runs_other_code_of_the_same_version_is_refused_before_any
 
 
 def test_a_worker_without_the_package_is_one_line_and_exit_2(tmp_path):
-    hide = ("-c", "import sys; sys.modules['irb_drake'] = None; from distributed.cli.dask_worker import main; "
-            "sys.argv[0] = 'dask worker'; main()")  # fmt: skip
+    hide = (
+        "-c",
+        "import sys; sys.modules['irb_drake'] = None; from distributed.cli.dask_worker import main; "
+        "sys.argv[0] = 'dask worker'; main()",
+    )
     proc = _study_with_one_worker(tmp_path / "s", lambda a: _worker_command(a, python=hide, nanny=False))
     line = _one_line(proc, 2, "error: --scheduler: a worker at ")
     assert "cannot run irb-drake" in line
@@ -108,8 +147,15 @@ def test_a_worker_that_does_not_see_the_study_folder_is_refused_before_any_chunk
     if subprocess.run(["unshare", "--mount", "true"], capture_output=True).returncode != 0:
         pytest.skip("cannot make a mount namespace here")
     # the worker's own mount namespace, where the folder is another (empty) file system
-    prefix = ("unshare", "--mount", "--propagation", "private", "sh", "-c",
-              f'mount -t tmpfs tmpfs "{shared}" && exec "$0" "$@"')  # fmt: skip
+    prefix = (
+        "unshare",
+        "--mount",
+        "--propagation",
+        "private",
+        "sh",
+        "-c",
+        f'mount -t tmpfs tmpfs "{shared}" && exec "$0" "$@"',
+    )
     proc = _study_with_one_worker(shared / "s", lambda a: _worker_command(a, prefix=prefix))
     line = _one_line(proc, 2, "error: --out: the worker ")
     assert "does not share the study folder" in line
@@ -126,10 +172,27 @@ def test_a_chunk_in_flight_when_the_client_stops_never_makes_the_removed_study_a
             with Client(address, timeout="30s") as client:
                 client.wait_for_workers(1, timeout=60)
             client_proc = subprocess.Popen(
-                [sys.executable, "-m", "irb_drake.cli", "study", "--runs", "900", "--chunk-size", "300",
-                 "--diagram-every", "0", "--no-progress", "--scheduler", address, "--out", str(out)],
-                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-            )  # fmt: skip
+                [
+                    sys.executable,
+                    "-m",
+                    "irb_drake.cli",
+                    "study",
+                    "--runs",
+                    "900",
+                    "--chunk-size",
+                    "300",
+                    "--diagram-every",
+                    "0",
+                    "--no-progress",
+                    "--scheduler",
+                    address,
+                    "--out",
+                    str(out),
+                ],
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+            )
             while not (out / "study.json").exists() and client_proc.poll() is None:
                 time.sleep(0.05)
             time.sleep(1.0)  # the chunks are on the worker, which takes seconds for each

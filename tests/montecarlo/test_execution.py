@@ -15,10 +15,23 @@ from tests.test_outputs import tiny_file_system
 def test_a_full_disk_under_local_workers_is_the_io_error_not_a_lost_scheduler(tmp_path):
     with tiny_file_system(tmp_path / "disk", "64k") as disk:
         proc = subprocess.run(
-            [sys.executable, "-m", "irb_drake.cli", "study", "--runs", "100", "--workers", "2", "--no-progress",
-             "--out", str(disk / "study")],
-            capture_output=True, text=True, timeout=300,
-        )  # fmt: skip
+            [
+                sys.executable,
+                "-m",
+                "irb_drake.cli",
+                "study",
+                "--runs",
+                "100",
+                "--workers",
+                "2",
+                "--no-progress",
+                "--out",
+                str(disk / "study"),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert list(disk.iterdir()) == []
     lines = proc.stderr.splitlines()
     assert proc.returncode == 1, proc.stderr[-3000:]
@@ -43,10 +56,24 @@ def test_the_progress_line_is_ended_when_a_study_stops_short(monkeypatch):
 
 def test_ctrl_c_three_times_in_a_study_on_local_workers_is_one_line_and_130(tmp_path):
     proc = subprocess.Popen(
-        [sys.executable, "-m", "irb_drake.cli", "study", "--runs", "1000", "--chunk-size", "25", "--workers", "2",
-         "--out", str(tmp_path / "study")],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "irb_drake.cli",
+            "study",
+            "--runs",
+            "1000",
+            "--chunk-size",
+            "25",
+            "--workers",
+            "2",
+            "--out",
+            str(tmp_path / "study"),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         first = proc.stderr.readline()  # the first tenth of the runs is done: the workers are at work
         assert first.startswith("study ["), first

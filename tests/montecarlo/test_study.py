@@ -29,8 +29,9 @@ from irb_drake.montecarlo.study import STUDY_CONTENTS, prepare_out_dir, run_stud
 
 from .conftest import STUDY
 
-SPEC = StudySpec(seed=0, runs=8, chunk_size=2, parameters=DEFAULT_PARAMETERS, batch_schemes=("dls", "wdls"),
-                 diagram_every=0)  # fmt: skip
+SPEC = StudySpec(
+    seed=0, runs=8, chunk_size=2, parameters=DEFAULT_PARAMETERS, batch_schemes=("dls", "wdls"), diagram_every=0
+)
 
 
 def _ledger(out) -> list[dict]:
@@ -63,8 +64,7 @@ def test_a_chunk_that_finishes_after_another_study_took_the_folder_writes_nothin
 def test_resume_records_the_chunks_that_finished_unrecorded_and_drops_duplicates(tmp_path, capsys, study):
     out = study
     records = {r["chunk"]: r for r in _ledger(out)}
-    (out / "chunks.jsonl").write_text("".join(json.dumps(records[c]) + "\n" for c in (1, 1, 3))
-                                      + '{"chunk": 2, "fi')  # fmt: skip
+    (out / "chunks.jsonl").write_text("".join(json.dumps(records[c]) + "\n" for c in (1, 1, 3)) + '{"chunk": 2, "fi')
     assert main([*STUDY, "--out", str(out), "--resume"]) == 0
     err = capsys.readouterr().err
     assert "note: recorded 2 chunks that finished after their invocation stopped" in err
@@ -189,8 +189,10 @@ def test_a_diagram_scheme_whose_library_is_missing_is_said_to_be_left_out(tmp_pa
     if not missing:
         pytest.skip("every Diagram scheme's library loads here")
     out = tmp_path / "s"
-    assert main(["study", "--runs", "3", "--chunk-size", "3", "--diagram-every", "1", "--no-progress",
-                 "--out", str(out)]) == 0  # fmt: skip
+    assert (
+        main(["study", "--runs", "3", "--chunk-size", "3", "--diagram-every", "1", "--no-progress", "--out", str(out)])
+        == 0
+    )
     err = capsys.readouterr().err
     for name in missing:
         assert f"note: {name} is left out of the Diagram subsample: its library cannot be loaded (" in err
