@@ -33,6 +33,7 @@ def cmd_study(args) -> int:
     docs = docs_dir(args)
     owned = args.out is None
     out_dir = Path("runs") / "study" if owned else Path(args.out)
+    machine = machine_description()  # before the folder is made: what runs between the two is only the notes
     place = prepare_out_dir(out_dir, spec, resume=args.resume, force=args.force, owned=owned, command=args.command_line)
     for note in place.notes:
         print(note, file=sys.stderr)
@@ -40,7 +41,7 @@ def cmd_study(args) -> int:
         result = run_study(
             spec,
             place,
-            machine=machine_description(),
+            machine=machine,
             workers=workers,
             scheduler=scheduler,
             connect_timeout_s=timeout,

@@ -215,9 +215,10 @@ def run_study(
     given = {"connect_timeout_s": connect_timeout_s, "wait_for_workers_s": wait_for_workers_s}
     options = {name: value for name, value in given.items() if value is not None}
     work = place.work_dir
-    index = start_execution(work, command, machine)
-    recorded = len(read_ledger(work))
-    try:
+    index, recorded = None, 0
+    try:  # from the first step: an interrupt at any point leaves no new, empty study behind
+        index = start_execution(work, command, machine)
+        recorded = len(read_ledger(work))
         execution = run_chunks(
             spec, work, workers=workers, scheduler=scheduler, progress=progress, on_chunk=on_chunk, **options
         )
@@ -227,10 +228,12 @@ def run_study(
         if work != place.out_dir:
             publish_tree(work, place.out_dir, replace=True)
     except BaseException as err:
-        with contextlib.suppress(Exception):
-            ran = [r["chunk"] for r in read_ledger(work)[recorded:]]
-            status = "interrupted" if isinstance(err, KeyboardInterrupt | interrupts.Terminated) else "failed"
-            finish_execution(work, index, status, chunks_run=len(ran), runs_run=sum(spec.chunk_runs(c) for c in ran))
+        if index is not None:  # the invocation was recorded: say how it ended
+            with contextlib.suppress(Exception):
+                ran = [r["chunk"] for r in read_ledger(work)[recorded:]]
+                status = "interrupted" if isinstance(err, KeyboardInterrupt | interrupts.Terminated) else "failed"
+                runs = sum(spec.chunk_runs(c) for c in ran)
+                finish_execution(work, index, status, chunks_run=len(ran), runs_run=runs)
         _abandon(place)
         raise
     finally:
