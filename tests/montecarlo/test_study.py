@@ -199,3 +199,27 @@ def test_a_diagram_scheme_whose_library_is_missing_is_said_to_be_left_out(tmp_pa
         assert (
             f"`{name}`" in (out / "study.md").read_text().split("Left out of the Diagram subsample")[1].split("\n")[0]
         )
+
+
+@pytest.mark.parametrize("step", ["start_execution", "read_ledger"])
+def test_an_interrupt_at_a_new_studys_first_step_leaves_no_folder(tmp_path, monkeypatch, step):
+    """Fails before the fix: the invocation's record and the ledger were read before the study's clean-up was in
+    place, so a Ctrl-C there left a new folder with no chunk (which ``--resume`` then had to be told about)."""
+    import irb_drake.montecarlo.study as study_module
+
+    calls = []
+    original = getattr(study_module, step)
+
+    def interrupted(*args, **kwargs):  # Ctrl-C, once, at this step's first call
+        calls.append(step)
+        if len(calls) == 1:
+            raise KeyboardInterrupt
+        return original(*args, **kwargs)
+
+    out = tmp_path / "s"
+    place = prepare_out_dir(out, SPEC, resume=False, force=False, owned=False, command="irb-drake study")
+    assert (out / "study.json").is_file()
+    monkeypatch.setattr(study_module, step, interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_study(SPEC, place, machine=machine_description(), workers=None, progress=False)
+    assert not out.exists()
