@@ -12,7 +12,7 @@ from irb_drake.control.estimator import SingularValueEstimate, estimate_step
 from irb_drake.control.estimator import estimate_from_svd as _estimate_from_svd
 from irb_drake.control.linalg import cholesky_solve, cholesky_upper, normal_equations
 from irb_drake.control.saturation import saturate_increments
-from irb_drake.loop.scheme import DampedLeastSquares, cycle_of, telemetry_size
+from irb_drake.loop.ik_step import DampedLeastSquares, cycle_of, telemetry_size
 from irb_drake.model.joint_limits import joint_limits
 from irb_drake.model.kinematics import IRB2000_KINEMATICS
 from irb_drake.model.robot import CONTROL_PERIOD_S
@@ -62,7 +62,7 @@ def update_estimate(G: np.ndarray, est: np.ndarray, lambda2: float, track_sigma5
 
 
 def one_cycle(q, p_d, R_d, v_d, estimate, settings, model=IRB2000_KINEMATICS, period_s=CONTROL_PERIOD_S) -> IKCycle:
-    """One step of the paper's scheme (:class:`~irb_drake.loop.scheme.DampedLeastSquares`) for ``model``, viewed."""
+    """One step of the paper's scheme (:class:`~irb_drake.loop.ik_step.DampedLeastSquares`) for ``model``, viewed."""
     scheme = DampedLeastSquares(settings, model, period_s)
     telemetry = np.empty(telemetry_size(scheme))
     scheme.step(q, p_d, R_d, v_d, estimate, telemetry)

@@ -107,7 +107,7 @@ def test_comparison_runs_every_scheme_and_writes_its_report(tmp_path):
 
 
 def test_velocity_law_controller_calls_its_law_once_per_cycle():
-    from irb_drake.loop.scheme import VelocityLaw
+    from irb_drake.loop.ik_step import VelocityLaw
     from irb_drake.model.kinematics import IRB2000_KINEMATICS
     from irb_drake.systems import IKController
 

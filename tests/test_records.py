@@ -11,7 +11,7 @@ import pytest
 from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle
 from irb_drake.io.parameters import IKParameters
-from irb_drake.loop.scheme import DampedLeastSquares, VelocityLaw, telemetry_size
+from irb_drake.loop.ik_step import DampedLeastSquares, VelocityLaw, telemetry_size
 from irb_drake.model.arm import compiled_arm
 from irb_drake.model.joint_limits import JointLimits, joint_limits
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, kinematics

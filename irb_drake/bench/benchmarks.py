@@ -4,7 +4,7 @@ Measured in one process, on the configurations of a Trajectory 1 run:
 
 * per control cycle (kinematics + Jacobian + weighting + DLS solve + both
   estimates + limiting): the compiled cycle as the LeafSystem calls it
-  (:class:`irb_drake.loop.scheme.DampedLeastSquares`' ``step``, through its Python wrapper), the
+  (:class:`irb_drake.loop.ik_step.DampedLeastSquares`' ``step``, through its Python wrapper), the
   compiled closed-loop step alone (:func:`irb_drake.loop.closed_loop.closed_loop_step`),
   the same cycle for any arm, as its LeafSystem calls it (the IRb 2000's URDF through
   :class:`~irb_drake.model.plant_kinematics.PlantKinematics`, whose compiled serial chain,
@@ -89,7 +89,7 @@ def bench_cycle(repeats: int = 20) -> dict:
     from irb_drake.control.cycle import start_estimate
     from irb_drake.io.servo_spec import IDEAL_SERVO
     from irb_drake.loop.closed_loop import closed_loop_step
-    from irb_drake.loop.scheme import DampedLeastSquares, telemetry_size
+    from irb_drake.loop.ik_step import DampedLeastSquares, telemetry_size
     from irb_drake.model.arm import compiled_arm
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.model.kinematics import kinematics

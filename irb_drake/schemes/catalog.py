@@ -2,7 +2,7 @@
 
 All run in the same Diagram (trajectory source, controller, servo) and see the case's epsilon and lambda_max
 where they have such parameters.  Every module of :mod:`irb_drake.schemes` that defines ``SCHEMES`` (a tuple
-of :class:`Scheme`) and ``RANK`` (where its schemes come in the list) adds its schemes here: adding a scheme is
+of :class:`CatalogEntry`) and ``RANK`` (where its schemes come in the list) adds its schemes here: adding a scheme is
 one new module.
 """
 
@@ -16,13 +16,13 @@ from dataclasses import dataclass, replace
 from pydrake.systems.framework import LeafSystem
 
 from irb_drake.io.parameters import IKParameters
-from irb_drake.loop.scheme import Law, VelocityLaw
+from irb_drake.loop.ik_step import Law, VelocityLaw
 from irb_drake.model.kinematics import IRB2000_KINEMATICS
 from irb_drake.systems.ik_controller import IKController
 
 
 @dataclass(frozen=True)
-class Scheme:
+class CatalogEntry:
     name: str
     label: str
     description: str
@@ -52,17 +52,17 @@ class Scheme:
 
 
 def velocity_law_controller(name: str, law: Law, params: IKParameters) -> LeafSystem:
-    """The controller of a resolved-rate law on the IRb 2000 (:class:`~irb_drake.loop.scheme.VelocityLaw`), with
+    """The controller of a resolved-rate law on the IRb 2000 (:class:`~irb_drake.loop.ik_step.VelocityLaw`), with
     the case's feedback gain."""
     return IKController(VelocityLaw(name, law, IRB2000_KINEMATICS, feedback_gain=params.feedback_gain))
 
 
-def _discover() -> dict[str, Scheme]:
+def _discover() -> dict[str, CatalogEntry]:
     import irb_drake.schemes as package
 
     modules = [importlib.import_module(f"{package.__name__}.{m.name}") for m in pkgutil.iter_modules(package.__path__)]
     ranked = sorted((module.RANK, module.__name__, module.SCHEMES) for module in modules if hasattr(module, "SCHEMES"))
-    schemes: dict[str, Scheme] = {}
+    schemes: dict[str, CatalogEntry] = {}
     for _, module_name, entries in ranked:
         for scheme in entries:
             if scheme.name in schemes:
@@ -71,4 +71,4 @@ def _discover() -> dict[str, Scheme]:
     return schemes
 
 
-SCHEMES: dict[str, Scheme] = _discover()
+SCHEMES: dict[str, CatalogEntry] = _discover()

@@ -21,7 +21,7 @@ from pydrake.systems.framework import LeafSystem
 from irb_drake.io.parameters import IKParameters
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000, RobotTable
 from irb_drake.model.urdf import add_irb2000
-from irb_drake.schemes.catalog import Scheme, velocity_law_controller
+from irb_drake.schemes.catalog import CatalogEntry, velocity_law_controller
 
 
 class DrakeDifferentialIK:
@@ -56,7 +56,7 @@ def _controller(params: IKParameters) -> LeafSystem:
 
 RANK = 10
 SCHEMES = (
-    Scheme(
+    CatalogEntry(
         "drake-diffik",
         "Drake DifferentialIK (QP)",
         "DoDifferentialInverseKinematics: largest feasible scaling of v within speed and position limits",

@@ -25,7 +25,7 @@ from pydrake.systems.framework import LeafSystem
 from irb_drake.io.parameters import IKParameters
 from irb_drake.model.robot import IRB2000, RobotTable
 from irb_drake.model.urdf import dh_joint_origin
-from irb_drake.schemes.catalog import Scheme, velocity_law_controller
+from irb_drake.schemes.catalog import CatalogEntry, velocity_law_controller
 
 DEBIAN_DIST_PACKAGES = Path("/usr/lib/python3/dist-packages")
 
@@ -112,7 +112,7 @@ def _controller(params: IKParameters) -> LeafSystem:
 
 RANK = 20
 SCHEMES = (
-    Scheme(
+    CatalogEntry(
         "kdl-wdls",
         "Orocos KDL ChainIkSolverVel_wdls",
         "KDL's weighted DLS through PyKDL, eps and lambda of the case",

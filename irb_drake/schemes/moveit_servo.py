@@ -25,7 +25,7 @@ from pydrake.systems.framework import LeafSystem
 
 from irb_drake.io.parameters import IKParameters
 from irb_drake.model.kinematics import jacobian
-from irb_drake.schemes.catalog import Scheme, velocity_law_controller
+from irb_drake.schemes.catalog import CatalogEntry, velocity_law_controller
 
 LOWER_THRESHOLD = 17.0
 HARD_STOP_THRESHOLD = 30.0
@@ -86,13 +86,13 @@ def _arm_scaled_controller(params: IKParameters) -> LeafSystem:
 
 RANK = 30
 SCHEMES = (
-    Scheme(
+    CatalogEntry(
         "moveit-servo",
         "MoveIt Servo scaling (re-implemented)",
         "J^+ v scaled down as cond(J) goes from 17 to 30 (re-implemented from the documentation)",
         _controller,
     ),
-    Scheme(
+    CatalogEntry(
         "moveit-servo-arm",
         "MoveIt Servo scaling, thresholds for this arm",
         "as above with thresholds 55 and 220: sigma6 = 0.04 and 0.01 at the arm's sigma1 of about 2.2",

@@ -7,7 +7,7 @@ from pydrake.systems.framework import LeafSystem
 
 from irb_drake.io.integrator_parameters import DROP_IN_IK
 from irb_drake.io.parameters import IKParameters
-from irb_drake.schemes.catalog import Scheme
+from irb_drake.schemes.catalog import CatalogEntry
 from irb_drake.systems.damped_least_squares_ik import DampedLeastSquaresIK
 
 RANK = 0
@@ -15,11 +15,11 @@ RANK = 0
 _DROP_IN_LAW = ("scheme", "estimator", "shaped_feedback", "limit_handling")
 
 
-def _dls(name: str, label: str, description: str, **changes) -> Scheme:
+def _dls(name: str, label: str, description: str, **changes) -> CatalogEntry:
     def make(params: IKParameters) -> LeafSystem:
         return DampedLeastSquaresIK(scheme.parameters(params))
 
-    scheme = Scheme(name, label, description, make, changes)
+    scheme = CatalogEntry(name, label, description, make, changes)
     return scheme
 
 

@@ -26,7 +26,7 @@ from pydrake.systems.framework import LeafSystem
 from irb_drake.io.parameters import IKParameters
 from irb_drake.model.kinematics import jacobian
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
-from irb_drake.schemes.catalog import Scheme, velocity_law_controller
+from irb_drake.schemes.catalog import CatalogEntry, velocity_law_controller
 
 GAMMA_MAX_RAD = float(IRB2000.speed_limits.max() * CONTROL_PERIOD_S)
 BLOCKS = (slice(0, 3), slice(3, 6))
@@ -65,7 +65,7 @@ def _controller(params: IKParameters) -> LeafSystem:
 
 RANK = 40
 SCHEMES = (
-    Scheme(
+    CatalogEntry(
         "sdls",
         "selectively damped LS (Buss and Kim 2005)",
         "per-singular-component clamping of the joint step",

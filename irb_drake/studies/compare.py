@@ -27,7 +27,7 @@ from irb_drake.io.cases import BUILTIN_CASES, Case, step_count
 from irb_drake.model.kinematics import kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
 from irb_drake.motion.blended_line import desired_motion
-from irb_drake.schemes.catalog import SCHEMES, Scheme
+from irb_drake.schemes.catalog import SCHEMES, CatalogEntry
 from irb_drake.sim.builders import DESIRED_MOTION_PORTS, add_case_trajectory_and_loop, add_loggers, collect_logs
 
 #: The compared trajectories: the paper's two, the DLS parameters of its cases, no feedback.
@@ -44,7 +44,7 @@ _LOGS = {
 
 @dataclass
 class SchemeRun:
-    scheme: Scheme
+    scheme: CatalogEntry
     case: Case
     logs: dict[str, np.ndarray] | None
     metrics: dict | None
@@ -81,7 +81,7 @@ def scheme_metrics(case: Case, logs: dict[str, np.ndarray], compute_times_s, per
     }
 
 
-def simulate_scheme(case: Case, scheme: Scheme, *, period_s: float = CONTROL_PERIOD_S) -> dict[str, np.ndarray]:
+def simulate_scheme(case: Case, scheme: CatalogEntry, *, period_s: float = CONTROL_PERIOD_S) -> dict[str, np.ndarray]:
     """The logs of ``case`` run with ``scheme``'s controller in the Diagram; ImportError if its library is missing."""
     controller = scheme.make(case.ik)
     builder = DiagramBuilder()
@@ -96,7 +96,7 @@ def simulate_scheme(case: Case, scheme: Scheme, *, period_s: float = CONTROL_PER
     return collect_logs(loggers, simulator.get_context())
 
 
-def run_scheme(case: Case, scheme: Scheme, *, period_s: float = CONTROL_PERIOD_S) -> SchemeRun:
+def run_scheme(case: Case, scheme: CatalogEntry, *, period_s: float = CONTROL_PERIOD_S) -> SchemeRun:
     """Simulate ``case`` with ``scheme``'s controller; a scheme whose library is missing is skipped."""
     try:
         logs = simulate_scheme(case, scheme, period_s=period_s)
@@ -137,7 +137,7 @@ def controller_times_s(controller, case: Case, logs: dict[str, np.ndarray]) -> n
 
 def run_comparison(
     trajectories: dict[str, Case] = TRAJECTORIES,
-    schemes: Iterable[Scheme] = SCHEMES.values(),
+    schemes: Iterable[CatalogEntry] = SCHEMES.values(),
     progress: Callable[[str], None] = print,
 ) -> dict[str, list[SchemeRun]]:
     """Every scheme on every trajectory, one progress line per run."""

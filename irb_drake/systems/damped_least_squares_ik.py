@@ -6,7 +6,7 @@ from pydrake.systems.framework import Context
 
 from irb_drake.control.estimator import SingularValueEstimate
 from irb_drake.io.parameters import IKParameters
-from irb_drake.loop.scheme import DampedLeastSquares
+from irb_drake.loop.ik_step import DampedLeastSquares
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.systems.ik_controller import IKController

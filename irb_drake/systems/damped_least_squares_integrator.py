@@ -19,7 +19,7 @@ from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle
 from irb_drake.io.integrator_parameters import DampedLeastSquaresParameters
 from irb_drake.io.parameters import IKParameters
-from irb_drake.loop.scheme import DampedLeastSquares, cycle_of, telemetry_size
+from irb_drake.loop.ik_step import DampedLeastSquares, cycle_of, telemetry_size
 from irb_drake.loop.tracking_status import (
     IKStatus,
     error_in_tolerances,

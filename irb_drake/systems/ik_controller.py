@@ -1,11 +1,11 @@
-"""IKController: any inverse-kinematics scheme (:mod:`irb_drake.loop.scheme`) as a LeafSystem."""
+"""IKController: any inverse-kinematics scheme (:mod:`irb_drake.loop.ik_step`) as a LeafSystem."""
 
 from __future__ import annotations
 
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
 from irb_drake.control.cycle import IKCycle
-from irb_drake.loop.scheme import IKScheme, cycle_of, telemetry_size
+from irb_drake.loop.ik_step import IKStep, cycle_of, telemetry_size
 from irb_drake.systems._cycle_ports import declare_cycle_ports, declare_weight_port
 
 
@@ -27,7 +27,7 @@ class IKController(LeafSystem):
     other ports and the update read it there, which costs fewer calls from Drake into Python than a cache entry.
     """
 
-    def __init__(self, scheme: IKScheme):
+    def __init__(self, scheme: IKStep):
         super().__init__()
         self.set_name(scheme.name)
         self.scheme = scheme

@@ -1,4 +1,4 @@
-"""An inverse-kinematics scheme: one step per control period, whatever the scheme.
+"""An inverse-kinematics step (:class:`IKStep`): what a controller does once per control period, whatever its law.
 
 At sample ``t_k`` a scheme takes the measured joint angles ``q`` (n,) [rad], the desired pose ``p_d`` (3,) [m],
 ``R_d`` (3, 3) and velocity ``v_d`` (6,) [m/s; rad/s] of the end-effector frame in the base frame, and the state
@@ -39,7 +39,7 @@ from irb_drake.model.robot import CONTROL_PERIOD_S
 Step = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]
 
 
-class IKScheme(Protocol):
+class IKStep(Protocol):
     """What :class:`~irb_drake.systems.IKController` needs of a scheme."""
 
     name: str
@@ -62,12 +62,12 @@ class IKScheme(Protocol):
         ...
 
 
-def telemetry_size(scheme: IKScheme) -> int:
+def telemetry_size(scheme: IKStep) -> int:
     """Length of a scheme's telemetry vector."""
     return layout.result_size(scheme.num_joints) + scheme.state_size
 
 
-def cycle_of(scheme: IKScheme, telemetry: np.ndarray) -> IKCycle:
+def cycle_of(scheme: IKStep, telemetry: np.ndarray) -> IKCycle:
     """The named view of a scheme's telemetry vector: the cycle's result, and ``estimate`` its next state."""
     size = layout.result_size(scheme.num_joints)
     return IKCycle(telemetry[:size], telemetry[size:], scheme.num_joints, scheme.period_s)
