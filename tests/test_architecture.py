@@ -114,3 +114,14 @@ def test_the_oracle_tests_pass_on_the_uncompiled_sources(tmp_path):
     done = subprocess.run(command, cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     assert re.search(r"\b\d{2,} passed\b", done.stdout.splitlines()[-1]), done.stdout[-500:]
+
+
+def test_mypy_with_the_projects_settings_reports_code_after_a_return(tmp_path):
+    (tmp_path / "dead.py").write_text("def f(x: int) -> int:\n    return x\n    print(x)\n")
+    checked = subprocess.run(
+        [sys.executable, "-m", "mypy", "--config-file", str(REPO / "pyproject.toml"), str(tmp_path / "dead.py")],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert "dead.py:3: error: Statement is unreachable" in checked.stdout, checked.stdout
