@@ -69,8 +69,8 @@ def _on_signal(signum, frame) -> None:
 def check() -> None:
     """Raise the signal received, if any (again, where the first exception was swallowed), in the main thread,
     where the command runs; other threads (an in-process study's chunks under way, which finish and are recorded
-    after a Ctrl-C) go on."""
-    if _received is not None and threading.current_thread() is threading.main_thread():
+    after a Ctrl-C) go on; nothing within a :func:`deferred` block, the clean-up after the first."""
+    if _received is not None and not _deferring and threading.current_thread() is threading.main_thread():
         _raise(_received)
 
 

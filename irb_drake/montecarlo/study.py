@@ -228,13 +228,14 @@ def run_study(
         if work != place.out_dir:
             publish_tree(work, place.out_dir, replace=True)
     except BaseException as err:
-        if index is not None:  # the invocation was recorded: say how it ended
-            with contextlib.suppress(Exception):
-                ran = [r["chunk"] for r in read_ledger(work)[recorded:]]
-                status = "interrupted" if isinstance(err, KeyboardInterrupt | interrupts.Terminated) else "failed"
-                runs = sum(spec.chunk_runs(c) for c in ran)
-                finish_execution(work, index, status, chunks_run=len(ran), runs_run=runs)
-        _abandon(place)
+        with interrupts.deferred():  # the record and the clean-up finish, whatever the signal that stopped the run
+            if index is not None:  # the invocation was recorded: say how it ended
+                with contextlib.suppress(Exception):
+                    ran = [r["chunk"] for r in read_ledger(work)[recorded:]]
+                    status = "interrupted" if isinstance(err, KeyboardInterrupt | interrupts.Terminated) else "failed"
+                    runs = sum(spec.chunk_runs(c) for c in ran)
+                    finish_execution(work, index, status, chunks_run=len(ran), runs_run=runs)
+            _abandon(place)
         raise
     finally:
         if place.lock is not None:

@@ -223,3 +223,41 @@ def test_an_interrupt_at_a_new_studys_first_step_leaves_no_folder(tmp_path, monk
     with pytest.raises(KeyboardInterrupt):
         run_study(SPEC, place, machine=machine_description(), workers=None, progress=False)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("chunks_before", [0, 1])
+def test_a_real_ctrl_c_is_recorded_and_a_new_study_without_chunks_removed(tmp_path, chunks_before):
+    """Fails before the fix: the signal, recorded by the command's handler, was raised again by the first write of
+    the clean-up (the invocation's record), so that neither the record nor the removal of an empty new study ran."""
+    import os
+    import signal
+
+    from irb_drake import interrupts
+
+    out = tmp_path / "s"
+    place = prepare_out_dir(out, SPEC, resume=False, force=False, owned=False, command="first")
+
+    def stop(chunk, client):
+        if len(_ledger(out)) > chunks_before or not chunks_before:
+            os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C, through the command's handler
+
+    with interrupts.handled(), pytest.raises(KeyboardInterrupt):
+        if chunks_before:
+            run_study(SPEC, place, machine=machine_description(), progress=False, on_chunk=stop, command="first")
+        else:
+            import irb_drake.montecarlo.study as study_module
+
+            def interrupted_run(*args, **kwargs):
+                os.kill(os.getpid(), signal.SIGINT)
+                raise AssertionError("the signal raises first")
+
+            original, study_module.run_chunks = study_module.run_chunks, interrupted_run
+            try:
+                run_study(SPEC, place, machine=machine_description(), progress=False, command="first")
+            finally:
+                study_module.run_chunks = original
+    if chunks_before:
+        executions = json.loads((out / "executions.json").read_text())
+        assert [e["status"] for e in executions] == ["interrupted"] and executions[0]["chunks_run"] >= 1
+    else:
+        assert not out.exists()
