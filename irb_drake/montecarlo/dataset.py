@@ -9,7 +9,8 @@ scheme.  ``DIR/runs.parquet/GGGGGG/chunk-NNNNNN.parquet`` holds what each run is
 written by whoever ran the chunk (a Dask worker, or this process), beside its place and renamed into it, so a
 file present is complete; a chunk is complete when its runs file and all its schemes' files are there
 (:meth:`StudySpec.chunk_files`).  Each dataset's ``_common_metadata`` holds its whole schema and the provenance;
-``DIR/chunks.jsonl`` records, a line per chunk, the files each task reported (path, rows, SHA-256).
+``DIR/chunks.jsonl`` records, a line per chunk, the files each task reported (path, rows, SHA-256): the ledger
+(:mod:`.ledger`, with ``DIR/executions.json``).
 ``DIR/study.json`` (the manifest) holds the :class:`StudySpec` and the provenance; a study is resumed only into
 a folder whose manifest is the same study, so chunks of different studies never mix.
 """
@@ -55,11 +56,9 @@ PARTITION = "scheme"
 #: Chunk files in one folder at most.
 CHUNKS_PER_FOLDER = 1000
 COMMON_METADATA = "_common_metadata"
-CHUNK_RECORDS = "chunks.jsonl"
 #: The order of a chunk's rows, and of the whole dataset when read.
 ROW_ORDER = [("run", "ascending"), ("engine", "ascending"), ("scheme", "ascending")]
 MANIFEST = "study.json"
-EXECUTIONS = "executions.json"
 #: The key of the provenance in the Parquet files' key-value metadata.
 METADATA_KEY = "irb_drake.study"
 #: Libraries whose versions the provenance records.
@@ -156,7 +155,7 @@ def provenance() -> dict:
         "commit": build["commit"],
         "sources_sha256": build["sources_sha256"],
         "libraries": dict(_libraries()),
-        "created_utc": _now_utc(),
+        "created_utc": now_utc(),
     }
 
 
@@ -466,7 +465,7 @@ def _make_folders_below(root: Path, folder: Path) -> None:
         raise StudyGone(root) from None
 
 
-def _file_record(out_dir: Path, path: Path, rows: int) -> dict:
+def file_record(out_dir: Path, path: Path, rows: int) -> dict:
     """A chunk file's record in the ledger: its path relative to ``out_dir``, its rows and its SHA-256."""
     return {"path": path.relative_to(out_dir).as_posix(), "rows": rows, "sha256": file_sha256(path)}
 
@@ -498,14 +497,8 @@ def write_chunk(out_dir: Path, spec: StudySpec, chunk: int, tables: ChunkTables,
         write_file(
             path, lambda target, contents=contents: pq.write_table(contents, target), before_rename=still_this_study
         )
-        written.append(_file_record(out_dir, path, table.num_rows))
+        written.append(file_record(out_dir, path, table.num_rows))
     return written
-
-
-def record_chunk(out_dir: Path, chunk: int, files: list[dict]) -> None:
-    """Append one chunk's files, as its task reported them, to ``DIR/chunks.jsonl``."""
-    with open(Path(out_dir) / CHUNK_RECORDS, "a", encoding="utf-8") as f:
-        f.write(json.dumps({"chunk": chunk, "files": files}, sort_keys=True) + "\n")
 
 
 def manifest_writer(spec: StudySpec, made_by: dict | None = None, study_id: str | None = None) -> Writer:
@@ -590,123 +583,5 @@ def read_runs(out_dir: Path, spec: StudySpec | None = None) -> pa.Table:
     return table.cast(RUNS_SCHEMA).sort_by([("run", "ascending")])
 
 
-def read_executions(out_dir: Path) -> list[dict]:
-    """The invocations recorded in ``DIR/executions.json`` (none where it is absent)."""
-    path = Path(out_dir) / EXECUTIONS
-    if not path.is_file():
-        return []
-    try:
-        records = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as err:
-        raise InputError("--resume", f"{quote(str(path))} is not a list of executions: {err}") from None
-    if not isinstance(records, list) or not all(isinstance(r, dict) for r in records):
-        raise InputError("--resume", f"{quote(str(path))} is not a list of executions")
-    return records
-
-
-def _write_executions(out_dir: Path, records: list[dict]) -> None:
-    text = json.dumps(records, indent=2, allow_nan=False) + "\n"  # strict JSON: a missing value is null
-    write_file(Path(out_dir) / EXECUTIONS, lambda target: Path(target).write_text(text, encoding="utf-8"))
-
-
-def _finite_or_none(record: dict) -> dict:
-    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in record.items()}
-
-
-def start_execution(out_dir: Path, command: str, machine: dict) -> int:
-    """Record in ``DIR/executions.json`` an invocation that starts now (``status`` "running"); its index there."""
-    records = read_executions(out_dir)
-    records.append(
-        {
-            "command": command,
-            "status": "running",
-            "started_utc": _now_utc(),
-            "where": None,
-            "chunks_run": 0,
-            "runs_run": 0,
-            "wall_s": None,
-            "startup_s": None,
-            "first_chunk_start_s": None,
-            "cpu": machine["cpu"],
-            "cores": machine["cores"],
-        }
-    )
-    _write_executions(out_dir, records)
-    return len(records) - 1
-
-
-def finish_execution(
-    out_dir: Path, index: int, status: str, execution=None, chunks_run: int = 0, runs_run: int = 0
-) -> list[dict]:
-    """Complete invocation ``index`` of ``DIR/executions.json``: its ``status`` ("complete", "interrupted",
-    "failed") and what it ran (its :class:`.execution.ExecutionReport`, or the chunks it recorded); all of them."""
-    records = read_executions(out_dir)
-    record = records[index]
-    record["status"] = status
-    record["ended_utc"] = _now_utc()
-    if execution is not None:
-        record.update(_finite_or_none(asdict(execution)))
-    else:
-        record.update(chunks_run=chunks_run, runs_run=runs_run)
-    _write_executions(out_dir, records)
-    return records
-
-
-def _now_utc() -> str:
+def now_utc() -> str:
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-
-
-def read_ledger(out_dir: Path) -> list[dict]:
-    """The records of ``DIR/chunks.jsonl``, a line each (a last line cut short by a kill is left out)."""
-    path = Path(out_dir) / CHUNK_RECORDS
-    if not path.is_file():
-        return []
-    records = []
-    for line in path.read_text(encoding="utf-8").splitlines():
-        try:
-            record = json.loads(line)
-        except ValueError:
-            continue
-        if isinstance(record, dict) and isinstance(record.get("chunk"), int):
-            records.append(record)
-    return records
-
-
-def chunk_file_records(out_dir: Path, spec: StudySpec, chunk: int) -> list[dict]:
-    """The records of chunk ``chunk``'s files as they are in the dataset (path, rows, SHA-256), as a task reports
-    them."""
-    paths = [runs_path(out_dir, chunk)] + [chunk_path(out_dir, chunk, scheme) for scheme in spec.chunk_files(chunk)]
-    return [_file_record(out_dir, path, pq.read_metadata(path).num_rows) for path in paths]
-
-
-def reconcile_ledger(out_dir: Path, spec: StudySpec) -> list[str]:
-    """Make ``DIR/chunks.jsonl`` cover the dataset exactly, before a resume: one record per complete chunk, in
-    chunk order; a complete chunk that no record names (its task finished after its client stopped) is recorded
-    from its files, and records of chunks that are not complete, or twice, are dropped.  What was done, a line
-    each."""
-    out_dir = Path(out_dir)
-    done = completed_chunks(out_dir, spec)
-    records = read_ledger(out_dir)
-    kept: dict[int, dict] = {}
-    for record in records:
-        if record["chunk"] in done:
-            kept.setdefault(record["chunk"], record)
-    missing = sorted(done - set(kept))
-    for chunk in missing:
-        kept[chunk] = {"chunk": chunk, "files": chunk_file_records(out_dir, spec, chunk)}
-    dropped = len(records) - (len(kept) - len(missing))
-    notes = []
-    if missing:
-        notes.append(
-            f"note: recorded {len(missing)} chunk{'s' * (len(missing) > 1)} that finished after their "
-            "invocation stopped"
-        )
-    if dropped:
-        notes.append(
-            f"note: dropped {dropped} record{'s' * (dropped > 1)} of {CHUNK_RECORDS} that named no complete "
-            "chunk, or one already named"
-        )
-    if missing or dropped or len(records) != len(kept):
-        text = "".join(json.dumps(kept[c], sort_keys=True) + "\n" for c in sorted(kept))
-        write_file(out_dir / CHUNK_RECORDS, text_writer(text))
-    return notes

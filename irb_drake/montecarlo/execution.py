@@ -52,11 +52,11 @@ from irb_drake.montecarlo.dataset import (
     pending_chunks,
     provenance,
     read_study_id,
-    record_chunk,
     write_chunk,
     write_common_metadata,
     write_manifest,
 )
+from irb_drake.montecarlo.ledger import record_chunk
 
 _ADDRESS = re.compile(r"^tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.-]+):(\d{1,5})$")
 

@@ -38,10 +38,10 @@ from irb_drake.montecarlo.dataset import (
     StudySpec,
     chunk_path,
     read_results,
-    record_chunk,
     write_manifest,
 )
 from irb_drake.montecarlo.execution import run_chunks
+from irb_drake.montecarlo.ledger import record_chunk
 
 #: Studies whose duration on a cluster is projected [runs].
 PROJECTED_RUNS = (10**6, 10**8)

@@ -48,22 +48,24 @@ from irb_drake.io.outputs import (
     write_tree,
 )
 from irb_drake.montecarlo.dataset import (
-    CHUNK_RECORDS,
     DATASET_FILES,
-    EXECUTIONS,
     MANIFEST,
     StudySpec,
     check_dataset,
     completed_chunks,
-    finish_execution,
     manifest_writer,
+    read_manifest,
+)
+from irb_drake.montecarlo.execution import PROBE_PATTERN, ExecutionReport, run_chunks
+from irb_drake.montecarlo.ledger import (
+    CHUNK_RECORDS,
+    EXECUTIONS,
+    finish_execution,
     read_executions,
     read_ledger,
-    read_manifest,
     reconcile_ledger,
     start_execution,
 )
-from irb_drake.montecarlo.execution import PROBE_PATTERN, ExecutionReport, run_chunks
 from irb_drake.montecarlo.report import FIGURE_ECDF, FIGURE_KINDS, REPORT, study_writers
 
 #: The file an invocation holds locked while it works on a study folder (it names its holder).

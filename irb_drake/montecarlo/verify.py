@@ -12,14 +12,8 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
-from irb_drake.montecarlo.dataset import (
-    StudySpec,
-    chunk_path,
-    dataset_chunk_files,
-    file_sha256,
-    read_ledger,
-    runs_path,
-)
+from irb_drake.montecarlo.dataset import StudySpec, chunk_path, dataset_chunk_files, file_sha256, runs_path
+from irb_drake.montecarlo.ledger import read_ledger
 
 
 def verify_study(out_dir: Path, spec: StudySpec) -> list[str]:

@@ -18,13 +18,13 @@ from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
 from irb_drake.montecarlo.dataset import (
     StudyGone,
     StudySpec,
-    chunk_file_records,
     completed_chunks,
     manifest_writer,
     read_manifest,
     read_study_id,
     write_chunk,
 )
+from irb_drake.montecarlo.ledger import chunk_file_records
 from irb_drake.montecarlo.study import STUDY_CONTENTS, prepare_out_dir, run_study
 
 from .conftest import STUDY
