@@ -30,7 +30,6 @@ from irb_drake.montecarlo.dataset import (
     METADATA_KEY,
     PLAIN_SCHEMA,
     SCHEMA,
-    StudySpec,
     chunk_path,
     completed_chunks,
     read_results,
@@ -40,6 +39,7 @@ from irb_drake.montecarlo.dataset import (
 )
 from irb_drake.montecarlo.execution import run_chunks
 from irb_drake.montecarlo.report import CONFIDENCE, quantile_interval, quantile_ranks
+from irb_drake.montecarlo.study_spec import StudySpec
 from irb_drake.schemes.catalog import SCHEMES
 
 BATCH = ("dls", "wdls", "pinv")

@@ -1,4 +1,4 @@
-"""The command-line options that define a study (its :class:`.dataset.StudySpec`), checked in one place."""
+"""The command-line options that define a study (its :class:`.study_spec.StudySpec`), checked in one place."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from irb_drake.io.parameters import IKParameters
 from irb_drake.io.validation import check_integer
 
 if TYPE_CHECKING:
-    from irb_drake.montecarlo.dataset import StudySpec
+    from irb_drake.montecarlo.study_spec import StudySpec
 
 #: The study's controller parameters unless given: the paper's Trajectory 1 values, with its feedback gain.
 DEFAULT_PARAMETERS = IKParameters(epsilon=0.04, lambda_max=0.04, w_min=0.1, feedback_gain=12.0)
@@ -100,7 +100,7 @@ def make_study_spec(
     """A study of every batch scheme (and, on the IRb 2000, the Diagram schemes whose libraries load here on the
     subsample), checked as the command line checks its options (``robot``: a TOML file with a ``[robot]``
     table)."""
-    from irb_drake.montecarlo.dataset import StudySpec
+    from irb_drake.montecarlo.study_spec import StudySpec
     from irb_drake.schemes.catalog import SCHEMES
 
     every = check_integer("--diagram-every", diagram_every, minimum=0, maximum=MAX_RUNS)

@@ -47,7 +47,6 @@ from irb_drake.montecarlo.chunk import run_chunk
 from irb_drake.montecarlo.dataset import (
     MANIFEST,
     StudyGone,
-    StudySpec,
     completed_chunks,
     pending_chunks,
     provenance,
@@ -57,6 +56,7 @@ from irb_drake.montecarlo.dataset import (
     write_manifest,
 )
 from irb_drake.montecarlo.ledger import record_chunk
+from irb_drake.montecarlo.study_spec import StudySpec
 
 _ADDRESS = re.compile(r"^tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.-]+):(\d{1,5})$")
 

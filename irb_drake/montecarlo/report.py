@@ -40,15 +40,8 @@ from irb_drake.montecarlo.arm_trajectories import (
 )
 from irb_drake.montecarlo.chunk import study_model
 from irb_drake.montecarlo.cli_options import DIAGRAM_SCHEMES
-from irb_drake.montecarlo.dataset import (
-    DATASET_DIR,
-    PARTITION,
-    RUNS_DIR,
-    RUNS_SCHEMA,
-    SCHEMA,
-    StudySpec,
-    dataset_files,
-)
+from irb_drake.montecarlo.dataset import DATASET_DIR, PARTITION, RUNS_DIR, RUNS_SCHEMA, SCHEMA, dataset_files
+from irb_drake.montecarlo.study_spec import StudySpec
 from irb_drake.montecarlo.trajectories import (
     BLEND_FRACTION,
     DURATION_GRID_S,

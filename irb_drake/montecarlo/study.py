@@ -2,7 +2,7 @@
 
 A study folder holds the study and nothing else (:data:`STUDY_CONTENTS`):
 its marker (:data:`irb_drake.io.outputs.MARKER`), ``DIR/study.json``, which
-names the study (:class:`.dataset.StudySpec`) and is written first,
+names the study (:class:`.study_spec.StudySpec`) and is written first,
 ``DIR/results.parquet``, which fills chunk by chunk (:mod:`.dataset`), ``DIR/chunks.jsonl``, a record of each
 chunk's files,
 ``DIR/executions.json``, which lists each invocation's place, chunks and time,
@@ -50,7 +50,6 @@ from irb_drake.io.outputs import (
 from irb_drake.montecarlo.dataset import (
     DATASET_FILES,
     MANIFEST,
-    StudySpec,
     check_dataset,
     completed_chunks,
     manifest_writer,
@@ -67,6 +66,7 @@ from irb_drake.montecarlo.ledger import (
     start_execution,
 )
 from irb_drake.montecarlo.report import FIGURE_ECDF, FIGURE_KINDS, REPORT, study_writers
+from irb_drake.montecarlo.study_spec import StudySpec
 
 #: The file an invocation holds locked while it works on a study folder (it names its holder).
 LOCK = ".irb-drake-lock"

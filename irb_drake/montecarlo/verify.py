@@ -12,8 +12,9 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
-from irb_drake.montecarlo.dataset import StudySpec, chunk_path, dataset_chunk_files, file_sha256, runs_path
+from irb_drake.montecarlo.dataset import chunk_path, dataset_chunk_files, file_sha256, runs_path
 from irb_drake.montecarlo.ledger import read_ledger
+from irb_drake.montecarlo.study_spec import StudySpec
 
 
 def verify_study(out_dir: Path, spec: StudySpec) -> list[str]:

@@ -17,8 +17,8 @@ from irb_drake.model.plant_kinematics import PlantKinematics
 from irb_drake.montecarlo.arm_lines import kind_measures
 from irb_drake.montecarlo.arm_trajectories import SINGULAR_KINDS, SINGULAR_SIGMA, arm_kinds, draw_arm_trajectory
 from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
-from irb_drake.montecarlo.dataset import StudySpec
 from irb_drake.montecarlo.report import _kinds_sentence
+from irb_drake.montecarlo.study_spec import StudySpec
 from tests.test_drop_in import plant_of
 from tests.test_plant_kinematics import PACKAGES, PANDA, UR5
 

@@ -17,7 +17,6 @@ from irb_drake.montecarlo.chunk import run_chunk
 from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
 from irb_drake.montecarlo.dataset import (
     StudyGone,
-    StudySpec,
     completed_chunks,
     manifest_writer,
     read_manifest,
@@ -26,6 +25,7 @@ from irb_drake.montecarlo.dataset import (
 )
 from irb_drake.montecarlo.ledger import chunk_file_records
 from irb_drake.montecarlo.study import STUDY_CONTENTS, prepare_out_dir, run_study
+from irb_drake.montecarlo.study_spec import StudySpec
 
 from .conftest import STUDY
 

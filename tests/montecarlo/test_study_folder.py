@@ -13,9 +13,10 @@ import pytest
 
 from irb_drake.cli import main
 from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
-from irb_drake.montecarlo.dataset import StudySpec, chunk_path, completed_chunks, read_results, read_runs, runs_path
+from irb_drake.montecarlo.dataset import chunk_path, completed_chunks, read_results, read_runs, runs_path
 from irb_drake.montecarlo.execution import run_chunks
 from irb_drake.montecarlo.study import prepare_out_dir, run_study
+from irb_drake.montecarlo.study_spec import StudySpec
 from tests.io.test_output_places import snapshot
 
 STUDY = ["study", "--runs", "6", "--chunk-size", "2", "--diagram-every", "0", "--no-progress"]
