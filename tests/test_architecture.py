@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parent.parent
 LINT_IMPORTS = Path(sys.executable).parent / "lint-imports"
 
@@ -35,6 +37,7 @@ def test_a_broken_contract_is_reported(tmp_path):
     assert proc.returncode != 0 and "BROKEN" in proc.stdout
 
 
+@pytest.mark.slow
 def test_the_pure_layers_type_check(tmp_path):
     """mypy over the files of ``[tool.mypy]`` in pyproject.toml: the model, the law and the layers between."""
     proc = subprocess.run(
@@ -105,6 +108,7 @@ UNCOMPILED_ORACLES = (
 )
 
 
+@pytest.mark.slow
 def test_the_oracle_tests_pass_on_the_uncompiled_sources(tmp_path):
     """The same ``.py`` files, run as plain Python (``IRB_DRAKE_UNCOMPILED=1``), pass the same oracle tests."""
     from irb_drake.compiled import UNCOMPILED_SWITCH
@@ -116,6 +120,7 @@ def test_the_oracle_tests_pass_on_the_uncompiled_sources(tmp_path):
     assert re.search(r"\b\d{2,} passed\b", done.stdout.splitlines()[-1]), done.stdout[-500:]
 
 
+@pytest.mark.slow
 def test_mypy_with_the_projects_settings_reports_code_after_a_return(tmp_path):
     (tmp_path / "dead.py").write_text("def f(x: int) -> int:\n    return x\n    print(x)\n")
     checked = subprocess.run(

@@ -17,6 +17,9 @@ import pytest
 import irb_drake
 from tests.conftest import free_port
 
+#: Dask processes: seconds each.
+pytestmark = pytest.mark.slow
+
 _DASK = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
 
 

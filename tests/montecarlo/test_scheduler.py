@@ -16,6 +16,9 @@ import irb_drake.sim.simulation
 from irb_drake.cli import main
 from irb_drake.montecarlo.dataset import completed_chunks, read_results
 
+#: Dask processes: seconds each.
+pytestmark = pytest.mark.slow
+
 STUDY = ["study", "--runs", "6", "--chunk-size", "2", "--diagram-every", "0", "--no-progress"]
 
 
