@@ -100,11 +100,9 @@ def _kind_measure(kind, p, J, S, C, V, s, x):
         scale = _point_columns(p, J, x, n - 5, 2, S)
         if scale <= 0.0:
             return 0.0
-        for i in range(3):  # the two rows as columns (3, 2)
+        for i in range(3):  # the two rows as columns (3, 2), in C; S is the SVD's work now
             C[i, 0], C[i, 1] = S[0, i], S[1, i]
-        for i in range(3):
-            S[i, 0], S[i, 1] = C[i, 0], C[i, 1]
-        return _smallest_of(S[:3, :2], C[:3, :2], V[:2, :2], s[:2]) / scale
+        return _smallest_of(C[:3, :2], S[:3, :2], V[:2, :2], s[:2]) / scale
     _foot(p, J, n - 2, n - 1, x)
     scale = _point_columns(p, J, x, 0, n - 2, S)
     if scale <= 0.0:
