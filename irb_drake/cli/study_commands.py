@@ -61,15 +61,14 @@ def cmd_study(args) -> int:
                     file=sys.stderr,
                 )
     if spec.robot is not None:
-        from irb_drake.montecarlo.arm_trajectories import KIND_PROBE_DRAWS, SINGULAR_KINDS
+        from irb_drake.montecarlo.arm_trajectories import KIND_PROBE_DRAWS, lacking_kinds
 
-        for kind in SINGULAR_KINDS:
-            if kind not in spec.kinds:
-                print(
-                    f"note: no {kind} singularity of the arm was found within its joint ranges in "
-                    f"{KIND_PROBE_DRAWS} draws: its runs are left out",
-                    file=sys.stderr,
-                )
+        for kind in lacking_kinds(spec.kinds):
+            print(
+                f"note: no {kind} singularity of the arm was found within its joint ranges in "
+                f"{KIND_PROBE_DRAWS} draws: its runs are left out",
+                file=sys.stderr,
+            )
     e = result.execution
     print(
         f"study: {spec.runs} runs, {result.rows} rows; this invocation ran {e.chunks_run} chunks ({e.runs_run} runs) "

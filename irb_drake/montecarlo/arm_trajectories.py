@@ -52,7 +52,9 @@ from irb_drake.montecarlo.trajectories import (
 
 #: The singular configurations of an arm, each found by its own measure (:func:`.arm_lines.kind_measures`).
 SINGULAR_KINDS = ("wrist", "elbow", "shoulder")
-ARM_KINDS = (*SINGULAR_KINDS, "range limit", "free")
+#: The kinds every arm must have: a joint at a range limit, and a free configuration.
+REGULAR_KINDS = ("range limit", "free")
+ARM_KINDS = (*SINGULAR_KINDS, *REGULAR_KINDS)
 #: A configuration is singular of a kind where sigma6 of J (6, n) plus the kind's measure is below this.
 SINGULAR_SIGMA = 1e-3
 #: A singular configuration is of one kind only: the other kinds' measures are at least this.
@@ -162,6 +164,11 @@ class StudyArm:
         return draw_arm_trajectory(rng, run, self.kinds[run % len(self.kinds)], params, self.model, self.robot)
 
 
+def lacking_kinds(kinds: tuple[str, ...]) -> tuple[str, ...]:
+    """The singular kinds a study's ``kinds`` leave out: those its arm was found not to have."""
+    return tuple(kind for kind in SINGULAR_KINDS if kind not in kinds)
+
+
 def arm_kinds(model, robot: RobotSpec) -> tuple[str, ...]:
     """The kinds of :data:`ARM_KINDS` this arm's runs can be drawn for: each singular kind found within its ranges in
     :data:`KIND_PROBE_DRAWS` draws (of a generator seeded 0; an arm without it, as an elbow whose stretched pose
@@ -180,9 +187,9 @@ def arm_kinds(model, robot: RobotSpec) -> tuple[str, ...]:
             f"no singular configuration of {quote(model.name)} within its joint ranges in "
             f"{KIND_PROBE_DRAWS} draws of each kind",
         )
-    for kind in ARM_KINDS[len(SINGULAR_KINDS) :]:
+    for kind in REGULAR_KINDS:
         draw_arm_trajectory(rng, 0, kind, IKParameters(), model, robot)
-    return (*found, *ARM_KINDS[len(SINGULAR_KINDS) :])
+    return (*found, *REGULAR_KINDS)
 
 
 def draw_arm_trajectory(

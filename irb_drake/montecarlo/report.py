@@ -35,8 +35,8 @@ from irb_drake.montecarlo.arm_trajectories import (
     SEARCH_POINTS,
     SEARCH_SPAN_RAD,
     SEARCH_SWEEPS,
-    SINGULAR_KINDS,
     SINGULAR_SIGMA,
+    lacking_kinds,
 )
 from irb_drake.montecarlo.chunk import study_model
 from irb_drake.montecarlo.cli_options import DIAGRAM_SCHEMES
@@ -677,7 +677,7 @@ def _trajectory_text(spec: StudySpec) -> list[str]:
 
 def _kinds_sentence(spec: StudySpec) -> str:
     """Which singular kinds the arm's runs pass through, and which it was found not to have."""
-    lacking = [kind for kind in SINGULAR_KINDS if kind not in spec.kinds]
+    lacking = lacking_kinds(spec.kinds)
     if not lacking:
         return "The arm has every kind; the runs take them in turn."
     return (
