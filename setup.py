@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import re
 import shutil
 import sys
 import sysconfig
@@ -101,6 +102,44 @@ def _sources() -> list[Extension]:
     ]
 
 
+_CIMPORT = re.compile(
+    r"^from\s+(?:cython\.cimports\.(irb_drake[\w.]*)\s+import|(irb_drake[\w.]*)\s+cimport)\s+(\([^)]*\)|[^\n]*)", re.M
+)
+
+
+def _cimported(path: Path) -> set[Path]:
+    """The ``.pxd`` files that ``path`` (a module's ``.py`` or a ``.pxd``) cimports, in either form
+    (``from cython.cimports.a.b import c``, ``from a.b cimport c``), where ``c`` may be a module of ``a.b``."""
+    found = set()
+    for in_python, in_pxd, names in _CIMPORT.findall(path.read_text()):
+        base = HERE.joinpath(*(in_python or in_pxd).split("."))
+        found |= {base.with_suffix(".pxd")} if base.with_suffix(".pxd").is_file() else set()
+        words = (word.split()[0] for word in names.strip("()").split(",") if word.strip())
+        found |= {base / f"{word}.pxd" for word in words if (base / f"{word}.pxd").is_file()}
+    return found
+
+
+def _depends(source: Path) -> set[Path]:
+    """Every ``.pxd`` a module's C depends on: its own, and what it and they cimport, to the end."""
+    todo, seen = {path for path in (source, source.with_suffix(".pxd")) if path.is_file()}, set()
+    while todo:
+        path = todo.pop()
+        seen.add(path)
+        todo |= _cimported(path) - seen
+    return seen
+
+
+def _drop_stale_c(exts: list[Extension]) -> None:
+    """Delete a module's generated C when a ``.pxd`` it depends on is newer: Cython's own check misses a cimport of
+    a module through its package (``from cython.cimports.irb_drake.control import layout``), and would keep C
+    built against the old ``layout.pxd``."""
+    for ext in exts:
+        source = HERE / ext.sources[0]
+        c_file = source.with_suffix(".c")
+        if c_file.is_file() and any(dep.stat().st_mtime > c_file.stat().st_mtime for dep in _depends(source)):
+            c_file.unlink()
+
+
 def extensions() -> list[Extension]:
     """The extension modules translated to C by Cython (which skips a module whose C is newer than its sources)."""
     from Cython.Build import cythonize
@@ -108,6 +147,7 @@ def extensions() -> list[Extension]:
     _check_toolchain()
     _write_if_changed(HERE / "irb_drake" / "control" / "layout.pxd", _layout_pxd())
     exts = _sources()
+    _drop_stale_c(exts)
     _write_build_record((*(e.name for e in exts), "irb_drake.control.layout"))  # layout.py: the generated layout.pxd
     directives = {
         "language_level": 3,
