@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 import irb_drake.montecarlo.execution
+import irb_drake.montecarlo.study
 import irb_drake.sim.simulation
 from irb_drake.cli import main
 from irb_drake.errors import InputError
