@@ -52,6 +52,14 @@ def orientation_errors(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
     return out.reshape(*R.shape[:-2], 3)
 
 
+def spatial_within(x, translation_bound, rotation_bound):
+    """Whether a spatial vector ``x`` (6,), a velocity or a pose error, has a translation part of norm at most
+    ``translation_bound`` [m/s or m] and a rotation part at most ``rotation_bound`` [rad/s or rad]."""
+    translation = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
+    rotation = sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5])
+    return translation <= translation_bound and rotation <= rotation_bound
+
+
 def feedback_shaping(sigma_hat, epsilon, shaping):
     """``rho`` of eq. 27: 0 for ``sigma_hat <= epsilon``, ``((sigma_hat - epsilon) / (3 epsilon))^2`` up to
     ``4 epsilon``, then 1; without ``shaping`` (an ablation) 1 everywhere."""

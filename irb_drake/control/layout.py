@@ -38,6 +38,12 @@ CYCLE_SETTINGS = (
         "limits by scaling the whole increment; else each joint's increment is clipped after the solve (the paper)",
     ),
     ("posture_task", "bint", "a null-space posture task (n > 6): the vector continues with the posture's fields"),
+    (
+        "descent_at_rest",
+        "bint",
+        "with the target at rest, the increment only as far as it reduces |e|^2, or none "
+        "(irb_drake.loop.closed_loop.descend_at_rest)",
+    ),
 )
 SETTINGS_SIZE = len(CYCLE_SETTINGS)
 #: What follows the settings record in the vector when ``posture_task`` is set (each n values): the nominal posture
@@ -292,9 +298,15 @@ ROW_FREE_VELOCITY = 16
 """The clamping loop's solution for the free joints (n,)."""
 ROW_CORRECTION = 17
 """The weighted feedback correction W K e, shaped along the singular directions (6,)."""
+ROW_TRIAL_MOTION = 18
+"""The descent at rest: the end effector's motion J dq the increment predicts (6,)."""
+ROW_TRIAL_POINT = 19
+"""The descent at rest: the joint angles q + a dq it tries (n,)."""
+ROW_TRIAL_ERROR = 20
+"""The descent at rest: the pose error there (6,)."""
 
 
 def work_shape(n: int) -> tuple[int, int, int]:
     """Shape of the cycle's work space for an arm of ``n`` joints: ``(WORK_SLOTS, D, D)``."""
-    side = max(estimate_size(TASK_SIZE), n, ROW_CORRECTION + 1)
+    side = max(estimate_size(TASK_SIZE), n, ROW_TRIAL_ERROR + 1)
     return (WORK_SLOTS, side, side)

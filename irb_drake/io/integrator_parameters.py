@@ -14,8 +14,11 @@ from irb_drake.model.joint_limits import JointLimits, joint_limits
 from irb_drake.model.robot import CONTROL_PERIOD_S
 
 #: The law of the drop-in when none is given: the paper's DLS with the feedback gain K = 12 1/s of its Trajectory
-#: 1 cases, the feedback shaped along the singular directions only and the joint limits inside the solve.
-DROP_IN_IK = IKParameters(feedback_gain=12.0, shaped_feedback="singular_directions", limit_handling="in_solve")
+#: 1 cases, the feedback shaped along the singular directions only, the joint limits inside the solve, and the
+#: descent at rest (a target out of reach is held still where the arm settles).
+DROP_IN_IK = IKParameters(
+    feedback_gain=12.0, shaped_feedback="singular_directions", limit_handling="in_solve", descent_at_rest=True
+)
 
 
 class DampedLeastSquaresParameters:
@@ -23,7 +26,8 @@ class DampedLeastSquaresParameters:
     ``get_*`` and ``set_*`` as Drake's parameters are.  The defaults (every one of them):
 
     * ``ik``: :data:`DROP_IN_IK`, ``IKParameters(scheme="dls", epsilon=0.04, lambda_max=0.04,
-      feedback_gain=12.0, estimator="two", shaped_feedback="singular_directions", limit_handling="in_solve")``;
+      feedback_gain=12.0, estimator="two", shaped_feedback="singular_directions", limit_handling="in_solve",
+      descent_at_rest=True)``;
     * ``time_step``: 0.012 s (the integrator's ``time_step`` replaces it, as Drake's does);
     * ``joint_position_limits``, ``joint_velocity_limits``: None, the controlled joints' limits of the plant
       (their speed limits, or the integrator's ``speed_limits_rad_s``);

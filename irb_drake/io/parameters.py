@@ -76,6 +76,11 @@ class IKParameters:
     """``"clip"``: each joint's increment is clipped to its speed limit and range after the solve (the paper's
     robot); ``"in_solve"``: the ranges are velocity bounds inside the solve, a joint at its bound leaving it, and
     the speed limits scale the whole increment (beyond the paper)."""
+    descent_at_rest: bool = False
+    """With the target at rest, take each increment only as far as it reduces the pose error ``|e|^2`` as the
+    Jacobian predicts, halving it up to four times (Armijo's rule), and hold still where no such step does.  Out
+    of reach, the arm then settles at a local minimum of the error instead of chattering about it (beyond the
+    paper; :func:`irb_drake.loop.closed_loop.descend_at_rest`)."""
 
     def __post_init__(self):
         check_choice("ik.scheme", self.scheme, SCHEMES)
@@ -88,6 +93,7 @@ class IKParameters:
         check_choice("ik.damping", self.damping, DAMPING_LAWS)
         check_choice("ik.shaped_feedback", self.shaped_feedback, SHAPED_FEEDBACK)
         check_choice("ik.limit_handling", self.limit_handling, LIMIT_HANDLINGS)
+        check_bool("ik.descent_at_rest", self.descent_at_rest)
         if self.weighting is not None:
             check_choice("ik.weighting", self.weighting, tuple(WEIGHTINGS))
             if self.weighting == _default_weighting(self.scheme):  # one form for equal parameters: None
@@ -124,5 +130,6 @@ class IKParameters:
             shape_singular_directions=self.shaped_feedback == "singular_directions",
             limits_in_solve=self.limit_handling == "in_solve",
             posture_task=False,
+            descent_at_rest=self.descent_at_rest,
         )
         return np.array(vector)

@@ -3,6 +3,8 @@ from irb_drake.model.arm cimport Arm
 
 cpdef void arm_kinematics(const double[:] q, Arm arm, double[:] p, double[:, :] R, double[:, :] J,
                           double[:, :, :] work) noexcept nogil
+cpdef void descend_at_rest(const double[:] q, const double[:] p_d, const double[:, :] R_d, Arm arm, double[:] out,
+                          double[:, :, :] work) noexcept nogil
 cpdef void compiled_cycle(const double[:] q, const double[:] p_d, const double[:, :] R_d, const double[:] v_d,
                           const double[:] est, const double[:] settings, Arm arm, double period_s,
                           double[:] est_out, double[:] out, double[:, :, :] work) noexcept nogil

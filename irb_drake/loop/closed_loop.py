@@ -23,6 +23,7 @@ import numpy as np
 from cython.cimports.irb_drake.control import layout as L
 from cython.cimports.irb_drake.control.cycle import dls_cycle, initial_estimate
 from cython.cimports.irb_drake.control.faults import kinematics_point
+from cython.cimports.irb_drake.control.feedback import pose_error, spatial_within
 from cython.cimports.irb_drake.control.linalg import copy_into
 from cython.cimports.irb_drake.control.servo import initial_servo_state, servo_step
 from cython.cimports.irb_drake.model.kinematics import closed_form_kinematics
@@ -37,6 +38,12 @@ from irb_drake.io.cases import Case, step_count
 from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.telemetry import cycle_columns, named_signals
+from irb_drake.loop.tracking_status import (
+    ORIENTATION_TOLERANCE_RAD,
+    POSITION_TOLERANCE_M,
+    REST_RATE_RAD_S,
+    REST_SPEED_M_S,
+)
 from irb_drake.model.arm import Arm, compiled_arm
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
@@ -52,6 +59,67 @@ def arm_kinematics(q, arm, p, R, J, work):
         chain_pose_and_jacobian(
             q, arm.kinds, arm.fixed, arm.axes, arm.tip, p, R, J, work[L.WORK_AXES, :n, :3], work[L.WORK_ORIGINS, :n, :3]
         )
+
+
+#: The descent at rest keeps a step that reduces ``|e|^2`` by at least this fraction of what the Jacobian predicts.
+DESCENT_FRACTION = 0.1
+#: ... trying the whole increment, then half of it, down to this fraction of it.
+SMALLEST_DESCENT_STEP = 1.0 / 16.0
+_DESCENT_FRACTION = cython.declare(cython.double, DESCENT_FRACTION)
+_SMALLEST_DESCENT_STEP = cython.declare(cython.double, SMALLEST_DESCENT_STEP)
+_REST_SPEED_M_S = cython.declare(cython.double, REST_SPEED_M_S)
+_REST_RATE_RAD_S = cython.declare(cython.double, REST_RATE_RAD_S)
+_POSITION_TOLERANCE_M = cython.declare(cython.double, POSITION_TOLERANCE_M)
+_ORIENTATION_TOLERANCE_RAD = cython.declare(cython.double, ORIENTATION_TOLERANCE_RAD)
+
+
+def descend_at_rest(q, p_d, R_d, arm, out, work):
+    """The cycle's increment ``dq`` (in ``out``, its result) toward a target at rest, cut to the largest step
+    ``a dq``, a = 1, 1/2, ... :data:`SMALLEST_DESCENT_STEP`, that reduces ``f = |e|^2`` by at least
+    :data:`DESCENT_FRACTION` of the reduction the Jacobian at ``q`` predicts,
+    ``|e|^2 - |e - a J dq|^2`` (Armijo's rule, with the pose error at ``q + a dq`` from the arm's kinematics); zero
+    where none does.  Each step then lowers the error, so the arm settles where it can lower it no more (the
+    target, or out of reach a local minimum of the error) and holds still there, where the law's own step would
+    overshoot and chatter.  ``work`` is the cycle's work space after the cycle (its Jacobian at ``q``)."""
+    i: cython.Py_ssize_t
+    j: cython.Py_ssize_t
+    n = q.shape[0]
+    start = L.field_start(L.JOINT_INCREMENTS, L.RESULT_FIXED_SIZE, n)
+    dq: cython.double[:] = out[start : start + n]
+    e0: cython.double[:] = out[L.POSE_ERROR : L.POSE_ERROR + 6]
+    J: cython.double[:, :] = work[L.WORK_JACOBIAN, :6, :n]
+    motion: cython.double[:] = work[L.WORK_VECTORS, L.ROW_TRIAL_MOTION, :6]
+    trial: cython.double[:] = work[L.WORK_VECTORS, L.ROW_TRIAL_POINT, :n]
+    e: cython.double[:] = work[L.WORK_VECTORS, L.ROW_TRIAL_ERROR, :6]
+    p: cython.double[:] = work[L.WORK_VECTORS, L.ROW_POSITION, :3]
+    R: cython.double[:, :] = work[L.WORK_ORIENTATION, :3, :3]
+    f0 = 0.0
+    for i in range(6):
+        motion[i] = 0.0
+        for j in range(n):
+            motion[i] += J[i, j] * dq[j]
+        f0 += e0[i] * e0[i]
+    a = 1.0
+    while a >= _SMALLEST_DESCENT_STEP:
+        predicted = f0
+        for i in range(6):
+            predicted -= (e0[i] - a * motion[i]) * (e0[i] - a * motion[i])
+        if predicted > 0.0:
+            for j in range(n):
+                trial[j] = q[j] + a * dq[j]
+            arm_kinematics(trial, arm, p, R, J, work)  # the Jacobian at q is no longer needed
+            pose_error(p, R, p_d, R_d, e)
+            f = 0.0
+            for i in range(6):
+                f += e[i] * e[i]
+            if f0 - f >= _DESCENT_FRACTION * predicted:
+                break
+        a *= 0.5
+    if a < _SMALLEST_DESCENT_STEP:
+        a = 0.0
+    if a != 1.0:
+        for j in range(n):
+            dq[j] *= a
 
 
 def compiled_cycle(q, p_d, R_d, v_d, est, settings, arm, period_s, est_out, out, work):
@@ -70,6 +138,16 @@ def compiled_cycle(q, p_d, R_d, v_d, est, settings, arm, period_s, est_out, out,
     kinematics_point(q, arm.limits, point)
     arm_kinematics(point, arm, p, R, J, work)
     dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, arm.limits, period_s, est_out, out, work)
+    # the descent at rest, toward a target not reached (within the tolerances, the feedback and a posture's
+    # null-space motion go on as they are)
+    e: cython.double[:] = out[L.POSE_ERROR : L.POSE_ERROR + 6]
+    if (
+        L.settings_record(settings).descent_at_rest
+        and out[L.FAULT] == 0.0
+        and spatial_within(v_d, _REST_SPEED_M_S, _REST_RATE_RAD_S)
+        and not spatial_within(e, _POSITION_TOLERANCE_M, _ORIENTATION_TOLERANCE_RAD)
+    ):
+        descend_at_rest(q, p_d, R_d, arm, out, work)
 
 
 def closed_loop_step(

@@ -22,6 +22,8 @@ from enum import IntEnum
 
 import numpy as np
 
+from irb_drake.control.feedback import spatial_within
+
 #: An end effector within this distance of its target has reached it [m].
 POSITION_TOLERANCE_M = 1e-3
 #: ... and within this angle [rad] (the size of ``e_o`` of eq. 26, sin of the angle).
@@ -55,10 +57,16 @@ def start_stall_state() -> np.ndarray:
     return np.array([np.inf, 0.0, 0.0])
 
 
+#: A target at rest moves by less than one tolerance per :data:`STALL_TIME_S`: slower than this [m/s] ...
+REST_SPEED_M_S = POSITION_TOLERANCE_M / STALL_TIME_S
+#: ... and turns slower than this [rad/s].
+REST_RATE_RAD_S = ORIENTATION_TOLERANCE_RAD / STALL_TIME_S
+
+
 def target_at_rest(v_d: np.ndarray) -> bool:
-    """Whether the desired spatial velocity ``v_d`` (6,) [m/s; rad/s] moves the target by less than one tolerance
-    per :data:`STALL_TIME_S`."""
-    return error_in_tolerances(np.asarray(v_d, dtype=float) * STALL_TIME_S) <= 1.0
+    """Whether the desired spatial velocity ``v_d`` (6,) [m/s; rad/s] is that of a target at rest
+    (:data:`REST_SPEED_M_S`, :data:`REST_RATE_RAD_S`)."""
+    return bool(spatial_within(np.asarray(v_d, dtype=float), REST_SPEED_M_S, REST_RATE_RAD_S))
 
 
 def next_stall_state(state: np.ndarray, pose_error: np.ndarray, v_d: np.ndarray, period_s: float) -> np.ndarray:
