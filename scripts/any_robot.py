@@ -40,7 +40,6 @@ from pydrake.trajectories import PiecewisePose
 
 from irb_drake.control.feedback import orientation_errors
 from irb_drake.io.cases import BUILTIN_CASES
-from irb_drake.io.integrator_parameters import DROP_IN_IK, DampedLeastSquaresParameters
 from irb_drake.io.outputs import check_docs_dir, text_writer, write_into
 from irb_drake.io.parameters import IKParameters
 from irb_drake.model.plant_kinematics import PlantKinematics
@@ -51,6 +50,7 @@ from irb_drake.sim.simulation import run_case
 from irb_drake.studies.paper_report import table_cell
 from irb_drake.studies.side_by_side import simulate_side_by_side
 from irb_drake.systems import DampedLeastSquaresIntegrator
+from irb_drake.systems.damped_least_squares_parameters import DROP_IN_IK, DampedLeastSquaresParameters
 
 ROBOTS = Path(str(distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data")))
 PACKAGES = {"example-robot-data": ROBOTS}

@@ -18,12 +18,12 @@ from pydrake.trajectories import PiecewisePose
 
 from irb_drake.control.feedback import orientation_errors
 from irb_drake.io.cases import BUILTIN_CASES
-from irb_drake.io.integrator_parameters import DampedLeastSquaresParameters
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.tracking_status import IKStatus
 from irb_drake.model.urdf import URDF_PATH
 from irb_drake.studies.side_by_side import simulate_side_by_side
 from irb_drake.systems import DampedLeastSquaresIntegrator
+from irb_drake.systems.damped_least_squares_parameters import DampedLeastSquaresParameters
 
 from .test_drop_in import T, plant_of, pose
 from .test_plant_kinematics import PANDA, UR5
@@ -366,7 +366,7 @@ def test_preconditions_raise_with_what_is_wrong():
         DampedLeastSquaresIntegrator(plant, E)
     with pytest.raises(TypeError, match="parameters"):
         DampedLeastSquaresIntegrator(plant, E, T, "fast")
-    with pytest.raises(ValueError, match="needs 6 values"):
+    with pytest.raises(ValueError, match="for 7 positions, the plant has 6"):
         DampedLeastSquaresIntegrator(plant, E, T, DifferentialInverseKinematicsParameters(7, 7))
 
 

@@ -4,6 +4,8 @@ Drake's integrator reports ``DifferentialInverseKinematicsStatus`` and logs "stu
 task velocity down; this controller never refuses a task, so what a user needs to know is whether the end
 effector still closes on its target.  The status, in order of precedence:
 
+* ``FAULT``: the cycle refused its inputs (a non-finite or absurd measurement or target: its fault bit mask,
+  :mod:`irb_drake.control.faults`, is not 0) and held still;
 * ``STALLED``: the target has held still (it moves less than one tolerance per :data:`STALL_TIME_S`), and for
   :data:`STALL_TIME_S` the pose error has stayed above the tolerance (:data:`POSITION_TOLERANCE_M`,
   :data:`ORIENTATION_TOLERANCE_RAD`) and has not shrunk by :data:`PROGRESS_FRACTION`.  An arm that lags behind
@@ -42,6 +44,7 @@ class IKStatus(IntEnum):
     SINGULAR_REGION = 1
     AT_JOINT_LIMIT = 2
     STALLED = 3
+    FAULT = 4
 
 
 def error_in_tolerances(pose_error: np.ndarray) -> float:
@@ -80,8 +83,11 @@ def next_stall_state(state: np.ndarray, pose_error: np.ndarray, v_d: np.ndarray,
     return np.array([best, waited, 1.0 if waited >= STALL_TIME_S else 0.0])
 
 
-def status_of(stall_state: np.ndarray, limited: np.ndarray, sigma6_hat: float, epsilon: float) -> IKStatus:
-    """The status after a cycle: its stall detector's state, its ``command_limited`` flags (n,) and the estimate."""
+def status_of(stall_state: np.ndarray, fault: int, limited: np.ndarray, sigma6_hat: float, epsilon: float) -> IKStatus:
+    """The status after a cycle: its stall detector's state, its fault bit mask, its ``command_limited`` flags (n,)
+    and the estimate."""
+    if fault != 0:
+        return IKStatus.FAULT
     if stall_state[2] > 0.5:
         return IKStatus.STALLED
     if np.any(np.asarray(limited) > 0.5):

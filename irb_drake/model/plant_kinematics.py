@@ -79,11 +79,12 @@ class PlantKinematics:
     ):
         """Parse ``model_file`` and select the joints.
 
-        ``joints``: the controlled joints in order (default: every actuated single-degree-of-freedom joint in
-        model order). ``wrist_joints``: the two joints whose axes span the wrist normal of eq. 23 (default: the
-        fourth- and third-last controlled joints, the first two of a spherical wrist). ``packages`` maps
-        ``package://`` names to folders.  ``position_limits_rad``, one ``[lower, upper]`` per controlled joint,
-        and ``speed_limits_rad_s`` override the model's.  Bad input raises :class:`~irb_drake.errors.InputError`.
+        ``joints``: the controlled joints in order (default: the single-degree-of-freedom joints that move the end
+        effector relative to the base, from the base on: not a hand's fingers, nor another arm).
+        ``wrist_joints``: the two joints whose axes span the wrist normal of eq. 23 (default: the fourth- and
+        third-last controlled joints, the first two of a spherical wrist).  ``packages`` maps ``package://`` names
+        to folders.  ``position_limits_rad``, one ``[lower, upper]`` per controlled joint, and
+        ``speed_limits_rad_s`` override the model's.  Bad input raises :class:`~irb_drake.errors.InputError`.
         """
         path = Path(model_file)
         #: What the model was parsed from: the file, its ``package://`` folders and the base frame.
@@ -217,7 +218,7 @@ class PlantKinematics:
         self._context = plant.CreateDefaultContext() if context is None else context
         if end_effector.index() == base.index():
             raise InputError("robot.end_effector_frame", f"{quote(end_effector.name())} is the base frame itself")
-        names = list(joints) if joints is not None else self._actuated_joints()
+        names = list(joints) if joints is not None else self._path_joints()
         twice = sorted({name for name in names if names.count(name) > 1})
         if twice:
             raise InputError("robot.joints", f"{quote(twice[0])} is listed more than once")
@@ -287,12 +288,32 @@ class PlantKinematics:
         out[self._q_index] = q_rad
         return out
 
-    def _actuated_joints(self) -> list[str]:
-        actuated = {self.plant.get_joint_actuator(i).joint().index() for i in self.plant.GetJointActuatorIndices()}
-        joints = [self.plant.get_joint(i) for i in self.plant.GetJointIndices()]
-        if actuated:
-            joints = [j for j in joints if j.index() in actuated]
-        return [j.name() for j in joints if j.num_positions() == 1 and j.num_velocities() == 1]
+    def _path_joints(self) -> list[str]:
+        """The joints that move the end effector relative to the base: the single-degree-of-freedom joints on the
+        tree's path between their bodies, from the base to the end effector (a hand's fingers are not on it)."""
+        plant = self.plant
+        inboard = {}
+        for index in plant.GetJointIndices():
+            joint = plant.get_joint(index)
+            inboard[joint.child_body().index()] = joint
+        world = plant.world_body().index()
+
+        def up(body) -> list:
+            """The joints from ``body`` toward the world, each with the body on its parent side."""
+            chain, index = [], body.index()
+            while index != world and index in inboard:
+                joint = inboard[index]
+                chain.append(joint)
+                index = joint.parent_body().index()
+            return chain
+
+        from_E, from_A = up(self._end_effector.body()), up(self._base.body())
+        above_A = {j.index() for j in from_A}
+        above_E = {j.index() for j in from_E}
+        path = [j for j in from_A if j.index() not in above_E] + [
+            j for j in reversed(from_E) if j.index() not in above_A
+        ]
+        return [j.name() for j in path if j.num_positions() == 1 and j.num_velocities() == 1]
 
     def _speed_limits(self, joints, override) -> np.ndarray:
         if override is not None:

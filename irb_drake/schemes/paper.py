@@ -5,10 +5,10 @@ from __future__ import annotations
 
 from pydrake.systems.framework import LeafSystem
 
-from irb_drake.io.integrator_parameters import DROP_IN_IK
 from irb_drake.io.parameters import IKParameters
 from irb_drake.schemes.catalog import CatalogEntry
 from irb_drake.systems.damped_least_squares_ik import DampedLeastSquaresIK
+from irb_drake.systems.damped_least_squares_parameters import DROP_IN_IK
 
 RANK = 0
 #: What makes the drop-in's law, as its defaults (``DROP_IN_IK``) set it; the case keeps its own gains and sizes.

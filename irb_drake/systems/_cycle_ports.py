@@ -47,11 +47,13 @@ def declare_cycle_ports(
         system.DeclareVectorOutputPort(name, part.stop - part.start, calc, prerequisites_of_calc=set(prerequisites))
 
 
-def declare_weight_port(system: LeafSystem, state: int, weight_of: Callable[[np.ndarray], float]) -> None:
-    """Declare ``wrist_weight``: w of eq. 24, ``weight_of`` the value of the discrete state group ``state`` (a
-    function of the state alone, not of the inputs)."""
+def declare_weight_port(
+    system: LeafSystem, state_of: Callable[[Context], np.ndarray], weight_of: Callable[[np.ndarray], float]
+) -> None:
+    """Declare ``wrist_weight``: w of eq. 24, ``weight_of`` the controller's state ``state_of(context)`` (a function
+    of the discrete state alone, not of the inputs)."""
 
     def calc(context: Context, out: BasicVector):
-        out.SetFromVector([weight_of(context.get_discrete_state(state).get_value())])
+        out.SetFromVector([weight_of(state_of(context))])
 
     system.DeclareVectorOutputPort("wrist_weight", 1, calc, prerequisites_of_calc={system.xd_ticket()})

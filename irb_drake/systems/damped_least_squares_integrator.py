@@ -17,7 +17,6 @@ from pydrake.systems.framework import BasicVector, Context, DiscreteValues, Leaf
 
 from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle
-from irb_drake.io.integrator_parameters import DampedLeastSquaresParameters
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.ik_step import DampedLeastSquares, cycle_of, telemetry_size
 from irb_drake.loop.tracking_status import (
@@ -28,6 +27,7 @@ from irb_drake.loop.tracking_status import (
     status_of,
 )
 from irb_drake.systems._cycle_ports import declare_cycle_ports, declare_weight_port
+from irb_drake.systems.damped_least_squares_parameters import DampedLeastSquaresParameters
 
 if TYPE_CHECKING:
     from pydrake.multibody.plant import MultibodyPlant
@@ -49,6 +49,23 @@ _WITH_FRAME_A = inspect.Signature(
     [_P("frame_A", _P.POSITIONAL_OR_KEYWORD), _P("frame_E", _P.POSITIONAL_OR_KEYWORD), *_LATER]
 )
 _IN_WORLD = inspect.Signature([_P("frame_E", _P.POSITIONAL_OR_KEYWORD), *_LATER])
+
+
+def _state_groups(sizes: dict[str, int], *, one_group: bool) -> dict[str, tuple[int, slice]]:
+    """Where each field of the state lies: its discrete state group and its place in it.  The fields follow one
+    another in the order of ``sizes``; the first (the positions) is a group of its own unless ``one_group``."""
+    where, group, start = {}, 0, 0
+    for field, size in sizes.items():
+        where[field] = (group, slice(start, start + size))
+        start += size
+        if field == "positions" and not one_group:
+            group, start = 1, 0
+    return where
+
+
+def _frame_name(frame) -> str:
+    name = getattr(frame, "name", None)
+    return repr(name()) if callable(name) else type(frame).__name__
 
 
 def _bind(args: tuple, kwargs: dict) -> inspect.BoundArguments:
@@ -99,11 +116,12 @@ class DampedLeastSquaresIntegrator(LeafSystem):
     Constructed as Drake's integrator, in either of its forms, by position or keyword:
     ``(robot, frame_A, frame_E, time_step, parameters=None, robot_context=None,
     log_only_when_result_state_changes=True)``, or without ``frame_A`` (then the world frame).  ``parameters``
-    are :class:`~irb_drake.io.integrator_parameters.DampedLeastSquaresParameters` (their defaults are listed
-    there), :class:`~irb_drake.io.parameters.IKParameters` (the law, with those defaults for the rest), or Drake's
-    ``DifferentialInverseKinematicsParameters``, whose limits, nominal posture, centering gain and time step
-    are mapped, and what cannot be mapped is logged in one line.  As in Drake, the integrator keeps its own copy
-    (:meth:`get_parameters`, :meth:`get_mutable_parameters`) and its time step is ``time_step``.
+    are :class:`~irb_drake.systems.damped_least_squares_parameters.DampedLeastSquaresParameters` (their defaults
+    are listed there), :class:`~irb_drake.io.parameters.IKParameters` (the law, with those defaults for the
+    rest), or Drake's ``DifferentialInverseKinematicsParameters``, whose limits, nominal posture, centering gain and
+    time step are mapped, and what the law does not use is stored and logged in one line.  As in Drake, the
+    integrator keeps its own copy (:meth:`get_parameters`, :meth:`get_mutable_parameters`), bound to the plant's
+    sizes, and its time step is ``time_step``.
     ``robot_context`` is the plant's context for the kinematics (its held positions stay).  The keywords
     ``joints``, ``wrist_joints`` and ``speed_limits_rad_s`` choose the controlled joints
     (:meth:`~irb_drake.model.plant_kinematics.PlantKinematics.from_plant`).
@@ -143,9 +161,13 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         bound = _bind(args, kwargs).arguments
         frame_A = bound.get("frame_A", robot.world_frame())
         frame_E, time_step = bound["frame_E"], bound["time_step"]
+        for name, frame in (("frame_A", frame_A), ("frame_E", frame_E)):
+            if not hasattr(frame, "GetParentPlant") or frame.GetParentPlant() is not robot:
+                raise ValueError(f"{name} must be a frame of robot, got {_frame_name(frame)} of another plant")
         if frame_E.index() == frame_A.index():
             raise ValueError(f"frame_E must differ from frame_A: both are {frame_E.name()!r}")
-        if not (isinstance(time_step, Real) and np.isfinite(time_step) and time_step > 0):
+        positive = isinstance(time_step, Real) and not isinstance(time_step, bool) and np.isfinite(time_step)
+        if not (positive and time_step > 0):
             raise ValueError(f"time_step must be a positive number of seconds, got {time_step!r}")
         from irb_drake.model.plant_kinematics import PlantKinematics  # MultibodyPlant, loaded when first needed
 
@@ -162,6 +184,7 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         if notes:
             _LOG.warning("DampedLeastSquaresIntegrator: from Drake's parameters, not mapped: %s", "; ".join(notes))
         self._parameters.set_time_step(float(time_step))
+        self._parameters.bind(robot.num_positions(), robot.num_velocities(), self.model.num_joints)
         self._log_every_stall = not bound["log_only_when_result_state_changes"]
         self._frame_A, self._frame_E = frame_A, frame_E
         self._period_s = float(time_step)
@@ -175,17 +198,41 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         self._use_robot_state = self.DeclareAbstractInputPort("use_robot_state", AbstractValue.Make(False))
         self._warned_deprecated = False
 
-        self._positions = self.DeclareDiscreteState(self.model.default_positions)
-        self._estimate = self.DeclareDiscreteState(layout.estimate_size(n))
-        self._previous = self.DeclareDiscreteState(_PREVIOUS_POSE_SIZE)
-        self._last = self.DeclareDiscreteState(layout.result_size(n))
-        self._stall = self.DeclareDiscreteState(start_stall_state())
-        self.DeclareStateOutputPort("joint_positions", self._positions)
+        # The state, as Drake's integrator has it: the positions in a group of their own, and a second group (for
+        # Drake, the last status) that makes the logging of changes possible; or, logging every step, one group,
+        # a difference equation of period time_step (IsDifferenceEquationSystem).
+        sizes = {
+            "positions": nq,
+            "estimate": layout.estimate_size(n),
+            "previous": _PREVIOUS_POSE_SIZE,
+            "last": layout.result_size(n),
+            "stall": len(start_stall_state()),
+        }
+        self._where = _state_groups(sizes, one_group=self._log_every_stall)
+        initial = {"positions": self.model.default_positions, "stall": start_stall_state()}
+        groups = []
+        for group in sorted({g for g, _ in self._where.values()}):
+            value = np.zeros(max(part.stop for g, part in self._where.values() if g == group))
+            for field, (g, part) in self._where.items():
+                if g == group and field in initial:
+                    value[part] = initial[field]
+            groups.append(self.DeclareDiscreteState(value))
+        if not self._log_every_stall:  # the positions are a group of their own
+            self.DeclareStateOutputPort("joint_positions", groups[0])
+        else:
+            self.DeclareVectorOutputPort(
+                "joint_positions",
+                nq,
+                lambda context, out: out.SetFromVector(self._state(context, "positions")),
+                prerequisites_of_calc={self.xd_ticket()},
+            )
 
         state = {self.xd_ticket()}
         first = ("joint_velocity_command", "singular_value_estimates", "damping")
         declare_cycle_ports(self, first, n, self._period_s, self._last_values, state)
-        declare_weight_port(self, self._estimate, lambda estimate: self._scheme.wrist_weight(estimate))
+        declare_weight_port(
+            self, lambda context: self._state(context, "estimate"), lambda e: self._scheme.wrist_weight(e)
+        )
         later = ("feedback_shaping", "fault", "estimate_crossing", "pose_error", "weighting_direction")
         declare_cycle_ports(self, later, n, self._period_s, self._last_values, state)
         self.DeclareVectorOutputPort("status", 1, self._calc_status, prerequisites_of_calc=state)
@@ -204,8 +251,7 @@ class DampedLeastSquaresIntegrator(LeafSystem):
 
     def ForwardKinematics(self, context: Context) -> RigidTransform:
         """``X_AE`` at the integrated positions of ``context``."""
-        q_all = context.get_discrete_state(self._positions).get_value()
-        q = self.model.controlled_positions(q_all)
+        q = self.model.controlled_positions(self._state(context, "positions"))
         X_WA = self.model.frame_pose_in_world(q, self._frame_A)
         return X_WA.inverse() @ self.model.frame_pose_in_world(q, self._frame_E)
 
@@ -246,17 +292,36 @@ class DampedLeastSquaresIntegrator(LeafSystem):
 
     def SetPositions(self, context: Context, positions: np.ndarray) -> None:
         """Set the integrated positions (all the plant's), and restart the estimate from an SVD there."""
-        q_all = np.asarray(positions, dtype=float)
-        context.SetDiscreteState(self._positions, q_all)
+        q_all = np.asarray(positions, dtype=float).reshape(-1)
+        size = self._where["positions"][1].stop - self._where["positions"][1].start
+        if q_all.shape != (size,) or not np.all(np.isfinite(q_all)):
+            raise ValueError(f"positions must be {size} finite values (all the plant's), got {positions!r}")
         q = self.model.controlled_positions(q_all)
-        context.SetDiscreteState(self._estimate, self._scheme.start(q))
-        context.SetDiscreteState(self._previous, np.zeros(_PREVIOUS_POSE_SIZE))
-        context.SetDiscreteState(self._stall, start_stall_state())
+        fields = {
+            "positions": q_all,
+            "estimate": self._scheme.start(q),
+            "previous": np.zeros(_PREVIOUS_POSE_SIZE),
+            "stall": start_stall_state(),
+        }
+        for group in sorted({g for g, _ in self._where.values()}):
+            value = np.array(context.get_discrete_state(group).get_value())
+            for field, (g, part) in self._where.items():
+                if g == group and field in fields:
+                    value[part] = fields[field]
+            context.SetDiscreteState(group, value)
+
+    def _state(self, context: Context, field: str) -> np.ndarray:
+        """A field of the state (a read-only view)."""
+        group, part = self._where[field]
+        return context.get_discrete_state(group).get_value()[part]
+
+    def _set(self, discrete_state: DiscreteValues, field: str, value) -> None:
+        group, part = self._where[field]
+        discrete_state.get_mutable_vector(group).get_mutable_value()[part] = value
 
     def _last_values(self, context: Context) -> np.ndarray:
         """The last step's result, then the estimate: as a controller's telemetry."""
-        xd = context.get_discrete_state
-        return np.concatenate([xd(self._last).get_value(), xd(self._estimate).get_value()])
+        return np.concatenate([self._state(context, "last"), self._state(context, "estimate")])
 
     def last_cycle(self, context: Context) -> IKCycle:
         """The diagnostics of the step that produced the current state (all zero before the first)."""
@@ -264,19 +329,19 @@ class DampedLeastSquaresIntegrator(LeafSystem):
 
     def status(self, context: Context) -> IKStatus:
         """The controller's status after the step that produced the current state."""
-        xd = context.get_discrete_state
         cycle = self.last_cycle(context)
-        sigma6 = layout.read_field(
-            layout.ESTIMATE_FIELDS, "sigma6", xd(self._estimate).get_value(), self.model.num_joints
+        estimate = self._state(context, "estimate")
+        sigma6 = layout.read_field(layout.ESTIMATE_FIELDS, "sigma6", estimate, self.model.num_joints)
+        return status_of(
+            self._state(context, "stall"), cycle.fault, cycle.command_limited, sigma6, self._parameters.get_ik().epsilon
         )
-        return status_of(xd(self._stall).get_value(), cycle.command_limited, sigma6, self._parameters.get_ik().epsilon)
 
     def _calc_status(self, context: Context, out: BasicVector):
         out.SetFromVector([float(self.status(context))])
 
     def _measured(self, context: Context) -> np.ndarray:
         """All the plant's positions the step starts from: measured or integrated."""
-        q_all = context.get_discrete_state(self._positions).get_value()
+        q_all = self._state(context, "positions")
         if self._use_robot_state.HasValue(context) and self._use_robot_state.Eval(context):
             q_all = self._robot_state.Eval(context)[: len(q_all)]
         return np.array(q_all, dtype=float)
@@ -289,31 +354,36 @@ class DampedLeastSquaresIntegrator(LeafSystem):
 
     def _initialize(self, context: Context, discrete_state: DiscreteValues):
         q = self.model.controlled_positions(self._measured(context))
-        discrete_state.set_value(self._estimate, self._scheme.start(q))
+        self._set(discrete_state, "estimate", self._scheme.start(q))
 
     def _update(self, context: Context, discrete_state: DiscreteValues):
         q_all = self._measured(context)
         q = self.model.controlled_positions(q_all)
         X = self._desired(context, q)
         p_d, R_d = np.array(X.translation()), np.array(X.rotation().matrix())
-        previous = context.get_discrete_state(self._previous).get_value()
-        v_d = np.zeros(6)
-        if previous[12] > 0.5:
+        previous = self._state(context, "previous")
+        finite = bool(np.all(np.isfinite(p_d)) and np.all(np.isfinite(R_d)))
+        v_d = np.zeros(6) if finite else np.full(6, np.nan)  # a non-finite target: the law's fault gate refuses it
+        if finite and previous[12] > 0.5:
             v_d[:3] = (p_d - previous[:3]) / self._period_s
             turn = RotationMatrix(R_d @ previous[3:12].reshape(3, 3).T).ToAngleAxis()
             v_d[3:] = turn.axis() * turn.angle() / self._period_s
-        estimate = context.get_discrete_state(self._estimate).get_value()
         scheme = self._scheme_now()
         telemetry = np.empty(telemetry_size(scheme))
-        scheme.step(q, p_d, R_d, v_d, estimate, telemetry)
+        scheme.step(q, p_d, R_d, v_d, self._state(context, "estimate"), telemetry)
         cycle = cycle_of(scheme, telemetry)
-        discrete_state.set_value(self._positions, self.model.with_controlled(q_all, q + cycle.joint_increments))
-        discrete_state.set_value(self._estimate, cycle.estimate)
-        discrete_state.set_value(self._previous, np.concatenate([p_d, R_d.reshape(9), [1.0]]))
-        discrete_state.set_value(self._last, cycle.result)
-        was = context.get_discrete_state(self._stall).get_value()
-        stall = next_stall_state(was, cycle.pose_error, v_d, self._period_s)
-        discrete_state.set_value(self._stall, stall)
+        # Refused inputs (a non-finite measurement or target) hold the state: the positions stay the integrated
+        # ones, and the law has held its estimate; the status says FAULT.
+        if cycle.fault == 0:
+            held = q_all if np.all(np.isfinite(q_all)) else self._state(context, "positions")  # the other joints
+            self._set(discrete_state, "positions", self.model.with_controlled(held, q + cycle.joint_increments))
+        self._set(discrete_state, "estimate", cycle.estimate)
+        if finite:
+            self._set(discrete_state, "previous", np.concatenate([p_d, R_d.reshape(9), [1.0]]))
+        self._set(discrete_state, "last", cycle.result)
+        was = self._state(context, "stall")
+        stall = next_stall_state(was, cycle.pose_error, v_d if finite else np.zeros(6), self._period_s)
+        self._set(discrete_state, "stall", stall)
         self._log_stall(context.get_time(), was[2] > 0.5, stall[2] > 0.5, cycle.pose_error)
 
     def _log_stall(self, time_s: float, was_stalled: bool, stalled: bool, pose_error: np.ndarray) -> None:

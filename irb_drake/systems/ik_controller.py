@@ -43,7 +43,9 @@ class IKController(LeafSystem):
             inputs.add(self.xd_ticket())
         for name in scheme.ports:
             if name == "wrist_weight":
-                declare_weight_port(self, self._state, scheme.wrist_weight)
+                declare_weight_port(
+                    self, lambda context: context.get_discrete_state(self._state).get_value(), scheme.wrist_weight
+                )
             else:
                 declare_cycle_ports(self, (name,), n, scheme.period_s, lambda c: self._telemetry.Eval(c), inputs)
         self._telemetry = self.DeclareVectorOutputPort(

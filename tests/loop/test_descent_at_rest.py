@@ -13,12 +13,12 @@ from pydrake.trajectories import PiecewisePose
 
 from irb_drake.control import layout
 from irb_drake.control.cycle import start_estimate
-from irb_drake.io.integrator_parameters import DROP_IN_IK
 from irb_drake.loop.closed_loop import DESCENT_FRACTION, SMALLEST_DESCENT_STEP, BoundCycle
 from irb_drake.model.arm import compiled_arm
 from irb_drake.model.plant_kinematics import PlantKinematics
 from irb_drake.studies.side_by_side import simulate_side_by_side
 from irb_drake.systems import DampedLeastSquaresIntegrator
+from irb_drake.systems.damped_least_squares_parameters import DROP_IN_IK
 
 from ..systems.test_drop_in_out_of_reach import pose_error
 from ..test_drop_in import plant_of, pose
@@ -52,7 +52,7 @@ def chattering_states(plant, model, X_d, steps: int):
     def keep(k, context):
         own = ours.GetMyContextFromRoot(context)
         q = ours.GetOutputPort("joint_positions").Eval(own)
-        states.append((np.array(q), np.array(own.get_discrete_state(1).get_value())))
+        states.append((np.array(q), np.array(ours.last_cycle(own).estimate)))
 
     simulate_side_by_side(
         PiecewisePose.MakeLinear([0.0, 3.0], [X_d, X_d]), {"ours": ours}, UR5_OUT_OF_REACH_START, 3.0, on_sample=keep
