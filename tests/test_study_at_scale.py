@@ -336,11 +336,16 @@ def test_a_bad_robot_file_is_one_line(tmp_path, capsys):
 
 def test_an_arm_that_is_not_one_serial_chain_is_one_line(tmp_path, capsys):
     """Fails before the fix: the Panda with its fingers (9 joints, not one chain to the hand) reached the compiled
-    drawing, which read the missing compiled arm (a segmentation fault)."""
+    drawing, which read the missing compiled arm (a segmentation fault).  The fingers are listed: by default the
+    Panda's joints are those of its arm."""
     from .test_plant_kinematics import PANDA
 
     path = tmp_path / "panda.toml"
-    path.write_text(f'[robot]\nmodel = "{PANDA}"\nend_effector_frame = "panda_hand"\nbase_frame = "panda_link0"\n')
+    joints = [f"panda_joint{i}" for i in range(1, 8)] + ["panda_finger_joint1", "panda_finger_joint2"]
+    path.write_text(
+        f'[robot]\nmodel = "{PANDA}"\nend_effector_frame = "panda_hand"\nbase_frame = "panda_link0"\n'
+        f"joints = {joints!r}\n".replace("'", '"')
+    )
     code = main(["study", "--robot", str(path), "--runs", "3", "--out", str(tmp_path / "s"), "--no-progress"])
     err = capsys.readouterr().err.splitlines()
     assert code == 2 and err == [
