@@ -310,8 +310,14 @@ def run_scenario(scenario: Scenario) -> dict:
     X0 = model.frame_pose_in_world(q0, E)
     X1 = RigidTransform(X0.rotation(), X0.translation() + np.array(scenario.move_m))
     trajectory = held_line(X0, X1, scenario.duration_s)
+    statuses: list[str] = []
+
+    def record_status(k, context):
+        ours = controllers["ours"]
+        statuses.append(ours.status(ours.GetMyContextFromRoot(context)).name.lower().replace("_", " "))
+
     t, q, context = simulate_side_by_side(
-        trajectory, controllers, q0_all, scenario.duration_s, model.controlled_positions
+        trajectory, controllers, q0_all, scenario.duration_s, model.controlled_positions, record_status
     )
     rows = {}
     for name, system in controllers.items():
@@ -331,14 +337,59 @@ def run_scenario(scenario: Scenario) -> dict:
             "peak_speed_fraction": float(speed_fraction.max()),
             "time_at_limit_s": float(at_limit.sum() * CONTROL_PERIOD_S),
             "status": status,
+            "velocity_fraction": np.diff(q[name], axis=0) / CONTROL_PERIOD_S / model.speed_limits_rad_s,
         }
-    return {"scenario": scenario, "rows": rows}
+    return {"scenario": scenario, "rows": rows, "t": t, "statuses": statuses, "joint_names": model.joint_names}
+
+
+#: After the status first says stalled, the arm is to hold still within this long [s] ...
+SETTLE_S = 0.5
+#: ... every joint below this fraction of its speed limit.
+STILL_FRACTION = 0.01
+
+
+def hold_measures(result: dict) -> dict[str, dict]:
+    """For a scenario out of reach: when ours first reports a stall, and for each controller from then on plus
+    :data:`SETTLE_S`, the largest joint speed (fraction of its limit) and the number of sign changes of a joint's
+    velocity."""
+    first = result["statuses"].index("stalled") if "stalled" in result["statuses"] else None
+    out = {}
+    for name, row in result["rows"].items():
+        if first is None:
+            out[name] = {"stalled_s": None, "largest_speed_fraction": None, "sign_changes": None}
+            continue
+        later = row["velocity_fraction"][first + round(SETTLE_S / CONTROL_PERIOD_S) :]
+        out[name] = {
+            "stalled_s": float(result["t"][first]),
+            "largest_speed_fraction": float(np.abs(later).max()),
+            "sign_changes": int((np.sign(later[1:]) * np.sign(later[:-1]) < 0).sum()),
+        }
+    return out
 
 
 #: The paper's trajectories run on the IRb 2000 through MultibodyPlant (``models/irb2000.urdf``).
 PAPER_TRAJECTORIES = ("traj1-dls", "traj1-wdls", "traj2-a")
 #: After the paper's motion, the end pose is held for this long [s].
 HOLD_S = 0.5
+
+
+def paper_line(case, model: PlantKinematics) -> tuple[PiecewisePose, float]:
+    """A case's desired line as a ``PiecewisePose`` through its samples at every period, then its end held for
+    :data:`HOLD_S`; and that duration [s]."""
+    X0 = model.frame_pose_in_world(np.array(case.q0), model.plant.GetFrameByName("tool0"))
+    duration_s = case.duration + HOLD_S
+    t = np.arange(round(duration_s / CONTROL_PERIOD_S) + 1) * CONTROL_PERIOD_S
+    positions = np.empty((t.size, 3))
+    for k, x in enumerate(t):
+        desired_motion_at(x, X0.translation(), np.array(case.dp), case.duration, case.blend, positions[k], np.empty(6))
+    return through_samples(X0.rotation(), t, positions), duration_s
+
+
+def drake_limits(model: PlantKinematics, params):
+    """Drake's parameters ``params`` with the model's range and speed limits (an arm of all the plant's joints)."""
+    params.set_joint_position_limits((model.lower_limits_rad, model.upper_limits_rad))
+    params.set_joint_velocity_limits((-model.speed_limits_rad_s, model.speed_limits_rad_s))
+    return params
 
 
 def run_paper_trajectory(case_name: str) -> dict:
@@ -349,16 +400,8 @@ def run_paper_trajectory(case_name: str) -> dict:
     plant = model.plant
     E = plant.GetFrameByName("tool0")
     q0 = np.array(case.q0)
-    X0 = model.frame_pose_in_world(q0, E)
-    duration_s = case.duration + HOLD_S
-    t = np.arange(round(duration_s / CONTROL_PERIOD_S) + 1) * CONTROL_PERIOD_S
-    positions = np.empty((t.size, 3))
-    for k, x in enumerate(t):
-        desired_motion_at(x, X0.translation(), np.array(case.dp), case.duration, case.blend, positions[k], np.empty(6))
-    trajectory = through_samples(X0.rotation(), t, positions)
-    drake_params = DifferentialInverseKinematicsParameters(6, 6)
-    drake_params.set_joint_position_limits((model.lower_limits_rad, model.upper_limits_rad))
-    drake_params.set_joint_velocity_limits((-model.speed_limits_rad_s, model.speed_limits_rad_s))
+    trajectory, duration_s = paper_line(case, model)
+    drake_params = drake_limits(model, DifferentialInverseKinematicsParameters(6, 6))
     paper_law = dataclasses.replace(case.ik, feedback_gain=FEEDBACK_GAIN)
     controllers = {
         f"ours, the paper's law ({case.ik.scheme.upper()}, K = {FEEDBACK_GAIN:g})": DampedLeastSquaresIntegrator(
@@ -380,6 +423,47 @@ def run_paper_trajectory(case_name: str) -> dict:
             "peak_speed_fraction": float(speed.max()),
         }
     return {"case": case, "rows": rows}
+
+
+#: The sizes of the singular region the drop-in tries on Trajectory 1 (its ``epsilon``; the default is the paper's).
+EPSILONS = (0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.04, 0.06)
+
+
+def trajectory1_epsilons() -> dict:
+    """The drop-in's defaults with each of :data:`EPSILONS` on Trajectory 1 (its line, as
+    :func:`run_paper_trajectory` runs it), beside Drake's integrator: the largest errors of each."""
+    case = BUILTIN_CASES["traj1-wdls"]
+    model = PlantKinematics(URDF_PATH, "tool0", "base_link")
+    plant = model.plant
+    E = plant.GetFrameByName("tool0")
+    trajectory, duration_s = paper_line(case, model)
+    controllers = {
+        epsilon: DampedLeastSquaresIntegrator(
+            plant, E, CONTROL_PERIOD_S, DampedLeastSquaresParameters(dataclasses.replace(DROP_IN_IK, epsilon=epsilon))
+        )
+        for epsilon in EPSILONS
+    }
+    controllers[DRAKE] = DifferentialInverseKinematicsIntegrator(
+        plant, E, CONTROL_PERIOD_S, drake_limits(model, DifferentialInverseKinematicsParameters(6, 6))
+    )
+    t, q_log, _ = simulate_side_by_side(
+        trajectory, controllers, np.array(case.q0), duration_s, model.controlled_positions
+    )
+    rows = {}
+    for name, q in q_log.items():
+        translation, orientation, _ = tracking_errors(model, trajectory, t, q)
+        rows[name] = {
+            "largest_translation_mm": 1e3 * translation.max(),
+            "largest_orientation_mrad": 1e3 * orientation.max(),
+        }
+    drake = rows.pop(DRAKE)
+    meets = [
+        e
+        for e, row in rows.items()
+        if row["largest_orientation_mrad"] <= 2.0 * drake["largest_orientation_mrad"]
+        and row["largest_translation_mm"] < drake["largest_translation_mm"]
+    ]
+    return {"rows": rows, "drake": drake, "meets": meets}
 
 
 def trajectory1_weightings() -> list[tuple[str, dict]]:
@@ -412,6 +496,134 @@ def figure(results: list[dict], path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+#: The Okabe-Ito colours: told apart with any colour vision.
+PALETTE = ("#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7", "#56B4E9", "#F0E442", "#000000")
+
+
+def out_of_reach(side_by_side: list[dict]) -> list[dict]:
+    return [result for result in side_by_side if "out of reach" in result["scenario"].name]
+
+
+def hold_figure(side_by_side: list[dict], path: Path) -> None:
+    """Each joint's velocity (fraction of its speed limit) over time, ours above Drake's, for each scenario out
+    of reach; the dotted line is where ours first reports a stall."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    results = out_of_reach(side_by_side)
+    fig, axes = plt.subplots(2, len(results), figsize=(6.5 * len(results), 5.5), sharex=True, squeeze=False)
+    for column, result in enumerate(results):
+        stalled = hold_measures(result)["ours"]["stalled_s"]
+        for row, name in enumerate(("ours", DRAKE)):
+            ax = axes[row, column]
+            for j, joint in enumerate(result["joint_names"]):
+                ax.plot(
+                    result["t"][1:],
+                    result["rows"][name]["velocity_fraction"][:, j],
+                    color=PALETTE[j],
+                    lw=1,
+                    label=joint,
+                )
+            if stalled is not None:
+                ax.axvline(stalled, color="0.3", ls=":", lw=1)
+            ax.set_ylim(-1.05, 1.05)
+            ax.set_title(f"{result['scenario'].name.split(':')[0]}: {name}", fontsize=9)
+            ax.set_ylabel("joint velocity / limit")
+        axes[1, column].set_xlabel("t [s]")
+        axes[0, column].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def epsilon_figure(sweep: dict, path: Path) -> None:
+    """The drop-in's largest errors on Trajectory 1 against the size of its singular region, Drake's dashed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    epsilons = list(sweep["rows"])
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    for ax, key, label in (
+        (axes[0], "largest_translation_mm", "largest translation error [mm]"),
+        (axes[1], "largest_orientation_mrad", "largest orientation error [mrad]"),
+    ):
+        ax.plot(epsilons, [sweep["rows"][e][key] for e in epsilons], "o-", color=PALETTE[0], label="ours")
+        ax.axhline(sweep["drake"][key], color=PALETTE[3], ls="--", label=DRAKE)
+        ax.axvline(DROP_IN_IK.epsilon, color="0.5", ls=":", lw=1, label="the default epsilon")
+        ax.set_xlabel("epsilon, the size of the singular region")
+        ax.set_ylabel(label)
+    axes[1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def render_hold(side_by_side: list[dict]) -> list[str]:
+    def fmt(x) -> str:
+        return "never" if x is None else f"{x:.3g}"
+
+    lines = ["## Out of reach: the drop-in holds still", ""]
+    lines += [
+        "The scenarios above whose target is out of reach, joint by joint. Toward a target at rest, the drop-in takes "
+        "a step only as far as it lowers the pose error (`descent_at_rest`), so it settles where it can lower it no "
+        f"more. From {fmt(SETTLE_S)} s after its status first says stalled to the end: the largest joint speed "
+        "(fraction of its limit) and the number of times a joint's velocity changes sign.",
+        "",
+        "| scenario, controller | stalled from [s] | largest joint speed / limit after | sign changes after "
+        "| final translation error [mm] | final orientation error [mrad] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for result in out_of_reach(side_by_side):
+        for name, measures in hold_measures(result).items():
+            row = result["rows"][name]
+            lines.append(
+                f"| {table_cell(result['scenario'].name + ': ' + name)} | {fmt(measures['stalled_s'])} "
+                f"| {fmt(measures['largest_speed_fraction'])} | {fmt(measures['sign_changes'])} "
+                f"| {fmt(row['final_translation_mm'])} | {fmt(row['final_orientation_mrad'])} |"
+            )
+    lines += ["", "![joint velocities out of reach](figures/any_robot_out_of_reach.png)", ""]
+    return lines
+
+
+def render_epsilons(sweep: dict) -> list[str]:
+    drake = sweep["drake"]
+    lines = ["## Trajectory 1: the size of the singular region against the errors", ""]
+    lines += [
+        "The drop-in's defaults on the IRb 2000's Trajectory 1 (as in the last section), each with another "
+        f"`epsilon`; the default is the paper's {DROP_IN_IK.epsilon:g}. Drake's integrator: largest translation "
+        f"error {drake['largest_translation_mm']:.3g} mm, largest orientation error "
+        f"{drake['largest_orientation_mrad']:.3g} mrad.",
+        "",
+        "| epsilon | largest translation error [mm] | largest orientation error [mrad] |",
+        "|---|---|---|",
+    ]
+    for epsilon, row in sweep["rows"].items():
+        lines.append(f"| {epsilon:g} | {row['largest_translation_mm']:.3g} | {row['largest_orientation_mrad']:.3g} |")
+    lines.append("")
+    if sweep["meets"]:
+        chosen = ", ".join(f"{e:g}" for e in sweep["meets"])
+        best = min(sweep["meets"], key=lambda e: sweep["rows"][e]["largest_orientation_mrad"])
+        lines += [
+            f"With `epsilon` = {chosen} the largest orientation error is within twice Drake's and the largest "
+            f"translation error below Drake's; the least orientation error is at {best:g}: "
+            f"`DampedLeastSquaresParameters(dataclasses.replace(DROP_IN_IK, epsilon={best:g}))`. A smaller "
+            "singular region damps less, and the speed limits, which scale the whole increment as Drake's QP scales "
+            "its velocity, then keep the motion's direction. The default stays the paper's.",
+            "",
+        ]
+    else:
+        lines += [
+            "No `epsilon` tried brings the orientation error within twice Drake's with a smaller translation error.",
+            "",
+        ]
+    lines += ["![errors against epsilon](figures/any_robot_epsilon.png)", ""]
+    return lines
 
 
 def render(results: list[dict], weightings: list[tuple[str, dict]], side_by_side: list[dict], paper: list[dict]) -> str:
@@ -517,11 +729,19 @@ def main(argv: list[str] | None = None) -> int:
     results = [run_arm(arm) for arm in ARMS]
     weightings = trajectory1_weightings()
     side_by_side = [run_scenario(scenario) for scenario in SCENARIOS]
+    sweep = trajectory1_epsilons()
     text = render(results, weightings, side_by_side, [run_paper_trajectory(name) for name in PAPER_TRAJECTORIES])
+    text += "\n" + "\n".join(render_hold(side_by_side) + render_epsilons(sweep))
     if docs is None:
         print(text)
         return 0
-    write_into(docs, {"any_robot.md": text_writer(text), "figures/any_robot.png": lambda p: figure(results, p)})
+    outputs = {
+        "any_robot.md": text_writer(text),
+        "figures/any_robot.png": lambda p: figure(results, p),
+        "figures/any_robot_out_of_reach.png": lambda p: hold_figure(side_by_side, p),
+        "figures/any_robot_epsilon.png": lambda p: epsilon_figure(sweep, p),
+    }
+    write_into(docs, outputs)
     print(f"wrote {docs / 'any_robot.md'}")
     return 0
 

@@ -29,7 +29,9 @@ def test_the_script_writes_the_page_the_repository_commits(tmp_path):
     )
     assert done.returncode == 0, done.stderr
     page = (tmp_path / "any_robot.md").read_text()
-    assert (tmp_path / "figures" / "any_robot.png").read_bytes().startswith(b"\x89PNG")
+    for figure in ("any_robot.png", "any_robot_out_of_reach.png", "any_robot_epsilon.png"):
+        assert (tmp_path / "figures" / figure).read_bytes().startswith(b"\x89PNG")
+        assert f"(figures/{figure})" in page
     assert table_labels(page) == table_labels((ROOT / "docs" / "any_robot.md").read_text())
     for arm in ("UR5", "Panda"):
         section = page.split(f"## {arm}")[1].split("## ")[0]
