@@ -13,22 +13,32 @@ cpdef void closed_loop_step(const double[:] q, const double[:] p_d, const double
                             double[:] est_out, double[:] out, double[:] applied, unsigned char[:] saturated,
                             unsigned char[:] clamped, const double[:] servo_settings, double[:] servo_state,
                             double[:, :, :] work) noexcept nogil
-cpdef void _simulate_runs(const double[:, :] q0, const double[:, :] dp, const double[:] duration,
-                          const double[:] blend, const double[:, :] settings, const double[:, :] servo_settings,
-                          const long long[:] servo_size, Py_ssize_t steps, double period_s, Arm arm,
-                          double[:, :, :] q_log, double[:, :, :] p_d_log, const long long[:] out_columns,
-                          double[:, :, :] out_log, double[:, :, :] est_log, double[:, :, :] applied_log,
-                          unsigned char[:, :, :] saturated_log, unsigned char[:, :, :] clamped_log,
-                          double[:, ::1] state, double[:, ::1] estimates, double[:, ::1] R0,
-                          double[:, :, ::1] work)
-cdef void _simulate_run(Py_ssize_t r, const double[:, :] q0, const double[:, :] dp, const double[:] duration,
-                        const double[:] blend, const double[:, :] settings, const double[:, :] servo_settings,
-                        const long long[:] servo_size, Py_ssize_t steps, double period_s, Arm arm,
-                        double[:, :, :] q_log, double[:, :, :] p_d_log, const long long[:] out_columns,
-                        double[:, :, :] out_log, double[:, :, :] est_log, double[:, :, :] applied_log,
-                        unsigned char[:, :, :] saturated_log, unsigned char[:, :, :] clamped_log,
-                        double[:, ::1] state, double[:, ::1] estimates, double[:, ::1] R0,
-                        double[:, :, ::1] work) noexcept nogil
+cdef class RunInputs:
+    cdef readonly const double[:, :] q0
+    cdef readonly const double[:, :] dp
+    cdef readonly const double[:] duration
+    cdef readonly const double[:] blend
+    cdef readonly const double[:, :] servo_settings
+    cdef readonly const long long[:] servo_size
+    cdef readonly Py_ssize_t steps
+    cdef readonly double period_s
+cdef class RunLogs:
+    cdef readonly double[:, :, :] q
+    cdef readonly double[:, :, :] p_d
+    cdef readonly const long long[:] out_columns
+    cdef readonly double[:, :, :] out
+    cdef readonly double[:, :, :] est
+    cdef readonly double[:, :, :] applied
+    cdef readonly unsigned char[:, :, :] saturated
+    cdef readonly unsigned char[:, :, :] clamped
+cdef class RunSpace:
+    cdef double[:, ::1] state
+    cdef double[:, ::1] estimates
+    cdef double[:, ::1] R0
+    cdef double[:, :, ::1] work
+cpdef void simulate_runs(RunInputs inputs, RunLogs logs, Arm arm, const double[:, :] settings)
+cdef void _simulate_run(Py_ssize_t r, RunInputs inputs, RunLogs logs, Arm arm, const double[:] settings,
+                        RunSpace space) noexcept nogil
 cdef Py_ssize_t _slot(Py_ssize_t kept, Py_ssize_t k) noexcept nogil
 cdef void _jacobians(const double[:, :] q, Arm arm, double[:, :, :] J, double[:, :, :] work) noexcept nogil
 cdef class BoundCycle:

@@ -224,135 +224,117 @@ _SERVO = cython.declare(cython.Py_ssize_t, 5)
 RUN_STATE_ROWS = 6
 
 
-def _simulate_runs(
-    q0,
-    dp,
-    duration,
-    blend,
-    settings,
-    servo_settings,
-    servo_size,
-    steps,
-    period_s,
-    arm,
-    q_log,
-    p_d_log,
-    out_columns,
-    out_log,
-    est_log,
-    applied_log,
-    saturated_log,
-    clamped_log,
-    state,
-    estimates,
-    R0,
-    work,
-):
-    """Every run of a block of the batch, without the GIL: :func:`_simulate_run` for each, in one work space."""
+@cython.cclass
+class RunInputs:
+    """What each run of a batch starts from, a row a run: the start ``q0`` (runs, n) [rad], the desired line's
+    displacement ``dp`` (runs, 3) [m], its ``duration`` and ``blend`` (runs,) [s], the servo's settings
+    (runs, k) and its state's size (runs,); each run lasts ``steps`` control periods of ``period_s`` [s]."""
+
+    def __init__(self, q0, dp, duration, blend, servo_settings, servo_size, steps, period_s):
+        self.q0 = q0
+        self.dp = dp
+        self.duration = duration
+        self.blend = blend
+        self.servo_settings = servo_settings
+        self.servo_size = servo_size
+        self.steps = steps
+        self.period_s = period_s
+
+
+@cython.cclass
+class RunLogs:
+    """Where each run's samples go, a row a run, (runs, samples, size): the joint angles ``q``, the desired
+    position ``p_d``, the columns ``out_columns`` of the cycle's result (``out``), the estimates sigma5, sigma6
+    (``est``), the increment the servo applied and its flags (``applied``, ``saturated``, ``clamped``, ``uint8``).
+    A log of one sample a run keeps only the last."""
+
+    def __init__(self, q, p_d, out_columns, out, est, applied, saturated, clamped):
+        self.q = q
+        self.p_d = p_d
+        self.out_columns = out_columns
+        self.out = out
+        self.est = est
+        self.applied = applied
+        self.saturated = saturated
+        self.clamped = clamped
+
+
+@cython.cclass
+class RunSpace:
+    """One run's working memory in a block of runs: its vectors (``state``, the rows ``_Q`` ... ``_SERVO``, each a
+    prefix of its row), the estimate and the next one (``estimates``), its desired orientation ``R0`` and the
+    cycle's work space."""
+
+    def __init__(self, n, width):
+        self.state = np.empty((RUN_STATE_ROWS, width))
+        self.estimates = np.empty((2, layout.estimate_size(n)))
+        self.R0 = np.empty((3, 3))
+        self.work = np.empty(layout.work_shape(n))
+
+
+def simulate_runs(inputs, logs, arm, settings):
+    """Every run of a block of the batch (the rows of ``inputs`` and ``logs``; ``settings`` the law's settings,
+    a row a run), without the GIL: :func:`_simulate_run` for each, in one work space."""
     r: cython.Py_ssize_t
+    n = inputs.q0.shape[1]
+    width = layout.result_size(n)
+    for r in range(inputs.servo_size.shape[0]):
+        width = max(width, inputs.servo_size[r])
+    space: RunSpace = RunSpace(n, width)
     with cython.nogil:
-        for r in range(q0.shape[0]):
-            _simulate_run(
-                r,
-                q0,
-                dp,
-                duration,
-                blend,
-                settings,
-                servo_settings,
-                servo_size,
-                steps,
-                period_s,
-                arm,
-                q_log,
-                p_d_log,
-                out_columns,
-                out_log,
-                est_log,
-                applied_log,
-                saturated_log,
-                clamped_log,
-                state,
-                estimates,
-                R0,
-                work,
-            )
+        for r in range(inputs.q0.shape[0]):
+            _simulate_run(r, inputs, logs, arm, settings[r], space)
 
 
-def _simulate_run(
-    r,
-    q0,
-    dp,
-    duration,
-    blend,
-    settings,
-    servo_settings,
-    servo_size,
-    steps,
-    period_s,
-    arm,
-    q_log,
-    p_d_log,
-    out_columns,
-    out_log,
-    est_log,
-    applied_log,
-    saturated_log,
-    clamped_log,
-    state,
-    estimates,
-    R0,
-    work,
-):
-    """Run ``r`` of the batch: the Diagram's sample times, its cycle and its servo.  ``state`` holds the run's
-    vectors (the rows ``_Q`` ... ``_SERVO``, each a prefix of its row), ``estimates`` (2, ``layout.estimate_size(n)``)
-    the estimate and the next one, ``R0`` its desired orientation, ``work`` the cycle's work space."""
+def _simulate_run(r, inputs, logs, arm, settings, space):
+    """Run ``r`` of the batch, with the law's ``settings``: the Diagram's sample times, its cycle and its servo."""
     i: cython.Py_ssize_t
     k: cython.Py_ssize_t
     c: cython.Py_ssize_t
-    n = q0.shape[1]
-    q: cython.double[:] = state[_Q, :n]
-    p0: cython.double[:] = state[_P0, :3]
-    est: cython.double[:] = estimates[0]
-    est_out: cython.double[:] = estimates[1]
-    out: cython.double[:] = state[_OUT]  # the cycle writes its result at the start of the row
-    p_d: cython.double[:] = state[_P_D, :3]
-    v_d: cython.double[:] = state[_V_D, :6]
-    servo_state: cython.double[:] = state[_SERVO, : servo_size[r]]
-    J: cython.double[:, :] = work[L.WORK_JACOBIAN, :6, :n]
-    copy_into(q, q0[r])
-    arm_kinematics(q, arm, p0, R0, J, work)
-    initial_estimate(J, settings[r], est, work)
-    initial_servo_state(q, servo_settings[r], servo_state)
-    for k in range(steps + 1):
-        desired_motion_at(k * period_s, p0, dp[r], duration[r], blend[r], p_d, v_d)
-        copy_into(q_log[r, _slot(q_log.shape[1], k)], q)
-        copy_into(p_d_log[r, _slot(p_d_log.shape[1], k)], p_d)
-        a = _slot(applied_log.shape[1], k)
+    n = inputs.q0.shape[1]
+    period_s = inputs.period_s
+    q: cython.double[:] = space.state[_Q, :n]
+    p0: cython.double[:] = space.state[_P0, :3]
+    est: cython.double[:] = space.estimates[0]
+    est_out: cython.double[:] = space.estimates[1]
+    out: cython.double[:] = space.state[_OUT]  # the cycle writes its result at the start of the row
+    p_d: cython.double[:] = space.state[_P_D, :3]
+    v_d: cython.double[:] = space.state[_V_D, :6]
+    servo_state: cython.double[:] = space.state[_SERVO, : inputs.servo_size[r]]
+    J: cython.double[:, :] = space.work[L.WORK_JACOBIAN, :6, :n]
+    copy_into(q, inputs.q0[r])
+    arm_kinematics(q, arm, p0, space.R0, J, space.work)
+    initial_estimate(J, settings, est, space.work)
+    initial_servo_state(q, inputs.servo_settings[r], servo_state)
+    for k in range(inputs.steps + 1):
+        desired_motion_at(k * period_s, p0, inputs.dp[r], inputs.duration[r], inputs.blend[r], p_d, v_d)
+        copy_into(logs.q[r, _slot(logs.q.shape[1], k)], q)
+        copy_into(logs.p_d[r, _slot(logs.p_d.shape[1], k)], p_d)
+        a = _slot(logs.applied.shape[1], k)
         closed_loop_step(
             q,
             p_d,
-            R0,
+            space.R0,
             v_d,
             est,
-            settings[r],
+            settings,
             arm,
             period_s,
             est_out,
             out,
-            applied_log[r, a],
-            saturated_log[r, _slot(saturated_log.shape[1], k)],
-            clamped_log[r, _slot(clamped_log.shape[1], k)],
-            servo_settings[r],
+            logs.applied[r, a],
+            logs.saturated[r, _slot(logs.saturated.shape[1], k)],
+            logs.clamped[r, _slot(logs.clamped.shape[1], k)],
+            inputs.servo_settings[r],
             servo_state,
-            work,
+            space.work,
         )
-        kept = _slot(out_log.shape[1], k)
-        for c in range(out_columns.shape[0]):  # only the columns the recorded signals read
-            out_log[r, kept, c] = out[out_columns[c]]
-        copy_into(est_log[r, _slot(est_log.shape[1], k)], est_out[L.SIGMA5 : L.SIGMA6 + 1])
+        kept = _slot(logs.out.shape[1], k)
+        for c in range(logs.out_columns.shape[0]):  # only the columns the recorded signals read
+            logs.out[r, kept, c] = out[logs.out_columns[c]]
+        copy_into(logs.est[r, _slot(logs.est.shape[1], k)], est_out[L.SIGMA5 : L.SIGMA6 + 1])
         for i in range(n):
-            q[i] = q[i] + applied_log[r, a, i]
+            q[i] = q[i] + logs.applied[r, a, i]
         copy_into(est, est_out)
 
 
@@ -461,56 +443,22 @@ def simulate_batch(
 
     applied, saturated, clamped = log("applied", n), log("saturated", n, np.bool_), log("clamped", n, np.bool_)
     servo_sizes = np.array([c.servo.state_size(n) for c in cases], dtype=np.int64)
-    width = max(layout.result_size(n), int(servo_sizes.max(initial=0)))
     per_run = (
         np.array([c.q0 for c in cases]),
         np.array([c.dp for c in cases]),
         np.array([c.duration for c in cases]),
         np.array([c.blend for c in cases]),
-        settings,
         np.array([c.servo.settings() for c in cases]),
         servo_sizes,
     )
-    logs_of_runs = (
-        q_log,
-        p_d_log,
-        np.asarray(out_columns, dtype=np.int64),
-        out_log,
-        est_log,
-        applied,
-        saturated.view(np.uint8),
-        clamped.view(np.uint8),
-    )
+    columns = np.asarray(out_columns, dtype=np.int64)  # the same for every run
+    logs_of_runs = (q_log, p_d_log, out_log, est_log, applied, saturated.view(np.uint8), clamped.view(np.uint8))
 
     def block(start: int, stop: int) -> None:  # runs start..stop-1, in views and a work space of their own
-        q0, dp, duration, blend, run_settings, servo_settings, sizes = (x[start:stop] for x in per_run)
-        q_of, p_d_of, columns, out_of, est_of, applied_of, saturated_of, clamped_of = (
-            x if x is logs_of_runs[2] else x[start:stop] for x in logs_of_runs
-        )  # the columns are the same for every run
-        _simulate_runs(
-            q0,
-            dp,
-            duration,
-            blend,
-            run_settings,
-            servo_settings,
-            sizes,
-            steps,
-            float(period_s),
-            arm,
-            q_of,
-            p_d_of,
-            columns,
-            out_of,
-            est_of,
-            applied_of,
-            saturated_of,
-            clamped_of,
-            np.empty((RUN_STATE_ROWS, width)),
-            np.empty((2, layout.estimate_size(n))),
-            np.empty((3, 3)),
-            np.empty(layout.work_shape(n)),
-        )
+        inputs = RunInputs(*(x[start:stop] for x in per_run), steps, float(period_s))
+        q_of, p_d_of, out_of, est_of, applied_of, saturated_of, clamped_of = (x[start:stop] for x in logs_of_runs)
+        logs = RunLogs(q_of, p_d_of, columns, out_of, est_of, applied_of, saturated_of, clamped_of)
+        simulate_runs(inputs, logs, arm, settings[start:stop])
 
     run_in_blocks(runs, block)
     logs = {"t": np.arange(samples) * period_s}
