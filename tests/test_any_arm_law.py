@@ -242,7 +242,7 @@ def _robot_case(kind: str, servo):
 def test_the_batch_engine_runs_any_serial_arm_and_is_its_diagram_bitwise(kind, servo):
     """A [robot] case on the batch engine (the arm's compiled serial chain) against the same case's Drake
     Diagram (the LeafSystems on the same PlantKinematics): every logged signal bit for bit, six and seven joints."""
-    from irb_drake.loop.closed_loop import simulate_batch
+    from irb_drake.loop.batch import simulate_batch
     from irb_drake.sim.simulation import case_model, run_case
 
     case = _robot_case(kind, servo)
@@ -258,7 +258,7 @@ def test_the_batch_engine_runs_any_serial_arm_and_is_its_diagram_bitwise(kind, s
 
 
 def test_the_batch_engine_refuses_an_arm_it_cannot_compile_and_robot_cases_without_their_model():
-    from irb_drake.loop.closed_loop import simulate_batch
+    from irb_drake.loop.batch import simulate_batch
     from irb_drake.sim.simulation import case_model
 
     case = _robot_case("ur5", {"model": "ideal"})

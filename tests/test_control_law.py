@@ -29,7 +29,7 @@ from irb_drake.control.faults import FAULT_NAMES, RANGE_MARGIN_RAD
 from irb_drake.control.saturation import SATURATION_TOLERANCE
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.io.parameters import IKParameters
-from irb_drake.loop.closed_loop import simulate_batch
+from irb_drake.loop.batch import simulate_batch
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S as T
 from irb_drake.model.robot import IRB2000
@@ -255,7 +255,7 @@ import json
 import sys
 import numpy as np
 from irb_drake.compiled import COMPILED_MODULES, is_compiled
-from irb_drake.loop.closed_loop import simulate_batch
+from irb_drake.loop.batch import simulate_batch
 from irb_drake.io.cases import BUILTIN_CASES
 case = BUILTIN_CASES["traj2-a"].replace(duration=0.12, blend=0.03)
 logs = simulate_batch([case], record=("q", "sigma_estimates")).run_logs(0)
@@ -354,7 +354,7 @@ INTERRUPTED = """
 import dataclasses
 import sys
 from irb_drake.io.cases import BUILTIN_CASES
-from irb_drake.loop.closed_loop import simulate_batch
+from irb_drake.loop.batch import simulate_batch
 base = BUILTIN_CASES["traj1-wdls"]
 case = base.replace(ik=dataclasses.replace(base.ik, estimator="svd"))  # a full SVD in every cycle
 simulate_batch([case], record=("q",))

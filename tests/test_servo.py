@@ -18,7 +18,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from irb_drake.io.cases import BUILTIN_CASES, case_from_dict
 from irb_drake.io.servo_spec import ServoSpec
-from irb_drake.loop.closed_loop import simulate_batch
+from irb_drake.loop.batch import simulate_batch
 from irb_drake.model.robot import CONTROL_PERIOD_S as T
 from irb_drake.model.robot import IRB2000
 from irb_drake.sim.simulation import run_case

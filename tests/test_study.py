@@ -23,7 +23,7 @@ from scipy import stats
 from irb_drake.analysis.singular_values import monitor_values_batch, singular_values
 from irb_drake.cli import main
 from irb_drake.io.cases import BUILTIN_CASES
-from irb_drake.loop.closed_loop import simulate_batch
+from irb_drake.loop.batch import simulate_batch
 from irb_drake.model.inverse_kinematics import inverse_kinematics
 from irb_drake.model.kinematics import jacobian, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000

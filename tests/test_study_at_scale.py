@@ -238,7 +238,7 @@ def test_positions_and_warm_started_singular_values_along_runs_match_lapack():
 
     from irb_drake.control.weighting import weighted_jacobians
     from irb_drake.io.cases import BUILTIN_CASES
-    from irb_drake.loop.closed_loop import simulate_batch
+    from irb_drake.loop.batch import simulate_batch
     from irb_drake.loop.trajectory_measures import trajectory_measures
     from irb_drake.model.kinematics import IRB2000_KINEMATICS, kinematics
 

@@ -405,7 +405,7 @@ def bench_batch(runs: int = 10_000, *, serial_chain: bool = False) -> dict:
     """Wall time of ``runs`` Trajectory-1-sized runs (random epsilon, lambda_max, w_min) in the batch engine: on
     the IRb 2000's closed form, or with ``serial_chain`` on the same arm as any arm runs, the compiled serial
     chain that :class:`~irb_drake.model.plant_kinematics.PlantKinematics` reads from its plant."""
-    from irb_drake.loop.closed_loop import simulate_batch
+    from irb_drake.loop.batch import simulate_batch
     from irb_drake.model.kinematics import IRB2000_KINEMATICS
 
     model = IRB2000_KINEMATICS

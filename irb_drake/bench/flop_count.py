@@ -252,7 +252,8 @@ def _count_in_this_process() -> dict:
     import irb_drake.loop.closed_loop as closed_loop
     import irb_drake.model.kinematics as kinematics
     from irb_drake.io.cases import BUILTIN_CASES
-    from irb_drake.loop.closed_loop import simulate_batch
+    from irb_drake.loop.batch import simulate_batch
+    from irb_drake.model.arm import compiled_arm
     from irb_drake.model.robot import CONTROL_PERIOD_S
 
     case = BUILTIN_CASES[COUNT_CASE]
@@ -297,7 +298,7 @@ def _count_in_this_process() -> dict:
                 a[index] = Counted(a[index])
 
     closed_loop.closed_form_kinematics = counted_kinematics
-    arm = closed_loop.compiled_arm(model)
+    arm = compiled_arm(model)
     arm.geometry = counted(model.geometry)  # the uncompiled records are Python objects: counted arrays in them
     arm.limits.lower_rad, arm.limits.upper_rad, arm.limits.speed_rad_s = (
         counted(x) for x in (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)

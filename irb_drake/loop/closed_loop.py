@@ -1,22 +1,15 @@
-"""Batch engine: many case studies at once, compiled, with the Diagram's timing and its bits.
+"""The closed loop, compiled: one control period, and the batch engine's kernel.
 
-:func:`closed_loop_step` is one control period of the closed loop (the
-kinematics at the measured ``q``, the cycle of :mod:`irb_drake.control.cycle`,
-the servo's saturation); :func:`simulate_batch` runs it for every case in a
-parallel loop over runs (blocks of runs on threads, without the GIL).  The Diagram's systems call the same compiled
-functions (:class:`~irb_drake.systems.CartesianTrajectorySource`,
-:class:`~irb_drake.systems.DampedLeastSquaresIK`,
-:class:`~irb_drake.systems.JointIncrementServo`) at the same sample times
-``t_k = k T``, so a run's logs are bitwise the Diagram's, and bitwise
-independent of the other runs in the batch and of the number of threads.
-Sample k holds ``q[k]`` and the command computed from it, and
-``q[k+1] = q[k] + sat(dq[k])`` (see :mod:`irb_drake.sim.builders`).
+:func:`closed_loop_step` is one control period of the closed loop (the kinematics at the measured ``q``, the
+cycle of :mod:`irb_drake.control.cycle`, the servo's saturation); :func:`simulate_runs` runs it for every run
+of a block, without the GIL (:mod:`irb_drake.loop.batch` drives it from cases).  The Diagram's systems call the
+same compiled functions (:class:`~irb_drake.systems.CartesianTrajectorySource`,
+:class:`~irb_drake.systems.DampedLeastSquaresIK`, :class:`~irb_drake.systems.JointIncrementServo`) at the same
+sample times ``t_k = k T``, so a run's logs are bitwise the Diagram's.  Sample k holds ``q[k]`` and the command
+computed from it, and ``q[k+1] = q[k] + sat(dq[k])`` (see :mod:`irb_drake.sim.builders`).
 """
 
 from __future__ import annotations
-
-from collections.abc import Iterable
-from dataclasses import dataclass
 
 import cython
 import numpy as np
@@ -30,23 +23,14 @@ from cython.cimports.irb_drake.model.kinematics import closed_form_kinematics
 from cython.cimports.irb_drake.model.serial_chain import chain_pose_and_jacobian
 from cython.cimports.irb_drake.motion.blended_line import desired_motion_at
 
-from irb_drake.analysis.singular_values import monitor_values_batch
-from irb_drake.analysis.summary import RunSummary, summarize
-from irb_drake.compiled import run_in_blocks
 from irb_drake.control import layout
-from irb_drake.io.cases import Case, step_count
-from irb_drake.io.log_signals import LOGGED_SIGNALS
-from irb_drake.io.parameters import IKParameters
-from irb_drake.loop.telemetry import cycle_columns, named_signals
 from irb_drake.loop.tracking_status import (
     ORIENTATION_TOLERANCE_RAD,
     POSITION_TOLERANCE_M,
     REST_RATE_RAD_S,
     REST_SPEED_M_S,
 )
-from irb_drake.model.arm import Arm, compiled_arm
-from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics
-from irb_drake.model.robot import CONTROL_PERIOD_S
+from irb_drake.model.arm import Arm
 
 
 def arm_kinematics(q, arm, p, R, J, work):
@@ -359,122 +343,3 @@ def arm_jacobians(arm: Arm, q: np.ndarray) -> np.ndarray:
     J = np.empty((flat.shape[0], 6, flat.shape[1]))
     _jacobians(flat, arm, J, np.empty(layout.work_shape(flat.shape[1])))
     return J.reshape(*q.shape[:-1], 6, q.shape[-1])
-
-
-#: The kernel's logs each signal needs (the others are kept one sample deep and overwritten).
-_NEEDS = {
-    "q": ("q",),
-    "qdot": ("applied",),
-    "speed_saturated": ("saturated",),
-    "range_clamped": ("clamped",),
-    "sigma_estimates": ("est",),
-    "p_desired": ("p_d",),
-    "singular_values": ("q", "out"),
-    "jacobian_singular_values": ("q",),
-}
-
-
-@dataclass
-class BatchResult:
-    cases: list[Case]
-    logs: dict[str, np.ndarray]  # name -> (runs, samples, ...)
-
-    def run_logs(self, i: int) -> dict[str, np.ndarray]:
-        """The logs of run ``i``, as :func:`irb_drake.sim.simulation.simulate` returns them."""
-        return {name: data[i] if name != "t" else data for name, data in self.logs.items()}
-
-    def summaries(self, period_s: float = CONTROL_PERIOD_S) -> list[RunSummary]:
-        """:func:`irb_drake.analysis.summary.summarize` of every run (needs every signal recorded)."""
-        return [summarize(case, self.run_logs(i), period_s=period_s) for i, case in enumerate(self.cases)]
-
-
-def simulate_batch(
-    cases: Iterable[Case],
-    *,
-    record: Iterable[str] | None = None,
-    period_s: float = CONTROL_PERIOD_S,
-    model=IRB2000_KINEMATICS,
-    parameters: IKParameters | None = None,
-) -> BatchResult:
-    """Simulate cases that last the same number of control periods, all at once, on the arm of ``model``.
-
-    ``model`` is a compiled arm (:func:`compiled_arm`): the IRb 2000's closed form, or the
-    :class:`~irb_drake.model.plant_kinematics.PlantKinematics` of the cases' ``[robot]`` table
-    (:func:`irb_drake.sim.simulation.case_model`) with a serial chain.  ``record`` names the signals
-    to keep (default: all of :data:`irb_drake.io.log_signals.LOGGED_SIGNALS`); leaving out the
-    monitor's singular values saves a full SVD per run and sample.  ``parameters``, when given,
-    replace every case's own controller parameters.
-    """
-    cases = list(cases)
-    arm = compiled_arm(model)
-    if arm is None:
-        reason = getattr(model, "kinematics_source", "it is neither the closed form nor a serial chain")
-        raise ValueError(f"the batch engine runs compiled arms only; {model.name}: {reason}")
-    if any(c.robot is not None for c in cases) and isinstance(model, ClosedFormKinematics):
-        raise ValueError("[robot] cases need model=, their arm's model (irb_drake.sim.simulation.case_model)")
-    counts = {step_count(c.duration, period_s) for c in cases}
-    if len(counts) != 1:
-        raise ValueError(f"cases in one batch must last the same number of periods, got {sorted(counts)}")
-    steps = counts.pop()
-    record = tuple(LOGGED_SIGNALS) if record is None else tuple(record)
-    unknown = set(record) - set(LOGGED_SIGNALS)
-    if unknown:
-        raise ValueError(f"unknown signals {sorted(unknown)}")
-
-    runs, samples, n = len(cases), steps + 1, model.num_joints
-    if parameters is None:
-        settings = np.array([c.ik.cycle_settings(model.wrist_joints) for c in cases])
-    else:
-        settings = np.tile(parameters.cycle_settings(model.wrist_joints), (runs, 1))
-    kept = {log for name in record for log in _NEEDS.get(name, ("out",))}
-
-    def log(name: str, size: int, dtype=float) -> np.ndarray:
-        return np.empty((runs, samples if name in kept else 1, size), dtype=dtype)
-
-    q_log, p_d_log, est_log = log("q", n), log("p_d", 3), log("est", 2)
-    # only the columns of the cycle's output vector that the recorded signals read
-    out_columns = cycle_columns(record, n)
-    out_log = log("out", len(out_columns))
-    position = np.full(layout.result_size(n), -1)
-    position[out_columns] = np.arange(len(out_columns))
-
-    def cycle(part: slice) -> np.ndarray:
-        return out_log[..., position[part]]
-
-    applied, saturated, clamped = log("applied", n), log("saturated", n, np.bool_), log("clamped", n, np.bool_)
-    servo_sizes = np.array([c.servo.state_size(n) for c in cases], dtype=np.int64)
-    per_run = (
-        np.array([c.q0 for c in cases]),
-        np.array([c.dp for c in cases]),
-        np.array([c.duration for c in cases]),
-        np.array([c.blend for c in cases]),
-        np.array([c.servo.settings() for c in cases]),
-        servo_sizes,
-    )
-    columns = np.asarray(out_columns, dtype=np.int64)  # the same for every run
-    logs_of_runs = (q_log, p_d_log, out_log, est_log, applied, saturated.view(np.uint8), clamped.view(np.uint8))
-
-    def block(start: int, stop: int) -> None:  # runs start..stop-1, in views and a work space of their own
-        inputs = RunInputs(*(x[start:stop] for x in per_run), steps, float(period_s))
-        q_of, p_d_of, out_of, est_of, applied_of, saturated_of, clamped_of = (x[start:stop] for x in logs_of_runs)
-        logs = RunLogs(q_of, p_d_of, columns, out_of, est_of, applied_of, saturated_of, clamped_of)
-        simulate_runs(inputs, logs, arm, settings[start:stop])
-
-    run_in_blocks(runs, block)
-    logs = {"t": np.arange(samples) * period_s}
-    logs.update(
-        named_signals(
-            record,
-            n,
-            period_s,
-            cycle=cycle,
-            sigma_estimates=est_log,
-            q=q_log,
-            applied=applied,
-            speed_saturated=saturated,
-            range_clamped=clamped,
-            p_desired=p_d_log,
-            monitor=lambda q, w, d: monitor_values_batch(arm_jacobians(arm, q), w, d),
-        )
-    )
-    return BatchResult(cases, logs)

@@ -16,7 +16,7 @@ import numpy as np
 import pyarrow as pa
 
 from irb_drake.io.cases import step_count
-from irb_drake.loop.closed_loop import simulate_batch
+from irb_drake.loop.batch import simulate_batch
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.montecarlo.arm_trajectories import StudyArm

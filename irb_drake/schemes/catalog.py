@@ -34,7 +34,7 @@ class CatalogEntry:
 
     @property
     def batchable(self) -> bool:
-        """True when the batch engine (:func:`irb_drake.loop.closed_loop.simulate_batch`) can run it."""
+        """True when the batch engine (:func:`irb_drake.loop.batch.simulate_batch`) can run it."""
         return self.changes is not None
 
     def parameters_read(self, params: IKParameters) -> tuple[str, ...]:

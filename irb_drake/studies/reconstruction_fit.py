@@ -227,7 +227,7 @@ class VariantRun:
 
 def sign_variants(trajectory1: Case, trajectory2: Case) -> list[VariantRun]:
     """Trajectories 1 and 2 in each of :data:`SIGN_VARIANTS`, on the batch engine."""
-    from irb_drake.loop.closed_loop import simulate_batch
+    from irb_drake.loop.batch import simulate_batch
 
     t1 = simulate_batch([v.case(trajectory1) for v in SIGN_VARIANTS])
     t2 = simulate_batch([v.case(trajectory2) for v in SIGN_VARIANTS])

@@ -20,7 +20,7 @@ import numpy as np
 from irb_drake.analysis.summary import summarize
 from irb_drake.io.cases import Case, step_count
 from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
-from irb_drake.loop.closed_loop import simulate_batch
+from irb_drake.loop.batch import simulate_batch
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
 from irb_drake.sim.simulation import CaseResult

@@ -21,7 +21,7 @@ from irb_drake.errors import InputError, quote
 from irb_drake.io.cases import BUILTIN_CASES, Case
 from irb_drake.io.outputs import Writer, text_writer
 from irb_drake.io.parameters import IKParameters
-from irb_drake.loop.closed_loop import simulate_batch
+from irb_drake.loop.batch import simulate_batch
 from irb_drake.model.robot import IRB2000
 
 #: The most values one axis of the grid may have.
