@@ -32,7 +32,7 @@ from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
 from irb_drake.montecarlo.dataset import RUNS_SCHEMA, SCHEMA, completed_chunks, read_results
 from irb_drake.montecarlo.execution import run_chunks
 from irb_drake.montecarlo.metrics import run_metrics
-from irb_drake.montecarlo.report import quantile_interval, rate_interval
+from irb_drake.montecarlo.statistics import quantile_interval, rate_interval
 from irb_drake.montecarlo.study_spec import StudySpec
 from irb_drake.montecarlo.trajectories import RANGE_MARGIN_RAD, SINGULARITY_KINDS, draw_chunk
 from irb_drake.schemes.catalog import SCHEMES

@@ -38,7 +38,7 @@ from irb_drake.montecarlo.dataset import (
     write_manifest,
 )
 from irb_drake.montecarlo.execution import run_chunks
-from irb_drake.montecarlo.report import CONFIDENCE, quantile_interval, quantile_ranks
+from irb_drake.montecarlo.statistics import CONFIDENCE, quantile_interval, quantile_ranks
 from irb_drake.montecarlo.study_spec import StudySpec
 from irb_drake.schemes.catalog import SCHEMES
 
@@ -375,13 +375,13 @@ def test_the_reports_order_statistics_are_numpys_of_the_same_rows(tmp_path, monk
     in 4 buckets a pass, so that it narrows several times and meets ties: many runs peak at exactly 1)."""
     import numpy as np
 
-    from irb_drake.montecarlo import report
+    from irb_drake.montecarlo import study_query
     from irb_drake.montecarlo.dataset import dataset_files
-    from irb_drake.montecarlo.report import StudyQuery
+    from irb_drake.montecarlo.study_query import StudyQuery
 
     if selection == "bucket counts":
-        monkeypatch.setattr(report, "EXACT_GROUP_VALUES", 3)
-        monkeypatch.setattr(report, "SELECTION_BUCKETS", 4)
+        monkeypatch.setattr(study_query, "EXACT_GROUP_VALUES", 3)
+        monkeypatch.setattr(study_query, "SELECTION_BUCKETS", 4)
     spec = spec_of(5, runs=40)
     write_manifest(tmp_path / "s", spec)
     run_chunks(spec, tmp_path / "s", progress=False)

@@ -65,7 +65,8 @@ from irb_drake.montecarlo.ledger import (
     reconcile_ledger,
     start_execution,
 )
-from irb_drake.montecarlo.report import FIGURE_ECDF, FIGURE_KINDS, REPORT, study_writers
+from irb_drake.montecarlo.report import REPORT, study_writers
+from irb_drake.montecarlo.study_figures import FIGURE_ECDF, FIGURE_KINDS
 from irb_drake.montecarlo.study_spec import StudySpec
 
 #: The file an invocation holds locked while it works on a study folder (it names its holder).
