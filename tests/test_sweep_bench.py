@@ -7,7 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from irb_drake.bench.benchmarks import bench_batch, bench_cycle, benchmarks_markdown
+from irb_drake.bench.benchmarks import bench_batch
+from irb_drake.bench.cycle_cost import bench_cycle
+from irb_drake.bench.report import benchmarks_markdown
 from irb_drake.cli import main
 from irb_drake.errors import InputError
 from irb_drake.io.cases import BUILTIN_CASES

@@ -19,7 +19,8 @@ from irb_drake.io.validation import check_integer
 def cmd_bench(args) -> int:
     import json
 
-    from irb_drake.bench.benchmarks import benchmarks_markdown, run_benchmarks
+    from irb_drake.bench.benchmarks import run_benchmarks
+    from irb_drake.bench.report import benchmarks_markdown
 
     json_path = check_output_file("--json", args.json, suffixes=(".json",)) if args.json else None
     markdown_path = check_output_file("--markdown", args.markdown, suffixes=(".md",)) if args.markdown else None
