@@ -47,7 +47,7 @@ from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.model.urdf import URDF_PATH
 from irb_drake.motion.blended_line import desired_motion_at
 from irb_drake.sim.simulation import run_case
-from irb_drake.studies.paper_report import table_cell
+from irb_drake.studies.results_page import table_cell
 from irb_drake.studies.side_by_side import simulate_side_by_side
 from irb_drake.systems import DampedLeastSquaresIntegrator
 from irb_drake.systems.damped_least_squares_parameters import DROP_IN_IK, DampedLeastSquaresParameters

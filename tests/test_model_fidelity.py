@@ -13,10 +13,11 @@ from pydrake.multibody.plant import MultibodyPlant
 from irb_drake.model.kinematics import ClosedFormKinematics, kinematics
 from irb_drake.model.robot import IRB2000
 from irb_drake.model.urdf import add_irb2000, urdf_text
-from irb_drake.studies.paper_report import Report, Row, _ratio_verdict, _time_verdict, build_report
+from irb_drake.studies.paper_report import build_report
 from irb_drake.studies.reconstruction_fit import TODAY, Candidate, Evaluation, adoptable, evaluate
 from irb_drake.studies.reproduce import desired_path_sigma6_of, reproduction_cases, run_all
 from irb_drake.studies.servo_study import SERVO_GRID, run_with_servo
+from irb_drake.studies.verdicts import Report, Row, ratio_verdict, time_verdict
 
 from .conftest import random_configurations
 from .test_kinematics import drake_pose_and_jacobian
@@ -36,7 +37,7 @@ from .test_kinematics import drake_pose_and_jacobian
     ],
 )
 def test_values_agree_within_20_percent_and_have_the_same_magnitude_within_2x(ours, verdict):
-    assert _ratio_verdict(ours, 1.0)[0] == verdict
+    assert ratio_verdict(ours, 1.0)[0] == verdict
 
 
 @pytest.mark.parametrize(
@@ -44,8 +45,8 @@ def test_values_agree_within_20_percent_and_have_the_same_magnitude_within_2x(ou
     [(0.0, "agrees"), (0.049, "agrees"), (0.051, "same magnitude"), (0.149, "same magnitude"), (0.151, "differs")],
 )
 def test_times_agree_within_50_ms_and_have_the_same_magnitude_within_150_ms(gap_s, verdict):
-    assert _time_verdict(0.6 - gap_s, 0.6) == verdict
-    assert _time_verdict(0.6 + gap_s, 0.6) == verdict
+    assert time_verdict(0.6 - gap_s, 0.6) == verdict
+    assert time_verdict(0.6 + gap_s, 0.6) == verdict
 
 
 def test_a_candidate_table_is_the_one_multibody_plant_reads_from_its_urdf(rng):

@@ -9,8 +9,8 @@ import numpy as np
 from scipy.io import loadmat
 
 from irb_drake.io.outputs import check_output_dir
-from irb_drake.studies.paper_report import FIGURES
 from irb_drake.studies.reproduce import report_markdown, reproduce, reproduction_cases, run_all
+from irb_drake.studies.results_page import FIGURES
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 

@@ -24,7 +24,7 @@ def cmd_run(args) -> int:
     from irb_drake.io.cases import load_case
     from irb_drake.io.run_files import run_writers
     from irb_drake.sim.simulation import run_case
-    from irb_drake.studies.paper_report import expected_outcome
+    from irb_drake.studies.paper_numbers import expected_outcome
 
     case = load_case(args.case)
     out_dir = output_dir(args, Path("runs") / case.name)

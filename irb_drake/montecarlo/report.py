@@ -48,7 +48,7 @@ from irb_drake.montecarlo.trajectories import (
     RANGE_MARGIN_RAD,
 )
 from irb_drake.schemes.catalog import SCHEMES
-from irb_drake.studies.paper_report import table_cell
+from irb_drake.studies.results_page import table_cell
 
 REPORT = "study.md"
 

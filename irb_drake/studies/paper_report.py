@@ -1,231 +1,22 @@
-"""The side-by-side report of the paper's Section V and our simulation.
+"""The side-by-side report of the paper's Section V and our simulation: :func:`build_report`.
 
-:data:`PAPER` holds the paper's reported numbers (``docs/method.md``,
-table "Reported results"); everything in the "simulation" column is measured
-from the runs passed in, and each row's sentence is chosen by comparing the two.
+The paper's numbers are in :mod:`~irb_drake.studies.paper_numbers`; everything in the "simulation" column is
+measured here from the runs passed in, and each row's verdict is given by the rules of
+:mod:`~irb_drake.studies.verdicts`; :mod:`~irb_drake.studies.results_page` renders the rows.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from irb_drake.analysis.desired_path import desired_path_configurations, singular_region
-from irb_drake.analysis.summary import REACHED_TOLERANCE_M, REACHED_TOLERANCE_RAD
 from irb_drake.control.weighting import weighted_jacobians
-from irb_drake.io.cases import Case
 from irb_drake.model.kinematics import kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000, RobotTable
 from irb_drake.motion.blended_line import cruise_speed_m_s
 from irb_drake.sim.simulation import CaseResult
-
-#: The paper's reported values (real robot), quoted from the paper.
-PAPER = {
-    "traj1-dls": {"peak_speed": 2.0, "e_t": 0.055, "e_o": 0.06, "t_singularity": 0.6},
-    "traj1-wdls": {"e_t": 0.0025, "e_o": 0.12},
-    "traj1-dls-fb": {
-        "saturation": "joints 4 and 6 at +5 and -5 rad/s, 0.6-0.8 s",
-        "saturation_s": (0.6, 0.8),
-        "reorientation": np.pi,
-    },
-    "traj1-wdls-fb": {"peak_below": 5.0},
-    "traj2-a": {"crossings": (0.15, 0.37), "t_wrist": 0.22, "peak_below": 1.2, "e_t": 0.03, "e_o": 0.015},
-    "cruise_m_s": {"traj1-dls": 0.5, "traj2-a": 0.166},
-    # Section IV's flop counts of one cycle: kinematics and Jacobian, the solve of eq. 4, the sigma6 and sigma5
-    # estimates; Section V: run on a 25 MHz Motorola 68040 every 12 ms
-    "flops": {"kinematics": 127, "solve": 466, "sigma6": 92, "sigma5": 115},
-    "traj2-b": {"joint1_saturation": -2.0},
-}
-
-
-def expected_outcome(case: Case) -> str | None:
-    """What the paper reports for a built-in case left short of its final pose, in words; None for others."""
-    from irb_drake.io.cases import BUILTIN_CASES
-
-    if BUILTIN_CASES.get(case.name) != case:
-        return None
-    reported = PAPER.get(case.name, {})
-    if case.name == "traj2-b":  # the paper gives its errors against case a)'s
-        a = PAPER["traj2-a"]
-        return (
-            f"expected: the paper reports errors a little smaller than case a)'s ({a['e_t']:g} m and {a['e_o']:g} "
-            "rad); without feedback, what the damping gives up in the singular region is not recovered"
-        )
-    if "e_t" not in reported:
-        return None
-    return (
-        f"expected: the paper reports {reported['e_t']:g} m and {reported['e_o']:g} rad for this case; without "
-        "feedback, what the damping gives up in the singular region is not recovered"
-    )
-
-
-#: The report's extra runs: the paper's remedy of eq. 27, the shaped feedback gain, on the two feedback cases,
-#: which follow the text of Section V (K = 12 I by eqs. 25-26).
-SHAPED = {"traj1-dls-fb": "traj1-dls-fb-shaped", "traj1-wdls-fb": "traj1-wdls-fb-shaped"}
-#: The sentences of the paper the feedback cases follow (``docs/method.md``, section 6).
-FEEDBACK_READING = (
-    'Section V: "The same experiments were repeated with a feedback correction term according to (25) and (26) '
-    'with K = diag(12...12)". It names K, not K0, and cites (25) and (26), not the shaping of (27); and '
-    'Section III-D motivates rho = 0 inside the singular region by what this case shows: "if a velocity is '
-    "assigned along a near-degenerate direction and a nonzero gain is used for the feedback correction term, "
-    "the error e will eventually approach zero; however, the resulting joint velocities may cause the "
-    'manipulator to reach the joint limits".'
-)
-
-
-#: What speaks for the other reading, the shaped gain of eq. 27, in the paper's words.
-SHAPED_READING = (
-    'Section III-D says "it is important to have rho = 0 inside the singular region" and that "interpolation had '
-    'to be performed when epsilon < sigma6 < 4 epsilon", and Section V says the error "converged to zero after '
-    'leaving the singular region", which a gain that is zero inside it gives.'
-)
-
-
-def shaped_case(base: Case) -> Case:
-    """``base``, a feedback case of the paper, with the gain shaping rho of eq. 27 (the paper's remedy)."""
-    from dataclasses import replace
-
-    return base.replace(name=SHAPED[base.name], ik=replace(base.ik, gain_shaping=True))
-
-
-@dataclass
-class Row:
-    case: str
-    quantity: str
-    paper: str
-    ours: str
-    verdict: str  # "agrees", "same magnitude", "differs": the worst of ``parts``
-    note: str
-    parts: tuple[tuple[str, str], ...] = ()
-    """Each rule of :data:`CRITERIA` the row was judged by, with the verdict it gave."""
-
-    @property
-    def criteria(self) -> str:
-        return ", ".join(name for name, _ in self.parts)
-
-
-@dataclass
-class Report:
-    rows: list[Row] = field(default_factory=list)
-    """The reported quantities, the feedback cases read as the text has them (K = 12 I by eqs. 25-26)."""
-    derived: list[Row] = field(default_factory=list)
-    shaped_rows: list[Row] = field(default_factory=list)
-    """The feedback cases' rows under the other reading, the shaped gain of eq. 27."""
-
-    def shaped_reading(self) -> list[Row]:
-        """:attr:`rows` with the feedback cases' rows of the shaped reading in place of the text's."""
-        shaped = {(r.case, r.quantity): r for r in self.shaped_rows}
-        return [shaped.get((r.case, r.quantity), r) for r in self.rows]
-
-    def tally(self, rows: list[Row] | None = None) -> dict[str, int]:
-        """How many reported quantities get each verdict (of :attr:`rows`, or of ``rows``)."""
-        rows = self.rows if rows is None else rows
-        return {v: sum(r.verdict == v for r in rows) for v in VERDICTS}
-
-    def tally_text(self, rows: list[Row] | None = None) -> str:
-        """The tally as "agree / same magnitude / differ"."""
-        return " / ".join(str(count) for count in self.tally(rows).values())
-
-
-#: The verdict bands.  A simulated value "agrees" with the paper's within this factor (20%), and has the
-#: "same magnitude" within the second; beyond, it "differs".
-AGREE_FACTOR = 1.2
-SAME_MAGNITUDE_FACTOR = 2.0
-#: A time (a singularity, a crossing, the end of an interval) "agrees" within the first of these of the paper's,
-#: about four control periods, and has the "same magnitude" within the second [s].
-AGREE_TIME_S = 0.05
-SAME_MAGNITUDE_TIME_S = 0.15
-#: An estimate "misses" a singularity where it stays above this many times the true sigma6 there.
-MISSED_FACTOR = 2.0
-VERDICTS = ("agrees", "same magnitude", "differs")
-
-#: Every rule a verdict is rendered from, by name, as the page states it; each row names the rules it was judged
-#: by, and the worst verdict of its parts is the row's.
-CRITERIA = {
-    "ratio": f"agrees within a factor {AGREE_FACTOR:g} of the paper's value, same magnitude within a factor "
-    f"{SAME_MAGNITUDE_FACTOR:g}, else differs",
-    "bound": f"a value the paper gives as a bound: agrees below it, same magnitude below {SAME_MAGNITUDE_FACTOR:g}x "
-    "it, else differs",
-    "time": f"a time: agrees within {AGREE_TIME_S:g} s of the paper's, same magnitude within "
-    f"{SAME_MAGNITUDE_TIME_S:g} s, else differs",
-    "interval": "an interval: each end by the time rule, the worse end decides",
-    "present": "an event the paper reports (a saturation, a detected crossing): agrees where it happens in the run, "
-    "else differs",
-    "absent": "an event the paper reports absent (a feasible run, no saturation): agrees where it does not happen, "
-    "else differs",
-    "lower": f"a value the paper reports much lower than another: agrees at least {SAME_MAGNITUDE_FACTOR:g}x lower, "
-    f"same magnitude at least {AGREE_FACTOR:g}x lower, else differs",
-    "missed": f"a missed singularity: agrees where the estimate stays above {MISSED_FACTOR:g}x the true sigma6 there "
-    "and detects no crossing, else differs",
-    "converges": f"an error the paper reports converging to zero: agrees where the run ends within "
-    f"{REACHED_TOLERANCE_M * 1e3:g} mm and {REACHED_TOLERANCE_RAD:g} rad of its target, else differs",
-    "contrast": f"a contrast the paper draws between two runs: agrees where the two differ by at least "
-    f"{SAME_MAGNITUDE_FACTOR:g}x the way the paper says, else differs",
-    "smaller": "a value the paper reports smaller than another's: agrees where it is, else differs",
-}
-
-
-def judge_ratio(ours: float, paper: float) -> str:
-    ratio = ours / paper
-    if 1.0 / AGREE_FACTOR <= ratio <= AGREE_FACTOR:
-        return "agrees"
-    return "same magnitude" if 1.0 / SAME_MAGNITUDE_FACTOR <= ratio <= SAME_MAGNITUDE_FACTOR else "differs"
-
-
-def _ratio_verdict(ours: float, paper: float) -> tuple[str, str]:
-    return judge_ratio(ours, paper), f"{ours / paper:.2f}x the paper's value"
-
-
-def _bound_verdict(ours: float, bound: float) -> str:
-    """A value the paper reports only as "below ``bound``"."""
-    return "agrees" if ours < bound else "same magnitude" if ours < SAME_MAGNITUDE_FACTOR * bound else "differs"
-
-
-def _time_verdict(ours_s: float, paper_s: float) -> str:
-    gap = abs(ours_s - paper_s)
-    return "agrees" if gap <= AGREE_TIME_S else "same magnitude" if gap <= SAME_MAGNITUDE_TIME_S else "differs"
-
-
-def _lower_verdict(times_lower: float) -> str:
-    return (
-        "agrees"
-        if times_lower >= SAME_MAGNITUDE_FACTOR
-        else "same magnitude"
-        if times_lower >= AGREE_FACTOR
-        else ("differs")
-    )
-
-
-def _event(happens: bool) -> str:
-    return "agrees" if happens else "differs"
-
-
-#: The rules of :data:`CRITERIA` as functions of the measured (and reported) values.
-JUDGE = {
-    "ratio": judge_ratio,
-    "bound": _bound_verdict,
-    "time": _time_verdict,
-    "interval": lambda ours, paper: _worst(_time_verdict(ours[0], paper[0]), _time_verdict(ours[1], paper[1])),
-    "present": _event,
-    "absent": lambda happens: _event(not happens),
-    "lower": _lower_verdict,
-    "missed": lambda ratio, crossings: _event(ratio > MISSED_FACTOR and not crossings),
-    "converges": _event,
-    "contrast": lambda times: _event(times >= SAME_MAGNITUDE_FACTOR),
-    "smaller": _event,
-}
-
-
-def row(case: str, quantity: str, paper: str, ours: str, note: str, *parts: tuple) -> Row:
-    """A row whose verdict is rendered from ``parts``, each ``(criterion, *the values it is applied to)`` of
-    :data:`CRITERIA`: the worst of their verdicts."""
-    verdicts = tuple((name, JUDGE[name](*values)) for name, *values in parts)
-    return Row(case, quantity, paper, ours, _worst(*(v for _, v in verdicts)), note, verdicts)
-
-
-def _worst(*verdicts: str) -> str:
-    return max(verdicts, key=VERDICTS.index)
+from irb_drake.studies.paper_numbers import PAPER, SHAPED
+from irb_drake.studies.verdicts import Report, Row, ratio_verdict, row, time_verdict
 
 
 def _joint_list(intervals) -> str:
@@ -261,7 +52,7 @@ def _u6_translation_in_region(logs, epsilon: float) -> float:
     return float(np.linalg.norm(np.linalg.svd(J)[0][:, :3, 5], axis=1).mean())
 
 
-def _branch_gap(results: dict[str, CaseResult], joint: int = 3) -> float:
+def branch_gap(results: dict[str, CaseResult], joint: int = 3) -> float:
     """How far apart the two readings' DLS runs with feedback end in joint ``joint`` (0-based) [rad]."""
     unshaped, shaped = results["traj1-dls-fb"].logs["q"][-1], results[SHAPED["traj1-dls-fb"]].logs["q"][-1]
     return float(abs(unshaped[joint] - shaped[joint]))
@@ -374,7 +165,7 @@ def build_report(
     for name, label in (("traj1-dls", "DLS"), ("traj1-wdls", "WDLS")):
         peak, joint = _peak(S[name])
         t_peak = float(L[name]["t"][int(np.argmax(np.abs(L[name]["qdot"][:-1, joint - 1])))])
-        peaks[label] = (peak, joint, t_peak, _ratio_verdict(peak, PAPER["traj1-dls"]["peak_speed"]))
+        peaks[label] = (peak, joint, t_peak, ratio_verdict(peak, PAPER["traj1-dls"]["peak_speed"]))
     saturated = [name for name in ("traj1-dls", "traj1-wdls") if S[name].saturation_intervals_s]
     add(
         row(
@@ -401,7 +192,7 @@ def build_report(
     for key, unit, label in (("e_t", "m", "translation"), ("e_o", "rad", "orientation")):
         field_name = "final_translation_error_m" if key == "e_t" else "final_orientation_error_rad"
         for case, s in (("traj1-dls", d), ("traj1-wdls", w)):
-            _, phrase = _ratio_verdict(getattr(s, field_name), PAPER[case][key])
+            _, phrase = ratio_verdict(getattr(s, field_name), PAPER[case][key])
             add(
                 row(
                     "T1 " + ("DLS" if case == "traj1-dls" else "WDLS"),
@@ -489,7 +280,7 @@ def build_report(
     paper_cross = PAPER["traj2-a"]["crossings"]
     both = len(crossings) == len(paper_cross)
     crossing_parts = [("present", both), *(("time", x, y) for x, y in zip(crossings, paper_cross, strict=False))]
-    close = both and all(_time_verdict(x, y) == "agrees" for x, y in zip(crossings, paper_cross, strict=True))
+    close = both and all(time_verdict(x, y) == "agrees" for x, y in zip(crossings, paper_cross, strict=True))
     period = float(L["traj2-a"]["t"][1])
     worst_periods = max((abs(x - y) / period for x, y in zip(crossings, paper_cross, strict=False)), default=0.0)
     add(
@@ -533,7 +324,7 @@ def build_report(
         ("e_t", "m", "translation", "final_translation_error_m"),
         ("e_o", "rad", "orientation", "final_orientation_error_rad"),
     ):
-        _, phrase = _ratio_verdict(getattr(a, field_name), PAPER["traj2-a"][key])
+        _, phrase = ratio_verdict(getattr(a, field_name), PAPER["traj2-a"][key])
         add(
             row(
                 "T2 a) two estimates",
@@ -570,7 +361,7 @@ def build_report(
     limit = robot.speed_limits[0]
     saturated_1 = any(iv[0] == 1 for iv in b.saturation_intervals_s)
     reported = PAPER["traj2-b"]["joint1_saturation"]
-    _, peak_phrase = _ratio_verdict(q1_peak, reported)
+    _, peak_phrase = ratio_verdict(q1_peak, reported)
     add(
         row(
             "T2 b) sigma6 only",
@@ -628,7 +419,7 @@ def build_report(
             "translation error ratio DLS / WDLS",
             "about 20 (0.055 / 0.0025 = 22)",
             f"{ratio_t:.1f}",
-            _ratio_verdict(ratio_t, PAPER["traj1-dls"]["e_t"] / PAPER["traj1-wdls"]["e_t"])[0],
+            ratio_verdict(ratio_t, PAPER["traj1-dls"]["e_t"] / PAPER["traj1-wdls"]["e_t"])[0],
             "",
         )
     )
@@ -638,7 +429,7 @@ def build_report(
             "orientation error ratio WDLS / DLS",
             "about 2 (0.12 / 0.06)",
             f"{ratio_o:.2f}",
-            _ratio_verdict(ratio_o, PAPER["traj1-wdls"]["e_o"] / PAPER["traj1-dls"]["e_o"])[0],
+            ratio_verdict(ratio_o, PAPER["traj1-wdls"]["e_o"] / PAPER["traj1-dls"]["e_o"])[0],
             "",
         )
     )
@@ -671,144 +462,3 @@ def build_report(
         )
     )
     return rep
-
-
-def table_cell(text: str) -> str:
-    """Text for a Markdown table cell: a ``|`` in it would start a new column."""
-    return str(text).replace("|", "\\|")
-
-
-def _table(rows: list[Row], with_verdict: bool = True) -> list[str]:
-    if with_verdict:
-        out = [
-            "| case | quantity | paper (robot) | simulation | verdict (criteria) | difference |",
-            "|---|---|---|---|---|---|",
-        ]
-        cells = [(r.case, r.quantity, r.paper, r.ours, f"{r.verdict} ({r.criteria})", r.note) for r in rows]
-    else:
-        out = ["| case | quantity | paper | simulation |", "|---|---|---|---|"]
-        cells = [(r.case, r.quantity, r.paper, r.ours) for r in rows]
-    return out + ["| " + " | ".join(table_cell(c) for c in row) + " |" for row in cells]
-
-
-FIGURES = (
-    ("fig04_traj1_joint_angles.png", "Fig. 4: joint angles, Trajectory 1 without feedback; DLS solid, WDLS dashed."),
-    ("fig04b_traj1_joint_velocities.png", "Joint velocities, Trajectory 1 without feedback, speed limits dash-dotted."),
-    (
-        "fig05_traj1_errors_singular_values.png",
-        "Fig. 5: error norms and the two smallest singular values "
-        "(estimate thin, full SVD thick, sigma6 on the desired path dotted), Trajectory 1 without feedback.",
-    ),
-    ("fig06_traj1_fb_joint_angles.png", "Fig. 6: joint angles, Trajectory 1 with feedback; DLS solid, WDLS dashed."),
-    ("fig06b_traj1_fb_joint_velocities.png", "Joint velocities, Trajectory 1 with feedback."),
-    (
-        "fig07_traj1_fb_errors_singular_values.png",
-        "Fig. 7: error norms and singular values, Trajectory 1 with feedback.",
-    ),
-    ("fig08_traj2_joint_angles.png", "Fig. 8: joint angles, Trajectory 2; case a) solid, case b) dashed."),
-    ("fig09_traj2_joint_velocities.png", "Fig. 9: joint velocities, Trajectory 2."),
-    ("fig10_traj2_errors_singular_values.png", "Fig. 10: error norms and singular values, Trajectory 2."),
-    (
-        "traj1_dls_fb_gain_shaping.png",
-        "Trajectory 1, DLS with feedback: K = 12 I as the text has it (solid), and the gain shaping of eq. 27, "
-        "the paper's remedy (dashed).",
-    ),
-)
-
-
-def render_markdown(
-    report: Report, results: dict[str, CaseResult], figure_dir: str = "figures", open_questions: list[str] = ()
-) -> str:
-    """The report as Markdown (deterministic: no timings, no versions); ``open_questions`` are the lines of the
-    section "What the model leaves open" (:mod:`irb_drake.studies.servo_study`)."""
-    lines = [
-        "# Section V of the paper, reproduced",
-        "",
-        f"Generated by `irb-drake reproduce` from {len(results) - len(SHAPED)} built-in case studies and the "
-        f"paper's remedy of eq. 27 on the two feedback cases ({', '.join(f'`{n}`' for n in SHAPED.values())}); "
-        "do not edit by hand.",
-        "Paper: Chiaverini, Siciliano, Egeland, *Review of the damped least-squares inverse kinematics with "
-        "experiments on an industrial robot manipulator*, IEEE TCST 2(2), 1994. The paper's numbers come from "
-        "the real IRb 2000; ours from the Drake diagram with ideal joint-increment servos (speed and range "
-        f"saturation, no dynamics) at T = {CONTROL_PERIOD_S * 1e3:g} ms and the reconstructed kinematic table of "
-        "`docs/method.md`.",
-        "",
-        "**Two readings of the feedback, neither settled.** `traj1-dls-fb` and `traj1-wdls-fb` use the feedback "
-        "correction of eqs. 25-26 with K = 12 I (`gain_shaping = false`), as the text of Section V has it; the "
-        "shaped gain of eq. 27 runs beside them (`traj1-dls-fb-shaped`, `traj1-wdls-fb-shaped`). For the first: "
-        + FEEDBACK_READING
-        + " For the second: "
-        + SHAPED_READING,
-        "",
-        "## How a verdict is given",
-        "",
-        "Every verdict is rendered in code from these rules (`irb_drake.studies.paper_report.CRITERIA`); a row "
-        "names the rules it was judged by, and the worst of their verdicts is the row's.",
-        "",
-        "| criterion | rule |",
-        "|---|---|",
-        *(f"| {name} | {table_cell(text)} |" for name, text in CRITERIA.items()),
-        "",
-        "## Reported quantities",
-        "",
-        *_table(report.rows),
-        "",
-        "## The feedback under the other reading",
-        "",
-        "The rows of the feedback cases with the shaped gain of eq. 27 in place of K = 12 I:",
-        "",
-        *_table(report.shaped_rows),
-        "",
-        "| reading | agree / same magnitude / differ |",
-        "|---|---|",
-        f"| K = 12 I, eqs. 25-26 (the table above) | {report.tally_text()} |",
-        f"| the shaped gain of eq. 27 | {report.tally_text(report.shaped_reading())} |",
-        "",
-        "Neither reading reproduces every row: the unshaped gain gives DLS's saturation of joints 4 and 6 and "
-        "their turn, but saturates WDLS too; the shaped gain keeps WDLS feasible, but DLS then neither saturates "
-        "nor turns. The turn of about +-pi has another reading: the two DLS runs end on the two wrist branches, "
-        f"and joint 4 ends {_branch_gap(results):.2f} rad apart in them, joint 6 {_branch_gap(results, 5):.2f} rad.",
-        "",
-        "## Derived comparisons",
-        "",
-        *_table(report.derived, with_verdict=False),
-        "",
-        "## Runs",
-        "",
-        "| case | final translation error [m] | final orientation error [rad] | peak joint speeds 1..6 [rad/s] "
-        "| smallest sigma6 (at) | crossings |",
-        "|---|---|---|---|---|---|",
-    ]
-    for name, r in results.items():
-        s = r.summary
-        peaks = " ".join(f"{x:.2f}" for x in s.peak_joint_speed_rad_s)
-        crossings = ", ".join(f"{x:.3f}" for x in s.sigma_crossings_s) or "none"
-        lines.append(
-            f"| {name} | {s.final_translation_error_m:.4f} | {s.final_orientation_error_rad:.4f} | {peaks} "
-            f"| {s.min_sigma6:.4f} ({s.time_of_min_sigma6_s:.3f} s) | {crossings} |"
-        )
-    counts = report.tally()
-    lines += [
-        "",
-        f"Of {len(report.rows)} reported quantities, {counts['agrees']} agree, {counts['same magnitude']} have the "
-        f"same magnitude and {counts['differs']} {'differs' if counts['differs'] == 1 else 'differ'}, the feedback "
-        f"read as the text has it ({report.tally_text(report.shaped_reading())} with the shaped gain of eq. 27), "
-        'by the rules of "How a verdict is given".',
-        "",
-        "## Figures",
-        "",
-    ]
-    for file, caption in FIGURES:
-        lines += [f"![{caption}]({figure_dir}/{file})", "", f"*{caption}*", ""]
-    if open_questions:
-        lines += ["## What the model leaves open", "", *open_questions, ""]
-    lines += [
-        "## Reproduce",
-        "",
-        "```bash",
-        "irb-drake reproduce --out runs/reproduce        # this report, figures and every case's logs",
-        "irb-drake reproduce --docs docs                 # refresh docs/results.md and docs/figures",
-        "```",
-        "",
-    ]
-    return "\n".join(lines)

@@ -28,9 +28,11 @@ from irb_drake.io.cases import Case
 from irb_drake.io.servo_spec import IDEAL_SERVO, ServoSpec
 from irb_drake.model.kinematics import ClosedFormKinematics
 from irb_drake.model.robot import IRB2000, RobotTable
-from irb_drake.studies.paper_report import VERDICTS, Report, build_report, table_cell
+from irb_drake.studies.paper_report import build_report
 from irb_drake.studies.reproduce import desired_path_sigma6_of
+from irb_drake.studies.results_page import table_cell
 from irb_drake.studies.servo_study import run_with_servo
+from irb_drake.studies.verdicts import VERDICTS, Report
 
 #: The grid: a2 and a3 [m] within about 10% and 0.06 m of the reconstruction, the joint 1-3 speed limit [rad/s]
 #: at 90, 115 and 150 deg/s.

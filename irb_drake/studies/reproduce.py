@@ -14,7 +14,9 @@ from irb_drake.io.outputs import OutputDir, Writer, text_writer, write_into
 from irb_drake.io.run_files import run_writers
 from irb_drake.model.robot import IRB2000, RobotTable
 from irb_drake.sim.simulation import CaseResult, run_case
-from irb_drake.studies.paper_report import FIGURES, SHAPED, build_report, render_markdown, shaped_case
+from irb_drake.studies.paper_numbers import SHAPED, shaped_case
+from irb_drake.studies.paper_report import build_report
+from irb_drake.studies.results_page import FIGURES, render_markdown
 from irb_drake.studies.servo_study import FIGURE as SERVO_FIGURE
 from irb_drake.studies.servo_study import ServoRun, plot_servo_study, servo_study, servo_study_lines
 from irb_drake.viz.paper_figures import Curve, plot_errors_and_singular_values, plot_joint_angles, plot_joint_velocities

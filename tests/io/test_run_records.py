@@ -30,7 +30,7 @@ def test_log_mat_has_the_joint_names(tmp_path):
 
 
 def test_the_main_commands_summary_says_what_the_paper_reports_for_the_case(tmp_path, capsys):
-    from irb_drake.studies.paper_report import PAPER
+    from irb_drake.studies.paper_numbers import PAPER
 
     assert main(["run", "traj1-wdls", "--out", str(tmp_path / "o")]) == 0
     out = capsys.readouterr().out

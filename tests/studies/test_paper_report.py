@@ -5,8 +5,10 @@ from __future__ import annotations
 import pytest
 
 from irb_drake.io.cases import BUILTIN_CASES
-from irb_drake.studies.paper_report import CRITERIA, JUDGE, VERDICTS, build_report, expected_outcome
+from irb_drake.studies.paper_numbers import expected_outcome
+from irb_drake.studies.paper_report import build_report
 from irb_drake.studies.reproduce import desired_path_sigma6_of, reproduction_cases, run_all
+from irb_drake.studies.verdicts import CRITERIA, JUDGE, VERDICTS
 
 
 @pytest.fixture(scope="module")
