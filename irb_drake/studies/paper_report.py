@@ -152,13 +152,23 @@ def build_report(
     results: dict[str, CaseResult], desired_sigma6: dict[str, np.ndarray], robot: RobotTable = IRB2000
 ) -> Report:
     """Compare every reported quantity; ``desired_sigma6`` is sigma6 on the desired path per case, ``robot``
-    the kinematic table the runs used."""
+    the kinematic table the runs used.  Trajectory 1 with feedback: the text's reading (K = 12 I) in the table,
+    the shaped reading beside it."""
     rep = Report()
     S = {name: r.summary for name, r in results.items()}
     L = {name: r.logs for name, r in results.items()}
-    add = rep.rows.append
+    rep.rows += _trajectory1_rows(results, S, L, robot)
+    rep.rows += _feedback_rows(results, robot, desired_sigma6, "traj1-dls-fb", "traj1-wdls-fb")
+    rep.shaped_rows = _feedback_rows(results, robot, desired_sigma6, SHAPED["traj1-dls-fb"], SHAPED["traj1-wdls-fb"])
+    rep.rows += _trajectory2_rows(results, S, L, robot)
+    rep.derived += _derived_rows(results, S, L, robot)
+    return rep
 
-    # --- Trajectory 1, no feedback -------------------------------------------------------------
+
+def _trajectory1_rows(results: dict[str, CaseResult], S: dict, L: dict, robot: RobotTable) -> list[Row]:
+    """The rows of Trajectory 1 without feedback (``S``, ``L``: each run's summary and logs by case)."""
+    rows: list[Row] = []
+    add = rows.append
     d, w = S["traj1-dls"], S["traj1-wdls"]
     eps = results["traj1-dls"].case.ik.epsilon
     peaks = {}
@@ -263,18 +273,13 @@ def build_report(
             ("time", t_cross, PAPER["traj1-dls"]["t_singularity"]),
         )
     )
+    return rows
 
-    # --- Trajectory 1, feedback: the text's reading (K = 12 I) in the table, the shaped reading beside it ------
-    rows_unshaped = _feedback_rows(results, robot, desired_sigma6, "traj1-dls-fb", "traj1-wdls-fb")
-    rows_shaped = _feedback_rows(results, robot, desired_sigma6, SHAPED["traj1-dls-fb"], SHAPED["traj1-wdls-fb"])
-    rep.rows += rows_unshaped
-    rep.shaped_rows = rows_shaped
-    f, fs = S["traj1-dls-fb"], S[SHAPED["traj1-dls-fb"]]
-    dq, dq_s = f.joint_displacement_rad, fs.joint_displacement_rad
-    path = desired_path_configurations(results["traj1-dls-fb"].case, L["traj1-dls-fb"]["p_desired"], robot)
-    path_dq = path[-1] - path[0]
 
-    # --- Trajectory 2 ---------------------------------------------------------------------------
+def _trajectory2_rows(results: dict[str, CaseResult], S: dict, L: dict, robot: RobotTable) -> list[Row]:
+    """The rows of Trajectory 2, a) with two estimates and b) with sigma6 only."""
+    rows: list[Row] = []
+    add = rows.append
     a, b = S["traj2-a"], S["traj2-b"]
     crossings = a.sigma_crossings_s
     paper_cross = PAPER["traj2-a"]["crossings"]
@@ -408,9 +413,19 @@ def build_report(
             ("smaller", smaller),
         )
     )
+    return rows
 
-    # --- Derived comparisons ----------------------------------------------------------------------
-    der = rep.derived.append
+
+def _derived_rows(results: dict[str, CaseResult], S: dict, L: dict, robot: RobotTable) -> list[Row]:
+    """The comparisons derived from the rows: ratios, saturation intervals, displacements, crossings, flops."""
+    rows: list[Row] = []
+    der = rows.append
+    d, w = S["traj1-dls"], S["traj1-wdls"]
+    crossings = S["traj2-a"].sigma_crossings_s
+    f, fs = S["traj1-dls-fb"], S[SHAPED["traj1-dls-fb"]]
+    dq, dq_s = f.joint_displacement_rad, fs.joint_displacement_rad
+    path = desired_path_configurations(results["traj1-dls-fb"].case, L["traj1-dls-fb"]["p_desired"], robot)
+    path_dq = path[-1] - path[0]
     ratio_t = d.final_translation_error_m / w.final_translation_error_m
     ratio_o = w.final_orientation_error_rad / d.final_orientation_error_rad
     der(
@@ -461,4 +476,4 @@ def build_report(
             "",
         )
     )
-    return rep
+    return rows
