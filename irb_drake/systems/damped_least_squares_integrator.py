@@ -63,6 +63,18 @@ def _state_groups(sizes: dict[str, int], *, one_group: bool) -> dict[str, tuple[
     return where
 
 
+def _check_frames_and_step(robot, frame_A, frame_E, time_step) -> None:
+    """Drake's preconditions, each a one-line ValueError: two distinct frames of ``robot``, a positive time step."""
+    for name, frame in (("frame_A", frame_A), ("frame_E", frame_E)):
+        if not hasattr(frame, "GetParentPlant") or frame.GetParentPlant() is not robot:
+            raise ValueError(f"{name} must be a frame of robot, got {_frame_name(frame)} of another plant")
+    if frame_E.index() == frame_A.index():
+        raise ValueError(f"frame_E must differ from frame_A: both are {frame_E.name()!r}")
+    positive = isinstance(time_step, Real) and not isinstance(time_step, bool) and np.isfinite(time_step)
+    if not (positive and time_step > 0):
+        raise ValueError(f"time_step must be a positive number of seconds, got {time_step!r}")
+
+
 def _frame_name(frame) -> str:
     name = getattr(frame, "name", None)
     return repr(name()) if callable(name) else type(frame).__name__
@@ -161,14 +173,7 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         bound = _bind(args, kwargs).arguments
         frame_A = bound.get("frame_A", robot.world_frame())
         frame_E, time_step = bound["frame_E"], bound["time_step"]
-        for name, frame in (("frame_A", frame_A), ("frame_E", frame_E)):
-            if not hasattr(frame, "GetParentPlant") or frame.GetParentPlant() is not robot:
-                raise ValueError(f"{name} must be a frame of robot, got {_frame_name(frame)} of another plant")
-        if frame_E.index() == frame_A.index():
-            raise ValueError(f"frame_E must differ from frame_A: both are {frame_E.name()!r}")
-        positive = isinstance(time_step, Real) and not isinstance(time_step, bool) and np.isfinite(time_step)
-        if not (positive and time_step > 0):
-            raise ValueError(f"time_step must be a positive number of seconds, got {time_step!r}")
+        _check_frames_and_step(robot, frame_A, frame_E, time_step)
         from irb_drake.model.plant_kinematics import PlantKinematics  # MultibodyPlant, loaded when first needed
 
         self.model = PlantKinematics.from_plant(
@@ -198,9 +203,24 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         self._use_robot_state = self.DeclareAbstractInputPort("use_robot_state", AbstractValue.Make(False))
         self._warned_deprecated = False
 
-        # The state, as Drake's integrator has it: the positions in a group of their own, and a second group (for
-        # Drake, the last status) that makes the logging of changes possible; or, logging every step, one group,
-        # a difference equation of period time_step (IsDifferenceEquationSystem).
+        self._declare_state(n, nq)
+        state = {self.xd_ticket()}
+        first = ("joint_velocity_command", "singular_value_estimates", "damping")
+        declare_cycle_ports(self, first, n, self._period_s, self._last_values, state)
+        declare_weight_port(
+            self, lambda context: self._state(context, "estimate"), lambda e: self._scheme.wrist_weight(e)
+        )
+        later = ("feedback_shaping", "fault", "estimate_crossing", "pose_error", "weighting_direction")
+        declare_cycle_ports(self, later, n, self._period_s, self._last_values, state)
+        self.DeclareVectorOutputPort("status", 1, self._calc_status, prerequisites_of_calc=state)
+
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)
+
+    def _declare_state(self, n: int, nq: int) -> None:
+        """The state, as Drake's integrator has it: the positions in a group of their own, and a second group (for
+        Drake, the last status) that makes the logging of changes possible; or, logging every step, one group, a
+        difference equation of period time_step (IsDifferenceEquationSystem).  Then ``joint_positions``."""
         sizes = {
             "positions": nq,
             "estimate": layout.estimate_size(n),
@@ -226,19 +246,6 @@ class DampedLeastSquaresIntegrator(LeafSystem):
                 lambda context, out: out.SetFromVector(self._state(context, "positions")),
                 prerequisites_of_calc={self.xd_ticket()},
             )
-
-        state = {self.xd_ticket()}
-        first = ("joint_velocity_command", "singular_value_estimates", "damping")
-        declare_cycle_ports(self, first, n, self._period_s, self._last_values, state)
-        declare_weight_port(
-            self, lambda context: self._state(context, "estimate"), lambda e: self._scheme.wrist_weight(e)
-        )
-        later = ("feedback_shaping", "fault", "estimate_crossing", "pose_error", "weighting_direction")
-        declare_cycle_ports(self, later, n, self._period_s, self._last_values, state)
-        self.DeclareVectorOutputPort("status", 1, self._calc_status, prerequisites_of_calc=state)
-
-        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self._period_s, offset_sec=0.0, update=self._update)
 
     # --- Drake's API --------------------------------------------------------------------------------------------
     def get_parameters(self) -> DampedLeastSquaresParameters:
