@@ -7,7 +7,6 @@ dependencies: real URDFs that nobody here wrote, read by an independent library.
 from __future__ import annotations
 
 import json
-from importlib.metadata import distribution
 from pathlib import Path
 
 import numpy as np
@@ -25,13 +24,10 @@ from irb_drake.model.urdf import URDF_PATH
 from irb_drake.sim.builders import add_dls_ik_loop, connect_desired_motion
 from irb_drake.systems import CartesianTrajectorySource
 
+from .arms import PACKAGES, PANDA, ROBOTS, UR5
 from .conftest import assert_case_file_refused
 
 #: Where example-robot-data installs its models (its cmeel prefix inside site-packages).
-ROBOTS = Path(str(distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data")))
-PACKAGES = {"example-robot-data": ROBOTS}
-UR5 = ROBOTS / "robots/ur_description/urdf/ur5_robot.urdf"
-PANDA = ROBOTS / "robots/panda_description/urdf/panda.urdf"
 
 
 def test_the_plant_model_of_the_irb2000_is_its_closed_form(rng):

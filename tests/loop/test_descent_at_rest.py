@@ -20,10 +20,8 @@ from irb_drake.studies.side_by_side import simulate_side_by_side
 from irb_drake.systems import DampedLeastSquaresIntegrator
 from irb_drake.systems.damped_least_squares_parameters import DROP_IN_IK
 
+from ..arms import UR5, UR5_OUT_OF_REACH_START, plant_of, pose
 from ..systems.test_drop_in_out_of_reach import pose_error
-from ..test_drop_in import plant_of, pose
-from ..test_drop_in_reaches import UR5_OUT_OF_REACH_START
-from ..test_plant_kinematics import UR5
 
 T = 0.012
 

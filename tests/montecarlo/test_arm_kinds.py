@@ -19,8 +19,8 @@ from irb_drake.montecarlo.arm_trajectories import SINGULAR_KINDS, SINGULAR_SIGMA
 from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
 from irb_drake.montecarlo.report import _kinds_sentence
 from irb_drake.montecarlo.study_spec import StudySpec
-from tests.test_drop_in import plant_of
-from tests.test_plant_kinematics import PACKAGES, PANDA, UR5
+
+from ..arms import PACKAGES, PANDA, UR5, plant_of
 
 PANDA_ARM = tuple(f"panda_joint{i}" for i in range(1, 8))
 

@@ -11,8 +11,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from irb_drake.loop.tracking_status import IKStatus
 from irb_drake.systems import DampedLeastSquaresIntegrator
 
-from ..test_drop_in import T, plant_of, pose
-from ..test_plant_kinematics import PANDA, UR5
+from ..arms import PANDA, UR5, T, plant_of, pose
 
 Q0 = np.array([0.0, -1.2, 1.6, -1.9, -1.2, 0.0])
 

@@ -12,9 +12,7 @@ from irb_drake.loop.tracking_status import IKStatus
 from irb_drake.studies.side_by_side import simulate_side_by_side
 from irb_drake.systems import DampedLeastSquaresIntegrator
 
-from ..test_drop_in import T, plant_of, pose
-from ..test_drop_in_reaches import UR5_OUT_OF_REACH_START, drake_parameters
-from ..test_plant_kinematics import UR5
+from ..arms import UR5, UR5_OUT_OF_REACH_START, T, drake_parameters, plant_of, pose
 
 DURATION_S = 4.0
 

@@ -14,8 +14,7 @@ from irb_drake.errors import InputError
 from irb_drake.systems import DampedLeastSquaresIntegrator
 from irb_drake.systems.damped_least_squares_parameters import STORED_ONLY, DampedLeastSquaresParameters
 
-from ..test_drop_in import T, plant_of
-from ..test_plant_kinematics import PANDA, UR5
+from ..arms import PANDA, UR5, T, plant_of
 
 DRAKES_METHODS = sorted(name for name in dir(DifferentialInverseKinematicsParameters) if not name.startswith("_"))
 

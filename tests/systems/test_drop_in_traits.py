@@ -13,8 +13,7 @@ from pydrake.multibody.inverse_kinematics import (
 
 from irb_drake.systems import DampedLeastSquaresIntegrator
 
-from ..test_drop_in import T, plant_of, pose
-from ..test_plant_kinematics import UR5
+from ..arms import UR5, T, plant_of, pose
 
 
 @pytest.mark.parametrize("log_only_changes", [True, False])

@@ -20,7 +20,7 @@ from irb_drake.studies.side_by_side import simulate_side_by_side
 from irb_drake.systems import DampedLeastSquaresIntegrator
 from irb_drake.systems.damped_least_squares_parameters import DROP_IN_IK, DampedLeastSquaresParameters
 
-from ..test_drop_in import T, plant_of, pose
+from ..arms import T, plant_of, pose
 
 
 def test_epsilon_0_01_keeps_the_orientation_within_twice_drakes_and_the_translation_below_it():

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import logging
-
 import numpy as np
 import pytest
 from pydrake.common.value import AbstractValue
@@ -12,8 +10,6 @@ from pydrake.multibody.inverse_kinematics import (
     DifferentialInverseKinematicsIntegrator,
     DifferentialInverseKinematicsParameters,
 )
-from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource
@@ -23,28 +19,7 @@ from irb_drake.control.feedback import orientation_errors
 from irb_drake.io.parameters import IKParameters
 from irb_drake.systems import DampedLeastSquaresIntegrator, PoseTrajectorySource
 
-from .test_plant_kinematics import PACKAGES, PANDA, UR5
-
-T = 0.012
-
-
-def plant_of(urdf, base: str | None = None) -> MultibodyPlant:
-    logging.getLogger("drake").setLevel(logging.ERROR)
-    plant = MultibodyPlant(0.0)
-    parser = Parser(plant)
-    for name, folder in PACKAGES.items():
-        parser.package_map().Add(name, folder)
-    parser.AddModels(urdf)
-    if base is not None:
-        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(base))
-    plant.Finalize()
-    return plant
-
-
-def pose(plant, frame, q) -> RigidTransform:
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, q)
-    return plant.CalcRelativeTransform(context, plant.world_frame(), plant.GetFrameByName(frame))
+from ..arms import PANDA, UR5, T, plant_of, pose
 
 
 def test_the_ports_are_drakes():

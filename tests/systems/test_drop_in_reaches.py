@@ -25,23 +25,18 @@ from irb_drake.studies.side_by_side import simulate_side_by_side
 from irb_drake.systems import DampedLeastSquaresIntegrator
 from irb_drake.systems.damped_least_squares_parameters import DampedLeastSquaresParameters
 
-from .test_drop_in import T, plant_of, pose
-from .test_plant_kinematics import PANDA, UR5
-
-PANDA_JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
-#: A UR5 0.02 rad from its wrist singularity (wrist 2 at 0).
-UR5_NEAR_WRIST = np.array([0.0, -1.2, 1.6, -1.9, 0.02, 0.0])
-PANDA_START = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785])
-
-
-def drake_parameters(plant, model, lower, upper) -> DifferentialInverseKinematicsParameters:
-    params = DifferentialInverseKinematicsParameters(plant.num_positions(), plant.num_velocities())
-    all_lower = model.with_controlled(plant.GetPositionLowerLimits(), lower)
-    all_upper = model.with_controlled(plant.GetPositionUpperLimits(), upper)
-    speed = model.with_controlled(np.ones(plant.num_velocities()), model.speed_limits_rad_s)
-    params.set_joint_position_limits((all_lower, all_upper))
-    params.set_joint_velocity_limits((-speed, speed))
-    return params
+from ..arms import (
+    PANDA,
+    PANDA_JOINTS,
+    PANDA_START,
+    UR5,
+    UR5_NEAR_WRIST,
+    UR5_OUT_OF_REACH_START,
+    T,
+    drake_parameters,
+    plant_of,
+    pose,
+)
 
 
 def run_side_by_side(plant, frame, controllers: dict, q0_all, move_m, duration_s: float) -> dict:
@@ -226,10 +221,6 @@ def test_a_posture_task_moves_a_redundant_arm_in_its_null_space_only():
         return float(np.linalg.norm(null @ (nominal - q)))
 
     assert null_space_distance(result["posture"]["q"]) < 0.5 * null_space_distance(q0_all)
-
-
-#: A UR5 start from which a target 1 m away is out of reach.
-UR5_OUT_OF_REACH_START = np.array([0.0, -1.2, 1.6, -1.9, -1.2, 0.0])
 
 
 def test_a_stall_is_logged_once_and_every_step_when_asked(caplog):
