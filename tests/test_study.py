@@ -323,10 +323,10 @@ def test_every_logger_dask_configures_is_silenced_children_with_their_own_level_
     # while the client waits makes both write to the terminal unless they are silenced by name.
     probe = (
         "import logging, distributed\n"
-        "from irb_drake.montecarlo.execution import _quiet_dask\n"
+        "from irb_drake.montecarlo.dask_cluster import quiet_dask\n"
         "names = ['distributed', 'distributed.client', 'tornado.application', 'distributed.worker']\n"
         "print([logging.getLogger(n).isEnabledFor(logging.ERROR) for n in names])\n"
-        "_quiet_dask()\n"
+        "quiet_dask()\n"
         "print([logging.getLogger(n).isEnabledFor(logging.ERROR) for n in names])\n"
     )
     before, after = subprocess.run(

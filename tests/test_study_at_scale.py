@@ -22,6 +22,7 @@ import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 import pytest
 
+import irb_drake.montecarlo.dask_cluster
 import irb_drake.montecarlo.execution
 from irb_drake.cli import main
 from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
@@ -104,7 +105,8 @@ def test_two_workers_write_their_own_chunks_and_the_client_records_them(tmp_path
 
 def test_workers_of_another_version_are_refused_in_one_line(tmp_path, capsys, monkeypatch):
     other = {**irb_drake.montecarlo.execution.build_identity(), "version": "0.0.0-other"}
-    monkeypatch.setattr(irb_drake.montecarlo.execution, "build_identity", lambda: other)
+    for module in (irb_drake.montecarlo.execution, irb_drake.montecarlo.dask_cluster):  # the client's identity
+        monkeypatch.setattr(module, "build_identity", lambda: other)
     out = tmp_path / "s"
     code = main(
         [

@@ -20,7 +20,7 @@ from irb_drake.io.validation import check_integer, check_number
 def cmd_study(args) -> int:
     from irb_drake.io.machine import machine_description
     from irb_drake.montecarlo.cli_options import study_spec, unavailable_diagram_schemes
-    from irb_drake.montecarlo.execution import SchedulerLost, check_scheduler_address
+    from irb_drake.montecarlo.dask_cluster import SchedulerLost, check_scheduler_address
     from irb_drake.montecarlo.study import prepare_out_dir, run_study
 
     if args.workers is not None and args.scheduler is not None:

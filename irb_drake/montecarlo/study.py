@@ -47,6 +47,7 @@ from irb_drake.io.outputs import (
     write_into,
     write_tree,
 )
+from irb_drake.montecarlo.dask_cluster import PROBE_PATTERN
 from irb_drake.montecarlo.dataset import (
     DATASET_FILES,
     MANIFEST,
@@ -55,7 +56,7 @@ from irb_drake.montecarlo.dataset import (
     manifest_writer,
     read_manifest,
 )
-from irb_drake.montecarlo.execution import PROBE_PATTERN, ExecutionReport, run_chunks
+from irb_drake.montecarlo.execution import ExecutionReport, run_chunks
 from irb_drake.montecarlo.ledger import (
     CHUNK_RECORDS,
     EXECUTIONS,
