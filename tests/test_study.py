@@ -29,7 +29,8 @@ from irb_drake.model.kinematics import jacobian, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
 from irb_drake.montecarlo.chunk import run_chunk
 from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
-from irb_drake.montecarlo.dataset import RUNS_SCHEMA, SCHEMA, completed_chunks, read_results
+from irb_drake.montecarlo.dataset import completed_chunks, read_results
+from irb_drake.montecarlo.dataset_schema import RUNS_SCHEMA, SCHEMA
 from irb_drake.montecarlo.execution import run_chunks
 from irb_drake.montecarlo.metrics import run_metrics
 from irb_drake.montecarlo.statistics import quantile_interval, rate_interval

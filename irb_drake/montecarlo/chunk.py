@@ -20,7 +20,7 @@ from irb_drake.loop.batch import simulate_batch
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, KinematicModel
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.montecarlo.arm_trajectories import StudyArm
-from irb_drake.montecarlo.dataset import PLAIN_SCHEMA, RUNS_SCHEMA, SCHEMA, ChunkTables, sorted_rows
+from irb_drake.montecarlo.dataset_schema import PLAIN_SCHEMA, RUNS_SCHEMA, SCHEMA, ChunkTables, sorted_rows
 from irb_drake.montecarlo.metrics import COUNT_METRICS, FLAG_METRICS, run_metrics
 from irb_drake.montecarlo.study_spec import StudySpec
 from irb_drake.montecarlo.trajectories import StudyTrajectory, draw_chunk

@@ -1,4 +1,5 @@
-"""The study's Parquet dataset: its schema, its files, its provenance and the manifest that names the study.
+"""The study's Parquet dataset: its files, their provenance and the manifest that names the study (the schemas
+are in :mod:`.dataset_schema`).
 
 ``DIR/results.parquet`` is a Hive-partitioned dataset, one folder per scheme:
 ``scheme=NAME/GGGGGG/chunk-NNNNNN.parquet``, a file per chunk and scheme, at most
@@ -29,7 +30,6 @@ from collections.abc import Iterator
 from fnmatch import fnmatchcase
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import NamedTuple
 
 import pyarrow as pa
 import pyarrow.dataset as ds
@@ -38,93 +38,35 @@ import pyarrow.parquet as pq
 from irb_drake.build import build_identity
 from irb_drake.errors import InputError, first_line, quote
 from irb_drake.io.outputs import Writer, temporary_pattern, text_writer, write_file
-from irb_drake.montecarlo.metrics import COUNT_METRICS, ESTIMATE_METRICS, FLAG_METRICS, RUN_METRICS
+from irb_drake.montecarlo.dataset_schema import (
+    BARE_FILE_SCHEMA,
+    BARE_RUNS_SCHEMA,
+    COMMON_SCHEMA,
+    PARTITION,
+    RUNS_SCHEMA,
+    SCHEMA,
+    ChunkTables,
+    sorted_rows,
+)
 from irb_drake.montecarlo.study_spec import SCHEMA_VERSION, StudySpec
 
 DATASET_DIR = "results.parquet"
+
 #: The runs' own table: a file per chunk.
 RUNS_DIR = "runs.parquet"
-#: The Hive partition key of the dataset's folders.
-PARTITION = "scheme"
+
 #: Chunk files in one folder at most.
 CHUNKS_PER_FOLDER = 1000
+
 COMMON_METADATA = "_common_metadata"
-#: The order of a chunk's rows, and of the whole dataset when read.
-ROW_ORDER = [("run", "ascending"), ("engine", "ascending"), ("scheme", "ascending")]
+
 MANIFEST = "study.json"
+
 #: The key of the provenance in the Parquet files' key-value metadata.
 METADATA_KEY = "irb_drake.study"
+
 #: Libraries whose versions the provenance records.
 LIBRARIES = ("numpy", "scipy", "pyarrow", "drake", "dask", "distributed", "duckdb", "cython")
-
-_STRING = pa.dictionary(pa.int32(), pa.string())
-
-
-def _field(name: str, kind: pa.DataType, description: str, nullable: bool = False) -> pa.Field:
-    return pa.field(name, kind, nullable=nullable, metadata={"description": description})
-
-
-_METRIC_TYPES = {**dict.fromkeys(COUNT_METRICS, pa.int32()), **dict.fromkeys(FLAG_METRICS, pa.bool_())}
-
-#: The columns that name a run, in both tables.
-_RUN_KEYS = [
-    _field("study_seed", pa.int64(), "the study's --seed"),
-    _field("chunk", pa.int32(), "the chunk the run was computed in"),
-    _field("run", pa.int64(), "global run index: the run draws from default_rng([seed, run])"),
-]
-#: The columns of the runs table's files: what each run is.
-RUNS_SCHEMA = pa.schema(
-    [
-        *_RUN_KEYS,
-        _field("q0_rad", pa.list_(pa.float64()), "start joint angles, joints 1..n [rad]"),
-        _field("dp_m", pa.list_(pa.float64(), 3), "end-effector displacement of the line, base frame [m]"),
-        _field("q_singular_rad", pa.list_(pa.float64()), "the singular configuration passed halfway [rad]"),
-    ]
-)
-#: The columns of each results file: everything but the partition key.
-FILE_SCHEMA = pa.schema(
-    [
-        *_RUN_KEYS,
-        _field("engine", _STRING, '"batch" (the compiled batch engine) or "diagram" (a Drake Diagram)'),
-        _field("kind", _STRING, "the singular configuration the line passes through"),
-        _field("target_reachable", pa.bool_(), "the line's end pose is reachable within the joint ranges"),
-        _field("duration_s", pa.float64(), "duration of the move [s]"),
-        _field("blend_s", pa.float64(), "blend time of the move [s]"),
-        _field("epsilon", pa.float64(), "ik.epsilon (null: the scheme has none)", True),
-        _field("lambda_max", pa.float64(), "ik.lambda_max as the scheme runs it (null: the scheme has none)", True),
-        _field("w_min", pa.float64(), "ik.w_min (null: the scheme does not weight)", True),
-        _field("feedback_gain_1_s", pa.float64(), "ik.feedback_gain [1/s]"),
-        *(_field(name, _METRIC_TYPES.get(name, pa.float64()), text) for name, text in RUN_METRICS.items()),
-        *(
-            _field(name, _METRIC_TYPES.get(name, pa.float64()), text + " (null: not our controller)", True)
-            for name, text in ESTIMATE_METRICS.items()
-        ),
-    ]
-)
-#: The chunk files' schemas as written: the columns' descriptions are in ``_common_metadata`` only, once.
-_BARE_FILE_SCHEMA = pa.schema([f.remove_metadata() for f in FILE_SCHEMA])
-_BARE_RUNS_SCHEMA = pa.schema([f.remove_metadata() for f in RUNS_SCHEMA])
-#: The dataset as read: the files' columns and the scheme, from the folders' names.
-SCHEMA = pa.schema([*FILE_SCHEMA, _field(PARTITION, _STRING, "the scheme (the names of irb-drake compare)")])
-#: The same with plain strings for the dictionary-typed ones (what Arrow sorts and builds from Python lists).
-PLAIN_SCHEMA = pa.schema([f.with_type(f.type.value_type) if pa.types.is_dictionary(f.type) else f for f in SCHEMA])
-#: The results' ``_common_metadata``: :data:`SCHEMA` with the partition key a plain string, as a Hive partitioning
-#: reads it from the folders' names, so that the file serves as ``schema=`` of ``pyarrow.dataset.dataset(DIR,
-#: partitioning="hive", schema=...)`` (a dictionary-typed partition key would need its dictionary given).
-COMMON_SCHEMA = pa.schema([f.with_type(pa.string()) if f.name == PARTITION else f for f in SCHEMA])
-
-
-def sorted_rows(table: pa.Table) -> pa.Table:
-    """``table`` (of :data:`SCHEMA`'s columns) in :data:`ROW_ORDER`, in :data:`SCHEMA`."""
-    return table.select(SCHEMA.names).cast(PLAIN_SCHEMA).sort_by(ROW_ORDER).cast(SCHEMA)
-
-
-class ChunkTables(NamedTuple):
-    """A chunk's two tables: its ``results`` (:data:`SCHEMA`, a row per run and scheme) and its ``runs``
-    (:data:`RUNS_SCHEMA`, a row per run)."""
-
-    results: pa.Table
-    runs: pa.Table
 
 
 def _library_version(name: str) -> str | None:
@@ -154,10 +96,15 @@ def provenance() -> dict:
 
 #: A chunk's file name, and the names :func:`irb_drake.io.outputs.write_file` writes it under first.
 _CHUNK_FILE = re.compile(r"^chunk-(\d{6,})\.parquet$")
+
 _CHUNK_TEMPORARY = temporary_pattern("chunk-*.parquet")
+
 _COMMON_METADATA_TEMPORARY = temporary_pattern(COMMON_METADATA)
+
 _SCHEME_FOLDER = re.compile(rf"^{PARTITION}=([A-Za-z0-9_.-]+)$")
+
 _GROUP_FOLDER = re.compile(r"^\d{6}$")
+
 #: The dataset's files, as patterns under the study folder (what a study folder may hold).
 DATASET_FILES = (
     f"{DATASET_DIR}/{COMMON_METADATA}",
@@ -235,7 +182,7 @@ def pending_chunks(spec: StudySpec, done: set[int]) -> Iterator[int]:
 
 def _chunk_problem(path: Path, rows: int, expected: pa.Schema) -> str | None:
     """What is wrong with a chunk's file, or None where it is a chunk file of ``expected``'s columns (as written,
-    :data:`_BARE_FILE_SCHEMA` or :data:`_BARE_RUNS_SCHEMA`) with ``rows`` rows."""
+    :data:`BARE_FILE_SCHEMA` or :data:`BARE_RUNS_SCHEMA`) with ``rows`` rows."""
     try:
         metadata = pq.read_metadata(path)
         schema = metadata.schema.to_arrow_schema()
@@ -297,9 +244,9 @@ def check_dataset(out_dir: Path, spec: StudySpec) -> list[str]:
                 temporaries += 1
                 continue
             if folder is not None and folder.group(1) in files and path == chunk_path(out_dir, chunk, folder.group(1)):
-                problem = _chunk_problem(path, files[folder.group(1)], _BARE_FILE_SCHEMA)
+                problem = _chunk_problem(path, files[folder.group(1)], BARE_FILE_SCHEMA)
             elif not scheme_folders and files and path == runs_path(out_dir, chunk):
-                problem = _chunk_problem(path, spec.chunk_runs(chunk), _BARE_RUNS_SCHEMA)
+                problem = _chunk_problem(path, spec.chunk_runs(chunk), BARE_RUNS_SCHEMA)
             else:
                 raise refuse(relative)
             if problem is not None:
@@ -390,10 +337,10 @@ def write_chunk(out_dir: Path, spec: StudySpec, chunk: int, tables: ChunkTables,
 
     metadata = file_metadata(spec, {**provenance(), "written_by": f"{socket.gethostname()}:{os.getpid()}"}, chunk)
     schemes = tables.results[PARTITION].to_pylist()
-    parts = [(runs_path(out_dir, chunk), tables.runs.cast(_BARE_RUNS_SCHEMA))]
+    parts = [(runs_path(out_dir, chunk), tables.runs.cast(BARE_RUNS_SCHEMA))]
     for scheme in spec.chunk_files(chunk):
         rows = tables.results.filter(pa.array([s == scheme for s in schemes])).drop_columns([PARTITION])
-        parts.append((chunk_path(out_dir, chunk, scheme), rows.cast(_BARE_FILE_SCHEMA)))
+        parts.append((chunk_path(out_dir, chunk, scheme), rows.cast(BARE_FILE_SCHEMA)))
     written = []
     still_this_study()
     for path, table in parts:

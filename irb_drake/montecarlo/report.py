@@ -35,7 +35,8 @@ from irb_drake.montecarlo.arm_trajectories import (
 )
 from irb_drake.montecarlo.chunk import study_model
 from irb_drake.montecarlo.cli_options import DIAGRAM_SCHEMES
-from irb_drake.montecarlo.dataset import DATASET_DIR, PARTITION, RUNS_DIR, RUNS_SCHEMA, SCHEMA, dataset_files
+from irb_drake.montecarlo.dataset import DATASET_DIR, RUNS_DIR, dataset_files
+from irb_drake.montecarlo.dataset_schema import PARTITION, RUNS_SCHEMA, SCHEMA
 from irb_drake.montecarlo.statistics import CONFIDENCE, TAIL, quantile_ranks, rate_interval
 from irb_drake.montecarlo.study_figures import FIGURE_ECDF, FIGURE_KINDS, plot_ecdf, plot_kinds
 from irb_drake.montecarlo.study_query import StudyQuery, sql_literal

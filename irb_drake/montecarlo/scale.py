@@ -31,7 +31,8 @@ import pyarrow.parquet as pq
 
 from irb_drake.compiled import engine_threads
 from irb_drake.montecarlo.cli_options import DEFAULT_CLUSTER_NODES
-from irb_drake.montecarlo.dataset import DATASET_DIR, FILE_SCHEMA, RUNS_DIR, chunk_path, read_results, write_manifest
+from irb_drake.montecarlo.dataset import DATASET_DIR, RUNS_DIR, chunk_path, read_results, write_manifest
+from irb_drake.montecarlo.dataset_schema import FILE_SCHEMA
 from irb_drake.montecarlo.execution import run_chunks
 from irb_drake.montecarlo.ledger import record_chunk
 from irb_drake.montecarlo.study_spec import StudySpec

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from irb_drake.montecarlo.dataset import PARTITION
+from irb_drake.montecarlo.dataset_schema import PARTITION
 from irb_drake.montecarlo.study_query import StudyQuery, sql_literal
 from irb_drake.schemes.catalog import SCHEMES
 

@@ -11,7 +11,7 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 from irb_drake.errors import first_line
-from irb_drake.montecarlo.dataset import PARTITION
+from irb_drake.montecarlo.dataset_schema import PARTITION
 from irb_drake.montecarlo.statistics import quantile_ranks
 
 #: What duckdb may hold in memory while it reads the dataset.
