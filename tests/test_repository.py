@@ -191,3 +191,21 @@ def test_the_readme_is_a_short_introduction_that_links_the_guides():
     assert len(README.splitlines()) <= 200
     for page in HAND_WRITTEN[1:]:
         assert f"]({page})" in README, page
+
+
+def test_the_license_citation_and_changelog_say_what_the_package_is():
+    """The installed metadata states BSD-3-Clause and ships LICENSE, whose text is that license's; CITATION.cff
+    cites the paper (its DOI) and this version; the changelog has a section for this version."""
+    from importlib.metadata import metadata
+
+    import tomllib
+
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    meta = metadata("irb-drake")
+    assert project["license"] == meta["License-Expression"] == "BSD-3-Clause"
+    assert meta.get_all("License-File") == ["LICENSE"]
+    text = (REPO / "LICENSE").read_text()
+    assert text.startswith("BSD 3-Clause License") and "Neither the name of the copyright holder" in text
+    citation = (REPO / "CITATION.cff").read_text()
+    assert 'doi: "10.1109/87.294335"' in citation and f"version: {project['version']}\n" in citation
+    assert f"\n## {project['version']}\n" in (REPO / "CHANGELOG.md").read_text()
