@@ -121,7 +121,12 @@ def test_bench_command_writes_its_json_and_markdown(tmp_path, capsys, monkeypatc
     results = json.loads((tmp_path / "b.json").read_text())
     assert {"machine", "cycle", "realtime", "batch"} <= set(results)
     assert (tmp_path / "b.md").read_text().startswith("# Benchmarks")
-    assert "x Drake's QP); batch " in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    for name, s in results["realtime"].items():  # each figure with its range, as the JSON has them
+        low, high = s["realtime_factor_range"]
+        assert f"  {name}: {s['realtime_factor']:.0f}x [{low:.0f}-{high:.0f}]" in printed
+    assert f"cycle: ours {results['cycle']['ours']['median_us']:.1f} us median (p99 " in printed
+    assert f"load average at the start: {results['machine']['load_average'][0]:.2f} (1 min)" in printed
     # the layout the command-line guide documents
     readme = (Path(__file__).resolve().parent.parent / "docs" / "cli.md").read_text()
     documented = json.loads(readme.split("`irb-drake bench --json FILE` writes")[1].split("```json")[1].split("```")[0])

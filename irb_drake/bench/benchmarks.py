@@ -25,6 +25,7 @@ the paper states no total).
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
 
 import numpy as np
@@ -81,7 +82,10 @@ def bench_batch(runs: int = 10_000, *, serial_chain: bool = False) -> dict:
 
 
 def run_benchmarks(progress=print, *, start_times: bool = True) -> dict:
-    """Every measurement of ``docs/benchmarks.md``, anchors included, in one run (the layout is in the README)."""
+    """Every measurement of ``docs/benchmarks.md``, anchors included, in one run (the layout is in
+    ``docs/cli.md``), with the machine's load average (1, 5, 15 min) when it starts: the numbers are a quiet
+    machine's only where it is low."""
+    load = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     progress("benchmark: per-cycle cost ...")
     cycle = bench_cycle()
     progress("benchmark: diagram real-time factors, ours and Drake's integrator ...")
@@ -92,7 +96,7 @@ def run_benchmarks(progress=print, *, start_times: bool = True) -> dict:
     batch_chain = bench_batch(serial_chain=True)
     progress("benchmark: flops of one cycle, counted on the uncompiled law ...")
     results = {
-        "machine": machine_description(),
+        "machine": {**machine_description(), "load_average": load},
         "cycle": cycle,
         "realtime": realtime,
         "batch": batch,

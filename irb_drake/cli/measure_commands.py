@@ -20,7 +20,7 @@ def cmd_bench(args) -> int:
     import json
 
     from irb_drake.bench.benchmarks import run_benchmarks
-    from irb_drake.bench.report import benchmarks_markdown
+    from irb_drake.bench.report import bench_summary, benchmarks_markdown
 
     json_path = check_output_file("--json", args.json, suffixes=(".json",)) if args.json else None
     markdown_path = check_output_file("--markdown", args.markdown, suffixes=(".md",)) if args.markdown else None
@@ -30,12 +30,7 @@ def cmd_bench(args) -> int:
         files.append(write_file(json_path, text_writer(json.dumps(results, indent=2) + "\n")))
     if markdown_path is not None:
         files.append(write_file(markdown_path, text_writer(benchmarks_markdown(results))))
-    c, rt = results["cycle"], results["realtime"]
-    ours, drake = c["ours"]["median_us"], c["drake_differential_ik"]["median_us"]
-    batch = results["batch"]["cycles_per_s"]
-    print(f"cycle median {ours:.1f} us ({ours / drake:.2f}x Drake's QP); batch {batch:,.0f} cycles/s")
-    for name, s in rt.items():
-        print(f"  {name}: {s['realtime_factor']:.0f}x real time")
+    print("\n".join(bench_summary(results)))
     if files:
         print(written(files))
     return 0
