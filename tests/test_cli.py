@@ -52,7 +52,21 @@ def test_run_builtin_writes_summary_and_log(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "traj2-a: 84 steps" in printed and "summary.json" in printed
     assert "target not reached: 0.0347 m" in printed  # no feedback: the drift stays
-    assert sorted(p.name for p in out.iterdir()) == [".irb-drake", "log.npz", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [".irb-drake", "log.npz", "run.png", "summary.json"]
+
+
+def test_run_prints_small_numbers_in_scientific_notation_and_how_far_it_ends_from_the_paper(tmp_path, capsys):
+    """Trajectory 1 with WDLS: its smallest sigma6 (3e-5) is not printed as 0.0000, and the line under "target not
+    reached" gives this run's errors over the paper's (0.0025 m and 0.12 rad, Section V), from summary.json; the
+    run writes its figure.  Fails before the fix: "smallest sigma6 0.0000", no ratio, no figure."""
+    out = tmp_path / "r"
+    assert main(["run", "traj1-wdls", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    printed = capsys.readouterr().out
+    assert f"smallest sigma6 {summary['min_sigma6']:.3g} at" in printed and "e-05" in f"{summary['min_sigma6']:.3g}"
+    t, o = summary["final_translation_error_m"] / 0.0025, summary["final_orientation_error_rad"] / 0.12
+    assert f"this run's are {t:.2g} and {o:.2g} times those" in printed
+    assert (out / "run.png").read_bytes().startswith(b"\x89PNG")
 
 
 def test_run_toml_case(tmp_path):

@@ -116,7 +116,7 @@ def test_run_refuses_an_earlier_output_and_force_replaces_it_whole(tmp_path, cap
     assert main(["run", "traj2-a", "--out", str(out)]) == 2
     assert "exists and is not empty; --force replaces it whole" in capsys.readouterr().err
     assert main(["run", "traj2-a", "--out", str(out), "--force"]) == 0
-    assert sorted(p.name for p in out.iterdir()) == [".irb-drake", "log.npz", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [".irb-drake", "log.npz", "run.png", "summary.json"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no staging or old copies beside it
 
 
@@ -125,7 +125,7 @@ def test_the_default_place_under_runs_is_replaced_whole(tmp_path, capsys, monkey
     old = tmp_path / "runs" / "traj2-a"
     write_tree(old, {"log.csv": lambda p: p.write_text("old\n")})
     assert main(["run", "traj2-a"]) == 0
-    assert sorted(p.name for p in old.iterdir()) == [".irb-drake", "log.npz", "summary.json"]
+    assert sorted(p.name for p in old.iterdir()) == [".irb-drake", "log.npz", "run.png", "summary.json"]
 
 
 def test_no_output_place_is_the_working_directory_or_a_repository(tmp_path, capsys, monkeypatch):

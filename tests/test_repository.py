@@ -131,7 +131,7 @@ def _build_with(env_changes: dict[str, str], tmp_path: Path) -> subprocess.Compl
     """``python setup.py build_ext`` on a copy of the repository's build files, with ``env_changes``."""
     import shutil
 
-    for name in ("setup.py", "pyproject.toml", "README.md"):
+    for name in ("setup.py", "pyproject.toml", "README.md", "LICENSE"):
         shutil.copy(REPO / name, tmp_path / name)
     shutil.copytree(REPO / "irb_drake", tmp_path / "irb_drake", ignore=shutil.ignore_patterns("*.so", "*.c"))
     env = {**os.environ, **env_changes}

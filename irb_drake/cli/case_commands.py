@@ -23,8 +23,9 @@ from irb_drake.io.validation import check_integer, check_number
 def cmd_run(args) -> int:
     from irb_drake.io.cases import load_case
     from irb_drake.io.run_files import run_writers
-    from irb_drake.sim.simulation import run_case
+    from irb_drake.sim.simulation import case_model, run_case
     from irb_drake.studies.paper_numbers import expected_outcome
+    from irb_drake.viz.run_figure import plot_run
 
     case = load_case(args.case)
     out_dir = output_dir(args, Path("runs") / case.name)
@@ -34,8 +35,17 @@ def cmd_run(args) -> int:
     finally:
         if progress is not None:
             progress.clear()
-    files = out_dir.write(run_writers(result))
-    print_summary(result.summary, result.wall_time_s, expected_outcome(case))
+    model = case_model(case)
+    writers = {
+        **run_writers(result),
+        "run.png": lambda path: plot_run(
+            result.logs, result.summary.joint_names, model.speed_limits_rad_s, f"{case.name}", path
+        ),
+    }
+    files = out_dir.write(writers)
+    summary = result.summary
+    errors = (summary.final_translation_error_m, summary.final_orientation_error_rad)
+    print_summary(summary, result.wall_time_s, expected_outcome(case, errors))
     print("  " + written(files))
     if result.summary.fault_count:
         print(f"error: run: {result.summary.fault_count} samples faulted (see above)", file=sys.stderr)

@@ -28,7 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"irb-drake {tool_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
-    run = sub.add_parser("run", help="simulate one case study and write summary.json and log.npz")
+    run = sub.add_parser("run", help="simulate one case study and write summary.json, log.npz and run.png")
     run.add_argument("case", metavar="CASE", help="built-in case name (traj1-dls, ..., traj2-b) or a TOML case file")
     add_out_options(run, "runs/<case name>")
     run.set_defaults(func=cmd_run)

@@ -25,8 +25,8 @@ def print_summary(summary, wall_time_s: float, expected: str | None = None) -> N
         f"({s.final_time_s:g} s simulated in {wall_time_s:.2f} s wall time)"
     )
     print(
-        f"  final error: translation {s.final_translation_error_m:.4f} m, "
-        f"orientation {s.final_orientation_error_rad:.4f} rad"
+        f"  final error: translation {s.final_translation_error_m:.3g} m, "
+        f"orientation {s.final_orientation_error_rad:.3g} rad"
     )
     print(f"  peak joint speed [rad/s]: {_format_joint_values(s.peak_joint_speed_rad_s, s.joint_names)}")
     print(f"  speed saturation: {_format_intervals(s.saturation_intervals_s, s.joint_names)}")
@@ -40,8 +40,8 @@ def print_summary(summary, wall_time_s: float, expected: str | None = None) -> N
         else:
             why = "" if s.target_reachable else f" (out of reach: {s.target_unreachable_reason})"
         print(
-            f"  target not reached: {s.final_translation_error_m:.4f} m and "
-            f"{s.final_orientation_error_rad:.4f} rad from the final pose{why}"
+            f"  target not reached: {s.final_translation_error_m:.3g} m and "
+            f"{s.final_orientation_error_rad:.3g} rad from the final pose{why}"
         )
         if expected is not None:
             print(f"    {expected}")
@@ -49,7 +49,7 @@ def print_summary(summary, wall_time_s: float, expected: str | None = None) -> N
         print(f"  FAULT {a:.3f}-{b:.3f} s: {', '.join(names)} (zero increments commanded)")
     crossings = ", ".join(f"{t:.3f} s" for t in s.sigma_crossings_s) or "none"
     print(
-        f"  smallest sigma6 {s.min_sigma6:.4f} at {s.time_of_min_sigma6_s:.3f} s; "
+        f"  smallest sigma6 {s.min_sigma6:.3g} at {s.time_of_min_sigma6_s:.3f} s; "
         f"estimate crossings: {crossings}; largest sigma6 estimate error {s.max_sigma6_estimate_error:.2e}"
     )
 

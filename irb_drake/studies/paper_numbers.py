@@ -26,25 +26,33 @@ PAPER = {
 }
 
 
-def expected_outcome(case: Case) -> str | None:
-    """What the paper reports for a built-in case left short of its final pose, in words; None for others."""
+def expected_outcome(case: Case, final_errors: tuple[float, float] | None = None) -> str | None:
+    """What the paper reports for a built-in case left short of its final pose, in words, and where the run's
+    ``final_errors`` (translation [m], orientation [rad]) stand against it; None for other cases."""
     from irb_drake.io.cases import BUILTIN_CASES
 
     if BUILTIN_CASES.get(case.name) != case:
         return None
     reported = PAPER.get(case.name, {})
     if case.name == "traj2-b":  # the paper gives its errors against case a)'s
-        a = PAPER["traj2-a"]
-        return (
-            f"expected: the paper reports errors a little smaller than case a)'s ({a['e_t']:g} m and {a['e_o']:g} "
-            "rad); without feedback, what the damping gives up in the singular region is not recovered"
-        )
-    if "e_t" not in reported:
+        reference, words = PAPER["traj2-a"], "errors a little smaller than case a)'s"
+    elif "e_t" in reported:
+        reference, words = reported, "for this case"
+    else:
         return None
-    return (
-        f"expected: the paper reports {reported['e_t']:g} m and {reported['e_o']:g} rad for this case; without "
-        "feedback, what the damping gives up in the singular region is not recovered"
+    said = f"{reference['e_t']:g} m and {reference['e_o']:g} rad"
+    text = (
+        f"expected: the paper reports {said} for this case"
+        if reference is reported
+        else (f"expected: the paper reports {words} ({said})")
     )
+    if final_errors is not None:
+        translation, orientation = final_errors
+        text += (
+            f"; this run's are {translation / reference['e_t']:.2g} and {orientation / reference['e_o']:.2g} times "
+            "those"
+        )
+    return text + "; without feedback, what the damping gives up in the singular region is not recovered"
 
 
 #: The report's extra runs: the paper's remedy of eq. 27, the shaped feedback gain, on the two feedback cases,

@@ -135,7 +135,7 @@ def test_every_output_directory_carries_its_marker_with_the_command_and_the_file
     assert main(["run", "traj2-a", "--out", str(out)]) == 0
     marker = json.loads((out / MARKER).read_text())
     assert marker["tool"] == "irb-drake" and marker["command"] == f"irb-drake run traj2-a --out {out}"
-    assert marker["contents"] == ["log.npz", "summary.json"] and marker["version"]
+    assert marker["contents"] == ["log.npz", "run.png", "summary.json"] and marker["version"]
 
 
 def _during_the_run(monkeypatch, action):
@@ -185,7 +185,7 @@ def test_of_two_runs_aimed_at_one_new_place_the_second_to_finish_is_refused(tmp_
 def test_a_path_through_a_missing_folder_and_dot_dot_is_resolved_before_any_work(tmp_path, capsys):
     (tmp_path / "x").mkdir()
     assert main(["run", "traj2-a", "--out", str(tmp_path / "x" / "sub" / ".."), "--force"]) == 0
-    assert sorted(p.name for p in (tmp_path / "x").iterdir()) == [".irb-drake", "log.npz", "summary.json"]
+    assert sorted(p.name for p in (tmp_path / "x").iterdir()) == [".irb-drake", "log.npz", "run.png", "summary.json"]
 
 
 def test_outputs_honour_the_umask(tmp_path, capsys):
