@@ -54,6 +54,31 @@ def test_drawing_names_systems_ports_and_the_feedback_loop():
     assert "SingularValueMonitor" not in logged and "name=telemetry" in logged  # its signals: after the run
 
 
+def test_every_demultiplexer_output_is_labelled_by_the_input_it_feeds():
+    """In the control loop, each output of a Demultiplexer that feeds a port is labelled with that port's name
+    (Drake draws ``y0``, ``y1``...); the pieces nothing reads say so.  Fails before the fix: ``y0`` ... ``y5``."""
+    dot = graphviz_dot(with_loggers=False)
+    nodes = dict(re.findall(r"^(s\d+) \[shape=none.*?label=<(.*?)>\];", dot, flags=re.S | re.M))
+    demultiplexers = [node for node, text in nodes.items() if "<B>Demultiplexer</B>" in text]
+    assert len(demultiplexers) == 2
+
+    def port_label(node: str, port: str) -> str:
+        return re.search(rf'<TD PORT="{port}" [^>]*>([^<]*)</TD>', nodes[node]).group(1)
+
+    fed = 0
+    for node in demultiplexers:
+        outputs = re.findall(r'<TD PORT="(y\d+)"', nodes[node])
+        for out in outputs:
+            targets = re.findall(rf"^{node}:{out}:e -> (s\d+):(u\d+):w$", dot, flags=re.M)
+            label = port_label(node, out)
+            if targets:
+                fed += 1
+                assert {port_label(n, u) for n, u in targets} == {label}, (node, out)
+            else:
+                assert label == "(not used)" or not label.startswith("y"), (node, out, label)
+    assert fed >= 3  # the desired position and velocity, the increments
+
+
 def test_write_diagrams_with_and_without_graphviz(tmp_path, monkeypatch):
     writers, hint = diagram_writers()
     write_tree(tmp_path / "with", writers)

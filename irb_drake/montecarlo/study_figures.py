@@ -10,22 +10,12 @@ import numpy as np
 from irb_drake.montecarlo.dataset_schema import PARTITION
 from irb_drake.montecarlo.study_query import StudyQuery, sql_literal
 from irb_drake.schemes.catalog import SCHEMES
+from irb_drake.viz.palette import line_style
 
 FIGURE_ECDF = "figures/study_ecdf.png"
 FIGURE_KINDS = "figures/study_kinds.png"
 #: Points of a scheme's empirical distribution function in the figure: below this many runs, every run.
 ECDF_POINTS = 400
-#: Each scheme's line in the figures: a dash pattern and width of its own, so that where two lie on each other
-#: both show.
-_DASHES = [(None, None), (6, 2), (2, 2), (8, 2, 2, 2), (4, 4), (1, 1), (10, 3), (3, 1, 1, 1), (5, 1), (2, 4)]
-
-
-def _line_style(i: int) -> dict:
-    dashes = _DASHES[i % len(_DASHES)]
-    style: dict = {"lw": 2.6 - 0.18 * (i % 10)}
-    if dashes != (None, None):
-        style["dashes"] = dashes
-    return style
 
 
 def _ecdf_points(query: StudyQuery, column: str, where: str, positive: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -58,11 +48,6 @@ def plot_ecdf(query: StudyQuery, schemes: list[str], path: Path) -> None:
         ("time_singular_s", "time with sigma6 < epsilon [s]", "true", False),
     ]
     fig, axes = plt.subplots(2, 2, figsize=(12, 9))
-    palette = plt.get_cmap("tab20")
-
-    def colours(i: int):  # the dark tones first, then the light ones: no two schemes alike up to 20
-        return palette((2 * i) % 20 + (2 * i) // 20 % 2)
-
     for ax, (name, label, where, log) in zip(axes.ravel(), panels, strict=True):
         for i, scheme in enumerate(schemes):
             x, share = _ecdf_points(
@@ -74,21 +59,22 @@ def plot_ecdf(query: StudyQuery, schemes: list[str], path: Path) -> None:
                 x = np.maximum(x, 1e-9)
             tag = f"{scheme} (n {len(x) if len(x) < ECDF_POINTS else 'many'})"
             if len(x) < 20:  # a few runs (the Diagram subsample): points, not a curve
-                ax.plot(x, share, ls="none", marker="os^vD<>ph*"[i % 10], ms=6, color=colours(i), label=tag)
+                ax.plot(x, share, ls="none", marker="os^vD<>ph*"[i % 10], ms=6, color=line_style(i)["color"], label=tag)
             else:
-                ax.step(x, share, where="post", color=colours(i), label=scheme, **_line_style(i))
+                ax.step(x, share, where="post", label=scheme, **line_style(i))
         ax.set_xlabel(label)
         ax.set_ylabel("share of runs")
         if log:
             ax.set_xscale("log")
         ax.grid(alpha=0.3)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7, ncol=2)
+    handles, labels = max((ax.get_legend_handles_labels() for ax in axes.ravel()), key=lambda h: len(h[0]))
+    if handles:  # one legend for the four panels, beside them, off the data
+        fig.legend(handles, labels, fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))
     fig.suptitle(
         "Empirical distribution functions, all kinds (each scheme its own dash pattern; few runs: points)", fontsize=11
     )
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, bbox_inches="tight")
     plt.close(fig)
 
 

@@ -29,6 +29,7 @@ from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
 from irb_drake.motion.blended_line import desired_motion
 from irb_drake.schemes.catalog import SCHEMES, CatalogEntry
 from irb_drake.sim.builders import DESIRED_MOTION_PORTS, add_case_trajectory_and_loop, add_loggers, collect_logs
+from irb_drake.viz.palette import line_style
 
 #: The compared trajectories: the paper's two, the DLS parameters of its cases, no feedback.
 TRAJECTORIES: dict[str, Case] = {"Trajectory 1": BUILTIN_CASES["traj1-dls"], "Trajectory 2": BUILTIN_CASES["traj2-a"]}
@@ -155,38 +156,46 @@ def run_comparison(
 
 
 def plot_comparison(title: str, runs: list[SchemeRun], path: Path) -> Path:
-    """Translation and orientation error and the largest joint speed (fraction of its limit) per scheme."""
+    """Translation and orientation error and the largest joint speed (fraction of its limit) per scheme: our
+    controller's schemes in the left column, the other methods in the right, each column with its legend below
+    it (off the data), each scheme a colour and dash pattern of its own."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(3, 1, figsize=(10, 11), sharex=True)
-    colours = plt.get_cmap("tab20")
-    ours = ("dls", "dls-compiled", "wdls")
-    for i, run in enumerate(r for r in runs if r.logs is not None):
-        t = run.logs["t"]
-        e_t, e_o = tracking_errors(run.case, run.logs)
-        style = dict(color=colours(i % 20), lw=2.0 if run.scheme.name in ours else 1.2)
-        style["ls"] = "-" if run.scheme.name in ours else "--"
-        axes[0].plot(t, np.maximum(e_t, 1e-5), label=run.scheme.label, **style)
-        axes[1].plot(t, np.maximum(e_o, 1e-5), **style)
-        fraction = (np.abs(run.logs["qdot"][:-1]) / IRB2000.speed_limits).max(axis=1)
-        axes[2].step(t[:-1], fraction, where="post", **style)
-    axes[0].set_ylabel("translation error norm [m]")
-    axes[1].set_ylabel("orientation error norm [rad]")
-    for ax in axes[:2]:
+    ran = [r for r in runs if r.logs is not None]
+    groups = (
+        ("the paper's controller and its variants", [r for r in ran if r.scheme.batchable]),
+        ("other methods", [r for r in ran if not r.scheme.batchable]),
+    )
+    fig, axes = plt.subplots(3, 2, figsize=(13, 11), sharex=True, sharey="row")
+    for column, (heading, members) in enumerate(groups):
+        for i, run in enumerate(members):
+            t = run.logs["t"]
+            e_t, e_o = tracking_errors(run.case, run.logs)
+            style = line_style(i)
+            axes[0, column].plot(t, np.maximum(e_t, 1e-5), label=run.scheme.label, **style)
+            axes[1, column].plot(t, np.maximum(e_o, 1e-5), **style)
+            fraction = (np.abs(run.logs["qdot"][:-1]) / IRB2000.speed_limits).max(axis=1)
+            axes[2, column].step(t[:-1], fraction, where="post", **style)
+        axes[0, column].set_title(heading, fontsize=10)
+        axes[2, column].axhline(1.0, color="0.3", lw=0.8, ls=":")
+        axes[2, column].set_xlabel("time [s]")
+        handles, labels = axes[0, column].get_legend_handles_labels()
+        if handles:
+            axes[2, column].legend(handles, labels, fontsize=8, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.18))
+    axes[0, 0].set_ylabel("translation error norm [m]")
+    axes[1, 0].set_ylabel("orientation error norm [rad]")
+    axes[2, 0].set_ylabel("largest joint speed / its limit")
+    for ax in axes[:2].ravel():
         ax.set_yscale("log")
         ax.set_ylim(1e-4, None)
-    axes[2].set_ylabel("largest joint speed / its limit")
-    axes[2].axhline(1.0, color="tab:red", lw=0.8, ls="-.")
-    axes[2].set_xlabel("time [s]")
-    for ax in axes:
+    for ax in axes.ravel():
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8, ncol=2)
     fig.suptitle(f"{title}: singularity-handling schemes (no feedback)", fontsize=11)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path
 

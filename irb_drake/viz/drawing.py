@@ -28,7 +28,7 @@ def graphviz_dot(with_loggers: bool) -> str:
     diagram's structure; the edges are sorted.
     """
     built = build_case_diagram(BUILTIN_CASES[DRAWN_CASE], log=with_loggers)
-    dot = built.diagram.GetGraphvizString(max_depth=1)
+    dot = _label_demultiplexers(built.diagram.GetGraphvizString(max_depth=1), built.diagram)
     system_id = re.match(r"digraph _(\d+) \{", dot).group(1)
     dot = re.sub(rf"\bdigraph _{system_id}\b", "digraph _0", dot)
     dot = re.sub(rf"\bcluster{system_id}(diagram|subsystems)\b", r"cluster0\1", dot)
@@ -61,3 +61,42 @@ def diagram_writers() -> tuple[dict[str, Writer], str | None]:
         svg = subprocess.run([dot_exe, "-Tsvg"], input=text, capture_output=True, text=True, check=True).stdout
         writers[name.replace(".dot", ".svg")] = text_writer(svg)
     return writers, None
+
+
+def _demultiplexer_outputs(diagram) -> dict[str, list[str]]:
+    """What each output of the diagram's Demultiplexers carries, by the name of the system each cuts (a
+    ``<system>_pieces`` cuts ``<system>``'s telemetry): the source's desired motion, the controller's pieces
+    (:func:`~irb_drake.sim.builders.controller_cut`); a piece no port reads is "(not used)"."""
+    from pydrake.systems.primitives import Demultiplexer
+
+    from irb_drake.loop.telemetry import source_slices
+    from irb_drake.sim.builders import controller_cut
+    from irb_drake.systems import CartesianTrajectorySource
+
+    systems = {system.get_name(): system for system in diagram.GetSystems()}
+    labels = {}
+    for name, system in systems.items():
+        cut = systems.get(name.removesuffix("_pieces"))
+        if not isinstance(system, Demultiplexer) or cut is None or not name.endswith("_pieces"):
+            continue
+        if isinstance(cut, CartesianTrajectorySource):
+            labels[name] = list(source_slices())
+        else:
+            sizes, index = controller_cut(cut.GetInputPort("joint_positions").size())
+            names = ["(not used)"] * len(sizes)
+            for piece, i in index.items():
+                names[i] = piece
+            labels[name] = names
+    return labels
+
+
+def _label_demultiplexers(dot: str, diagram) -> str:
+    """Drake's Graphviz text with each Demultiplexer output ``y<i>`` named by what it carries."""
+    for name, outputs in _demultiplexer_outputs(diagram).items():
+        start = dot.index(f"name={name}\n")
+        end = dot.index("</TABLE>", start)
+        node = dot[start:end]
+        for i, label in enumerate(outputs):
+            node = node.replace(f'<TD PORT="y{i}" BORDER="1" >y{i}</TD>', f'<TD PORT="y{i}" BORDER="1" >{label}</TD>')
+        dot = dot[:start] + node + dot[end:]
+    return dot

@@ -7,8 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-#: The Okabe-Ito colours, told apart with any colour vision (black last).
-PALETTE = ("#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7", "#56B4E9", "#F0E442", "#000000")
+from irb_drake.viz.palette import COLOURS as PALETTE
 
 
 def plot_run(logs: dict, joint_names, speed_limits_rad_s, title: str, path: Path) -> None:
