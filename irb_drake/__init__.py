@@ -10,6 +10,7 @@ loaded when first used, so ``import irb_drake`` alone loads neither Drake nor th
   :class:`CartesianTrajectorySource`; any arm's kinematics from its plant, :class:`PlantKinematics`, and the
   IRb 2000's closed form, :func:`kinematics`; the drop-in's :class:`IKStatus`; :data:`CONTROL_PERIOD_S`;
 * the paper's closed loop in a diagram of yours: :func:`add_dls_ik_loop`, :func:`connect_desired_motion`;
+* Meshcat on loopback, :func:`start_meshcat`, and an arm drawn in it, :func:`add_robot_visualizer`;
 * case studies: :class:`Case`, :data:`BUILTIN_CASES`, :func:`load_case` (a built-in name or a TOML file),
   :func:`build_case_diagram`, :func:`run_case`, and many at once, :func:`simulate_batch`.
 """
@@ -44,6 +45,8 @@ _PUBLIC = {
     "CartesianTrajectorySource": "irb_drake.systems.cartesian_trajectory_source",
     "kinematics": "irb_drake.model.kinematics",
     "CONTROL_PERIOD_S": "irb_drake.model.robot",
+    "start_meshcat": "irb_drake.viz.meshcat_robot",
+    "add_robot_visualizer": "irb_drake.viz.meshcat_robot",
     "run_case": "irb_drake.sim.simulation",
     "simulate_batch": "irb_drake.loop.batch",
 }
@@ -62,12 +65,14 @@ __all__ = [
     "PoseTrajectorySource",
     "__version__",
     "add_dls_ik_loop",
+    "add_robot_visualizer",
     "build_case_diagram",
     "connect_desired_motion",
     "kinematics",
     "load_case",
     "run_case",
     "simulate_batch",
+    "start_meshcat",
 ]
 
 if TYPE_CHECKING:  # what an IDE and mypy read; at run time, __getattr__ loads each name when first asked
@@ -85,6 +90,7 @@ if TYPE_CHECKING:  # what an IDE and mypy read; at run time, __getattr__ loads e
     from irb_drake.systems.damped_least_squares_integrator import DampedLeastSquaresIntegrator
     from irb_drake.systems.damped_least_squares_parameters import DampedLeastSquaresParameters
     from irb_drake.systems.pose_trajectory_source import PoseTrajectorySource
+    from irb_drake.viz.meshcat_robot import add_robot_visualizer, start_meshcat
 
     __version__: str
 
