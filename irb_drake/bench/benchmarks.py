@@ -81,22 +81,27 @@ def bench_batch(runs: int = 10_000, *, serial_chain: bool = False) -> dict:
     }
 
 
-def run_benchmarks(progress=print, *, start_times: bool = True) -> dict:
+#: ``--quick``: the repeats of the cycle and of the Diagrams, and the batch's runs, a quick run takes.
+QUICK = {"cycle_repeats": 2, "realtime_repeats": 2, "batch_runs": 1000}
+
+
+def run_benchmarks(progress=print, *, start_times: bool = True, quick: bool = False) -> dict:
     """Every measurement of ``docs/benchmarks.md``, anchors included, in one run (the layout is in
     ``docs/cli.md``), with the machine's load average (1, 5, 15 min) when it starts: the numbers are a quiet
     machine's only where it is low."""
     load = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     progress("benchmark: per-cycle cost ...")
-    cycle = bench_cycle()
+    cycle = bench_cycle(QUICK["cycle_repeats"]) if quick else bench_cycle()
     progress("benchmark: diagram real-time factors, ours and Drake's integrator ...")
-    realtime = bench_realtime()
+    realtime = bench_realtime(QUICK["realtime_repeats"]) if quick else bench_realtime()
     crossing = bench_python_crossing()
     progress("benchmark: batch engine, closed form and serial chain ...")
-    batch = bench_batch()
-    batch_chain = bench_batch(serial_chain=True)
+    runs = QUICK["batch_runs"] if quick else 10_000
+    batch = bench_batch(runs)
+    batch_chain = bench_batch(runs, serial_chain=True)
     progress("benchmark: flops of one cycle, counted on the uncompiled law ...")
     results = {
-        "machine": {**machine_description(), "load_average": load},
+        "machine": {**machine_description(), "load_average": load, "quick": quick},
         "cycle": cycle,
         "realtime": realtime,
         "batch": batch,

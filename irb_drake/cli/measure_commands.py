@@ -24,7 +24,7 @@ def cmd_bench(args) -> int:
 
     json_path = check_output_file("--json", args.json, suffixes=(".json",)) if args.json else None
     markdown_path = check_output_file("--markdown", args.markdown, suffixes=(".md",)) if args.markdown else None
-    results = run_benchmarks(start_times=not args.no_start_times)
+    results = run_benchmarks(start_times=not (args.no_start_times or args.quick), quick=args.quick)
     files = []
     if json_path is not None:
         files.append(write_file(json_path, text_writer(json.dumps(results, indent=2) + "\n")))

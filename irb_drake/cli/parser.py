@@ -65,6 +65,11 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="skip the start-time runs (new processes; about 10 s of the bench)",
     )
+    ben.add_argument(
+        "--quick",
+        action="store_true",
+        help="a few seconds: fewer repeats and batch runs, no start times (a check, not a measurement to quote)",
+    )
     ben.set_defaults(func=cmd_bench)
     swp = sub.add_parser("sweep", help="scan epsilon, lambda_max, w_min on Trajectory 1 with the batch engine")
     add_out_options(swp, "runs/sweep", "also refresh DIR/figures/sweep_traj1.{csv,png} (e.g. docs)")

@@ -1,0 +1,64 @@
+"""The wheel: built from the compiled engine, repaired to a manylinux wheel, installed where no C compiler is on
+PATH, it runs a case and the bench, and it ships no generated C."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _source_tree(target: Path) -> Path:
+    """The tracked files, with the engine this checkout built (its C and modules, their times kept): a build
+    from it compiles nothing."""
+    listed = subprocess.run(["git", "ls-files", "-z"], cwd=REPO, capture_output=True, check=True).stdout.decode()
+    built = [p.relative_to(REPO) for p in (REPO / "irb_drake").rglob("*") if p.suffix in (".c", ".so")]
+    for relative in [Path(name) for name in listed.split("\0") if name] + built:
+        if (REPO / relative).is_file():
+            (target / relative).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(REPO / relative, target / relative)
+    return target
+
+
+@pytest.mark.slow
+def test_the_wheel_installs_and_runs_without_a_compiler(tmp_path):
+    source = _source_tree(tmp_path / "source")
+    dist, repaired = tmp_path / "dist", tmp_path / "wheelhouse"
+    pip = [sys.executable, "-m", "pip", "--disable-pip-version-check", "-q"]
+    subprocess.run([*pip, "wheel", str(source), "--no-deps", "--no-build-isolation", "-w", str(dist)], check=True)
+    (wheel,) = dist.glob("*.whl")
+    subprocess.run(
+        [sys.executable, "-m", "auditwheel", "repair", str(wheel), "-w", str(repaired)], check=True, capture_output=True
+    )
+    (manylinux,) = repaired.glob("*.whl")
+    assert "manylinux" in manylinux.name
+    names = zipfile.ZipFile(manylinux).namelist()
+    assert not [n for n in names if n.endswith(".c")]
+    assert sum(n.endswith(".so") for n in names) >= 20 and "irb_drake/py.typed" in names
+
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
+    subprocess.run(
+        [str(venv / "bin" / "python"), "-m", "pip", "-q", "install", "--no-deps", "--no-index", str(manylinux)],
+        check=True,
+    )
+    env = {k: v for k, v in os.environ.items() if k not in ("CC", "PYTHONPATH")}
+    env["PATH"] = str(venv / "bin")  # no gcc, no cc
+    assert shutil.which("gcc", path=env["PATH"]) is None and shutil.which("cc", path=env["PATH"]) is None
+
+    def run(*command: str) -> str:
+        done = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr[-2000:]
+        return done.stdout
+
+    where = run(str(venv / "bin" / "python"), "-c", "import irb_drake.control.cycle as c; print(c.__file__)")
+    assert where.startswith(str(venv)) and where.strip().endswith(".so")
+    assert "target not reached" in run(str(venv / "bin" / "irb-drake"), "run", "traj1-wdls", "--out", "r")
+    assert "cycle: ours" in run(str(venv / "bin" / "irb-drake"), "bench", "--quick")
