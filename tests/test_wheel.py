@@ -7,6 +7,7 @@ import os
 import shutil
 import subprocess
 import sys
+import sysconfig
 import zipfile
 from pathlib import Path
 
@@ -44,7 +45,12 @@ def test_the_wheel_installs_and_runs_without_a_compiler(tmp_path):
     assert sum(n.endswith(".so") for n in names) >= 20 and "irb_drake/py.typed" in names
 
     venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    # the dependencies from this environment (Drake, numpy...), after the venv's own packages: a path in a .pth
+    # file, so that this environment's own install of the package (its editable finder's .pth) is not read
+    here = {sysconfig.get_paths()[key] for key in ("purelib", "platlib")}
+    (site_packages,) = (venv / "lib").glob("python3*/site-packages")
+    (site_packages / "dependencies.pth").write_text("\n".join(sorted(here)) + "\n")
     subprocess.run(
         [str(venv / "bin" / "python"), "-m", "pip", "-q", "install", "--no-deps", "--no-index", str(manylinux)],
         check=True,
