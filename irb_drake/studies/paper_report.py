@@ -277,10 +277,10 @@ def _trajectory1_rows(results: dict[str, CaseResult], S: dict, L: dict, robot: R
 
 
 def _trajectory2_rows(results: dict[str, CaseResult], S: dict, L: dict, robot: RobotTable) -> list[Row]:
-    """The rows of Trajectory 2, a) with two estimates and b) with sigma6 only."""
+    """The rows of Trajectory 2 a), with two estimates, then b), with sigma6 only (:func:`_trajectory2b_rows`)."""
     rows: list[Row] = []
     add = rows.append
-    a, b = S["traj2-a"], S["traj2-b"]
+    a = S["traj2-a"]
     crossings = a.sigma_crossings_s
     paper_cross = PAPER["traj2-a"]["crossings"]
     both = len(crossings) == len(paper_cross)
@@ -340,6 +340,15 @@ def _trajectory2_rows(results: dict[str, CaseResult], S: dict, L: dict, robot: R
                 ("ratio", getattr(a, field_name), PAPER["traj2-a"][key]),
             )
         )
+    rows += _trajectory2b_rows(results, S, L, robot)
+    return rows
+
+
+def _trajectory2b_rows(results: dict[str, CaseResult], S: dict, L: dict, robot: RobotTable) -> list[Row]:
+    """The rows of Trajectory 2 b), with the sigma6 estimate only, against case a)'s."""
+    rows: list[Row] = []
+    add = rows.append
+    a, b = S["traj2-a"], S["traj2-b"]
     t_w = a.time_of_min_sigma6_s
     k = int(np.argmin(np.abs(L["traj2-b"]["t"] - t_w)))
     est_b = float(L["traj2-b"]["sigma_estimates"][k, 1])
