@@ -67,6 +67,8 @@ def test_run_prints_small_numbers_in_scientific_notation_and_how_far_it_ends_fro
     t, o = summary["final_translation_error_m"] / 0.0025, summary["final_orientation_error_rad"] / 0.12
     assert f"this run's are {t:.2g} and {o:.2g} times those" in printed
     assert (out / "run.png").read_bytes().startswith(b"\x89PNG")
+    assert main(["run", "traj1-wdls", "--no-figure", "--out", str(out), "--force"]) == 0
+    assert not (out / "run.png").exists() and (out / "summary.json").is_file()
 
 
 def test_run_toml_case(tmp_path):

@@ -77,7 +77,8 @@ def test_bench_measures_every_implementation_and_renders_the_report():
     assert "| full logging >= 3x Drake's integrator's real-time factor | 1.500x | not met |" in text
     assert "| ours, full logging | 10.0 | 80 | 150x (140x-160x) |" in text
     assert (
-        "| `irb-drake run traj1-wdls` in a new process, the first after an install as any later one: <= 0.8 s more "
+        "| `irb-drake run traj1-wdls --no-figure` in a new process, the first after an install as any later one: "
+        "<= 0.8 s more "
         "than a bare `import pydrake.systems` | 1.60 s against 0.30 s: 1.30 s more | not met |" in text
     )
     assert "on the 126 configurations of a Trajectory 1 run" in text

@@ -214,7 +214,8 @@ def drake_integrator_run() -> Callable[[], float]:
 
 
 def bench_start(repeats: int = 3) -> dict:
-    """Wall times [s] of ``irb-drake run traj1-wdls`` and of a bare ``import pydrake.systems``, each in a new
+    """Wall times [s] of ``irb-drake run traj1-wdls --no-figure`` (the start, the run and its files; not the
+    figure's drawing, about a second of matplotlib) and of a bare ``import pydrake.systems``, each in a new
     process, taking turns: the medians of ``repeats`` each, and their difference."""
     import subprocess
     import sys
@@ -223,7 +224,8 @@ def bench_start(repeats: int = 3) -> dict:
     times: dict[str, list[float]] = {"run_s": [], "pydrake_import_s": []}
     with tempfile.TemporaryDirectory() as tmp:
         for repeat in range(repeats):
-            run = [sys.executable, "-m", "irb_drake.cli", "run", "traj1-wdls", "--out", str(Path(tmp) / f"r{repeat}")]
+            out = str(Path(tmp) / f"r{repeat}")
+            run = [sys.executable, "-m", "irb_drake.cli", "run", "traj1-wdls", "--no-figure", "--out", out]
             for key, command in (
                 ("run_s", run),
                 ("pydrake_import_s", [sys.executable, "-c", "import pydrake.systems"]),

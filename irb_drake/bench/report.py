@@ -33,8 +33,8 @@ TARGETS = {
     "generic_cycle_fraction_of_drake": 0.1,  # the same for any arm, with the user's plant
     "batch_cycles_per_s": 3_000_000.0,  # on the machine's cores (2 for CI): about 5.5x the kernel's flop limit
     "batch_serial_chain_cycles_per_s": 1_500_000.0,  # any arm: a serial chain read from its plant
-    # `irb-drake run traj1-wdls` in a new process, over a bare `import pydrake.systems` in a new process: the same
-    # for the first run after an install and any later one (nothing compiles at run time)
+    # `irb-drake run traj1-wdls --no-figure` in a new process, over a bare `import pydrake.systems` in a new
+    # process: the same for the first run after an install and any later one (nothing compiles at run time)
     "start_over_pydrake_import_s": 0.8,
 }
 
@@ -228,7 +228,7 @@ def benchmarks_markdown(r: dict) -> str:
         st, limit = r["start"], TARGETS["start_over_pydrake_import_s"]
         over = st["over_pydrake_import_s"]
         lines.append(
-            "| `irb-drake run traj1-wdls` in a new process, the first after an install as any later one: "
+            "| `irb-drake run traj1-wdls --no-figure` in a new process, the first after an install as any later one: "
             f"<= {limit:g} s more than a bare `import pydrake.systems` | {st['run_s']:.2f} s against "
             f"{st['pydrake_import_s']:.2f} s: {over:.2f} s more | {_verdict(over <= limit)} |"
         )

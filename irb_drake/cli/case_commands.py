@@ -36,12 +36,11 @@ def cmd_run(args) -> int:
         if progress is not None:
             progress.clear()
     model = case_model(case)
-    writers = {
-        **run_writers(result),
-        "run.png": lambda path: plot_run(
+    writers = run_writers(result)
+    if not args.no_figure:
+        writers["run.png"] = lambda path: plot_run(
             result.logs, result.summary.joint_names, model.speed_limits_rad_s, f"{case.name}", path
-        ),
-    }
+        )
     files = out_dir.write(writers)
     summary = result.summary
     errors = (summary.final_translation_error_m, summary.final_orientation_error_rad)

@@ -31,6 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="simulate one case study and write summary.json, log.npz and run.png")
     run.add_argument("case", metavar="CASE", help="built-in case name (traj1-dls, ..., traj2-b) or a TOML case file")
     add_out_options(run, "runs/<case name>")
+    run.add_argument("--no-figure", action="store_true", help="write no run.png (matplotlib takes about a second)")
     run.set_defaults(func=cmd_run)
     rep = sub.add_parser("reproduce", help="run the paper's case studies; write figures, logs and report.md")
     add_out_options(rep, "runs/reproduce", "also refresh DIR/results.md and DIR/figures (e.g. docs)")
