@@ -63,11 +63,20 @@ def _verdict(ok: bool) -> str:
 
 
 def benchmarks_markdown(r: dict) -> str:
-    m, c, rt, b = r["machine"], r["cycle"], r["realtime"], r["batch"]
-    drake = c["drake_differential_ik"]["median_us"]
-    ours = c["ours"]["median_us"]
-    logged, anchor = rt["ours_full_logging"], rt["drake_integrator"]
-    realtime_target = TARGETS["realtime_multiple_of_drake_integrator"] * anchor["realtime_factor"]
+    """``docs/benchmarks.md`` of the bench's results ``r``: the machine, each measurement's section, the targets."""
+    lines = _head_lines(r)
+    lines += _cycle_lines(r)
+    lines += _flops_lines(r)
+    lines += _diagram_lines(r)
+    lines += _batch_lines(r)
+    lines += _target_lines(r)
+    lines += ["", "Reproduce: `irb-drake bench --markdown docs/benchmarks.md --json runs/bench.json`.", ""]
+    return "\n".join(lines)
+
+
+def _head_lines(r: dict) -> list[str]:
+    """The title, the machine, and the heading of the cycle's table."""
+    m, c = r["machine"], r["cycle"]
     lines = [
         "# Benchmarks",
         "",
@@ -90,6 +99,14 @@ def benchmarks_markdown(r: dict) -> str:
         "| implementation | median [us] | 99th percentile [us] | share of the period | vs Drake's QP |",
         "|---|---|---|---|---|",
     ]
+    return lines
+
+
+def _cycle_lines(r: dict) -> list[str]:
+    """The cycle's rows, each implementation against Drake's QP."""
+    c = r["cycle"]
+    drake = c["drake_differential_ik"]["median_us"]
+    lines: list[str] = []
     labels = {
         "ours": "the cycle as the LeafSystem calls it (`DampedLeastSquares.step`: one compiled call, wrapped)",
         "closed_loop_step": "the compiled closed-loop step alone (`closed_loop_step`: kinematics, cycle, servo)",
@@ -104,6 +121,13 @@ def benchmarks_markdown(r: dict) -> str:
             f"| {label} | {s['median_us']:.1f} | {s['p99_us']:.1f} | {s['median_us'] * 1e-6 / PAPER_BUDGET_S:.2%} "
             f"| {s['median_us'] / drake:.2f}x |"
         )
+    return lines
+
+
+def _flops_lines(r: dict) -> list[str]:
+    """The flops of a cycle, as counted and as the paper counts, and the kernel's flop limit."""
+    b = r["batch"]
+    lines: list[str] = []
     if "flops" in r:
         f, k = r["flops"], r.get("kernel_vs_peak", {})
         lines += [
@@ -138,6 +162,14 @@ def benchmarks_markdown(r: dict) -> str:
                 f"batch engine's compiled loop a cycle takes {k['kernel_us']:.2f} us per core ({b['threads']} "
                 f"threads), {k['ratio']:.0f}x that limit."
             )
+    return lines
+
+
+def _diagram_lines(r: dict) -> list[str]:
+    """The Diagrams' real-time factors, ours and Drake's integrator's, and the Python calls a period."""
+    rt = r["realtime"]
+    logged, anchor = rt["ours_full_logging"], rt["drake_integrator"]
+    lines: list[str] = []
     names = {
         "ours_full_logging": "ours, full logging",
         "ours_without_loggers": "ours, no loggers",
@@ -184,6 +216,13 @@ def benchmarks_markdown(r: dict) -> str:
             f"period and a logged Python output port {crossing['output_port_us']:.1f} us (over "
             f"{crossing['periods']} periods each)."
         )
+    return lines
+
+
+def _batch_lines(r: dict) -> list[str]:
+    """The batch engine's rates."""
+    b = r["batch"]
+    lines: list[str] = []
     lines += [
         "",
         "## Batch engine",
@@ -201,6 +240,16 @@ def benchmarks_markdown(r: dict) -> str:
             f"commands finite: {bc['all_finite']}.",
             "",
         ]
+    return lines
+
+
+def _target_lines(r: dict) -> list[str]:
+    """Each measurement against its target of :data:`TARGETS`."""
+    c, rt, b = r["cycle"], r["realtime"], r["batch"]
+    drake, ours = c["drake_differential_ik"]["median_us"], c["ours"]["median_us"]
+    logged, anchor = rt["ours_full_logging"], rt["drake_integrator"]
+    realtime_target = TARGETS["realtime_multiple_of_drake_integrator"] * anchor["realtime_factor"]
+    lines: list[str] = []
     generic = c["generic_cycle"]["median_us"]
     lines += [
         "## Against the targets",
@@ -232,8 +281,7 @@ def benchmarks_markdown(r: dict) -> str:
             f"<= {limit:g} s more than a bare `import pydrake.systems` | {st['run_s']:.2f} s against "
             f"{st['pydrake_import_s']:.2f} s: {over:.2f} s more | {_verdict(over <= limit)} |"
         )
-    lines += ["", "Reproduce: `irb-drake bench --markdown docs/benchmarks.md --json runs/bench.json`.", ""]
-    return "\n".join(lines)
+    return lines
 
 
 def bench_summary(r: dict) -> list[str]:
