@@ -57,6 +57,15 @@ def render_markdown(
 ) -> str:
     """The report as Markdown (deterministic: no timings, no versions); ``open_questions`` are the lines of the
     section "What the model leaves open" (:mod:`irb_drake.studies.servo_study`)."""
+    lines = _introduction_lines(results)
+    lines += _verdict_lines(report, results)
+    lines += _runs_lines(report, results)
+    lines += _closing_lines(figure_dir, open_questions)
+    return "\n".join(lines)
+
+
+def _introduction_lines(results: dict[str, CaseResult]) -> list[str]:
+    """The title, what the page was made from, and the two readings of the feedback."""
     lines = [
         "# Section V of the paper, reproduced",
         "",
@@ -76,6 +85,13 @@ def render_markdown(
         + " For the second: "
         + SHAPED_READING,
         "",
+    ]
+    return lines
+
+
+def _verdict_lines(report: Report, results: dict[str, CaseResult]) -> list[str]:
+    """The rules of every verdict, the reported quantities under both readings, and the derived comparisons."""
+    return [
         "## How a verdict is given",
         "",
         "Every verdict is rendered in code from these rules (`irb_drake.studies.paper_report.CRITERIA`); a row "
@@ -109,6 +125,12 @@ def render_markdown(
         "",
         *_table(report.derived, with_verdict=False),
         "",
+    ]
+
+
+def _runs_lines(report: Report, results: dict[str, CaseResult]) -> list[str]:
+    """Each run's numbers, and the tally of the verdicts."""
+    lines = [
         "## Runs",
         "",
         "| case | final translation error [m] | final orientation error [rad] | peak joint speeds 1..6 [rad/s] "
@@ -131,6 +153,13 @@ def render_markdown(
         f"read as the text has it ({report.tally_text(report.shaped_reading())} with the shaped gain of eq. 27), "
         'by the rules of "How a verdict is given".',
         "",
+    ]
+    return lines
+
+
+def _closing_lines(figure_dir: str, open_questions: list[str]) -> list[str]:
+    """The figures, what the model leaves open, and how to reproduce the page."""
+    lines = [
         "## Figures",
         "",
     ]
@@ -147,4 +176,4 @@ def render_markdown(
         "```",
         "",
     ]
-    return "\n".join(lines)
+    return lines
