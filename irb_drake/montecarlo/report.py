@@ -188,8 +188,15 @@ def _schema_lines(schema: pa.Schema) -> list[str]:
 
 def study_markdown(query: StudyQuery, spec: StudySpec, executions: list[dict], command: str) -> str:
     """The report of a finished study; ``command`` is the command line that ran it."""
+    lines = _study_summary_lines(query, spec, executions, command)
+    lines += _study_results_lines(query, spec)
+    lines += _study_files_lines(query)
+    return "\n".join(lines)
+
+
+def _study_summary_lines(query: StudyQuery, spec: StudySpec, executions: list[dict], command: str) -> list[str]:
+    """What the study is: its runs, schemes, parameters and the invocations that computed it."""
     p = spec.parameters
-    schemes = _schemes(query)
     rows = query.count()
     runs = query.rows("SELECT count(DISTINCT run) FROM rows")[0][0]
     sampled_rows = query.count("engine = 'diagram'")
@@ -219,7 +226,13 @@ def study_markdown(query: StudyQuery, spec: StudySpec, executions: list[dict], c
     lines.append(f"* Invocations: {len(executions)}; the study's {spec.chunks} chunks were computed by these:")
     for e in executions:
         lines.append(f"  * {_invocation_line(e)}")
-    lines += [
+    return lines
+
+
+def _study_results_lines(query: StudyQuery, spec: StudySpec) -> list[str]:
+    """The trajectories, and the statistics by scheme and by kind with their figures."""
+    schemes = _schemes(query)
+    return [
         "",
         "## Trajectories",
         "",
@@ -246,6 +259,14 @@ def study_markdown(query: StudyQuery, spec: StudySpec, executions: list[dict], c
         "",
         f"![by kind]({FIGURE_KINDS})",
         "",
+    ]
+
+
+def _study_files_lines(query: StudyQuery) -> list[str]:
+    """The dataset's and the runs table's schemas."""
+    rows = query.count()
+    runs = query.rows("SELECT count(DISTINCT run) FROM rows")[0][0]
+    return [
         f"## The dataset: `{DATASET_DIR}`",
         "",
         f"A Hive-partitioned Parquet dataset, a folder per scheme (`{PARTITION}=NAME`), a file per chunk and "
@@ -262,7 +283,6 @@ def study_markdown(query: StudyQuery, spec: StudySpec, executions: list[dict], c
         *_schema_lines(RUNS_SCHEMA),
         "",
     ]
-    return "\n".join(lines)
 
 
 def _invocation_line(e: dict) -> str:
