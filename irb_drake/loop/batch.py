@@ -22,7 +22,7 @@ from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.closed_loop import RunInputs, RunLogs, arm_jacobians, simulate_runs
 from irb_drake.loop.telemetry import cycle_columns, named_signals
-from irb_drake.model.arm import compiled_arm
+from irb_drake.model.arm import Arm, compiled_arm
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S
 
@@ -71,20 +71,7 @@ def simulate_batch(
     replace every case's own controller parameters.
     """
     cases = list(cases)
-    arm = compiled_arm(model)
-    if arm is None:
-        reason = getattr(model, "kinematics_source", "it is neither the closed form nor a serial chain")
-        raise ValueError(f"the batch engine runs compiled arms only; {model.name}: {reason}")
-    if any(c.robot is not None for c in cases) and isinstance(model, ClosedFormKinematics):
-        raise ValueError("[robot] cases need model=, their arm's model (irb_drake.sim.simulation.case_model)")
-    counts = {step_count(c.duration, period_s) for c in cases}
-    if len(counts) != 1:
-        raise ValueError(f"cases in one batch must last the same number of periods, got {sorted(counts)}")
-    steps = counts.pop()
-    record = tuple(LOGGED_SIGNALS) if record is None else tuple(record)
-    unknown = set(record) - set(LOGGED_SIGNALS)
-    if unknown:
-        raise ValueError(f"unknown signals {sorted(unknown)}")
+    arm, steps, record = _checked_batch(cases, model, record, period_s)
 
     runs, samples, n = len(cases), steps + 1, model.num_joints
     if parameters is None:
@@ -107,15 +94,7 @@ def simulate_batch(
         return out_log[..., position[part]]
 
     applied, saturated, clamped = log("applied", n), log("saturated", n, np.bool_), log("clamped", n, np.bool_)
-    servo_sizes = np.array([c.servo.state_size(n) for c in cases], dtype=np.int64)
-    per_run = (
-        np.array([c.q0 for c in cases]),
-        np.array([c.dp for c in cases]),
-        np.array([c.duration for c in cases]),
-        np.array([c.blend for c in cases]),
-        np.array([c.servo.settings() for c in cases]),
-        servo_sizes,
-    )
+    per_run = _per_run_arrays(cases, n)
     columns = np.asarray(out_columns, dtype=np.int64)  # the same for every run
     logs_of_runs = (q_log, p_d_log, out_log, est_log, applied, saturated.view(np.uint8), clamped.view(np.uint8))
 
@@ -144,3 +123,35 @@ def simulate_batch(
         )
     )
     return BatchResult(cases, logs)
+
+
+def _checked_batch(cases: list[Case], model, record, period_s: float) -> tuple[Arm, int, tuple[str, ...]]:
+    """The compiled arm of ``model``, the number of periods every case lasts and the signals to record, or a
+    ValueError saying why the batch cannot run."""
+    arm = compiled_arm(model)
+    if arm is None:
+        reason = getattr(model, "kinematics_source", "it is neither the closed form nor a serial chain")
+        raise ValueError(f"the batch engine runs compiled arms only; {model.name}: {reason}")
+    if any(c.robot is not None for c in cases) and isinstance(model, ClosedFormKinematics):
+        raise ValueError("[robot] cases need model=, their arm's model (irb_drake.sim.simulation.case_model)")
+    counts = {step_count(c.duration, period_s) for c in cases}
+    if len(counts) != 1:
+        raise ValueError(f"cases in one batch must last the same number of periods, got {sorted(counts)}")
+    record = tuple(LOGGED_SIGNALS) if record is None else tuple(record)
+    unknown = set(record) - set(LOGGED_SIGNALS)
+    if unknown:
+        raise ValueError(f"unknown signals {sorted(unknown)}")
+    return arm, counts.pop(), record
+
+
+def _per_run_arrays(cases: list[Case], n: int) -> tuple[np.ndarray, ...]:
+    """What :class:`~irb_drake.loop.closed_loop.RunInputs` holds, a row a case: q0, dp, duration, blend, the
+    servo's settings and its state's size."""
+    return (
+        np.array([c.q0 for c in cases]),
+        np.array([c.dp for c in cases]),
+        np.array([c.duration for c in cases]),
+        np.array([c.blend for c in cases]),
+        np.array([c.servo.settings() for c in cases]),
+        np.array([c.servo.state_size(n) for c in cases], dtype=np.int64),
+    )
