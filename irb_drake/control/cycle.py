@@ -1,41 +1,7 @@
-"""One control cycle of the damped least-squares inverse kinematics (``docs/method.md`` sections 3-6).
-
-At the measured joint angles ``q``, with the pose ``(p, R)`` and Jacobian ``J``
-that the kinematic model computed there, the desired pose ``(p_d, R_d)`` and
-velocity ``v_d``, and the previous singular-value estimate:
-
-1. from ``sigma6_hat``: the weight ``w`` (eq. 24), the damping ``lambda^2``
-   (eq. 10) and the feedback shaping ``rho`` (eq. 27);
-2. the weighted task ``Jt = W J``, ``vt = W (v_d + rho K e)`` (eqs. 19, 23, 25, 26),
-   with ``W = I - (1 - w) d d^T`` along the direction ``ik.weighting`` chooses
-   (:mod:`irb_drake.control.weighting`);
-3. ``(Jt^T Jt + lambda^2 I) qdot = Jt^T vt`` by Cholesky (eqs. 4, 20, 28-30), or for a
-   redundant arm (n > 6) its task-space form ``(Jt Jt^T + lambda^2 I) y = vt``,
-   ``qdot = Jt^T y`` (:mod:`irb_drake.control.linalg`);
-4. one inverse-iteration step of the estimates on the same factor, with the
-   swap on a crossing (eqs. 11-17, 31-33);
-5. the increment ``T qdot``, limited to the speed limits and the joint range: clipped joint by joint (the
-   paper's robot), or, with ``limits_in_solve``, inside the solve (:mod:`irb_drake.control.bounded_solve`).
-
-Beyond the paper, ``shape_singular_directions`` shapes the feedback only along the near-degenerate directions
-(:func:`irb_drake.control.feedback.singular_direction_feedback`), and ``posture_task`` adds a null-space posture
-for a redundant arm (:mod:`irb_drake.control.bounded_solve`).
-
-Baselines: ``CONSTANT_DAMPING`` uses ``lambda_max`` throughout, and
-``EXACT_SVD`` takes sigma6 and the next estimate from a full SVD of ``Jt``.
-
-Fallback (``FALLBACK``): the estimate can lag the truth, so that
-``sigma6_hat >= epsilon`` gives ``lambda = 0`` while ``J`` is singular.  The cycle
-is then repeated with more damping, when either (a) the normal matrix is not
-numerically positive definite: ``lambda = max(lambda_max, FALLBACK_DAMPING)``;
-or (b) the DLS joint velocity exceeds ``RETRY_SPEED_RATIO`` times a joint's
-speed limit while this cycle's own inverse-iteration step gives an estimate
-that asks for more damping than was used: ``lambda`` from that fresher estimate
-(at least ``FALLBACK_DAMPING``), whose iteration then continues on the repeated
-factorisation.  Neither happens on the paper's trajectories.
-
-Faults (``FAULT``, :mod:`irb_drake.control.faults`): non-finite or absurd
-inputs give zero increments, the estimate held, zero errors and the bit mask.
+"""One control cycle of the damped least-squares inverse kinematics (``docs/method.md`` sections 3-6): the weight,
+the damping and the feedback shaping from the estimate, the weighted task, the damped solve by Cholesky, one
+inverse-iteration step of the estimates on the same factor, and the increment within the limits.  The steps,
+the fallback and the fault gate are set out in ``docs/architecture.md`` ("One control cycle").
 """
 
 from __future__ import annotations

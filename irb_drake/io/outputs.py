@@ -1,39 +1,5 @@
-"""Where the commands write: output places checked before any work, written all or nothing, never the user's.
-
-Every command checks its output places first (:func:`check_output_dir`,
-:func:`check_output_file`, :func:`check_docs_dir`), so a bad path is one
-error line before anything is simulated.  Then:
-
-* a run's output directory is built whole in a staging directory beside it and
-  renamed into place (:func:`write_tree`), so its files never mix with an old
-  run's;
-* a single file is written beside its place and renamed into it
-  (:func:`write_file`);
-* refreshing committed documents writes each file beside its place first and
-  then renames them all (:func:`write_into`), leaving the directory's other
-  files as they are.
-
-**What may be replaced.**  Every output directory carries a marker file,
-:data:`MARKER` (``.irb-drake``: the tool, its version, the command and the
-paths it wrote, :func:`marker_text`).  A directory is replaced only if it is
-empty, or holds that marker and nothing but what the marker lists (no other
-file, no link): :func:`replaceable_reason` says why not.  A place with anything
-else in it (a checkout's ``.git``, ``docs/``, ``/etc``) is refused whatever the
-options.  A tool-written place is replaced only with ``--force`` or as a
-command's default place under ``runs/``.
-
-**The check and the replacement are one step.**  The final rename never
-replaces what it did not check: the old place is moved aside in one rename,
-checked again there (and moved back if it is not what the check allowed, for
-example a folder of the user's that appeared at ``--out`` while the run went
-on), and the new tree is renamed in with ``RENAME_NOREPLACE``, so of two runs
-aimed at one new place the second is refused in one line rather than merged.
-
-An interrupt (Ctrl-C, SIGTERM turned into an exception by the command line)
-or a full disk while writing removes the staging files and any directory
-that this call created, and leaves the old output as it was.  New
-directories and files honour the umask.
-"""
+"""Where the commands write: output places checked before any work, written all or nothing, never the user's
+(the rules are set out in ``docs/architecture.md``, "Where the commands write")."""
 
 from __future__ import annotations
 
