@@ -61,7 +61,7 @@ FEEDBACK_GAIN = 12.0  # 1/s, the paper's K
 
 
 @dataclasses.dataclass(frozen=True)
-class Arm:
+class ExampleArm:
     name: str
     urdf: Path
     base: str
@@ -76,7 +76,7 @@ class Arm:
 
 
 ARMS = (
-    Arm(
+    ExampleArm(
         "UR5",
         ROBOTS / "robots/ur_description/urdf/ur5_robot.urdf",
         "base_link",
@@ -85,7 +85,7 @@ ARMS = (
         (0.0, -1.2, 1.6, -1.9, 0.0, 0.0),
         singular_joint=4,
     ),
-    Arm(
+    ExampleArm(
         "Panda",
         ROBOTS / "robots/panda_description/urdf/panda.urdf",
         "panda_link0",
@@ -109,7 +109,7 @@ def smallest_singular_value(model: PlantKinematics, q: np.ndarray) -> float:
     return float(np.linalg.svd(model.pose_and_jacobian(q)[2], compute_uv=False)[-1])
 
 
-def singular_configuration(arm: Arm, model: PlantKinematics) -> np.ndarray:
+def singular_configuration(arm: ExampleArm, model: PlantKinematics) -> np.ndarray:
     q = np.array(arm.q_singular)
     if arm.scan:
         j = arm.singular_joint
@@ -134,7 +134,7 @@ def tracking_errors(model: PlantKinematics, trajectory, t: np.ndarray, q: np.nda
     return translation, orientation, sigma
 
 
-def run_arm(arm: Arm) -> dict:
+def run_arm(arm: ExampleArm) -> dict:
     model = PlantKinematics(arm.urdf, arm.frame, arm.base, joints=arm.joints, packages=PACKAGES)
     plant = model.plant
     q_s = singular_configuration(arm, model)
@@ -208,7 +208,7 @@ class Scenario:
     (:func:`held_line`)."""
 
     name: str
-    arm: Arm
+    arm: ExampleArm
     q0: tuple[float, ...]
     move_m: tuple[float, float, float]
     duration_s: float = 4.0
