@@ -118,7 +118,7 @@ def test_bench_command_writes_its_json_and_markdown(tmp_path, capsys, monkeypatc
     # an installed package has no checkout's models/: the bench builds its plants from the table's URDF text
     monkeypatch.setattr(irb_drake.model.urdf, "URDF_PATH", tmp_path / "no-checkout" / "irb2000.urdf")
     out = ["--json", str(tmp_path / "b.json"), "--markdown", str(tmp_path / "b.md")]
-    assert main(["bench", "--no-start-times", *out]) == 0
+    assert main(["bench", "--quick", *out]) == 0
     results = json.loads((tmp_path / "b.json").read_text())
     assert {"machine", "cycle", "realtime", "batch"} <= set(results)
     assert (tmp_path / "b.md").read_text().startswith("# Benchmarks")

@@ -20,7 +20,8 @@ def _source_tree(target: Path) -> Path:
     """The tracked files, with the engine this checkout built (its C and modules, their times kept): a build
     from it compiles nothing."""
     listed = subprocess.run(["git", "ls-files", "-z"], cwd=REPO, capture_output=True, check=True).stdout.decode()
-    built = [p.relative_to(REPO) for p in (REPO / "irb_drake").rglob("*") if p.suffix in (".c", ".so")]
+    # the C, the modules and the generated layout.pxd, their times kept
+    built = [p.relative_to(REPO) for p in (REPO / "irb_drake").rglob("*") if p.suffix in (".c", ".so", ".pxd")]
     for relative in [Path(name) for name in listed.split("\0") if name] + built:
         if (REPO / relative).is_file():
             (target / relative).parent.mkdir(parents=True, exist_ok=True)
