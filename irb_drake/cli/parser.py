@@ -28,6 +28,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"irb-drake {tool_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    _add_case_commands(sub)
+    _add_measure_commands(sub)
+    _add_study_commands(sub)
+    return parser
+
+
+def _add_case_commands(sub) -> None:
+    """The commands on the paper's cases or one of the user's (:mod:`irb_drake.cli.case_commands`)."""
     run = sub.add_parser("run", help="simulate one case study and write summary.json, log.npz and run.png")
     run.add_argument("case", metavar="CASE", help="built-in case name (traj1-dls, ..., traj2-b) or a TOML case file")
     add_out_options(run, "runs/<case name>")
@@ -58,6 +66,13 @@ def build_parser() -> argparse.ArgumentParser:
     com = sub.add_parser("compare", help="every singularity-handling scheme on Trajectories 1 and 2")
     add_out_options(com, "runs/compare", "also refresh DIR/comparison.md and DIR/figures (e.g. docs)")
     com.set_defaults(func=cmd_compare)
+    fit = sub.add_parser("fit", help="search the reconstructed table and the servo against the paper's quantities")
+    add_out_options(fit, "runs/fit", "also refresh DIR/reconstruction_fit.md and its figure (e.g. docs)")
+    fit.set_defaults(func=cmd_fit)
+
+
+def _add_measure_commands(sub) -> None:
+    """The measurements: the bench, the sweep and the soak (:mod:`irb_drake.cli.measure_commands`)."""
     ben = sub.add_parser("bench", help="per-cycle cost vs Drake's differential IK, real-time factor, batch engine")
     ben.add_argument("--json", metavar="FILE", help="also write the measurements as JSON")
     ben.add_argument("--markdown", metavar="FILE", help="write the report, e.g. docs/benchmarks.md")
@@ -77,6 +92,15 @@ def build_parser() -> argparse.ArgumentParser:
     for name in ("epsilon", "lambda_max", "w_min"):
         swp.add_argument(f"--{name.replace('_', '-')}", dest=name, metavar="START:STOP:COUNT", help=f"grid of {name}")
     swp.set_defaults(func=cmd_sweep)
+    sok = sub.add_parser("soak", help="long teleoperation run through the singularities, with checks")
+    sok.add_argument("--cycles", type=int, default=100_000, help="control periods to run (default: %(default)s)")
+    sok.add_argument("--seed", type=int, default=0, help="seed of the simulated operator, >= 0 (default: %(default)s)")
+    sok.add_argument("--markdown", metavar="FILE", help="write the report, e.g. docs/robustness.md")
+    sok.set_defaults(func=cmd_soak)
+
+
+def _add_study_commands(sub) -> None:
+    """The Monte Carlo study, its report, its check and its scaling (:mod:`irb_drake.cli.study_commands`)."""
     sty = sub.add_parser("study", help="Monte Carlo study through the singularities, on Dask; Parquet and study.md")
     add_study_options(sty)
     sty.set_defaults(func=cmd_study)
@@ -105,12 +129,3 @@ def build_parser() -> argparse.ArgumentParser:
     )
     scl.add_argument("--markdown", metavar="FILE", help="write the report, e.g. docs/study_scale.md")
     scl.set_defaults(func=cmd_study_scale)
-    fit = sub.add_parser("fit", help="search the reconstructed table and the servo against the paper's quantities")
-    add_out_options(fit, "runs/fit", "also refresh DIR/reconstruction_fit.md and its figure (e.g. docs)")
-    fit.set_defaults(func=cmd_fit)
-    sok = sub.add_parser("soak", help="long teleoperation run through the singularities, with checks")
-    sok.add_argument("--cycles", type=int, default=100_000, help="control periods to run (default: %(default)s)")
-    sok.add_argument("--seed", type=int, default=0, help="seed of the simulated operator, >= 0 (default: %(default)s)")
-    sok.add_argument("--markdown", metavar="FILE", help="write the report, e.g. docs/robustness.md")
-    sok.set_defaults(func=cmd_soak)
-    return parser
