@@ -170,7 +170,6 @@ def _trajectory1_rows(results: dict[str, CaseResult], S: dict, L: dict, robot: R
     rows: list[Row] = []
     add = rows.append
     d, w = S["traj1-dls"], S["traj1-wdls"]
-    eps = results["traj1-dls"].case.ik.epsilon
     peaks = {}
     for name, label in (("traj1-dls", "DLS"), ("traj1-wdls", "WDLS")):
         peak, joint = _peak(S[name])
@@ -213,6 +212,17 @@ def _trajectory1_rows(results: dict[str, CaseResult], S: dict, L: dict, robot: R
                     ("ratio", getattr(s, field_name), PAPER[case][key]),
                 )
             )
+    rows += _trajectory1_path_rows(results, S, L, robot)
+    return rows
+
+
+def _trajectory1_path_rows(results: dict[str, CaseResult], S: dict, L: dict, robot: RobotTable) -> list[Row]:
+    """The rows of Trajectory 1 without feedback that concern its path: sigma6 and u6 in the singular region, the
+    cruise speeds and the time of the wrist singularity."""
+    rows: list[Row] = []
+    add = rows.append
+    d = S["traj1-dls"]
+    eps = results["traj1-dls"].case.ik.epsilon
     inside_d = singular_region(L["traj1-dls"], eps)
     inside_w = singular_region(L["traj1-wdls"], eps)
     mean_d = _mean(L["traj1-dls"]["singular_values"][inside_d, 5])
