@@ -77,8 +77,6 @@ class DampedLeastSquaresParameters:
         self.revision = 0
         """Counts the changes, so that a system using the object sees them."""
         self._sizes: tuple[int, ...] = ()
-        if num_positions is not None:
-            self.bind(num_positions, num_positions if num_velocities is None else num_velocities)
         self.set_ik(ik)
         self.set_time_step(time_step)
         self.set_joint_position_limits(joint_position_limits)
@@ -94,6 +92,8 @@ class DampedLeastSquaresParameters:
             "solver_options": SolverOptions(),
         }
         self._reported: set[str] = set()
+        if num_positions is not None:  # the vectors above are checked against the sizes now
+            self.bind(num_positions, num_positions if num_velocities is None else num_velocities)
 
     def __copy__(self) -> DampedLeastSquaresParameters:
         other = DampedLeastSquaresParameters.__new__(DampedLeastSquaresParameters)
@@ -115,18 +115,15 @@ class DampedLeastSquaresParameters:
             )
         self._num = (int(num_positions), int(num_velocities))
         self._sizes = tuple(sorted(sizes, reverse=True))
-        for field, value in (("nominal_joint_position", getattr(self, "_nominal", None)),):
-            if value is not None:
-                self._check_size(field, value)
-        for field, pair in (
-            ("joint_position_limits", getattr(self, "_position_limits", None)),
-            ("joint_velocity_limits", getattr(self, "_velocity_limits", None)),
-        ):
-            if pair is not None:
-                self._check_size(field, pair[0])
-        gain = getattr(self, "_centering", None)
-        if gain is not None and gain.ndim == 1:
-            self._check_size("joint_centering_gain", gain)
+        vectors = [
+            ("nominal_joint_position", self._nominal),
+            ("joint_position_limits", None if self._position_limits is None else self._position_limits[0]),
+            ("joint_velocity_limits", None if self._velocity_limits is None else self._velocity_limits[0]),
+            ("joint_centering_gain", self._centering if self._centering.ndim == 1 else None),
+        ]
+        for field, x in vectors:
+            if x is not None:
+                self._check_size(field, x)
 
     def get_num_positions(self) -> int:
         return self._bound()[0]
