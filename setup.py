@@ -110,13 +110,12 @@ _CIMPORT = re.compile(
 def _cimported(path: Path) -> set[Path]:
     """The ``.pxd`` files that ``path`` (a module's ``.py`` or a ``.pxd``) cimports, in either form
     (``from cython.cimports.a.b import c``, ``from a.b cimport c``), where ``c`` may be a module of ``a.b``."""
-    found = set()
+    candidates = set()
     for in_python, in_pxd, names in _CIMPORT.findall(path.read_text()):
         base = HERE.joinpath(*(in_python or in_pxd).split("."))
-        found |= {base.with_suffix(".pxd")} if base.with_suffix(".pxd").is_file() else set()
-        words = (word.split()[0] for word in names.strip("()").split(",") if word.strip())
-        found |= {base / f"{word}.pxd" for word in words if (base / f"{word}.pxd").is_file()}
-    return found
+        candidates.add(base.with_suffix(".pxd"))
+        candidates |= {base / f"{word.split()[0]}.pxd" for word in names.strip("()").split(",") if word.strip()}
+    return {candidate for candidate in candidates if candidate.is_file()}
 
 
 def _depends(source: Path) -> set[Path]:
