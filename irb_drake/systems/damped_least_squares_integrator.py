@@ -230,13 +230,10 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         }
         self._where = _state_groups(sizes, one_group=self._log_every_stall)
         initial = {"positions": self.model.default_positions, "stall": start_stall_state()}
-        groups = []
-        for group in sorted({g for g, _ in self._where.values()}):
-            value = np.zeros(max(part.stop for g, part in self._where.values() if g == group))
-            for field, (g, part) in self._where.items():
-                if g == group and field in initial:
-                    value[part] = initial[field]
-            groups.append(self.DeclareDiscreteState(value))
+        sizes_of = [max(part.stop for g, part in self._where.values() if g == group) for group in self._groups()]
+        groups = [
+            self.DeclareDiscreteState(value) for value in self._with_fields(initial, lambda g: np.zeros(sizes_of[g]))
+        ]
         if not self._log_every_stall:  # the positions are a group of their own
             self.DeclareStateOutputPort("joint_positions", groups[0])
         else:
@@ -310,12 +307,23 @@ class DampedLeastSquaresIntegrator(LeafSystem):
             "previous": np.zeros(_PREVIOUS_POSE_SIZE),
             "stall": start_stall_state(),
         }
-        for group in sorted({g for g, _ in self._where.values()}):
-            value = np.array(context.get_discrete_state(group).get_value())
+        for group, value in enumerate(self._with_fields(fields, lambda g: context.get_discrete_state(g).get_value())):
+            context.SetDiscreteState(group, value)
+
+    def _groups(self) -> range:
+        """The discrete state groups, 0, 1, ..."""
+        return range(max(g for g, _ in self._where.values()) + 1)
+
+    def _with_fields(self, fields: dict, start_of) -> list[np.ndarray]:
+        """Each state group's values, in order: a copy of ``start_of(group)`` with ``fields`` written into it."""
+        groups = []
+        for group in self._groups():
+            value = np.array(start_of(group), dtype=float)
             for field, (g, part) in self._where.items():
                 if g == group and field in fields:
                     value[part] = fields[field]
-            context.SetDiscreteState(group, value)
+            groups.append(value)
+        return groups
 
     def _state(self, context: Context, field: str) -> np.ndarray:
         """A field of the state (a read-only view)."""
