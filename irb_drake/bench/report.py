@@ -127,41 +127,41 @@ def _cycle_lines(r: dict) -> list[str]:
 def _flops_lines(r: dict) -> list[str]:
     """The flops of a cycle, as counted and as the paper counts, and the kernel's flop limit."""
     b = r["batch"]
-    lines: list[str] = []
-    if "flops" in r:
-        f, k = r["flops"], r.get("kernel_vs_peak", {})
-        lines += [
-            "",
-            "## Floating-point operations per cycle",
-            "",
-            f"Counted by an {f['method']}, over the {f['cycles_counted']} cycles of `{f['case']}`: the median, "
-            f"the range in brackets; besides, {f['trig_calls']} sines and cosines (kinematics). Counted as the paper "
-            "counts: without the additions that start a sum at zero (`s = 0.0; s += ...`; the paper counts an inner "
-            "product of n terms as n products and n - 1 additions) and without the estimates' square roots of "
-            "sigma_hat^2 (the paper keeps the squares, eq. 12). The rest of the law (weighting, damping, feedback, "
-            f"limits, the fault gate) is in none of the paper's counts, and {sum(PAPER_FLOPS.values())} is our sum "
-            "of its four, not a total it states.",
-            "",
-            "| part | ours | ours, as the paper counts (sum starts, estimates' roots) | the paper (Section IV) |",
-            "|---|---|---|---|",
-            *(
-                f"| {_PART_LABELS[part]} | {f[part]} [{f[part + '_range'][0]}-{f[part + '_range'][1]}] "
-                f"| {f['as_the_paper_counts'][part]} ({f['accumulator_starts'][part]}, "
-                f"{f['estimate_square_roots'][part]}) | {PAPER_FLOPS.get(part, 'not counted')} |"
-                for part in PARTS
-            ),
-            f"| the four parts the paper counts | {sum(f[p] for p in PAPER_FLOPS)} "
-            f"| {sum(f['as_the_paper_counts'][p] for p in PAPER_FLOPS)} | {sum(PAPER_FLOPS.values())} (our sum) |",
-            f"| total | {f['total']} | {sum(f['as_the_paper_counts'].values())} | |",
-            "",
-        ]
-        if k.get("cpu_mhz"):
-            lines.append(
-                f"At {k['cpu_mhz']:.0f} MHz and {k['scalar_flops_per_cycle']} scalar flops per clock, a core's peak "
-                f"is {k['peak_gflops']:.1f} GFLOP/s: {f['total']} flops take at least {k['limit_us']:.3f} us. In the "
-                f"batch engine's compiled loop a cycle takes {k['kernel_us']:.2f} us per core ({b['threads']} "
-                f"threads), {k['ratio']:.0f}x that limit."
-            )
+    if "flops" not in r:
+        return []
+    f, k = r["flops"], r.get("kernel_vs_peak", {})
+    lines = [
+        "",
+        "## Floating-point operations per cycle",
+        "",
+        f"Counted by an {f['method']}, over the {f['cycles_counted']} cycles of `{f['case']}`: the median, "
+        f"the range in brackets; besides, {f['trig_calls']} sines and cosines (kinematics). Counted as the paper "
+        "counts: without the additions that start a sum at zero (`s = 0.0; s += ...`; the paper counts an inner "
+        "product of n terms as n products and n - 1 additions) and without the estimates' square roots of "
+        "sigma_hat^2 (the paper keeps the squares, eq. 12). The rest of the law (weighting, damping, feedback, "
+        f"limits, the fault gate) is in none of the paper's counts, and {sum(PAPER_FLOPS.values())} is our sum "
+        "of its four, not a total it states.",
+        "",
+        "| part | ours | ours, as the paper counts (sum starts, estimates' roots) | the paper (Section IV) |",
+        "|---|---|---|---|",
+        *(
+            f"| {_PART_LABELS[part]} | {f[part]} [{f[part + '_range'][0]}-{f[part + '_range'][1]}] "
+            f"| {f['as_the_paper_counts'][part]} ({f['accumulator_starts'][part]}, "
+            f"{f['estimate_square_roots'][part]}) | {PAPER_FLOPS.get(part, 'not counted')} |"
+            for part in PARTS
+        ),
+        f"| the four parts the paper counts | {sum(f[p] for p in PAPER_FLOPS)} "
+        f"| {sum(f['as_the_paper_counts'][p] for p in PAPER_FLOPS)} | {sum(PAPER_FLOPS.values())} (our sum) |",
+        f"| total | {f['total']} | {sum(f['as_the_paper_counts'].values())} | |",
+        "",
+    ]
+    if k.get("cpu_mhz"):
+        lines.append(
+            f"At {k['cpu_mhz']:.0f} MHz and {k['scalar_flops_per_cycle']} scalar flops per clock, a core's peak "
+            f"is {k['peak_gflops']:.1f} GFLOP/s: {f['total']} flops take at least {k['limit_us']:.3f} us. In the "
+            f"batch engine's compiled loop a cycle takes {k['kernel_us']:.2f} us per core ({b['threads']} "
+            f"threads), {k['ratio']:.0f}x that limit."
+        )
     return lines
 
 
@@ -169,13 +169,12 @@ def _diagram_lines(r: dict) -> list[str]:
     """The Diagrams' real-time factors, ours and Drake's integrator's, and the Python calls a period."""
     rt = r["realtime"]
     logged, anchor = rt["ours_full_logging"], rt["drake_integrator"]
-    lines: list[str] = []
     names = {
         "ours_full_logging": "ours, full logging",
         "ours_without_loggers": "ours, no loggers",
         "drake_integrator": "Drake's integrator, one logger",
     }
-    lines += [
+    lines = [
         "",
         "## The Trajectory 1 Diagram, and Drake's integrator",
         "",
@@ -222,8 +221,7 @@ def _diagram_lines(r: dict) -> list[str]:
 def _batch_lines(r: dict) -> list[str]:
     """The batch engine's rates."""
     b = r["batch"]
-    lines: list[str] = []
-    lines += [
+    lines = [
         "",
         "## Batch engine",
         "",
@@ -249,9 +247,8 @@ def _target_lines(r: dict) -> list[str]:
     drake, ours = c["drake_differential_ik"]["median_us"], c["ours"]["median_us"]
     logged, anchor = rt["ours_full_logging"], rt["drake_integrator"]
     realtime_target = TARGETS["realtime_multiple_of_drake_integrator"] * anchor["realtime_factor"]
-    lines: list[str] = []
     generic = c["generic_cycle"]["median_us"]
-    lines += [
+    lines = [
         "## Against the targets",
         "",
         "| target | measured | |",
