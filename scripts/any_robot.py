@@ -51,6 +51,7 @@ from irb_drake.studies.results_page import table_cell
 from irb_drake.studies.side_by_side import simulate_side_by_side
 from irb_drake.systems import DampedLeastSquaresIntegrator
 from irb_drake.systems.damped_least_squares_parameters import DROP_IN_IK, DampedLeastSquaresParameters
+from irb_drake.viz.palette import COLOURS
 
 ROBOTS = Path(str(distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data")))
 PACKAGES = {"example-robot-data": ROBOTS}
@@ -498,10 +499,6 @@ def figure(results: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
-#: The Okabe-Ito colours: told apart with any colour vision.
-PALETTE = ("#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7", "#56B4E9", "#F0E442", "#000000")
-
-
 def out_of_reach(side_by_side: list[dict]) -> list[dict]:
     return [result for result in side_by_side if "out of reach" in result["scenario"].name]
 
@@ -524,7 +521,7 @@ def hold_figure(side_by_side: list[dict], path: Path) -> None:
                 ax.plot(
                     result["t"][1:],
                     result["rows"][name]["velocity_fraction"][:, j],
-                    color=PALETTE[j],
+                    color=COLOURS[j],
                     lw=1,
                     label=joint,
                 )
@@ -553,8 +550,8 @@ def epsilon_figure(sweep: dict, path: Path) -> None:
         (axes[0], "largest_translation_mm", "largest translation error [mm]"),
         (axes[1], "largest_orientation_mrad", "largest orientation error [mrad]"),
     ):
-        ax.plot(epsilons, [sweep["rows"][e][key] for e in epsilons], "o-", color=PALETTE[0], label="ours")
-        ax.axhline(sweep["drake"][key], color=PALETTE[3], ls="--", label=DRAKE)
+        ax.plot(epsilons, [sweep["rows"][e][key] for e in epsilons], "o-", color=COLOURS[0], label="ours")
+        ax.axhline(sweep["drake"][key], color=COLOURS[3], ls="--", label=DRAKE)
         ax.axvline(DROP_IN_IK.epsilon, color="0.5", ls=":", lw=1, label="the default epsilon")
         ax.set_xlabel("epsilon, the size of the singular region")
         ax.set_ylabel(label)
