@@ -123,13 +123,12 @@ def compiled_cycle(q, p_d, R_d, v_d, est, settings, arm, period_s, est_out, out,
     arm_kinematics(point, arm, p, R, J, work)
     dls_cycle(q, p, R, J, p_d, R_d, v_d, est, settings, arm.limits, period_s, est_out, out, work)
     # the descent at rest, toward a target not reached (within the tolerances, the feedback and a posture's
-    # null-space motion go on as they are)
-    e: cython.double[:] = out[L.POSE_ERROR : L.POSE_ERROR + 6]
+    # null-space motion go on as they are); without it, nothing more is read
     if (
         L.settings_record(settings).descent_at_rest
         and out[L.FAULT] == 0.0
         and spatial_within(v_d, _REST_SPEED_M_S, _REST_RATE_RAD_S)
-        and not spatial_within(e, _POSITION_TOLERANCE_M, _ORIENTATION_TOLERANCE_RAD)
+        and not spatial_within(out[L.POSE_ERROR : L.POSE_ERROR + 6], _POSITION_TOLERANCE_M, _ORIENTATION_TOLERANCE_RAD)
     ):
         descend_at_rest(q, p_d, R_d, arm, out, work)
 
