@@ -11,6 +11,7 @@ cdef extern from "<math.h>" nogil:
     double fabs(double x)
     double fmod(double x, double y)
     double hypot(double x, double y)
+    const double pi "M_PI"
     double sin(double x)
     double sqrt(double x)
     bint isfinite(long double)

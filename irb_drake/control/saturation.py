@@ -13,7 +13,7 @@ import cython
 SATURATION_TOLERANCE = 1e-9
 
 
-_TOLERANCE = cython.declare(cython.double, SATURATION_TOLERANCE)
+_SATURATION_TOLERANCE = cython.declare(cython.double, SATURATION_TOLERANCE)
 
 
 def saturate_joint(q, dq, max_step, lower, upper):
@@ -24,7 +24,7 @@ def saturate_joint(q, dq, max_step, lower, upper):
     limit still shows.  A joint outside its range (which only bad input can cause) may stay or move
     back, never further out.
     """
-    speed_saturated: cython.bint = abs(dq) >= max_step * (1.0 - _TOLERANCE)
+    speed_saturated: cython.bint = abs(dq) >= max_step * (1.0 - _SATURATION_TOLERANCE)
     step = min(max(dq, -max_step), max_step)
     low = min(lower, q)
     high = max(upper, q)

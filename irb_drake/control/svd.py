@@ -19,7 +19,7 @@ from cython.cimports.irb_drake.libm import copysign, sqrt
 #: of the order of its square.
 TOLERANCE = 1e-10
 MAX_SWEEPS = 60
-_TOLERANCE = cython.declare(cython.double, TOLERANCE)  # the same values, as C constants of the compiled SVD
+_COLUMN_COS_TOLERANCE = cython.declare(cython.double, TOLERANCE)  # the same values, as C constants of the compiled SVD
 _MAX_SWEEPS = cython.declare(cython.int, MAX_SWEEPS)
 
 
@@ -83,7 +83,7 @@ def _orthogonalise(columns, V, s, with_vectors):
                     a += columns[k, i] * columns[k, i]
                     b += columns[k, j] * columns[k, j]
                     c += columns[k, i] * columns[k, j]
-                if abs(c) <= _TOLERANCE * sqrt(a * b):
+                if abs(c) <= _COLUMN_COS_TOLERANCE * sqrt(a * b):
                     continue
                 rotated = True
                 zeta = (b - a) / (2.0 * c)

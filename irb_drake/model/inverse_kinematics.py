@@ -27,7 +27,7 @@ from typing import NamedTuple
 
 import cython
 import numpy as np
-from cython.cimports.irb_drake.libm import acos, atan2, cos, fmod, hypot, sin
+from cython.cimports.irb_drake.libm import acos, atan2, cos, fmod, hypot, pi, sin
 
 from irb_drake.model.kinematics import geometry_of
 from irb_drake.model.robot import IRB2000, RobotTable
@@ -46,7 +46,6 @@ OUT_OF_REACH = 1
 _WRIST_SINGULAR = cython.declare(cython.double, WRIST_SINGULAR_SIN)
 _SHOULDER_SINGULAR = cython.declare(cython.double, SHOULDER_SINGULAR_M)
 _RANGE_TOLERANCE = cython.declare(cython.double, RANGE_TOLERANCE_RAD)
-_PI = cython.declare(cython.double, np.pi)
 _OUT_OF_REACH = cython.declare(cython.int, OUT_OF_REACH)
 
 
@@ -58,10 +57,10 @@ class IKSolution(NamedTuple):
 
 def _angle_diff(angle, reference):
     """``angle - reference`` wrapped into [-pi, pi) (the floored remainder, as Python's and numpy's ``%``)."""
-    x = fmod(angle - reference + _PI, 2 * _PI)
+    x = fmod(angle - reference + pi, 2 * pi)
     if x < 0:
-        x += 2 * _PI
-    return x - _PI
+        x += 2 * pi
+    return x - pi
 
 
 def _outside_mask(q, lower, upper):
@@ -72,7 +71,7 @@ def _outside_mask(q, lower, upper):
     mask: cython.int = 0
     for i in range(3, 6, 2):
         for s in range(2):
-            shift = (2 * s - 1) * 2 * _PI
+            shift = (2 * s - 1) * 2 * pi
             if not (lower[i] <= q[i] <= upper[i]) and lower[i] <= q[i] + shift <= upper[i]:
                 q[i] += shift
     for i in range(6):
@@ -143,7 +142,7 @@ def closed_form_inverse(p, R, q_ref, geometry, lower, upper, q_out):
         else:
             q4, q5, q6 = atan2(-RW[5], -RW[2]), atan2(s5, RW[8]), atan2(-RW[7], RW[6])
             wrist[0], wrist[1], wrist[2] = q4, q5, q6
-            wrist[3], wrist[4], wrist[5] = q4 + _PI, -q5, q6 + _PI
+            wrist[3], wrist[4], wrist[5] = q4 + pi, -q5, q6 + pi
         for b in range(branches):
             q[0], q[1], q[2] = q1, q2, q3
             q[3] = q_ref[3] + _angle_diff(wrist[3 * b], q_ref[3])

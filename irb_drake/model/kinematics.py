@@ -31,11 +31,10 @@ from typing import NamedTuple, Protocol
 
 import cython
 import numpy as np
-from cython.cimports.irb_drake.libm import atan2, cos, hypot, sin
+from cython.cimports.irb_drake.libm import atan2, cos, hypot, pi, sin
 
 from irb_drake.model.robot import IRB2000, RobotTable
 
-_PI = cython.declare(cython.double, np.pi)
 _NAN = cython.declare(cython.double, np.nan)
 
 
@@ -217,7 +216,7 @@ def shoulder_singular_angle(q3_rad, geometry, q2_min_rad, q2_max_rad):
     root = atan2(-L * sin(q3_rad + phi), a2 + L * cos(q3_rad + phi))
     if q2_min_rad <= root <= q2_max_rad:
         return root
-    other = root - _PI if root > 0 else root + _PI
+    other = root - pi if root > 0 else root + pi
     if q2_min_rad <= other <= q2_max_rad:
         return other
     return _NAN

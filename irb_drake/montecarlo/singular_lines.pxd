@@ -3,7 +3,7 @@ cpdef Py_ssize_t line_timing_index(const long long[:] order, const double[:] tra
                                    const double[:] speed_limits_rad_s, const double[:] grid_s, double blend_fraction,
                                    double mean_speed_fraction, double max_speed_m_s) noexcept nogil
 cdef bint _within(const double[:] q, const double[:] lower, const double[:] upper, double margin) noexcept nogil
-cdef Py_ssize_t _search(int kind, const double[:, :] q_draws, const double[:, :] directions,
+cdef Py_ssize_t _line_search(int kind, const double[:, :] q_draws, const double[:, :] directions,
                         const double[:] half_lengths, const long long[:, :] orders, const double[:] geometry,
                         const double[:] lower, const double[:] upper, const double[:] speed_limits,
                         const double[:] grid_s, double margin_rad, double max_branch_rad, double blend_fraction,

@@ -25,9 +25,9 @@ KIND_BITS = {"wrist": 1, "shoulder": 2, "reach": 4}
 LINE_Q_SINGULAR, LINE_START, LINE_DP, LINE_DURATION, LINE_BLEND, LINE_END_REACHABLE = 0, 6, 12, 15, 16, 17
 LINE_SIZE = 18
 
-_WRIST = cython.declare(cython.int, KIND_BITS["wrist"])
-_SHOULDER = cython.declare(cython.int, KIND_BITS["shoulder"])
-_REACH = cython.declare(cython.int, KIND_BITS["reach"])
+_WRIST_BIT = cython.declare(cython.int, KIND_BITS["wrist"])
+_SHOULDER_BIT = cython.declare(cython.int, KIND_BITS["shoulder"])
+_REACH_BIT = cython.declare(cython.int, KIND_BITS["reach"])
 _Q_SINGULAR = cython.declare(cython.Py_ssize_t, LINE_Q_SINGULAR)
 _START = cython.declare(cython.Py_ssize_t, LINE_START)
 _DP = cython.declare(cython.Py_ssize_t, LINE_DP)
@@ -67,7 +67,7 @@ def _within(q, lower, upper, margin):
     return True
 
 
-def _search(
+def _line_search(
     kind,
     q_draws,
     directions,
@@ -101,11 +101,11 @@ def _search(
     for a in range(q_draws.shape[0]):
         for j in range(6):
             q_s[j] = q_draws[a, j]
-        if kind & _WRIST:
+        if kind & _WRIST_BIT:
             q_s[4] = 0.0
-        if kind & _REACH:
+        if kind & _REACH_BIT:
             q_s[2] = upper[2]
-        if kind & _SHOULDER:
+        if kind & _SHOULDER_BIT:
             q2 = shoulder_singular_angle(q_s[2], geometry, lower[1], upper[1])
             if isnan(q2) or q2 < lower[1] + margin_rad or q2 > upper[1] - margin_rad:
                 continue
@@ -178,7 +178,7 @@ def first_feasible_line(
     """
     q_s, p, R, J, p_wc = np.empty(6), np.empty(3), np.empty((3, 3)), np.empty((6, 6)), np.empty(3)
     target, end, travel, dp = np.empty(3), np.empty(6), np.empty(6), np.empty(3)
-    return _search(
+    return _line_search(
         kind,
         q_draws,
         directions,
