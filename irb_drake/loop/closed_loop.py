@@ -24,7 +24,7 @@ from cython.cimports.irb_drake.model.serial_chain import chain_pose_and_jacobian
 from cython.cimports.irb_drake.motion.blended_line import desired_motion_at
 
 from irb_drake.control import layout
-from irb_drake.loop.tracking_status import (
+from irb_drake.loop.tolerances import (
     ORIENTATION_TOLERANCE_RAD,
     POSITION_TOLERANCE_M,
     REST_RATE_RAD_S,

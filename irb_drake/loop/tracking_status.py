@@ -25,15 +25,16 @@ from enum import IntEnum
 import numpy as np
 
 from irb_drake.control.feedback import spatial_within
+from irb_drake.loop.tolerances import (
+    ORIENTATION_TOLERANCE_RAD,
+    POSITION_TOLERANCE_M,
+    REST_RATE_RAD_S,
+    REST_SPEED_M_S,
+    STALL_TIME_S,
+)
 
-#: An end effector within this distance of its target has reached it [m].
-POSITION_TOLERANCE_M = 1e-3
-#: ... and within this angle [rad] (the size of ``e_o`` of eq. 26, sin of the angle).
-ORIENTATION_TOLERANCE_RAD = 1e-2
 #: The error must shrink by this fraction of itself to count as progress.
 PROGRESS_FRACTION = 0.01
-#: Time without progress, above the tolerance, after which the controller is stalled [s].
-STALL_TIME_S = 0.5
 STALL_STATE_SIZE = 3
 
 
@@ -58,12 +59,6 @@ def error_in_tolerances(pose_error: np.ndarray) -> float:
 
 def start_stall_state() -> np.ndarray:
     return np.array([np.inf, 0.0, 0.0])
-
-
-#: A target at rest moves by less than one tolerance per :data:`STALL_TIME_S`: slower than this [m/s] ...
-REST_SPEED_M_S = POSITION_TOLERANCE_M / STALL_TIME_S
-#: ... and turns slower than this [rad/s].
-REST_RATE_RAD_S = ORIENTATION_TOLERANCE_RAD / STALL_TIME_S
 
 
 def target_at_rest(v_d: np.ndarray) -> bool:
