@@ -20,11 +20,12 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING
 
-from irb_drake.compiled import install_source_finder, uncompiled, warn_if_stale
+from irb_drake.compiled import install_engine_finder, install_source_finder, uncompiled, warn_if_stale
 
 if uncompiled():
     install_source_finder()
 else:
+    install_engine_finder()
     warn_if_stale()
 
 #: Where each public name is defined.

@@ -3,7 +3,7 @@
 Every commit has the same version string, so the version alone cannot tell two builds apart: a worker that runs
 a copy with another constant would write other rows under the same name.  :func:`build_identity` adds the
 commit of the source tree (``+dirty`` with local changes, None outside a checkout) and the SHA-256 of the sources
-that run here: for each module compiled at install, the sources its extension module was built from (recorded
+that run here: for each module compiled at install, the sources the engine was built from (recorded
 at build, :mod:`irb_drake._engine_build`), or its ``.py`` where it runs uncompiled; for every other module, its
 ``.py`` as it is now.  Two processes run the same code when their identities are equal.
 """
@@ -73,7 +73,7 @@ def sources_sha256() -> str:
 @functools.cache
 def build_identity() -> dict[str, str | bool | None]:
     """This process's build: ``version``, ``commit`` (or None), ``sources_sha256`` and ``compiled`` (whether the
-    compiled modules run from their extension modules)."""
+    compiled modules run from the compiled engine)."""
     return {
         "version": package_version(),
         "commit": source_commit(),

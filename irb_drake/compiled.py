@@ -4,9 +4,10 @@ The law, the kinematics and the IRb 2000's inverse kinematics, the servo models,
 the desired path, the singular values, the batch engine and the study's searches
 for its lines are written once, as Python files in Cython's pure-Python
 mode: each ``.py`` holds the code, its ``.pxd`` beside it the C signatures.
-``pip install`` (``setup.py``) compiles them with Cython into extension modules
-that sit beside the sources and are imported in their place; nothing compiles at
-run time.
+``pip install`` (``setup.py``) joins them into one source and compiles it with
+Cython into one extension module, :data:`ENGINE_MODULE`; each compiled module
+is then a view of it that holds the names its own source defines.  Nothing
+compiles at run time.
 
 ``IRB_DRAKE_UNCOMPILED=1`` in the environment, before ``irb_drake`` is first
 imported, runs the same ``.py`` files as plain Python instead (for a debugger,
@@ -35,9 +36,9 @@ COMPILED_MODULES = (
     "irb_drake.control.svd",
     "irb_drake.control.damping",
     "irb_drake.control.saturation",
+    "irb_drake.control.weighting",
     "irb_drake.control.feedback",
     "irb_drake.control.estimator",
-    "irb_drake.control.weighting",
     "irb_drake.control.faults",
     "irb_drake.control.bounded_solve",
     "irb_drake.control.cycle",
@@ -54,6 +55,10 @@ COMPILED_MODULES = (
     "irb_drake.montecarlo.arm_lines",
     "irb_drake.bench.kernel_parts",
 )
+
+#: The one extension module the compiled modules are built into (``setup.py`` joins their sources); each of them
+#: is a view of it that shows the names its own source defines (:func:`install_engine_finder`).
+ENGINE_MODULE = "irb_drake._engine"
 
 #: The environment variable that selects the uncompiled sources.
 UNCOMPILED_SWITCH = "IRB_DRAKE_UNCOMPILED"
@@ -86,7 +91,7 @@ class _Alias(importlib.abc.Loader):
 
 
 class _SourceFinder(importlib.abc.MetaPathFinder):
-    """Finds the compiled modules' ``.py`` sources ahead of their extension modules."""
+    """Finds the compiled modules' ``.py`` sources ahead of the engine."""
 
     def find_spec(self, fullname, path=None, target=None):
         if fullname.startswith(_CIMPORTS + "irb_drake"):
@@ -106,6 +111,56 @@ def install_source_finder() -> None:
         shadow.__spec__ = importlib.machinery.ModuleSpec("cython.cimports", None, is_package=True)
     if not any(isinstance(f, _SourceFinder) for f in sys.meta_path):
         sys.meta_path.insert(0, _SourceFinder())
+
+
+class _EngineView(importlib.abc.Loader):
+    """Loads a compiled module as a module of its own name whose attributes are the engine's objects that its
+    source defines (recorded at build, :mod:`irb_drake._engine_build`)."""
+
+    def create_module(self, spec):
+        return None  # a plain module
+
+    def exec_module(self, module) -> None:
+        try:
+            from irb_drake._engine_build import MODULE_NAMES
+        except ImportError:
+            MODULE_NAMES = {}
+        names = frozenset(MODULE_NAMES.get(module.__name__, ()))
+
+        def engine_attribute(name: str):
+            # while the engine runs its own imports, a module they import finds the names defined so far
+            engine = sys.modules.get(ENGINE_MODULE)
+            if name in names and engine is not None and hasattr(engine, name):
+                return getattr(engine, name)
+            raise AttributeError(f"module {module.__name__!r} has no attribute {name!r}")
+
+        module.__getattr__ = engine_attribute
+        if ENGINE_MODULE not in sys.modules and importlib.util.find_spec(ENGINE_MODULE) is None:
+            raise ImportError(
+                f"{module.__name__} is compiled at install and this checkout's engine is not built: run "
+                f"`pip install -e .`, or run the sources with {UNCOMPILED_SWITCH}=1",
+                name=module.__name__,
+            )
+        engine = importlib.import_module(ENGINE_MODULE)
+        module.__file__ = engine.__file__
+        for name in names:
+            if hasattr(engine, name):  # a C-only name (a cdef function, a typed constant) is not an attribute
+                setattr(module, name, getattr(engine, name))
+
+
+class _EngineFinder(importlib.abc.MetaPathFinder):
+    """Finds the compiled modules in the engine, ahead of their ``.py`` sources."""
+
+    def find_spec(self, fullname, path=None, target=None):
+        if fullname in COMPILED_MODULES:
+            return importlib.machinery.ModuleSpec(fullname, _EngineView(), origin=ENGINE_MODULE)
+        return None
+
+
+def install_engine_finder() -> None:
+    """Import the compiled modules from the engine (the default, without :data:`UNCOMPILED_SWITCH`)."""
+    if not any(isinstance(f, _EngineFinder) for f in sys.meta_path):
+        sys.meta_path.insert(0, _EngineFinder())
 
 
 #: The engine's threads in this thread's context, where :func:`engine_threads_here` set them.
@@ -186,7 +241,7 @@ def built_digests() -> dict[str, str]:
 
 def stale_modules() -> list[str]:
     """The modules whose sources changed since the engine was built (an edited checkout): the compiled ones,
-    and ``layout`` (the build reads it), whose extension modules still run the old code."""
+    and ``layout`` (the build reads it), whose engine still runs the old code."""
     return [name for name, digest in built_digests().items() if digest != sources_digest(name)]
 
 

@@ -1,13 +1,19 @@
-"""The build (``setup.py``): a change to a C interface regenerates the C of every module that cimports it."""
+"""The build (``setup.py``): the compiled modules joined into one engine, rebuilt when a C interface changes."""
 
 from __future__ import annotations
 
 import ast
+import json
 import os
+import re
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
-from irb_drake.compiled import COMPILED_MODULES
+import pytest
+
+from irb_drake.compiled import COMPILED_MODULES, UNCOMPILED_SWITCH
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -20,39 +26,134 @@ def _load_setup(root: Path):
     return namespace
 
 
-def _cimporters_of(pxd: str) -> set[str]:
-    """The compiled modules whose ``.py`` cimports the module ``pxd`` in any form (an AST walk)."""
-    found = set()
-    for name in COMPILED_MODULES:
-        tree = ast.parse((REPO / Path(*name.split("."))).with_suffix(".py").read_text())
-        for node in ast.walk(tree):
-            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("cython.cimports."):
-                target = node.module.removeprefix("cython.cimports.")
-                if target == pxd or any(f"{target}.{alias.name}" == pxd for alias in node.names):
-                    found.add(name)
-    return found
+def _copy_of_sources(root: Path) -> Path:
+    shutil.copytree(REPO / "irb_drake", root / "irb_drake", ignore=shutil.ignore_patterns("*.so", "*.c"))
+    return root
 
 
-def test_a_newer_pxd_drops_the_c_of_every_module_that_cimports_it(tmp_path):
+def test_a_newer_pxd_drops_the_engine_c_even_through_its_package(tmp_path):
     """``layout`` is cimported through its package (``from cython.cimports.irb_drake.control import layout``),
-    which Cython's own dependency check does not see: before the fix, a new field in ``layout.pxd`` left
-    ``bounded_solve``'s C, and so its settings size, as they were."""
-    shutil.copytree(REPO / "irb_drake", tmp_path / "irb_drake", ignore=shutil.ignore_patterns("*.so", "*.c"))
-    setup = _load_setup(tmp_path)
+    which Cython's own dependency check does not see: before the fix, a new field in ``layout.pxd`` left the C,
+    and so the settings' size in it, as they were."""
+    setup = _load_setup(_copy_of_sources(tmp_path))
+    source, _ = setup["_write_engine_sources"](COMPILED_MODULES)
+    assert "from cython.cimports.irb_drake.control import layout as L" in source.read_text()
+    c_file = source.with_suffix(".c")
     old = 1_000_000_000
-    for name in COMPILED_MODULES:
-        c_file = (tmp_path / Path(*name.split("."))).with_suffix(".c")
-        c_file.write_text("/* generated */\n")
-        os.utime(c_file, (old + 10, old + 10))
-    for source in (tmp_path / "irb_drake").rglob("*.p*"):
-        if source.suffix in (".py", ".pxd"):
-            os.utime(source, (old, old))
-    os.utime(tmp_path / "irb_drake/control/layout.pxd", (old + 20, old + 20))  # edited after the last build
+    c_file.write_text("/* generated */\n")
+    os.utime(c_file, (old + 10, old + 10))
+    for path in [*(tmp_path / "irb_drake").rglob("*.p*"), *source.parent.glob("*.p*")]:
+        if path.suffix in (".py", ".pxd"):
+            os.utime(path, (old, old))
 
     setup["_drop_stale_c"](setup["_sources"]())
+    assert c_file.is_file()  # nothing is newer than the C: it stays
 
-    left = {name for name in COMPILED_MODULES if (tmp_path / Path(*name.split("."))).with_suffix(".c").is_file()}
-    importers = _cimporters_of("irb_drake.control.layout")
-    assert "irb_drake.control.bounded_solve" in importers
-    assert not (importers & left)
-    assert "irb_drake.model.joint_limits" in left  # cimports nothing: its C stays
+    os.utime(tmp_path / "irb_drake/control/layout.pxd", (old + 20, old + 20))  # edited after the last build
+    setup["_drop_stale_c"](setup["_sources"]())
+    assert not c_file.is_file()
+
+
+def _defined_at_top(path: Path) -> set[str]:
+    """The names a source's top level defines with ``def``, ``class`` or an assignment (an AST walk)."""
+    names = set()
+    for node in ast.parse(path.read_text()).body:
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+            names.add(node.name)
+        elif isinstance(node, ast.Assign):
+            names |= {leaf.id for target in node.targets for leaf in ast.walk(target) if isinstance(leaf, ast.Name)}
+    return names
+
+
+def test_the_joined_source_defines_each_module_s_names_once(tmp_path):
+    setup = _load_setup(_copy_of_sources(tmp_path))
+    source, names = setup["_write_engine_sources"](COMPILED_MODULES)
+    joined = _defined_at_top(source)
+    for module in COMPILED_MODULES:
+        own = _defined_at_top(REPO.joinpath(*module.split(".")).with_suffix(".py"))
+        assert own <= joined and own <= set(names[module])
+    tree = ast.parse(source.read_text())
+    definitions = [node.name for node in tree.body if isinstance(node, (ast.FunctionDef, ast.ClassDef))]
+    assert len(definitions) == len(set(definitions))
+    # no member is imported or cimported by another: the joined module holds them all
+    member_imports = [
+        ast.unparse(node)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.ImportFrom) and (node.module or "").removeprefix("cython.cimports.") in COMPILED_MODULES
+    ]
+    assert member_imports == []
+
+
+def test_two_modules_that_define_one_name_stop_the_build_naming_both(tmp_path):
+    setup = _load_setup(_copy_of_sources(tmp_path))
+    with (tmp_path / "irb_drake/control/svd.py").open("a") as svd:
+        svd.write("\n\ndef closed_form_kinematics(q):\n    return q\n")
+    with pytest.raises(SystemExit) as stopped:
+        setup["_write_engine_sources"](COMPILED_MODULES)
+    assert str(stopped.value) == (
+        "error: irb_drake.control.svd and irb_drake.model.kinematics both define 'closed_form_kinematics': "
+        "the joined engine needs one"
+    )
+
+
+LIST_NAMES = """
+import importlib, json, sys
+from irb_drake.compiled import COMPILED_MODULES
+print(json.dumps({m: sorted(n for n in vars(importlib.import_module(m)) if not n.startswith("__"))
+                  for m in COMPILED_MODULES}))
+"""
+
+
+def _c_only(module: str) -> set[str]:
+    """The names of a module that exist in C alone when compiled: ``cdef`` functions of its ``.pxd``, the
+    constants its ``.py`` declares with ``cython.declare``, and what it cimports."""
+    base = REPO.joinpath(*module.split("."))
+    source = base.with_suffix(".py").read_text()
+    names = set(re.findall(r"^cdef (?!class)[^(=]*?\b(\w+)\(", base.with_suffix(".pxd").read_text(), re.M))
+    names |= set(re.findall(r"^(\w+) = cython\.declare\(", source, re.M))
+    for node in ast.parse(source).body:
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("cython.cimports."):
+            names |= {alias.asname or alias.name for alias in node.names}
+    return names
+
+
+def test_each_compiled_module_holds_the_names_its_source_defines():
+    """A compiled module (a view of the engine) has the attributes its source has when it runs uncompiled, but
+    for the names that only C sees."""
+
+    def names(env: dict[str, str]) -> dict[str, list[str]]:
+        done = subprocess.run([sys.executable, "-c", LIST_NAMES], env=env, capture_output=True, text=True, check=True)
+        return json.loads(done.stdout)
+
+    compiled = names({k: v for k, v in os.environ.items() if k != UNCOMPILED_SWITCH})
+    uncompiled = names({**os.environ, UNCOMPILED_SWITCH: "1"})
+    for module in COMPILED_MODULES:
+        missing = set(uncompiled[module]) - set(compiled[module])
+        assert set(compiled[module]) <= set(uncompiled[module]), module
+        # what only the compiler reads: C names, and the imports of Cython and of the future
+        assert missing <= _c_only(module) | {"cython", "annotations"}, (module, missing - _c_only(module))
+    assert "dls_cycle" in compiled["irb_drake.control.cycle"]
+
+
+@pytest.mark.parametrize("first", ["irb_drake.control.feedback", "irb_drake.loop.closed_loop", "irb_drake"])
+def test_any_compiled_module_may_be_imported_first(first):
+    """The engine's own imports (``loop.tracking_status``) import compiled modules while the engine starts: a
+    view imported before the engine finds the names defined so far.  Before views resolved names lazily,
+    ``feedback`` first failed with ``cannot import name 'spatial_within'``."""
+    code = f"import {first}, irb_drake.loop.tracking_status, irb_drake.control.feedback as f; print(f.spatial_within)"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert "cyfunction spatial_within" in done.stdout
+
+
+def test_a_checkout_whose_engine_is_not_built_says_so(tmp_path):
+    _copy_of_sources(tmp_path)
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    env.pop(UNCOMPILED_SWITCH, None)
+    # -S: without site-packages, where this environment's own install of the package would be found
+    command = [sys.executable, "-S", "-c", "import irb_drake.control.cycle"]
+    done = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert done.returncode == 1
+    assert done.stderr.strip().splitlines()[-1] == (
+        "ImportError: irb_drake.control.cycle is compiled at install and this checkout's engine is not built: run "
+        f"`pip install -e .`, or run the sources with {UNCOMPILED_SWITCH}=1"
+    )

@@ -20,8 +20,9 @@ def _source_tree(target: Path) -> Path:
     """The tracked files, with the engine this checkout built (its C and modules, their times kept): a build
     from it compiles nothing."""
     listed = subprocess.run(["git", "ls-files", "-z"], cwd=REPO, capture_output=True, check=True).stdout.decode()
-    # the C, the modules and the generated layout.pxd, their times kept
-    built = [p.relative_to(REPO) for p in (REPO / "irb_drake").rglob("*") if p.suffix in (".c", ".so", ".pxd")]
+    # the modules, the generated layout.pxd and the engine's joined source and C, their times kept
+    built = [p.relative_to(REPO) for p in (REPO / "irb_drake").rglob("*") if p.suffix in (".so", ".pxd")]
+    built += [p.relative_to(REPO) for p in (REPO / "build" / "engine").rglob("*") if p.is_file()]
     for relative in [Path(name) for name in listed.split("\0") if name] + built:
         if (REPO / relative).is_file():
             (target / relative).parent.mkdir(parents=True, exist_ok=True)
@@ -43,7 +44,10 @@ def test_the_wheel_installs_and_runs_without_a_compiler(tmp_path):
     assert "manylinux" in manylinux.name
     names = zipfile.ZipFile(manylinux).namelist()
     assert not [n for n in names if n.endswith(".c")]
-    assert sum(n.endswith(".so") for n in names) >= 20 and "irb_drake/py.typed" in names
+    engine = [
+        n for n in names if n.startswith(("irb_drake/_engine.", "irb_drake/_cython_shared.")) and n.endswith(".so")
+    ]
+    assert len(engine) == 2 and "irb_drake/py.typed" in names and "irb_drake/_engine_build.py" in names
 
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
