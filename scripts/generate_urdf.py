@@ -1,6 +1,6 @@
 """Write models/irb2000.urdf from the kinematic table in irb_drake/model/robot.py.
 
-Run from anywhere: ``python scripts/generate_urdf.py``.  tests/test_urdf.py
+Run from anywhere: ``python scripts/generate_urdf.py``.  tests/model/test_urdf.py
 fails when the committed file differs from what this script writes.
 """
 

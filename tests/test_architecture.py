@@ -97,14 +97,14 @@ def test_a_cimport_across_the_layers_is_reported(tmp_path):
 #: The oracle tests of the compiled modules (MultibodyPlant, Pinocchio, LAPACK, the paper's equations): run
 #: again, on the uncompiled sources, by the test below.
 UNCOMPILED_ORACLES = (
-    "tests/test_dls.py",
-    "tests/test_estimator.py",
-    "tests/test_weighting_feedback.py",
-    "tests/test_kinematics.py",
-    "tests/test_any_arm_law.py",
-    "tests/test_plant_kinematics.py",
-    "tests/test_servo.py",
-    "tests/test_analytic_ik.py",
+    "tests/control/test_damped_solution.py",
+    "tests/control/test_estimator.py",
+    "tests/control/test_weighting.py",
+    "tests/model/test_kinematics.py",
+    "tests/control/test_law_on_any_arm.py",
+    "tests/model/test_plant_kinematics.py",
+    "tests/systems/test_servo.py",
+    "tests/model/test_inverse_kinematics.py",
 )
 
 

@@ -12,8 +12,7 @@ from pathlib import Path
 import pytest
 
 from irb_drake.io.cases import case_from_dict, load_case_file
-
-from .test_cases import GOOD
+from tests.io.test_cases import GOOD
 
 REPO = Path(__file__).resolve().parent.parent
 README = (REPO / "README.md").read_text()

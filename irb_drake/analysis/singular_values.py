@@ -3,7 +3,7 @@
 LAPACK through numpy costs about 10 us per 6 x 6 matrix here, almost all of it
 call overhead, which would dominate a study of millions of samples.  These are
 the one-sided Jacobi (Hestenes) SVD of :mod:`irb_drake.control.svd` (the one the
-law's start uses), its singular values only; ``tests/test_study.py`` checks them
+law's start uses), its singular values only; ``tests/montecarlo/test_study.py`` checks them
 against LAPACK.
 """
 

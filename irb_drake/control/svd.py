@@ -4,7 +4,7 @@ Plane rotations orthogonalise the columns of ``A`` (rows >= columns) until every
 to within ``TOLERANCE`` relative to their norms; the singular values are then the column norms, the
 accumulated rotations the right singular vectors ``V``, and the columns divided by their norms the
 left ones ``U`` (``A V = U Sigma``).  Its singular values have small relative errors even for tiny
-values (Demmel and Veselic, 1992); ``tests/test_estimator.py`` and ``tests/test_study.py`` check it
+values (Demmel and Veselic, 1992); ``tests/control/test_estimator.py`` and ``tests/montecarlo/test_study.py`` check it
 against LAPACK.  The law's start and its exact-SVD baseline take the estimates from it
 (:mod:`irb_drake.control.estimator`), and the singular-value monitor its values
 (:mod:`irb_drake.analysis.singular_values`).

@@ -9,7 +9,7 @@ import sys
 import time
 
 from irb_drake.montecarlo import execution
-from tests.test_outputs import tiny_file_system
+from tests.io.test_outputs import tiny_file_system
 
 
 def test_a_full_disk_under_local_workers_is_the_io_error_not_a_lost_scheduler(tmp_path):

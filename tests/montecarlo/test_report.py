@@ -6,7 +6,7 @@ import os
 import subprocess
 import sys
 
-from tests.test_outputs import tiny_file_system
+from tests.io.test_outputs import tiny_file_system
 
 
 def test_a_full_temporary_folder_under_the_report_is_one_line_and_exit_1(tmp_path):

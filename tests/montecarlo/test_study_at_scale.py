@@ -257,7 +257,7 @@ def test_positions_and_warm_started_singular_values_along_runs_match_lapack():
 
 
 def _ur5_robot_file(tmp_path: Path) -> Path:
-    from .arms import UR5
+    from tests.arms import UR5
 
     path = tmp_path / "ur5.toml"
     path.write_text(f'[robot]\nmodel = "{UR5}"\nend_effector_frame = "tool0"\nbase_frame = "base_link"\n')
@@ -271,8 +271,7 @@ def test_a_study_of_another_arm_finds_its_singular_configurations_numerically(tm
     from pydrake.multibody.tree import JacobianWrtVariable
 
     from irb_drake.montecarlo.arm_trajectories import ARM_KINDS, SINGULAR_KINDS, SINGULAR_SIGMA
-
-    from .arms import UR5, plant_of, pose
+    from tests.arms import UR5, plant_of, pose
 
     out = tmp_path / "s"
     assert (
@@ -336,7 +335,7 @@ def test_an_arm_that_is_not_one_serial_chain_is_one_line(tmp_path, capsys):
     """Fails before the fix: the Panda with its fingers (9 joints, not one chain to the hand) reached the compiled
     drawing, which read the missing compiled arm (a segmentation fault).  The fingers are listed: by default the
     Panda's joints are those of its arm."""
-    from .arms import PANDA
+    from tests.arms import PANDA
 
     path = tmp_path / "panda.toml"
     joints = [f"panda_joint{i}" for i in range(1, 8)] + ["panda_finger_joint1", "panda_finger_joint2"]

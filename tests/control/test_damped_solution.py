@@ -7,9 +7,8 @@ import pytest
 
 from irb_drake.control.damping import damping_squared
 from irb_drake.model.kinematics import jacobian
-
-from .conftest import random_configurations
-from .law import damped_normal_matrix, dls_solve, factor, solve
+from tests.conftest import random_configurations
+from tests.law import damped_normal_matrix, dls_solve, factor, solve
 
 
 def dls_by_svd(J, v, lambda2):

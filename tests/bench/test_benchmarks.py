@@ -1,46 +1,15 @@
-"""The parameter sweep and the benchmark harness (their numbers, not their speed)."""
+"""The benchmark harness and the flop count of a cycle (their numbers, not their speed)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-import pytest
-
 from irb_drake.bench.benchmarks import bench_batch
 from irb_drake.bench.cycle_cost import bench_cycle
 from irb_drake.bench.report import benchmarks_markdown
 from irb_drake.cli import main
-from irb_drake.errors import InputError
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.io.machine import machine_description
-from irb_drake.io.outputs import write_tree
-from irb_drake.sim.simulation import run_case
-from irb_drake.studies.sweep import parse_grid, run_sweep, sweep_writers
-
-
-def test_sweep_points_match_single_runs(tmp_path):
-    grid = {"epsilon": np.array([0.04]), "lambda_max": np.array([0.0, 0.04]), "w_min": np.array([0.1, 1.0])}
-    points, wall = run_sweep(grid=grid)
-    assert len(points) == 4 and wall > 0
-    paper = next(p for p in points if p.lambda_max == 0.04 and p.w_min == 0.1)
-    reference = run_case(BUILTIN_CASES["traj1-wdls"]).summary
-    assert paper.final_translation_error_m == pytest.approx(reference.final_translation_error_m, abs=1e-9)
-    assert paper.peak_joint_speed_rad_s == pytest.approx(max(reference.peak_joint_speed_rad_s), abs=1e-9)
-    undamped = next(p for p in points if p.lambda_max == 0.0 and p.w_min == 1.0)
-    assert undamped.peak_speed_fraction_of_limit == pytest.approx(1.0)  # the plain inverse saturates
-    files = write_tree(tmp_path / "sweep", sweep_writers(points, "test"))
-    assert [f.name for f in files] == ["sweep_traj1.csv", "sweep_traj1.png"]
-    assert len((tmp_path / "sweep" / "sweep_traj1.csv").read_text().splitlines()) == 5
-
-
-def test_sweep_grid_option_errors():
-    np.testing.assert_allclose(parse_grid("0.01:0.05:5", "epsilon"), [0.01, 0.02, 0.03, 0.04, 0.05])
-    with pytest.raises(InputError, match="--lambda-max: must be start:stop:count"):
-        parse_grid("0.1:0.2", "lambda_max")
-    with pytest.raises(InputError, match="count must be in"):
-        parse_grid("0:1:0", "w_min")
-    assert main(["sweep", "--epsilon", "a:b:c"]) == 2
 
 
 def test_bench_measures_every_implementation_and_renders_the_report():
@@ -101,15 +70,6 @@ def test_bench_measures_every_implementation_and_renders_the_report():
     assert "13.0 times per period with full logging, 8.0 times without loggers" in text
 
 
-def test_two_sweeps_write_identical_csvs(tmp_path, capsys):
-    # lambda_max = 0 and w_min = 0: the plain inverse through the wrist singularity, where rounding matters most
-    grid = ["--epsilon", "0.02:0.03:2", "--lambda-max", "0:0:1", "--w-min", "0:0:1"]
-    for name in ("a", "b"):
-        assert main(["sweep", *grid, "--out", str(tmp_path / name)]) == 0
-    a, b = ((tmp_path / name / "sweep_traj1.csv").read_bytes() for name in ("a", "b"))
-    assert a == b and len(a.splitlines()) == 3
-
-
 def test_bench_command_writes_its_json_and_markdown(tmp_path, capsys, monkeypatch):
     import json
 
@@ -129,7 +89,7 @@ def test_bench_command_writes_its_json_and_markdown(tmp_path, capsys, monkeypatc
     assert f"cycle: ours {results['cycle']['ours']['median_us']:.1f} us median (p99 " in printed
     assert f"load average at the start: {results['machine']['load_average'][0]:.2f} (1 min)" in printed
     # the layout the command-line guide documents
-    readme = (Path(__file__).resolve().parent.parent / "docs" / "cli.md").read_text()
+    readme = (Path(__file__).resolve().parents[2] / "docs" / "cli.md").read_text()
     documented = json.loads(readme.split("`irb-drake bench --json FILE` writes")[1].split("```json")[1].split("```")[0])
     assert set(documented) == set(results) | {"start"}
     for key in ("machine", "batch", "kernel_vs_peak"):

@@ -23,10 +23,9 @@ from irb_drake.motion.blended_line import desired_motion
 from irb_drake.sim.builders import TELEMETRY_PORTS, build_case_diagram
 from irb_drake.sim.simulation import run_case, simulate
 from irb_drake.systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo, SingularValueMonitor
-
-from .law import estimate_view as estimate_from_svd
-from .law import run_cycle as ik_cycle
-from .law import saturate
+from tests.law import estimate_view as estimate_from_svd
+from tests.law import run_cycle as ik_cycle
+from tests.law import saturate
 
 
 def weighted_jacobian(q, w):

@@ -1,4 +1,4 @@
-"""Issue "Closer to the robot": the verdict bands, the servo study and the fit of the reconstruction.
+"""How close the model is to the robot: the verdict bands, the servo study and the fit of the reconstruction.
 
 Oracles: the bands written here as numbers, Drake's MultibodyPlant on a URDF
 generated from a candidate table, and the report built from the Diagram's runs.
@@ -18,9 +18,8 @@ from irb_drake.studies.reconstruction_fit import TODAY, Candidate, Evaluation, a
 from irb_drake.studies.reproduce import desired_path_sigma6_of, reproduction_cases, run_all
 from irb_drake.studies.servo_study import SERVO_GRID, run_with_servo
 from irb_drake.studies.verdicts import Report, Row, ratio_verdict, time_verdict
-
-from .conftest import random_configurations
-from .test_kinematics import drake_pose_and_jacobian
+from tests.conftest import random_configurations
+from tests.model.test_kinematics import drake_pose_and_jacobian
 
 
 @pytest.mark.parametrize(

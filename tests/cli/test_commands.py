@@ -11,8 +11,7 @@ import pytest
 
 from irb_drake.cli import main
 from irb_drake.io.log_signals import LOGGED_SIGNALS
-
-from .test_cases import TOML
+from tests.io.test_cases import TOML
 
 SUMMARY_FIELDS = {
     "case",
@@ -117,7 +116,7 @@ def test_summary_json_round_trips_and_is_the_documented_table(tmp_path):
     result = run_case(BUILTIN_CASES["traj2-b"])
     write_run(result, tmp_path / "run")
     assert RunSummary.from_json((tmp_path / "run" / "summary.json").read_text()) == result.summary
-    readme = (Path(__file__).resolve().parent.parent / "docs" / "cli.md").read_text()
+    readme = (Path(__file__).resolve().parents[2] / "docs" / "cli.md").read_text()
     table = readme.split("### summary.json")[1].split("###")[0]
     documented = {
         name

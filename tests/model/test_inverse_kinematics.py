@@ -6,8 +6,7 @@ import numpy as np
 
 from irb_drake.model.inverse_kinematics import inverse_kinematics
 from irb_drake.model.kinematics import kinematics
-
-from .conftest import random_configurations
+from tests.conftest import random_configurations
 
 
 def test_recovers_the_configuration_nearest_the_reference(rng):

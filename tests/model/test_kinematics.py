@@ -17,8 +17,7 @@ from irb_drake.model.kinematics import (
     wrist_centre,
 )
 from irb_drake.model.robot import IRB2000
-
-from .conftest import random_configurations
+from tests.conftest import random_configurations
 
 
 def drake_pose_and_jacobian(plant, context, q):

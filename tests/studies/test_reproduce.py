@@ -12,7 +12,7 @@ from irb_drake.io.outputs import check_output_dir
 from irb_drake.studies.reproduce import report_markdown, reproduce, reproduction_cases, run_all
 from irb_drake.studies.results_page import FIGURES
 
-DOCS = Path(__file__).resolve().parent.parent / "docs"
+DOCS = Path(__file__).resolve().parents[2] / "docs"
 
 
 def test_reproduce_writes_report_figures_and_exports_for_shortened_cases(tmp_path):

@@ -15,9 +15,8 @@ from irb_drake.model.kinematics import IRB2000_KINEMATICS
 from irb_drake.model.plant_kinematics import PlantKinematics
 from irb_drake.sim.builders import add_dls_ik_loop, add_singular_value_monitor, connect_desired_motion
 from irb_drake.systems import CartesianTrajectorySource
-
-from .arms import PACKAGES, PANDA, UR5
-from .law import one_cycle
+from tests.arms import PACKAGES, PANDA, UR5
+from tests.law import one_cycle
 
 PANDA_JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
 #: The Panda's "ready" pose [rad], with the elbow at the same bend as franka's own examples.
@@ -186,8 +185,7 @@ def test_a_panda_case_runs_from_the_command_line_with_its_joint_names(tmp_path):
     import json
 
     from irb_drake.cli import main
-
-    from .arms import ROBOTS
+    from tests.arms import ROBOTS
 
     joints = ", ".join(f'"{name}"' for name in PANDA_JOINTS)
     path = tmp_path / "panda.toml"
@@ -210,8 +208,7 @@ def test_a_panda_case_runs_from_the_command_line_with_its_joint_names(tmp_path):
 
 def _robot_case(kind: str, servo):
     from irb_drake.io.cases import case_from_dict
-
-    from .arms import ROBOTS
+    from tests.arms import ROBOTS
 
     if kind == "ur5":
         robot = {"model": str(UR5), "end_effector_frame": "tool0", "base_frame": "base_link"}

@@ -7,9 +7,8 @@ import pytest
 
 from irb_drake.control.estimator import SingularValueEstimate
 from irb_drake.model.kinematics import jacobian
-
-from . import law
-from .conftest import random_configurations
+from tests import law
+from tests.conftest import random_configurations
 
 
 def cholesky_upper(M):

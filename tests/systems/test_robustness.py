@@ -18,9 +18,8 @@ from irb_drake.model.robot import IRB2000
 from irb_drake.sim.simulation import run_case
 from irb_drake.systems import DampedLeastSquaresIK
 from irb_drake.viz.teleop import build_teleop_diagram, teleop_logs
-
-from .law import estimate_view as estimate_from_svd
-from .law import run_cycle
+from tests.law import estimate_view as estimate_from_svd
+from tests.law import run_cycle
 
 
 def input_fault_code(q, p_d, R_d, v_d):

@@ -1,7 +1,7 @@
 """The servo models: each checked against its definition written here, in Drake's Simulator.
 
 The ideal servo is the default and leaves every run bitwise as it was (the
-Diagram-equals-batch tests of test_control_law.py); the first-order lag is
+Diagram-equals-batch tests of tests/control/test_cycle.py); the first-order lag is
 checked against the closed-form sampled response of ``tau qdot + q = r``; the
 delay against the commands it received D periods earlier.
 """
@@ -23,8 +23,7 @@ from irb_drake.model.robot import CONTROL_PERIOD_S as T
 from irb_drake.model.robot import IRB2000
 from irb_drake.sim.simulation import run_case
 from irb_drake.systems import JointIncrementServo
-
-from .conftest import assert_case_file_refused
+from tests.conftest import assert_case_file_refused
 
 Q0 = np.array([0.0, 0.2, -1.5, 0.0, 0.5, 0.0])
 

@@ -23,9 +23,8 @@ from irb_drake.model.robot import IRB2000
 from irb_drake.model.urdf import URDF_PATH
 from irb_drake.sim.builders import add_dls_ik_loop, connect_desired_motion
 from irb_drake.systems import CartesianTrajectorySource
-
-from .arms import PACKAGES, PANDA, ROBOTS, UR5
-from .conftest import assert_case_file_refused
+from tests.arms import PACKAGES, PANDA, ROBOTS, UR5
+from tests.conftest import assert_case_file_refused
 
 #: Where example-robot-data installs its models (its cmeel prefix inside site-packages).
 

@@ -23,8 +23,7 @@ from irb_drake.viz.drawing import DIAGRAMS, DIAGRAMS_DIR, diagram_writers, graph
 from irb_drake.viz.meshcat_robot import start_meshcat
 from irb_drake.viz.replay import DESIRED, MARKER, animate_case, write_animation
 from irb_drake.viz.teleop import DEFAULT_Q0, build_teleop_diagram, teleop_logs
-
-from .conftest import free_port
+from tests.conftest import free_port
 
 
 @pytest.fixture(scope="module")

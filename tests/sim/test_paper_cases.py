@@ -93,7 +93,7 @@ def test_the_readmes_short_account_of_the_results_is_what_the_simulation_gives(r
     import re
     from pathlib import Path
 
-    text = " ".join((Path(__file__).parents[1] / "README.md").read_text().split())
+    text = " ".join((Path(__file__).parents[2] / "README.md").read_text().split())
     found = re.search(r"final translation error by about (\d+)x for about (\d+)x the orientation error", text)
     within = re.search(r"detects both crossings of Trajectory 2 within (\d+) ms of the paper's times", text)
     assert found and within, "the README's Results paragraph changed: update this test with it"

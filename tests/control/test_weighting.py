@@ -1,17 +1,15 @@
-"""Wrist weighting (eqs. 23-24), feedback shaping (eq. 27) and the orientation error (eq. 26)."""
+"""Wrist weighting (eqs. 22-24): the weight law, the infeasible direction, eq. 23 in the paper's frame and the
+weighted solve from the SVD of W J."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from irb_drake.control.feedback import feedback_shaping, orientation_errors
-from irb_drake.control.feedback import pose_error as _pose_error
 from irb_drake.control.weighting import weight_columns, weight_vector, wrist_weight
 from irb_drake.control.weighting import wrist_normal as _wrist_normal
 from irb_drake.model.kinematics import kinematics
-
-from .conftest import random_configurations
+from tests.conftest import random_configurations
 
 
 def wrist_normal(J):
@@ -33,16 +31,6 @@ def weighting_matrix(n, w):
     return W
 
 
-def pose_error(p, R, p_d, R_d):
-    e = np.empty(6)
-    _pose_error(*(np.asarray(x, dtype=float) for x in (p, R, p_d, R_d)), e)
-    return e
-
-
-def orientation_error(R, R_d):
-    return orientation_errors(R, R_d)
-
-
 def test_weight_law_break_points():
     eps, w_min = 0.04, 0.1
     assert wrist_weight(0.04, eps, w_min) == 1.0
@@ -51,19 +39,6 @@ def test_weight_law_break_points():
     assert wrist_weight(0.02, eps, w_min) == pytest.approx(0.1 + 0.9 * 0.25)
     assert wrist_weight(eps * (1 - 1e-9), eps, w_min) == pytest.approx(1.0)  # continuous
     assert wrist_weight(0.0, eps, 1.0) == 1.0  # w_min = 1: unweighted everywhere
-
-
-def test_rho_law_break_points():
-    eps = 0.04
-    assert feedback_shaping(0.0, eps, True) == 0.0
-    assert feedback_shaping(eps, eps, True) == 0.0  # inside (boundary included): off
-    assert feedback_shaping(2.5 * eps, eps, True) == pytest.approx(0.25)
-    assert feedback_shaping(4 * eps, eps, True) == 1.0
-    assert feedback_shaping(4 * eps * (1 - 1e-9), eps, True) == pytest.approx(1.0)  # continuous at 4 eps
-    assert feedback_shaping(1.0, eps, True) == 1.0
-    assert feedback_shaping(0.0, eps, False) == 1.0  # the ablation: no shaping
-    s = np.linspace(0, 0.3, 301)
-    assert np.all(np.diff([feedback_shaping(x, eps, True) for x in s]) >= 0)
 
 
 def test_weighting_scales_only_the_infeasible_angular_component(rng):
@@ -97,27 +72,6 @@ def test_infeasible_direction_at_the_wrist_singularity(rng):
     U = np.linalg.svd(k.J)[0]
     # the lost task direction u6 has a component along [0; n]
     assert abs(U[3:, 5] @ n) > 0.1
-
-
-def rotation(axis, angle):
-    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
-    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
-
-
-@pytest.mark.parametrize("angle", [1e-3, 0.1, 1.0, 2.5])
-def test_orientation_error_is_sin_theta_about_the_error_axis(rng, angle):
-    R = rotation(rng.normal(size=3), rng.uniform(0, 3))
-    axis = rng.normal(size=3)
-    axis /= np.linalg.norm(axis)
-    R_d = rotation(axis, angle) @ R  # desired = actual turned by angle about axis (base frame)
-    np.testing.assert_allclose(orientation_error(R, R_d), np.sin(angle) * axis, atol=1e-12)
-
-
-def test_pose_error_stacks_translation_over_orientation(rng):
-    R = rotation([1, 2, 3], 0.4)
-    e = pose_error([1.0, 2.0, 3.0], R, [1.5, 2.0, 2.0], R)
-    np.testing.assert_allclose(e, [0.5, 0.0, -1.0, 0, 0, 0], atol=1e-15)
 
 
 def _frame4_rotation(q):
@@ -160,7 +114,7 @@ def test_eq_23_in_the_papers_frame_of_link_4_is_the_weighting_along_n(rng):
 @pytest.mark.parametrize(("w", "lam"), [(0.1, 0.04), (0.5, 0.01), (1.0, 0.04)])
 def test_the_weighted_solve_is_eq_22_from_the_svd_of_w_j(rng, w, lam):
     """Eqs. 21-22: qdot = sum sigma~_i / (sigma~_i^2 + lambda^2) v~_i u~_i^T W v, from a full SVD of W J."""
-    from .law import dls_solve
+    from tests.law import dls_solve
 
     for q in random_configurations(rng, 20):
         k = kinematics(q)

@@ -19,8 +19,7 @@ from irb_drake.io.parameters import IKParameters
 from irb_drake.sim.simulation import run_case
 from irb_drake.systems.damped_least_squares_ik import DampedLeastSquaresIK
 from irb_drake.systems.joint_increment_servo import JointIncrementServo
-
-from .test_cases import GOOD, TOML, with_change
+from tests.io.test_cases import GOOD, TOML, with_change
 
 
 def run_cli(args, capsys):
