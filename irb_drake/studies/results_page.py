@@ -5,7 +5,7 @@ from __future__ import annotations
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.sim.simulation import CaseResult
 from irb_drake.studies.paper_numbers import FEEDBACK_READING, SHAPED, SHAPED_READING
-from irb_drake.studies.paper_report import branch_gap
+from irb_drake.studies.run_measures import branch_gap
 from irb_drake.studies.verdicts import CRITERIA, Report, Row
 
 

@@ -24,7 +24,8 @@ from irb_drake.loop.batch import simulate_batch
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, ClosedFormKinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
 from irb_drake.sim.simulation import CaseResult
-from irb_drake.studies.paper_report import build_report, first_zero_crossing_s
+from irb_drake.studies.paper_report import build_report
+from irb_drake.studies.run_measures import first_zero_crossing_s
 from irb_drake.studies.verdicts import Report
 
 #: Lags of 0.5 to 8 control periods and delays of 1 to 8 periods: the plausible range of a 1990s joint servo.
