@@ -28,7 +28,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, CancelledError, Future, ThreadPoolExecutor, wait
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from irb_drake import interrupts
@@ -233,46 +233,20 @@ def run_chunks(
     """
     if not (Path(out_dir) / MANIFEST).exists():
         write_manifest(out_dir, spec)
-    study_id = read_study_id(out_dir)
-    done = completed_chunks(out_dir, spec)
-    total_runs = spec.runs - sum(spec.chunk_runs(c) for c in done)
-    total_chunks = spec.chunks - len(done)
+    run = _Invocation(spec, Path(out_dir), on_chunk, read_study_id(out_dir), completed_chunks(out_dir, spec))
     start = time.perf_counter()
-
-    written: list[int] = []
     write_common_metadata(out_dir, spec, provenance())
-
-    def finished(chunk: int, files: list[dict], client) -> None:
-        record_chunk(out_dir, chunk, files)
-        written.append(chunk)
-        if on_chunk is not None:
-            on_chunk(chunk, client)
-
     if workers is None and scheduler is None:
-        bar = _Progress(total_runs, progress)
-        first = time.perf_counter() - start if total_chunks else math.nan
+        bar = _Progress(run.total_runs, progress)
+        first = time.perf_counter() - start if run.total_chunks else math.nan
         try:
-            _run_here(spec, out_dir, pending_chunks(spec, done), total_chunks, bar.advance, finished, study_id)
+            _run_here(
+                spec, out_dir, pending_chunks(spec, run.done), run.total_chunks, bar.advance, run.finished, run.study_id
+            )
         finally:
             bar.close()
-        runs_run = sum(spec.chunk_runs(c) for c in written)
-        return ExecutionReport("in process", len(written), runs_run, time.perf_counter() - start, 0.0, first)
-
-    from distributed import Client, as_completed
-
-    quiet_dask()
-    cluster = None
-    if scheduler is None:
-        per_worker = worker_threads or max(1, engine_threads() // max(1, workers or 1))
-        cluster = start_local_cluster(workers, per_worker)
-        client = Client(cluster, set_as_default=False)
-        client.register_plugin(QuietWorker())
-        threads = 1
-        plural = "s" * (workers != 1), "s" * (per_worker != 1)
-        where = f"LocalCluster of {workers} worker{plural[0]} of {per_worker} thread{plural[1]}"
-    else:
-        client = connect_scheduler(scheduler, connect_timeout_s)
-        threads, where = None, scheduler
+        return run.report("in process", time.perf_counter() - start, 0.0, first)
+    client, cluster, threads, where = _dask_client(workers, worker_threads, scheduler, connect_timeout_s)
     try:
         if scheduler is not None:
             wait_for_workers(client, where, wait_for_workers_s)
@@ -283,12 +257,69 @@ def run_chunks(
         if cluster is not None:
             cluster.close()
         raise
-    startup_s = time.perf_counter() - start
-    bar = _Progress(total_runs, progress)
+    return _run_on_dask(run, client, cluster, threads, where, progress, startup_s=time.perf_counter() - start)
+
+
+@dataclass
+class _Invocation:
+    """One invocation's share of a study: the chunks it found done, and those it has written since."""
+
+    spec: StudySpec
+    out_dir: Path
+    on_chunk: Callable[[int, object], None] | None
+    study_id: str
+    done: set[int]
+    written: list[int] = field(default_factory=list)
+
+    @property
+    def total_runs(self) -> int:
+        return self.spec.runs - sum(self.spec.chunk_runs(c) for c in self.done)
+
+    @property
+    def total_chunks(self) -> int:
+        return self.spec.chunks - len(self.done)
+
+    def finished(self, chunk: int, files: list[dict], client) -> None:
+        """A chunk's files are in the dataset: record them, then tell ``on_chunk``."""
+        record_chunk(self.out_dir, chunk, files)
+        self.written.append(chunk)
+        if self.on_chunk is not None:
+            self.on_chunk(chunk, client)
+
+    def report(self, where: str, wall_s: float, startup_s: float, first_s: float) -> ExecutionReport:
+        runs_run = sum(self.spec.chunk_runs(c) for c in self.written)
+        return ExecutionReport(where, len(self.written), runs_run, wall_s, startup_s, first_s)
+
+
+def _dask_client(workers: int | None, worker_threads: int | None, scheduler: str | None, connect_timeout_s: float):
+    """A client of a new local cluster of ``workers`` (``scheduler`` None), or of the scheduler at ``scheduler``:
+    ``(client, cluster or None, threads per chunk or None, where in words)``."""
+    from distributed import Client
+
+    quiet_dask()
+    if scheduler is not None:
+        return connect_scheduler(scheduler, connect_timeout_s), None, None, scheduler
+    per_worker = worker_threads or max(1, engine_threads() // max(1, workers or 1))
+    cluster = start_local_cluster(workers, per_worker)
+    client = Client(cluster, set_as_default=False)
+    client.register_plugin(QuietWorker())
+    plural = "s" * (workers != 1), "s" * (per_worker != 1)
+    return client, cluster, 1, f"LocalCluster of {workers} worker{plural[0]} of {per_worker} thread{plural[1]}"
+
+
+def _run_on_dask(
+    run: _Invocation, client, cluster, threads: int | None, where: str, progress: bool, startup_s: float
+) -> ExecutionReport:
+    """Run ``run``'s pending chunks on ``client``'s workers, a few in flight per thread, writing each as it
+    finishes; close the client and ``cluster`` at the end, cancelling what is still in flight."""
+    from distributed import as_completed
+
+    spec, out_dir = run.spec, run.out_dir
+    bar = _Progress(run.total_runs, progress)
     start = time.perf_counter()
     started_epoch, first_started = time.time(), math.inf
     identity = spec.identity()  # task keys: two studies on one scheduler never share a result
-    pending = pending_chunks(spec, done)
+    pending = pending_chunks(spec, run.done)
     futures: dict = {}
 
     @contextlib.contextmanager
@@ -299,7 +330,7 @@ def run_chunks(
             yield
         except (CancelledError, OSError) as err:
             raise SchedulerLost(
-                f"lost the Dask scheduler at {quote(where)} after {len(written)} of {total_chunks} chunks "
+                f"lost the Dask scheduler at {quote(where)} after {len(run.written)} of {run.total_chunks} chunks "
                 f"({type(err).__name__}); the finished chunks are kept: the same command with --resume runs the rest"
             ) from None
 
@@ -308,16 +339,9 @@ def run_chunks(
         window = _IN_FLIGHT_PER_THREAD * max(1, sum(client.nthreads().values()))  # workers may join later
         submitted = []
         while len(futures) < window and (chunk := next(pending, None)) is not None:
-            future = client.submit(
-                _chunk_task,
-                spec,
-                chunk,
-                threads,
-                str(Path(out_dir).resolve()),
-                build_identity(),
-                study_id,
-                key=f"irb-drake-study-{identity}-{chunk}",
-            )
+            key = f"irb-drake-study-{identity}-{chunk}"
+            resolved = str(out_dir.resolve())
+            future = client.submit(_chunk_task, spec, chunk, threads, resolved, build_identity(), run.study_id, key=key)
             futures[future] = chunk
             submitted.append(future)
         return submitted
@@ -326,18 +350,9 @@ def run_chunks(
         with scheduler_calls():
             queue = as_completed(top_up(), loop=client.loop)
         for future in queue:
-            failed = None
             with scheduler_calls():
-                try:
-                    result = future.result()
-                except BuildMismatch as err:
-                    raise InputError(
-                        "--scheduler", f"{err} at {quote(where)}: install the same version everywhere"
-                    ) from None
-                except ChunkWriteFailed as err:  # the worker's disk, not the connection: raised outside
-                    failed = err.as_os_error()
-                future.release()
-            if failed is not None:
+                result, failed = _chunk_result(future, where)
+            if failed is not None:  # the worker's disk, not the connection: raised outside
                 raise failed
             chunk = futures.pop(future)
             if result is None:  # the worker found another study in the folder: only this client's would be
@@ -346,7 +361,7 @@ def run_chunks(
                 )
             began, files = result
             first_started = min(first_started, began)
-            finished(chunk, files, client)
+            run.finished(chunk, files, client)
             bar.advance(spec.chunk_runs(chunk))
             with scheduler_calls():
                 queue.update(top_up())
@@ -359,6 +374,18 @@ def run_chunks(
             client.close()
             if cluster is not None:
                 cluster.close()
-    runs_run = sum(spec.chunk_runs(c) for c in written)
-    first = first_started - started_epoch if written else math.nan
-    return ExecutionReport(where, len(written), runs_run, time.perf_counter() - start, startup_s, first)
+    first = first_started - started_epoch if run.written else math.nan
+    return run.report(where, time.perf_counter() - start, startup_s, first)
+
+
+def _chunk_result(future, where: str) -> tuple[object, OSError | None]:
+    """A finished chunk task's result, released from the scheduler, and the ``OSError`` of a worker's failed
+    write (for the caller to raise outside its scheduler calls); a worker of another build is the user's error."""
+    try:
+        result, failed = future.result(), None
+    except BuildMismatch as err:
+        raise InputError("--scheduler", f"{err} at {quote(where)}: install the same version everywhere") from None
+    except ChunkWriteFailed as err:
+        result, failed = None, err.as_os_error()
+    future.release()
+    return result, failed
