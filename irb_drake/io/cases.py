@@ -1,30 +1,10 @@
 """Case studies: a start configuration, a Cartesian move and the IK parameters.
 
-The six built-in cases are the paper's Section V experiments
-(``docs/method.md``, section 7).  Users write their own as TOML::
-
-    name = "my-case"
-    q0 = [0.0, 0.2618, -1.5708, 0.0, 0.15, 0.0]   # rad
-    dp = [0.18, 0.45, -0.45]                     # m, base frame
-    duration = 1.5                               # s
-    blend = 0.2                                  # s
-    [ik]
-    scheme = "wdls"          # "dls" | "wdls"
-    epsilon = 0.04
-    lambda_max = 0.04
-    w_min = 0.1
-    feedback_gain = 0.0      # 1/s
-    estimator = "two"        # "one" | "two" | "svd"
-    damping = "variable"     # "variable" | "constant"
-    gain_shaping = true
-    [servo]                  # optional: the plant's joint servos (irb_drake.io.servo_spec)
-    model = "ideal"          # "ideal" | "first_order" | "delay"
-    # time_constant_s = 0.02 # first_order only, > 0
-    # delay_periods = 1      # delay only, whole periods >= 1
-
-Every top-level field and ``ik.scheme`` are required; the other ``[ik]``
-fields default to the values of :class:`~irb_drake.io.parameters.IKParameters`.
-Unknown fields are errors, so a misspelt key cannot be silently ignored.
+The six built-in cases are the paper's Section V experiments (``docs/method.md``, section 7).  Users write their
+own as TOML (``docs/cli.md``, "Running case studies", has a case file with every field).  Every top-level field and
+``ik.scheme`` are required; the other ``[ik]`` fields default to the values of
+:class:`~irb_drake.io.parameters.IKParameters`.  Unknown fields are errors, so a misspelt key cannot be silently
+ignored.
 """
 
 from __future__ import annotations

@@ -1,29 +1,9 @@
 """Telemetry: what a case run logs, as one vector per system, and the named signals in those vectors.
 
-A case Diagram stacks one ``telemetry`` output port per system (with a C++
-``Multiplexer``) into one ``VectorLogSink``, instead of one sink per signal, so
-that a step of the Simulator evaluates a handful of Python ports rather than one
-per signal.  The batch engine keeps the same pieces in its own arrays.  Both
-turn them into the named signals of :data:`irb_drake.io.log_signals.LOGGED_SIGNALS`
-with :func:`named_signals`, so a run's logs are the same whichever produced them.
-
-The vectors, for an arm of ``n`` joints (``m = min(n, 6)``):
-
-* controller (:class:`~irb_drake.systems.DampedLeastSquaresIK`), ``controller_size(n)``:
-  the cycle's result vector (:data:`irb_drake.control.layout.RESULT_FIELDS`), then the
-  updated estimate (:data:`irb_drake.control.layout.ESTIMATE_FIELDS`);
-* servo (:class:`~irb_drake.systems.JointIncrementServo`), ``servo_size(n, s)``:
-  ``q[k]`` [rad], the increment applied at ``t_k`` [rad], speed-saturated flags,
-  range-clamped flags, then the ``s`` values of the servo model's own state for the next
-  period (a lag's setpoint, a delay's queue; none for the ideal servo);
-* trajectory source (:class:`~irb_drake.systems.CartesianTrajectorySource`), 9 (``source_slices()``):
-  ``p_d`` (3) [m], then ``v_d`` (6) [m/s; rad/s].
-
-The signals of :data:`AFTER_THE_RUN` are in no telemetry vector: they are computed from the logged ``q``,
-``w`` and ``d`` once the run is over (:func:`~irb_drake.analysis.singular_values.monitor_values_of_run`), as the batch
-engine computes them, and are the values a :class:`~irb_drake.systems.SingularValueMonitor` in the Diagram
-would report, bit for bit; its ``telemetry`` vector, ``monitor_size(n)``, holds the singular values of
-``W J``, then those of ``J``, each descending.
+One ``telemetry`` port per system, stacked by a C++ ``Multiplexer`` into one ``VectorLogSink``: a step of the
+Simulator evaluates a handful of Python ports, not one per signal.  The vectors' contents are in
+``docs/architecture.md`` ("Telemetry"); :func:`named_signals` turns them, or the batch engine's arrays, into the
+signals of :data:`irb_drake.io.log_signals.LOGGED_SIGNALS`.
 """
 
 from __future__ import annotations

@@ -1,30 +1,7 @@
 """Wire the case-study Diagram: trajectory source, DLS controller, servo, loggers.
 
-.. code-block:: text
-
-    cartesian_trajectory ──telemetry──> cartesian_trajectory_pieces ──desired_position, desired_velocity──> dls_ik
-    cartesian_trajectory ──desired_orientation──────────────────────────────────────────────────────────> dls_ik
-    dls_ik ──telemetry──> dls_ik_pieces ──joint_increments──> joint_servo ──joint_positions──> dls_ik (the loop)
-    each system's telemetry ──> Multiplexer ──> one VectorLogSink, log_telemetry
-
-``cartesian_trajectory_pieces`` is a C++ ``Demultiplexer`` of the source's telemetry
-(:func:`connect_desired_motion`); ``dls_ik_pieces`` one of the controller's telemetry (:class:`IKLoop`), so the
-servo (and a :class:`~irb_drake.systems.SingularValueMonitor`, :func:`add_singular_value_monitor`) read the
-controller's results without a call into Python.  The case Diagram has no monitor: its singular values are
-computed from the logs after the run (:data:`~irb_drake.loop.telemetry.AFTER_THE_RUN`).
-
-Timing, with T the control period and ``t_k = k T``:
-
-* the servo's state is ``q[k]`` on ``[t_k, t_{k+1})``;
-* at ``t_k`` the controller reads ``q[k]``, ``p_d(t_k)``, ``v_d(t_k)`` and its
-  estimate ``est[k]`` and outputs ``dq[k]`` (direct feedthrough);
-* the periodic updates at ``t_k`` are simultaneous: the servo applies
-  ``q[k+1] = q[k] + sat(dq[k])`` and the controller stores ``est[k+1]``;
-* loggers publish at ``t_k`` before those updates, so sample k of every log is
-  ``(q[k], dq[k], ...)``, the values the cycle at ``t_k`` saw and computed.
-
-A run of ``n`` periods therefore has ``n + 1`` samples, ``t_0 = 0`` to
-``t_n = n T``; the last sample's command is computed but acts after the run.
+The wiring and the timing of a period are drawn in ``docs/architecture.md`` ("The case Diagram and its
+timing"): sample k of every log is ``(q[k], dq[k], ...)``, what the cycle at ``t_k = k T`` saw and computed.
 """
 
 from __future__ import annotations
