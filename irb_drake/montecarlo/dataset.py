@@ -1,5 +1,5 @@
-"""The study's Parquet dataset: its files, their provenance and the manifest that names the study (the schemas
-are in :mod:`.dataset_schema`).
+"""The study's Parquet dataset: its files and their metadata (the schemas are in :mod:`.dataset_schema`, the manifest
+that names the study in :mod:`.manifest`, the provenance in :mod:`.provenance`).
 
 ``DIR/results.parquet`` is a Hive-partitioned dataset, one folder per scheme:
 ``scheme=NAME/GGGGGG/chunk-NNNNNN.parquet``, a file per chunk and scheme, at most
@@ -12,32 +12,25 @@ file present is complete; a chunk is complete when its runs file and all its sch
 (:meth:`StudySpec.chunk_files`).  Each dataset's ``_common_metadata`` holds its whole schema and the provenance;
 ``DIR/chunks.jsonl`` records, a line per chunk, the files each task reported (path, rows, SHA-256): the ledger
 (:mod:`.ledger`, with ``DIR/executions.json``).
-``DIR/study.json`` (the manifest) holds the :class:`StudySpec` and the provenance; a study is resumed only into
-a folder whose manifest is the same study, so chunks of different studies never mix.
 """
 
 from __future__ import annotations
 
-import datetime
-import functools
 import hashlib
 import json
 import os
 import re
-import secrets
 import socket
 from collections.abc import Iterator
 from fnmatch import fnmatchcase
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
-from irb_drake.build import build_identity
 from irb_drake.errors import InputError, first_line, quote
-from irb_drake.io.outputs import Writer, temporary_pattern, text_writer, write_file
+from irb_drake.io.outputs import temporary_pattern, write_file
 from irb_drake.montecarlo.dataset_schema import (
     BARE_FILE_SCHEMA,
     BARE_RUNS_SCHEMA,
@@ -48,6 +41,8 @@ from irb_drake.montecarlo.dataset_schema import (
     ChunkTables,
     sorted_rows,
 )
+from irb_drake.montecarlo.manifest import StudyGone, read_manifest, read_study_id
+from irb_drake.montecarlo.provenance import provenance
 from irb_drake.montecarlo.study_spec import SCHEMA_VERSION, StudySpec
 
 DATASET_DIR = "results.parquet"
@@ -60,38 +55,9 @@ CHUNKS_PER_FOLDER = 1000
 
 COMMON_METADATA = "_common_metadata"
 
-MANIFEST = "study.json"
 
 #: The key of the provenance in the Parquet files' key-value metadata.
 METADATA_KEY = "irb_drake.study"
-
-#: Libraries whose versions the provenance records.
-LIBRARIES = ("numpy", "scipy", "pyarrow", "drake", "dask", "distributed", "duckdb", "cython")
-
-
-def _library_version(name: str) -> str | None:
-    try:
-        return version(name)
-    except PackageNotFoundError:
-        return None
-
-
-@functools.cache
-def _libraries() -> tuple[tuple[str, str | None], ...]:
-    return tuple((name, _library_version(name)) for name in LIBRARIES)
-
-
-def provenance() -> dict:
-    """What made a file, here and now: this package's build (version, commit when known, the digest of the sources
-    that ran: :func:`irb_drake.build.build_identity`), its libraries' versions and the time."""
-    build = build_identity()
-    return {
-        "package_version": build["version"],
-        "commit": build["commit"],
-        "sources_sha256": build["sources_sha256"],
-        "libraries": dict(_libraries()),
-        "created_utc": now_utc(),
-    }
 
 
 #: A chunk's file name, and the names :func:`irb_drake.io.outputs.write_file` writes it under first.
@@ -287,23 +253,6 @@ def file_sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
-class StudyGone(InputError):
-    """The study folder no longer holds the study a chunk was computed for (its client stopped, and the folder was
-    removed or holds another study now): the chunk is not written there."""
-
-    def __init__(self, out_dir: Path):
-        super().__init__("--out", f"{quote(str(out_dir))} no longer holds the study this chunk was computed for")
-
-
-def read_study_id(out_dir: Path) -> str:
-    """The token that names this one study folder's study (``study_id`` of its manifest; '' in older ones)."""
-    try:
-        record = json.loads((Path(out_dir) / MANIFEST).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        raise StudyGone(Path(out_dir)) from None
-    return record.get("study_id", "") if isinstance(record, dict) else ""
-
-
 def _make_folders_below(root: Path, folder: Path) -> None:
     """``folder`` and its parents up to the existing ``root``; never ``root`` itself (gone: :class:`StudyGone`)."""
     missing = []
@@ -353,45 +302,6 @@ def write_chunk(out_dir: Path, spec: StudySpec, chunk: int, tables: ChunkTables,
     return written
 
 
-def manifest_writer(spec: StudySpec, made_by: dict | None = None, study_id: str | None = None) -> Writer:
-    """The writer of ``study.json``: the study, the token of this study folder's study (new where not given:
-    :func:`read_study_id`) and its provenance."""
-    record = {
-        **spec.to_json(),
-        "study_id": study_id or secrets.token_hex(8),
-        "provenance": provenance() if made_by is None else made_by,
-    }
-    return text_writer(json.dumps(record, indent=2) + "\n")
-
-
-def write_manifest(out_dir: Path, spec: StudySpec) -> Path:
-    return write_file(Path(out_dir) / MANIFEST, manifest_writer(spec))
-
-
-def read_manifest_record(out_dir: Path) -> dict:
-    """``study.json`` as written (the study and its provenance); an input error where it is not a manifest."""
-    path = Path(out_dir) / MANIFEST
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as err:
-        raise InputError("--resume", f"{quote(str(path))} is not a study manifest: {err}") from None
-    version = data.get("schema_version") if isinstance(data, dict) else None
-    if version != SCHEMA_VERSION:
-        raise InputError("--resume", f"{quote(str(path))} is of dataset version {quote(version)}, not {SCHEMA_VERSION}")
-    return data
-
-
-def read_manifest(out_dir: Path) -> StudySpec:
-    path = Path(out_dir) / MANIFEST
-    data = dict(read_manifest_record(out_dir))
-    data.pop("provenance", None)
-    data.pop("study_id", None)
-    try:
-        return StudySpec.from_json(data)
-    except (TypeError, KeyError, ValueError, InputError) as err:
-        raise InputError("--resume", f"{quote(str(path))} is not a study manifest: {err}") from None
-
-
 def dataset_files(out_dir: Path, spec: StudySpec | None = None) -> list[Path]:
     """The chunk files of the dataset: with ``spec``, exactly its chunks' (a missing one is a FileNotFoundError)."""
     if spec is None:
@@ -433,7 +343,3 @@ def read_runs(out_dir: Path, spec: StudySpec | None = None) -> pa.Table:
         return RUNS_SCHEMA.empty_table()
     table = pa.concat_tables([pq.read_table(path) for path in files])
     return table.cast(RUNS_SCHEMA).sort_by([("run", "ascending")])
-
-
-def now_utc() -> str:
-    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")

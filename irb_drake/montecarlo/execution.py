@@ -48,18 +48,10 @@ from irb_drake.montecarlo.dask_cluster import (
     start_local_cluster,
     wait_for_workers,
 )
-from irb_drake.montecarlo.dataset import (
-    MANIFEST,
-    StudyGone,
-    completed_chunks,
-    pending_chunks,
-    provenance,
-    read_study_id,
-    write_chunk,
-    write_common_metadata,
-    write_manifest,
-)
+from irb_drake.montecarlo.dataset import completed_chunks, pending_chunks, write_chunk, write_common_metadata
 from irb_drake.montecarlo.ledger import record_chunk
+from irb_drake.montecarlo.manifest import MANIFEST, StudyGone, read_study_id, write_manifest
+from irb_drake.montecarlo.provenance import provenance
 from irb_drake.montecarlo.study_spec import StudySpec
 
 

@@ -13,7 +13,8 @@ import pyarrow.parquet as pq
 
 from irb_drake.errors import InputError, quote
 from irb_drake.io.outputs import text_writer, write_file
-from irb_drake.montecarlo.dataset import chunk_path, completed_chunks, file_record, now_utc, runs_path
+from irb_drake.montecarlo.dataset import chunk_path, completed_chunks, file_record, runs_path
+from irb_drake.montecarlo.provenance import now_utc
 from irb_drake.montecarlo.study_spec import StudySpec
 
 CHUNK_RECORDS = "chunks.jsonl"

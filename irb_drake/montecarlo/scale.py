@@ -31,10 +31,11 @@ import pyarrow.parquet as pq
 
 from irb_drake.compiled import engine_threads
 from irb_drake.montecarlo.cli_options import DEFAULT_CLUSTER_NODES
-from irb_drake.montecarlo.dataset import DATASET_DIR, RUNS_DIR, chunk_path, read_results, write_manifest
+from irb_drake.montecarlo.dataset import DATASET_DIR, RUNS_DIR, chunk_path, read_results
 from irb_drake.montecarlo.dataset_schema import FILE_SCHEMA
 from irb_drake.montecarlo.execution import run_chunks
 from irb_drake.montecarlo.ledger import record_chunk
+from irb_drake.montecarlo.manifest import write_manifest
 from irb_drake.montecarlo.study_spec import StudySpec
 
 #: Studies whose duration on a cluster is projected [runs].
@@ -119,7 +120,7 @@ def replicate_dataset(source: Path, spec: StudySpec, out: Path, runs: int) -> St
 _REPORT_IN_A_NEW_PROCESS = """
 import json, resource, sys
 from pathlib import Path
-from irb_drake.montecarlo.dataset import read_manifest
+from irb_drake.montecarlo.manifest import read_manifest
 from irb_drake.montecarlo.report import study_writers
 out, target = Path(sys.argv[1]), Path(sys.argv[2])
 spec = read_manifest(out)

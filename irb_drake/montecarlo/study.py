@@ -48,14 +48,7 @@ from irb_drake.io.outputs import (
     write_tree,
 )
 from irb_drake.montecarlo.dask_cluster import PROBE_PATTERN
-from irb_drake.montecarlo.dataset import (
-    DATASET_FILES,
-    MANIFEST,
-    check_dataset,
-    completed_chunks,
-    manifest_writer,
-    read_manifest,
-)
+from irb_drake.montecarlo.dataset import DATASET_FILES, check_dataset, completed_chunks
 from irb_drake.montecarlo.execution import ExecutionReport, run_chunks
 from irb_drake.montecarlo.ledger import (
     CHUNK_RECORDS,
@@ -66,6 +59,7 @@ from irb_drake.montecarlo.ledger import (
     reconcile_ledger,
     start_execution,
 )
+from irb_drake.montecarlo.manifest import MANIFEST, manifest_writer, read_manifest
 from irb_drake.montecarlo.report import REPORT, study_writers
 from irb_drake.montecarlo.study_figures import FIGURE_ECDF, FIGURE_KINDS
 from irb_drake.montecarlo.study_spec import StudySpec

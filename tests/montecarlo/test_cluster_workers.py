@@ -212,8 +212,8 @@ def test_a_chunk_in_flight_when_the_client_stops_never_makes_the_removed_study_a
             worker.kill()
             worker.wait()
     if not removed:  # a chunk had finished: what --resume does first makes the ledger cover what is there
-        from irb_drake.montecarlo.dataset import read_manifest
         from irb_drake.montecarlo.ledger import reconcile_ledger
+        from irb_drake.montecarlo.manifest import read_manifest
 
         reconcile_ledger(out, read_manifest(out))
         ledger = [json.loads(line)["chunk"] for line in (out / "chunks.jsonl").read_text().splitlines()]

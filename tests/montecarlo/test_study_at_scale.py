@@ -26,16 +26,10 @@ import irb_drake.montecarlo.dask_cluster
 import irb_drake.montecarlo.execution
 from irb_drake.cli import main
 from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
-from irb_drake.montecarlo.dataset import (
-    METADATA_KEY,
-    chunk_path,
-    completed_chunks,
-    read_results,
-    read_runs,
-    write_manifest,
-)
+from irb_drake.montecarlo.dataset import METADATA_KEY, chunk_path, completed_chunks, read_results, read_runs
 from irb_drake.montecarlo.dataset_schema import COMMON_SCHEMA, PLAIN_SCHEMA, SCHEMA, sorted_rows
 from irb_drake.montecarlo.execution import run_chunks
+from irb_drake.montecarlo.manifest import write_manifest
 from irb_drake.montecarlo.statistics import CONFIDENCE, quantile_interval, quantile_ranks
 from irb_drake.montecarlo.study_spec import StudySpec
 from irb_drake.schemes.catalog import SCHEMES

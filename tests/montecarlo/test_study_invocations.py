@@ -15,15 +15,9 @@ from irb_drake.io.machine import machine_description
 from irb_drake.io.outputs import write_tree
 from irb_drake.montecarlo.chunk import run_chunk
 from irb_drake.montecarlo.cli_options import DEFAULT_PARAMETERS
-from irb_drake.montecarlo.dataset import (
-    StudyGone,
-    completed_chunks,
-    manifest_writer,
-    read_manifest,
-    read_study_id,
-    write_chunk,
-)
+from irb_drake.montecarlo.dataset import completed_chunks, write_chunk
 from irb_drake.montecarlo.ledger import chunk_file_records
+from irb_drake.montecarlo.manifest import StudyGone, manifest_writer, read_manifest, read_study_id
 from irb_drake.montecarlo.study import STUDY_CONTENTS, prepare_out_dir, run_study
 from irb_drake.montecarlo.study_spec import StudySpec
 from tests.montecarlo.conftest import STUDY

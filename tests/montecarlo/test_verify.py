@@ -7,7 +7,7 @@ import json
 import pyarrow.parquet as pq
 
 from irb_drake.cli import main
-from irb_drake.montecarlo.dataset import read_manifest
+from irb_drake.montecarlo.manifest import read_manifest
 from irb_drake.montecarlo.verify import verify_study
 
 
