@@ -4,10 +4,10 @@ The law, the kinematics and the IRb 2000's inverse kinematics, the servo models,
 the desired path, the singular values, the batch engine and the study's searches
 for its lines are written once, as Python files in Cython's pure-Python
 mode: each ``.py`` holds the code, its ``.pxd`` beside it the C signatures.
-``pip install`` (``setup.py``) joins them into one source and compiles it with
-Cython into one extension module, :data:`ENGINE_MODULE`; each compiled module
-is then a view of it that holds the names its own source defines.  Nothing
-compiles at run time.
+``pip install`` (``setup.py``) joins them into two sources and compiles them with
+Cython into two extension modules (:data:`ENGINE_MODULES`); each compiled module
+is then a view of one of them that holds the names its own source defines.
+Nothing compiles at run time.
 
 ``IRB_DRAKE_UNCOMPILED=1`` in the environment, before ``irb_drake`` is first
 imported, runs the same ``.py`` files as plain Python instead (for a debugger,
@@ -56,9 +56,32 @@ COMPILED_MODULES = (
     "irb_drake.bench.kernel_parts",
 )
 
-#: The one extension module the compiled modules are built into (``setup.py`` joins their sources); each of them
-#: is a view of it that shows the names its own source defines (:func:`install_engine_finder`).
+#: The compiled modules of the study's measurements and searches and of the bench's timing loops: the second
+#: extension module, :data:`STUDY_ENGINE_MODULE`, which cimports the first and compiles beside it.
+_STUDY_MODULES = (
+    "irb_drake.analysis.singular_values",
+    "irb_drake.loop.trajectory_measures",
+    "irb_drake.montecarlo.singular_lines",
+    "irb_drake.montecarlo.arm_lines",
+    "irb_drake.bench.kernel_parts",
+)
+#: The extension module of the law and the closed loop that runs it ...
 ENGINE_MODULE = "irb_drake._engine"
+#: ... and that of the other compiled modules.
+STUDY_ENGINE_MODULE = "irb_drake._study_engine"
+#: The extension modules the compiled modules are built into, each from its members' sources joined in the order
+#: of :data:`COMPILED_MODULES` (``setup.py``); each compiled module is a view of its extension module that shows
+#: the names its own source defines (:func:`install_engine_finder`).
+ENGINE_MODULES = {
+    ENGINE_MODULE: tuple(name for name in COMPILED_MODULES if name not in _STUDY_MODULES),
+    STUDY_ENGINE_MODULE: _STUDY_MODULES,
+}
+
+
+def engine_of(module: str) -> str:
+    """The extension module a compiled module is built into."""
+    return next(engine for engine, members in ENGINE_MODULES.items() if module in members)
+
 
 #: The environment variable that selects the uncompiled sources.
 UNCOMPILED_SWITCH = "IRB_DRAKE_UNCOMPILED"
@@ -127,21 +150,23 @@ class _EngineView(importlib.abc.Loader):
             MODULE_NAMES = {}
         names = frozenset(MODULE_NAMES.get(module.__name__, ()))
 
+        extension = engine_of(module.__name__)
+
         def engine_attribute(name: str):
             # while the engine runs its own imports, a module they import finds the names defined so far
-            engine = sys.modules.get(ENGINE_MODULE)
+            engine = sys.modules.get(extension)
             if name in names and engine is not None and hasattr(engine, name):
                 return getattr(engine, name)
             raise AttributeError(f"module {module.__name__!r} has no attribute {name!r}")
 
         module.__getattr__ = engine_attribute
-        if ENGINE_MODULE not in sys.modules and importlib.util.find_spec(ENGINE_MODULE) is None:
+        if extension not in sys.modules and importlib.util.find_spec(extension) is None:
             raise ImportError(
                 f"{module.__name__} is compiled at install and this checkout's engine is not built: run "
                 f"`pip install -e .`, or run the sources with {UNCOMPILED_SWITCH}=1",
                 name=module.__name__,
             )
-        engine = importlib.import_module(ENGINE_MODULE)
+        engine = importlib.import_module(extension)
         module.__file__ = engine.__file__
         for name in names:
             if hasattr(engine, name):  # a C-only name (a cdef function, a typed constant) is not an attribute
@@ -153,7 +178,7 @@ class _EngineFinder(importlib.abc.MetaPathFinder):
 
     def find_spec(self, fullname, path=None, target=None):
         if fullname in COMPILED_MODULES:
-            return importlib.machinery.ModuleSpec(fullname, _EngineView(), origin=ENGINE_MODULE)
+            return importlib.machinery.ModuleSpec(fullname, _EngineView(), origin=engine_of(fullname))
         return None
 
 

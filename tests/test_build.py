@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from irb_drake.compiled import COMPILED_MODULES, UNCOMPILED_SWITCH
+from irb_drake.compiled import COMPILED_MODULES, ENGINE_MODULES, UNCOMPILED_SWITCH, engine_of
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -36,22 +36,43 @@ def test_a_newer_pxd_drops_the_engine_c_even_through_its_package(tmp_path):
     which Cython's own dependency check does not see: before the fix, a new field in ``layout.pxd`` left the C,
     and so the settings' size in it, as they were."""
     setup = _load_setup(_copy_of_sources(tmp_path))
-    source, _ = setup["_write_engine_sources"](COMPILED_MODULES)
-    assert "from cython.cimports.irb_drake.control import layout as L" in source.read_text()
-    c_file = source.with_suffix(".c")
+    setup["_write_engine_sources"]()
+    sources = [setup["_engine_source"](name) for name in ENGINE_MODULES]
+    assert all("from cython.cimports.irb_drake.control import layout as L" in s.read_text() for s in sources)
+    c_files = [source.with_suffix(".c") for source in sources]
     old = 1_000_000_000
-    c_file.write_text("/* generated */\n")
-    os.utime(c_file, (old + 10, old + 10))
-    for path in [*(tmp_path / "irb_drake").rglob("*.p*"), *source.parent.glob("*.p*")]:
+    for c_file in c_files:
+        c_file.write_text("/* generated */\n")
+        os.utime(c_file, (old + 10, old + 10))
+    for path in [*(tmp_path / "irb_drake").rglob("*.p*"), *sources[0].parent.glob("*.p*")]:
         if path.suffix in (".py", ".pxd"):
             os.utime(path, (old, old))
 
     setup["_drop_stale_c"](setup["_sources"]())
-    assert c_file.is_file()  # nothing is newer than the C: it stays
+    assert all(c_file.is_file() for c_file in c_files)  # nothing is newer than the C: it stays
 
     os.utime(tmp_path / "irb_drake/control/layout.pxd", (old + 20, old + 20))  # edited after the last build
     setup["_drop_stale_c"](setup["_sources"]())
-    assert not c_file.is_file()
+    assert not any(c_file.is_file() for c_file in c_files)
+
+
+def test_an_extension_s_c_is_dropped_when_the_extension_it_cimports_changes(tmp_path):
+    """The study's engine cimports the law's (``from cython.cimports.irb_drake._engine import ...``), whose joined
+    ``.pxd`` is in the build's folder, not the package's."""
+    setup = _load_setup(_copy_of_sources(tmp_path))
+    setup["_write_engine_sources"]()
+    law, study = (setup["_engine_source"](name) for name in ENGINE_MODULES)
+    assert "from cython.cimports.irb_drake._engine import" in study.read_text()
+    old = 1_000_000_000
+    for path in [*(tmp_path / "irb_drake").rglob("*.p*"), *law.parent.glob("*.p*")]:
+        if path.suffix in (".py", ".pxd"):
+            os.utime(path, (old, old))
+    for source in (law, study):
+        source.with_suffix(".c").write_text("/* generated */\n")
+        os.utime(source.with_suffix(".c"), (old + 10, old + 10))
+    os.utime(law.with_suffix(".pxd"), (old + 20, old + 20))  # a C interface of the law changed
+    setup["_drop_stale_c"](setup["_sources"]())
+    assert not study.with_suffix(".c").is_file()
 
 
 def _defined_at_top(path: Path) -> set[str]:
@@ -65,23 +86,29 @@ def _defined_at_top(path: Path) -> set[str]:
     return names
 
 
-def test_the_joined_source_defines_each_module_s_names_once(tmp_path):
+def test_each_joined_source_defines_its_modules_names_once(tmp_path):
     setup = _load_setup(_copy_of_sources(tmp_path))
-    source, names = setup["_write_engine_sources"](COMPILED_MODULES)
-    joined = _defined_at_top(source)
-    for module in COMPILED_MODULES:
-        own = _defined_at_top(REPO.joinpath(*module.split(".")).with_suffix(".py"))
-        assert own <= joined and own <= set(names[module])
-    tree = ast.parse(source.read_text())
-    definitions = [node.name for node in tree.body if isinstance(node, (ast.FunctionDef, ast.ClassDef))]
-    assert len(definitions) == len(set(definitions))
-    # no member is imported or cimported by another: the joined module holds them all
-    member_imports = [
-        ast.unparse(node)
-        for node in ast.walk(tree)
-        if isinstance(node, ast.ImportFrom) and (node.module or "").removeprefix("cython.cimports.") in COMPILED_MODULES
-    ]
-    assert member_imports == []
+    names = setup["_write_engine_sources"]()
+    assert sorted(m for members in ENGINE_MODULES.values() for m in members) == sorted(COMPILED_MODULES)
+    for extension, members in ENGINE_MODULES.items():
+        source = setup["_engine_source"](extension)
+        joined = _defined_at_top(source)
+        for module in members:
+            own = _defined_at_top(REPO.joinpath(*module.split(".")).with_suffix(".py"))
+            assert own <= joined and own <= set(names[module])
+        tree = ast.parse(source.read_text())
+        definitions = [node.name for node in tree.body if isinstance(node, (ast.FunctionDef, ast.ClassDef))]
+        assert len(definitions) == len(set(definitions))
+        # no member is imported or cimported by another of its extension, and a compiled module of the other
+        # extension is cimported from that extension
+        cimported = [
+            (node.module or "").removeprefix("cython.cimports.")
+            for node in ast.walk(tree)
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("cython.cimports.")
+        ]
+        assert not set(cimported) & set(COMPILED_MODULES)
+        python_imported = [node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)]
+        assert not [m for m in python_imported if m in members]
 
 
 def test_two_modules_that_define_one_name_stop_the_build_naming_both(tmp_path):
@@ -89,7 +116,7 @@ def test_two_modules_that_define_one_name_stop_the_build_naming_both(tmp_path):
     with (tmp_path / "irb_drake/control/svd.py").open("a") as svd:
         svd.write("\n\ndef closed_form_kinematics(q):\n    return q\n")
     with pytest.raises(SystemExit) as stopped:
-        setup["_write_engine_sources"](COMPILED_MODULES)
+        setup["_write_engine_sources"]()
     assert str(stopped.value) == (
         "error: irb_drake.control.svd and irb_drake.model.kinematics both define 'closed_form_kinematics': "
         "the joined engine needs one"
@@ -133,6 +160,7 @@ def test_each_compiled_module_holds_the_names_its_source_defines():
         # what only the compiler reads: C names, and the imports of Cython and of the future
         assert missing <= _c_only(module) | {"cython", "annotations"}, (module, missing - _c_only(module))
     assert "dls_cycle" in compiled["irb_drake.control.cycle"]
+    assert engine_of("irb_drake.control.cycle") == "irb_drake._engine"
 
 
 @pytest.mark.parametrize("first", ["irb_drake.control.feedback", "irb_drake.loop.closed_loop", "irb_drake"])

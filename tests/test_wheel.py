@@ -44,10 +44,9 @@ def test_the_wheel_installs_and_runs_without_a_compiler(tmp_path):
     assert "manylinux" in manylinux.name
     names = zipfile.ZipFile(manylinux).namelist()
     assert not [n for n in names if n.endswith(".c")]
-    engine = [
-        n for n in names if n.startswith(("irb_drake/_engine.", "irb_drake/_cython_shared.")) and n.endswith(".so")
-    ]
-    assert len(engine) == 2 and "irb_drake/py.typed" in names and "irb_drake/_engine_build.py" in names
+    engine = {n.split(".")[0] for n in names if n.endswith(".so")}
+    assert engine == {"irb_drake/_engine", "irb_drake/_study_engine", "irb_drake/_cython_shared"}
+    assert "irb_drake/py.typed" in names and "irb_drake/_engine_build.py" in names
 
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
