@@ -47,6 +47,7 @@ def test_the_wheel_installs_and_runs_without_a_compiler(tmp_path):
     engine = {n.split(".")[0] for n in names if n.endswith(".so")}
     assert engine == {"irb_drake/_engine", "irb_drake/_study_engine", "irb_drake/_cython_shared"}
     assert "irb_drake/py.typed" in names and "irb_drake/_engine_build.py" in names
+    assert "irb_drake/io/templates/robustness.md" in names
 
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)

@@ -7,7 +7,7 @@ import pytest
 
 from irb_drake.model.kinematics import jacobian, shoulder_singularity_function
 from irb_drake.model.robot import IRB2000
-from irb_drake.studies.soak import run_soak, soak_markdown, soak_passed
+from irb_drake.studies.soak import run_soak, soak_figure_rows, soak_markdown, soak_passed
 from irb_drake.systems.singularity_seeking_command import TARGET_KINDS, singular_target
 
 
@@ -34,5 +34,8 @@ def test_short_soak_crosses_singularities_and_passes_its_checks():
     assert f["wrist_singularity_visits"] >= 2 and f["shoulder_singularity_visits"] >= 1
     assert f["cycles_near_singular"] > 50
     assert f["faults"] == 0
-    text = soak_markdown(report, 0)
-    assert "**passed**" in text and "| cycles (simulated time) | 3,000" in text
+    rows = dict(soak_figure_rows(report, 0))
+    assert rows["cycles (simulated time)"].startswith("3,000 ") and rows["estimates never negative"] == "yes"
+    page = soak_markdown(report, 0)  # every field of the template filled, the verdict and the rows in it
+    assert "$" not in page and "**passed**" in page
+    assert all(f"| {figure} | {value} |" in page for figure, value in rows.items())
