@@ -57,3 +57,14 @@ def drake_parameters(plant, model, lower, upper) -> DifferentialInverseKinematic
     params.set_joint_position_limits((all_lower, all_upper))
     params.set_joint_velocity_limits((-speed, speed))
     return params
+
+
+#: The UR5's joints with the first two swapped: not its chain's order.
+UR5_SHUFFLED_JOINTS = (
+    "shoulder_lift_joint",
+    "shoulder_pan_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+)

@@ -7,12 +7,16 @@ from typing import NamedTuple
 
 import numpy as np
 
+from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle
 from irb_drake.control.estimator import SingularValueEstimate, estimate_step
 from irb_drake.control.estimator import estimate_from_svd as _estimate_from_svd
 from irb_drake.control.linalg import cholesky_solve, cholesky_upper, normal_equations
 from irb_drake.control.saturation import saturate_increments
+from irb_drake.io.servo_spec import IDEAL_SERVO
+from irb_drake.loop.closed_loop import closed_loop_step
 from irb_drake.loop.ik_step import DampedLeastSquares, cycle_of, telemetry_size
+from irb_drake.model.arm import compiled_arm
 from irb_drake.model.joint_limits import joint_limits
 from irb_drake.model.kinematics import IRB2000_KINEMATICS
 from irb_drake.model.robot import CONTROL_PERIOD_S
@@ -104,3 +108,36 @@ def saturate(q: np.ndarray, dq: np.ndarray, period_s: float = CONTROL_PERIOD_S) 
             out.range_clamped[k].view(np.uint8),
         )
     return Saturated(*(a.reshape(q.shape) for a in out))
+
+
+class ClosedLoop:
+    """The closed-loop step (:func:`~irb_drake.loop.closed_loop.closed_loop_step`: the cycle, then the ideal servo)
+    of ``model`` with its outputs and work space: :meth:`step` fills ``est_out``, ``out`` (the cycle's result) and
+    the servo's ``applied``, ``saturated`` and ``clamped``."""
+
+    def __init__(self, settings, model=IRB2000_KINEMATICS, period_s: float = CONTROL_PERIOD_S):
+        n = model.num_joints
+        self.settings, self.arm, self.period_s = settings, compiled_arm(model), period_s
+        self.est_out, self.out = np.empty(layout.estimate_size(n)), np.empty(layout.result_size(n))
+        self.applied, self.saturated, self.clamped = np.empty(n), np.empty(n, np.uint8), np.empty(n, np.uint8)
+        self.work, self.servo_state = np.empty(layout.work_shape(n)), np.empty(IDEAL_SERVO.state_size(n))
+
+    def step(self, q, p_d, R_d, v_d, est) -> None:
+        closed_loop_step(
+            q,
+            p_d,
+            R_d,
+            v_d,
+            est,
+            self.settings,
+            self.arm,
+            self.period_s,
+            self.est_out,
+            self.out,
+            self.applied,
+            self.saturated,
+            self.clamped,
+            IDEAL_SERVO.settings(),
+            self.servo_state,
+            self.work,
+        )

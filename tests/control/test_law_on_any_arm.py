@@ -15,7 +15,7 @@ from irb_drake.model.kinematics import IRB2000_KINEMATICS
 from irb_drake.model.plant_kinematics import PlantKinematics
 from irb_drake.sim.builders import add_dls_ik_loop, add_singular_value_monitor, connect_desired_motion
 from irb_drake.systems import CartesianTrajectorySource
-from tests.arms import PACKAGES, PANDA, UR5
+from tests.arms import PACKAGES, PANDA, UR5, UR5_SHUFFLED_JOINTS
 from tests.law import one_cycle
 
 PANDA_JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
@@ -261,14 +261,7 @@ def test_the_batch_engine_refuses_an_arm_it_cannot_compile_and_robot_cases_witho
     case = _robot_case("ur5", {"model": "ideal"})
     with pytest.raises(ValueError, match=r"\[robot\] cases need model="):
         simulate_batch([case])
-    joints = [
-        "shoulder_lift_joint",
-        "shoulder_pan_joint",
-        "elbow_joint",
-        "wrist_1_joint",
-        "wrist_2_joint",
-        "wrist_3_joint",
-    ]
+    joints = list(UR5_SHUFFLED_JOINTS)
     shuffled = PlantKinematics(UR5, "tool0", "base_link", joints=joints, packages=PACKAGES)
     with pytest.raises(ValueError, match="not one serial chain"):
         simulate_batch([case], model=shuffled)

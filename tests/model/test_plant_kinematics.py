@@ -23,7 +23,7 @@ from irb_drake.model.robot import IRB2000
 from irb_drake.model.urdf import URDF_PATH
 from irb_drake.sim.builders import add_dls_ik_loop, connect_desired_motion
 from irb_drake.systems import CartesianTrajectorySource
-from tests.arms import PACKAGES, PANDA, ROBOTS, UR5
+from tests.arms import PACKAGES, PANDA, ROBOTS, UR5, UR5_SHUFFLED_JOINTS
 from tests.conftest import assert_case_file_refused
 
 #: Where example-robot-data installs its models (its cmeel prefix inside site-packages).
@@ -104,14 +104,7 @@ def test_the_compiled_serial_chain_is_multibody_plants_kinematics(rng, urdf, fra
 
 
 def test_joints_that_are_not_one_chain_in_order_fall_back_to_the_plant_and_say_why(rng):
-    joints = [
-        "shoulder_lift_joint",
-        "shoulder_pan_joint",
-        "elbow_joint",
-        "wrist_1_joint",
-        "wrist_2_joint",
-        "wrist_3_joint",
-    ]
+    joints = list(UR5_SHUFFLED_JOINTS)
     model = PlantKinematics(UR5, "tool0", "base_link", joints=joints, packages=PACKAGES)
     assert model.kinematics_source == (
         "MultibodyPlant: the controlled joints are not one serial chain to the end effector"

@@ -13,9 +13,6 @@ from irb_drake.control.weighting import weighted_jacobians
 from irb_drake.io.cases import BUILTIN_CASES, step_count
 from irb_drake.io.log_signals import LOGGED_SIGNALS
 from irb_drake.io.parameters import IKParameters
-from irb_drake.io.servo_spec import IDEAL_SERVO
-from irb_drake.loop.closed_loop import closed_loop_step
-from irb_drake.model.arm import compiled_arm
 from irb_drake.model.kinematics import IRB2000_KINEMATICS, kinematics
 from irb_drake.model.robot import CONTROL_PERIOD_S as T
 from irb_drake.model.robot import IRB2000
@@ -23,9 +20,9 @@ from irb_drake.motion.blended_line import desired_motion
 from irb_drake.sim.builders import TELEMETRY_PORTS, build_case_diagram
 from irb_drake.sim.simulation import run_case, simulate
 from irb_drake.systems import CartesianTrajectorySource, DampedLeastSquaresIK, JointIncrementServo, SingularValueMonitor
+from tests.law import ClosedLoop, saturate
 from tests.law import estimate_view as estimate_from_svd
 from tests.law import run_cycle as ik_cycle
-from tests.law import saturate
 
 
 def weighted_jacobian(q, w):
@@ -105,35 +102,15 @@ def reference_loop(case, steps):
     q = np.array(case.q0)
     start = kinematics(q)
     est = start_estimate(q, settings, m)
-    est_out, out = np.empty(14), np.empty(layout.result_size(6))
-    applied, saturated, clamped = np.empty(6), np.empty(6, np.uint8), np.empty(6, np.uint8)
-    work = np.empty(layout.work_shape(6))
-    servo_state = np.empty(IDEAL_SERVO.state_size(6))
+    loop = ClosedLoop(settings, m, T)
     qs, dqs = [], []
     for k in range(steps + 1):
         p_d, v_d = desired_motion(k * T, start.p_m, case.dp, case.duration, case.blend)
-        closed_loop_step(
-            q,
-            p_d,
-            start.R,
-            v_d,
-            est,
-            settings,
-            compiled_arm(m),
-            T,
-            est_out,
-            out,
-            applied,
-            saturated,
-            clamped,
-            IDEAL_SERVO.settings(),
-            servo_state,
-            work,
-        )
+        loop.step(q, p_d, start.R, v_d, est)
         qs.append(q)
-        dqs.append(out[layout.result_slices(6)["joint_increments"]].copy())
-        q = q + applied
-        est = est_out.copy()
+        dqs.append(loop.out[layout.result_slices(6)["joint_increments"]].copy())
+        q = q + loop.applied
+        est = loop.est_out.copy()
     return np.array(qs), np.array(dqs)
 
 

@@ -18,8 +18,8 @@ from irb_drake.model.robot import IRB2000
 from irb_drake.sim.simulation import run_case
 from irb_drake.systems import DampedLeastSquaresIK
 from irb_drake.viz.teleop import build_teleop_diagram, teleop_logs
+from tests.law import ClosedLoop, run_cycle
 from tests.law import estimate_view as estimate_from_svd
-from tests.law import run_cycle
 
 
 def input_fault_code(q, p_d, R_d, v_d):
@@ -220,9 +220,6 @@ def test_estimator_health_through_crossings():
     from irb_drake.control.cycle import start_estimate
     from irb_drake.control.estimator import SingularValueEstimate
     from irb_drake.control.weighting import weighted_jacobians
-    from irb_drake.io.servo_spec import IDEAL_SERVO
-    from irb_drake.loop.closed_loop import closed_loop_step
-    from irb_drake.model.arm import compiled_arm
     from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.motion.blended_line import desired_motion
 
@@ -231,32 +228,13 @@ def test_estimator_health_through_crossings():
     q = np.array(case.q0)
     start = kinematics(q)
     est = start_estimate(q, settings, model)
-    est_out, out = np.empty(14), np.empty(layout.result_size(6))
-    applied, saturated, clamped = np.empty(6), np.empty(6, np.uint8), np.empty(6, np.uint8)
-    work = np.empty(layout.work_shape(6))
-    servo_state = np.empty(IDEAL_SERVO.state_size(6))
+    loop = ClosedLoop(settings, model, 0.012)
+    est_out, out = loop.est_out, loop.out
     at = layout.result_slices(6)
     crossings, errors = [], []
     for k in range(84):
         p_d, v_d = desired_motion(k * 0.012, start.p_m, case.dp, case.duration, case.blend)
-        closed_loop_step(
-            q,
-            p_d,
-            start.R,
-            v_d,
-            est,
-            settings,
-            compiled_arm(model),
-            0.012,
-            est_out,
-            out,
-            applied,
-            saturated,
-            clamped,
-            IDEAL_SERVO.settings(),
-            servo_state,
-            work,
-        )
+        loop.step(q, p_d, start.R, v_d, est)
         e = SingularValueEstimate.from_vector(est_out)
         assert abs(np.linalg.norm(e.v5) - 1) < 1e-9 and abs(np.linalg.norm(e.v6) - 1) < 1e-9
         assert abs(e.v5 @ e.v6) < 1e-9
@@ -266,7 +244,7 @@ def test_estimator_health_through_crossings():
         Jt = weighted_jacobians(kinematics(q).J, out[at["wrist_weight"]][0])
         sigma = np.linalg.svd(Jt, compute_uv=False)
         errors.append(abs(e.sigma6 - sigma[5]))
-        q = q + applied
+        q = q + loop.applied
         est = est_out.copy()
     assert len(crossings) == 2
     errors = np.array(errors)
