@@ -23,7 +23,12 @@ def test_a_field_without_a_value_is_an_error_naming_it():
 
 
 @pytest.mark.parametrize(
-    ("template", "page"), [("robustness.md", "docs/robustness.md"), ("study_throughput.md", "docs/study_scale.md")]
+    ("template", "page"),
+    [
+        ("robustness.md", "docs/robustness.md"),
+        ("study_throughput.md", "docs/study_scale.md"),
+        ("results.md", "docs/results.md"),
+    ],
 )
 def test_a_committed_page_holds_its_template_s_fixed_lines_in_order(template, page):
     """The page was generated from this template: its lines without a field are all in the page, in order (a
