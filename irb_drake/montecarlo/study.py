@@ -1,24 +1,8 @@
 """``irb-drake study``: the Monte Carlo singularity study, from its output folder to its report.
 
-A study folder holds the study and nothing else (:data:`STUDY_CONTENTS`):
-its marker (:data:`irb_drake.io.outputs.MARKER`), ``DIR/study.json``, which
-names the study (:class:`.study_spec.StudySpec`) and is written first,
-``DIR/results.parquet``, which fills chunk by chunk (:mod:`.dataset`), ``DIR/chunks.jsonl``, a record of each
-chunk's files,
-``DIR/executions.json``, which lists each invocation's place, chunks and time,
-and ``DIR/study.md`` and ``DIR/figures/study_*.png``, written when every chunk
-is in.
-
-* A new study goes into a new or empty folder, created whole with its marker
-  and manifest; a start that fails before its first chunk (a scheduler that
-  does not answer) leaves nothing.
-* ``force`` (or the default place under ``runs/``) replaces an old study, or
-  another output of the tool's, only when the new one is complete: the new one
-  is built beside it and renamed in, and an interrupt leaves the old one as it
-  was.
-* ``resume`` continues the study the folder holds, if it is the same study:
-  unfinished temporary files are removed, unreadable or wrong chunks run again,
-  and a file that is not one of its chunks is refused.
+A study folder holds the study and nothing else (:data:`STUDY_CONTENTS`); a new study is created whole, ``force``
+replaces an old one only when the new one is complete, and ``resume`` continues only the same study: the rules
+are in ``docs/architecture.md`` ("A study's folder").
 """
 
 from __future__ import annotations
