@@ -72,57 +72,76 @@ def simulate_batch(
     """
     cases = list(cases)
     arm, steps, record = _checked_batch(cases, model, record, period_s)
-
-    runs, samples, n = len(cases), steps + 1, model.num_joints
+    runs, n = len(cases), model.num_joints
     if parameters is None:
         settings = np.array([c.ik.cycle_settings(model.wrist_joints) for c in cases])
     else:
         settings = np.tile(parameters.cycle_settings(model.wrist_joints), (runs, 1))
-    kept = {log for name in record for log in _NEEDS.get(name, ("out",))}
-
-    def log(name: str, size: int, dtype=float) -> np.ndarray:
-        return np.empty((runs, samples if name in kept else 1, size), dtype=dtype)
-
-    q_log, p_d_log, est_log = log("q", n), log("p_d", 3), log("est", 2)
-    # only the columns of the cycle's output vector that the recorded signals read
-    out_columns = cycle_columns(record, n)
-    out_log = log("out", len(out_columns))
-    position = np.full(layout.result_size(n), -1)
-    position[out_columns] = np.arange(len(out_columns))
-
-    def cycle(part: slice) -> np.ndarray:
-        return out_log[..., position[part]]
-
-    applied, saturated, clamped = log("applied", n), log("saturated", n, np.bool_), log("clamped", n, np.bool_)
+    out = _BatchLogs(runs, steps + 1, n, record)
     per_run = _per_run_arrays(cases, n)
-    columns = np.asarray(out_columns, dtype=np.int64)  # the same for every run
-    logs_of_runs = (q_log, p_d_log, out_log, est_log, applied, saturated.view(np.uint8), clamped.view(np.uint8))
 
     def block(start: int, stop: int) -> None:  # runs start..stop-1, in views and a work space of their own
         q0, dp, duration, blend, servo_settings, servo_size = (x[start:stop] for x in per_run)
         inputs = RunInputs(q0, dp, duration, blend, servo_settings, servo_size, steps, float(period_s))
-        q_of, p_d_of, out_of, est_of, applied_of, saturated_of, clamped_of = (x[start:stop] for x in logs_of_runs)
-        logs = RunLogs(q_of, p_d_of, columns, out_of, est_of, applied_of, saturated_of, clamped_of)
-        simulate_runs(inputs, logs, arm, settings[start:stop])
+        simulate_runs(inputs, out.run_logs(start, stop), arm, settings[start:stop])
 
     run_in_blocks(runs, block)
-    logs = {"t": np.arange(samples) * period_s}
+    logs = {"t": np.arange(steps + 1) * period_s}
     logs.update(
         named_signals(
             record,
             n,
             period_s,
-            cycle=cycle,
-            sigma_estimates=est_log,
-            q=q_log,
-            applied=applied,
-            speed_saturated=saturated,
-            range_clamped=clamped,
-            p_desired=p_d_log,
+            cycle=out.cycle,
+            sigma_estimates=out.est,
+            q=out.q,
+            applied=out.applied,
+            speed_saturated=out.saturated,
+            range_clamped=out.clamped,
+            p_desired=out.p_d,
             monitor=lambda q, w, d: monitor_values_batch(arm_jacobians(arm, q), w, d),
         )
     )
     return BatchResult(cases, logs)
+
+
+class _BatchLogs:
+    """The kernel's logs of a batch, (runs, samples, size): a log that no recorded signal reads keeps one sample a
+    run (the last), and of the cycle's result vector only the columns the recorded signals read are kept."""
+
+    def __init__(self, runs: int, samples: int, n: int, record: tuple[str, ...]):
+        kept = {log for name in record for log in _NEEDS.get(name, ("out",))}
+
+        def log(name: str, size: int, dtype=float) -> np.ndarray:
+            return np.empty((runs, samples if name in kept else 1, size), dtype=dtype)
+
+        self.q, self.p_d, self.est = log("q", n), log("p_d", 3), log("est", 2)
+        self.columns = np.asarray(cycle_columns(record, n), dtype=np.int64)  # the same for every run
+        self.out = log("out", len(self.columns))
+        self.position = np.full(layout.result_size(n), -1)
+        self.position[self.columns] = np.arange(len(self.columns))
+        self.applied, self.saturated, self.clamped = (
+            log("applied", n),
+            log("saturated", n, np.bool_),
+            log("clamped", n, np.bool_),
+        )
+
+    def cycle(self, part: slice) -> np.ndarray:
+        """The kept columns of a field of the cycle's result (``part``, its slice of the whole vector)."""
+        return self.out[..., self.position[part]]
+
+    def run_logs(self, start: int, stop: int) -> RunLogs:
+        """The kernel's record of the logs of runs ``start`` to ``stop - 1``: views of these arrays."""
+        return RunLogs(
+            self.q[start:stop],
+            self.p_d[start:stop],
+            self.columns,
+            self.out[start:stop],
+            self.est[start:stop],
+            self.applied[start:stop],
+            self.saturated[start:stop].view(np.uint8),
+            self.clamped[start:stop].view(np.uint8),
+        )
 
 
 def _checked_batch(cases: list[Case], model, record, period_s: float) -> tuple[Arm, int, tuple[str, ...]]:
