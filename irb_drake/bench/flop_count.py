@@ -239,80 +239,28 @@ def counted(a) -> np.ndarray:
 
 
 def _count_in_this_process() -> dict:
-    import inspect
-
     import irb_drake.control.cycle as cycle
-    import irb_drake.control.damping as damping
-    import irb_drake.control.estimator as estimator
-    import irb_drake.control.faults as faults
-    import irb_drake.control.feedback as feedback
-    import irb_drake.control.linalg as linalg
-    import irb_drake.control.saturation as saturation
-    import irb_drake.control.weighting as weighting
     import irb_drake.loop.closed_loop as closed_loop
-    import irb_drake.model.kinematics as kinematics
+    from irb_drake.control import layout
+    from irb_drake.control.cycle import start_estimate
     from irb_drake.io.cases import BUILTIN_CASES
     from irb_drake.loop.batch import simulate_batch
-    from irb_drake.model.arm import compiled_arm
+    from irb_drake.model.kinematics import IRB2000_KINEMATICS as model
     from irb_drake.model.robot import CONTROL_PERIOD_S
+    from irb_drake.motion.blended_line import desired_motion
 
+    if is_compiled(cycle):
+        raise RuntimeError(f"run with {UNCOMPILED_SWITCH}=1: the count needs the law as plain Python")
     case = BUILTIN_CASES[COUNT_CASE]
     logs = simulate_batch([case]).run_logs(0)  # the run's own samples, to count each of its cycles (before
     # the modules are patched below)
-    model = kinematics.IRB2000_KINEMATICS
-    settings = counted(case.ik.cycle_settings(model.wrist_joints))
     start_pose = model.pose_and_jacobian(np.array(case.q0))
-    from irb_drake.control import layout
-    from irb_drake.control.cycle import start_estimate
-    from irb_drake.motion.blended_line import desired_motion
-
     estimates = [start_estimate(np.array(case.q0), case.ik.cycle_settings(model.wrist_joints), model)]
-    if is_compiled(cycle):
-        raise RuntimeError(f"run with {UNCOMPILED_SWITCH}=1: the count needs the law as plain Python")
-    counting_math = _CountingMath()
-    kinematics.cython = _CountingCython()
-    from irb_drake.control import layout as settings_layout
-
-    record_of = settings_layout.settings_record
-
-    def counted_record(vector):  # the settings' numbers as they come, counted: the law computes with them
-        record = record_of(vector)
-        for i, (name, kind, _) in enumerate(settings_layout.CYCLE_SETTINGS):
-            if kind == "double":
-                setattr(record, name, vector[i])
-        return record
-
-    settings_layout.settings_record = counted_record
-    for module in (cycle, damping, estimator, faults, feedback, linalg, saturation, weighting, closed_loop, kinematics):
-        module.np = _CountingNumpy()
-        for name in ("sqrt", "sin", "cos", "exp", "copysign", "isfinite", "isnan"):  # the C library's, cimported
-            if hasattr(module, name):
-                setattr(module, name, getattr(counting_math, name))
-    kinematics_of = closed_loop.closed_form_kinematics
-
-    def counted_kinematics(q, geometry, p, R, J, p_wc):
-        # the kinematics store literal zeros as plain floats, whose products would go uncounted in the law
-        kinematics_of(q, geometry, p, R, J, p_wc)
-        for a in (p, R, J, p_wc):
-            for index in np.ndindex(a.shape):
-                a[index] = Counted(a[index])
-
-    closed_loop.closed_form_kinematics = counted_kinematics
-    arm = compiled_arm(model)
-    arm.geometry = counted(model.geometry)  # the uncompiled records are Python objects: counted arrays in them
-    arm.limits.lower_rad, arm.limits.upper_rad, arm.limits.speed_rad_s = (
-        counted(x) for x in (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
-    )
-    source, first = inspect.getsourcelines(estimator.estimate_step)
-    start = next(i for i, line in enumerate(source) if "if track_sigma5:" in line)
-    end = next(i for i, line in enumerate(source) if "est_out[L.SIGMA5] = " in line)
-    TALLY.sigma5_lines = (first + start, first + end)
-    source, first = inspect.getsourcelines(estimator._normalised)
-    TALLY.sigma_root = ("_normalised", first + next(i for i, line in enumerate(source) if "return sqrt(" in line))
-
+    _count_in_the_law()
+    settings = counted(case.ik.cycle_settings(model.wrist_joints))
+    arm = _counted_arm(model)
     per_cycle = []
-    steps = len(logs["t"])
-    for k in range(steps):
+    for k in range(len(logs["t"])):
         p_d, v_d = desired_motion(k * CONTROL_PERIOD_S, start_pose[0], case.dp, case.duration, case.blend)
         for part in PARTS:
             TALLY.flops[part] = TALLY.trig[part] = TALLY.starts[part] = TALLY.roots[part] = 0
@@ -340,6 +288,71 @@ def _count_in_this_process() -> dict:
             }
         )
     return {"case": COUNT_CASE, "cycles": per_cycle}
+
+
+def _count_in_the_law() -> None:
+    """Make the uncompiled law count what it computes, in this process: its modules' numpy, the C library's
+    functions they cimport, the settings' numbers and the kinematics' literal zeros; and find the source lines
+    that book an operation to sigma5 and to the estimates' square roots."""
+    import inspect
+
+    import irb_drake.control.cycle as cycle
+    import irb_drake.control.damping as damping
+    import irb_drake.control.estimator as estimator
+    import irb_drake.control.faults as faults
+    import irb_drake.control.feedback as feedback
+    import irb_drake.control.linalg as linalg
+    import irb_drake.control.saturation as saturation
+    import irb_drake.control.weighting as weighting
+    import irb_drake.loop.closed_loop as closed_loop
+    import irb_drake.model.kinematics as kinematics
+    from irb_drake.control import layout as settings_layout
+
+    counting_math = _CountingMath()
+    kinematics.cython = _CountingCython()
+    record_of = settings_layout.settings_record
+
+    def counted_record(vector):  # the settings' numbers as they come, counted: the law computes with them
+        record = record_of(vector)
+        for i, (name, kind, _) in enumerate(settings_layout.CYCLE_SETTINGS):
+            if kind == "double":
+                setattr(record, name, vector[i])
+        return record
+
+    settings_layout.settings_record = counted_record
+    for module in (cycle, damping, estimator, faults, feedback, linalg, saturation, weighting, closed_loop, kinematics):
+        module.np = _CountingNumpy()
+        for name in ("sqrt", "sin", "cos", "exp", "copysign", "isfinite", "isnan"):  # the C library's, cimported
+            if hasattr(module, name):
+                setattr(module, name, getattr(counting_math, name))
+    kinematics_of = closed_loop.closed_form_kinematics
+
+    def counted_kinematics(q, geometry, p, R, J, p_wc):
+        # the kinematics store literal zeros as plain floats, whose products would go uncounted in the law
+        kinematics_of(q, geometry, p, R, J, p_wc)
+        for a in (p, R, J, p_wc):
+            for index in np.ndindex(a.shape):
+                a[index] = Counted(a[index])
+
+    closed_loop.closed_form_kinematics = counted_kinematics
+    source, first = inspect.getsourcelines(estimator.estimate_step)
+    start = next(i for i, line in enumerate(source) if "if track_sigma5:" in line)
+    end = next(i for i, line in enumerate(source) if "est_out[L.SIGMA5] = " in line)
+    TALLY.sigma5_lines = (first + start, first + end)
+    source, first = inspect.getsourcelines(estimator._normalised)
+    TALLY.sigma_root = ("_normalised", first + next(i for i, line in enumerate(source) if "return sqrt(" in line))
+
+
+def _counted_arm(model):
+    """The compiled arm of ``model``, uncompiled: a Python object, whose arrays are made of counted numbers."""
+    from irb_drake.model.arm import compiled_arm
+
+    arm = compiled_arm(model)
+    arm.geometry = counted(model.geometry)
+    arm.limits.lower_rad, arm.limits.upper_rad, arm.limits.speed_rad_s = (
+        counted(x) for x in (model.lower_limits_rad, model.upper_limits_rad, model.speed_limits_rad_s)
+    )
+    return arm
 
 
 def count_cycle_flops() -> dict:
