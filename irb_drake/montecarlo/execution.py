@@ -310,9 +310,7 @@ def _run_on_dask(
     bar = _Progress(run.total_runs, progress)
     start = time.perf_counter()
     started_epoch, first_started = time.time(), math.inf
-    identity = spec.identity()  # task keys: two studies on one scheduler never share a result
-    pending = pending_chunks(spec, run.done)
-    futures: dict = {}
+    tasks = _ChunkTasks(run, client, threads)
 
     @contextlib.contextmanager
     def scheduler_calls():
@@ -326,27 +324,15 @@ def _run_on_dask(
                 f"({type(err).__name__}); the finished chunks are kept: the same command with --resume runs the rest"
             ) from None
 
-    def top_up() -> list:
-        """Submit chunks until as many are in flight as the workers that are there now can take."""
-        window = _IN_FLIGHT_PER_THREAD * max(1, sum(client.nthreads().values()))  # workers may join later
-        submitted = []
-        while len(futures) < window and (chunk := next(pending, None)) is not None:
-            key = f"irb-drake-study-{identity}-{chunk}"
-            resolved = str(out_dir.resolve())
-            future = client.submit(_chunk_task, spec, chunk, threads, resolved, build_identity(), run.study_id, key=key)
-            futures[future] = chunk
-            submitted.append(future)
-        return submitted
-
     try:
         with scheduler_calls():
-            queue = as_completed(top_up(), loop=client.loop)
+            queue = as_completed(tasks.top_up(), loop=client.loop)
         for future in queue:
             with scheduler_calls():
                 result, failed = _chunk_result(future, where)
             if failed is not None:  # the worker's disk, not the connection: raised outside
                 raise failed
-            chunk = futures.pop(future)
+            chunk = tasks.in_flight.pop(future)
             if result is None:  # the worker found another study in the folder: only this client's would be
                 raise InputError(
                     "--out", f"{quote(str(out_dir))} no longer holds this study: it changed while the study ran"
@@ -356,18 +342,49 @@ def _run_on_dask(
             run.finished(chunk, files, client)
             bar.advance(spec.chunk_runs(chunk))
             with scheduler_calls():
-                queue.update(top_up())
+                queue.update(tasks.top_up())
     finally:
         with interrupts.deferred():  # a second Ctrl-C lets the workers be shut down
             bar.close()
-            if futures:  # stopped short: the chunks in flight are not left to run on
+            if tasks.in_flight:  # stopped short: the chunks in flight are not left to run on
                 with contextlib.suppress(Exception):
-                    client.cancel(list(futures))
+                    client.cancel(list(tasks.in_flight))
             client.close()
             if cluster is not None:
                 cluster.close()
     first = first_started - started_epoch if run.written else math.nan
     return run.report(where, time.perf_counter() - start, startup_s, first)
+
+
+class _ChunkTasks:
+    """The chunk tasks of an invocation on a Dask client: those in flight (future -> chunk), topped up from the
+    pending chunks as the workers finish them."""
+
+    def __init__(self, run: _Invocation, client, threads: int | None):
+        self.run, self.client, self.threads = run, client, threads
+        self.pending = pending_chunks(run.spec, run.done)
+        self.identity = run.spec.identity()  # task keys: two studies on one scheduler never share a result
+        self.in_flight: dict = {}
+
+    def top_up(self) -> list:
+        """Submit chunks until as many are in flight as the workers that are there now can take."""
+        window = _IN_FLIGHT_PER_THREAD * max(1, sum(self.client.nthreads().values()))  # workers may join later
+        submitted = []
+        out_dir = str(self.run.out_dir.resolve())
+        while len(self.in_flight) < window and (chunk := next(self.pending, None)) is not None:
+            future = self.client.submit(
+                _chunk_task,
+                self.run.spec,
+                chunk,
+                self.threads,
+                out_dir,
+                build_identity(),
+                self.run.study_id,
+                key=f"irb-drake-study-{self.identity}-{chunk}",
+            )
+            self.in_flight[future] = chunk
+            submitted.append(future)
+        return submitted
 
 
 def _chunk_result(future, where: str) -> tuple[object, OSError | None]:
