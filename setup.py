@@ -259,12 +259,25 @@ def _drop_stale_c(exts: list[Extension]) -> None:
             c_file.unlink()
 
 
+def _drop_per_module_builds() -> None:
+    """Delete what builds before the engine was joined wrote beside each compiled module's source: its C and its
+    extension module (``irb_drake/control/cycle.c``, ``cycle.cpython-311-x86_64-linux-gnu.so``), which nothing
+    imports any more; only files of those names."""
+    suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
+    for module in _compiled().COMPILED_MODULES:
+        base = HERE.joinpath(*module.split("."))
+        for old in (base.with_suffix(".c"), base.parent / (base.name + suffix)):
+            if old.is_file() and not old.is_symlink():
+                old.unlink()
+
+
 def extensions() -> list[Extension]:
     """The extension modules translated to C by Cython (which skips a module whose C is newer than its sources)."""
     from Cython.Build import cythonize
 
     _check_toolchain()
     _write_if_changed(HERE / "irb_drake" / "control" / "layout.pxd", _layout_pxd())
+    _drop_per_module_builds()
     names = _write_engine_sources()
     exts = _sources()
     _drop_stale_c(exts)

@@ -185,3 +185,18 @@ def test_a_checkout_whose_engine_is_not_built_says_so(tmp_path):
         "ImportError: irb_drake.control.cycle is compiled at install and this checkout's engine is not built: run "
         f"`pip install -e .`, or run the sources with {UNCOMPILED_SWITCH}=1"
     )
+
+
+def test_a_build_drops_the_per_module_c_and_modules_of_older_builds_and_nothing_else(tmp_path):
+    import sysconfig
+
+    setup = _load_setup(_copy_of_sources(tmp_path))
+    suffix = sysconfig.get_config_var("EXT_SUFFIX")
+    control = tmp_path / "irb_drake" / "control"
+    old = [control / "cycle.c", control / f"cycle{suffix}", tmp_path / "irb_drake/model" / f"kinematics{suffix}"]
+    kept = [control / "notes.c", control / f"layout{suffix}", control / "cycle.py", control / "cycle.pxd"]
+    for path in old + kept[:2]:
+        path.write_text("left by an older build\n")
+    setup["_drop_per_module_builds"]()
+    assert not any(path.exists() for path in old)
+    assert all(path.exists() for path in kept)  # not a compiled module's build, or a source
