@@ -145,10 +145,11 @@ class _EngineView(importlib.abc.Loader):
 
     def exec_module(self, module) -> None:
         try:
-            from irb_drake._engine_build import MODULE_NAMES
+            from irb_drake._engine_build import MODULE_DOCS, MODULE_NAMES
         except ImportError:
-            MODULE_NAMES = {}
+            MODULE_DOCS, MODULE_NAMES = {}, {}
         names = frozenset(MODULE_NAMES.get(module.__name__, ()))
+        module.__doc__ = MODULE_DOCS.get(module.__name__)
 
         extension = engine_of(module.__name__)
 

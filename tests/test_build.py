@@ -160,6 +160,9 @@ def test_each_compiled_module_holds_the_names_its_source_defines():
         # what only the compiler reads: C names, and the imports of Cython and of the future
         assert missing <= _c_only(module) | {"cython", "annotations"}, (module, missing - _c_only(module))
     assert "dls_cycle" in compiled["irb_drake.control.cycle"]
+    import irb_drake.control.damping as damping  # and its source's docstring
+
+    assert damping.__doc__.startswith("The variable damping factor (paper eq. 10")
     assert engine_of("irb_drake.control.cycle") == "irb_drake._engine"
 
 
