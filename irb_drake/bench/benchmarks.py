@@ -1,25 +1,10 @@
 """``irb-drake bench``: what the controller costs per cycle, and how fast the diagram runs.
 
-Measured in one process, on the configurations of a Trajectory 1 run:
-
-* per control cycle (kinematics + Jacobian + weighting + DLS solve + both
-  estimates + limiting): the compiled cycle as the LeafSystem calls it
-  (:class:`irb_drake.loop.ik_step.DampedLeastSquares`' ``step``, through its Python wrapper), the
-  compiled closed-loop step alone (:func:`irb_drake.loop.closed_loop.closed_loop_step`),
-  the same cycle for any arm, as its LeafSystem calls it (the IRb 2000's URDF through
-  :class:`~irb_drake.model.plant_kinematics.PlantKinematics`, whose compiled serial chain,
-  read once from the MultibodyPlant, and the law are one compiled call), that arm's pose and
-  Jacobian call alone,
-  and Drake's ``DoDifferentialInverseKinematics`` (a QP); calls interleaved,
-  each timed on its own, median and 99th percentile;
-* the Trajectory 1 Diagram's real-time factor (simulated / wall time), with and
-  without its loggers;
-* the batch engine: 10,000 Trajectory-1 runs at once.
-
-The paper's controller is the reference: one cycle per 12 ms period on a 25 MHz
-Motorola 68040, whose parts the paper counts (127 flops kinematics and Jacobian,
-466 DLS solve, 92 sigma6 estimate, 115 sigma5 estimate; their sum, 800, is ours:
-the paper states no total).
+Measured in one process, each against an anchor measured in the same run: the cycle (as the LeafSystem calls
+it, the closed-loop step alone, any arm's) against Drake's ``DoDifferentialInverseKinematics``; the Trajectory 1
+Diagram's real-time factor against Drake's integrator's; the batch engine's rate; the flops of a cycle against
+the paper's counts (Section IV: one cycle per 12 ms on a 25 MHz Motorola 68040).  ``docs/benchmarks.md`` says
+how each is measured, beside the numbers (:mod:`irb_drake.bench.report`).
 """
 
 from __future__ import annotations
