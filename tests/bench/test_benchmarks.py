@@ -6,7 +6,7 @@ from pathlib import Path
 
 from irb_drake.bench.benchmarks import bench_batch
 from irb_drake.bench.cycle_cost import bench_cycle
-from irb_drake.bench.report import benchmarks_markdown
+from irb_drake.bench.report import benchmarks_markdown, diagram_rows, target_rows
 from irb_drake.cli import main
 from irb_drake.io.cases import BUILTIN_CASES
 from irb_drake.io.machine import machine_description
@@ -42,14 +42,16 @@ def test_bench_measures_every_implementation_and_renders_the_report():
         "start": {"run_s": 1.6, "pydrake_import_s": 0.3, "over_pydrake_import_s": 1.3, "repeats": 3},
     }
     results["python_crossing"] = crossing
-    text = benchmarks_markdown(results)
-    assert "| full logging >= 3x Drake's integrator's real-time factor | 1.500x | not met |" in text
-    assert "| ours, full logging | 10.0 | 80 | 150x (140x-160x) |" in text
-    assert (
-        "| `irb-drake run traj1-wdls --no-figure` in a new process, the first after an install as any later one: "
-        "<= 0.8 s more "
-        "than a bare `import pydrake.systems` | 1.60 s against 0.30 s: 1.30 s more | not met |" in text
+    targets = {target: rest for target, *rest in target_rows(results)}
+    assert targets["full logging >= 3x Drake's integrator's real-time factor"] == ["1.500x", "not met"]
+    start = (
+        "`irb-drake run traj1-wdls --no-figure` in a new process, the first after an install as any later one: "
+        "<= 0.8 s more than a bare `import pydrake.systems`"
     )
+    assert targets[start] == ["1.60 s against 0.30 s: 1.30 s more", "not met"]
+    assert ("ours, full logging", "10.0", "80", "150x (140x-160x)") in diagram_rows(results)
+    text = benchmarks_markdown(results)  # every field of the template filled, the rows in it
+    assert "$" not in text and all("| " + " | ".join(row) + " |" in text for row in target_rows(results))
     assert "on the 126 configurations of a Trajectory 1 run" in text
     # the counts the report renders are the built Diagram's: the Multiplexer's inputs, the signals after the run
     from irb_drake.io.log_signals import LOGGED_SIGNALS

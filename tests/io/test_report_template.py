@@ -29,6 +29,8 @@ def test_a_field_without_a_value_is_an_error_naming_it():
         ("study_throughput.md", "docs/study_scale.md"),
         ("results.md", "docs/results.md"),
         ("study.md", "docs/study.md"),
+        ("benchmarks.md", "docs/benchmarks.md"),
+        ("benchmarks_flops.md", "docs/benchmarks.md"),
     ],
 )
 def test_a_committed_page_holds_its_template_s_fixed_lines_in_order(template, page):
