@@ -72,18 +72,11 @@ def benchmarks_markdown(r: dict) -> str:
     serial = r.get("batch_serial_chain")
     return render(
         "benchmarks.md",
-        cpu=m["cpu"],
-        cores=m["cores"],
-        os=m["os"],
+        **{field: m[field] for field in ("cpu", "cores", "os", "python", "numpy", "scipy", "drake", "engine")},
+        engine_threads=m["engine_threads"],
         load_average=f"; load average {m['load_average'][0]:.2f} (1 min) when the run started"
         if m.get("load_average")
         else "",
-        python=m["python"],
-        numpy=m["numpy"],
-        scipy=m["scipy"],
-        drake=m["drake"],
-        engine=m["engine"],
-        engine_threads=m["engine_threads"],
         configurations=c["ours"]["configurations"],
         calls=c["ours"]["calls"],
         paper_period_ms=f"{PAPER_BUDGET_S * 1e3:g}",
