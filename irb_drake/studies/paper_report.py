@@ -25,48 +25,9 @@ def _feedback_rows(
     results: dict[str, CaseResult], robot: RobotTable, desired_sigma6: dict[str, np.ndarray], dls: str, wdls: str
 ) -> list[Row]:
     """The rows of Trajectory 1 with feedback, from the runs ``dls`` and ``wdls`` (one reading of the feedback)."""
-    d = results["traj1-dls"].summary
-    f, fw = results[dls].summary, results[wdls].summary
+    rows = _dls_feedback_rows(results, robot, dls)
+    fw = results[wdls].summary
     L_f, L_d = results[dls].logs, results["traj1-dls"].logs
-    dq = f.joint_displacement_rad
-    path = desired_path_configurations(results[dls].case, L_f["p_desired"], robot)
-    path_dq = path[-1] - path[0]
-    path_speed = np.abs(np.diff(path[:, [3, 5]], axis=0)).max() / float(L_f["t"][1])
-    sat_46 = [iv for iv in f.saturation_intervals_s if iv[0] in (4, 6)]
-    span = (min(iv[1] for iv in sat_46), max(iv[2] for iv in sat_46)) if sat_46 else None
-    rows = [
-        row(
-            "T1 DLS + feedback",
-            "saturation",
-            PAPER["traj1-dls-fb"]["saturation"],
-            joint_intervals(f.saturation_intervals_s) + f"; peak {max(f.peak_joint_speed_rad_s):.2f} rad/s",
-            ("Joints 4 and 6 saturate" if sat_46 else "Joints 4 and 6 do not saturate")
-            + (f", from {span[0]:.3f} to {span[1]:.3f} s against the paper's 0.6-0.8 s." if span else "."),
-            ("present", bool(sat_46)),
-            *((("interval", span, PAPER["traj1-dls-fb"]["saturation_s"]),) if span else ()),
-        ),
-        row(
-            "T1 DLS + feedback",
-            "error after the singular region",
-            "converges to zero",
-            f"{f.final_translation_error_m:.4f} m, {f.final_orientation_error_rad:.4f} rad at the end",
-            f"The correction removes {1 - f.final_translation_error_m / d.final_translation_error_m:.0%} of "
-            "the translation error left without feedback.",
-            ("converges", f.target_reached),
-        ),
-        row(
-            "T1 DLS + feedback",
-            "reorientation of joints 4 and 6",
-            "about +-pi",
-            f"{dq[3]:+.2f} rad and {dq[5]:+.2f} rad",
-            f"The exact solution on the desired path turns joints 4 and 6 by {path_dq[3]:+.2f} and "
-            f"{path_dq[5]:+.2f} rad (at up to {path_speed:.1f} rad/s); q5 ends at {L_f['q'][-1, 4]:+.2f} rad, and "
-            "(q4 + pi, -q5, q6 + pi) is the same end-effector pose, the other wrist branch: runs that end on "
-            "branches pi apart differ by pi in joints 4 and 6.",
-            ("ratio", abs(dq[3]), PAPER["traj1-dls-fb"]["reorientation"]),
-            ("ratio", abs(dq[5]), PAPER["traj1-dls-fb"]["reorientation"]),
-        ),
-    ]
     peak_fw, joint_fw = peak_joint_speed(fw)
     rows.append(
         row(
@@ -103,6 +64,52 @@ def _feedback_rows(
         )
     )
     return rows
+
+
+def _dls_feedback_rows(results: dict[str, CaseResult], robot: RobotTable, dls: str) -> list[Row]:
+    """The rows of DLS with feedback, the run ``dls``: its saturation, its error after the singular region and the
+    turn of joints 4 and 6."""
+    d, f = results["traj1-dls"].summary, results[dls].summary
+    L_f = results[dls].logs
+    dq = f.joint_displacement_rad
+    path = desired_path_configurations(results[dls].case, L_f["p_desired"], robot)
+    path_dq = path[-1] - path[0]
+    path_speed = np.abs(np.diff(path[:, [3, 5]], axis=0)).max() / float(L_f["t"][1])
+    sat_46 = [iv for iv in f.saturation_intervals_s if iv[0] in (4, 6)]
+    span = (min(iv[1] for iv in sat_46), max(iv[2] for iv in sat_46)) if sat_46 else None
+    return [
+        row(
+            "T1 DLS + feedback",
+            "saturation",
+            PAPER["traj1-dls-fb"]["saturation"],
+            joint_intervals(f.saturation_intervals_s) + f"; peak {max(f.peak_joint_speed_rad_s):.2f} rad/s",
+            ("Joints 4 and 6 saturate" if sat_46 else "Joints 4 and 6 do not saturate")
+            + (f", from {span[0]:.3f} to {span[1]:.3f} s against the paper's 0.6-0.8 s." if span else "."),
+            ("present", bool(sat_46)),
+            *((("interval", span, PAPER["traj1-dls-fb"]["saturation_s"]),) if span else ()),
+        ),
+        row(
+            "T1 DLS + feedback",
+            "error after the singular region",
+            "converges to zero",
+            f"{f.final_translation_error_m:.4f} m, {f.final_orientation_error_rad:.4f} rad at the end",
+            f"The correction removes {1 - f.final_translation_error_m / d.final_translation_error_m:.0%} of "
+            "the translation error left without feedback.",
+            ("converges", f.target_reached),
+        ),
+        row(
+            "T1 DLS + feedback",
+            "reorientation of joints 4 and 6",
+            "about +-pi",
+            f"{dq[3]:+.2f} rad and {dq[5]:+.2f} rad",
+            f"The exact solution on the desired path turns joints 4 and 6 by {path_dq[3]:+.2f} and "
+            f"{path_dq[5]:+.2f} rad (at up to {path_speed:.1f} rad/s); q5 ends at {L_f['q'][-1, 4]:+.2f} rad, and "
+            "(q4 + pi, -q5, q6 + pi) is the same end-effector pose, the other wrist branch: runs that end on "
+            "branches pi apart differ by pi in joints 4 and 6.",
+            ("ratio", abs(dq[3]), PAPER["traj1-dls-fb"]["reorientation"]),
+            ("ratio", abs(dq[5]), PAPER["traj1-dls-fb"]["reorientation"]),
+        ),
+    ]
 
 
 def build_report(

@@ -75,7 +75,6 @@ def _trajectory1_path_rows(results: dict[str, CaseResult], S: dict, L: dict, rob
     cruise speeds and the time of the wrist singularity."""
     rows: list[Row] = []
     add = rows.append
-    d = S["traj1-dls"]
     eps = results["traj1-dls"].case.ik.epsilon
     inside_d = singular_region(L["traj1-dls"], eps)
     inside_w = singular_region(L["traj1-wdls"], eps)
@@ -105,6 +104,14 @@ def _trajectory1_path_rows(results: dict[str, CaseResult], S: dict, L: dict, rob
             ("lower", u6_d / u6_w),
         )
     )
+    return rows + _cruise_and_singularity_rows(results, S, L, robot)
+
+
+def _cruise_and_singularity_rows(results: dict[str, CaseResult], S: dict, L: dict, robot: RobotTable) -> list[Row]:
+    """The cruise speeds of Trajectories 1 and 2, and when Trajectory 1 meets the wrist singularity."""
+    rows: list[Row] = []
+    add = rows.append
+    d = S["traj1-dls"]
     for name, label in (("traj1-dls", "T1"), ("traj2-a", "T2")):
         case = results[name].case
         cruise = float(cruise_speed_m_s(np.array(case.dp), case.duration, case.blend))

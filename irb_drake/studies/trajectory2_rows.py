@@ -13,7 +13,12 @@ from irb_drake.studies.verdicts import Row, ratio_verdict, row, time_verdict
 
 
 def trajectory2_rows(results: dict[str, CaseResult], S: dict, L: dict, robot: RobotTable) -> list[Row]:
-    """The rows of Trajectory 2 a), with two estimates, then b), with sigma6 only (:func:`_trajectory2b_rows`)."""
+    """The rows of Trajectory 2 a), with two estimates, then b), with sigma6 only."""
+    return _trajectory2a_rows(results, S, L) + _trajectory2b_rows(results, S, L, robot)
+
+
+def _trajectory2a_rows(results: dict[str, CaseResult], S: dict, L: dict) -> list[Row]:
+    """The rows of Trajectory 2 a): the crossings, the wrist singularity, the peak speed and the final errors."""
     rows: list[Row] = []
     add = rows.append
     a = S["traj2-a"]
@@ -76,7 +81,6 @@ def trajectory2_rows(results: dict[str, CaseResult], S: dict, L: dict, robot: Ro
                 ("ratio", getattr(a, field_name), PAPER["traj2-a"][key]),
             )
         )
-    rows += _trajectory2b_rows(results, S, L, robot)
     return rows
 
 
@@ -126,6 +130,16 @@ def _trajectory2b_rows(results: dict[str, CaseResult], S: dict, L: dict, robot: 
             ("ratio", q1_peak, reported),
         )
     )
+    return rows + _trajectory2b_damping_rows(results, S, L, k, est_b)
+
+
+def _trajectory2b_damping_rows(results: dict[str, CaseResult], S: dict, L: dict, k: int, est_b: float) -> list[Row]:
+    """Trajectory 2 b)'s damping at sample ``k``, the wrist singularity of a), where its estimate is ``est_b``,
+    against a)'s; and its final errors against a)'s."""
+    rows: list[Row] = []
+    add = rows.append
+    a, b = S["traj2-a"], S["traj2-b"]
+    t_w = a.time_of_min_sigma6_s
     lambda_b, lambda_a = float(L["traj2-b"]["damping"][k]), float(L["traj2-a"]["damping"][k])
     lower = lambda_a / max(lambda_b, 1e-12)  # how many times lower b's damping is than a's, there
     add(
