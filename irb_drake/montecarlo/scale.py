@@ -164,37 +164,9 @@ def measure_scale(
 ) -> dict:
     """Run ``spec`` ``repeats`` times in each of :func:`places`; their rates and cold starts, the ceilings, the
     report's memory on ``report_runs`` runs, and the projections."""
-    modes = places()
-    measured: dict = {}
-    tables = []
     with tempfile.TemporaryDirectory(prefix="irb-drake-scale-") as tmp:
-        for name, (workers, threads) in modes.items():
-            trials = []
-            for repeat in range(repeats):
-                out = Path(tmp) / f"{name.replace(' ', '_')}-{repeat}"
-                write_manifest(out, spec)
-                report = run_chunks(spec, out, workers=workers, worker_threads=threads, progress=False)
-                trials.append(report)
-                tables.append(read_results(out, spec))
-            rates = [t.runs_per_s for t in trials]
-            first = Path(tmp) / f"{name.replace(' ', '_')}-0"
-            size = sum(
-                p.stat().st_size for folder in (DATASET_DIR, RUNS_DIR) for p in (first / folder).rglob("*.parquet")
-            )
-            measured[name] = {
-                "runs": spec.runs,
-                "repeats": repeats,
-                "runs_per_s": statistics.median(rates),
-                "runs_per_s_least": min(rates),
-                "runs_per_s_most": max(rates),
-                "startup_s": statistics.median(t.startup_s for t in trials),
-                "first_chunk_start_s": statistics.median(t.first_chunk_start_s for t in trials),
-                "wall_s": statistics.median(t.wall_s for t in trials),
-                "parquet_bytes_per_run": size / spec.runs,
-            }
-        identical = all(t.equals(tables[0]) for t in tables)
-        source = Path(tmp) / "in_process-0"
-        replicated = replicate_dataset(source, spec, Path(tmp) / "replicated", report_runs)
+        measured, identical = _measure_places(spec, repeats, Path(tmp))
+        replicated = replicate_dataset(Path(tmp) / "in_process-0", spec, Path(tmp) / "replicated", report_runs)
         memory = report_peak_memory(Path(tmp) / "replicated")
         memory["runs"] = replicated.runs
         memory["rows"] = sum(replicated.chunk_rows(c) for c in range(replicated.chunks))
@@ -207,6 +179,55 @@ def measure_scale(
         "runs_per_s_by_bookkeeping": spec.chunk_size / record,
     }
     best = max(measured, key=lambda name: measured[name]["runs_per_s"])
+    return {
+        "runs": spec.runs,
+        "seed": spec.seed,
+        "diagram_every": spec.diagram_every,
+        "chunk_size": spec.chunk_size,
+        "batch_schemes": len(spec.batch_schemes),
+        "diagram_schemes": len(spec.diagram_schemes),
+        "measured": measured,
+        "identical_datasets": identical,
+        "best_local": best,
+        "cluster_nodes": cluster_nodes,
+        "ceilings": ceilings,
+        "report_memory": memory,
+        **_projections(measured, best, ceilings, cluster_nodes),
+    }
+
+
+def _measure_places(spec: StudySpec, repeats: int, tmp: Path) -> tuple[dict, bool]:
+    """Each place's medians and range over ``repeats`` runs of ``spec`` (a study folder each, in ``tmp``), and
+    whether all the datasets are identical."""
+    measured: dict = {}
+    tables = []
+    for name, (workers, threads) in places().items():
+        trials = []
+        for repeat in range(repeats):
+            out = tmp / f"{name.replace(' ', '_')}-{repeat}"
+            write_manifest(out, spec)
+            trials.append(run_chunks(spec, out, workers=workers, worker_threads=threads, progress=False))
+            tables.append(read_results(out, spec))
+        rates = [t.runs_per_s for t in trials]
+        first = tmp / f"{name.replace(' ', '_')}-0"
+        size = sum(p.stat().st_size for folder in (DATASET_DIR, RUNS_DIR) for p in (first / folder).rglob("*.parquet"))
+        measured[name] = {
+            "runs": spec.runs,
+            "repeats": repeats,
+            "runs_per_s": statistics.median(rates),
+            "runs_per_s_least": min(rates),
+            "runs_per_s_most": max(rates),
+            "startup_s": statistics.median(t.startup_s for t in trials),
+            "first_chunk_start_s": statistics.median(t.first_chunk_start_s for t in trials),
+            "wall_s": statistics.median(t.wall_s for t in trials),
+            "parquet_bytes_per_run": size / spec.runs,
+        }
+    return measured, all(t.equals(tables[0]) for t in tables)
+
+
+def _projections(measured: dict, best: str, ceilings: dict, cluster_nodes: int) -> dict:
+    """The cluster's rate (``cluster_nodes`` machines like this one, each at its ``best`` place, under the
+    ceilings), its cold start, and the hours and gigabytes of each of :data:`PROJECTED_RUNS`."""
     node_rate = measured[best]["runs_per_s"]
     cluster_rate = min(
         node_rate * cluster_nodes, ceilings["runs_per_s_by_scheduler"], ceilings["runs_per_s_by_bookkeeping"]
@@ -222,23 +243,7 @@ def measure_scale(
         }
         for runs in PROJECTED_RUNS
     }
-    return {
-        "runs": spec.runs,
-        "seed": spec.seed,
-        "diagram_every": spec.diagram_every,
-        "chunk_size": spec.chunk_size,
-        "batch_schemes": len(spec.batch_schemes),
-        "diagram_schemes": len(spec.diagram_schemes),
-        "measured": measured,
-        "identical_datasets": identical,
-        "best_local": best,
-        "cluster_nodes": cluster_nodes,
-        "cluster_rate": cluster_rate,
-        "cold_start_s": cold_s,
-        "ceilings": ceilings,
-        "report_memory": memory,
-        "projections": projections,
-    }
+    return {"cluster_rate": cluster_rate, "cold_start_s": cold_s, "projections": projections}
 
 
 def _table(rows: list[tuple]) -> str:
