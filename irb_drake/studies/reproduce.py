@@ -16,7 +16,7 @@ from irb_drake.model.robot import IRB2000, RobotTable
 from irb_drake.sim.simulation import CaseResult, run_case
 from irb_drake.studies.paper_numbers import SHAPED, shaped_case
 from irb_drake.studies.paper_report import build_report
-from irb_drake.studies.results_page import FIGURES, render_markdown
+from irb_drake.studies.results_page import render_markdown
 from irb_drake.studies.servo_study import FIGURE as SERVO_FIGURE
 from irb_drake.studies.servo_study import ServoRun, plot_servo_study, servo_study, servo_study_lines
 from irb_drake.viz.paper_figures import Curve, plot_errors_and_singular_values, plot_joint_angles, plot_joint_velocities
@@ -95,71 +95,74 @@ def _curves(results, desired, names, labels) -> list[Curve]:
     ]
 
 
+#: The runs each figure compares, and their labels.
+_T1 = ("traj1-dls", "traj1-wdls")
+_T1_FEEDBACK = ("traj1-dls-fb", "traj1-wdls-fb")
+_T2 = ("traj2-a", "traj2-b")
+_SCHEMES = ("DLS", "WDLS")
+_T2_LABELS = ("a) two estimates", "b) sigma6 only")
+#: Each figure of the results page: what it plots, of which runs, their labels and its title.
+_FIGURE_PLANS = {
+    "fig04_traj1_joint_angles.png": (plot_joint_angles, _T1, _SCHEMES, "Trajectory 1, no feedback: joint angles"),
+    "fig04b_traj1_joint_velocities.png": (
+        plot_joint_velocities,
+        _T1,
+        _SCHEMES,
+        "Trajectory 1, no feedback: joint velocities",
+    ),
+    "fig05_traj1_errors_singular_values.png": (
+        plot_errors_and_singular_values,
+        _T1,
+        _SCHEMES,
+        "Trajectory 1, no feedback: errors and singular values",
+    ),
+    "fig06_traj1_fb_joint_angles.png": (
+        plot_joint_angles,
+        _T1_FEEDBACK,
+        _SCHEMES,
+        "Trajectory 1, feedback K = 12 I: joint angles",
+    ),
+    "fig06b_traj1_fb_joint_velocities.png": (
+        plot_joint_velocities,
+        _T1_FEEDBACK,
+        _SCHEMES,
+        "Trajectory 1, feedback K = 12 I: joint velocities",
+    ),
+    "fig07_traj1_fb_errors_singular_values.png": (
+        plot_errors_and_singular_values,
+        _T1_FEEDBACK,
+        _SCHEMES,
+        "Trajectory 1, feedback: errors and singular values",
+    ),
+    "fig08_traj2_joint_angles.png": (plot_joint_angles, _T2, _T2_LABELS, "Trajectory 2 (DLS): joint angles"),
+    "fig09_traj2_joint_velocities.png": (
+        plot_joint_velocities,
+        _T2,
+        _T2_LABELS,
+        "Trajectory 2 (DLS): joint velocities",
+    ),
+    "fig10_traj2_errors_singular_values.png": (
+        plot_errors_and_singular_values,
+        _T2,
+        _T2_LABELS,
+        "Trajectory 2 (DLS): errors and singular values",
+    ),
+    "traj1_dls_fb_gain_shaping.png": (
+        plot_joint_velocities,
+        ("traj1-dls-fb", SHAPED["traj1-dls-fb"]),
+        ("K = 12 I (eqs. 25-26, the text)", "rho K of eq. 27 (the remedy)"),
+        "Trajectory 1, DLS with feedback: K = 12 I, and the gain shaping of eq. 27",
+    ),
+}
+
+
 def figure_writers(results: dict[str, CaseResult], desired) -> dict[str, Callable[[Path], None]]:
-    """One writer per figure of :data:`irb_drake.studies.paper_report.FIGURES`."""
-    t1 = ("traj1-dls", "traj1-wdls")
-    t1fb = ("traj1-dls-fb", "traj1-wdls-fb")
-    t2 = ("traj2-a", "traj2-b")
-    schemes = ("DLS", "WDLS")
-    t2_labels = ("a) two estimates", "b) sigma6 only")
-    plans = {
-        "fig04_traj1_joint_angles.png": (plot_joint_angles, t1, schemes, "Trajectory 1, no feedback: joint angles"),
-        "fig04b_traj1_joint_velocities.png": (
-            plot_joint_velocities,
-            t1,
-            schemes,
-            "Trajectory 1, no feedback: joint velocities",
-        ),
-        "fig05_traj1_errors_singular_values.png": (
-            plot_errors_and_singular_values,
-            t1,
-            schemes,
-            "Trajectory 1, no feedback: errors and singular values",
-        ),
-        "fig06_traj1_fb_joint_angles.png": (
-            plot_joint_angles,
-            t1fb,
-            schemes,
-            "Trajectory 1, feedback K = 12 I: joint angles",
-        ),
-        "fig06b_traj1_fb_joint_velocities.png": (
-            plot_joint_velocities,
-            t1fb,
-            schemes,
-            "Trajectory 1, feedback K = 12 I: joint velocities",
-        ),
-        "fig07_traj1_fb_errors_singular_values.png": (
-            plot_errors_and_singular_values,
-            t1fb,
-            schemes,
-            "Trajectory 1, feedback: errors and singular values",
-        ),
-        "fig08_traj2_joint_angles.png": (plot_joint_angles, t2, t2_labels, "Trajectory 2 (DLS): joint angles"),
-        "fig09_traj2_joint_velocities.png": (
-            plot_joint_velocities,
-            t2,
-            t2_labels,
-            "Trajectory 2 (DLS): joint velocities",
-        ),
-        "fig10_traj2_errors_singular_values.png": (
-            plot_errors_and_singular_values,
-            t2,
-            t2_labels,
-            "Trajectory 2 (DLS): errors and singular values",
-        ),
-        "traj1_dls_fb_gain_shaping.png": (
-            plot_joint_velocities,
-            ("traj1-dls-fb", SHAPED["traj1-dls-fb"]),
-            ("K = 12 I (eqs. 25-26, the text)", "rho K of eq. 27 (the remedy)"),
-            "Trajectory 1, DLS with feedback: K = 12 I, and the gain shaping of eq. 27",
-        ),
-    }
-    assert set(plans) == {name for name, _ in FIGURES}
+    """One writer per figure of :data:`irb_drake.studies.results_page.FIGURES`, by its file name."""
 
     def writer(plot, names, labels, title):
         return lambda path: plot(_curves(results, desired, names, labels), title, path)
 
-    return {name: writer(*plan) for name, plan in plans.items()}
+    return {name: writer(*plan) for name, plan in _FIGURE_PLANS.items()}
 
 
 def reproduce(

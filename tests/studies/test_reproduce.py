@@ -49,3 +49,10 @@ def test_reproduce_writes_report_figures_and_exports_for_shortened_cases(tmp_pat
 def test_committed_docs_results_is_what_reproduce_produces():
     results = run_all(reproduction_cases(), progress=lambda line: None)
     assert report_markdown(results) == (DOCS / "results.md").read_text(), "run: irb-drake reproduce --docs docs"
+
+
+def test_every_figure_of_the_results_page_has_a_plot_and_no_other():
+    from irb_drake.studies.reproduce import _FIGURE_PLANS
+    from irb_drake.studies.results_page import FIGURES
+
+    assert list(_FIGURE_PLANS) == [name for name, _ in FIGURES]
