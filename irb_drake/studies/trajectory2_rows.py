@@ -18,7 +18,7 @@ def trajectory2_rows(results: dict[str, CaseResult], S: dict, L: dict, robot: Ro
 
 
 def _trajectory2a_rows(results: dict[str, CaseResult], S: dict, L: dict) -> list[Row]:
-    """The rows of Trajectory 2 a): the crossings, the wrist singularity, the peak speed and the final errors."""
+    """The rows of Trajectory 2 a): the crossings, then the wrist singularity, the peak speed and the final errors."""
     rows: list[Row] = []
     add = rows.append
     a = S["traj2-a"]
@@ -41,6 +41,14 @@ def _trajectory2a_rows(results: dict[str, CaseResult], S: dict, L: dict) -> list
             *crossing_parts,
         )
     )
+    return rows + _trajectory2a_motion_rows(results, S, L)
+
+
+def _trajectory2a_motion_rows(results: dict[str, CaseResult], S: dict, L: dict) -> list[Row]:
+    """Trajectory 2 a)'s wrist singularity, its peak joint speed and its final errors."""
+    rows: list[Row] = []
+    add = rows.append
+    a = S["traj2-a"]
     k_a = int(np.argmin(np.abs(L["traj2-a"]["t"] - a.time_of_min_sigma6_s)))
     add(
         row(
