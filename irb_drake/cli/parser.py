@@ -16,9 +16,7 @@ from irb_drake.cli.case_commands import (
 from irb_drake.cli.measure_commands import cmd_bench, cmd_soak, cmd_sweep
 from irb_drake.cli.options import Parser, add_ik_options, add_meshcat_options, add_out_options, add_study_options
 from irb_drake.cli.study_commands import cmd_study, cmd_study_report, cmd_study_scale, cmd_study_verify
-from irb_drake.io.outputs import (
-    tool_version,
-)
+from irb_drake.io.output_marker import tool_version
 
 
 def build_parser() -> argparse.ArgumentParser:

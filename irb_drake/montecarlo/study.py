@@ -18,15 +18,11 @@ from pathlib import Path
 
 from irb_drake import interrupts
 from irb_drake.errors import InputError, quote
+from irb_drake.io.output_marker import MARKER, NOT_OURS, marker_contents, remove_tool_output, replaceable_reason
 from irb_drake.io.outputs import (
-    MARKER,
-    NOT_OURS,
     check_not_url,
     check_output_dir,
-    marker_contents,
     publish_tree,
-    remove_tool_output,
-    replaceable_reason,
     temporary_pattern,
     write_into,
     write_tree,

@@ -16,7 +16,8 @@ import irb_drake.montecarlo.study
 import irb_drake.sim.simulation
 from irb_drake.cli import main
 from irb_drake.errors import InputError
-from irb_drake.io.outputs import MARKER, check_output_dir, write_tree
+from irb_drake.io.output_marker import MARKER
+from irb_drake.io.outputs import check_output_dir, write_tree
 
 REPO = Path(__file__).resolve().parents[2]
 
