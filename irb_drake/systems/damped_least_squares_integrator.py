@@ -3,11 +3,8 @@ integrator."""
 
 from __future__ import annotations
 
-import copy
-import inspect
 import logging
 from collections.abc import Sequence
-from numbers import Real
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -17,7 +14,6 @@ from pydrake.systems.framework import BasicVector, Context, DiscreteValues, Leaf
 
 from irb_drake.control import layout
 from irb_drake.control.cycle import IKCycle
-from irb_drake.io.parameters import IKParameters
 from irb_drake.loop.ik_step import DampedLeastSquares, cycle_of, telemetry_size
 from irb_drake.loop.tracking_status import (
     IKStatus,
@@ -27,6 +23,7 @@ from irb_drake.loop.tracking_status import (
     status_of,
 )
 from irb_drake.systems._cycle_ports import declare_cycle_ports, declare_weight_port
+from irb_drake.systems.damped_least_squares_arguments import bind_arguments, check_frames_and_step, parameters_of
 from irb_drake.systems.damped_least_squares_parameters import DampedLeastSquaresParameters
 
 if TYPE_CHECKING:
@@ -36,19 +33,6 @@ _LOG = logging.getLogger("irb_drake")
 
 #: The previous desired pose, kept for the velocity by finite difference: p_d (3), R_d row-major (9), 1 once seen.
 _PREVIOUS_POSE_SIZE = 13
-
-_P = inspect.Parameter
-_LATER = (
-    _P("time_step", _P.POSITIONAL_OR_KEYWORD),
-    _P("parameters", _P.POSITIONAL_OR_KEYWORD, default=None),
-    _P("robot_context", _P.POSITIONAL_OR_KEYWORD, default=None),
-    _P("log_only_when_result_state_changes", _P.POSITIONAL_OR_KEYWORD, default=True),
-)
-#: Drake's two constructor forms, after ``robot``.
-_WITH_FRAME_A = inspect.Signature(
-    [_P("frame_A", _P.POSITIONAL_OR_KEYWORD), _P("frame_E", _P.POSITIONAL_OR_KEYWORD), *_LATER]
-)
-_IN_WORLD = inspect.Signature([_P("frame_E", _P.POSITIONAL_OR_KEYWORD), *_LATER])
 
 
 def _state_groups(sizes: dict[str, int], *, one_group: bool) -> dict[str, tuple[int, slice]]:
@@ -61,54 +45,6 @@ def _state_groups(sizes: dict[str, int], *, one_group: bool) -> dict[str, tuple[
         if field == "positions" and not one_group:
             group, start = 1, 0
     return where
-
-
-def _check_frames_and_step(robot, frame_A, frame_E, time_step) -> None:
-    """Drake's preconditions, each a one-line ValueError: two distinct frames of ``robot``, a positive time step."""
-    for name, frame in (("frame_A", frame_A), ("frame_E", frame_E)):
-        if not hasattr(frame, "GetParentPlant") or frame.GetParentPlant() is not robot:
-            raise ValueError(f"{name} must be a frame of robot, got {_frame_name(frame)} of another plant")
-    if frame_E.index() == frame_A.index():
-        raise ValueError(f"frame_E must differ from frame_A: both are {frame_E.name()!r}")
-    positive = isinstance(time_step, Real) and not isinstance(time_step, bool) and np.isfinite(time_step)
-    if not (positive and time_step > 0):
-        raise ValueError(f"time_step must be a positive number of seconds, got {time_step!r}")
-
-
-def _frame_name(frame) -> str:
-    name = getattr(frame, "name", None)
-    return repr(name()) if callable(name) else type(frame).__name__
-
-
-def _bind(args: tuple, kwargs: dict) -> inspect.BoundArguments:
-    """Drake's arguments, either form, positional or by keyword."""
-    with_A = "frame_A" in kwargs or (len(args) >= 2 and not isinstance(args[1], Real))
-    signature = _WITH_FRAME_A if with_A else _IN_WORLD
-    try:
-        bound = signature.bind(*args, **kwargs)
-    except TypeError as error:
-        raise TypeError(
-            f"DampedLeastSquaresIntegrator(): {error}; expected (robot, [frame_A,] frame_E, time_step[, parameters, "
-            "robot_context, log_only_when_result_state_changes]), as Drake's integrator"
-        ) from None
-    bound.apply_defaults()
-    return bound
-
-
-def _parameters(given) -> tuple[DampedLeastSquaresParameters, list[str]]:
-    """Ours (copied), from :class:`IKParameters`, or from Drake's ``DifferentialInverseKinematicsParameters``."""
-    if given is None:
-        return DampedLeastSquaresParameters(), []
-    if isinstance(given, DampedLeastSquaresParameters):
-        return copy.copy(given), []
-    if isinstance(given, IKParameters):
-        return DampedLeastSquaresParameters(given), []
-    if hasattr(given, "get_joint_centering_gain"):
-        return DampedLeastSquaresParameters.from_drake(given)
-    raise TypeError(
-        "parameters: expected DampedLeastSquaresParameters, IKParameters or Drake's "
-        f"DifferentialInverseKinematicsParameters, got {type(given).__name__}"
-    )
 
 
 class DampedLeastSquaresIntegrator(LeafSystem):
@@ -170,10 +106,10 @@ class DampedLeastSquaresIntegrator(LeafSystem):
         **kwargs,
     ):
         super().__init__()
-        bound = _bind(args, kwargs).arguments
+        bound = bind_arguments(args, kwargs).arguments
         frame_A = bound.get("frame_A", robot.world_frame())
         frame_E, time_step = bound["frame_E"], bound["time_step"]
-        _check_frames_and_step(robot, frame_A, frame_E, time_step)
+        check_frames_and_step(robot, frame_A, frame_E, time_step)
         from irb_drake.model.plant_kinematics import PlantKinematics  # MultibodyPlant, loaded when first needed
 
         self.model = PlantKinematics.from_plant(
@@ -185,7 +121,7 @@ class DampedLeastSquaresIntegrator(LeafSystem):
             speed_limits_rad_s=speed_limits_rad_s,
             context=bound["robot_context"],
         )
-        self._parameters, notes = _parameters(bound["parameters"])
+        self._parameters, notes = parameters_of(bound["parameters"])
         if notes:
             _LOG.warning("DampedLeastSquaresIntegrator: from Drake's parameters, not mapped: %s", "; ".join(notes))
         self._parameters.set_time_step(float(time_step))
