@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from irb_drake.bench.flop_count import PAPER_FLOPS, PARTS
 from irb_drake.io.log_signals import LOGGED_SIGNALS
-from irb_drake.io.report_template import render
+from irb_drake.io.report_template import render, table_rows
 from irb_drake.loop.telemetry import AFTER_THE_RUN
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.sim.builders import TELEMETRY_PORTS
@@ -81,7 +81,7 @@ def benchmarks_markdown(r: dict) -> str:
         calls=c["ours"]["calls"],
         paper_period_ms=f"{PAPER_BUDGET_S * 1e3:g}",
         paper_flops=sum(PAPER_FLOPS.values()),
-        cycle_rows=_table(cycle_rows(r)),
+        cycle_rows=table_rows(cycle_rows(r)),
         flops_section=_flops_section(r),
         simulated_s=f"{logged['steps'] * CONTROL_PERIOD_S:g}",
         steps=logged["steps"],
@@ -97,7 +97,7 @@ def benchmarks_markdown(r: dict) -> str:
         logs_ms=f"{logged['logs_s'] * 1e3:.1f}",
         realtime_with_logs=f"{logged['realtime_factor_with_logs']:.0f}",
         realtime_with_logs_over_drake=f"{logged['realtime_factor_with_logs'] / anchor['realtime_factor']:.2f}",
-        diagram_rows=_table(diagram_rows(r)),
+        diagram_rows=table_rows(diagram_rows(r)),
         callbacks_logged=f"{logged['python_callbacks_per_step']:.1f}",
         callbacks_unlogged=f"{rt['ours_without_loggers']['python_callbacks_per_step']:.1f}",
         python_crossing=" In a system that does nothing else, an empty Python update costs "
@@ -115,12 +115,8 @@ def benchmarks_markdown(r: dict) -> str:
         f"cycles/s; all commands finite: {serial['all_finite']}.\n\n"
         if serial
         else "",
-        target_rows=_table(target_rows(r)),
+        target_rows=table_rows(target_rows(r)),
     )
-
-
-def _table(rows: list[tuple]) -> str:
-    return "\n".join("| " + " | ".join(str(cell) for cell in row) + " |" for row in rows)
 
 
 #: The Diagrams of the real-time table, by their key in the results.
@@ -194,7 +190,7 @@ def _flops_section(r: dict) -> str:
         case=f["case"],
         trig_calls=f["trig_calls"],
         paper_flops=sum(PAPER_FLOPS.values()),
-        part_rows=_table(part_rows) + f"\n| total | {f['total']} | {sum(f['as_the_paper_counts'].values())} | |",
+        part_rows=table_rows(part_rows) + f"\n| total | {f['total']} | {sum(f['as_the_paper_counts'].values())} | |",
         kernel_limit=limit,
     )
 

@@ -12,3 +12,8 @@ def render(name: str, **values: object) -> str:
     error, ``KeyError``)."""
     text = (files("irb_drake.io") / "templates" / name).read_text(encoding="utf-8")
     return Template(text).substitute({field: str(value) for field, value in values.items()})
+
+
+def table_rows(rows) -> str:
+    """The rows of a Markdown table (each a sequence of cells, written with ``str``), a line each."""
+    return "\n".join("| " + " | ".join(str(cell) for cell in row) + " |" for row in rows)

@@ -30,7 +30,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from irb_drake.compiled import engine_threads
-from irb_drake.io.report_template import render
+from irb_drake.io.report_template import render, table_rows
 from irb_drake.montecarlo.cli_options import DEFAULT_CLUSTER_NODES
 from irb_drake.montecarlo.dataset import DATASET_DIR, RUNS_DIR, chunk_path, read_results
 from irb_drake.montecarlo.dataset_schema import FILE_SCHEMA
@@ -246,10 +246,6 @@ def _projections(measured: dict, best: str, ceilings: dict, cluster_nodes: int) 
     return {"cluster_rate": cluster_rate, "cold_start_s": cold_s, "projections": projections}
 
 
-def _table(rows: list[tuple]) -> str:
-    return "\n".join("| " + " | ".join(str(cell) for cell in row) + " |" for row in rows)
-
-
 def scale_rows(r: dict) -> dict[str, list[tuple[str, ...]]]:
     """The tables of the throughput page, from :func:`measure_scale`'s record: a row per place the study ran
     (``places``), per ceiling (``ceilings``) and per projected size (``projections``)."""
@@ -308,11 +304,11 @@ def scale_markdown(r: dict, machine: dict, command: str) -> str:
         diagram_schemes=r["diagram_schemes"],
         chunk_size=r["chunk_size"],
         repeats=two["repeats"],
-        place_rows=_table(tables["places"]),
+        place_rows=table_rows(tables["places"]),
         datasets=len(r["measured"]) * two["repeats"],
         identical="identical" if r["identical_datasets"] else "NOT identical",
         two_workers_over_one_core=f"{two['runs_per_s'] / one['runs_per_s']:.2f}x",
-        ceiling_rows=_table(tables["ceilings"]),
+        ceiling_rows=table_rows(tables["ceilings"]),
         report_runs=f"{m['runs']:.0e}",
         report_rows=m["rows"],
         report_peak_gb=f"{m['peak_rss_bytes'] / 1e9:.2f}",
@@ -321,5 +317,5 @@ def scale_markdown(r: dict, machine: dict, command: str) -> str:
         best_local=r["best_local"],
         best_runs_per_s=f"{r['measured'][r['best_local']]['runs_per_s']:.1f}",
         cold_start_s=f"{r['cold_start_s']:.1f}",
-        projection_rows=_table(tables["projections"]),
+        projection_rows=table_rows(tables["projections"]),
     )

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from irb_drake.io.report_template import render
+from irb_drake.io.report_template import render, table_rows
 from irb_drake.model.robot import CONTROL_PERIOD_S
 from irb_drake.sim.simulation import CaseResult
 from irb_drake.studies.paper_numbers import FEEDBACK_READING, SHAPED, SHAPED_READING
@@ -94,7 +94,7 @@ def render_markdown(
         joint4_gap_rad=f"{branch_gap(results):.2f}",
         joint6_gap_rad=f"{branch_gap(results, 5):.2f}",
         derived_table="\n".join(_table(report.derived, with_verdict=False)),
-        run_rows="\n".join("| " + " | ".join(row) + " |" for row in run_rows(results)),
+        run_rows=table_rows(run_rows(results)),
         row_count=len(report.rows),
         agrees=counts["agrees"],
         same_magnitude=counts["same magnitude"],

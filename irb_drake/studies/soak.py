@@ -27,7 +27,7 @@ from irb_drake.control.faults import (
     RANGE_MARGIN_RAD,
 )
 from irb_drake.io.parameters import IKParameters
-from irb_drake.io.report_template import render
+from irb_drake.io.report_template import render, table_rows
 from irb_drake.model.kinematics import shoulder_singularity_function
 from irb_drake.model.robot import CONTROL_PERIOD_S, IRB2000
 from irb_drake.systems.cartesian_velocity_source import MAX_LEAD_M, MAX_LEAD_RAD
@@ -195,7 +195,7 @@ def soak_markdown(report: SoakReport, seed: int) -> str:
         segment_shortest_s=f"{SEGMENT_S[0]:g}",
         segment_longest_s=f"{SEGMENT_S[1]:g}",
         result="**passed**." if not failed else "**failed**: " + "; ".join(failed) + ".",
-        figure_rows="\n".join(f"| {a} | {b} |" for a, b in soak_figure_rows(report, seed)),
+        figure_rows=table_rows(soak_figure_rows(report, seed)),
         bounds=", ".join(f"{name} <= {bound:g}" for name, bound in BOUNDS.items()),
         cycles=report.cycles,
         seed=seed,
