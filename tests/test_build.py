@@ -88,7 +88,7 @@ def _defined_at_top(path: Path) -> set[str]:
 
 def test_each_joined_source_defines_its_modules_names_once(tmp_path):
     setup = _load_setup(_copy_of_sources(tmp_path))
-    names = setup["_write_engine_sources"]()
+    names, _ = setup["_write_engine_sources"]()
     assert sorted(m for members in ENGINE_MODULES.values() for m in members) == sorted(COMPILED_MODULES)
     for extension, members in ENGINE_MODULES.items():
         source = setup["_engine_source"](extension)
