@@ -229,6 +229,7 @@ def publish_tree(staging: Path, out_dir: Path, *, replace: bool, field: str = "-
     as it is, ``staging`` is removed and an :class:`InputError` says so.
     """
     aside = None
+    replaced = False  # the old tree moved aside was checked as the tool's, and the new one took its place
     try:
         interrupts.check()  # a signal that a library swallowed: nothing is published after it
         if os.path.lexists(out_dir):
@@ -239,26 +240,39 @@ def publish_tree(staging: Path, out_dir: Path, *, replace: bool, field: str = "-
             if reason is None and not replace and any(old.iterdir()):
                 reason = "another run wrote it meanwhile, and --force was not given"
             if reason is not None:
-                rename_noreplace(old, out_dir)
+                where = "it is left as it is" if _put_back(old, out_dir) else f"the old one is kept at {_path(old)}"
                 raise InputError(
                     field,
-                    f"{_path(out_dir)} changed while this command ran ({reason}): it is left as it is, "
+                    f"{_path(out_dir)} changed while this command ran ({reason}): {where}, "
                     "and this command's output is not written",
                 )
         try:
             rename_noreplace(staging, out_dir)
         except FileExistsError:
             kept = f" (the old output is kept at {_path(aside / 'tree')})" if aside is not None else ""
-            aside = None
             raise InputError(
                 field,
                 f"{_path(out_dir)} appeared while this command wrote it: it is left as it is, "
                 f"and this command's output is not written{kept}",
             ) from None
+        replaced = True
     finally:
         shutil.rmtree(staging, ignore_errors=True)
-        if aside is not None:
+        # the old tree goes only once the new one replaced it; stopped short (an interrupt during the check), it
+        # goes back to its place, or stays aside where that place was taken meanwhile
+        if aside is not None and not replaced and os.path.lexists(aside / "tree"):
+            _put_back(aside / "tree", out_dir)
+        if aside is not None and (replaced or not os.path.lexists(aside / "tree")):
             shutil.rmtree(aside, ignore_errors=True)
+
+
+def _put_back(old: Path, out_dir: Path) -> bool:
+    """Rename the tree moved aside back to its place, unless that place was taken meanwhile: whether it went."""
+    try:
+        rename_noreplace(old, out_dir)
+    except OSError:
+        return False
+    return True
 
 
 def write_tree(

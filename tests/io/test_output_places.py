@@ -197,3 +197,47 @@ def test_outputs_honour_the_umask(tmp_path, capsys):
         os.umask(previous)
     assert stat.S_IMODE((tmp_path / "o").stat().st_mode) == 0o755
     assert {stat.S_IMODE(p.stat().st_mode) for p in (tmp_path / "o").iterdir()} == {0o644}
+
+
+def _users_folder(out: Path) -> None:
+    out.mkdir()
+    (out / "precious.txt").write_text("x")
+
+
+def test_an_interrupt_while_the_old_place_is_checked_puts_the_users_folder_back(tmp_path, monkeypatch):
+    """The old place is moved aside to be checked; a Ctrl-C during the check (a big folder) left it aside, and the
+    cleanup removed it: a folder of the user's that appeared at ``--out`` after the first check was lost."""
+    import irb_drake.io.outputs as outputs
+
+    out = tmp_path / "out"
+
+    def interrupted(directory):
+        raise KeyboardInterrupt
+
+    def write(path):
+        _users_folder(out)  # appears after the first check, while the tree is written
+        path.write_text("new")
+
+    monkeypatch.setattr(outputs, "replaceable_reason", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write_tree(out, {"result.txt": write}, replace=True)
+    assert snapshot(tmp_path) == {"out": "dir", "out/precious.txt": b"x"}
+
+
+def test_a_folder_that_cannot_go_back_is_kept_aside_and_named(tmp_path, monkeypatch):
+    """The old place is not the tool's and, while it was checked, another folder took its name: it cannot be put
+    back, and the cleanup removed it.  Now it is kept beside, and the line says where."""
+    import irb_drake.io.outputs as outputs
+
+    out = tmp_path / "out"
+
+    def another_appears(directory):
+        _users_folder(out)
+        return "it holds 'precious.txt', which the tool did not write"
+
+    monkeypatch.setattr(outputs, "replaceable_reason", another_appears)
+    with pytest.raises(InputError) as refused:
+        write_tree(out, {"result.txt": lambda path: (_users_folder(out), path.write_text("new"))}, replace=True)
+    kept = [p for p in tmp_path.rglob("precious.txt") if p.parent != out]
+    assert len(kept) == 1 and kept[0].read_text() == "x"
+    assert f"the old one is kept at '{kept[0].parent}'" in str(refused.value)
